@@ -1,0 +1,53 @@
+"""wbc: strict-priority whole-body control on Pinocchio.
+
+A :class:`Configuration` runs the kinematics once per tick; tasks read errors and Jacobians from
+it; a :class:`Controller` solves an ordered list of :class:`Level` objects either as a
+lexicographic sequence of ProxQP problems (:func:`solve_lexicographic`) or with the damped
+null-space method (:func:`solve_nullspace`).
+"""
+
+from .configuration import Configuration
+from .controller import SOLVERS, Controller, Level, TickResult, TickTimings
+from .exceptions import (
+    InvalidArgumentError,
+    SolverError,
+    UnknownNameError,
+    ViewerError,
+    WbcError,
+)
+from .lexicographic import (
+    LevelReport,
+    LexicographicResult,
+    LexicographicSolver,
+    solve_lexicographic,
+)
+from .limits import JointLimits, VelocityBounds
+from .nullspace import damped_pseudo_inverse, solve_nullspace
+from .tasks import NormalTask, PositionTask, PostureTask, RelativePoseTask, Task
+
+__all__ = [
+    "SOLVERS",
+    "Configuration",
+    "Controller",
+    "InvalidArgumentError",
+    "JointLimits",
+    "Level",
+    "LevelReport",
+    "LexicographicResult",
+    "LexicographicSolver",
+    "NormalTask",
+    "PositionTask",
+    "PostureTask",
+    "RelativePoseTask",
+    "SolverError",
+    "Task",
+    "TickResult",
+    "TickTimings",
+    "UnknownNameError",
+    "VelocityBounds",
+    "ViewerError",
+    "WbcError",
+    "damped_pseudo_inverse",
+    "solve_lexicographic",
+    "solve_nullspace",
+]

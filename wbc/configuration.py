@@ -1,0 +1,101 @@
+"""The kinematics cache: one Pinocchio pass per control tick, read by every task.
+
+A :class:`Configuration` owns a Pinocchio ``Data``. :meth:`Configuration.update` runs forward
+kinematics, the joint Jacobians and the frame placements once; tasks then only *read* frame
+placements and frame Jacobians from it. Frame Jacobians are computed on first request and cached
+until the next :meth:`update`, so two tasks that need the same frame share the work.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import as_finite_vector
+from .exceptions import InvalidArgumentError, UnknownNameError
+
+
+class Configuration:
+    """Kinematic quantities of one robot model at one configuration.
+
+    Parameters
+    ----------
+    model:
+        The Pinocchio model (any robot). Its ``nq``/``nv`` set the sizes below.
+    q:
+        Initial configuration, shape ``(nq,)``; ``pinocchio.neutral(model)`` when omitted.
+
+    Notes
+    -----
+    Jacobians are expressed in ``LOCAL_WORLD_ALIGNED``: the frame's origin, the world's axes.
+    Linear rows are in m/s per unit joint velocity, angular rows in rad/s.
+    """
+
+    def __init__(self, model: pin.Model, q: ArrayLike | None = None) -> None:
+        if not isinstance(model, pin.Model):
+            raise InvalidArgumentError(
+                f"model must be a pinocchio.Model, got {type(model).__name__}"
+            )
+        self.model = model
+        self.data = model.createData()
+        self._frame_ids = {frame.name: index for index, frame in enumerate(model.frames)}
+        self._jacobians: dict[int, NDArray[np.float64]] = {}
+        self._q = np.zeros(model.nq)
+        self.update(pin.neutral(model) if q is None else q)
+
+    @property
+    def nq(self) -> int:
+        """Size of the configuration vector."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Size of the velocity vector (the number of task-Jacobian columns)."""
+        return int(self.model.nv)
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """The current configuration, shape ``(nq,)``, read-only."""
+        return self._q
+
+    def update(self, q: ArrayLike) -> None:
+        """Move to configuration ``q`` (shape ``(nq,)``) and run the kinematics once."""
+        q_checked = as_finite_vector(q, self.nq, "q").copy()
+        q_checked.setflags(write=False)
+        self._q = q_checked
+        pin.computeJointJacobians(self.model, self.data, q_checked)
+        pin.updateFramePlacements(self.model, self.data)
+        self._jacobians.clear()
+
+    def get_frame_id(self, frame_name: str) -> int:
+        """Index of the frame called ``frame_name``; the error lists the model's frames."""
+        try:
+            return self._frame_ids[frame_name]
+        except KeyError:
+            raise UnknownNameError("frame", frame_name, self._frame_ids) from None
+
+    def get_transform_frame_to_world(self, frame: str | int) -> pin.SE3:
+        """Placement of ``frame`` in the world (a copy): ``p_world = T @ p_frame``."""
+        frame_id = frame if isinstance(frame, int) else self.get_frame_id(frame)
+        return pin.SE3(self.data.oMf[frame_id])
+
+    def get_frame_jacobian(self, frame: str | int) -> NDArray[np.float64]:
+        """Frame Jacobian, shape ``(6, nv)``: rows ``[linear; angular]``, world-aligned axes.
+
+        The returned array is shared by every caller in this tick: do not modify it.
+        """
+        frame_id = frame if isinstance(frame, int) else self.get_frame_id(frame)
+        jacobian = self._jacobians.get(frame_id)
+        if jacobian is None:
+            jacobian = pin.getFrameJacobian(
+                self.model, self.data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )
+            jacobian.setflags(write=False)
+            self._jacobians[frame_id] = jacobian
+        return jacobian
+
+    def integrate(self, velocity: ArrayLike, dt: float) -> NDArray[np.float64]:
+        """Configuration reached from ``q`` by velocity ``velocity`` (nv,) over ``dt`` seconds."""
+        v = as_finite_vector(velocity, self.nv, "velocity")
+        return np.asarray(pin.integrate(self.model, self._q, v * dt))

@@ -1,0 +1,76 @@
+"""The report's method: damped pseudo-inverses and successive null-space projections (IV.A).
+
+With the damped inverse ``J^+ = (J^T J + gamma^2 I)^-1 J^T``, every level's own joint velocity
+``q_dot_k = J_k^+ x_dot_k`` is projected into the null space of all higher levels::
+
+    q_dot = q_dot_1 + (I - J_1^+ J_1) q_dot_2 + (I - J_12^+ J_12) q_dot_3 + ...
+
+where ``J_12`` stacks ``J_1`` and ``J_2``. No bounds are enforced. With ``gamma > 0`` the projectors
+are not exact, so lower levels leak into higher ones; that is the method's price for robustness
+near singularities.
+
+The report builds the secondary and tertiary velocities from arm 2's columns and maps them to
+arm 1 through the closed chain; that construction is specific to two arms. Here every level uses
+its full Jacobian, which is the generic form of the same formula.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import as_nonnegative
+from .lexicographic import LevelReport, LexicographicResult, _check_levels
+
+
+def damped_pseudo_inverse(jacobian: NDArray[np.float64], damping: float) -> NDArray[np.float64]:
+    """``(J^T J + damping^2 I)^-1 J^T``, shape ``(n, m)`` for ``J`` of shape ``(m, n)``."""
+    n = jacobian.shape[1]
+    gram = jacobian.T @ jacobian + damping**2 * np.eye(n)
+    if damping > 0.0:
+        return np.asarray(np.linalg.solve(gram, jacobian.T))
+    return np.asarray(np.linalg.pinv(jacobian))
+
+
+def solve_nullspace(
+    levels: Sequence[tuple[ArrayLike, ArrayLike]], damping: float = 0.1
+) -> LexicographicResult:
+    """Solve the levels ``(J_k, x_dot_k)`` with the report's damped null-space formula.
+
+    ``damping`` is the report's gamma (0 gives the exact Moore-Penrose pseudo-inverse). Returns
+    the same :class:`~wbc.lexicographic.LexicographicResult` as the QP solver; ``status`` of each
+    level is ``"closed form"`` (or ``"non-finite"`` when the output is not finite).
+    """
+    gamma = as_nonnegative(damping, "damping")
+    checked, n = _check_levels(levels, None)
+    x = np.zeros(n)
+    stacked = np.zeros((0, n))
+    times = []
+    for jacobian, target in checked:
+        start = time.perf_counter()
+        own_velocity = damped_pseudo_inverse(jacobian, gamma) @ target
+        if stacked.shape[0]:
+            projector = np.eye(n) - damped_pseudo_inverse(stacked, gamma) @ stacked
+            own_velocity = projector @ own_velocity
+        x = x + own_velocity
+        stacked = np.vstack([stacked, jacobian])
+        times.append(time.perf_counter() - start)
+    finite = bool(np.all(np.isfinite(x)))
+    if not finite:
+        x = np.zeros(n)
+    reports = tuple(
+        LevelReport(
+            residual=float(np.linalg.norm(jacobian @ x - target)),
+            solved=finite,
+            status="closed form" if finite else "non-finite",
+            iterations=0,
+            solve_time=elapsed,
+            free_dimension=n,
+            rank=0,
+        )
+        for (jacobian, target), elapsed in zip(checked, times, strict=True)
+    )
+    return LexicographicResult(x, reports)

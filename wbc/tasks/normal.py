@@ -1,0 +1,85 @@
+"""Align one axis of a frame (a paddle's normal) with a desired direction: 2 rows (report III.B)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_finite_vector
+from ..configuration import Configuration
+from ..exceptions import InvalidArgumentError
+from .task import Task
+
+
+def _unit(vector: ArrayLike, name: str) -> NDArray[np.float64]:
+    array = as_finite_vector(vector, 3, name)
+    norm = float(np.linalg.norm(array))
+    if norm < 1e-9:
+        raise InvalidArgumentError(f"{name} must be a non-zero 3-vector, got {array}")
+    return array / norm
+
+
+class NormalTask(Task):
+    """Turn the frame's ``axis`` (local, default x) towards a desired world direction.
+
+    Rotation about the axis itself does not move it, so the task has two rows: the angular
+    velocity components along the two local axes ``A`` perpendicular to ``axis``::
+
+        J = A R^T J_w                       (2, nv)
+        e = A R^T (n x n_d)                  (2,)   n = R axis, n_d the desired normal
+        feedforward = A R^T w_d              (2,)   w_d the desired normal's angular velocity
+
+    The error vanishes when ``n = n_d`` (it is ``sin`` of the angle between them, so it shrinks
+    again near a half turn: start within 90 degrees or follow a spline, as the report does).
+    """
+
+    dimension = 2
+
+    def __init__(
+        self,
+        config: Configuration,
+        frame: str,
+        axis: ArrayLike = (1.0, 0.0, 0.0),
+        gain: float = 20.0,
+        name: str = "normal",
+    ) -> None:
+        super().__init__(gain, name)
+        self.frame_id = config.get_frame_id(frame)
+        self.frame = frame
+        self.axis = _unit(axis, "axis")
+        # Two unit vectors completing the axis to a right-handed orthonormal basis.
+        helper = np.eye(3)[int(np.argmin(np.abs(self.axis)))]
+        first = np.cross(self.axis, helper)
+        first /= np.linalg.norm(first)
+        self.selection = np.vstack([first, np.cross(self.axis, first)])
+        self.target_normal = self.compute_normal(config)
+        self.target_angular_velocity = np.zeros(3)
+
+    def set_target(self, normal: ArrayLike, angular_velocity: ArrayLike | None = None) -> None:
+        """Desired normal (world, unit after normalisation) and its angular velocity (rad/s)."""
+        self.target_normal = _unit(normal, "normal")
+        self.target_angular_velocity = (
+            np.zeros(3)
+            if angular_velocity is None
+            else as_finite_vector(angular_velocity, 3, "angular_velocity")
+        )
+
+    def compute_normal(self, config: Configuration) -> NDArray[np.float64]:
+        """The frame's axis in the world, shape ``(3,)``."""
+        return np.asarray(config.data.oMf[self.frame_id].rotation @ self.axis)
+
+    def _world_to_selection(self, config: Configuration) -> NDArray[np.float64]:
+        return np.asarray(self.selection @ config.data.oMf[self.frame_id].rotation.T)
+
+    def compute_error(self, config: Configuration) -> NDArray[np.float64]:
+        """``A R^T (n x n_d)``, shape ``(2,)`` (rad, as sin of the misalignment)."""
+        normal = self.compute_normal(config)
+        return self._world_to_selection(config) @ np.cross(normal, self.target_normal)
+
+    def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
+        """``A R^T J_w``, shape ``(2, nv)``."""
+        return self._world_to_selection(config) @ config.get_frame_jacobian(self.frame_id)[3:]
+
+    def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
+        """``A R^T w_d``, shape ``(2,)``."""
+        return self._world_to_selection(config) @ self.target_angular_velocity

@@ -1,0 +1,52 @@
+"""Position of a frame's origin in the world: 3 rows (report III.C)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_finite_vector
+from ..configuration import Configuration
+from .task import Task
+
+
+class PositionTask(Task):
+    """Move the origin of ``frame`` to a target point.
+
+    ``e = p_d - p`` (m), ``J = J_v`` (3, nv) with world axes, feedforward ``v_d`` (m/s).
+    The target defaults to the frame's position at construction.
+    """
+
+    dimension = 3
+
+    def __init__(
+        self, config: Configuration, frame: str, gain: float = 20.0, name: str = "position"
+    ) -> None:
+        super().__init__(gain, name)
+        self.frame_id = config.get_frame_id(frame)
+        self.frame = frame
+        self.target_position = self.compute_position(config)
+        self.target_velocity = np.zeros(3)
+
+    def set_target(self, position: ArrayLike, velocity: ArrayLike | None = None) -> None:
+        """Target point (m, world) and its velocity (m/s, world; zero if omitted)."""
+        self.target_position = as_finite_vector(position, 3, "position")
+        self.target_velocity = (
+            np.zeros(3) if velocity is None else as_finite_vector(velocity, 3, "velocity")
+        )
+
+    def compute_position(self, config: Configuration) -> NDArray[np.float64]:
+        """The frame's origin in the world, shape ``(3,)``."""
+        return np.array(config.data.oMf[self.frame_id].translation)
+
+    def compute_error(self, config: Configuration) -> NDArray[np.float64]:
+        """``p_d - p``, shape ``(3,)``."""
+        return self.target_position - self.compute_position(config)
+
+    def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
+        """``J_v``, shape ``(3, nv)``."""
+        return np.asarray(config.get_frame_jacobian(self.frame_id)[:3])
+
+    def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
+        """``v_d``, shape ``(3,)``."""
+        return self.target_velocity

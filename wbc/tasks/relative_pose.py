@@ -1,0 +1,98 @@
+"""Relative pose of one frame in another: a closed kinematic chain (report III.A)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ..configuration import Configuration
+from ..exceptions import InvalidArgumentError
+from .task import Task
+
+
+class RelativePoseTask(Task):
+    """Keep ``frame`` at a fixed placement relative to ``reference_frame`` (6 rows).
+
+    With ``1 = frame`` and ``2 = reference_frame``, the measured relative placement is
+    ``p_12 = R_2^T (p_1 - p_2)``, ``R_12 = R_2^T R_1`` and the error, in frame 2's axes, is::
+
+        e = [ p_d12 - p_12 ;  log3(R_d12 R_12^T) ]        (m, rad)
+
+    The Jacobian, also in frame 2's axes, is::
+
+        J = [ R_2^T (J_v1 - J_v2 + [p_1 - p_2]_x J_w2) ;  Jlog3 . R_2^T (J_w1 - J_w2) ]
+
+    Note the report prints ``[p_1 - p_2]_x J_v2``; the rate of ``p_12`` needs the reference
+    frame's *angular* Jacobian ``J_w2``. ``Jlog3`` (the Jacobian of the rotation log) makes the
+    rotation rows the exact derivative of the error; it is the identity at the target.
+
+    Parameters
+    ----------
+    config:
+        Used only to resolve and validate frame names at construction.
+    frame, reference_frame:
+        Frame names of the model.
+    target:
+        Desired placement of ``frame`` in ``reference_frame`` (``pin.SE3``); identity if omitted.
+    """
+
+    dimension = 6
+
+    def __init__(
+        self,
+        config: Configuration,
+        frame: str,
+        reference_frame: str,
+        target: pin.SE3 | None = None,
+        gain: float = 20.0,
+        name: str = "relative_pose",
+    ) -> None:
+        super().__init__(gain, name)
+        self.frame_id = config.get_frame_id(frame)
+        self.reference_frame_id = config.get_frame_id(reference_frame)
+        if self.frame_id == self.reference_frame_id:
+            raise InvalidArgumentError("frame and reference_frame must differ")
+        self.frame = frame
+        self.reference_frame = reference_frame
+        self.target = pin.SE3.Identity()
+        if target is not None:
+            self.set_target(target)
+
+    def set_target(self, target: pin.SE3) -> None:
+        """Desired placement of ``frame`` in ``reference_frame``."""
+        if not isinstance(target, pin.SE3):
+            raise InvalidArgumentError(
+                f"target must be a pinocchio.SE3, got {type(target).__name__}"
+            )
+        self.target = pin.SE3(target)
+
+    def compute_relative_transform(self, config: Configuration) -> pin.SE3:
+        """Measured placement of ``frame`` in ``reference_frame``."""
+        transform_frame_to_world = config.get_transform_frame_to_world(self.frame_id)
+        transform_reference_to_world = config.get_transform_frame_to_world(self.reference_frame_id)
+        return transform_reference_to_world.actInv(transform_frame_to_world)
+
+    def compute_error(self, config: Configuration) -> NDArray[np.float64]:
+        """``[p_d12 - p_12; log3(R_d12 R_12^T)]``, shape ``(6,)``."""
+        relative = self.compute_relative_transform(config)
+        rotation_error = pin.log3(self.target.rotation @ relative.rotation.T)
+        return np.concatenate([self.target.translation - relative.translation, rotation_error])
+
+    def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
+        """Shape ``(6, nv)``; see the class docstring."""
+        placement_1 = config.data.oMf[self.frame_id]
+        placement_2 = config.data.oMf[self.reference_frame_id]
+        jacobian_1 = config.get_frame_jacobian(self.frame_id)
+        jacobian_2 = config.get_frame_jacobian(self.reference_frame_id)
+        rotation_2_t = placement_2.rotation.T
+        offset = placement_1.translation - placement_2.translation
+        linear = rotation_2_t @ (
+            jacobian_1[:3] - jacobian_2[:3] + pin.skew(offset) @ jacobian_2[3:]
+        )
+        angular = rotation_2_t @ (jacobian_1[3:] - jacobian_2[3:])
+        relative_rotation = rotation_2_t @ placement_1.rotation
+        rotation_error = self.target.rotation @ relative_rotation.T
+        # d/dt log3(R_d R_12^T) = -Jlog3(M) M^T w_12 with M = R_d R_12^T (w_12 in frame 2).
+        angular = pin.Jlog3(rotation_error) @ rotation_error.T @ angular
+        return np.vstack([linear, angular])
