@@ -1,0 +1,321 @@
+"""A model-agnostic meshcat viewer for a Pinocchio robot, plus primitives, and an HTML replay.
+
+The meshcat server runs in a subprocess that listens on loopback only (see
+:mod:`wbc.meshcat_server`); the robot meshes are drawn by Pinocchio's own
+:class:`pinocchio.visualize.MeshcatVisualizer`. Every request to the server has a timeout: a server
+that dies or stops answering gives :class:`~wbc.exceptions.ViewerError`, never a hang.
+
+Conventions: lengths in metres, times in seconds, colours as RGBA in [0, 1], poses as 4x4
+homogeneous matrices (or :class:`pinocchio.SE3`) of the object frame in the world frame. Cylinders,
+disks and arrows have their axis along their local +z.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import time
+import weakref
+from collections.abc import Callable, Iterator, Mapping
+from pathlib import Path
+from typing import Any, TypeAlias
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import as_finite_vector, as_positive
+from .exceptions import InvalidArgumentError, ViewerError
+from .meshcat_server import connect, launch, ordered_replay_html, write_atomically
+
+logger = logging.getLogger(__name__)
+
+Pose: TypeAlias = "NDArray[np.float64] | pin.SE3"
+_Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])  # meshcat y-axis→z
+
+
+def as_matrix(pose: Pose | ArrayLike) -> NDArray[np.float64]:
+    """Return ``pose`` (4x4 matrix or :class:`pinocchio.SE3`) as a finite (4, 4) float matrix."""
+    T = np.asarray(pose.homogeneous if isinstance(pose, pin.SE3) else pose, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise InvalidArgumentError(f"a pose must be a finite (4, 4) matrix or SE3, got {T.shape}")
+    return T
+
+
+def _translation(p: ArrayLike) -> NDArray[np.float64]:
+    T = np.eye(4)
+    T[:3, 3] = as_finite_vector(p, 3, "position")
+    return T
+
+
+class MeshcatViewer:
+    """A meshcat scene with one Pinocchio robot (under ``root_name``) and named primitives.
+
+    Starting the viewer starts its own loopback-only server subprocess (``port``/``zmq_port``:
+    None picks free ports); :meth:`close` (or leaving the ``with`` block) stops it. ``url`` is the
+    page to open in a browser. ``request_timeout`` (s) bounds every request to the server.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        visual_model: pin.GeometryModel,
+        *,
+        collision_model: pin.GeometryModel | None = None,
+        host: str = "127.0.0.1",
+        port: int | None = None,
+        zmq_port: int | None = None,
+        start_timeout: float = 10.0,
+        request_timeout: float = 30.0,
+        root_name: str = "robot",
+    ) -> None:
+        from pinocchio.visualize import MeshcatVisualizer
+
+        self._timeout = as_positive(request_timeout, "request_timeout")
+        self._broken: str | None = None
+        self._anim: Any = None  # meshcat.animation.Animation while recording
+        self._fps, self._t0, self._last_frame = 30.0, 0.0, -1
+        self._server = launch(host, port, zmq_port, as_positive(start_timeout, "start_timeout"))
+        self._finalizer = weakref.finalize(self, self._server.stop)
+        try:
+            self._vis, self._context = connect(self._server, self._timeout)
+            with self._guard("connecting"):
+                self._vis.window.request_web_url()
+            self._robot = MeshcatVisualizer(model, collision_model, visual_model)
+            with self._guard("loading the robot meshes"):
+                self._robot.initViewer(viewer=self._vis)
+                self._robot.loadViewerModel(rootNodeName=root_name)
+        except BaseException:
+            self.close()
+            raise
+        logger.info("meshcat viewer at %s (server pid %d)", self.url, self.server_pid)
+
+    @property
+    def url(self) -> str:
+        """The viewer page, ``http://127.0.0.1:<port>/static/``."""
+        return str(self._server.web_url)
+
+    @property
+    def server_pid(self) -> int:
+        """Process id of the meshcat server subprocess."""
+        return int(self._server.proc.pid)
+
+    @contextlib.contextmanager
+    def _guard(self, what: str) -> Iterator[None]:
+        """Turn a dead or silent server into :class:`ViewerError` (and remember it)."""
+        import zmq
+
+        if self._broken is None and not self._finalizer.alive:
+            self._broken = "the viewer is closed"
+        code = self._server.exit_code()
+        if self._broken is None and code is not None:
+            self._broken = f"the meshcat server (pid {self.server_pid}) exited with code {code}"
+        if self._broken is not None:
+            raise ViewerError(f"cannot do {what}: {self._broken}")
+        try:
+            yield
+        except zmq.ZMQError as error:
+            code = self._server.exit_code()
+            state = "is running" if code is None else f"exited with code {code}"
+            self._broken = (
+                f"the meshcat server at {self._server.zmq_url} did not answer within "
+                f"{self._timeout:g} s while {what} ({error}); it {state}"
+            )
+            raise ViewerError(self._broken) from error
+
+    def display(self, q: ArrayLike) -> None:
+        """Place the robot at configuration ``q``, shape (model.nq,)."""
+        q = as_finite_vector(q, self._robot.model.nq, "q")
+        with self._guard("displaying q"):
+            self._robot.display(q)
+
+    def _add(self, name: str, geometry: Any, rgba: ArrayLike, local: NDArray[np.float64]) -> None:
+        import meshcat.geometry as mg
+
+        if not name or name.startswith("/"):
+            raise InvalidArgumentError(f"object names must be non-empty and relative, got {name!r}")
+        c = as_finite_vector(rgba, 4, "rgba")
+        if np.any(c < 0) or np.any(c > 1):
+            raise InvalidArgumentError(f"rgba must lie in [0, 1], got {c}")
+        color = int(c[0] * 255) << 16 | int(c[1] * 255) << 8 | int(c[2] * 255)
+        material = mg.MeshLambertMaterial(color=color, opacity=float(c[3]))
+        with self._guard(f"adding {name!r}"):
+            self._vis[name]["geometry"].set_object(geometry, material)
+            self._vis[name]["geometry"].set_transform(local)
+
+    def add_sphere(self, name: str, radius: float, rgba: ArrayLike = (1, 0.5, 0, 1)) -> None:
+        """Add (or replace) a sphere of ``radius`` (m) centred on the frame of ``name``."""
+        import meshcat.geometry as mg
+
+        self._add(name, mg.Sphere(as_positive(radius, "radius")), rgba, np.eye(4))
+
+    def add_cylinder(
+        self, name: str, radius: float, length: float, rgba: ArrayLike = (0.2, 0.4, 1, 1)
+    ) -> None:
+        """Add a cylinder of ``radius`` and ``length`` (m), centred, axis along local +z."""
+        import meshcat.geometry as mg
+
+        geometry = mg.Cylinder(as_positive(length, "length"), as_positive(radius, "radius"))
+        self._add(name, geometry, rgba, _Y_TO_Z)
+
+    def add_disk(
+        self, name: str, radius: float, thickness: float = 0.01, rgba: ArrayLike = (0.2, 0.4, 1, 1)
+    ) -> None:
+        """Add a disk (a thin cylinder) of ``radius`` and ``thickness`` (m), normal = local +z."""
+        self.add_cylinder(name, radius, thickness, rgba)
+
+    def add_box(self, name: str, size: ArrayLike, rgba: ArrayLike = (0.6, 0.6, 0.6, 1)) -> None:
+        """Add a box of edge lengths ``size``, shape (3,) in m, centred on the frame of ``name``."""
+        import meshcat.geometry as mg
+
+        lengths = [as_positive(s, "size") for s in as_finite_vector(size, 3, "size")]
+        self._add(name, mg.Box(lengths), rgba, np.eye(4))
+
+    def add_arrow(
+        self, name: str, length: float, radius: float = 0.005, rgba: ArrayLike = (0, 0.8, 0, 1)
+    ) -> None:
+        """Add an arrow from the frame origin along local +z: ``length`` (m), shaft ``radius``."""
+        import meshcat.geometry as mg
+
+        length, radius = as_positive(length, "length"), as_positive(radius, "radius")
+        head = min(0.25 * length, 6 * radius)
+        shaft = _translation([0, 0, (length - head) / 2]) @ _Y_TO_Z
+        self._add(name, mg.Cylinder(length - head, radius), rgba, shaft)
+        cone = mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.5 * radius)
+        self._add(f"{name}/head", cone, rgba, _translation([0, 0, length - head / 2]) @ _Y_TO_Z)
+
+    def add_marker(
+        self,
+        name: str,
+        position: ArrayLike,
+        radius: float = 0.01,
+        rgba: ArrayLike = (1, 0, 0, 1),
+    ) -> None:
+        """Add a small sphere at ``position``, shape (3,) in m (world frame)."""
+        self.add_sphere(name, radius, rgba)
+        self.set_transform(name, _translation(position))
+
+    def set_transform(self, name: str, pose: Pose | ArrayLike) -> None:
+        """Place object ``name`` at ``pose`` (4x4 or SE3, world frame)."""
+        T = as_matrix(pose)
+        with self._guard(f"moving {name!r}"):
+            self._vis[name].set_transform(T)
+
+    def set_visible(self, name: str, visible: bool) -> None:
+        """Show or hide object ``name``."""
+        with self._guard(f"showing/hiding {name!r}"):
+            self._vis[name].set_property("visible", bool(visible))
+
+    def delete(self, name: str) -> None:
+        """Remove object ``name`` (and its children)."""
+        with self._guard(f"deleting {name!r}"):
+            self._vis[name].delete()
+
+    def set_camera(self, position: ArrayLike, target: ArrayLike = (0.0, 0.0, 0.0)) -> None:
+        """Put the camera at ``position`` looking at (orbiting around) ``target``, both (3,) m."""
+        p = as_finite_vector(position, 3, "position") - as_finite_vector(target, 3, "target")
+        with self._guard("moving the camera"):
+            self._vis["/Cameras/default"].set_transform(_translation(target))
+            camera = self._vis["/Cameras/default/rotated/<object>"]
+            camera.set_property("position", [p[0], p[2], -p[1]])  # three.js is y-up
+
+    def start_recording(self, fps: float = 30.0) -> None:
+        """Start (or restart) recording an animation at ``fps`` frames per second."""
+        from meshcat.animation import Animation
+
+        self._fps = as_positive(fps, "fps")
+        self._anim = Animation(default_framerate=self._fps)
+        self._last_frame = -1
+
+    def record_frame(
+        self, t: float, q: ArrayLike | None = None, poses: Mapping[str, Pose] | None = None
+    ) -> bool:
+        """Record the robot at ``q`` (nq,) and objects at ``poses`` at time ``t`` (s).
+
+        Times are rounded to the frame grid (the first call is frame 0); a call that lands on an
+        already recorded frame is dropped, so this can be called every control step. Returns True
+        when a frame was recorded. Nothing is sent to the server until :meth:`save_replay_html`.
+        """
+        if self._anim is None:
+            raise ViewerError("record_frame() needs start_recording() first")
+        if self._last_frame < 0:
+            self._t0 = float(t)
+        frame = round((float(t) - self._t0) * self._fps)
+        if frame <= self._last_frame:
+            return False
+        matrices = {name: as_matrix(pose) for name, pose in (poses or {}).items()}
+        at_frame = self._anim.at_frame(self._vis, frame)
+        if q is not None:
+            q = as_finite_vector(q, self._robot.model.nq, "q")
+            self._robot.viewer = at_frame  # pinocchio's display() writes into the frame
+            try:
+                self._robot.display(q)
+            finally:
+                self._robot.viewer = self._vis
+        for name, T in matrices.items():
+            at_frame[name].set_transform(T)
+        self._last_frame = frame
+        return True
+
+    @property
+    def recorded_frames(self) -> int:
+        """Number of frames recorded since :meth:`start_recording` (0 when not recording)."""
+        return 0 if self._anim is None else self._last_frame + 1
+
+    def save_replay_html(self, path: str | os.PathLike[str], repetitions: int = 1) -> Path:
+        """Write a self-contained HTML page (three.js inlined) of the scene and the recording.
+
+        The recorded animation (if any) is set on the viewer and plays on page load,
+        ``repetitions`` times. The file is written atomically. Returns the path.
+        """
+        path = Path(path)
+        if int(repetitions) < 1:
+            raise InvalidArgumentError(f"repetitions must be >= 1, got {repetitions}")
+        with self._guard("saving the replay"):
+            if self._anim is not None and self._last_frame >= 0:
+                self._vis.set_animation(self._anim, play=True, repetitions=int(repetitions))
+            html = self._vis.static_html()
+        write_atomically(path, ordered_replay_html(html))
+        return path
+
+    def close(self) -> None:
+        """Disconnect and stop the server subprocess; idempotent."""
+        if hasattr(self, "_vis"):
+            self._vis.window.zmq_socket.close(linger=0)
+            self._context.term()  # idempotent
+        self._finalizer()
+
+    def __enter__(self) -> MeshcatViewer:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+
+class RealTimePacer:
+    """Make a simulation loop run at ``rate`` times real time (1.0: real time).
+
+    Call :meth:`wait` with the simulated time (s) of each step; the first call sets the origin.
+    """
+
+    def __init__(
+        self,
+        rate: float = 1.0,
+        *,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self.rate = as_positive(rate, "rate")
+        self._clock, self._sleep = clock, sleep
+        self._origin: float | None = None
+
+    def wait(self, t: float) -> float:
+        """Sleep until wall time matches simulated time ``t``; return the slack (s, <0: late)."""
+        now = self._clock()
+        if self._origin is None:
+            self._origin = now - float(t) / self.rate
+        slack = self._origin + float(t) / self.rate - now
+        if slack > 0:
+            self._sleep(slack)
+        return slack
