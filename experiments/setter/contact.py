@@ -1,0 +1,242 @@
+"""Swept ball-paddle contact between two control ticks, and the reflection at the paddle.
+
+The report's test (IV.C) checks, once per tick, whether the ball lies in the paddle's plane and
+within its radius. Sampled that way, a fast ball can jump through the plane between two ticks,
+and a one-sided tolerance fires on a ball behind the paddle. Here the paddle centre and normal
+are interpolated linearly over the tick and the ball follows its exact parabola, so the signed
+distance of the ball to the plane is a cubic in the tick fraction; its roots are solved exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from experiments.setter.ball import (
+    ArrayLike,
+    BallState,
+    as_unit_vector3,
+    as_vector3,
+    ballistic_state,
+    check_positive,
+    check_restitution,
+)
+from experiments.setter.errors import ScenarioError
+
+#: Roots this far outside [0, 1] (in tick fractions) still count, to survive rounding at the ends.
+_FRACTION_SLACK = 1e-9
+#: Imaginary part (relative) below which a root of the cubic is taken as real.
+_IMAGINARY_TOLERANCE = 1e-7
+
+
+@dataclass(frozen=True, eq=False)
+class PaddleContact:
+    """The ball crossing the paddle's face from the front during one tick.
+
+    Attributes
+    ----------
+    fraction : float
+        Time of the crossing as a fraction of the tick, in [0, 1].
+    point : np.ndarray, shape (3,)
+        World position of the ball at the crossing (m).
+    normal : np.ndarray, shape (3,)
+        Unit paddle normal at the crossing (interpolated over the tick).
+    paddle_velocity : np.ndarray, shape (3,)
+        Velocity of the paddle centre over the tick (m/s).
+    offset : float
+        Distance from the crossing point to the paddle centre at the crossing (m).
+    """
+
+    fraction: float
+    point: np.ndarray
+    normal: np.ndarray
+    paddle_velocity: np.ndarray
+    offset: float
+
+    def __post_init__(self) -> None:
+        fraction = float(self.fraction)
+        if not 0.0 <= fraction <= 1.0:
+            raise ScenarioError(f"contact fraction must lie in [0, 1], got {self.fraction!r}")
+        offset = float(self.offset)
+        if not (math.isfinite(offset) and offset >= 0.0):
+            raise ScenarioError(f"contact offset must be finite and >= 0, got {self.offset!r}")
+        object.__setattr__(self, "fraction", fraction)
+        object.__setattr__(self, "offset", offset)
+        object.__setattr__(self, "point", as_vector3(self.point, "contact point"))
+        object.__setattr__(self, "normal", as_unit_vector3(self.normal, "contact normal"))
+        velocity = as_vector3(self.paddle_velocity, "paddle velocity")
+        object.__setattr__(self, "paddle_velocity", velocity)
+
+
+def _real_roots_in_tick(coefficients: np.ndarray) -> list[float]:
+    """Sorted real roots in [0, 1] of the polynomial (highest power first), Newton-polished."""
+    scale = float(np.max(np.abs(coefficients)))
+    if scale == 0.0:
+        return []
+    polynomial = coefficients / scale
+    derivative = np.polyder(polynomial)
+    roots = []
+    for root in np.roots(polynomial):
+        if abs(root.imag) > _IMAGINARY_TOLERANCE * max(1.0, abs(root.real)):
+            continue
+        s = float(root.real)
+        if not -_FRACTION_SLACK - 1e-3 <= s <= 1.0 + _FRACTION_SLACK + 1e-3:
+            continue
+        for _ in range(3):
+            slope = float(np.polyval(derivative, s))
+            if slope == 0.0:
+                break
+            s -= float(np.polyval(polynomial, s)) / slope
+        if -_FRACTION_SLACK <= s <= 1.0 + _FRACTION_SLACK:
+            roots.append(min(max(s, 0.0), 1.0))
+    return sorted(roots)
+
+
+def detect_paddle_contact(
+    ball_before: BallState,
+    dt: float,
+    gravity: float,
+    center_before: ArrayLike,
+    normal_before: ArrayLike,
+    center_after: ArrayLike,
+    normal_after: ArrayLike,
+    radius: float,
+) -> PaddleContact | None:
+    """Find the first time in the tick at which the ball crosses the paddle disk from the front.
+
+    Over the tick fraction s in [0, 1] the paddle centre is c(s) = (1 - s) c0 + s c1, its
+    normal n(s) is the renormalised (1 - s) n0 + s n1, and the ball follows its exact parabola
+    p(s). The signed distance d(s) = n(s) . (p(s) - c(s)) has the sign of a cubic in s, solved
+    with ``numpy.roots``. A root counts when d decreases through it (the ball approaches from
+    the normal's side, relative normal velocity < 0) and the crossing point lies within
+    ``radius`` of c(s). A ball moving through the plane from behind, or grazing it, never counts.
+
+    Parameters
+    ----------
+    ball_before : BallState
+        Ball at the start of the tick.
+    dt : float
+        Tick length (s), > 0.
+    gravity : float
+        Gravitational acceleration along -z (m/s^2), > 0.
+    center_before, center_after : array_like, shape (3,)
+        Paddle centre at the start and end of the tick (m).
+    normal_before, normal_after : array_like, shape (3,)
+        Unit paddle normal at the start and end of the tick; they must differ by < 90 degrees.
+    radius : float
+        Paddle radius (m), > 0.
+
+    Returns
+    -------
+    PaddleContact or None
+        The first crossing within the radius, or None if the ball does not hit the paddle.
+    """
+    duration = check_positive(dt, "dt")
+    g = check_positive(gravity, "gravity")
+    paddle_radius = check_positive(radius, "radius")
+    c0 = as_vector3(center_before, "center_before")
+    c1 = as_vector3(center_after, "center_after")
+    n0 = as_unit_vector3(normal_before, "normal_before")
+    n1 = as_unit_vector3(normal_after, "normal_after")
+    if float(n0 @ n1) <= 0.0:
+        raise ScenarioError(
+            f"the paddle normal must turn by less than 90 degrees within one tick, "
+            f"got {n0} then {n1}"
+        )
+    # Unnormalised normal m(s) = a0 + a1 s; ball relative to centre r(s) = b0 + b1 s + b2 s^2.
+    a0, a1 = n0, n1 - n0
+    b0 = ball_before.position - c0
+    b1 = ball_before.velocity * duration - (c1 - c0)
+    b2 = np.array([0.0, 0.0, -0.5 * g * duration * duration])
+    cubic = np.array([a1 @ b2, a0 @ b2 + a1 @ b1, a0 @ b1 + a1 @ b0, a0 @ b0])
+    slope = np.polyder(cubic)
+    paddle_velocity = (c1 - c0) / duration
+    for s in _real_roots_in_tick(cubic):
+        if float(np.polyval(slope, s)) >= 0.0:
+            continue  # leaving the front, entering from behind, or grazing
+        point = ballistic_state(ball_before, s * duration, g).position
+        center = c0 + s * (c1 - c0)
+        offset = float(np.linalg.norm(point - center))
+        if offset <= paddle_radius:
+            normal = a0 + s * a1
+            return PaddleContact(s, point, normal / np.linalg.norm(normal), paddle_velocity, offset)
+    return None
+
+
+def reflect_velocity(
+    v: ArrayLike,
+    n: ArrayLike,
+    paddle_velocity: ArrayLike | None = None,
+    restitution: float = 1.0,
+) -> np.ndarray:
+    """Reflect a ball velocity at a plane: v' = v - (1 + e) (v . n) n (report IV.E for e = 1).
+
+    Parameters
+    ----------
+    v : array_like, shape (3,)
+        Ball velocity before the bounce (m/s).
+    n : array_like, shape (3,)
+        Unit plane normal (norm within 1e-6 of 1; it is renormalised).
+    paddle_velocity : array_like, shape (3,), optional
+        Velocity of the plane (m/s). If given, the velocity relative to the plane is reflected
+        and the plane velocity added back; if None the plane is taken as static.
+    restitution : float
+        Coefficient e in [0, 1] scaling the normal component of the (relative) velocity.
+
+    Returns
+    -------
+    np.ndarray, shape (3,)
+        Ball velocity after the bounce (m/s).
+    """
+    velocity = as_vector3(v, "ball velocity")
+    normal = as_unit_vector3(n, "paddle normal")
+    e = check_restitution(restitution)
+    plane_velocity = (
+        np.zeros(3) if paddle_velocity is None else as_vector3(paddle_velocity, "paddle velocity")
+    )
+    relative = velocity - plane_velocity
+    reflected = relative - (1.0 + e) * float(relative @ normal) * normal
+    return reflected + plane_velocity
+
+
+def resolve_paddle_contact(
+    ball_before: BallState,
+    dt: float,
+    gravity: float,
+    contact: PaddleContact,
+    paddle_velocity_aware: bool = False,
+    restitution: float = 1.0,
+) -> BallState:
+    """Fly to the contact, reflect the velocity there, and fly the rest of the tick.
+
+    Parameters
+    ----------
+    ball_before : BallState
+        Ball at the start of the tick (the one passed to ``detect_paddle_contact``).
+    dt : float
+        Tick length (s), > 0.
+    gravity : float
+        Gravitational acceleration along -z (m/s^2), > 0.
+    contact : PaddleContact
+        The contact found in this tick.
+    paddle_velocity_aware : bool
+        If True, reflect in the frame of the moving paddle centre (``contact.paddle_velocity``);
+        if False (the report's rule), treat the paddle as static.
+    restitution : float
+        Coefficient in [0, 1] scaling the normal component at the bounce.
+
+    Returns
+    -------
+    BallState
+        Ball at the end of the tick. Table and floor bounces in the rest of the tick are not
+        resolved here.
+    """
+    duration = check_positive(dt, "dt")
+    g = check_positive(gravity, "gravity")
+    contact_time = contact.fraction * duration
+    at_contact = ballistic_state(ball_before, contact_time, g)
+    plane_velocity = contact.paddle_velocity if paddle_velocity_aware else None
+    bounced = reflect_velocity(at_contact.velocity, contact.normal, plane_velocity, restitution)
+    return ballistic_state(BallState(at_contact.position, bounced), duration - contact_time, g)

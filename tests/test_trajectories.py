@@ -1,0 +1,128 @@
+"""Tests for experiments.setter.trajectories: quintic position and normal splines."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from experiments.setter.errors import ScenarioError
+from experiments.setter.trajectories import NormalSpline, PositionSpline, rotate_about_axis
+
+
+def unit(vector: np.ndarray) -> np.ndarray:
+    return vector / np.linalg.norm(vector)
+
+
+def test_position_spline_endpoints_and_hold() -> None:
+    spline = PositionSpline([0.0, 0.0, 1.5], [0.3, -0.2, 1.7], 2.0)
+    position, velocity = spline.evaluate(0.0)
+    np.testing.assert_allclose(position, [0.0, 0.0, 1.5])
+    np.testing.assert_allclose(velocity, np.zeros(3))
+    for t in (2.0, 2.5, 100.0):
+        position, velocity = spline.evaluate(t)
+        np.testing.assert_array_equal(position, [0.3, -0.2, 1.7])
+        np.testing.assert_array_equal(velocity, np.zeros(3))
+    position, velocity = spline.evaluate(-1.0)
+    np.testing.assert_allclose(position, [0.0, 0.0, 1.5])
+    np.testing.assert_allclose(velocity, np.zeros(3))
+    position, _ = spline.evaluate(1.0)  # symmetric profile: halfway at half time
+    np.testing.assert_allclose(position, [0.15, -0.1, 1.6])
+
+
+def test_position_spline_velocity_is_the_derivative_of_position() -> None:
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        duration = rng.uniform(0.2, 5.0)
+        spline = PositionSpline(rng.normal(size=3), rng.normal(size=3), duration)
+        h = 1e-6 * duration
+        for t in rng.uniform(h, duration - h, 20):
+            ahead, _ = spline.evaluate(t + h)
+            behind, _ = spline.evaluate(t - h)
+            _, velocity = spline.evaluate(t)
+            np.testing.assert_allclose(velocity, (ahead - behind) / (2 * h), atol=1e-6)
+
+
+def test_position_spline_has_zero_end_acceleration() -> None:
+    spline = PositionSpline([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], 1.0)
+    h = 1e-4
+    for t in (h, 1.0 - h):
+        _, v = spline.evaluate(t)
+        assert abs(v[0]) < 1e-6  # v ~ 30 t^2 near the ends: zero slope and curvature
+
+
+def check_normal_spline_derivative(spline: NormalSpline, rng: np.random.Generator) -> None:
+    h = 1e-6 * spline.duration
+    for t in rng.uniform(h, spline.duration - h, 20):
+        normal, omega = spline.evaluate(t)
+        ahead, _ = spline.evaluate(t + h)
+        behind, _ = spline.evaluate(t - h)
+        assert np.linalg.norm(normal) == pytest.approx(1.0, abs=1e-12)
+        np.testing.assert_allclose(np.cross(omega, normal), (ahead - behind) / (2 * h), atol=1e-6)
+
+
+def test_normal_spline_endpoints_hold_and_angular_velocity() -> None:
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        n0, nf = unit(rng.normal(size=3)), unit(rng.normal(size=3))
+        spline = NormalSpline(n0, nf, rng.uniform(0.3, 4.0))
+        normal, omega = spline.evaluate(0.0)
+        np.testing.assert_allclose(normal, n0, atol=1e-12)
+        np.testing.assert_allclose(omega, np.zeros(3), atol=1e-12)
+        # Just before the end the rotation already lands on nf (the formula, not the hold).
+        normal, _ = spline.evaluate(spline.duration * (1 - 1e-12))
+        np.testing.assert_allclose(normal, nf, atol=1e-9)
+        for t in (spline.duration, spline.duration + 1.0):
+            normal, omega = spline.evaluate(t)
+            np.testing.assert_allclose(normal, nf, atol=1e-12)
+            np.testing.assert_array_equal(omega, np.zeros(3))
+        assert spline.angle == pytest.approx(np.arccos(np.clip(n0 @ nf, -1, 1)))
+        np.testing.assert_allclose(spline.axis, unit(np.cross(n0, nf)), atol=1e-9)
+        check_normal_spline_derivative(spline, rng)
+
+
+def test_normal_spline_midpoint_bisects() -> None:
+    spline = NormalSpline([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], 1.0)
+    normal, omega = spline.evaluate(0.5)
+    np.testing.assert_allclose(normal, unit(np.array([1.0, 0.0, 1.0])), atol=1e-12)
+    np.testing.assert_allclose(omega, [0.0, 1.875 * np.pi / 2, 0.0], atol=1e-12)
+
+
+def test_normal_spline_without_motion() -> None:
+    spline = NormalSpline([0.0, 0.0, 1.0], [0.0, 0.0, 1.0], 1.0)
+    assert spline.angle == 0.0
+    for t in (0.0, 0.3, 1.0, 2.0):
+        normal, omega = spline.evaluate(t)
+        np.testing.assert_allclose(normal, [0.0, 0.0, 1.0], atol=1e-15)
+        np.testing.assert_allclose(omega, np.zeros(3), atol=1e-15)
+
+
+@pytest.mark.parametrize("n0", [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.6, -0.8, 0.0]])
+def test_normal_spline_half_turn(n0: list[float]) -> None:
+    start = np.array(n0)
+    spline = NormalSpline(start, -start, 2.0)
+    assert spline.angle == pytest.approx(np.pi)
+    assert abs(float(spline.axis @ start)) < 1e-12
+    assert np.linalg.norm(spline.axis) == pytest.approx(1.0)
+    normal, _ = spline.evaluate(1.0)
+    assert float(normal @ start) == pytest.approx(0.0, abs=1e-12)  # half time: turned by 90 degrees
+    normal, _ = spline.evaluate(2.0 * (1 - 1e-12))
+    np.testing.assert_allclose(normal, -start, atol=1e-9)
+    check_normal_spline_derivative(spline, np.random.default_rng(3))
+
+
+def test_rodrigues_rotation() -> None:
+    rotated = rotate_about_axis(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]), np.pi / 2)
+    np.testing.assert_allclose(rotated, [0.0, 1.0, 0.0], atol=1e-15)
+
+
+def test_splines_validate_inputs() -> None:
+    with pytest.raises(ScenarioError, match="duration"):
+        PositionSpline([0, 0, 0], [1, 0, 0], 0.0)
+    with pytest.raises(ScenarioError, match="duration"):
+        NormalSpline([0, 0, 1], [1, 0, 0], -1.0)
+    with pytest.raises(ScenarioError, match="unit"):
+        NormalSpline([0, 0, 2], [1, 0, 0], 1.0)
+    with pytest.raises(ScenarioError, match="shape"):
+        PositionSpline([0, 0], [1, 0, 0], 1.0)
+    with pytest.raises(ScenarioError, match="NaN"):
+        PositionSpline([0, 0, 0], [1, 0, 0], 1.0).evaluate(float("nan"))
