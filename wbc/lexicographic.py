@@ -29,6 +29,7 @@ optimum is the same; the bounds keep every level's solution inside the box.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -37,12 +38,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_finite_matrix, as_finite_vector, as_nonnegative
 from .exceptions import InvalidArgumentError
-from .qp_backends import QPBackend, make_backend
+from .qp_backends import QPBackend, QPOutcome, make_backend
 
 #: Singular values below ``RANK_RTOL * largest + RANK_ATOL`` count as zero when a level's rows
 #: are removed from the remaining freedom.
 RANK_RTOL = 1e-10
 RANK_ATOL = 1e-12
+#: Relative Tikhonov term of every bounded level's QP when ``damping`` is smaller.
+REGULARISATION = 1e-9
 
 
 @dataclass(frozen=True)
@@ -135,6 +138,33 @@ def _check_bounds(
     return low, high
 
 
+def _solve_unbounded(
+    projected: NDArray[np.float64],
+    target: NDArray[np.float64],
+    damping: float,
+    offset: NDArray[np.float64],
+    tolerance: float,
+) -> QPOutcome:
+    """Without bounds a level is linear least squares: ``min ||M z - c||^2 + d^2 ||x + Z z||^2``.
+
+    Solved by SVD, treating singular values below ``tolerance`` as zero (minimum-norm solution).
+    (A QP solver would only be slower here, and ProxQP may flag a singular Hessian as dual
+    infeasible although the objective is bounded below.)
+    """
+    start = time.perf_counter()
+    if damping > 0.0:
+        free = projected.shape[1]
+        hessian = projected.T @ projected + damping**2 * np.eye(free)
+        z = np.linalg.solve(hessian, projected.T @ target - damping**2 * offset)
+    else:
+        u, singular_values, vh = np.linalg.svd(projected, full_matrices=False)
+        keep = singular_values > tolerance
+        z = vh[keep].T @ ((u[:, keep].T @ target) / singular_values[keep])
+    solved = bool(np.all(np.isfinite(z)))
+    status = "least squares" if solved else "non-finite"
+    return QPOutcome(z, None, solved, status, 0, time.perf_counter() - start)
+
+
 class LexicographicSolver:
     """Reusable lexicographic solver: keeps one QP per level and warm-starts it between calls.
 
@@ -186,18 +216,28 @@ class LexicographicSolver:
                 continue
             projected = A @ basis
             target = b - A @ x
-            hessian = projected.T @ projected
-            gradient = -projected.T @ target
-            if self.damping > 0.0:
-                hessian += self.damping**2 * np.eye(free)
-                gradient += self.damping**2 * (basis.T @ x)
-            rows = basis[bounded_rows]
-            last_x = self._last_x.get(slot)
-            guess = None if last_x is None or last_x.shape != x.shape else basis.T @ (last_x - x)
-            outcome = self.backend.solve(
-                slot, hessian, gradient, rows, low[bounded_rows] - x[bounded_rows],
-                high[bounded_rows] - x[bounded_rows], guess, self._last_duals.get(slot),
-            )  # fmt: skip
+            # Rank is judged against the level's own scale, not the projected matrix's: a level
+            # already satisfied by the higher ones projects to (numerically) zero.
+            tolerance = RANK_RTOL * float(np.linalg.norm(A, 2)) + RANK_ATOL
+            if bounded_rows.size:
+                hessian = projected.T @ projected
+                gradient = -projected.T @ target
+                # A tiny Tikhonov term (damping, or REGULARISATION scaled to the level) makes the
+                # QP strictly convex; it only picks the smallest step among a level's optima.
+                regularisation = max(self.damping**2, REGULARISATION * float(np.trace(hessian)))
+                hessian += regularisation * np.eye(free)
+                gradient += regularisation * (basis.T @ x)
+                rows = basis[bounded_rows]
+                last_x = self._last_x.get(slot)
+                guess = (
+                    None if last_x is None or last_x.shape != x.shape else basis.T @ (last_x - x)
+                )
+                outcome = self.backend.solve(
+                    slot, hessian, gradient, rows, low[bounded_rows] - x[bounded_rows],
+                    high[bounded_rows] - x[bounded_rows], guess, self._last_duals.get(slot),
+                )  # fmt: skip
+            else:
+                outcome = _solve_unbounded(projected, target, self.damping, basis.T @ x, tolerance)
             if not outcome.solved:
                 failed = True
                 reports.append(

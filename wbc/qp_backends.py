@@ -26,6 +26,10 @@ from .exceptions import UnknownNameError
 #: a hierarchy whose lower levels are fixed to the higher levels' optimum), no relative term.
 DEFAULT_EPS_ABS = 1e-9
 DEFAULT_MAX_ITER = 2000
+INFEASIBILITY_EPS = 1e-14
+MAX_INNER_ITER = 200
+POLISH_OBJECTIVE_RTOL = 1e-9
+DUAL_ACTIVE_RTOL = 1e-7
 
 
 @dataclass(frozen=True)
@@ -76,32 +80,104 @@ class QPBackend(Protocol):
         ...
 
 
+def polish_solution(
+    H: NDArray[np.float64],
+    g: NDArray[np.float64],
+    C: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    z: NDArray[np.float64],
+    duals: NDArray[np.float64],
+    active_tolerance: float = 1e-7,
+) -> NDArray[np.float64] | None:
+    """Refine an approximate solution to machine precision on its active set, or return None.
+
+    The rows with a non-zero multiplier ``duals`` are taken as equalities and the resulting
+    equality-constrained QP is solved exactly (null-space method). The refined point is kept only
+    if it is feasible (to ``active_tolerance``) and does not increase the objective. A strict hierarchy needs this: a level's optimum fixes the next level's feasible
+    set, and an objective accurate to eps leaves the fixed task values accurate only to sqrt(eps).
+    ``H`` must be positive definite on the null space of the active rows.
+    """
+    # Active rows by their multipliers (ProxQP: positive at the upper bound, negative at the
+    # lower): a row touching its bound with a zero multiplier is weakly active and left free.
+    threshold = DUAL_ACTIVE_RTOL * (1.0 + float(np.max(np.abs(duals), initial=0.0)))
+    at_upper = duals > threshold
+    at_lower = duals < -threshold
+    active = at_upper | at_lower
+    target = np.where(at_upper, upper, lower)[active]
+    rows = C[active]
+    # Move minimally from z: onto the active rows, then a Newton step within their null space.
+    # Pseudo-inverses (not inverses) keep the step off the Hessian's flat directions, which the
+    # QP answer already settled as well as the objective can tell.
+    on_rows = z + np.linalg.pinv(rows, rcond=1e-10) @ (target - rows @ z) if rows.shape[0] else z
+    if rows.shape[0]:
+        _, singular_values, vh = np.linalg.svd(rows, full_matrices=True)
+        rank = int(np.sum(singular_values > 1e-10 * max(1.0, float(np.max(singular_values)))))
+        null = vh[rank:].T
+    else:
+        null = np.eye(z.shape[0])
+    step = np.zeros(z.shape[0])
+    if null.shape[1]:
+        reduced = null.T @ H @ null
+        step = -null @ (
+            np.linalg.pinv(reduced, rcond=1e-9, hermitian=True) @ (null.T @ (H @ on_rows + g))
+        )
+    polished = on_rows + step
+    polished_values = C @ polished
+    if np.any(polished_values > upper + active_tolerance) or np.any(
+        polished_values < lower - active_tolerance
+    ):
+        return None  # a row left out of the active set would be violated: keep the QP's answer
+
+    def objective(point: NDArray[np.float64]) -> float:
+        return float(0.5 * point @ H @ point + g @ point)
+
+    # With the right active set the polished point is the exact optimum; with a wrong one it is
+    # worse than the QP's answer, which this comparison rejects (to the QP's own accuracy).
+    reference = objective(z)
+    if objective(polished) > reference + POLISH_OBJECTIVE_RTOL * (1.0 + abs(reference)):
+        return None
+    return polished
+
+
 class ProxQPBackend:
     """ProxQP dense backend: one QP object per level slot, re-initialised only when sizes change.
 
     Between ticks the object is updated in place and solved from a warm start (the caller's guess
-    of the primal and the previous tick's inequality multipliers).
+    of the primal and the previous tick's inequality multipliers). A solve that ends in any status
+    but solved is retried once from a cold start with a looser tolerance (``retry_factor``);
+    every solved answer is then polished on its active set (:func:`polish_solution`).
     """
 
     name = "proxqp"
 
-    def __init__(self, eps_abs: float = DEFAULT_EPS_ABS, max_iter: int = DEFAULT_MAX_ITER) -> None:
+    def __init__(
+        self,
+        eps_abs: float = DEFAULT_EPS_ABS,
+        max_iter: int = DEFAULT_MAX_ITER,
+        polish: bool = True,
+        retry_factor: float = 100.0,
+    ) -> None:
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
+        self.polish = polish
+        self.retry_factor = float(retry_factor)
         self._qps: dict[int, proxqp.dense.QP] = {}
 
-    def _get_qp(self, slot: int, n: int, n_in: int) -> tuple[proxqp.dense.QP, bool]:
-        qp = self._qps.get(slot)
-        if qp is not None and qp.model.dim == n and qp.model.n_in == n_in:
-            return qp, False
+    def _new_qp(self, n: int, n_in: int, eps_abs: float) -> proxqp.dense.QP:
         qp = proxqp.dense.QP(n, 0, n_in)
-        qp.settings.eps_abs = self.eps_abs
+        qp.settings.eps_abs = eps_abs
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = self.max_iter
+        qp.settings.max_iter_in = MAX_INNER_ITER
         qp.settings.initial_guess = proxqp.InitialGuess.WARM_START
+        # The lexicographic levels are feasible by construction (z = 0 is feasible) and bounded
+        # below (least squares). With degenerate active bounds ProxQP's default certificates
+        # (1e-4) misfire and report PRIMAL_INFEASIBLE on a feasible level: demand real ones.
+        qp.settings.eps_primal_inf = INFEASIBILITY_EPS
+        qp.settings.eps_dual_inf = INFEASIBILITY_EPS
         qp.settings.verbose = False
-        self._qps[slot] = qp
-        return qp, True
+        return qp
 
     def solve(
         self,
@@ -117,33 +193,38 @@ class ProxQPBackend:
         """Solve with ProxQP; see :class:`QPBackend`."""
         n, n_in = H.shape[0], C.shape[0]
         start = time.perf_counter()
+        iterations = 0
         try:
-            qp, fresh = self._get_qp(slot, n, n_in)
-            C_arg = C if n_in else None
-            l_arg = lower if n_in else None
-            u_arg = upper if n_in else None
-            if fresh:
-                qp.init(H, g, None, None, C_arg, l_arg, u_arg)
+            qp = self._qps.get(slot)
+            if qp is not None and qp.model.dim == n and qp.model.n_in == n_in:
+                qp.update(H, g, None, None, C, lower, upper)
             else:
-                qp.update(H, g, None, None, C_arg, l_arg, u_arg)
+                qp = self._new_qp(n, n_in, self.eps_abs)
+                qp.init(H, g, None, None, C, lower, upper)
+                self._qps[slot] = qp
             x0 = np.zeros(n) if z_guess is None else z_guess
-            y0 = (
-                np.zeros(n_in)
-                if duals_guess is None or duals_guess.shape[0] != n_in
-                else duals_guess
-            )
-            qp.solve(x0, np.zeros(0), y0)
+            usable_duals = duals_guess is not None and duals_guess.shape[0] == n_in
+            qp.solve(x0, np.zeros(0), duals_guess if usable_duals else np.zeros(n_in))
+            iterations = int(qp.results.info.iter)
+            if qp.results.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
+                retry = self._new_qp(n, n_in, self.eps_abs * self.retry_factor)
+                retry.init(H, g, None, None, C, lower, upper)
+                retry.solve(np.zeros(n), np.zeros(0), np.zeros(n_in))
+                iterations += int(retry.results.info.iter)
+                qp = retry
         except Exception as error:  # a solver exception becomes a failed outcome, never a crash
-            return QPOutcome(
-                np.zeros(n), None, False, f"exception: {error}", 0, time.perf_counter() - start
-            )
-        elapsed = time.perf_counter() - start
+            elapsed = time.perf_counter() - start
+            return QPOutcome(np.zeros(n), None, False, f"exception: {error}", iterations, elapsed)
         status = qp.results.info.status
         z = np.array(qp.results.x)
+        duals = np.array(qp.results.z)
         solved = status == proxqp.QPSolverOutput.PROXQP_SOLVED and bool(np.all(np.isfinite(z)))
-        return QPOutcome(
-            z, np.array(qp.results.z), solved, status.name, int(qp.results.info.iter), elapsed
-        )
+        if solved and self.polish:
+            polished = polish_solution(H, g, C, lower, upper, z, duals)
+            if polished is not None:
+                z = polished
+        elapsed = time.perf_counter() - start
+        return QPOutcome(z, duals, solved, status.name, iterations, elapsed)
 
 
 class QpsolversBackend:

@@ -47,9 +47,9 @@ class NormalTask(Task):
         self.frame_id = config.get_frame_id(frame)
         self.frame = frame
         self.axis = _unit(axis, "axis")
-        # Two unit vectors completing the axis to a right-handed orthonormal basis.
+        # (axis, first, second) is right-handed; for the x axis the rows are local y and z (report's A).
         helper = np.eye(3)[int(np.argmin(np.abs(self.axis)))]
-        first = np.cross(self.axis, helper)
+        first = helper - np.dot(helper, self.axis) * self.axis
         first /= np.linalg.norm(first)
         self.selection = np.vstack([first, np.cross(self.axis, first)])
         self.target_normal = self.compute_normal(config)

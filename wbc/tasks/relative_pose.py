@@ -93,6 +93,6 @@ class RelativePoseTask(Task):
         angular = rotation_2_t @ (jacobian_1[3:] - jacobian_2[3:])
         relative_rotation = rotation_2_t @ placement_1.rotation
         rotation_error = self.target.rotation @ relative_rotation.T
-        # d/dt log3(R_d R_12^T) = -Jlog3(M) M^T w_12 with M = R_d R_12^T (w_12 in frame 2).
-        angular = pin.Jlog3(rotation_error) @ rotation_error.T @ angular
+        # M = R_d R_12^T moves as M exp(-[w_12] dt), so d/dt log3(M) = -Jlog3(M) w_12.
+        angular = pin.Jlog3(rotation_error) @ angular
         return np.vstack([linear, angular])

@@ -1,0 +1,29 @@
+"""Shared fixtures: the dual-Panda model is built once per test session."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robots import DualPanda, load_dual_panda
+
+
+@pytest.fixture(scope="session")
+def dual_panda() -> DualPanda:
+    """The default robot (paddle radius 0.15 m)."""
+    return load_dual_panda()
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A seeded generator, fresh for every test."""
+    return np.random.default_rng(20261212)
+
+
+def random_configuration(
+    robot: DualPanda, rng: np.random.Generator, margin: float = 0.05
+) -> np.ndarray:
+    """A configuration drawn uniformly inside the joint limits (shrunk by ``margin`` rad)."""
+    low = robot.model.lowerPositionLimit + margin
+    high = robot.model.upperPositionLimit - margin
+    return rng.uniform(low, high)

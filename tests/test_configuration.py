@@ -1,0 +1,68 @@
+"""Tests of the kinematics cache."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from tests.conftest import random_configuration
+from wbc import Configuration, InvalidArgumentError, UnknownNameError, WbcError
+
+
+def test_q_is_read_only_and_copied(dual_panda):
+    q = dual_panda.q_home.copy()
+    config = Configuration(dual_panda.model, q)
+    q[0] += 1.0
+    assert config.q[0] == pytest.approx(dual_panda.q_home[0])
+    with pytest.raises(ValueError):
+        config.q[0] = 0.0
+
+
+def test_placements_and_jacobians_match_pinocchio(dual_panda, rng):
+    config = Configuration(dual_panda.model)
+    data = dual_panda.model.createData()
+    for _ in range(5):
+        q = random_configuration(dual_panda, rng)
+        config.update(q)
+        frame_id = dual_panda.model.getFrameId("paddle")
+        pin.framesForwardKinematics(dual_panda.model, data, q)
+        expected = pin.computeFrameJacobian(
+            dual_panda.model, data, q, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        np.testing.assert_allclose(config.get_frame_jacobian("paddle"), expected, atol=1e-12)
+        np.testing.assert_allclose(
+            config.get_transform_frame_to_world("paddle").homogeneous,
+            data.oMf[frame_id].homogeneous,
+            atol=1e-12,
+        )
+
+
+def test_jacobian_cache_is_refreshed_by_update(dual_panda, rng):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    before = config.get_frame_jacobian("paddle").copy()
+    config.update(random_configuration(dual_panda, rng))
+    assert not np.allclose(before, config.get_frame_jacobian("paddle"))
+
+
+def test_unknown_frame_lists_valid_frames(dual_panda):
+    config = Configuration(dual_panda.model)
+    with pytest.raises(UnknownNameError) as error:
+        config.get_frame_id("paddel")
+    assert "paddle" in str(error.value) and "left_panda_hand_tcp" in str(error.value)
+    assert isinstance(error.value, WbcError)
+
+
+@pytest.mark.parametrize("bad_q", [np.zeros(13), np.full(14, np.nan), np.zeros((2, 7))])
+def test_bad_configuration_is_rejected(dual_panda, bad_q):
+    with pytest.raises(InvalidArgumentError):
+        Configuration(dual_panda.model, bad_q)
+
+
+def test_integrate_matches_pinocchio(dual_panda, rng):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    velocity = rng.normal(size=14)
+    np.testing.assert_allclose(
+        config.integrate(velocity, 0.01),
+        pin.integrate(dual_panda.model, dual_panda.q_home, 0.01 * velocity),
+    )

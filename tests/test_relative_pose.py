@@ -1,0 +1,48 @@
+"""Tests of the relative-pose (closed-chain) task."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from tests.conftest import random_configuration
+from tests.jacobian_check import finite_difference_jacobian
+from wbc import Configuration, InvalidArgumentError, RelativePoseTask, UnknownNameError
+
+
+def test_jacobian_matches_finite_differences_anywhere(dual_panda, rng):
+    config = Configuration(dual_panda.model)
+    task = RelativePoseTask(config, dual_panda.left_hand_frame, dual_panda.paddle_frame)
+    for _ in range(5):
+        config.update(random_configuration(dual_panda, rng))
+        task.set_target(pin.SE3.Random())  # Jlog3 makes the Jacobian exact away from the target
+        numeric = finite_difference_jacobian(task, config)
+        np.testing.assert_allclose(task.compute_jacobian(config), numeric, atol=1e-5)
+
+
+def test_error_is_zero_at_home_grip(dual_panda):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    task = dual_panda.make_closed_chain_task(config)
+    assert np.max(np.abs(task.compute_error(config))) < 1e-8
+
+
+def test_error_is_target_minus_measured(dual_panda, rng):
+    config = Configuration(dual_panda.model, random_configuration(dual_panda, rng))
+    task = RelativePoseTask(config, dual_panda.left_hand_frame, dual_panda.paddle_frame)
+    measured = task.compute_relative_transform(config)
+    offset = pin.SE3(np.eye(3), np.array([0.01, -0.02, 0.03]))
+    task.set_target(measured * offset)
+    error = task.compute_error(config)
+    np.testing.assert_allclose(error[:3], measured.rotation @ offset.translation, atol=1e-12)
+    np.testing.assert_allclose(error[3:], 0.0, atol=1e-12)
+
+
+def test_construction_validates(dual_panda):
+    config = Configuration(dual_panda.model)
+    with pytest.raises(UnknownNameError):
+        RelativePoseTask(config, "no_such_frame", dual_panda.paddle_frame)
+    with pytest.raises(InvalidArgumentError):
+        RelativePoseTask(config, dual_panda.paddle_frame, dual_panda.paddle_frame)
+    with pytest.raises(InvalidArgumentError):
+        RelativePoseTask(config, dual_panda.left_hand_frame, dual_panda.paddle_frame, gain=-1.0)
