@@ -132,7 +132,7 @@ def _add_geometry(
     rgba: tuple[float, float, float, float],
 ) -> None:
     for geometry_model in geometry_models:
-        geometry = pin.GeometryObject(name, parent_frame, parent_joint, placement, shape)
+        geometry = pin.GeometryObject(name, parent_joint, parent_frame, placement, shape)
         geometry.meshColor = np.array(rgba)
         geometry_model.addGeometryObject(geometry)
 

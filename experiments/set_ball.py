@@ -1,0 +1,139 @@
+"""Run one ball-setting episode: ``python -m experiments.set_ball --help``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from experiments.setter.ball import BallWorld
+from experiments.setter.errors import ScenarioError
+from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
+from experiments.setter.setter import ORDERINGS, SetterSettings
+from wbc import SOLVERS, WbcError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line (every option has a default: the report's scenario)."""
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.set_ball",
+        description="Dual-arm Panda sets a ball straight up with a strict task hierarchy.",
+    )
+    parser.add_argument("--scenario", choices=SCENARIOS, default="report")
+    parser.add_argument("--p0", type=float, nargs=3, metavar=("X", "Y", "Z"), help="ball start (m)")
+    parser.add_argument(
+        "--v0", type=float, nargs=3, metavar=("X", "Y", "Z"), help="ball velocity (m/s)"
+    )
+    parser.add_argument("--gravity", type=float, default=1.0, help="m/s^2 (report world: 1.0)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the random scenario")
+    parser.add_argument("--ordering", choices=ORDERINGS, default="normal-first")
+    parser.add_argument("--no-posture", action="store_true", help="drop the posture level")
+    parser.add_argument("--solver", choices=SOLVERS, default="qp")
+    parser.add_argument("--paddle-radius", type=float, default=0.15, help="m")
+    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
+    parser.add_argument("--dt", type=float, default=0.002, help="control period (s)")
+    parser.add_argument("--json", type=Path, help="write the summary here")
+    parser.add_argument("--log", type=Path, help="write the time series here (.npz)")
+    parser.add_argument("--html", type=Path, help="write an offline replay page here")
+    parser.add_argument("--plots", type=Path, help="write the figures into this folder")
+    parser.add_argument("--viewer", action="store_true", help="stream live to a meshcat page")
+    return parser
+
+
+def _throw(args: argparse.Namespace) -> Throw:
+    throw = make_throw(args.scenario, args.gravity, args.seed)
+    if args.p0 is None and args.v0 is None:
+        return throw
+    return Throw(
+        np.array(args.p0) if args.p0 is not None else throw.p0,
+        np.array(args.v0) if args.v0 is not None else throw.v0,
+        "custom",
+    )
+
+
+def print_summary(summary: dict) -> None:  # type: ignore[type-arg]
+    """A short table on stdout."""
+    condition = summary["condition_number"]
+    rows = [
+        ("throw", f"{summary['throw']['name']}: p0={summary['throw']['p0']} v0={summary['throw']['v0']}"),
+        ("reachable", summary["reachable"]),
+        ("caught", summary["caught"]),
+        ("impacts (bounces)", summary["bounces"]),
+        ("x-y speed after 1st impact (m/s)", _number(summary["xy_speed_after_first_impact"])),
+        ("paddle position error at 1st impact (m)",
+         _number(summary["impacts"][0]["position_error"] if summary["impacts"] else None)),
+        ("closed-chain error max (m | rad)", _number(summary["closed_chain_error_max"])),
+        ("joint-limit violation max (rad)", _number(summary["joint_limit_violation_max"])),
+        ("cond [J_p; J_s; J_t] mean +/- std",
+         "n/a" if condition["mean"] is None else f"{condition['mean']:.2f} +/- {condition['std']:.3f}"),
+        ("ticks (unsolved)", f"{summary['ticks']} ({summary['unsolved_ticks']})"),
+        ("tick time median (ms)", f"{1e3 * summary['tick_time_median']:.3f}"),
+    ]  # fmt: skip
+    width = max(len(name) for name, _ in rows)
+    for name, value in rows:
+        print(f"{name:<{width}}  {value}")
+
+
+def _number(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.4g}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status (2 for a bad argument)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return _run(args)
+    except (ScenarioError, WbcError) as error:
+        print(f"set_ball: error: {error}", file=sys.stderr)
+        return 2
+
+
+def _run(args: argparse.Namespace) -> int:
+    from experiments.setter.episode import run_episode
+    from experiments.setter.plots import plot_ball_velocity, plot_condition_numbers
+    from experiments.setter.storage import save_json, save_log_arrays
+    from robots import load_dual_panda
+
+    if not np.isfinite(args.duration) or args.duration <= 0:
+        raise ScenarioError(f"--duration must be > 0, got {args.duration}")
+    settings = SetterSettings(
+        ordering=args.ordering, posture=not args.no_posture, solver=args.solver, dt=args.dt
+    )
+    world = BallWorld(gravity=args.gravity)
+    throw = _throw(args)
+    robot = load_dual_panda(paddle_radius=args.paddle_radius)
+    scene = None
+    if args.viewer or args.html:
+        from experiments.setter.scene import SetterScene
+
+        scene = SetterScene(robot, live=args.viewer, record=args.html is not None)
+        if args.viewer:
+            print(f"meshcat viewer: {scene.url}", flush=True)
+    try:
+        log = run_episode(robot, throw, settings, world, args.duration, observer=scene)
+        if scene is not None and args.html:
+            scene.save_replay(str(args.html))
+    finally:
+        if scene is not None:
+            scene.close()
+    summary = log.summary()
+    if args.json:
+        save_json(args.json, summary)
+    if args.log:
+        save_log_arrays(args.log, log)
+    if args.plots:
+        plot_ball_velocity(log, args.plots / "ball_velocity.png")
+        plot_condition_numbers(log, args.plots / "condition_numbers.png")
+    print_summary(summary)
+    for path in (args.json, args.log, args.html, args.plots):
+        if path is not None:
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,228 @@
+"""One ball-setting episode: ball and robot stepped together, everything recorded."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robots import DualPanda
+from wbc import JointLimits
+
+from .ball import BallState, BallWorld, ballistic_state, step_ball
+from .contact import detect_paddle_contact, resolve_paddle_contact
+from .scenarios import Throw
+from .setter import BallSetter, PlanRecord, SetterSettings
+
+#: Task names in the order of the condition-number columns of the log.
+TASK_NAMES = ("closed_chain", "normal", "position", "posture")
+#: With no plan, look for one again this often (s): e.g. after a missed ball bounced.
+REPLAN_PERIOD = 0.25
+
+Observer = Callable[[float, BallSetter, BallState], None]
+
+
+@dataclass
+class EpisodeLog:
+    """Time series (one row per tick) and events of an episode; see :meth:`summary`."""
+
+    settings: SetterSettings
+    throw: Throw
+    world: BallWorld
+    arrays: dict[str, np.ndarray]
+    impacts: list[dict[str, object]] = field(default_factory=list)
+    plans: list[dict[str, object]] = field(default_factory=list)
+    statuses: dict[str, int] = field(default_factory=dict)
+    wall_time: float = 0.0
+
+    @property
+    def ticks(self) -> int:
+        """Number of control ticks run."""
+        return int(self.arrays["t"].shape[0])
+
+    def summary(self) -> dict[str, object]:
+        """JSON-friendly summary (see the README for each key)."""
+        a = self.arrays
+        stacked = a["condition_stacked"]
+        finite = stacked[np.isfinite(stacked)]
+        reachable = bool(self.plans) and bool(self.plans[0]["reachable"])
+        first = self.impacts[0] if self.impacts else None
+        return {
+            "throw": self.throw.as_dict(),
+            "settings": {k: getattr(self.settings, k) for k in self.settings.__dataclass_fields__},
+            "gravity": self.world.gravity,
+            "reachable": reachable,
+            "caught": first is not None,
+            "impacts": self.impacts,
+            "bounces": len(self.impacts),
+            "xy_speed_after_first_impact": None if first is None else first["xy_speed_after"],
+            "plans": self.plans,
+            "closed_chain_error_max": float(
+                max(np.max(a["chain_position_error"]), np.max(a["chain_rotation_error"]))
+            ),
+            "closed_chain_position_error_max": float(np.max(a["chain_position_error"])),
+            "closed_chain_rotation_error_max": float(np.max(a["chain_rotation_error"])),
+            "joint_limit_violation_max": float(np.max(a["joint_limit_violation"])),
+            "condition_number": {
+                "mean": float(np.mean(finite)) if finite.size else None,
+                "std": float(np.std(finite)) if finite.size else None,
+            },
+            "ticks": self.ticks,
+            "unsolved_ticks": int(np.sum(~a["solved"])),
+            "statuses": self.statuses,
+            "tick_time_median": float(np.median(a["tick_time"])),
+            "tick_time_p95": float(np.percentile(a["tick_time"], 95)),
+            "real_time_factor": float(a["t"][-1] + self.settings.dt) / self.wall_time
+            if self.wall_time > 0
+            else None,
+        }
+
+
+def _condition(matrix: np.ndarray) -> float:
+    singular_values = np.linalg.svd(matrix, compute_uv=False)
+    return float(singular_values[0] / singular_values[-1]) if singular_values[-1] > 0 else np.inf
+
+
+def run_episode(
+    robot: DualPanda,
+    throw: Throw,
+    settings: SetterSettings | None = None,
+    world: BallWorld | None = None,
+    duration: float = 20.0,
+    observer: Observer | None = None,
+) -> EpisodeLog:
+    """Throw the ball and run the setter for ``duration`` seconds (at ``settings.dt``).
+
+    ``observer(t, setter, ball)`` is called after every tick (e.g. a viewer). Returns the log.
+    """
+    settings = settings or SetterSettings()
+    world = world or BallWorld()
+    dt = settings.dt
+    n_ticks = max(1, round(duration / dt))
+    setter = BallSetter(robot, settings, world.gravity)
+    limits = JointLimits(robot.model)
+    ball = BallState(throw.p0, throw.v0)
+    log = EpisodeLog(
+        settings, throw, world, _allocate(n_ticks, robot.model.nq, len(setter.controller.levels))
+    )
+    a = log.arrays
+    log.plans.append(_plan_entry(setter.replan(0.0, ball), 0.0))
+    last_plan_attempt = 0.0
+    start = time.perf_counter()
+    for k in range(n_ticks):
+        t = k * dt
+        tick_start = time.perf_counter()
+        center_before, normal_before = setter.paddle_center(), setter.paddle_normal()
+        result = setter.step(t)
+        center_after, normal_after = setter.paddle_center(), setter.paddle_normal()
+        contact = detect_paddle_contact(
+            ball, dt, world.gravity, center_before, normal_before, center_after, normal_after,
+            robot.paddle_radius,
+        )  # fmt: skip
+        if contact is not None:
+            new_ball = resolve_paddle_contact(ball, dt, world.gravity, contact)
+            log.impacts.append(
+                _impact_entry(t, ball, dt, world.gravity, contact, setter.active_plan)
+            )
+            log.plans.append(_plan_entry(setter.replan(t + dt, new_ball), t + dt))
+            last_plan_attempt = t + dt
+        else:
+            new_ball = step_ball(ball, dt, world)
+            expired = setter.active_plan is None or t > setter.active_plan.impact_time + 0.1
+            if expired and t - last_plan_attempt >= REPLAN_PERIOD:
+                record = setter.replan(t + dt, new_ball)
+                last_plan_attempt = t
+                if record is not None and record.reachable:
+                    log.plans.append(_plan_entry(record, t + dt))
+        a["tick_time"][k] = time.perf_counter() - tick_start
+        _record_tick(a, k, t, setter, result, ball, limits)
+        ball = new_ball
+        for status in result.solution.statuses:
+            log.statuses[status] = log.statuses.get(status, 0) + 1
+        if observer is not None:
+            observer(t, setter, ball)
+    log.wall_time = time.perf_counter() - start
+    return log
+
+
+def _allocate(n: int, nq: int, n_levels: int) -> dict[str, np.ndarray]:
+    vectors = ("paddle_position", "paddle_normal", "ball_position", "ball_velocity")
+    arrays = {name: np.zeros((n, 3)) for name in vectors}
+    arrays.update(
+        t=np.zeros(n), q=np.zeros((n, nq)), q_dot=np.zeros((n, nq)),
+        residuals=np.zeros((n, n_levels)), condition_tasks=np.full((n, len(TASK_NAMES)), np.nan),
+        condition_stacked=np.zeros(n), chain_position_error=np.zeros(n),
+        chain_rotation_error=np.zeros(n), joint_limit_violation=np.zeros(n),
+        solved=np.zeros(n, dtype=bool), tick_time=np.zeros(n), solve_time=np.zeros(n),
+        target_position=np.zeros((n, 3)), target_normal=np.zeros((n, 3)),
+    )  # fmt: skip
+    return arrays
+
+
+def _record_tick(a, k, t, setter: BallSetter, result, ball: BallState, limits: JointLimits) -> None:  # type: ignore[no-untyped-def]
+    """Row ``k``: the state after the tick (q, paddle) and the solve's diagnostics."""
+    config = setter.config
+    a["t"][k] = t
+    a["q"][k] = config.q
+    a["q_dot"][k] = result.q_dot
+    a["paddle_position"][k] = setter.paddle_center()
+    a["paddle_normal"][k] = setter.paddle_normal()
+    a["ball_position"][k] = ball.position
+    a["ball_velocity"][k] = ball.velocity
+    a["target_position"][k] = setter.position.target_position
+    a["target_normal"][k] = setter.normal.target_normal
+    a["residuals"][k] = result.residuals
+    a["solved"][k] = result.solution.solved
+    a["solve_time"][k] = result.timings.solve
+    jacobians = dict(zip(result.level_names, result.jacobians, strict=True))
+    for column, name in enumerate(TASK_NAMES):
+        if name in jacobians:
+            a["condition_tasks"][k, column] = _condition(jacobians[name])
+    a["condition_stacked"][k] = _condition(
+        np.vstack([jacobians["closed_chain"], jacobians["normal"], jacobians["position"]])
+    )
+    chain_error = setter.chain.compute_error(config)
+    a["chain_position_error"][k] = np.linalg.norm(chain_error[:3])
+    a["chain_rotation_error"][k] = np.linalg.norm(chain_error[3:])
+    a["joint_limit_violation"][k] = limits.violation(config.q)
+
+
+def _impact_entry(t, ball, dt, gravity, contact, plan: PlanRecord | None) -> dict[str, object]:  # type: ignore[no-untyped-def]
+    before = ballistic_state(ball, contact.fraction * dt, gravity).velocity
+    after = resolve_paddle_contact(ball, dt, gravity, contact)
+    # velocity just after the bounce: the end-of-tick velocity with gravity's share taken back
+    velocity_after = after.velocity + np.array([0.0, 0.0, gravity * (1.0 - contact.fraction) * dt])
+    entry: dict[str, object] = {
+        "t": float(t + contact.fraction * dt),
+        "point": contact.point.tolist(),
+        "position_error": float(contact.offset),
+        "velocity_before": before.tolist(),
+        "velocity_after": velocity_after.tolist(),
+        "xy_speed_after": float(np.linalg.norm(velocity_after[:2])),
+        "normal": contact.normal.tolist(),
+    }
+    if plan is not None:
+        entry["planned_point"] = plan.plan.point.tolist()
+        entry["desired_normal"] = plan.plan.desired_normal.tolist()
+        entry["normal_error"] = float(
+            np.arccos(np.clip(contact.normal @ plan.plan.desired_normal, -1.0, 1.0))
+        )
+    return entry
+
+
+def _plan_entry(record: PlanRecord | None, t: float) -> dict[str, object]:
+    if record is None:
+        return {"t": t, "found": False, "reachable": False}
+    return {
+        "t": record.t,
+        "found": True,
+        "reachable": record.reachable,
+        "impact_time": record.impact_time,
+        "point": record.plan.point.tolist(),
+        "desired_normal": record.plan.desired_normal.tolist(),
+        "height_fallback": record.plan.used_height_fallback,
+        "reach_position_error": record.reach_position_error,
+        "reach_normal_error": record.reach_normal_error,
+    }

@@ -1,0 +1,78 @@
+"""Named throws: the report's, the near-singular one (Table I), and seeded random throws."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .ball import as_vector3, check_positive
+from .errors import ScenarioError
+
+#: Scenario names accepted by :func:`make_throw`.
+SCENARIOS = ("report", "singular", "random")
+
+#: Ranges of the random throws (see :func:`random_throw`).
+RANDOM_START_LOW = (1.2, -0.4, 1.3)
+RANDOM_START_HIGH = (1.8, 0.4, 1.7)
+#: The aim point is drawn in a box around the paddle's home centre (m, world).
+RANDOM_AIM_OFFSET_LOW = (-0.15, -0.15, -0.15)
+RANDOM_AIM_OFFSET_HIGH = (0.15, 0.15, 0.05)
+#: Flight time to the aim point, in units of 1/sqrt(g) (so ~2-3 s at g = 1).
+RANDOM_FLIGHT_TIME = (2.0, 3.0)
+DEFAULT_AIM_CENTER = (0.0, 0.0, 1.87)
+
+
+@dataclass(frozen=True, eq=False)
+class Throw:
+    """Initial ball position ``p0`` (m) and velocity ``v0`` (m/s) in the world, and a label."""
+
+    p0: np.ndarray
+    v0: np.ndarray
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "p0", as_vector3(self.p0, "p0"))
+        object.__setattr__(self, "v0", as_vector3(self.v0, "v0"))
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-friendly form."""
+        return {"name": self.name, "p0": self.p0.tolist(), "v0": self.v0.tolist()}
+
+
+def random_throw(
+    rng: np.random.Generator, gravity: float, aim_center: np.ndarray | None = None
+) -> Throw:
+    """A throw that passes through the workspace.
+
+    The start is uniform in ``RANDOM_START_LOW..HIGH`` (in front of the table, shoulder height);
+    an aim point is drawn uniformly in ``aim_center + RANDOM_AIM_OFFSET_LOW..HIGH`` and a flight
+    time ``T`` uniformly in ``RANDOM_FLIGHT_TIME / sqrt(g)``; ``v0`` is the velocity that reaches
+    the aim point after ``T``. (Drawing ``v0`` directly would send most throws nowhere near the
+    arms.) The planner still chooses its own impact point, the closest approach to the paddle.
+    """
+    g = check_positive(gravity, "gravity")
+    center = np.array(DEFAULT_AIM_CENTER if aim_center is None else aim_center, dtype=float)
+    p0 = rng.uniform(RANDOM_START_LOW, RANDOM_START_HIGH)
+    aim = center + rng.uniform(RANDOM_AIM_OFFSET_LOW, RANDOM_AIM_OFFSET_HIGH)
+    flight_time = rng.uniform(*RANDOM_FLIGHT_TIME) / np.sqrt(g)
+    v0 = (aim - p0 + 0.5 * np.array([0.0, 0.0, g]) * flight_time**2) / flight_time
+    return Throw(p0, v0, "random")
+
+
+def make_throw(
+    scenario: str, gravity: float = 1.0, seed: int = 0, aim_center: np.ndarray | None = None
+) -> Throw:
+    """The throw of a named scenario (``report``, ``singular`` or ``random`` with ``seed``).
+
+    ``report`` and ``singular`` are the original program's throws for its g = 1 world.
+    """
+    if scenario == "report":
+        return Throw(np.array([1.5, 0.0, 1.5]), np.array([-1.0, 0.0, 0.85]), "report")
+    if scenario == "singular":
+        return Throw(np.array([1.5, 0.0, 1.5]), np.array([-0.55, 0.0, 0.85]), "singular")
+    if scenario == "random":
+        return random_throw(np.random.default_rng(seed), gravity, aim_center)
+    raise ScenarioError(
+        f"unknown scenario {scenario!r}; valid scenarios are: {', '.join(SCENARIOS)}"
+    )

@@ -1,0 +1,92 @@
+"""The setter's meshcat scene: robot, table and paddle (from the model), ball, plan markers.
+
+Used as an episode observer: live streaming at real time, and/or recording one animation for
+an offline HTML replay.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robots import DualPanda
+from wbc.viewer import MeshcatViewer, RealTimePacer
+
+from .ball import BallState
+from .setter import BallSetter
+
+BALL_RADIUS = 0.03  # display only: the ball is a point in the simulation (as in the report)
+LIVE_FPS = 30.0
+
+
+def transform_z_to_direction(origin: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """4x4 placement whose z axis is the unit ``direction`` and whose origin is ``origin``."""
+    z = direction / np.linalg.norm(direction)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    transform = np.eye(4)
+    transform[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    transform[:3, 3] = origin
+    return transform
+
+
+def translation(point: np.ndarray) -> np.ndarray:
+    """4x4 pure translation."""
+    transform = np.eye(4)
+    transform[:3, 3] = point
+    return transform
+
+
+class SetterScene:
+    """A viewer observer: ``scene(t, setter, ball)`` after every tick.
+
+    ``live`` streams at real time (``LIVE_FPS`` frames of simulated time per second); ``record``
+    keeps one animation at ``fps`` for :meth:`save_replay`.
+    """
+
+    def __init__(self, robot: DualPanda, live: bool, record: bool, fps: float = 30.0) -> None:
+        self.viewer = MeshcatViewer(robot.model, robot.visual_model)
+        self.live = live
+        self.record = record
+        self.viewer.add_sphere("ball", BALL_RADIUS, (1.0, 0.55, 0.0, 1.0))
+        self.viewer.add_marker("impact", np.zeros(3), radius=0.015, rgba=(0.1, 0.8, 0.2, 0.8))
+        self.viewer.add_arrow("desired_normal", 0.25, rgba=(0.1, 0.4, 1.0, 1.0))
+        self.viewer.set_camera(position=(3.0, -2.2, 2.6), target=(0.0, 0.0, 1.4))
+        self.viewer.display(robot.q_home)
+        self._pacer = RealTimePacer(1.0)
+        self._next_live = 0.0
+        if record:
+            self.viewer.start_recording(fps)
+
+    @property
+    def url(self) -> str:
+        """The page to open in a browser."""
+        return self.viewer.url
+
+    def _poses(self, setter: BallSetter, ball: BallState) -> dict[str, np.ndarray]:
+        plan = setter.active_plan
+        target = setter.position.target_position if plan is None else plan.plan.point
+        normal = setter.normal.target_normal
+        return {
+            "ball": translation(ball.position),
+            "impact": translation(target),
+            "desired_normal": transform_z_to_direction(target, normal),
+        }
+
+    def __call__(self, t: float, setter: BallSetter, ball: BallState) -> None:
+        if self.record:
+            self.viewer.record_frame(t, setter.config.q, self._poses(setter, ball))
+        if self.live and t >= self._next_live:
+            self.viewer.display(setter.config.q)
+            for name, pose in self._poses(setter, ball).items():
+                self.viewer.set_transform(name, pose)
+            self._next_live = t + 1.0 / LIVE_FPS
+            self._pacer.wait(t)
+
+    def save_replay(self, path: str) -> None:
+        """Write the recorded animation as one self-contained HTML page."""
+        self.viewer.save_replay_html(path)
+
+    def close(self) -> None:
+        """Stop the viewer's server."""
+        self.viewer.close()

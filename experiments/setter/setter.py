@@ -1,0 +1,226 @@
+"""The ball setter: the report's four-level hierarchy and the targets it tracks each tick."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from robots import DualPanda
+from wbc import (
+    SOLVERS,
+    Configuration,
+    Controller,
+    Level,
+    NormalTask,
+    PositionTask,
+    PostureTask,
+    RelativePoseTask,
+    TickResult,
+)
+
+from .ball import BallState
+from .errors import ScenarioError
+from .planner import ImpactPlan, plan_impact
+from .trajectories import NormalSpline, PositionSpline
+
+#: Orderings of the secondary and tertiary levels.
+ORDERINGS = ("normal-first", "position-first")
+#: Shortest spline (s): a plan made just before an impact still moves smoothly.
+MIN_APPROACH_TIME = 0.05
+
+
+@dataclass(frozen=True)
+class SetterSettings:
+    """How the setter is built (defaults: the original program's values, facts file).
+
+    ``ordering`` puts the normal (report) or the position level second; ``posture`` turns the
+    fourth level on/off; ``solver`` is ``"qp"`` (lexicographic ProxQP with joint limits) or
+    ``"nullspace"`` (the report's damped projections, gamma = ``damping``); ``approach_fraction``
+    is the share of the time to impact the paddle takes to reach its targets before holding.
+    """
+
+    ordering: str = "normal-first"
+    posture: bool = True
+    solver: str = "qp"
+    task_gain: float = 20.0
+    posture_gain: float = 10.0
+    damping: float = 0.1
+    dt: float = 0.002
+    height_threshold: float = 1.5
+    approach_fraction: float = 0.5
+    reach_tolerance: float = 0.02
+
+    def __post_init__(self) -> None:
+        if self.ordering not in ORDERINGS:
+            raise ScenarioError(
+                f"unknown ordering {self.ordering!r}; valid orderings are: {', '.join(ORDERINGS)}"
+            )
+        if self.solver not in SOLVERS:
+            raise ScenarioError(
+                f"unknown solver {self.solver!r}; valid solvers are: {', '.join(SOLVERS)}"
+            )
+        for name in ("task_gain", "posture_gain", "damping"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise ScenarioError(f"{name} must be a finite number >= 0, got {value!r}")
+        for name in ("dt", "reach_tolerance"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise ScenarioError(f"{name} must be a finite number > 0, got {value!r}")
+        if not 0.0 < self.approach_fraction <= 1.0:
+            raise ScenarioError(
+                f"approach_fraction must be in (0, 1], got {self.approach_fraction}"
+            )
+
+
+def build_priority_stack(
+    chain: RelativePoseTask,
+    normal: NormalTask,
+    position: PositionTask,
+    posture: PostureTask | None,
+    ordering: str,
+) -> list[Level]:
+    """The priority stack as plain data: closed chain, then normal/position in ``ordering``,
+    then posture (if given)."""
+    middle = [normal, position] if ordering == "normal-first" else [position, normal]
+    tasks = [chain, *middle] + ([posture] if posture is not None else [])
+    return [Level.of(task) for task in tasks]
+
+
+@dataclass(frozen=True, eq=False)
+class PlanRecord:
+    """One impact plan: when it was made, the plan itself, and whether the arms can reach it."""
+
+    t: float
+    plan: ImpactPlan
+    reachable: bool
+    reach_position_error: float
+    reach_normal_error: float
+
+    @property
+    def impact_time(self) -> float:
+        """Absolute planned impact time (s)."""
+        return self.t + self.plan.time_to_impact
+
+
+class BallSetter:
+    """The dual-arm robot, its four tasks, the controller and the current targets.
+
+    :meth:`replan` chooses the next impact from the ball's state; :meth:`step` advances the robot
+    by one tick: it sets the targets of the time, solves, and integrates ``q`` (forward Euler).
+    """
+
+    def __init__(self, robot: DualPanda, settings: SetterSettings, gravity: float) -> None:
+        self.robot = robot
+        self.settings = settings
+        self.gravity = float(gravity)
+        self.config = Configuration(robot.model, robot.q_home)
+        self.chain, self.normal, self.position, self.posture, self.controller = self._build(
+            self.config, settings
+        )
+        self.home_center = self.position.compute_position(self.config)
+        self.home_normal = self.normal.compute_normal(self.config)
+        self.active_plan: PlanRecord | None = None
+        self._position_spline: PositionSpline | None = None
+        self._normal_spline: NormalSpline | None = None
+        self._spline_start = 0.0
+        self._probe: tuple[Configuration, NormalTask, PositionTask, Controller] | None = None
+
+    def _build(
+        self, config: Configuration, settings: SetterSettings
+    ) -> tuple[RelativePoseTask, NormalTask, PositionTask, PostureTask, Controller]:
+        chain = self.robot.make_closed_chain_task(config, gain=settings.task_gain)
+        normal = NormalTask(config, self.robot.paddle_frame, gain=settings.task_gain)
+        position = PositionTask(config, self.robot.paddle_frame, gain=settings.task_gain)
+        posture = PostureTask(config, gain=settings.posture_gain)
+        posture.set_target(self.robot.q_home)
+        stack = build_priority_stack(
+            chain, normal, position, posture if settings.posture else None, settings.ordering
+        )
+        damping = settings.damping if settings.solver == "nullspace" else 0.0
+        controller = Controller(config, stack, solver=settings.solver, damping=damping)
+        return chain, normal, position, posture, controller
+
+    def paddle_center(self) -> np.ndarray:
+        """Paddle centre now (m, world), shape ``(3,)``."""
+        return self.position.compute_position(self.config)
+
+    def paddle_normal(self) -> np.ndarray:
+        """Paddle normal now (unit, world), shape ``(3,)``."""
+        return self.normal.compute_normal(self.config)
+
+    def check_reachable(self, point: np.ndarray, normal: np.ndarray) -> tuple[bool, float, float]:
+        """Can the arms hold the paddle centre at ``point`` facing ``normal``?
+
+        Answered with the hierarchy itself: a copy of the robot is driven from the current
+        configuration to the static targets (normal first, bounded QP) for up to 2 s of
+        simulated time in 20 ms steps. Returns (reachable, position error m, normal error rad).
+        """
+        if self._probe is None:
+            probe_config = Configuration(self.robot.model, self.config.q)
+            probe_settings = SetterSettings(solver="qp", ordering="normal-first")
+            _, normal_task, position_task, _, controller = self._build(probe_config, probe_settings)
+            self._probe = (probe_config, normal_task, position_task, controller)
+        probe_config, normal_task, position_task, controller = self._probe
+        probe_config.update(self.config.q)
+        normal_task.set_target(normal)
+        position_task.set_target(point)
+        dt = 0.02
+        for _ in range(100):
+            result = controller.compute_velocity(probe_config, dt)
+            probe_config.update(probe_config.integrate(result.q_dot, dt))
+        position_error = float(np.linalg.norm(position_task.compute_error(probe_config)))
+        cosine = float(np.clip(normal_task.compute_normal(probe_config) @ normal, -1.0, 1.0))
+        normal_error = float(np.arccos(cosine))
+        reachable = position_error < self.settings.reach_tolerance and normal_error < 0.05
+        return reachable, position_error, normal_error
+
+    def replan(self, t: float, ball: BallState) -> PlanRecord | None:
+        """Plan the next impact from the ball's state at time ``t``; start the splines if the
+        arms can reach it, else hold the home targets. Returns the record (None: no impact)."""
+        plan = plan_impact(
+            ball,
+            self.paddle_center(),
+            self.gravity,
+            height_threshold=self.settings.height_threshold,
+        )
+        if plan is None:
+            self.active_plan = None
+            self._start_splines(t, self.home_center, self.home_normal, 1.0)
+            return None
+        reachable, position_error, normal_error = self.check_reachable(
+            plan.point, plan.desired_normal
+        )
+        record = PlanRecord(t, plan, reachable, position_error, normal_error)
+        self.active_plan = record if reachable else None
+        if reachable:
+            approach = max(MIN_APPROACH_TIME, self.settings.approach_fraction * plan.time_to_impact)
+            self._start_splines(t, plan.point, plan.desired_normal, approach)
+        else:
+            self._start_splines(t, self.home_center, self.home_normal, 1.0)
+        return record
+
+    def _start_splines(
+        self, t: float, point: np.ndarray, normal: np.ndarray, duration: float
+    ) -> None:
+        self._position_spline = PositionSpline(self.paddle_center(), point, duration)
+        self._normal_spline = NormalSpline(self.paddle_normal(), normal, duration)
+        self._spline_start = t
+
+    def set_targets(self, t: float) -> None:
+        """Targets of the normal and position tasks at time ``t`` (s), from the splines."""
+        if self._position_spline is None or self._normal_spline is None:
+            return
+        position, velocity = self._position_spline.evaluate(t - self._spline_start)
+        normal, angular_velocity = self._normal_spline.evaluate(t - self._spline_start)
+        self.position.set_target(position, velocity)
+        self.normal.set_target(normal, angular_velocity)
+
+    def step(self, t: float) -> TickResult:
+        """One control tick at time ``t``: targets, solve, ``q += q_dot dt``. Returns the
+        controller's result (computed at the configuration before the step)."""
+        self.set_targets(t)
+        result = self.controller.compute_velocity(self.config, self.settings.dt)
+        self.config.update(self.config.integrate(result.q_dot, self.settings.dt))
+        return result

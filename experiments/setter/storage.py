@@ -1,0 +1,42 @@
+"""Writing results atomically: a reader never sees a half-written file, even after an interrupt."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .episode import EpisodeLog
+
+
+def write_bytes_atomically(path: str | os.PathLike[str], payload: bytes) -> Path:
+    """Write ``payload`` to a temporary file beside ``path``, then rename it into place."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            stream.write(payload)
+        os.chmod(temporary, 0o644)
+        os.replace(temporary, target)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def save_json(path: str | os.PathLike[str], data: Any) -> Path:
+    """JSON (indented, keys in insertion order), written atomically."""
+    return write_bytes_atomically(path, (json.dumps(data, indent=2) + "\n").encode())
+
+
+def save_log_arrays(path: str | os.PathLike[str], log: EpisodeLog) -> Path:
+    """Every time series of ``log`` in one compressed ``.npz``, written atomically."""
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **log.arrays)
+    return write_bytes_atomically(path, buffer.getvalue())
