@@ -6,6 +6,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -16,9 +17,16 @@ from experiments.setter.setter import ORDERINGS, SetterSettings
 from wbc import SOLVERS, WbcError
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command line (every option has a default: the report's scenario)."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="python -m experiments.set_ball",
         description="Dual-arm Panda sets a ball straight up with a strict task hierarchy.",
     )

@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import signal
 import socket
-import subprocess
 import time
 from pathlib import Path
 from typing import Any
@@ -16,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from tests.browser import foreground, load_rgb, screenshot
 from wbc.exceptions import InvalidArgumentError, ViewerError
 from wbc.meshcat_server import launch
 from wbc.viewer import MeshcatViewer, RealTimePacer, as_matrix
@@ -138,22 +137,6 @@ def test_start_failures_are_viewer_errors() -> None:
     assert server.exit_code() is not None
 
 
-def _chromium() -> str | None:
-    return shutil.which("chromium") or shutil.which("chromium-browser")
-
-
-def _screenshot(html: Path, png: Path, tmp_path: Path) -> None:
-    chromium = _chromium()
-    if chromium is None:
-        pytest.skip("chromium is not installed (apt-get install chromium)")
-    args = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run"]
-    args += ["--disable-background-networking", "--disable-component-update", "--disable-sync"]
-    args += ["--disable-quic", f"--user-data-dir={tmp_path / 'chromium'}"]
-    args += ["--window-size=1024,768", "--virtual-time-budget=20000", f"--screenshot={png}"]
-    result = subprocess.run([*args, html.resolve().as_uri()], capture_output=True, timeout=180)
-    assert png.exists(), result.stderr.decode(errors="replace")[-3000:]
-
-
 def _scene(viewer: MeshcatViewer) -> None:
     viewer.add_sphere("ball", 0.06, (1.0, 0.5, 0.0, 1.0))
     viewer.add_disk("paddle", 0.12)
@@ -165,14 +148,6 @@ def _pose(panda: Any, t: float) -> tuple[np.ndarray, pin.SE3]:
     q = panda.q0.copy()
     q[0], q[3] = 0.8 * np.sin(2 * np.pi * t), -1.5 - 0.5 * np.sin(2 * np.pi * t)
     return q, pin.SE3(np.eye(3), np.array([0.5, 0.2, 0.4 + 0.6 * t]))
-
-
-def _foreground(png: Path) -> np.ndarray:
-    """Mask of the pixels that differ from the (vertical-ramp) background, below the GUI bar."""
-    import matplotlib.image
-
-    image = (matplotlib.image.imread(png)[30:, :, :3] * 255).astype(int)
-    return np.abs(image - np.median(image, axis=1, keepdims=True)).max(axis=-1) > 40
 
 
 @pytest.mark.viewer
@@ -202,20 +177,18 @@ def test_replay_html_is_offline_and_plays(panda: Any, tmp_path: Path) -> None:
     assert "MeshCat.Viewer" in text
     assert not re.search(r"<(script|link)[^>]+(src|href)\s*=\s*[\"']?(https?:)?//", text, re.I)
 
-    _screenshot(html, tmp_path / "replay.png", tmp_path)
-    import matplotlib.image
-
-    image = (matplotlib.image.imread(tmp_path / "replay.png")[30:, :, :3] * 255).astype(int)
+    screenshot(html, tmp_path / "replay.png", tmp_path)
+    image = load_rgb(tmp_path / "replay.png")
     neutral = (image.min(axis=-1) > 120) & (np.ptp(image, axis=-1) < 40)  # white/grey robot
     orange = (image[..., 0] > 200) & (image[..., 1] > 60) & (image[..., 1] < 180)
     orange &= image[..., 2] < 80
-    replay = _foreground(tmp_path / "replay.png")
+    replay = foreground(tmp_path / "replay.png")
     assert replay.mean() > 0.005, "the screenshot looks like an empty background"
     assert neutral.sum() > 2000, "no robot in the screenshot"
     assert orange.sum() > 100, "no ball in the screenshot"
     # The animation played to its end and stayed there: same picture as the still last frame.
-    _screenshot(still, tmp_path / "still.png", tmp_path)
-    reference = _foreground(tmp_path / "still.png")
+    screenshot(still, tmp_path / "still.png", tmp_path)
+    reference = foreground(tmp_path / "still.png")
     iou = (replay & reference).sum() / (replay | reference).sum()
     assert iou > 0.9, f"the replay's last frame differs from the still scene (IoU {iou:.2f})"
 

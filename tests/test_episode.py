@@ -1,0 +1,83 @@
+"""End-to-end episodes: the report throw is caught, set straight up, and keeps bouncing."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from experiments.setter.ball import BallWorld
+from experiments.setter.episode import run_episode
+from experiments.setter.scenarios import Throw, make_throw
+from experiments.setter.setter import SetterSettings
+from experiments.setter.storage import save_json, save_log_arrays
+
+
+@pytest.fixture(scope="module")
+def report_episode(dual_panda):
+    return run_episode(dual_panda, make_throw("report"), SetterSettings(), BallWorld(), 6.0)
+
+
+def test_report_throw_is_set_straight_up_and_keeps_bouncing(report_episode):
+    summary = report_episode.summary()
+    assert summary["reachable"] and summary["caught"]
+    assert summary["xy_speed_after_first_impact"] < 0.01
+    assert summary["bounces"] >= 2  # at g = 1 a bounce takes ~2.3 s
+    for impact in summary["impacts"]:
+        assert impact["xy_speed_after"] < 0.01
+        assert impact["position_error"] < 0.05
+        # reflection keeps the speed
+        assert np.linalg.norm(impact["velocity_after"]) == pytest.approx(
+            np.linalg.norm(impact["velocity_before"]), rel=1e-9
+        )
+    assert summary["closed_chain_error_max"] < 1e-3
+    assert summary["joint_limit_violation_max"] <= 1e-9
+    assert summary["unsolved_ticks"] == 0
+
+
+def test_log_shapes_and_summary_keys(report_episode):
+    arrays = report_episode.arrays
+    ticks = report_episode.ticks
+    assert ticks == 3000
+    assert arrays["q"].shape == (ticks, 14)
+    assert arrays["residuals"].shape == (ticks, 4)
+    assert np.all(np.isfinite(arrays["condition_stacked"]))
+    summary = report_episode.summary()
+    for key in (
+        "impacts", "closed_chain_error_max", "joint_limit_violation_max", "condition_number",
+        "ticks", "reachable",
+    ):  # fmt: skip
+        assert key in summary
+    assert set(summary["condition_number"]) == {"mean", "std"}
+    json.dumps(summary)  # JSON-serialisable
+
+
+def test_unreachable_throw_completes_and_says_so(dual_panda):
+    throw = Throw(np.array([1.5, 1.8, 1.9]), np.array([-1.0, 0.0, 0.5]))
+    log = run_episode(dual_panda, throw, duration=1.0)
+    summary = log.summary()
+    assert not summary["reachable"] and not summary["caught"]
+    assert log.ticks == 500
+    assert summary["closed_chain_error_max"] < 1e-4
+
+
+def test_same_seed_same_result(dual_panda):
+    throw = make_throw("random", seed=5)
+    first = run_episode(dual_panda, throw, duration=0.5)
+    second = run_episode(dual_panda, throw, duration=0.5)
+    # ProxQP is deterministic only to the last bits (its Eigen kernels depend on where memory
+    # lands), so reruns agree to round-off, not bit for bit.
+    np.testing.assert_allclose(first.arrays["q"], second.arrays["q"], rtol=0, atol=1e-12)
+
+
+def test_logs_are_written_atomically_and_reload(tmp_path, report_episode):
+    npz = save_log_arrays(tmp_path / "log.npz", report_episode)
+    summary_path = save_json(tmp_path / "summary.json", report_episode.summary())
+    with np.load(npz) as data:
+        np.testing.assert_array_equal(data["q"], report_episode.arrays["q"])
+    assert json.loads(summary_path.read_text())["ticks"] == report_episode.ticks
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "log.npz",
+        "summary.json",
+    ]  # no temp files

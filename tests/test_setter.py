@@ -1,0 +1,73 @@
+"""Tests of the setter: the stack as plain data, settings validation, planning and targets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from experiments.setter.ball import BallState
+from experiments.setter.errors import ScenarioError
+from experiments.setter.scenarios import make_throw
+from experiments.setter.setter import BallSetter, SetterSettings
+
+
+def test_default_stack_is_the_reports_order(dual_panda):
+    setter = BallSetter(dual_panda, SetterSettings(), gravity=1.0)
+    names = [level.name for level in setter.controller.levels]
+    assert names == ["closed_chain", "normal", "position", "posture"]
+
+
+def test_orderings_and_posture_switch_permute_the_list(dual_panda):
+    setter = BallSetter(dual_panda, SetterSettings(ordering="position-first", posture=False), 1.0)
+    assert [level.name for level in setter.controller.levels] == [
+        "closed_chain",
+        "position",
+        "normal",
+    ]
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("ordering", "normal-last", "normal-first, position-first"),
+        ("solver", "magic", "qp, nullspace"),
+        ("dt", 0.0, "dt"),
+        ("task_gain", -1.0, "task_gain"),
+        ("approach_fraction", 1.5, "approach_fraction"),
+    ],
+)
+def test_bad_settings_are_rejected_with_the_valid_values(field, value, message):
+    with pytest.raises(ScenarioError, match=message):
+        SetterSettings(**{field: value})
+
+
+def test_plan_of_the_report_throw_is_reachable_and_splines_start(dual_panda):
+    setter = BallSetter(dual_panda, SetterSettings(), gravity=1.0)
+    throw = make_throw("report")
+    record = setter.replan(0.0, BallState(throw.p0, throw.v0))
+    assert record is not None and record.reachable
+    assert record.reach_position_error < 1e-3
+    # halfway through the approach the targets are between start and impact point
+    setter.set_targets(0.5 * record.plan.time_to_impact)
+    np.testing.assert_allclose(setter.position.target_position, record.plan.point, atol=1e-9)
+    np.testing.assert_allclose(setter.normal.target_normal, record.plan.desired_normal, atol=1e-9)
+
+
+def test_unreachable_throw_is_reported_and_home_is_held(dual_panda):
+    setter = BallSetter(dual_panda, SetterSettings(), gravity=1.0)
+    # passes 1.2 m beside the robot at paddle height
+    ball = BallState(np.array([1.5, 1.8, 1.9]), np.array([-1.0, 0.0, 0.5]))
+    record = setter.replan(0.0, ball)
+    assert record is not None and not record.reachable
+    assert setter.active_plan is None
+    setter.set_targets(5.0)
+    np.testing.assert_allclose(setter.position.target_position, setter.home_center, atol=1e-9)
+
+
+def test_step_integrates_within_limits(dual_panda):
+    setter = BallSetter(dual_panda, SetterSettings(), gravity=1.0)
+    throw = make_throw("report")
+    setter.replan(0.0, BallState(throw.p0, throw.v0))
+    q_before = np.array(setter.config.q)
+    result = setter.step(0.0)
+    np.testing.assert_allclose(setter.config.q, q_before + result.q_dot * 0.002, atol=1e-12)
