@@ -24,7 +24,7 @@ lint: $(STAMP)
 	$(PY) -m mypy
 
 bench: $(STAMP)
-	$(PY) -m experiments.bench
+	$(PY) -m pip install --quiet -e ".[dev,bench]" && $(PY) bench/run.py
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache build *.egg-info
