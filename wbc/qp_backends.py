@@ -19,6 +19,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 from proxsuite import proxqp
+from scipy.linalg import lapack
 
 from .exceptions import UnknownNameError
 
@@ -140,10 +141,41 @@ def polish_solution(
     return polished
 
 
+def interior_minimiser(
+    H: NDArray[np.float64],
+    g: NDArray[np.float64],
+    C: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    stationarity_tolerance: float,
+) -> NDArray[np.float64] | None:
+    """The QP's solution when no bound is active: the unconstrained minimiser, if it is feasible.
+
+    For ``H`` positive definite the QP is strictly convex, so ``z = -H^-1 g`` (Cholesky), when
+    ``lower <= C z <= upper`` holds exactly, is *the* optimum: it satisfies the KKT conditions
+    with every multiplier zero. It is accepted only if its stationarity residual
+    ``||H z + g||_inf`` is within ``stationarity_tolerance`` (ProxQP's own dual-residual test);
+    otherwise (``H`` not positive definite, non-finite data, a bound in the way) None.
+    """
+    _, z, info = lapack.dposv(H, -g)
+    if info != 0:
+        return None
+    values = C @ z
+    if not ((values >= lower).all() and (values <= upper).all()):
+        return None  # NaN fails both comparisons too
+    if not np.abs(H @ z + g).max(initial=0.0) <= stationarity_tolerance:
+        return None
+    return np.asarray(z)
+
+
 class ProxQPBackend:
     """ProxQP dense backend: one QP object per level slot, re-initialised only when sizes change.
 
-    Between ticks the object is updated in place and solved from a warm start (the caller's guess
+    When the unconstrained minimiser is feasible (no bound active, the common case in a
+    control loop) it is the exact optimum and is returned directly (:func:`interior_minimiser`:
+    status ``PROXQP_SOLVED``, as it passes ProxQP's optimality test with zero multipliers, and 0
+    iterations); ProxQP, which would converge to the same point, and the polish are skipped.
+    Otherwise, between ticks the object is updated in place and solved from a warm start (the caller's guess
     of the primal and the previous tick's inequality multipliers). A solve that ends in any status
     but solved is retried once from a cold start with a looser tolerance (``retry_factor``);
     every solved answer is then polished on its active set (:func:`polish_solution`).
@@ -194,6 +226,15 @@ class ProxQPBackend:
         n, n_in = H.shape[0], C.shape[0]
         start = time.perf_counter()
         iterations = 0
+        if self.polish:  # without polish ProxQP's answer is only eps_abs-accurate: keep it so
+            try:
+                interior = interior_minimiser(H, g, C, lower, upper, self.eps_abs)
+            except Exception:  # malformed input: let the ProxQP path report it as before
+                interior = None
+            if interior is not None:
+                elapsed = time.perf_counter() - start
+                solved_status = proxqp.QPSolverOutput.PROXQP_SOLVED.name
+                return QPOutcome(interior, np.zeros(n_in), True, solved_status, 0, elapsed)
         try:
             qp = self._qps.get(slot)
             if qp is not None and qp.model.dim == n and qp.model.n_in == n_in:
