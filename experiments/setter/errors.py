@@ -1,9 +1,12 @@
 """Errors raised by the ball-setter scenario (ball world, contact, planner, trajectories)."""
 
+from wbc import InvalidArgumentError
 
-class ScenarioError(ValueError):
+
+class ScenarioError(InvalidArgumentError):
     """A scenario input is invalid: a bad shape, a non-finite number or an out-of-range value.
 
-    The message says which input was wrong and which values are valid. It subclasses
-    ``ValueError`` so callers that catch ``ValueError`` keep working.
+    The message says which input was wrong and which values are valid. It belongs to the one
+    hierarchy rooted at :class:`wbc.WbcError` (via ``InvalidArgumentError``, itself a
+    ``ValueError``), so callers can catch either.
     """
