@@ -14,7 +14,7 @@ def as_finite_vector(value: ArrayLike, size: int | None, name: str) -> NDArray[n
     if array.ndim != 1 or (size is not None and array.shape[0] != size):
         expected = f"({size},)" if size is not None else "a 1-D vector"
         raise InvalidArgumentError(f"{name} must have shape {expected}, got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise InvalidArgumentError(f"{name} must be finite, got {array}")
     return array
 
@@ -25,7 +25,7 @@ def as_finite_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[n
     if array.ndim != 2 or (cols is not None and array.shape[1] != cols):
         expected = f"(m, {cols})" if cols is not None else "a 2-D matrix"
         raise InvalidArgumentError(f"{name} must have shape {expected}, got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise InvalidArgumentError(f"{name} must be finite")
     return array
 

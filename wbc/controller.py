@@ -144,6 +144,11 @@ class Controller:
         jacobians = []
         targets = []
         for level in self.levels:
+            if len(level.tasks) == 1:  # a copy, as vstack would give, without its overhead
+                task = level.tasks[0]
+                jacobians.append(np.array(task.compute_jacobian(config), dtype=float))
+                targets.append(np.array(task.compute_target_velocity(config), dtype=float))
+                continue
             jacobians.append(np.vstack([task.compute_jacobian(config) for task in level.tasks]))
             targets.append(
                 np.concatenate([task.compute_target_velocity(config) for task in level.tasks])
@@ -159,7 +164,7 @@ class Controller:
         solved = time.perf_counter()
         q_dot = solution.x
         fallback = "" if solution.solved else solution.status
-        if not np.all(np.isfinite(q_dot)):
+        if not np.isfinite(q_dot).all():
             q_dot = np.zeros(self.nv)
             fallback = fallback or "non-finite solution"
         if bounds is not None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_finite_vector
@@ -52,6 +53,8 @@ class NormalTask(Task):
         first = helper - np.dot(helper, self.axis) * self.axis
         first /= np.linalg.norm(first)
         self.selection = np.vstack([first, np.cross(self.axis, first)])
+        # R^T (n x n_d) = axis x (R^T n_d), as n = R axis: the error is this map of R^T n_d.
+        self._error_map = self.selection @ pin.skew(self.axis)
         self.target_normal = self.compute_normal(config)
         self.target_angular_velocity = np.zeros(3)
 
@@ -73,8 +76,8 @@ class NormalTask(Task):
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T (n x n_d)``, shape ``(2,)`` (rad, as sin of the misalignment)."""
-        normal = self.compute_normal(config)
-        return self._world_to_selection(config) @ np.cross(normal, self.target_normal)
+        rotation = config.data.oMf[self.frame_id].rotation
+        return np.asarray(self._error_map @ (rotation.T @ self.target_normal))
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T J_w``, shape ``(2, nv)``."""
@@ -82,4 +85,5 @@ class NormalTask(Task):
 
     def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T w_d``, shape ``(2,)``."""
-        return self._world_to_selection(config) @ self.target_angular_velocity
+        rotation = config.data.oMf[self.frame_id].rotation
+        return np.asarray(self.selection @ (rotation.T @ self.target_angular_velocity))

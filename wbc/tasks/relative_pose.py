@@ -75,7 +75,8 @@ class RelativePoseTask(Task):
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``[p_d12 - p_12; log3(R_d12 R_12^T)]``, shape ``(6,)``."""
-        relative = self.compute_relative_transform(config)
+        oMf = config.data.oMf
+        relative = oMf[self.reference_frame_id].actInv(oMf[self.frame_id])
         rotation_error = pin.log3(self.target.rotation @ relative.rotation.T)
         return np.concatenate([self.target.translation - relative.translation, rotation_error])
 
@@ -87,12 +88,12 @@ class RelativePoseTask(Task):
         jacobian_2 = config.get_frame_jacobian(self.reference_frame_id)
         rotation_2_t = placement_2.rotation.T
         offset = placement_1.translation - placement_2.translation
-        linear = rotation_2_t @ (
-            jacobian_1[:3] - jacobian_2[:3] + pin.skew(offset) @ jacobian_2[3:]
-        )
-        angular = rotation_2_t @ (jacobian_1[3:] - jacobian_2[3:])
+        difference = jacobian_1 - jacobian_2  # rows [J_v1 - J_v2; J_w1 - J_w2]
+        difference[:3] += pin.skew(offset) @ jacobian_2[3:]
         relative_rotation = rotation_2_t @ placement_1.rotation
         rotation_error = self.target.rotation @ relative_rotation.T
         # M = R_d R_12^T moves as M exp(-[w_12] dt), so d/dt log3(M) = -Jlog3(M) w_12.
-        angular = pin.Jlog3(rotation_error) @ angular
-        return np.vstack([linear, angular])
+        jacobian = np.empty_like(difference)
+        np.matmul(rotation_2_t, difference[:3], out=jacobian[:3])
+        np.matmul(pin.Jlog3(rotation_error) @ rotation_2_t, difference[3:], out=jacobian[3:])
+        return jacobian
