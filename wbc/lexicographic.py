@@ -29,12 +29,14 @@ optimum is the same; the bounds keep every level's solution inside the box.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack
 
 from ._validation import as_finite_matrix, as_finite_vector, as_nonnegative
 from .exceptions import InvalidArgumentError
@@ -46,6 +48,9 @@ RANK_RTOL = 1e-10
 RANK_ATOL = 1e-12
 #: Relative Tikhonov term of every bounded level's QP when ``damping`` is smaller.
 REGULARISATION = 1e-9
+#: A level's distance to a bound (units of x) below which the next levels may not move towards
+#: that bound at all: tightens the box by at most this much, and spares the QP a sliver.
+BOUND_SNAP = 1e-7
 
 
 @dataclass(frozen=True)
@@ -162,7 +167,86 @@ def _solve_unbounded(
         z = vh[keep].T @ ((u[:, keep].T @ target) / singular_values[keep])
     solved = bool(np.all(np.isfinite(z)))
     status = "least squares" if solved else "non-finite"
-    return QPOutcome(z, None, solved, status, 0, time.perf_counter() - start)
+    return QPOutcome(
+        np.asarray(z, dtype=np.float64), None, solved, status, 0, time.perf_counter() - start
+    )
+
+
+def _guarded_solve(
+    backend: QPBackend,
+    slot: int,
+    H: NDArray[np.float64],
+    g: NDArray[np.float64],
+    C: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    z_guess: NDArray[np.float64] | None,
+    duals_guess: NDArray[np.float64] | None,
+) -> QPOutcome:
+    """``backend.solve``, with its contract enforced: never raises, ``solved`` only if usable.
+
+    The built-in backends keep the contract; a custom one may not. An exception, or a "solved"
+    ``z`` that is not finite or has the wrong shape, becomes a failed level instead of crashing
+    the tick or poisoning the solution (and the next tick's warm start) with NaN.
+    """
+    start = time.perf_counter()
+    try:
+        outcome = backend.solve(slot, H, g, C, lower, upper, z_guess, duals_guess)
+    except Exception as error:
+        elapsed = time.perf_counter() - start
+        return QPOutcome(np.zeros(H.shape[0]), None, False, f"exception: {error}", 0, elapsed)
+    z = np.asarray(outcome.z)
+    if outcome.solved and (z.shape != (H.shape[0],) or not np.all(np.isfinite(z))):
+        problem = "non-finite" if z.shape == (H.shape[0],) else f"wrong shape {z.shape}"
+        return QPOutcome(
+            np.zeros(H.shape[0]), None, False, f"{problem} z ({outcome.status})",
+            outcome.iterations, outcome.solve_time,
+        )  # fmt: skip
+    return outcome
+
+
+
+def _norm(vector: NDArray[np.float64]) -> float:
+    """``np.linalg.norm`` of a vector (the same ``sqrt(v @ v)``), without its overhead."""
+    return math.sqrt(float(vector @ vector))
+
+
+def _full_svd(
+    matrix: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``np.linalg.svd(matrix, full_matrices=True)`` (the same LAPACK ``gesdd``), called directly."""
+    u, singular_values, vh, info = lapack.dgesdd(matrix, compute_uv=1, full_matrices=1)
+    if info != 0:  # did not converge: numpy's wrapper raises LinAlgError as before
+        return np.linalg.svd(matrix, full_matrices=True)  # type: ignore[return-value]
+    return u, singular_values, vh
+
+
+def _interior_step(
+    u: NDArray[np.float64],
+    singular_values: NDArray[np.float64],
+    squares: NDArray[np.float64],
+    rotated: NDArray[np.float64],
+    target: NDArray[np.float64],
+    x: NDArray[np.float64],
+    regularisation: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The bounded level's unconstrained optimum, as a step of ``x``, from the level's SVD.
+
+    With ``M = U S V^T`` (full) and ``W = Z V`` (``rotated``), the level's regularised objective
+    ``||M z - c||^2 + rho ||x + Z z||^2`` is minimised by ``z = V w`` with, per direction ``i``,
+    ``w_i = (s_i (U^T c)_i - rho (W^T x)_i) / (s_i^2 + rho)`` (``s_i = 0`` past ``M``'s rank):
+    the exact solution of the QP's ``H z = -g``. The step is ``W w``. When it keeps ``x`` inside
+    the box it is the level's QP optimum (all multipliers zero), and no QP is solved.
+    Returns ``(step, w)``; ``z = V w``.
+    """
+    weights = rotated.T @ x
+    weights *= -regularisation
+    count = singular_values.shape[0]
+    weights[:count] += singular_values * (u.T[:count] @ target)
+    denominators = np.full(weights.shape[0], regularisation)
+    denominators[:count] += squares
+    weights /= denominators
+    return np.asarray(rotated @ weights), weights
 
 
 class LexicographicSolver:
@@ -202,6 +286,8 @@ class LexicographicSolver:
         bounded_rows = np.flatnonzero(np.isfinite(low) | np.isfinite(high))
         x = np.clip(np.zeros(n), low, high)
         basis = np.eye(n)
+        first = True  # basis is still the identity: products with it are skipped
+        interior_status = getattr(self.backend, "interior_status", None)
         reports: list[tuple[bool, str, int, float, int, int]] = []
         failed = False
         for slot, (A, b) in enumerate(checked):
@@ -214,51 +300,85 @@ class LexicographicSolver:
                     (True, "no free direction" if free == 0 else "empty", 0, 0.0, free, 0)
                 )
                 continue
-            projected = A @ basis
+            level_start = time.perf_counter()
+            projected = A if first else A @ basis
             target = b - A @ x
-            # Rank is judged against the level's own scale, not the projected matrix's: a level
-            # already satisfied by the higher ones projects to (numerically) zero.
-            tolerance = RANK_RTOL * float(np.linalg.norm(A, 2)) + RANK_ATOL
+            # One SVD serves the closed-form step and the null-space update. Singular values
+            # below the rank tolerance count as zero when the level's rows leave the freedom.
+            u, singular_values, vh = _full_svd(projected)
+            tolerance = (
+                RANK_RTOL * (singular_values[0] if singular_values.size else 0.0) + RANK_ATOL
+            )
+            rank = int(np.count_nonzero(singular_values > tolerance))
+            rotated = vh.T if first else basis @ vh.T  # free directions, along M's singular vectors
+            outcome = None
             if bounded_rows.size:
-                hessian = projected.T @ projected
-                gradient = -projected.T @ target
                 # A tiny Tikhonov term (damping, or REGULARISATION scaled to the level) makes the
                 # QP strictly convex; it only picks the smallest step among a level's optima.
-                regularisation = max(self.damping**2, REGULARISATION * float(np.trace(hessian)))
-                hessian += regularisation * np.eye(free)
-                gradient += regularisation * (basis.T @ x)
-                rows = basis[bounded_rows]
-                last_x = self._last_x.get(slot)
-                guess = (
-                    None if last_x is None or last_x.shape != x.shape else basis.T @ (last_x - x)
-                )
-                outcome = self.backend.solve(
-                    slot, hessian, gradient, rows, low[bounded_rows] - x[bounded_rows],
-                    high[bounded_rows] - x[bounded_rows], guess, self._last_duals.get(slot),
-                )  # fmt: skip
+                squares = singular_values * singular_values
+                regularisation = max(self.damping**2, REGULARISATION * float(squares.sum()))
+                # A higher level's x sits within the QP tolerance of its active bounds, leaving
+                # slacks of ~1e-9 that make ProxQP crawl (up to 1e5 iterations, seconds per
+                # tick); such slacks become 0 (z = 0 stays feasible).
+                slack_low = low[bounded_rows] - x[bounded_rows]
+                slack_high = high[bounded_rows] - x[bounded_rows]
+                slack_low[slack_low > -BOUND_SNAP] = 0.0
+                slack_high[slack_high < BOUND_SNAP] = 0.0
+                if interior_status is not None:
+                    step, weights = _interior_step(
+                        u, singular_values, squares, rotated, target, x, regularisation
+                    )
+                    moved = step[bounded_rows]
+                    # NaN fails both comparisons: then the QP decides.
+                    if (moved >= slack_low).all() and (moved <= slack_high).all():
+                        outcome = QPOutcome(
+                            vh.T @ weights, np.zeros(bounded_rows.size),
+                            True, interior_status, 0, time.perf_counter() - level_start,
+                        )  # fmt: skip
+                if outcome is None:
+                    hessian = projected.T @ projected
+                    gradient = -projected.T @ target
+                    hessian += regularisation * np.eye(free)
+                    gradient += regularisation * (basis.T @ x)
+                    rows = basis[bounded_rows]
+                    last_x = self._last_x.get(slot)
+                    guess = (
+                        None
+                        if last_x is None or last_x.shape != x.shape
+                        else basis.T @ (last_x - x)
+                    )
+                    outcome = _guarded_solve(
+                        self.backend, slot, hessian, gradient, rows, slack_low, slack_high,
+                        guess, self._last_duals.get(slot),
+                    )  # fmt: skip
+                    step = None
             else:
-                outcome = _solve_unbounded(projected, target, self.damping, basis.T @ x, tolerance)
+                # Rank is judged against the level's own scale, not the projected matrix's: a
+                # level already satisfied by the higher ones projects to (numerically) zero.
+                level_tolerance = RANK_RTOL * float(np.linalg.norm(A, 2)) + RANK_ATOL
+                outcome = _solve_unbounded(
+                    projected, target, self.damping, basis.T @ x, level_tolerance
+                )
+                step = None
             if not outcome.solved:
                 failed = True
                 reports.append(
                     (False, outcome.status, outcome.iterations, outcome.solve_time, free, 0)
                 )
                 continue
-            x = np.clip(x + basis @ outcome.z, low, high)
+            if step is None:
+                step = basis @ outcome.z
+            x = np.minimum(np.maximum(x + step, low), high)  # np.clip, without its overhead
             self._last_x[slot] = x
             if outcome.duals is not None:
                 self._last_duals[slot] = outcome.duals
-            _, singular_values, vh = np.linalg.svd(projected, full_matrices=True)
-            tolerance = (
-                RANK_RTOL * (singular_values[0] if singular_values.size else 0.0) + RANK_ATOL
-            )
-            rank = int(np.sum(singular_values > tolerance))
-            basis = basis @ vh[rank:].T
+            basis = rotated[:, rank:]
+            first = False
             reports.append(
                 (True, outcome.status, outcome.iterations, outcome.solve_time, free, rank)
             )
         level_reports = tuple(
-            LevelReport(float(np.linalg.norm(A @ x - b)), *report)
+            LevelReport(_norm(A @ x - b), *report)
             for (A, b), report in zip(checked, reports, strict=True)
         )
         return LexicographicResult(x, level_reports)

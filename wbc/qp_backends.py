@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -183,6 +183,16 @@ class ProxQPBackend:
 
     name = "proxqp"
 
+    @property
+    def interior_status(self) -> str | None:
+        """Status of a QP whose unconstrained optimum is feasible, solved in closed form.
+
+        :class:`~wbc.lexicographic.LexicographicSolver` then takes that optimum from the SVD it
+        computes anyway and does not call :meth:`solve`; None (``polish=False``: ProxQP's own
+        answer is wanted) means always call it.
+        """
+        return proxqp.QPSolverOutput.PROXQP_SOLVED.name if self.polish else None
+
     def __init__(
         self,
         eps_abs: float = DEFAULT_EPS_ABS,
@@ -275,14 +285,14 @@ class QpsolversBackend:
     numerical trade-offs.
     """
 
-    def __init__(self, solver: str, **solver_options: float) -> None:
+    def __init__(self, solver: str, **solver_options: Any) -> None:
         import qpsolvers
 
         if solver not in qpsolvers.available_solvers:
             raise UnknownNameError("qpsolvers solver", solver, qpsolvers.available_solvers)
         self.name = solver
         self._solve_qp = qpsolvers.solve_qp
-        self._options = solver_options
+        self._options: dict[str, Any] = solver_options
 
     def solve(
         self,
