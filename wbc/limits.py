@@ -77,10 +77,11 @@ class JointLimits:
         dt = as_positive(dt, "dt")
         q_arr = as_finite_vector(q, None, "q")
         position = np.where(self._bounded, q_arr[self._q_index], 0.0)
-        lower = np.maximum(-self.velocity_limit, (self.q_min - position) / dt)
-        upper = np.minimum(self.velocity_limit, (self.q_max - position) / dt)
-        # Beyond a limit by more than one step at full speed: recover at full speed.
-        lower = np.minimum(lower, upper)
+        # Clipping both position bounds into the velocity box keeps lower <= upper (clip is
+        # monotone and q_min <= q_max). Beyond a limit by more than one step at full speed, both
+        # bounds clip to the same velocity limit: recover at full speed, never faster.
+        lower = np.clip((self.q_min - position) / dt, -self.velocity_limit, self.velocity_limit)
+        upper = np.clip((self.q_max - position) / dt, -self.velocity_limit, self.velocity_limit)
         return VelocityBounds(lower, upper)
 
     def violation(self, q: ArrayLike) -> float:
