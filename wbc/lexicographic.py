@@ -205,7 +205,6 @@ def _guarded_solve(
     return outcome
 
 
-
 def _norm(vector: NDArray[np.float64]) -> float:
     """``np.linalg.norm`` of a vector (the same ``sqrt(v @ v)``), without its overhead."""
     return math.sqrt(float(vector @ vector))
@@ -217,7 +216,7 @@ def _full_svd(
     """``np.linalg.svd(matrix, full_matrices=True)`` (the same LAPACK ``gesdd``), called directly."""
     u, singular_values, vh, info = lapack.dgesdd(matrix, compute_uv=1, full_matrices=1)
     if info != 0:  # did not converge: numpy's wrapper raises LinAlgError as before
-        return np.linalg.svd(matrix, full_matrices=True)  # type: ignore[return-value]
+        return np.linalg.svd(matrix, full_matrices=True)
     return u, singular_values, vh
 
 
@@ -312,6 +311,7 @@ class LexicographicSolver:
             rank = int(np.count_nonzero(singular_values > tolerance))
             rotated = vh.T if first else basis @ vh.T  # free directions, along M's singular vectors
             outcome = None
+            step: NDArray[np.float64] | None = None
             if bounded_rows.size:
                 # A tiny Tikhonov term (damping, or REGULARISATION scaled to the level) makes the
                 # QP strictly convex; it only picks the smallest step among a level's optima.
