@@ -6,13 +6,18 @@ an offline HTML replay.
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
 from robots import DualPanda
+from wbc import ViewerError
 from wbc.viewer import MeshcatViewer, RealTimePacer
 
 from .ball import BallState
 from .setter import BallSetter
+
+logger = logging.getLogger(__name__)
 
 BALL_RADIUS = 0.03  # display only: the ball is a point in the simulation (as in the report)
 LIVE_FPS = 30.0
@@ -41,11 +46,22 @@ class SetterScene:
     """A viewer observer: ``scene(t, setter, ball)`` after every tick.
 
     ``live`` streams at real time (``LIVE_FPS`` frames of simulated time per second); ``record``
-    keeps one animation at ``fps`` for :meth:`save_replay`.
+    keeps one animation at ``fps`` for :meth:`save_replay`. If the viewer's server dies or stops
+    answering mid-episode, the scene logs one warning and goes quiet (``failure`` says why): the
+    episode goes on without it.
     """
 
-    def __init__(self, robot: DualPanda, live: bool, record: bool, fps: float = 30.0) -> None:
-        self.viewer = MeshcatViewer(robot.model, robot.visual_model)
+    def __init__(
+        self,
+        robot: DualPanda,
+        live: bool,
+        record: bool,
+        fps: float = 30.0,
+        request_timeout: float = 10.0,
+    ) -> None:
+        self.viewer = MeshcatViewer(
+            robot.model, robot.visual_model, request_timeout=request_timeout
+        )
         self.live = live
         self.record = record
         self.viewer.add_sphere("ball", BALL_RADIUS, (1.0, 0.55, 0.0, 1.0))
@@ -53,6 +69,7 @@ class SetterScene:
         self.viewer.add_arrow("desired_normal", 0.25, rgba=(0.1, 0.4, 1.0, 1.0))
         self.viewer.set_camera(position=(3.0, -2.2, 2.6), target=(0.0, 0.0, 1.4))
         self.viewer.display(robot.q_home)
+        self.failure: str | None = None
         self._pacer = RealTimePacer(1.0)
         self._next_live = 0.0
         if record:
@@ -74,6 +91,15 @@ class SetterScene:
         }
 
     def __call__(self, t: float, setter: BallSetter, ball: BallState) -> None:
+        if self.failure is not None:
+            return
+        try:
+            self._show(t, setter, ball)
+        except ViewerError as error:
+            self.failure = str(error)
+            logger.warning("viewer stopped, the episode goes on without it: %s", error)
+
+    def _show(self, t: float, setter: BallSetter, ball: BallState) -> None:
         if self.record:
             self.viewer.record_frame(t, setter.config.q, self._poses(setter, ball))
         if self.live and t >= self._next_live:
@@ -84,7 +110,14 @@ class SetterScene:
             self._pacer.wait(t)
 
     def save_replay(self, path: str) -> None:
-        """Write the recorded animation as one self-contained HTML page."""
+        """Write the recorded animation as one self-contained HTML page.
+
+        Raises :class:`~wbc.ViewerError` when the viewer failed during the episode.
+        """
+        if self.failure is not None:
+            raise ViewerError(
+                f"no replay written: the viewer failed during the episode ({self.failure})"
+            )
         self.viewer.save_replay_html(path)
 
     def close(self) -> None:
