@@ -123,23 +123,24 @@ def _run(args: argparse.Namespace) -> int:
             print(f"meshcat viewer: {scene.url}", flush=True)
     try:
         log = run_episode(robot, throw, settings, world, args.duration, observer=scene)
+        summary = log.summary()
+        if args.json:
+            save_json(args.json, summary)
+        if args.log:
+            save_log_arrays(args.log, log)
+        if args.plots:
+            plot_ball_velocity(log, args.plots / "ball_velocity.png")
+            plot_condition_numbers(log, args.plots / "condition_numbers.png")
+        print_summary(summary)
+        for path in (args.json, args.log, args.plots):
+            if path is not None:
+                print(f"wrote {path}")
         if scene is not None and args.html:
-            scene.save_replay(str(args.html))
+            scene.save_replay(str(args.html))  # last: a viewer failure loses nothing else
+            print(f"wrote {args.html}")
     finally:
         if scene is not None:
             scene.close()
-    summary = log.summary()
-    if args.json:
-        save_json(args.json, summary)
-    if args.log:
-        save_log_arrays(args.log, log)
-    if args.plots:
-        plot_ball_velocity(log, args.plots / "ball_velocity.png")
-        plot_condition_numbers(log, args.plots / "condition_numbers.png")
-    print_summary(summary)
-    for path in (args.json, args.log, args.html, args.plots):
-        if path is not None:
-            print(f"wrote {path}")
     return 0
 
 
