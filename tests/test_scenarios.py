@@ -38,5 +38,5 @@ def _state(throw):
 
 
 def test_unknown_scenario_lists_valid_ones():
-    with pytest.raises(ScenarioError, match="report, singular, random"):
+    with pytest.raises(ScenarioError, match="report, singular, edge, random"):
         make_throw("nope")

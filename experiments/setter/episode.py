@@ -92,10 +92,20 @@ def run_episode(
     world: BallWorld | None = None,
     duration: float = 20.0,
     observer: Observer | None = None,
+    *,
+    stop_after_impacts: int | None = None,
+    stop_below: float | None = None,
+    record_conditions: bool = True,
 ) -> EpisodeLog:
     """Throw the ball and run the setter for ``duration`` seconds (at ``settings.dt``).
 
     ``observer(t, setter, ball)`` is called after every tick (e.g. a viewer). Returns the log.
+
+    Early stops, for sweeps (off by default): ``stop_after_impacts=N`` ends the episode on the
+    tick of the N-th paddle impact; ``stop_below=h`` ends it on the first tick the ball is below
+    height ``h`` (m), e.g. the table top: the run of consecutive bounces is over.
+    ``record_conditions=False`` skips the per-tick condition-number SVDs (the condition columns
+    stay NaN). The log then holds only the ticks that ran.
     """
     settings = settings or SetterSettings()
     world = world or BallWorld()
@@ -111,6 +121,7 @@ def run_episode(
     log.plans.append(_plan_entry(setter.replan(0.0, ball), 0.0))
     last_plan_attempt = 0.0
     start = time.perf_counter()
+    ran = n_ticks
     for k in range(n_ticks):
         t = k * dt
         tick_start = time.perf_counter()
@@ -137,13 +148,20 @@ def run_episode(
                 if record is not None and record.reachable:
                     log.plans.append(_plan_entry(record, t + dt))
         a["tick_time"][k] = time.perf_counter() - tick_start
-        _record_tick(a, k, t, setter, result, ball, limits)
+        _record_tick(a, k, t, setter, result, ball, limits, record_conditions)
         ball = new_ball
         for status in result.solution.statuses:
             log.statuses[status] = log.statuses.get(status, 0) + 1
         if observer is not None:
             observer(t, setter, ball)
+        if (stop_after_impacts is not None and len(log.impacts) >= stop_after_impacts) or (
+            stop_below is not None and float(ball.position[2]) < stop_below
+        ):
+            ran = k + 1
+            break
     log.wall_time = time.perf_counter() - start
+    if ran < n_ticks:
+        log.arrays = {name: array[:ran] for name, array in a.items()}
     return log
 
 
@@ -161,7 +179,16 @@ def _allocate(n: int, nq: int, n_levels: int) -> dict[str, np.ndarray]:
     return arrays
 
 
-def _record_tick(a, k, t, setter: BallSetter, result, ball: BallState, limits: JointLimits) -> None:  # type: ignore[no-untyped-def]
+def _record_tick(
+    a,
+    k,
+    t,
+    setter: BallSetter,
+    result,
+    ball: BallState,
+    limits: JointLimits,
+    conditions: bool = True,
+) -> None:  # type: ignore[no-untyped-def]
     """Row ``k``: the state after the tick (q, paddle) and the solve's diagnostics."""
     config = setter.config
     a["t"][k] = t
@@ -176,13 +203,16 @@ def _record_tick(a, k, t, setter: BallSetter, result, ball: BallState, limits: J
     a["residuals"][k] = result.residuals
     a["solved"][k] = result.solution.solved
     a["solve_time"][k] = result.timings.solve
-    jacobians = dict(zip(result.level_names, result.jacobians, strict=True))
-    for column, name in enumerate(TASK_NAMES):
-        if name in jacobians:
-            a["condition_tasks"][k, column] = _condition(jacobians[name])
-    a["condition_stacked"][k] = _condition(
-        np.vstack([jacobians["closed_chain"], jacobians["normal"], jacobians["position"]])
-    )
+    if conditions:
+        jacobians = dict(zip(result.level_names, result.jacobians, strict=True))
+        for column, name in enumerate(TASK_NAMES):
+            if name in jacobians:
+                a["condition_tasks"][k, column] = _condition(jacobians[name])
+        a["condition_stacked"][k] = _condition(
+            np.vstack([jacobians["closed_chain"], jacobians["normal"], jacobians["position"]])
+        )
+    else:
+        a["condition_stacked"][k] = np.nan
     chain_error = setter.chain.compute_error(config)
     a["chain_position_error"][k] = np.linalg.norm(chain_error[:3])
     a["chain_rotation_error"][k] = np.linalg.norm(chain_error[3:])

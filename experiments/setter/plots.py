@@ -56,3 +56,73 @@ def _save(figure: plt.Figure, path: Path) -> Path:
     figure.savefig(path, dpi=110)
     plt.close(figure)
     return path
+
+
+def plot_velocity_grid(cases: list[dict], path: Path, columns: int = 2, title: str = "") -> Path:
+    """Ball velocity components over time for several cases (one panel each; Figs. 2-3).
+
+    Each case: ``{"title", "t", "ball_velocity" (n, 3), "impacts" (times)}``.
+    """
+    rows = (len(cases) + columns - 1) // columns
+    figure, axes = plt.subplots(rows, columns, figsize=(6 * columns, 2.6 * rows), squeeze=False)
+    for axis, case in zip(axes.flat, cases, strict=False):
+        velocity = np.asarray(case["ball_velocity"])
+        for column, label in enumerate(("v_x", "v_y", "v_z")):
+            axis.plot(case["t"], velocity[:, column], label=label, linewidth=1)
+        for t in case["impacts"]:
+            axis.axvline(t, color="grey", linestyle=":", linewidth=0.8)
+        axis.set_title(case["title"], fontsize=9)
+        axis.set_xlabel("time (s)", fontsize=8)
+        axis.set_ylabel("m/s", fontsize=8)
+        axis.grid(alpha=0.3)
+    for axis in list(axes.flat)[len(cases) :]:
+        axis.set_visible(False)
+    axes.flat[0].legend(fontsize=7)
+    if title:
+        figure.suptitle(title)
+    return _save(figure, path)
+
+
+def plot_pose(model, q: np.ndarray, paddle_center, paddle_normal, radius: float, path: Path,
+              title: str = "") -> Path:  # type: ignore[no-untyped-def]  # fmt: skip
+    """A still of one configuration: both arms as joint-to-joint polylines and the paddle disk,
+    from the front, the side and above (the report's Figs. 6-7)."""
+    import pinocchio as pin
+
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    joints = np.array([data.oMi[i].translation for i in range(1, model.njoints)])
+    tips = [
+        data.oMf[model.getFrameId(name)].translation
+        for name in ("left_panda_hand_tcp", "right_panda_hand_tcp")
+        if model.existFrame(name)
+    ]
+    arms = [np.vstack([[0.0, -0.5, 1.0], joints[:7], tips[:1]]),
+            np.vstack([[0.0, 0.5, 1.0], joints[7:14], tips[1:2]])]  # fmt: skip
+    normal = np.asarray(paddle_normal) / np.linalg.norm(paddle_normal)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = np.cross(normal, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    angles = np.linspace(0, 2 * np.pi, 60)
+    disk = np.asarray(paddle_center) + radius * (
+        np.outer(np.cos(angles), u) + np.outer(np.sin(angles), v)
+    )
+    figure = plt.figure(figsize=(12, 4))
+    for index, (elevation, azimuth, name) in enumerate(
+        ((0, 0, "front (from +x)"), (0, 90, "side (from +y)"), (90, -90, "top"))
+    ):
+        axis = figure.add_subplot(1, 3, index + 1, projection="3d")
+        for arm, colour in zip(arms, ("tab:blue", "tab:green"), strict=True):
+            axis.plot(*arm.T, "-o", color=colour, markersize=3)
+        axis.plot(*disk.T, color="tab:orange")
+        axis.view_init(elev=elevation, azim=azimuth)
+        axis.set_box_aspect((1, 1, 1))
+        axis.set_xlim(-0.5, 1.0)
+        axis.set_ylim(-0.75, 0.75)
+        axis.set_zlim(0.9, 2.4)
+        axis.set_title(name, fontsize=9)
+    if title:
+        figure.suptitle(title)
+    return _save(figure, path)

@@ -1,4 +1,5 @@
-"""Named throws: the report's, the near-singular one (Table I), and seeded random throws."""
+"""Named throws: the report's, the near-singular one (Table I), the edge of reach, and seeded
+random throws."""
 
 from __future__ import annotations
 
@@ -10,7 +11,15 @@ from .ball import as_vector3, check_positive
 from .errors import ScenarioError
 
 #: Scenario names accepted by :func:`make_throw`.
-SCENARIOS = ("report", "singular", "random")
+SCENARIOS = ("report", "singular", "edge", "random")
+#: The ``edge`` throw: the report's p0 and v0_z with a slower v0_x, so the ball is met farther out.
+#: Found by ``python -m experiments.edge_scan`` (scan of v0_x, i.e. of the impact distance): with
+#: v0_x >= -0.43 the two-handed grip cannot put the paddle centre on the impact point while
+#: facing the desired normal; at -0.40 the impact point (0.82, 0, 1.5), 0.96 m from the
+#: midpoint of the arm bases, is 5.2 cm beyond reach (normal-first probe), about the
+#: report's Table I position error. The setter attempts it only with
+#: ``SetterSettings(attempt_unreachable=True)``.
+EDGE_V0X = -0.40
 
 #: Ranges of the random throws (see :func:`random_throw`).
 RANDOM_START_LOW = (1.2, -0.4, 1.3)
@@ -63,14 +72,18 @@ def random_throw(
 def make_throw(
     scenario: str, gravity: float = 1.0, seed: int = 0, aim_center: np.ndarray | None = None
 ) -> Throw:
-    """The throw of a named scenario (``report``, ``singular`` or ``random`` with ``seed``).
+    """The throw of a named scenario (``report``, ``singular``, ``edge`` or ``random`` with
+    ``seed``).
 
-    ``report`` and ``singular`` are the original program's throws for its g = 1 world.
+    ``report`` and ``singular`` are the original program's throws for its g = 1 world; ``edge``
+    is ours (see ``EDGE_V0X``).
     """
     if scenario == "report":
         return Throw(np.array([1.5, 0.0, 1.5]), np.array([-1.0, 0.0, 0.85]), "report")
     if scenario == "singular":
         return Throw(np.array([1.5, 0.0, 1.5]), np.array([-0.55, 0.0, 0.85]), "singular")
+    if scenario == "edge":
+        return Throw(np.array([1.5, 0.0, 1.5]), np.array([EDGE_V0X, 0.0, 0.85]), "edge")
     if scenario == "random":
         return random_throw(np.random.default_rng(seed), gravity, aim_center)
     raise ScenarioError(

@@ -26,6 +26,11 @@ from .trajectories import NormalSpline, PositionSpline
 
 #: Orderings of the secondary and tertiary levels.
 ORDERINGS = ("normal-first", "position-first")
+#: The report's own construction (arm 2's columns, arm 1 through the closed chain), beside
+#: wbc's solvers; see :mod:`experiments.setter.report_nullspace`.
+ARM_SPLIT_SOLVER = "nullspace-arm-split"
+#: Solver names accepted by :class:`SetterSettings`: wbc's and the report's arm-split variant.
+SETTER_SOLVERS = (*SOLVERS, ARM_SPLIT_SOLVER)
 #: Shortest spline (s): a plan made just before an impact still moves smoothly.
 MIN_APPROACH_TIME = 0.05
 
@@ -38,6 +43,11 @@ class SetterSettings:
     fourth level on/off; ``solver`` is ``"qp"`` (lexicographic ProxQP with joint limits) or
     ``"nullspace"`` (the report's damped projections, gamma = ``damping``); ``approach_fraction``
     is the share of the time to impact the paddle takes to reach its targets before holding.
+    ``solver`` may also be ``"nullspace-arm-split"``: the report's damped projections with the
+    secondary/tertiary velocities built from arm 2's columns and mapped to arm 1 through the
+    chain (report III.B-C). ``attempt_unreachable`` tracks a plan even when the reachability
+    probe says the arms cannot meet it (the hierarchy then sacrifices its lower levels); by
+    default such a throw is not attempted.
     """
 
     ordering: str = "normal-first"
@@ -50,15 +60,16 @@ class SetterSettings:
     height_threshold: float = 1.5
     approach_fraction: float = 0.5
     reach_tolerance: float = 0.02
+    attempt_unreachable: bool = False
 
     def __post_init__(self) -> None:
         if self.ordering not in ORDERINGS:
             raise ScenarioError(
                 f"unknown ordering {self.ordering!r}; valid orderings are: {', '.join(ORDERINGS)}"
             )
-        if self.solver not in SOLVERS:
+        if self.solver not in SETTER_SOLVERS:
             raise ScenarioError(
-                f"unknown solver {self.solver!r}; valid solvers are: {', '.join(SOLVERS)}"
+                f"unknown solver {self.solver!r}; valid solvers are: {', '.join(SETTER_SOLVERS)}"
             )
         for name in ("task_gain", "posture_gain", "damping"):
             value = getattr(self, name)
@@ -138,8 +149,16 @@ class BallSetter:
         stack = build_priority_stack(
             chain, normal, position, posture if settings.posture else None, settings.ordering
         )
-        damping = settings.damping if settings.solver == "nullspace" else 0.0
-        controller = Controller(config, stack, solver=settings.solver, damping=damping)
+        controller: Controller
+        if settings.solver == ARM_SPLIT_SOLVER:
+            from .report_nullspace import ArmSplitNullspaceController
+
+            controller = ArmSplitNullspaceController(  # type: ignore[assignment]
+                config, stack, self.robot.left_joints, self.robot.right_joints, settings.damping
+            )
+        else:
+            damping = settings.damping if settings.solver == "nullspace" else 0.0
+            controller = Controller(config, stack, solver=settings.solver, damping=damping)
         return chain, normal, position, posture, controller
 
     def paddle_center(self) -> np.ndarray:
@@ -193,8 +212,9 @@ class BallSetter:
             plan.point, plan.desired_normal
         )
         record = PlanRecord(t, plan, reachable, position_error, normal_error)
-        self.active_plan = record if reachable else None
-        if reachable:
+        attempt = reachable or self.settings.attempt_unreachable
+        self.active_plan = record if attempt else None
+        if attempt:
             approach = max(MIN_APPROACH_TIME, self.settings.approach_fraction * plan.time_to_impact)
             self._start_splines(t, plan.point, plan.desired_normal, approach)
         else:

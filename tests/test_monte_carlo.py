@@ -1,0 +1,91 @@
+"""The Monte Carlo sweep: jobs, statistics, atomic rows, and identical rows on any executor."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from experiments import monte_carlo
+from experiments.setter.sweep import EpisodeJob, open_executor, run_job, run_jobs
+
+
+def _small_jobs():
+    # g = 9.81: the first impact comes within ~1 s, so each episode is short
+    return monte_carlo.build_jobs(1, 9.81, solvers=("qp",), duration=2.0, max_bounces=2)
+
+
+def test_build_jobs_grid_and_bounce_configuration():
+    jobs = monte_carlo.build_jobs(3, 1.0)
+    assert len(jobs) == 3 * 8
+    assert len({job.config_name for job in jobs}) == 8
+    counted = [job for job in jobs if job.max_bounces != 1]
+    assert {job.config_name for job in counted} == {"normal-first/posture-on/qp"}
+    assert [job.seed for job in jobs[:8]] == [0] * 8  # seed-major
+
+
+def test_wilson_interval():
+    low, high = monte_carlo.wilson_interval(95, 100)
+    assert low < 0.95 < high
+    assert low == pytest.approx(0.8883, abs=1e-3) and high == pytest.approx(0.9785, abs=1e-3)
+    assert monte_carlo.wilson_interval(0, 10)[0] == 0.0
+    assert all(math.isnan(v) for v in monte_carlo.wilson_interval(0, 0))
+
+
+def test_run_job_row_and_early_stop():
+    row = run_job(EpisodeJob("report", 0, 1.0, duration=30.0, max_bounces=1))
+    assert row["reachable"] and row["caught"] and row["bounces"] == 1
+    assert row["xy_speed_after"] < 0.01
+    assert row["sim_time"] < 3.0  # stopped at the first impact (~1.4 s), not after 30 s
+
+
+def test_summary_csv_round_trip_and_outputs(tmp_path):
+    rows = [run_job(job) for job in _small_jobs()[:2]]
+    path = tmp_path / "rows.csv"
+    path.write_bytes(monte_carlo.rows_to_csv(rows))
+    back = monte_carlo.read_rows(path)
+    assert monte_carlo.comparable(back)[0]["config"] == rows[0]["config"]
+    assert back[0]["reachable"] is rows[0]["reachable"]
+    summary = monte_carlo.write_outputs(back, tmp_path, 9.81)
+    assert set(summary) == {row["config"] for row in rows}
+    for name in ("summary.json", "summary.md", "cdf_xy_speed_after.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert not list(tmp_path.glob(".*"))  # no temporary file left behind
+
+
+def _same_rows(a, b):
+    a, b = monte_carlo.comparable(a), monte_carlo.comparable(b)
+    assert len(a) == len(b)
+    for left, right in zip(a, b, strict=True):
+        assert left.keys() == right.keys()
+        for key in left:
+            x, y = left[key], right[key]
+            if isinstance(x, float) and isinstance(y, float):
+                # ProxQP is deterministic to round-off only (README); the normal error is an
+                # arccos near 1, which turns round-off eps into sqrt(eps) ~ 1e-8 rad
+                assert x == pytest.approx(y, rel=1e-7, abs=1e-7, nan_ok=True), key
+            else:
+                assert x == y, key
+
+
+def test_local_pool_and_dask_local_cluster_give_the_same_rows():
+    distributed = pytest.importorskip("distributed")
+    jobs = _small_jobs()
+    with open_executor(workers=2) as pool:
+        local = run_jobs(jobs, pool, progress=False)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:  # fmt: skip
+        remote = monte_carlo.run_sweep(jobs, _tmp_out(), dask_address=cluster.scheduler_address,
+                                       progress=False)  # fmt: skip
+    _same_rows(local, remote)
+    assert np.all([row["caught"] for row in local if row["reachable"]])
+
+
+def _tmp_out():
+    import tempfile
+    from pathlib import Path
+
+    return Path(tempfile.mkdtemp(prefix="mc-dask-"))
