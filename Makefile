@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean
+.PHONY: run test lint bench clean experiments experiments-full
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,6 +22,23 @@ lint: $(STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 	$(PY) -m mypy
+
+# The report's tables and figures plus a reduced Monte Carlo sweep (~10 min on 2 cores).
+MC_THROWS ?= 12
+experiments: $(STAMP)
+	$(PY) -m experiments.edge_scan --out results/edge_scan
+	$(PY) -m experiments.task_ordering --out results/task_ordering --no-progress
+	$(PY) -m experiments.posture --out results/posture --no-progress
+	$(PY) -m experiments.monte_carlo --throws $(MC_THROWS) --gravity 1.0 --out results/monte_carlo/g1.0
+	$(PY) -m experiments.monte_carlo --throws $(MC_THROWS) --gravity 9.81 --out results/monte_carlo/g9.81
+	$(PY) -m experiments.make_report
+
+# The long sweep: 200 throws x 8 configurations at g = 1 and 9.81 (hours on 2 cores; resumable;
+# DASK=tcp://host:8786 runs it on a cluster).
+experiments-full: $(STAMP)
+	$(PY) -m experiments.monte_carlo --throws 200 --gravity 1.0 --out results/monte_carlo_full/g1.0 --resume $(if $(DASK),--dask $(DASK))
+	$(PY) -m experiments.monte_carlo --throws 200 --gravity 9.81 --out results/monte_carlo_full/g9.81 --resume $(if $(DASK),--dask $(DASK))
+	$(PY) -m experiments.make_report
 
 bench: $(STAMP)
 	$(PY) -m pip install --quiet -e ".[dev,bench]" && $(PY) bench/run.py

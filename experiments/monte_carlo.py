@@ -331,6 +331,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--resume", action="store_true", help="keep finished rows of rows.csv")
     parser.add_argument("--time-budget", type=float, help="stop waiting after this many s")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument(
+        "--summary-only", action="store_true", help="summarise the rows.csv in --out, run nothing"
+    )
     return parser
 
 
@@ -345,10 +348,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.throws, args.gravity, args.solvers, args.duration, args.max_bounces,
         args.bounces_for, args.seed_offset,
     )  # fmt: skip
-    rows = run_sweep(
-        jobs, args.out, args.workers, args.dask, args.resume, not args.no_progress,
-        args.time_budget,
-    )  # fmt: skip
+    if args.summary_only:
+        rows = [row for row in read_rows(args.out / "rows.csv") if row["gravity"] == args.gravity]
+    else:
+        rows = run_sweep(
+            jobs, args.out, args.workers, args.dask, args.resume, not args.no_progress,
+            args.time_budget,
+        )  # fmt: skip
     paired = complete_seeds(rows)
     if len(paired) < len(jobs):
         print(f"summary over {len(paired)} of {len(jobs)} planned rows (throws finished by "
