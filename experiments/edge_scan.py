@@ -58,7 +58,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from experiments.monte_carlo import rows_to_csv
 
-    rows = scan(np.round(np.arange(-0.60, -0.345, 0.01), 3))
+    rows = scan(np.round(np.arange(-0.60, -0.345, 0.01), 3).tolist())
     lines = [
         "Throws p0 = (1.5, 0, 1.5), v0 = (v_x, 0, 0.85), g = 1; probe = the setter's "
         "reachability check (normal first, 2 s from home).\n",

@@ -170,7 +170,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     with open_executor(args.workers) as executor:
         results = run_jobs(
             cases, executor, not args.no_progress, description="posture",
-            function=run_case,  # type: ignore[arg-type]
+            function=run_case,
         )  # fmt: skip
     robot = get_robot()
     for solver in args.solvers:

@@ -6,7 +6,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -62,7 +62,7 @@ def _throw(args: argparse.Namespace) -> Throw:
     )
 
 
-def print_summary(summary: dict) -> None:  # type: ignore[type-arg]
+def print_summary(summary: dict[str, Any]) -> None:
     """A short table on stdout."""
     condition = summary["condition_number"]
     rows = [

@@ -167,7 +167,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     with open_executor(args.workers, args.dask) as executor:
         results = run_jobs(
             cases, executor, not args.no_progress, description="task ordering",
-            function=run_case,  # type: ignore[arg-type]
+            function=run_case,
         )  # fmt: skip
     rows = [result["row"] for result in results]
     for case, row in zip(cases, rows, strict=True):

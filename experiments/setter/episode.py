@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -12,7 +13,7 @@ from robots import DualPanda
 from wbc import JointLimits
 
 from .ball import BallState, BallWorld, ballistic_state, step_ball
-from .contact import detect_paddle_contact, resolve_paddle_contact
+from .contact import PaddleContact, detect_paddle_contact, resolve_paddle_contact
 from .scenarios import Throw
 from .setter import BallSetter, PlanRecord, SetterSettings
 
@@ -32,8 +33,8 @@ class EpisodeLog:
     throw: Throw
     world: BallWorld
     arrays: dict[str, np.ndarray]
-    impacts: list[dict[str, object]] = field(default_factory=list)
-    plans: list[dict[str, object]] = field(default_factory=list)
+    impacts: list[dict[str, Any]] = field(default_factory=list)
+    plans: list[dict[str, Any]] = field(default_factory=list)
     statuses: dict[str, int] = field(default_factory=dict)
     wall_time: float = 0.0
 
@@ -42,7 +43,7 @@ class EpisodeLog:
         """Number of control ticks run."""
         return int(self.arrays["t"].shape[0])
 
-    def summary(self) -> dict[str, object]:
+    def summary(self) -> dict[str, Any]:
         """JSON-friendly summary (see the README for each key)."""
         a = self.arrays
         stacked = a["condition_stacked"]
@@ -167,7 +168,7 @@ def run_episode(
 
 def _allocate(n: int, nq: int, n_levels: int) -> dict[str, np.ndarray]:
     vectors = ("paddle_position", "paddle_normal", "ball_position", "ball_velocity")
-    arrays = {name: np.zeros((n, 3)) for name in vectors}
+    arrays: dict[str, np.ndarray] = {name: np.zeros((n, 3)) for name in vectors}
     arrays.update(
         t=np.zeros(n), q=np.zeros((n, nq)), q_dot=np.zeros((n, nq)),
         residuals=np.zeros((n, n_levels)), condition_tasks=np.full((n, len(TASK_NAMES)), np.nan),
@@ -188,7 +189,7 @@ def _record_tick(
     ball: BallState,
     limits: JointLimits,
     conditions: bool = True,
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     """Row ``k``: the state after the tick (q, paddle) and the solve's diagnostics."""
     config = setter.config
     a["t"][k] = t
@@ -219,7 +220,14 @@ def _record_tick(
     a["joint_limit_violation"][k] = limits.violation(config.q)
 
 
-def _impact_entry(t, ball, dt, gravity, contact, plan: PlanRecord | None) -> dict[str, object]:  # type: ignore[no-untyped-def]
+def _impact_entry(
+    t: float,
+    ball: BallState,
+    dt: float,
+    gravity: float,
+    contact: PaddleContact,
+    plan: PlanRecord | None,
+) -> dict[str, object]:
     before = ballistic_state(ball, contact.fraction * dt, gravity).velocity
     after = resolve_paddle_contact(ball, dt, gravity, contact)
     # velocity just after the bounce: the end-of-tick velocity with gravity's share taken back

@@ -21,7 +21,7 @@ def plot_ball_velocity(log: EpisodeLog, path: Path, title: str = "") -> Path:
     for column, label in enumerate(("v_x", "v_y", "v_z")):
         axis.plot(t, velocity[:, column], label=label)
     for impact in log.impacts:
-        axis.axvline(float(impact["t"]), color="grey", linestyle=":", linewidth=0.8)  # type: ignore[arg-type]
+        axis.axvline(float(impact["t"]), color="grey", linestyle=":", linewidth=0.8)
     axis.set_xlabel("time (s)")
     axis.set_ylabel("ball velocity (m/s)")
     axis.set_title(title or f"Ball velocity ({log.settings.ordering}, {log.settings.solver})")
@@ -84,7 +84,7 @@ def plot_velocity_grid(cases: list[dict], path: Path, columns: int = 2, title: s
 
 
 def plot_pose(model, q: np.ndarray, paddle_center, paddle_normal, radius: float, path: Path,
-              title: str = "") -> Path:  # type: ignore[no-untyped-def]  # fmt: skip
+              title: str = "") -> Path:  # fmt: skip
     """A still of one configuration: both arms as joint-to-joint polylines and the paddle disk,
     from the front, the side and above (the report's Figs. 6-7)."""
     import pinocchio as pin

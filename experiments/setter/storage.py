@@ -38,5 +38,5 @@ def save_json(path: str | os.PathLike[str], data: Any) -> Path:
 def save_log_arrays(path: str | os.PathLike[str], log: EpisodeLog) -> Path:
     """Every time series of ``log`` in one compressed ``.npz``, written atomically."""
     buffer = io.BytesIO()
-    np.savez_compressed(buffer, **log.arrays)
+    np.savez_compressed(buffer, **log.arrays)  # type: ignore[arg-type]  # numpy's stub: **kwargs
     return write_bytes_atomically(path, buffer.getvalue())

@@ -164,12 +164,12 @@ def open_executor(
 
 
 def run_jobs(
-    jobs: Sequence[EpisodeJob],
+    jobs: Sequence[Any],
     executor: Executor,
     progress: bool = True,
     on_row: Callable[[int, dict[str, Any]], None] | None = None,
     description: str = "episodes",
-    function: Callable[[EpisodeJob], dict[str, Any]] = run_job,
+    function: Callable[[Any], dict[str, Any]] = run_job,
 ) -> list[dict[str, Any]]:
     """Run every job on ``executor``; rows in the order of ``jobs``. ``on_row(index, row)`` is
     called as each finishes (e.g. to checkpoint). A tqdm bar shows progress."""
