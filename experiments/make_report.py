@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from experiments.setter.storage import write_bytes_atomically
+from experiments.setter.storage import json_safe, write_bytes_atomically
 
 
 def _read(path: Path) -> str:
@@ -40,7 +40,7 @@ def build(results: Path) -> str:
     summary = results / "task_ordering" / "summary.json"
     if summary.exists():
         targets = json.loads(summary.read_text())["targets"]
-        parts.append("Targets:\n\n```json\n" + json.dumps(targets, indent=2) + "\n```\n")
+        parts.append("Targets:\n\n```json\n" + json.dumps(json_safe(targets), indent=2) + "\n```\n")
     for scenario in ("singular", "report", "edge"):
         figure = results / "task_ordering" / f"ball_velocity_{scenario}.png"
         if figure.exists():

@@ -81,3 +81,10 @@ def test_logs_are_written_atomically_and_reload(tmp_path, report_episode):
         "log.npz",
         "summary.json",
     ]  # no temp files
+
+
+def test_summary_json_is_strict(tmp_path):
+    """NaN and infinities become null: every JSON reader can load the files."""
+    path = save_json(tmp_path / "s.json", {"a": float("nan"), "b": [1.0, float("inf")], "c": 2})
+    assert json.loads(path.read_text()) == {"a": None, "b": [1.0, None], "c": 2}
+    assert "NaN" not in path.read_text()

@@ -30,9 +30,23 @@ def write_bytes_atomically(path: str | os.PathLike[str], payload: bytes) -> Path
     return target
 
 
+def json_safe(data: Any) -> Any:
+    """``data`` with NaN and infinities replaced by None (strict JSON has no such numbers)."""
+    if isinstance(data, float):
+        return data if np.isfinite(data) else None
+    if isinstance(data, np.floating):
+        return json_safe(float(data))
+    if isinstance(data, dict):
+        return {key: json_safe(value) for key, value in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [json_safe(value) for value in data]
+    return data
+
+
 def save_json(path: str | os.PathLike[str], data: Any) -> Path:
-    """JSON (indented, keys in insertion order), written atomically."""
-    return write_bytes_atomically(path, (json.dumps(data, indent=2) + "\n").encode())
+    """Strict JSON (indented, keys in insertion order; NaN becomes null), written atomically."""
+    text = json.dumps(json_safe(data), indent=2, allow_nan=False)
+    return write_bytes_atomically(path, (text + "\n").encode())
 
 
 def save_log_arrays(path: str | os.PathLike[str], log: EpisodeLog) -> Path:
