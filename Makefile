@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean experiments experiments-full
+.PHONY: run test lint bench clean experiments experiments-full soak
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -39,6 +39,10 @@ experiments-full: $(STAMP)
 	$(PY) -m experiments.monte_carlo --throws 200 --gravity 1.0 --out results/monte_carlo_full/g1.0 --resume $(if $(DASK),--dask $(DASK))
 	$(PY) -m experiments.monte_carlo --throws 200 --gravity 9.81 --out results/monte_carlo_full/g9.81 --resume $(if $(DASK),--dask $(DASK))
 	$(PY) -m experiments.make_report
+
+# 1000 random throws, counting crashes, NaN, joint-limit violations and closed-chain errors.
+soak: $(STAMP)
+	$(PY) -m experiments.soak --throws 1000 --out results/soak
 
 bench: $(STAMP)
 	$(PY) -m pip install --quiet -e ".[dev,bench]" && $(PY) bench/run.py

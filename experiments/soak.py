@@ -1,0 +1,120 @@
+"""Soak test: many random throws through the sweep runner, counting every kind of failure.
+
+``python -m experiments.soak`` (``make soak``; not part of ``make test``) runs ``--throws``
+seeded random throws (default 1000, seeds from ``--seed-offset`` so they differ from the Monte
+Carlo sweep's) with the default setter (normal first, posture on, ``qp``), each to its first
+impact or until the ball falls below the table top, and counts: crashes (an exception anywhere
+in the episode), non-finite values in q or q_dot, ticks whose joint positions leave the limits,
+episodes whose closed-chain error exceeds 1e-3 m, and ticks where a level was not solved (the
+controller then applied its safe fallback). It prints the counts, writes every row to
+``--out``/rows.csv and the counts to counts.json, and exits 1 if any hard count is non-zero.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from experiments.setter.sweep import EpisodeJob, get_robot, open_executor, run_jobs
+
+CHAIN_LIMIT = 1e-3  # m
+LIMIT_TOLERANCE = 1e-9  # rad
+ROW_COLUMNS = (
+    "reachable", "caught", "ticks", "nan_ticks", "limit_violation_ticks",
+    "joint_limit_violation_max", "closed_chain_position_error_max", "unsolved_ticks",
+)  # fmt: skip
+
+
+def soak_job(job: EpisodeJob) -> dict[str, Any]:
+    """Run one episode and report its failures; never raises (a crash is a row too)."""
+    row: dict[str, Any] = {"seed": job.seed, "gravity": job.gravity, "crash": ""}
+    row.update(dict.fromkeys(ROW_COLUMNS))  # a crashed row has every column too
+    try:
+        from experiments.setter.ball import BallWorld
+        from experiments.setter.episode import run_episode
+        from experiments.setter.scenarios import make_throw
+        from experiments.setter.setter import SetterSettings
+
+        log = run_episode(
+            get_robot(), make_throw("random", job.gravity, job.seed),
+            SetterSettings(solver=job.solver), BallWorld(gravity=job.gravity), job.duration,
+            stop_after_impacts=job.max_bounces, stop_below=job.stop_below,
+            record_conditions=False,
+        )  # fmt: skip
+    except Exception:
+        row["crash"] = traceback.format_exc(limit=3).strip().splitlines()[-1]
+        return row
+    arrays = log.arrays
+    finite = np.isfinite(arrays["q"]).all(axis=1) & np.isfinite(arrays["q_dot"]).all(axis=1)
+    summary = log.summary()
+    row.update(
+        reachable=summary["reachable"],
+        caught=summary["caught"],
+        ticks=log.ticks,
+        nan_ticks=int(np.sum(~finite)),
+        limit_violation_ticks=int(np.sum(arrays["joint_limit_violation"] > LIMIT_TOLERANCE)),
+        joint_limit_violation_max=summary["joint_limit_violation_max"],
+        closed_chain_position_error_max=summary["closed_chain_position_error_max"],
+        unsolved_ticks=summary["unsolved_ticks"],
+    )
+    return row
+
+
+def count_failures(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
+    """The soak's counts over all rows."""
+    done = [row for row in rows if not row["crash"]]
+    return {
+        "throws": len(rows),
+        "crashes": len(rows) - len(done),
+        "nan_ticks": sum(row["nan_ticks"] for row in done),
+        "joint_limit_violation_ticks": sum(row["limit_violation_ticks"] for row in done),
+        "episodes_chain_error_over_1mm": sum(
+            row["closed_chain_position_error_max"] > CHAIN_LIMIT for row in done
+        ),
+        "unsolved_ticks": sum(row["unsolved_ticks"] for row in done),
+        "ticks": sum(row["ticks"] for row in done),
+        "reachable": sum(bool(row["reachable"]) for row in done),
+        "caught": sum(bool(row["caught"]) for row in done),
+    }
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; exit status 1 when a crash, NaN, limit violation or chain error occurred."""
+    from experiments.monte_carlo import rows_to_csv
+    from experiments.setter.storage import save_json, write_bytes_atomically
+
+    parser = argparse.ArgumentParser(prog="python -m experiments.soak")
+    parser.add_argument("--throws", type=int, default=1000)
+    parser.add_argument("--gravity", type=float, default=1.0)
+    parser.add_argument("--seed-offset", type=int, default=100_000)
+    parser.add_argument("--solver", choices=("qp", "nullspace"), default="qp")
+    parser.add_argument("--duration", type=float, default=15.0, help="longest episode (s)")
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--out", type=Path, default=Path("results/soak"))
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    jobs = [
+        EpisodeJob(seed=args.seed_offset + index, gravity=args.gravity, solver=args.solver,
+                   duration=args.duration, max_bounces=1, record_conditions=False)
+        for index in range(args.throws)
+    ]  # fmt: skip
+    with open_executor(args.workers) as executor:
+        rows = run_jobs(jobs, executor, not args.no_progress, description="soak", function=soak_job)
+    counts = count_failures(rows)
+    write_bytes_atomically(args.out / "rows.csv", rows_to_csv(rows))
+    save_json(args.out / "counts.json", counts)
+    width = max(len(name) for name in counts)
+    for name, value in counts.items():
+        print(f"{name:<{width}}  {value}")
+    hard = ("crashes", "nan_ticks", "joint_limit_violation_ticks", "episodes_chain_error_over_1mm")
+    return 1 if any(counts[name] for name in hard) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
