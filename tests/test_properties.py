@@ -84,3 +84,37 @@ def test_same_input_same_output(dual_panda, stack, q_fraction, point, direction)
     second = Controller(config, tasks).compute_velocity(config, DT).q_dot
     # ProxQP agrees with itself to round-off, not bit for bit (memory-alignment-dependent kernels)
     np.testing.assert_allclose(first, second, rtol=0, atol=1e-9)
+
+
+SINGULAR_ARM = (0.0, 0.0, 0.0, -0.0698, 0.0, -0.0175, 0.0)  # stretched up, wrist aligned
+
+
+@pytest.mark.parametrize("solver", ["qp", "nullspace"])
+def test_singular_stretched_arms_with_unreachable_targets(dual_panda, stack, solver):
+    """Both arms stretched straight up (elbow and wrist at their limits, axes aligned) and a
+    target 3 m away, pointing down: finite, inside the limits (qp), priorities kept (qp)."""
+    config, tasks, limits = stack
+    q = np.clip(np.array(SINGULAR_ARM * 2), dual_panda.model.lowerPositionLimit,
+                dual_panda.model.upperPositionLimit)  # fmt: skip
+    config.update(q)
+    singular_values = np.linalg.svd(
+        config.get_frame_jacobian(dual_panda.paddle_frame), compute_uv=False
+    )
+    # joint axes 1, 3, 5 and 7 nearly collinear: as singular as the joint limits allow
+    assert singular_values[0] / singular_values[-1] > 40  # vs ~10 at q_home
+    _, normal, position, posture = tasks
+    position.set_target(position.compute_position(config) + np.array([3.0, 0.0, -2.0]))
+    normal.set_target([0.0, 0.0, -1.0])
+    posture.set_target(dual_panda.q_home)
+    for _ in range(200):  # keep going through the singularity
+        tick = Controller(config, tasks, solver=solver).compute_velocity(config, DT)
+        assert np.all(np.isfinite(tick.q_dot))
+        if solver == "qp":
+            assert tick.fallback == ""
+            assert np.all(np.abs(tick.q_dot) <= limits.velocity_limit + 1e-9)
+            partial = Controller(config, tasks[:2]).compute_velocity(config, DT).residuals
+            assert np.all(tick.residuals[:2] <= partial + 1e-8)
+        q = config.q + tick.q_dot * DT
+        if solver == "qp":
+            assert limits.violation(q) <= 1e-9
+        config.update(q)
