@@ -65,6 +65,8 @@ class RelativePoseTask(Task):
             raise InvalidArgumentError(
                 f"target must be a pinocchio.SE3, got {type(target).__name__}"
             )
+        if not np.all(np.isfinite(target.homogeneous)):
+            raise InvalidArgumentError(f"target must be finite, got\n{target}")
         self.target = pin.SE3(target)
 
     def compute_relative_transform(self, config: Configuration) -> pin.SE3:
