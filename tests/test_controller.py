@@ -321,3 +321,62 @@ def test_a_transient_fault_does_not_poison_the_next_ticks(dual_panda, rng, mode)
         if step > 0:
             np.testing.assert_allclose(tick.q_dot, reference.q_dot, atol=1e-7)
         config.update(config.integrate(reference.q_dot, DT))
+
+
+class BrokenTask(PositionTask):
+    """A position task whose Jacobian or target turns non-finite or malformed on request."""
+
+    fault = ""
+
+    def compute_jacobian(self, config):
+        jacobian = super().compute_jacobian(config)
+        if self.fault == "nan jacobian":
+            return np.full_like(jacobian, np.nan)
+        if self.fault == "flat jacobian":
+            return jacobian[0]
+        return jacobian
+
+    def compute_target_velocity(self, config):
+        target = super().compute_target_velocity(config)
+        return np.full(3, np.inf) if self.fault == "inf target" else target
+
+
+@pytest.mark.parametrize("solver", ["qp", "nullspace"])
+@pytest.mark.parametrize(
+    ("fault", "message"),
+    [
+        ("nan jacobian", "A of level 2 must be finite"),
+        ("inf target", "b of level 2 must be finite"),
+        ("flat jacobian", "A of level 2 must have shape"),
+    ],
+)
+def test_a_misbehaving_task_raises_the_solvers_error(dual_panda, solver, fault, message):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    chain, normal, _, posture = make_stack(dual_panda, config)
+    broken = BrokenTask(config, dual_panda.paddle_frame)
+    controller = Controller(config, [chain, normal, broken, posture], solver=solver)
+    controller.compute_velocity(config, DT)  # healthy
+    broken.fault = fault
+    with pytest.raises(InvalidArgumentError, match=message):
+        controller.compute_velocity(config, DT)
+
+
+def test_the_controllers_solve_equals_the_public_solver(dual_panda, rng):
+    """The controller's trusted (unchecked) solve gives what solve_lexicographic gives."""
+    from wbc import solve_lexicographic
+
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    tasks = make_stack(dual_panda, config)
+    controller = Controller(config, tasks)
+    for _ in range(30):
+        randomise(dual_panda, config, tasks, rng)
+        tick = controller.compute_velocity(config, DT)
+        reference = solve_lexicographic(
+            list(zip(tick.jacobians, tick.targets, strict=True)), tick.bounds.lower,
+            tick.bounds.upper,
+        )  # fmt: skip
+        assert tick.solution.statuses == reference.statuses
+        assert [level.rank for level in tick.solution.levels] == [
+            level.rank for level in reference.levels
+        ]
+        np.testing.assert_allclose(tick.residuals, reference.residuals, rtol=1e-6, atol=1e-8)

@@ -240,3 +240,29 @@ def test_validation_errors():
         solve_lexicographic([(A, np.array([np.nan, 0.0]))])
     with pytest.raises(InvalidArgumentError):
         solve_lexicographic([(A, b)], damping=-1.0)
+
+
+def test_identity_level_matches_the_same_level_with_permuted_rows():
+    """An identity level (posture) takes a shortcut; a row permutation of it takes the general
+    path (same problem, same singular values): both give the same solution, rank and status."""
+    rng = np.random.default_rng(7)
+    n = 9
+    permutation = rng.permutation(n)
+    for trial in range(40):
+        first = rng.standard_normal((int(rng.integers(1, 6)), n))
+        b_first = rng.standard_normal(first.shape[0])
+        b_posture = rng.standard_normal(n)
+        width = [0.05, 0.5, 10.0][trial % 3]
+        lower, upper = -width * rng.uniform(0.1, 1.0, n), width * rng.uniform(0.1, 1.0, n)
+        shortcut = solve_lexicographic(
+            [(first, b_first), (np.eye(n), b_posture)], lower, upper
+        )
+        general = solve_lexicographic(
+            [(first, b_first), (np.eye(n)[permutation], b_posture[permutation])], lower, upper
+        )
+        assert shortcut.statuses == general.statuses
+        assert [level.rank for level in shortcut.levels] == [
+            level.rank for level in general.levels
+        ]
+        np.testing.assert_allclose(shortcut.x, general.x, atol=1e-7)
+        np.testing.assert_allclose(shortcut.residuals, general.residuals, atol=1e-7)

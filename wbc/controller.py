@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -132,6 +133,27 @@ class Controller:
         default_damping = 0.0 if solver == "qp" else 0.1
         self.damping = as_nonnegative(default_damping if damping is None else damping, "damping")
         self._qp = LexicographicSolver(backend, self.damping) if solver == "qp" else None
+        rows = np.cumsum([0] + [level.dimension for level in self.levels]).tolist()
+        self._rows = rows[-1]
+        self._level_rows = tuple(itertools.pairwise(rows))
+
+    def _assemble_checked(
+        self, config: Configuration
+    ) -> tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]:
+        """Every level's Jacobian and target, stacked as given (for the solver to check)."""
+        jacobians = []
+        targets = []
+        for level in self.levels:
+            if len(level.tasks) == 1:  # a copy, as vstack would give
+                task = level.tasks[0]
+                jacobians.append(np.array(task.compute_jacobian(config), dtype=float))
+                targets.append(np.array(task.compute_target_velocity(config), dtype=float))
+                continue
+            jacobians.append(np.vstack([task.compute_jacobian(config) for task in level.tasks]))
+            targets.append(
+                np.concatenate([task.compute_target_velocity(config) for task in level.tasks])
+            )
+        return jacobians, targets
 
     def compute_velocity(self, config: Configuration, dt: float) -> TickResult:
         """Joint velocity for one step of ``dt`` seconds from ``config`` (already updated).
@@ -141,34 +163,61 @@ class Controller:
         """
         dt = as_positive(dt, "dt")
         start = time.perf_counter()
+        # Every level's rows go into one fresh stacked array (the levels' Jacobians and targets
+        # are views of it): one finiteness check, and the residuals in one product.
+        stacked_jacobian = np.empty((self._rows, self.nv))
+        stacked_target = np.empty(self._rows)
         jacobians = []
         targets = []
-        for level in self.levels:
-            if len(level.tasks) == 1:  # a copy, as vstack would give, without its overhead
-                task = level.tasks[0]
-                jacobians.append(np.array(task.compute_jacobian(config), dtype=float))
-                targets.append(np.array(task.compute_target_velocity(config), dtype=float))
-                continue
-            jacobians.append(np.vstack([task.compute_jacobian(config) for task in level.tasks]))
-            targets.append(
-                np.concatenate([task.compute_target_velocity(config) for task in level.tasks])
-            )
+        well_formed = True
+        for level, (first, last) in zip(self.levels, self._level_rows, strict=True):
+            row = first
+            for task in level.tasks:
+                jacobian = task.compute_jacobian(config)
+                target = task.compute_target_velocity(config)
+                end = row + task.dimension
+                jacobian_shape = getattr(jacobian, "shape", None)
+                target_shape = getattr(target, "shape", None)
+                if jacobian_shape != (task.dimension, self.nv) or target_shape != (task.dimension,):
+                    well_formed = False  # the solver's checks below say what is wrong
+                    break
+                stacked_jacobian[row:end] = jacobian
+                stacked_target[row:end] = target
+                row = end
+            if not well_formed:
+                break
+            jacobians.append(stacked_jacobian[first:last])
+            targets.append(stacked_target[first:last])
         assembled = time.perf_counter()
-        pairs = list(zip(jacobians, targets, strict=True))
         bounds: VelocityBounds | None = None
-        if self._qp is not None:
-            bounds = self.limits.velocity_bounds(config.q, dt)
-            solution = self._qp.solve(pairs, bounds.lower, bounds.upper)
+        if not well_formed or not (
+            np.isfinite(stacked_jacobian).all() and np.isfinite(stacked_target).all()
+        ):
+            # Some task gave a malformed or non-finite level: the checked path (which raises
+            # the usual error naming the level), with every level assembled as before.
+            jacobians, targets = self._assemble_checked(config)
+            pairs = list(zip(jacobians, targets, strict=True))
+            if self._qp is not None:
+                bounds = self.limits.velocity_bounds(config.q, dt)
+                solution = self._qp.solve(pairs, bounds.lower, bounds.upper)
+            else:
+                solution = solve_nullspace(pairs, self.damping)
+        elif self._qp is not None:
+            bounds = self.limits._velocity_bounds_checked(config.q, dt)
+            solution = self._qp._solve_checked(
+                list(zip(jacobians, targets, strict=True)), bounds.lower, bounds.upper,
+                (stacked_jacobian, stacked_target),
+            )  # fmt: skip
         else:
-            solution = solve_nullspace(pairs, self.damping)
+            solution = solve_nullspace(list(zip(jacobians, targets, strict=True)), self.damping)
         solved = time.perf_counter()
         q_dot = solution.x
         fallback = "" if solution.solved else solution.status
         if not np.isfinite(q_dot).all():
             q_dot = np.zeros(self.nv)
             fallback = fallback or "non-finite solution"
-        if bounds is not None:
-            q_dot = np.clip(q_dot, bounds.lower, bounds.upper)
+        if bounds is not None:  # np.clip, without its overhead
+            q_dot = np.minimum(np.maximum(q_dot, bounds.lower), bounds.upper)
         timings = TickTimings(
             assembly=assembled - start,
             solve=solved - assembled,

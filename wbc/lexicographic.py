@@ -220,34 +220,6 @@ def _full_svd(
     return u, singular_values, vh
 
 
-def _interior_step(
-    u: NDArray[np.float64],
-    singular_values: NDArray[np.float64],
-    squares: NDArray[np.float64],
-    rotated: NDArray[np.float64],
-    target: NDArray[np.float64],
-    x: NDArray[np.float64],
-    regularisation: float,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The bounded level's unconstrained optimum, as a step of ``x``, from the level's SVD.
-
-    With ``M = U S V^T`` (full) and ``W = Z V`` (``rotated``), the level's regularised objective
-    ``||M z - c||^2 + rho ||x + Z z||^2`` is minimised by ``z = V w`` with, per direction ``i``,
-    ``w_i = (s_i (U^T c)_i - rho (W^T x)_i) / (s_i^2 + rho)`` (``s_i = 0`` past ``M``'s rank):
-    the exact solution of the QP's ``H z = -g``. The step is ``W w``. When it keeps ``x`` inside
-    the box it is the level's QP optimum (all multipliers zero), and no QP is solved.
-    Returns ``(step, w)``; ``z = V w``.
-    """
-    weights = rotated.T @ x
-    weights *= -regularisation
-    count = singular_values.shape[0]
-    weights[:count] += singular_values * (u.T[:count] @ target)
-    denominators = np.full(weights.shape[0], regularisation)
-    denominators[:count] += squares
-    weights /= denominators
-    return np.asarray(rotated @ weights), weights
-
-
 class LexicographicSolver:
     """Reusable lexicographic solver: keeps one QP per level and warm-starts it between calls.
 
@@ -265,6 +237,7 @@ class LexicographicSolver:
         self.damping = as_nonnegative(damping, "damping")
         self._last_x: dict[int, NDArray[np.float64]] = {}
         self._last_duals: dict[int, NDArray[np.float64]] = {}
+        self._identities: dict[int, NDArray[np.float64]] = {}
 
     def solve(
         self,
@@ -282,15 +255,37 @@ class LexicographicSolver:
         n_hint = None if lower is None else np.asarray(lower).shape[0]
         checked, n = _check_levels(levels, n_hint)
         low, high = _check_bounds(lower, upper, n)
-        bounded_rows = np.flatnonzero(np.isfinite(low) | np.isfinite(high))
-        x = np.clip(np.zeros(n), low, high)
-        basis = np.eye(n)
-        first = True  # basis is still the identity: products with it are skipped
+        return self._solve_checked(checked, low, high)
+
+    def _solve_checked(
+        self,
+        levels: Sequence[tuple[NDArray[np.float64], NDArray[np.float64]]],
+        low: NDArray[np.float64],
+        high: NDArray[np.float64],
+        stacked: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    ) -> LexicographicResult:
+        """:meth:`solve` on arguments already checked, for callers that build them well formed.
+
+        Trusted: every ``A`` is a finite float64 ``(m_k, n)`` matrix, ``b`` a finite float64
+        ``(m_k,)`` vector, ``low``/``high`` float64 ``(n,)`` without NaN and ``low <= high`` (what
+        ``_check_levels``/``_check_bounds`` return). ``stacked``, when given, is every level's
+        ``A`` and ``b`` stacked in order (for the residuals in one product).
+        """
+        n = low.shape[0]
+        finite = np.isfinite(low) | np.isfinite(high)
+        all_bounded = bool(finite.all())
+        bounded_rows = np.arange(n) if all_bounded else np.flatnonzero(finite)
+        n_bounded = bounded_rows.size
+        x = np.minimum(np.maximum(np.zeros(n), low), high)  # np.clip, without its overhead
+        # Orthonormal basis of the remaining freedom; None while it is still the identity
+        # (the first level), so that products with it are skipped.
+        basis: NDArray[np.float64] | None = None
+        damping_squared = self.damping**2
         interior_status = getattr(self.backend, "interior_status", None)
         reports: list[tuple[bool, str, int, float, int, int]] = []
         failed = False
-        for slot, (A, b) in enumerate(checked):
-            free = basis.shape[1]
+        for slot, (A, b) in enumerate(levels):
+            free = n if basis is None else basis.shape[1]
             if failed:
                 reports.append((False, "not attempted (a higher level failed)", 0, 0.0, free, 0))
                 continue
@@ -300,52 +295,79 @@ class LexicographicSolver:
                 )
                 continue
             level_start = time.perf_counter()
-            projected = A if first else A @ basis
+            if (
+                interior_status is not None
+                and n_bounded
+                and basis is not None
+                and A.shape[0] == n
+                and (self._identity(n) == A).all()
+            ):
+                # A = I (a posture level): M = Z has orthonormal columns, so every singular value
+                # is 1, the rank is the whole freedom, and the closed-form step below is the
+                # general one's with s = 1: z = Z^T (c - rho x) / (1 + rho), c = b - x.
+                regularisation = max(damping_squared, REGULARISATION * free)
+                target = b - x
+                target -= regularisation * x
+                identity_step = basis @ ((basis.T @ target) / (1.0 + regularisation))
+                if self._inside(identity_step, x, low, high, all_bounded, bounded_rows):
+                    x = np.minimum(np.maximum(x + identity_step, low), high)
+                    self._last_x[slot] = x
+                    self._last_duals[slot] = np.zeros(n_bounded)
+                    basis = basis[:, free:]
+                    reports.append(
+                        (True, interior_status, 0, time.perf_counter() - level_start, free, free)
+                    )
+                    continue
+            projected = A if basis is None else A @ basis
             target = b - A @ x
             # One SVD serves the closed-form step and the null-space update. Singular values
             # below the rank tolerance count as zero when the level's rows leave the freedom.
             u, singular_values, vh = _full_svd(projected)
-            tolerance = (
-                RANK_RTOL * (singular_values[0] if singular_values.size else 0.0) + RANK_ATOL
-            )
-            rank = int(np.count_nonzero(singular_values > tolerance))
-            rotated = vh.T if first else basis @ vh.T  # free directions, along M's singular vectors
+            values = singular_values.tolist()
+            tolerance = RANK_RTOL * (values[0] if values else 0.0) + RANK_ATOL
+            rank = sum(value > tolerance for value in values)
+            # free directions, along M's singular vectors
+            rotated = vh.T if basis is None else basis @ vh.T
             outcome = None
             step: NDArray[np.float64] | None = None
-            if bounded_rows.size:
+            if n_bounded:
                 # A tiny Tikhonov term (damping, or REGULARISATION scaled to the level) makes the
                 # QP strictly convex; it only picks the smallest step among a level's optima.
                 squares = singular_values * singular_values
-                regularisation = max(self.damping**2, REGULARISATION * float(squares.sum()))
-                # A higher level's x sits within the QP tolerance of its active bounds, leaving
-                # slacks of ~1e-9 that make ProxQP crawl (up to 1e5 iterations, seconds per
-                # tick); such slacks become 0 (z = 0 stays feasible).
-                slack_low = low[bounded_rows] - x[bounded_rows]
-                slack_high = high[bounded_rows] - x[bounded_rows]
-                slack_low[slack_low > -BOUND_SNAP] = 0.0
-                slack_high[slack_high < BOUND_SNAP] = 0.0
+                regularisation = max(damping_squared, REGULARISATION * float(squares.sum()))
                 if interior_status is not None:
-                    step, weights = _interior_step(
-                        u, singular_values, squares, rotated, target, x, regularisation
-                    )
-                    moved = step[bounded_rows]
-                    # NaN fails both comparisons: then the QP decides.
-                    if (moved >= slack_low).all() and (moved <= slack_high).all():
+                    # The level's regularised optimum in closed form: with M = U S V^T (full)
+                    # and W = Z V (rotated), ||M z - c||^2 + rho ||x + Z z||^2 is minimised by
+                    # z = V w, w_i = (s_i (U^T c)_i - rho (W^T x)_i) / (s_i^2 + rho), i.e.
+                    # w_i = -(W^T x)_i past M's singular values: the exact solution of the QP's
+                    # H z = -g. The step is W w; when it keeps x inside the box it is the QP
+                    # optimum (all multipliers zero), and no QP is solved.
+                    count = len(values)
+                    weights = rotated.T @ x
+                    head = singular_values * (u.T[:count] @ target)
+                    head -= regularisation * weights[:count]
+                    head /= squares + regularisation
+                    np.negative(weights, out=weights)
+                    weights[:count] = head
+                    step = np.asarray(rotated @ weights)
+                    if self._inside(step, x, low, high, all_bounded, bounded_rows):
                         outcome = QPOutcome(
-                            vh.T @ weights, np.zeros(bounded_rows.size),
-                            True, interior_status, 0, time.perf_counter() - level_start,
+                            weights, np.zeros(n_bounded), True, interior_status, 0,
+                            time.perf_counter() - level_start,
                         )  # fmt: skip
                 if outcome is None:
+                    full_basis = self._identity(n) if basis is None else basis
+                    slack_low, slack_high = _snapped_slacks(x, low, high, bounded_rows)
                     hessian = projected.T @ projected
                     gradient = -projected.T @ target
                     hessian += regularisation * np.eye(free)
-                    gradient += regularisation * (basis.T @ x)
-                    rows = basis[bounded_rows]
+                    gradient += regularisation * (full_basis.T @ x)
+                    rows = full_basis[bounded_rows]
                     last_x = self._last_x.get(slot)
                     guess = (
                         None
                         if last_x is None or last_x.shape != x.shape
-                        else basis.T @ (last_x - x)
+                        else full_basis.T @ (last_x - x)
                     )
                     outcome = _guarded_solve(
                         self.backend, slot, hessian, gradient, rows, slack_low, slack_high,
@@ -353,11 +375,12 @@ class LexicographicSolver:
                     )  # fmt: skip
                     step = None
             else:
+                full_basis = self._identity(n) if basis is None else basis
                 # Rank is judged against the level's own scale, not the projected matrix's: a
                 # level already satisfied by the higher ones projects to (numerically) zero.
                 level_tolerance = RANK_RTOL * float(np.linalg.norm(A, 2)) + RANK_ATOL
                 outcome = _solve_unbounded(
-                    projected, target, self.damping, basis.T @ x, level_tolerance
+                    projected, target, self.damping, full_basis.T @ x, level_tolerance
                 )
                 step = None
             if not outcome.solved:
@@ -367,21 +390,81 @@ class LexicographicSolver:
                 )
                 continue
             if step is None:
-                step = basis @ outcome.z
+                step = outcome.z if basis is None else basis @ outcome.z
             x = np.minimum(np.maximum(x + step, low), high)  # np.clip, without its overhead
             self._last_x[slot] = x
             if outcome.duals is not None:
                 self._last_duals[slot] = outcome.duals
             basis = rotated[:, rank:]
-            first = False
             reports.append(
                 (True, outcome.status, outcome.iterations, outcome.solve_time, free, rank)
             )
+        if stacked is not None:
+            residual = stacked[0] @ x
+            residual -= stacked[1]
+            residuals = []
+            row = 0
+            for A, _ in levels:
+                part = residual[row : row + A.shape[0]]
+                residuals.append(math.sqrt(float(part @ part)))
+                row += A.shape[0]
+        else:
+            residuals = [_norm(A @ x - b) for A, b in levels]
         level_reports = tuple(
-            LevelReport(_norm(A @ x - b), *report)
-            for (A, b), report in zip(checked, reports, strict=True)
+            LevelReport(residual_norm, *report)
+            for residual_norm, report in zip(residuals, reports, strict=True)
         )
         return LexicographicResult(x, level_reports)
+
+    def _identity(self, n: int) -> NDArray[np.float64]:
+        """``np.eye(n)``, cached (read-only)."""
+        identity = self._identities.get(n)
+        if identity is None:
+            identity = np.eye(n)
+            identity.setflags(write=False)
+            self._identities[n] = identity
+        return identity
+
+    @staticmethod
+    def _inside(
+        step: NDArray[np.float64],
+        x: NDArray[np.float64],
+        low: NDArray[np.float64],
+        high: NDArray[np.float64],
+        all_bounded: bool,
+        bounded_rows: NDArray[np.intp],
+    ) -> bool:
+        """Whether ``x + step`` keeps every bounded row inside the level's (snapped) box.
+
+        The box is the QP's: ``slack_low <= step <= slack_high`` with the slacks of
+        :func:`_snapped_slacks`. NaN fails both comparisons (then the QP decides).
+        """
+        slack_low, slack_high = _snapped_slacks(x, low, high, None if all_bounded else bounded_rows)
+        moved = step if all_bounded else step[bounded_rows]
+        return bool((moved >= slack_low).all() and (moved <= slack_high).all())
+
+
+def _snapped_slacks(
+    x: NDArray[np.float64],
+    low: NDArray[np.float64],
+    high: NDArray[np.float64],
+    bounded_rows: NDArray[np.intp] | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The level's box for its step, ``low - x <= step <= high - x`` on the bounded rows.
+
+    A higher level's x sits within the QP tolerance of its active bounds, leaving slacks of
+    ~1e-9 that make ProxQP crawl (up to 1e5 iterations, seconds per tick); slacks closer to zero
+    than ``BOUND_SNAP`` become 0 (z = 0 stays feasible). ``bounded_rows=None``: every row.
+    """
+    if bounded_rows is None:
+        slack_low = low - x
+        slack_high = high - x
+    else:
+        slack_low = low[bounded_rows] - x[bounded_rows]
+        slack_high = high[bounded_rows] - x[bounded_rows]
+    slack_low[slack_low > -BOUND_SNAP] = 0.0
+    slack_high[slack_high < BOUND_SNAP] = 0.0
+    return slack_low, slack_high
 
 
 def solve_lexicographic(

@@ -66,6 +66,7 @@ class JointLimits:
                     f"velocity_limit must have shape ({nv},) with entries > 0, got {limit}"
                 )
         self.velocity_limit = limit
+        self._all_bounded = bool(self._bounded.all())
 
     def velocity_bounds(self, q: ArrayLike, dt: float) -> VelocityBounds:
         """Velocity box for one forward-Euler step of ``dt`` seconds from ``q`` (nq,).
@@ -74,14 +75,23 @@ class JointLimits:
         the velocity limits. Outside a position limit, the box moves the joint back towards the
         range (at most at its velocity limit) and never further out.
         """
-        dt = as_positive(dt, "dt")
-        q_arr = as_finite_vector(q, None, "q")
-        position = np.where(self._bounded, q_arr[self._q_index], 0.0)
+        return self._velocity_bounds_checked(as_finite_vector(q, None, "q"), as_positive(dt, "dt"))
+
+    def _velocity_bounds_checked(self, q: NDArray[np.float64], dt: float) -> VelocityBounds:
+        """:meth:`velocity_bounds` for a finite float ``q`` (nq,) and a finite ``dt > 0``."""
+        position = (
+            q[self._q_index]
+            if self._all_bounded
+            else np.where(self._bounded, q[self._q_index], 0.0)
+        )
         # Clipping both position bounds into the velocity box keeps lower <= upper (clip is
         # monotone and q_min <= q_max). Beyond a limit by more than one step at full speed, both
         # bounds clip to the same velocity limit: recover at full speed, never faster.
-        lower = np.clip((self.q_min - position) / dt, -self.velocity_limit, self.velocity_limit)
-        upper = np.clip((self.q_max - position) / dt, -self.velocity_limit, self.velocity_limit)
+        # (np.clip as minimum(maximum()), without its overhead.)
+        limit = self.velocity_limit
+        minus_limit = -limit
+        lower = np.minimum(np.maximum((self.q_min - position) / dt, minus_limit), limit)
+        upper = np.minimum(np.maximum((self.q_max - position) / dt, minus_limit), limit)
         return VelocityBounds(lower, upper)
 
     def violation(self, q: ArrayLike) -> float:
