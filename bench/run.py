@@ -48,6 +48,8 @@ from bench.scenario import (  # noqa: E402
 TARGET_VS_PINK = 0.35
 TARGET_VS_NULLSPACE = 1.0
 TARGET_LEVEL_VS_SMALL_QP = 1.0
+TARGET_REAL_TIME_FACTOR = 20.0
+EPISODE_DURATION = 10.0  # simulated seconds of the report scenario
 
 Sample = dict[str, Any]
 
@@ -191,19 +193,35 @@ def scaling_joints(case: Case, ticks: int, warmup: int) -> dict[str, list[Sample
     )
 
 
-def episode_real_time_factor() -> float | None:
-    """Hook: the ball-setting episode's real-time factor (simulated time / wall time).
+def episode_real_time_factor(duration: float = EPISODE_DURATION) -> dict[str, float] | None:
+    """The ball-setting episode's real-time factor (simulated seconds per wall second).
 
-    To be filled in once the scenario lands in ``experiments.setter.episode``; until then (or
-    when that module is not importable) it prints a note and returns None.
+    ``run_episode(load_dual_panda(), make_throw("report"), SetterSettings(), BallWorld(),
+    duration=...)`` with the viewer off; ``log.summary()["real_time_factor"]``. Also measured with
+    ``record_conditions=False`` (the episode's per-tick condition-number SVDs skipped) and the
+    median controller tick inside the episode, to show where the episode's wall time goes.
+    Returns None (with a note) when ``experiments.setter`` is not importable.
     """
     try:
-        import experiments.setter.episode  # noqa: F401
+        from experiments.setter.ball import BallWorld
+        from experiments.setter.episode import run_episode
+        from experiments.setter.scenarios import make_throw
+        from experiments.setter.setter import SetterSettings
+        from robots.dual_panda import load_dual_panda
     except ImportError as error:
-        print(f"episode real-time factor: skipped (experiments.setter.episode: {error})")
+        print(f"episode real-time factor: skipped (experiments.setter: {error})")
         return None
-    print("episode real-time factor: skipped (the hook is not wired to the episode yet)")
-    return None
+    figures: dict[str, float] = {}
+    for key, conditions in (("", True), ("_without_conditions", False)):
+        log = run_episode(
+            load_dual_panda(), make_throw("report"), SetterSettings(), BallWorld(),
+            duration=duration, record_conditions=conditions,
+        )  # fmt: skip
+        summary = log.summary()
+        figures[f"real_time_factor{key}"] = float(summary["real_time_factor"])  # type: ignore[arg-type]
+        figures[f"tick_median{key}"] = float(summary["tick_time_median"]) * 1e6  # type: ignore[arg-type]
+        figures[f"wall_per_tick{key}"] = log.wall_time / log.ticks * 1e6
+    return figures
 
 
 # --- report -------------------------------------------------------------------------------------
@@ -286,7 +304,7 @@ def main(argv: list[str] | None = None) -> int:
     level_samples = scaling_levels(panda, scale_ticks, warmup)
     talos = talos_case()
     talos_samples = scaling_joints(talos, scale_ticks, warmup)
-    episode_real_time_factor()
+    episode = episode_real_time_factor()
 
     qp, ns, pink = main_samples["qp"], main_samples["nullspace"], main_samples["pink"]
     qp_tick, ns_tick, pink_tick = (stats(column(s, "tick")) for s in (qp, ns, pink))
@@ -365,11 +383,32 @@ def main(argv: list[str] | None = None) -> int:
          TARGET_LEVEL_VS_SMALL_QP),
     ]  # fmt: skip
     lines += ["", "## Targets (ratios of medians, same run)", ""]
-    lines += table(
-        ["ratio", "value", "target", "met"],
-        [[name, f"{value:.2f}", f"<= {target}", "yes" if value <= target else "no"]
-         for name, value, target in ratios],
-    )  # fmt: skip
+    rows = [[name, f"{value:.2f}", f"<= {target}", "yes" if value <= target else "no"]
+            for name, value, target in ratios]  # fmt: skip
+    if episode is not None:
+        rtf = episode["real_time_factor"]
+        rows.append(
+            ["episode real-time factor (report scenario, 500 Hz, viewer off)", f"{rtf:.2f}",
+             f">= {TARGET_REAL_TIME_FACTOR}", "yes" if rtf >= TARGET_REAL_TIME_FACTOR else "no"]
+        )  # fmt: skip
+    lines += table(["ratio", "value", "target", "met"], rows)
+    if episode is not None:
+        lines += [
+            "",
+            f"## Episode (report scenario, {EPISODE_DURATION} s simulated, viewer off)",
+            "",
+        ]
+        lines += table(
+            ["figure", "with condition numbers (default)", "record_conditions=False"],
+            [
+                ["real-time factor", f"{episode['real_time_factor']:.2f}",
+                 f"{episode['real_time_factor_without_conditions']:.2f}"],
+                ["wall time per tick (us)", fmt(episode["wall_per_tick"]),
+                 fmt(episode["wall_per_tick_without_conditions"])],
+                ["median setter tick incl. contact (us)", fmt(episode["tick_median"]),
+                 fmt(episode["tick_median_without_conditions"])],
+            ],
+        )  # fmt: skip
     lines += ["", "![scaling](scaling.png)", ""]
 
     plot(level_samples, joints)
