@@ -276,6 +276,7 @@ class LexicographicSolver:
         all_bounded = bool(finite.all())
         bounded_rows = np.arange(n) if all_bounded else np.flatnonzero(finite)
         n_bounded = bounded_rows.size
+        box_rows = None if all_bounded else bounded_rows  # None: every row (no indexing)
         x = np.minimum(np.maximum(np.zeros(n), low), high)  # np.clip, without its overhead
         # Orthonormal basis of the remaining freedom; None while it is still the identity
         # (the first level), so that products with it are skipped.
@@ -309,7 +310,7 @@ class LexicographicSolver:
                 target = b - x
                 target -= regularisation * x
                 identity_step = basis @ ((basis.T @ target) / (1.0 + regularisation))
-                if self._inside(identity_step, x, low, high, all_bounded, bounded_rows):
+                if _inside(identity_step, x, low, high, box_rows):
                     x = np.minimum(np.maximum(x + identity_step, low), high)
                     self._last_x[slot] = x
                     self._last_duals[slot] = np.zeros(n_bounded)
@@ -350,7 +351,7 @@ class LexicographicSolver:
                     np.negative(weights, out=weights)
                     weights[:count] = head
                     step = np.asarray(rotated @ weights)
-                    if self._inside(step, x, low, high, all_bounded, bounded_rows):
+                    if _inside(step, x, low, high, box_rows):
                         outcome = QPOutcome(
                             weights, np.zeros(n_bounded), True, interior_status, 0,
                             time.perf_counter() - level_start,
@@ -425,23 +426,31 @@ class LexicographicSolver:
             self._identities[n] = identity
         return identity
 
-    @staticmethod
-    def _inside(
-        step: NDArray[np.float64],
-        x: NDArray[np.float64],
-        low: NDArray[np.float64],
-        high: NDArray[np.float64],
-        all_bounded: bool,
-        bounded_rows: NDArray[np.intp],
-    ) -> bool:
-        """Whether ``x + step`` keeps every bounded row inside the level's (snapped) box.
 
-        The box is the QP's: ``slack_low <= step <= slack_high`` with the slacks of
-        :func:`_snapped_slacks`. NaN fails both comparisons (then the QP decides).
-        """
-        slack_low, slack_high = _snapped_slacks(x, low, high, None if all_bounded else bounded_rows)
-        moved = step if all_bounded else step[bounded_rows]
-        return bool((moved >= slack_low).all() and (moved <= slack_high).all())
+def _inside(
+    step: NDArray[np.float64],
+    x: NDArray[np.float64],
+    low: NDArray[np.float64],
+    high: NDArray[np.float64],
+    bounded_rows: NDArray[np.intp] | None,
+) -> bool:
+    """Whether ``x + step`` keeps every bounded row inside the level's (snapped) box.
+
+    The box is the QP's: ``slack_low <= step <= slack_high`` with the slacks of
+    :func:`_snapped_slacks` (``bounded_rows=None``: every row). NaN fails both comparisons (then
+    the QP decides).
+    """
+    if bounded_rows is None:
+        slack_low = low - x
+        slack_low[slack_low > -BOUND_SNAP] = 0.0
+        if not (step >= slack_low).all():
+            return False
+        slack_high = high - x
+        slack_high[slack_high < BOUND_SNAP] = 0.0
+        return bool((step <= slack_high).all())
+    slack_low, slack_high = _snapped_slacks(x, low, high, bounded_rows)
+    moved = step[bounded_rows]
+    return bool((moved >= slack_low).all() and (moved <= slack_high).all())
 
 
 def _snapped_slacks(

@@ -77,10 +77,19 @@ class RelativePoseTask(Task):
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``[p_d12 - p_12; log3(R_d12 R_12^T)]``, shape ``(6,)``."""
-        oMf = config.data.oMf
-        relative = oMf[self.reference_frame_id].actInv(oMf[self.frame_id])
-        rotation_error = pin.log3(self.target.rotation @ relative.rotation.T)
-        return np.concatenate([self.target.translation - relative.translation, rotation_error])
+        placement_1 = config.data.oMf[self.frame_id]
+        placement_2 = config.data.oMf[self.reference_frame_id]
+        rotation_2_t = placement_2.rotation.T
+        # relative placement R_12 = R_2^T R_1, p_12 = R_2^T (p_1 - p_2), without SE3 copies
+        relative_rotation = rotation_2_t @ placement_1.rotation
+        error = np.empty(6)
+        np.subtract(
+            self.target.translation,
+            rotation_2_t @ (placement_1.translation - placement_2.translation),
+            out=error[:3],
+        )
+        error[3:] = pin.log3(self.target.rotation @ relative_rotation.T)
+        return error
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """Shape ``(6, nv)``; see the class docstring."""
