@@ -35,6 +35,34 @@ def damped_pseudo_inverse(jacobian: NDArray[np.float64], damping: float) -> NDAr
     return np.asarray(np.linalg.pinv(jacobian))
 
 
+def closed_form_result(
+    x: NDArray[np.float64],
+    levels: Sequence[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    solve_times: Sequence[float],
+) -> LexicographicResult:
+    """Package a closed-form solution ``x`` (n,) of the levels ``(J_k, x_dot_k)`` as a result.
+
+    A non-finite ``x`` is replaced by zero velocity and every level reports ``solved=False``
+    (status ``"non-finite"``); otherwise the status is ``"closed form"``.
+    """
+    finite = bool(np.all(np.isfinite(x)))
+    if not finite:
+        x = np.zeros(x.shape[0])
+    reports = tuple(
+        LevelReport(
+            residual=float(np.linalg.norm(jacobian @ x - target)),
+            solved=finite,
+            status="closed form" if finite else "non-finite",
+            iterations=0,
+            solve_time=elapsed,
+            free_dimension=x.shape[0],
+            rank=0,
+        )
+        for (jacobian, target), elapsed in zip(levels, solve_times, strict=True)
+    )
+    return LexicographicResult(x, reports)
+
+
 def solve_nullspace(
     levels: Sequence[tuple[ArrayLike, ArrayLike]], damping: float = 0.1
 ) -> LexicographicResult:
@@ -58,19 +86,4 @@ def solve_nullspace(
         x = x + own_velocity
         stacked = np.vstack([stacked, jacobian])
         times.append(time.perf_counter() - start)
-    finite = bool(np.all(np.isfinite(x)))
-    if not finite:
-        x = np.zeros(n)
-    reports = tuple(
-        LevelReport(
-            residual=float(np.linalg.norm(jacobian @ x - target)),
-            solved=finite,
-            status="closed form" if finite else "non-finite",
-            iterations=0,
-            solve_time=elapsed,
-            free_dimension=n,
-            rank=0,
-        )
-        for (jacobian, target), elapsed in zip(checked, times, strict=True)
-    )
-    return LexicographicResult(x, reports)
+    return closed_form_result(x, checked, times)

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from wbc import Configuration, Level, TickResult, TickTimings, damped_pseudo_inverse
-from wbc.lexicographic import LevelReport, LexicographicResult
+from wbc.nullspace import closed_form_result
 from wbc.tasks import PostureTask
 
 from .errors import ScenarioError
@@ -103,24 +103,11 @@ class ArmSplitNullspaceController:
             x = x + projector @ own
             times.append(time.perf_counter() - level_start)
         solved = time.perf_counter()
-        finite = bool(np.all(np.isfinite(x)))
-        if not finite:
-            x = np.zeros(n)
-        reports = tuple(
-            LevelReport(
-                residual=float(np.linalg.norm(jacobian @ x - target)),
-                solved=finite,
-                status="closed form" if finite else "non-finite",
-                iterations=0,
-                solve_time=elapsed,
-                free_dimension=n,
-                rank=0,
-            )
-            for jacobian, target, elapsed in zip(jacobians, targets, times, strict=True)
-        )
+        solution = closed_form_result(x, list(zip(jacobians, targets, strict=True)), times)
+        finite = solution.solved
         return TickResult(
-            q_dot=x,
-            solution=LexicographicResult(x, reports),
+            q_dot=solution.x,
+            solution=solution,
             level_names=tuple(level.name for level in self.levels),
             jacobians=tuple(jacobians),
             targets=tuple(targets),
