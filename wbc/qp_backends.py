@@ -28,6 +28,9 @@ from .exceptions import UnknownNameError
 DEFAULT_EPS_ABS = 1e-9
 DEFAULT_MAX_ITER = 2000
 INFEASIBILITY_EPS = 1e-14
+#: Status of a level whose unconstrained optimum lies inside the bounds: exact, in closed form,
+#: no QP iterations (ProxQP would converge to the same point).
+INTERIOR_STATUS = "SOLVED_INTERIOR"
 MAX_INNER_ITER = 200
 POLISH_OBJECTIVE_RTOL = 1e-9
 DUAL_ACTIVE_RTOL = 1e-7
@@ -173,8 +176,8 @@ class ProxQPBackend:
 
     When the unconstrained minimiser is feasible (no bound active, the common case in a
     control loop) it is the exact optimum and is returned directly (:func:`interior_minimiser`:
-    status ``PROXQP_SOLVED``, as it passes ProxQP's optimality test with zero multipliers, and 0
-    iterations); ProxQP, which would converge to the same point, and the polish are skipped.
+    status :data:`INTERIOR_STATUS` and 0 iterations: it passes ProxQP's optimality test with zero
+    multipliers); ProxQP, which would converge to the same point, and the polish are skipped.
     Otherwise, between ticks the object is updated in place and solved from a warm start (the caller's guess
     of the primal and the previous tick's inequality multipliers). A solve that ends in any status
     but solved is retried once from a cold start with a looser tolerance (``retry_factor``);
@@ -191,7 +194,7 @@ class ProxQPBackend:
         computes anyway and does not call :meth:`solve`; None (``polish=False``: ProxQP's own
         answer is wanted) means always call it.
         """
-        return proxqp.QPSolverOutput.PROXQP_SOLVED.name if self.polish else None
+        return INTERIOR_STATUS if self.polish else None
 
     def __init__(
         self,
@@ -243,8 +246,7 @@ class ProxQPBackend:
                 interior = None
             if interior is not None:
                 elapsed = time.perf_counter() - start
-                solved_status = proxqp.QPSolverOutput.PROXQP_SOLVED.name
-                return QPOutcome(interior, np.zeros(n_in), True, solved_status, 0, elapsed)
+                return QPOutcome(interior, np.zeros(n_in), True, INTERIOR_STATUS, 0, elapsed)
         try:
             qp = self._qps.get(slot)
             if qp is not None and qp.model.dim == n and qp.model.n_in == n_in:
