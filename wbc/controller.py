@@ -13,10 +13,11 @@ from numpy.typing import NDArray
 from ._validation import as_nonnegative, as_positive
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, UnknownNameError
-from .lexicographic import LexicographicResult, LexicographicSolver
+from .lexicographic import LexicographicSolver
 from .limits import JointLimits, VelocityBounds
 from .nullspace import solve_nullspace
 from .qp_backends import QPBackend
+from .results import LexicographicResult
 from .tasks.task import Task
 
 #: Names accepted by :class:`Controller` for ``solver``.

@@ -22,8 +22,9 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._level_steps import _check_levels
 from ._validation import as_nonnegative
-from .lexicographic import LevelReport, LexicographicResult, _check_levels
+from .results import LevelReport, LexicographicResult
 
 
 def damped_pseudo_inverse(jacobian: NDArray[np.float64], damping: float) -> NDArray[np.float64]:
