@@ -254,15 +254,11 @@ def test_identity_level_matches_the_same_level_with_permuted_rows():
         b_posture = rng.standard_normal(n)
         width = [0.05, 0.5, 10.0][trial % 3]
         lower, upper = -width * rng.uniform(0.1, 1.0, n), width * rng.uniform(0.1, 1.0, n)
-        shortcut = solve_lexicographic(
-            [(first, b_first), (np.eye(n), b_posture)], lower, upper
-        )
+        shortcut = solve_lexicographic([(first, b_first), (np.eye(n), b_posture)], lower, upper)
         general = solve_lexicographic(
             [(first, b_first), (np.eye(n)[permutation], b_posture[permutation])], lower, upper
         )
         assert shortcut.statuses == general.statuses
-        assert [level.rank for level in shortcut.levels] == [
-            level.rank for level in general.levels
-        ]
+        assert [level.rank for level in shortcut.levels] == [level.rank for level in general.levels]
         np.testing.assert_allclose(shortcut.x, general.x, atol=1e-7)
         np.testing.assert_allclose(shortcut.residuals, general.residuals, atol=1e-7)
