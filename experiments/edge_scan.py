@@ -10,13 +10,13 @@ desired normal. The grip's reach ends where the probe's position error leaves ze
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from experiments.cli import OneLineParser
 from experiments.setter.storage import write_bytes_atomically
 
 
@@ -53,7 +53,7 @@ def scan(vx_values: Sequence[float]) -> list[dict[str, float]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
-    parser = argparse.ArgumentParser(prog="python -m experiments.edge_scan")
+    parser = OneLineParser(prog="python -m experiments.edge_scan")
     parser.add_argument("--out", type=Path, default=Path("results/edge_scan"))
     args = parser.parse_args(argv)
     from experiments.monte_carlo import rows_to_csv

@@ -7,12 +7,12 @@ listed as not run.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from experiments.cli import OneLineParser
 from experiments.setter.storage import json_safe, write_bytes_atomically
 
 
@@ -75,7 +75,7 @@ def build(results: Path) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
-    parser = argparse.ArgumentParser(prog="python -m experiments.make_report")
+    parser = OneLineParser(prog="python -m experiments.make_report")
     parser.add_argument("--results", type=Path, default=Path("results"))
     args = parser.parse_args(argv)
     path = write_bytes_atomically(args.results / "REPORT.md", build(args.results).encode())

@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments.cli import OneLineParser
 from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import TIMING_COLUMNS, EpisodeJob, open_executor, run_jobs
@@ -315,7 +316,7 @@ def comparable(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="python -m experiments.monte_carlo", description=__doc__.splitlines()[0]
     )
     parser.add_argument("--throws", type=int, default=200, help="throws per configuration")

@@ -10,7 +10,6 @@ Writes ``table.md``, ``summary.json`` into ``--out``.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments.cli import OneLineParser
 from experiments.setter.setter import SETTER_SOLVERS
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import get_robot, open_executor, run_jobs
@@ -144,7 +144,7 @@ def plot_conditions(on: dict[str, Any], off: dict[str, Any], path: Path, solver:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
-    parser = argparse.ArgumentParser(prog="python -m experiments.posture")
+    parser = OneLineParser(prog="python -m experiments.posture")
     parser.add_argument("--out", type=Path, default=Path("results/posture"))
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--solvers", nargs="+", default=list(SOLVERS), choices=SETTER_SOLVERS)

@@ -6,22 +6,16 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import numpy as np
 
+from experiments.cli import OneLineParser
 from experiments.setter.ball import BallWorld
 from experiments.setter.errors import ScenarioError
 from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
 from experiments.setter.setter import ORDERINGS, SetterSettings
 from wbc import SOLVERS, WbcError
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line on stderr and exit status 2."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -12,7 +12,6 @@ controller then applied its safe fallback). It prints the counts, writes every r
 
 from __future__ import annotations
 
-import argparse
 import sys
 import traceback
 from collections.abc import Sequence
@@ -21,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments.cli import OneLineParser
 from experiments.setter.sweep import EpisodeJob, get_robot, open_executor, run_jobs
 
 CHAIN_LIMIT = 1e-3  # m
@@ -89,7 +89,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from experiments.monte_carlo import rows_to_csv
     from experiments.setter.storage import save_json, write_bytes_atomically
 
-    parser = argparse.ArgumentParser(prog="python -m experiments.soak")
+    parser = OneLineParser(prog="python -m experiments.soak")
     parser.add_argument("--throws", type=int, default=1000)
     parser.add_argument("--gravity", type=float, default=1.0)
     parser.add_argument("--seed-offset", type=int, default=100_000)

@@ -14,7 +14,6 @@ reachable, so the flag changes nothing for them.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from collections.abc import Sequence
@@ -24,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments.cli import OneLineParser
 from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import EpisodeJob, get_robot, open_executor, run_jobs, summary_row
@@ -147,7 +147,7 @@ def rows_csv(rows: Sequence[dict[str, Any]]) -> bytes:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
-    parser = argparse.ArgumentParser(prog="python -m experiments.task_ordering")
+    parser = OneLineParser(prog="python -m experiments.task_ordering")
     parser.add_argument("--out", type=Path, default=Path("results/task_ordering"))
     parser.add_argument("--duration", type=float, default=10.0, help="simulated s per case")
     parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
