@@ -259,12 +259,10 @@ def table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def plot(levels: dict[str, list[Sample]], joints: dict[str, dict[str, list[Sample]]]) -> None:
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    fig = Figure(figsize=(10, 4))
+    left, right = fig.subplots(1, 2)
     counts = list(range(1, 7))
     for solver, style in (("qp", "o-"), ("nullspace", "s--")):
         medians = [stats(column(levels[f"{solver}/{k}"], "tick"))[0] for k in counts]
@@ -287,7 +285,6 @@ def plot(levels: dict[str, list[Sample]], joints: dict[str, dict[str, list[Sampl
     right.legend()
     fig.tight_layout()
     fig.savefig(HERE / "scaling.png", dpi=120)
-    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -204,17 +204,15 @@ def _job_key(row: dict[str, Any]) -> tuple[Any, ...]:
 def plot_cdfs(rows: Sequence[dict[str, Any]], out: Path, gravity: float) -> list[Path]:
     """CDFs of the x-y speed and the position error at the first impact, one curve per
     configuration (reachable, caught throws)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     paths = []
     for column, label in (
         ("xy_speed_after", "x-y speed after the first impact (m/s)"),
         ("position_error", "paddle position error at the first impact (m)"),
     ):
-        figure, axis = plt.subplots(figsize=(8, 4.5))
+        figure = Figure(figsize=(8, 4.5))
+        axis = figure.subplots()
         for config in dict.fromkeys(row["config"] for row in rows):
             values = np.sort(
                 [
@@ -240,7 +238,6 @@ def plot_cdfs(rows: Sequence[dict[str, Any]], out: Path, gravity: float) -> list
         path = out / f"cdf_{column}.png"
         buffer = io.BytesIO()
         figure.savefig(buffer, dpi=110, format="png")
-        plt.close(figure)
         paths.append(write_bytes_atomically(path, buffer.getvalue()))
     return paths
 

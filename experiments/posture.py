@@ -113,12 +113,10 @@ def markdown_table(results: Sequence[dict[str, Any]]) -> str:
 
 def plot_conditions(on: dict[str, Any], off: dict[str, Any], path: Path, solver: str) -> Path:
     """Figs. 4-5 side by side: each level's and the stacked condition number over time."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    figure, axes = plt.subplots(1, 2, figsize=(13, 4), sharey=True)
+    figure = Figure(figsize=(13, 4))
+    axes = figure.subplots(1, 2, sharey=True)
     for axis, result, name in ((axes[0], on, "on"), (axes[1], off, "off")):
         axis.plot(result["t"], result["condition_stacked"], label="stacked [J_p; J_s; J_t]",
                   linewidth=2)  # fmt: skip
@@ -138,7 +136,6 @@ def plot_conditions(on: dict[str, Any], off: dict[str, Any], path: Path, solver:
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)
-    plt.close(figure)
     return path
 
 

@@ -4,11 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")  # files only; never needs a display
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure  # no pyplot: no global backend, no display needed
 
 from .episode import TASK_NAMES, EpisodeLog
 
@@ -17,7 +14,8 @@ def plot_ball_velocity(log: EpisodeLog, path: Path, title: str = "") -> Path:
     """Ball velocity components over time, impacts marked (report Figs. 2-3)."""
     t = log.arrays["t"]
     velocity = log.arrays["ball_velocity"]
-    figure, axis = plt.subplots(figsize=(8, 4))
+    figure = Figure(figsize=(8, 4))
+    axis = figure.subplots()
     for column, label in enumerate(("v_x", "v_y", "v_z")):
         axis.plot(t, velocity[:, column], label=label)
     for impact in log.impacts:
@@ -33,7 +31,8 @@ def plot_ball_velocity(log: EpisodeLog, path: Path, title: str = "") -> Path:
 def plot_condition_numbers(log: EpisodeLog, path: Path, title: str = "") -> Path:
     """Condition number of the stacked [J_p; J_s; J_t] and of each level over time (Figs. 4-5)."""
     t = log.arrays["t"]
-    figure, axis = plt.subplots(figsize=(8, 4))
+    figure = Figure(figsize=(8, 4))
+    axis = figure.subplots()
     axis.plot(t, log.arrays["condition_stacked"], label="stacked [J_p; J_s; J_t]", linewidth=2)
     for column, name in enumerate(TASK_NAMES):
         values = log.arrays["condition_tasks"][:, column]
@@ -50,11 +49,10 @@ def plot_condition_numbers(log: EpisodeLog, path: Path, title: str = "") -> Path
     return _save(figure, path)
 
 
-def _save(figure: plt.Figure, path: Path) -> Path:
+def _save(figure: Figure, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.tight_layout()
     figure.savefig(path, dpi=110)
-    plt.close(figure)
     return path
 
 
@@ -64,7 +62,8 @@ def plot_velocity_grid(cases: list[dict], path: Path, columns: int = 2, title: s
     Each case: ``{"title", "t", "ball_velocity" (n, 3), "impacts" (times)}``.
     """
     rows = (len(cases) + columns - 1) // columns
-    figure, axes = plt.subplots(rows, columns, figsize=(6 * columns, 2.6 * rows), squeeze=False)
+    figure = Figure(figsize=(6 * columns, 2.6 * rows))
+    axes = figure.subplots(rows, columns, squeeze=False)
     for axis, case in zip(axes.flat, cases, strict=False):
         velocity = np.asarray(case["ball_velocity"])
         for column, label in enumerate(("v_x", "v_y", "v_z")):
@@ -109,7 +108,7 @@ def plot_pose(model, q: np.ndarray, paddle_center, paddle_normal, radius: float,
     disk = np.asarray(paddle_center) + radius * (
         np.outer(np.cos(angles), u) + np.outer(np.sin(angles), v)
     )
-    figure = plt.figure(figsize=(12, 4))
+    figure = Figure(figsize=(12, 4))
     for index, (elevation, azimuth, name) in enumerate(
         ((0, 0, "front (from +x)"), (0, 90, "side (from +y)"), (90, -90, "top"))
     ):
