@@ -25,7 +25,7 @@ from experiments.setter.sweep import get_robot, open_executor, run_jobs
 
 #: The report's Table II (mean, std of the stacked condition number).
 REPORT_TABLE_II = {"on": (23.60, 2.352), "off": (35.81, 6.684)}
-SOLVERS = ("qp", "nullspace", "nullspace-arm-split")
+SOLVERS = SETTER_SOLVERS
 PLOT_STRIDE = 5
 
 

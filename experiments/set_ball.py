@@ -14,8 +14,8 @@ from experiments.cli import OneLineParser
 from experiments.setter.ball import BallWorld
 from experiments.setter.errors import ScenarioError
 from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
-from experiments.setter.setter import ORDERINGS, SetterSettings
-from wbc import SOLVERS, WbcError
+from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS, SetterSettings
+from wbc import WbcError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -33,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0, help="seed of the random scenario")
     parser.add_argument("--ordering", choices=ORDERINGS, default="normal-first")
     parser.add_argument("--no-posture", action="store_true", help="drop the posture level")
-    parser.add_argument("--solver", choices=SOLVERS, default="qp")
+    parser.add_argument("--solver", choices=SETTER_SOLVERS, default="qp")
     parser.add_argument("--paddle-radius", type=float, default=0.15, help="m")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
     parser.add_argument("--dt", type=float, default=0.002, help="control period (s)")

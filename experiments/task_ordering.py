@@ -34,7 +34,7 @@ REPORT_TABLE_I = {
     "position-first": {"xy_speed_after": 0.4591, "position_error": 0.2531},
 }
 SCENARIOS = ("singular", "report", "edge")
-SOLVERS = ("qp", "nullspace", "nullspace-arm-split")
+SOLVERS = SETTER_SOLVERS
 #: Keep every n-th tick of the velocity series for the figures.
 PLOT_STRIDE = 5
 

@@ -24,11 +24,10 @@ from experiments.setter.ball import (
     check_restitution,
 )
 from experiments.setter.errors import ScenarioError
+from experiments.setter.polynomials import real_roots
 
 #: Roots this far outside [0, 1] (in tick fractions) still count, to survive rounding at the ends.
 _FRACTION_SLACK = 1e-9
-#: Imaginary part (relative) below which a root of the cubic is taken as real.
-_IMAGINARY_TOLERANCE = 1e-7
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,27 +70,12 @@ class PaddleContact:
 
 
 def _real_roots_in_tick(coefficients: np.ndarray) -> list[float]:
-    """Sorted real roots in [0, 1] of the polynomial (highest power first), Newton-polished."""
-    scale = float(np.max(np.abs(coefficients)))
-    if scale == 0.0:
-        return []
-    polynomial = coefficients / scale
-    derivative = np.polyder(polynomial)
-    roots = []
-    for root in np.roots(polynomial):
-        if abs(root.imag) > _IMAGINARY_TOLERANCE * max(1.0, abs(root.real)):
-            continue
-        s = float(root.real)
-        if not -_FRACTION_SLACK - 1e-3 <= s <= 1.0 + _FRACTION_SLACK + 1e-3:
-            continue
-        for _ in range(3):
-            slope = float(np.polyval(derivative, s))
-            if slope == 0.0:
-                break
-            s -= float(np.polyval(polynomial, s)) / slope
-        if -_FRACTION_SLACK <= s <= 1.0 + _FRACTION_SLACK:
-            roots.append(min(max(s, 0.0), 1.0))
-    return sorted(roots)
+    """Sorted real roots in [0, 1] (tick fractions) of the polynomial, highest power first."""
+    return [
+        min(max(s, 0.0), 1.0)
+        for s in real_roots(coefficients)
+        if -_FRACTION_SLACK <= s <= 1.0 + _FRACTION_SLACK
+    ]
 
 
 def detect_paddle_contact(

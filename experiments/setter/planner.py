@@ -21,11 +21,10 @@ from experiments.setter.ball import (
     check_positive,
 )
 from experiments.setter.errors import ScenarioError
+from experiments.setter.polynomials import real_roots
 
 #: Critical times at or below this (s) are "now", not a future impact.
 FUTURE_EPSILON = 1e-9
-#: Imaginary part (relative) below which a root of the cubic is taken as real.
-_IMAGINARY_TOLERANCE = 1e-7
 #: Below this norm of v_d - v_hat the ball already moves along v_d (normal undefined).
 _DEGENERATE_NORM = 1e-9
 
@@ -75,20 +74,7 @@ def closest_approach_times(
             float(offset @ velocity),
         ]
     )
-    derivative = np.polyder(cubic)
-    times = []
-    for root in np.roots(cubic):
-        if abs(root.imag) > _IMAGINARY_TOLERANCE * max(1.0, abs(root.real)):
-            continue
-        t = float(root.real)
-        for _ in range(3):  # Newton polish of the companion-matrix root
-            slope = float(np.polyval(derivative, t))
-            if slope == 0.0:
-                break
-            t -= float(np.polyval(cubic, t)) / slope
-        if t > FUTURE_EPSILON:
-            times.append(t)
-    return sorted(times)
+    return [t for t in real_roots(cubic) if t > FUTURE_EPSILON]
 
 
 def later_height_crossing(ball: BallState, height: float, gravity: float) -> float | None:
