@@ -25,3 +25,10 @@ def finite_difference_jacobian(task: Task, config: Configuration, step: float = 
         columns.append(-(forward - backward) / (2.0 * step))
     config.update(q0)
     return np.column_stack(columns)
+
+
+def assert_fused_matches_separate(task: Task, config: Configuration) -> None:
+    """``compute_jacobian_and_target`` equals ``compute_jacobian`` and ``compute_target_velocity``."""
+    jacobian, target = task.compute_jacobian_and_target(config)
+    np.testing.assert_allclose(jacobian, task.compute_jacobian(config), rtol=0.0, atol=1e-14)
+    np.testing.assert_allclose(target, task.compute_target_velocity(config), rtol=0.0, atol=1e-13)

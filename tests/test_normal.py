@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import random_configuration
-from tests.jacobian_check import finite_difference_jacobian
+from tests.jacobian_check import assert_fused_matches_separate, finite_difference_jacobian
 from wbc import Configuration, InvalidArgumentError, NormalTask
 
 
@@ -60,3 +60,12 @@ def test_rejects_zero_normal(dual_panda):
         task.set_target(np.zeros(3))
     with pytest.raises(InvalidArgumentError):
         NormalTask(config, dual_panda.paddle_frame, axis=(0.0, 0.0, 0.0))
+
+
+def test_fused_jacobian_and_target_equal_the_separate_methods(dual_panda, rng):
+    config = Configuration(dual_panda.model)
+    task = NormalTask(config, dual_panda.paddle_frame, gain=7.0)
+    for _ in range(10):
+        config.update(random_configuration(dual_panda, rng))
+        task.set_target(rng.normal(size=3), angular_velocity=rng.normal(size=3))
+        assert_fused_matches_separate(task, config)

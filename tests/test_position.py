@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import random_configuration
-from tests.jacobian_check import finite_difference_jacobian
+from tests.jacobian_check import assert_fused_matches_separate, finite_difference_jacobian
 from wbc import Configuration, InvalidArgumentError, PositionTask
 
 
@@ -34,3 +34,12 @@ def test_rejects_bad_target(dual_panda):
         task.set_target([0.0, np.inf, 0.0])
     with pytest.raises(InvalidArgumentError):
         task.set_target([0.0, 1.0])
+
+
+def test_fused_jacobian_and_target_equal_the_separate_methods(dual_panda, rng):
+    config = Configuration(dual_panda.model)
+    task = PositionTask(config, dual_panda.paddle_frame, gain=7.0)
+    for _ in range(10):
+        config.update(random_configuration(dual_panda, rng))
+        task.set_target(rng.normal(size=3), velocity=rng.normal(size=3))
+        assert_fused_matches_separate(task, config)

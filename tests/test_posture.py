@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import random_configuration
-from tests.jacobian_check import finite_difference_jacobian
+from tests.jacobian_check import assert_fused_matches_separate, finite_difference_jacobian
 from wbc import Configuration, InvalidArgumentError, PostureTask
 
 
@@ -35,3 +35,12 @@ def test_rejects_wrong_size(dual_panda):
     task = PostureTask(Configuration(dual_panda.model))
     with pytest.raises(InvalidArgumentError):
         task.set_target(np.zeros(9))
+
+
+def test_fused_jacobian_and_target_equal_the_separate_methods(dual_panda, rng):
+    config = Configuration(dual_panda.model)
+    task = PostureTask(config, gain=7.0)
+    for _ in range(10):
+        config.update(random_configuration(dual_panda, rng))
+        task.set_target(random_configuration(dual_panda, rng))
+        assert_fused_matches_separate(task, config)

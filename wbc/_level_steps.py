@@ -131,32 +131,6 @@ def _full_svd(
     return u, singular_values, vh
 
 
-def _inside(
-    step: NDArray[np.float64],
-    x: NDArray[np.float64],
-    low: NDArray[np.float64],
-    high: NDArray[np.float64],
-    bounded_rows: NDArray[np.intp] | None,
-) -> bool:
-    """Whether ``x + step`` keeps every bounded row inside the level's (snapped) box.
-
-    The box is the QP's: ``slack_low <= step <= slack_high`` with the slacks of
-    :func:`_snapped_slacks` (``bounded_rows=None``: every row). NaN fails both comparisons (then
-    the QP decides).
-    """
-    if bounded_rows is None:
-        slack_low = low - x
-        slack_low[slack_low > -BOUND_SNAP] = 0.0
-        if not (step >= slack_low).all():
-            return False
-        slack_high = high - x
-        slack_high[slack_high < BOUND_SNAP] = 0.0
-        return bool((step <= slack_high).all())
-    slack_low, slack_high = _snapped_slacks(x, low, high, bounded_rows)
-    moved = step[bounded_rows]
-    return bool((moved >= slack_low).all() and (moved <= slack_high).all())
-
-
 def _snapped_slacks(
     x: NDArray[np.float64],
     low: NDArray[np.float64],

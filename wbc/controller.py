@@ -174,8 +174,7 @@ class Controller:
         for level, (first, last) in zip(self.levels, self._level_rows, strict=True):
             row = first
             for task in level.tasks:
-                jacobian = task.compute_jacobian(config)
-                target = task.compute_target_velocity(config)
+                jacobian, target = task.compute_jacobian_and_target(config)
                 end = row + task.dimension
                 jacobian_shape = getattr(jacobian, "shape", None)
                 target_shape = getattr(target, "shape", None)

@@ -29,21 +29,19 @@ optimum is the same; the bounds keep every level's solution inside the box.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._closed_form import NO_FREE_DIRECTION, SOLVED, descend, residual_norms
 from ._level_steps import (
     BOUND_SNAP,
     _check_bounds,
     _check_levels,
     _full_svd,
     _guarded_solve,
-    _inside,
-    _norm,
     _snapped_slacks,
     _solve_unbounded,
 )
@@ -88,6 +86,9 @@ class LexicographicSolver:
         self._last_x: dict[int, NDArray[np.float64]] = {}
         self._last_duals: dict[int, NDArray[np.float64]] = {}
         self._identities: dict[int, NDArray[np.float64]] = {}
+        self._workspace_identities: dict[int, NDArray[np.float64]] = {}
+        self._zero_duals: dict[int, NDArray[np.float64]] = {}
+        self._layouts: dict[tuple[int, ...], _Layout] = {}
 
     def solve(
         self,
@@ -119,153 +120,181 @@ class LexicographicSolver:
         Trusted: every ``A`` is a finite float64 ``(m_k, n)`` matrix, ``b`` a finite float64
         ``(m_k,)`` vector, ``low``/``high`` float64 ``(n,)`` without NaN and ``low <= high`` (what
         ``_check_levels``/``_check_bounds`` return). ``stacked``, when given, is every level's
-        ``A`` and ``b`` stacked in order (for the residuals in one product).
+        ``A`` and ``b`` stacked in order, C-contiguous (saves stacking them again).
+
+        With bounds and a backend that accepts closed-form optima (``interior_status``), runs of
+        levels whose optimum is interior are solved by the compiled :func:`~wbc._closed_form.descend`
+        (they share its wall time equally in their reports); a level whose closed-form step would
+        leave the box goes to the backend's QP here, and the descent resumes after it.
         """
         n = low.shape[0]
-        finite = np.isfinite(low) | np.isfinite(high)
-        all_bounded = bool(finite.all())
-        bounded_rows = np.arange(n) if all_bounded else np.flatnonzero(finite)
-        n_bounded = bounded_rows.size
-        box_rows = None if all_bounded else bounded_rows  # None: every row (no indexing)
+        finite = np.isfinite(low)
+        finite |= np.isfinite(high)
+        n_bounded = int(np.count_nonzero(finite))
         x = np.minimum(np.maximum(np.zeros(n), low), high)  # np.clip, without its overhead
         # Orthonormal basis of the remaining freedom; None while it is still the identity
         # (the first level), so that products with it are skipped.
         basis: NDArray[np.float64] | None = None
-        damping_squared = self.damping**2
         interior_status = getattr(self.backend, "interior_status", None)
+        if stacked is None:
+            stacked = (
+                np.ascontiguousarray(np.concatenate([A for A, _ in levels]))
+                if levels
+                else np.empty((0, n)),
+                np.ascontiguousarray(np.concatenate([b for _, b in levels]))
+                if levels
+                else np.empty(0),
+            )
+        layout = self._layout([A.shape[0] for A, _ in levels])
         reports: list[tuple[bool, str, int, float, int, int]] = []
-        failed = False
-        for slot, (A, b) in enumerate(levels):
+        slot = 0
+        while slot < len(levels):
+            if interior_status is not None and n_bounded:
+                slot, x, basis = self._descend(
+                    slot, x, basis, low, high, finite, stacked, layout, interior_status, reports
+                )
+                if slot == len(levels):
+                    break
+            A, b = levels[slot]
             free = n if basis is None else basis.shape[1]
-            if failed:
-                reports.append((False, "not attempted (a higher level failed)", 0, 0.0, free, 0))
-                continue
             if free == 0 or A.shape[0] == 0:
                 reports.append(
                     (True, "no free direction" if free == 0 else "empty", 0, 0.0, free, 0)
                 )
+                slot += 1
                 continue
-            level_start = time.perf_counter()
-            if (
-                interior_status is not None
-                and n_bounded
-                and basis is not None
-                and A.shape[0] == n
-                and (self._identity(n) == A).all()
-            ):
-                # A = I (a posture level): M = Z has orthonormal columns, so every singular value
-                # is 1, the rank is the whole freedom, and the closed-form step below is the
-                # general one's with s = 1: z = Z^T (c - rho x) / (1 + rho), c = b - x.
-                regularisation = max(damping_squared, REGULARISATION * free)
-                target = b - x
-                target -= regularisation * x
-                identity_step = basis @ ((basis.T @ target) / (1.0 + regularisation))
-                if _inside(identity_step, x, low, high, box_rows):
-                    x = np.minimum(np.maximum(x + identity_step, low), high)
-                    self._last_x[slot] = x
-                    self._last_duals[slot] = np.zeros(n_bounded)
-                    basis = basis[:, free:]
-                    reports.append(
-                        (True, interior_status, 0, time.perf_counter() - level_start, free, free)
-                    )
-                    continue
-            projected = A if basis is None else A @ basis
-            target = b - A @ x
-            # One SVD serves the closed-form step and the null-space update. Singular values
-            # below the rank tolerance count as zero when the level's rows leave the freedom.
-            u, singular_values, vh = _full_svd(projected)
-            values = singular_values.tolist()
-            tolerance = RANK_RTOL * (values[0] if values else 0.0) + RANK_ATOL
-            rank = sum(value > tolerance for value in values)
-            # free directions, along M's singular vectors
-            rotated = vh.T if basis is None else basis @ vh.T
-            outcome = None
-            step: NDArray[np.float64] | None = None
-            if n_bounded:
-                # A tiny Tikhonov term (damping, or REGULARISATION scaled to the level) makes the
-                # QP strictly convex; it only picks the smallest step among a level's optima.
-                squares = singular_values * singular_values
-                regularisation = max(damping_squared, REGULARISATION * float(squares.sum()))
-                if interior_status is not None:
-                    # The level's regularised optimum in closed form: with M = U S V^T (full)
-                    # and W = Z V (rotated), ||M z - c||^2 + rho ||x + Z z||^2 is minimised by
-                    # z = V w, w_i = (s_i (U^T c)_i - rho (W^T x)_i) / (s_i^2 + rho), i.e.
-                    # w_i = -(W^T x)_i past M's singular values: the exact solution of the QP's
-                    # H z = -g. The step is W w; when it keeps x inside the box it is the QP
-                    # optimum (all multipliers zero), and no QP is solved.
-                    count = len(values)
-                    weights = rotated.T @ x
-                    head = singular_values * (u.T[:count] @ target)
-                    head -= regularisation * weights[:count]
-                    head /= squares + regularisation
-                    np.negative(weights, out=weights)
-                    weights[:count] = head
-                    step = np.asarray(rotated @ weights)
-                    if _inside(step, x, low, high, box_rows):
-                        outcome = QPOutcome(
-                            weights, np.zeros(n_bounded), True, interior_status, 0,
-                            time.perf_counter() - level_start,
-                        )  # fmt: skip
-                if outcome is None:
-                    full_basis = self._identity(n) if basis is None else basis
-                    slack_low, slack_high = _snapped_slacks(x, low, high, bounded_rows)
-                    hessian = projected.T @ projected
-                    gradient = -projected.T @ target
-                    hessian += regularisation * np.eye(free)
-                    gradient += regularisation * (full_basis.T @ x)
-                    rows = full_basis[bounded_rows]
-                    last_x = self._last_x.get(slot)
-                    guess = (
-                        None
-                        if last_x is None or last_x.shape != x.shape
-                        else full_basis.T @ (last_x - x)
-                    )
-                    outcome = _guarded_solve(
-                        self.backend, slot, hessian, gradient, rows, slack_low, slack_high,
-                        guess, self._last_duals.get(slot),
-                    )  # fmt: skip
-                    step = None
-            else:
-                full_basis = self._identity(n) if basis is None else basis
-                # Rank is judged against the level's own scale, not the projected matrix's: a
-                # level already satisfied by the higher ones projects to (numerically) zero.
-                level_tolerance = RANK_RTOL * float(np.linalg.norm(A, 2)) + RANK_ATOL
-                outcome = _solve_unbounded(
-                    projected, target, self.damping, full_basis.T @ x, level_tolerance
-                )
-                step = None
-            if not outcome.solved:
-                failed = True
-                reports.append(
-                    (False, outcome.status, outcome.iterations, outcome.solve_time, free, 0)
-                )
-                continue
-            if step is None:
-                step = outcome.z if basis is None else basis @ outcome.z
-            x = np.minimum(np.maximum(x + step, low), high)  # np.clip, without its overhead
-            self._last_x[slot] = x
-            if outcome.duals is not None:
-                self._last_duals[slot] = outcome.duals
-            basis = rotated[:, rank:]
+            outcome, x, basis, rank = self._solve_level(slot, A, b, x, basis, low, high, finite)
             reports.append(
-                (True, outcome.status, outcome.iterations, outcome.solve_time, free, rank)
+                (outcome.solved, outcome.status, outcome.iterations, outcome.solve_time, free, rank)
             )
-        if stacked is not None:
-            residual = stacked[0] @ x
-            residual -= stacked[1]
-            residuals = []
-            row = 0
-            for A, _ in levels:
-                part = residual[row : row + A.shape[0]]
-                residuals.append(math.sqrt(float(part @ part)))
-                row += A.shape[0]
-        else:
-            residuals = [_norm(A @ x - b) for A, b in levels]
+            slot += 1
+            if not outcome.solved:
+                for _ in range(slot, len(levels)):
+                    free_later = n if basis is None else basis.shape[1]
+                    reports.append(
+                        (False, "not attempted (a higher level failed)", 0, 0.0, free_later, 0)
+                    )
+                break
+        residuals = residual_norms(stacked[0], stacked[1], layout.row_starts, x).tolist()
         level_reports = tuple(
             LevelReport(residual_norm, *report)
             for residual_norm, report in zip(residuals, reports, strict=True)
         )
         return LexicographicResult(x, level_reports)
+
+    def _solve_level(
+        self,
+        slot: int,
+        A: NDArray[np.float64],
+        b: NDArray[np.float64],
+        x: NDArray[np.float64],
+        basis: NDArray[np.float64] | None,
+        low: NDArray[np.float64],
+        high: NDArray[np.float64],
+        finite: NDArray[np.bool_],
+    ) -> tuple[QPOutcome, NDArray[np.float64], NDArray[np.float64] | None, int]:
+        """One level by the backend's QP (or by least squares when nothing is bounded).
+
+        Returns ``(outcome, x, basis, rank)``: the level's outcome and, when it was solved,
+        the new solution, the null-space basis left for the next levels and the rank fixed
+        (unchanged ``x``/``basis`` and rank 0 when it failed).
+        """
+        n = x.shape[0]
+        full_basis = self._identity(n) if basis is None else basis
+        projected = A if basis is None else A @ basis
+        target = b - A @ x
+        # One SVD gives the rank and the next basis. Singular values below the rank tolerance
+        # count as zero when the level's rows leave the freedom.
+        _, singular_values, vh = _full_svd(projected)
+        values = singular_values.tolist()
+        tolerance = RANK_RTOL * (values[0] if values else 0.0) + RANK_ATOL
+        rank = sum(value > tolerance for value in values)
+        bounded_rows = np.flatnonzero(finite)
+        if bounded_rows.size:
+            # A tiny Tikhonov term (damping, or REGULARISATION scaled to the level) makes the QP
+            # strictly convex; it only picks the smallest step among a level's optima.
+            regularisation = max(
+                self.damping**2, REGULARISATION * float(singular_values @ singular_values)
+            )
+            slack_low, slack_high = _snapped_slacks(x, low, high, bounded_rows)
+            hessian = projected.T @ projected
+            gradient = -projected.T @ target
+            hessian += regularisation * np.eye(hessian.shape[0])
+            gradient += regularisation * (full_basis.T @ x)
+            last_x = self._last_x.get(slot)
+            guess = (
+                None if last_x is None or last_x.shape != x.shape else full_basis.T @ (last_x - x)
+            )
+            outcome = _guarded_solve(
+                self.backend, slot, hessian, gradient, full_basis[bounded_rows], slack_low,
+                slack_high, guess, self._last_duals.get(slot),
+            )  # fmt: skip
+        else:
+            # Rank is judged against the level's own scale, not the projected matrix's: a level
+            # already satisfied by the higher ones projects to (numerically) zero.
+            level_tolerance = RANK_RTOL * float(np.linalg.norm(A, 2)) + RANK_ATOL
+            outcome = _solve_unbounded(
+                projected, target, self.damping, full_basis.T @ x, level_tolerance
+            )
+        if not outcome.solved:
+            return outcome, x, basis, 0
+        step = outcome.z if basis is None else basis @ outcome.z
+        x = np.minimum(np.maximum(x + step, low), high)  # np.clip, without its overhead
+        self._last_x[slot] = x
+        if outcome.duals is not None:
+            self._last_duals[slot] = outcome.duals
+        rotated = vh.T if basis is None else basis @ vh.T  # free directions along M's V
+        return outcome, x, np.ascontiguousarray(rotated[:, rank:]), rank
+
+    def _descend(
+        self,
+        slot: int,
+        x: NDArray[np.float64],
+        basis: NDArray[np.float64] | None,
+        low: NDArray[np.float64],
+        high: NDArray[np.float64],
+        finite: NDArray[np.bool_],
+        stacked: tuple[NDArray[np.float64], NDArray[np.float64]],
+        layout: _Layout,
+        interior_status: str,
+        reports: list[tuple[bool, str, int, float, int, int]],
+    ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None]:
+        """Closed-form levels from ``slot`` on (compiled); returns the first level left to solve.
+
+        Appends one report per level passed (they share the call's wall time equally) and keeps
+        each solved level's ``x`` (and zero multipliers) for the next tick's warm start.
+        """
+        n = x.shape[0]
+        xs = np.empty((len(layout.ranks), n))
+        start = time.perf_counter()
+        reached, x, basis_array, identity = descend(
+            stacked[0], stacked[1], layout.row_starts, slot, x,
+            self._workspace_identity(n) if basis is None else basis, basis is None,
+            low, high, finite, self.damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP,
+            xs, layout.ranks, layout.frees, layout.kinds,
+        )  # fmt: skip
+        share = (time.perf_counter() - start) / max(reached - slot, 1)
+        kinds = layout.kinds.tolist()
+        ranks = layout.ranks.tolist()
+        frees = layout.frees.tolist()
+        zeros = self._zeros(int(np.count_nonzero(finite)))
+        for level in range(slot, reached):
+            if kinds[level] == SOLVED:
+                reports.append((True, interior_status, 0, share, frees[level], ranks[level]))
+                self._last_x[level] = xs[level]
+                self._last_duals[level] = zeros
+            else:
+                status = "no free direction" if kinds[level] == NO_FREE_DIRECTION else "empty"
+                reports.append((True, status, 0, 0.0, frees[level], 0))
+        return reached, x, None if identity else basis_array
+
+    def _layout(self, rows: list[int]) -> _Layout:
+        """Row offsets of the stacked levels and the descent's integer outputs, cached per shape."""
+        key = tuple(rows)
+        layout = self._layouts.get(key)
+        if layout is None:
+            layout = self._layouts[key] = _Layout(rows)
+        return layout
 
     def _identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)``, cached (read-only)."""
@@ -275,6 +304,32 @@ class LexicographicSolver:
             identity.setflags(write=False)
             self._identities[n] = identity
         return identity
+
+    def _workspace_identity(self, n: int) -> NDArray[np.float64]:
+        """``np.eye(n)`` for the compiled descent (writable, as it expects; it never writes)."""
+        identity = self._workspace_identities.get(n)
+        if identity is None:
+            identity = self._workspace_identities[n] = np.eye(n)
+        return identity
+
+    def _zeros(self, n: int) -> NDArray[np.float64]:
+        """A shared read-only ``np.zeros(n)``: the multipliers of an interior optimum."""
+        zeros = self._zero_duals.get(n)
+        if zeros is None:
+            zeros = np.zeros(n)
+            zeros.setflags(write=False)
+            self._zero_duals[n] = zeros
+        return zeros
+
+
+class _Layout:
+    """Where each level's rows sit in the stacked arrays, and the descent's per-level outputs."""
+
+    def __init__(self, rows: list[int]) -> None:
+        self.row_starts = np.cumsum([0, *rows], dtype=np.int64)
+        self.ranks = np.zeros(len(rows), dtype=np.int64)
+        self.frees = np.zeros(len(rows), dtype=np.int64)
+        self.kinds = np.zeros(len(rows), dtype=np.int64)
 
 
 def solve_lexicographic(

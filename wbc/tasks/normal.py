@@ -53,7 +53,6 @@ class NormalTask(Task):
         first = helper - np.dot(helper, self.axis) * self.axis
         first /= np.linalg.norm(first)
         self.selection = np.vstack([first, np.cross(self.axis, first)])
-        # R^T (n x n_d) = axis x (R^T n_d), as n = R axis: the error is this map of R^T n_d.
         self._error_map = self.selection @ pin.skew(self.axis)
         self.target_normal = self.compute_normal(config)
         self.target_angular_velocity = np.zeros(3)
@@ -71,19 +70,38 @@ class NormalTask(Task):
         """The frame's axis in the world, shape ``(3,)``."""
         return np.asarray(config.data.oMf[self.frame_id].rotation @ self.axis)
 
-    def _world_to_selection(self, config: Configuration) -> NDArray[np.float64]:
-        return np.asarray(self.selection @ config.data.oMf[self.frame_id].rotation.T)
-
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T (n x n_d)``, shape ``(2,)`` (rad, as sin of the misalignment)."""
-        rotation = config.data.oMf[self.frame_id].rotation
-        return np.asarray(self._error_map @ (rotation.T @ self.target_normal))
+        return self._error(config.data.oMf[self.frame_id].rotation.T)
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T J_w``, shape ``(2, nv)``."""
-        return self._world_to_selection(config) @ config.get_frame_jacobian(self.frame_id)[3:]
+        return self._jacobian(config, config.data.oMf[self.frame_id].rotation.T)
 
     def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T w_d``, shape ``(2,)``."""
-        rotation = config.data.oMf[self.frame_id].rotation
-        return np.asarray(self.selection @ (rotation.T @ self.target_angular_velocity))
+        return self._feedforward(config.data.oMf[self.frame_id].rotation.T)
+
+    def compute_jacobian_and_target(
+        self, config: Configuration
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Jacobian ``(2, nv)`` and ``feedforward + gain * error`` ``(2,)``, reading R once."""
+        rotation_t = config.data.oMf[self.frame_id].rotation.T
+        target_velocity = self._error(rotation_t)
+        target_velocity *= self.gain
+        target_velocity += self._feedforward(rotation_t)
+        return self._jacobian(config, rotation_t), target_velocity
+
+    def _error(self, rotation_t: NDArray[np.float64]) -> NDArray[np.float64]:
+        # R^T (n x n_d) = axis x (R^T n_d), as n = R axis: the error is a fixed map of R^T n_d.
+        return np.asarray(self._error_map @ (rotation_t @ self.target_normal))
+
+    def _jacobian(
+        self, config: Configuration, rotation_t: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        return np.asarray(
+            (self.selection @ rotation_t) @ config.get_frame_jacobian(self.frame_id)[3:]
+        )
+
+    def _feedforward(self, rotation_t: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(self.selection @ (rotation_t @ self.target_angular_velocity))

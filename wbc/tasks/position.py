@@ -50,3 +50,12 @@ class PositionTask(Task):
     def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
         """``v_d``, shape ``(3,)``."""
         return self.target_velocity
+
+    def compute_jacobian_and_target(
+        self, config: Configuration
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``J_v`` ``(3, nv)`` and ``v_d + gain * (p_d - p)`` ``(3,)``."""
+        target_velocity = self.target_position - config.data.oMf[self.frame_id].translation
+        target_velocity *= self.gain
+        target_velocity += self.target_velocity
+        return self.compute_jacobian(config), target_velocity

@@ -37,3 +37,11 @@ class PostureTask(Task):
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """The identity, shape ``(nv, nv)`` (shared, read-only)."""
         return self._identity
+
+    def compute_jacobian_and_target(
+        self, config: Configuration
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The identity ``(nv, nv)`` and ``gain * (q_d - q)`` ``(nv,)`` (no feed-forward)."""
+        target_velocity = self.compute_error(config)
+        target_velocity *= self.gain
+        return self._identity, target_velocity

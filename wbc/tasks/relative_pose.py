@@ -77,32 +77,56 @@ class RelativePoseTask(Task):
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``[p_d12 - p_12; log3(R_d12 R_12^T)]``, shape ``(6,)``."""
-        placement_1 = config.data.oMf[self.frame_id]
-        placement_2 = config.data.oMf[self.reference_frame_id]
-        rotation_2_t = placement_2.rotation.T
-        # relative placement R_12 = R_2^T R_1, p_12 = R_2^T (p_1 - p_2), without SE3 copies
-        relative_rotation = rotation_2_t @ placement_1.rotation
-        error = np.empty(6)
-        np.subtract(
-            self.target.translation,
-            rotation_2_t @ (placement_1.translation - placement_2.translation),
-            out=error[:3],
-        )
-        error[3:] = pin.log3(self.target.rotation @ relative_rotation.T)
-        return error
+        return self._error(*self._relative(config))
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """Shape ``(6, nv)``; see the class docstring."""
+        return self._jacobian(config, *self._relative(config))
+
+    def compute_jacobian_and_target(
+        self, config: Configuration
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Jacobian ``(6, nv)`` and target velocity ``(6,)``, sharing the relative placement."""
+        relative = self._relative(config)
+        target_velocity = self._error(*relative)
+        target_velocity *= self.gain
+        return self._jacobian(config, *relative), target_velocity
+
+    def _relative(
+        self, config: Configuration
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``R_2^T`` (3, 3), ``p_1 - p_2`` (3,) in the world and ``R_d12 R_12^T`` (3, 3)."""
         placement_1 = config.data.oMf[self.frame_id]
         placement_2 = config.data.oMf[self.reference_frame_id]
-        jacobian_1 = config.get_frame_jacobian(self.frame_id)
-        jacobian_2 = config.get_frame_jacobian(self.reference_frame_id)
         rotation_2_t = placement_2.rotation.T
         offset = placement_1.translation - placement_2.translation
-        difference = jacobian_1 - jacobian_2  # rows [J_v1 - J_v2; J_w1 - J_w2]
+        # R_12 = R_2^T R_1, without SE3 copies
+        rotation_error = self.target.rotation @ (rotation_2_t @ placement_1.rotation).T
+        return rotation_2_t, offset, rotation_error
+
+    def _error(
+        self,
+        rotation_2_t: NDArray[np.float64],
+        offset: NDArray[np.float64],
+        rotation_error: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        error = np.empty(6)
+        np.subtract(
+            self.target.translation, rotation_2_t @ offset, out=error[:3]
+        )  # p_12 = R_2^T offset
+        error[3:] = pin.log3(rotation_error)
+        return error
+
+    def _jacobian(
+        self,
+        config: Configuration,
+        rotation_2_t: NDArray[np.float64],
+        offset: NDArray[np.float64],
+        rotation_error: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        jacobian_2 = config.get_frame_jacobian(self.reference_frame_id)
+        difference = config.get_frame_jacobian(self.frame_id) - jacobian_2  # [Jv1-Jv2; Jw1-Jw2]
         difference[:3] += pin.skew(offset) @ jacobian_2[3:]
-        relative_rotation = rotation_2_t @ placement_1.rotation
-        rotation_error = self.target.rotation @ relative_rotation.T
         # M = R_d R_12^T moves as M exp(-[w_12] dt), so d/dt log3(M) = -Jlog3(M) w_12.
         jacobian = np.empty_like(difference)
         np.matmul(rotation_2_t, difference[:3], out=jacobian[:3])
