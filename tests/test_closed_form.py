@@ -62,7 +62,7 @@ def test_stops_before_the_first_level_whose_step_leaves_the_box(rng):
     box = np.ones(n)
     reached, x, basis, identity, xs, ranks, frees, kinds = _run(levels, -box, box)
     assert reached == 1
-    assert kinds[0] == SOLVED and ranks[0] == 2
+    assert kinds[0] == SOLVED and ranks[0] == 2 and frees[0] == n
     assert basis.shape == (n, n - 2) and not identity
     np.testing.assert_array_equal(x, xs[0])
     np.testing.assert_allclose(levels[0][0] @ x, levels[0][1], atol=1e-12)
