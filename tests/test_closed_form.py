@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbc._closed_form import EMPTY, NO_FREE_DIRECTION, SOLVED, descend, residual_norms
+from wbc._closed_form import (
+    EMPTY,
+    NO_FREE_DIRECTION,
+    SOLVED,
+    all_finite,
+    descend,
+    residual_norms,
+)
 from wbc.lexicographic import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
 
 
@@ -17,11 +24,18 @@ def _run(levels, low, high, start=0, x=None, damping=0.0):
     p = len(levels)
     xs = np.full((p, n), np.nan)
     ranks, frees, kinds = (np.full(p, -1, dtype=np.int64) for _ in range(3))
+    norms = np.full(p, np.nan)
     x0 = np.zeros(n) if x is None else x
     reached, x_out, basis, identity = descend(
         A, b, row_starts, start, x0, np.eye(n), True, low, high, np.isfinite(low),
         damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP, xs, ranks, frees, kinds,
+        norms,
     )  # fmt: skip
+    if reached == p:
+        expected = [np.linalg.norm(a @ x_out - v) for a, v in levels]
+        np.testing.assert_allclose(norms, expected, rtol=1e-12, atol=1e-15)
+    else:
+        assert np.all(np.isnan(norms))  # written only when the stack is done
     return reached, x_out, basis, identity, xs, ranks, frees, kinds
 
 
@@ -112,3 +126,15 @@ def test_residual_norms_match_numpy(rng):
     row_starts = np.array([0, 2, 2, 9], dtype=np.int64)
     expected = [np.linalg.norm(A[i:j] @ x - b[i:j]) for i, j in [(0, 2), (2, 2), (2, 9)]]
     np.testing.assert_allclose(residual_norms(A, b, row_starts, x), expected, rtol=1e-14)
+
+
+@pytest.mark.parametrize("where", ["matrix", "vector", "none"])
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+def test_all_finite(where, value):
+    matrix = np.ones((3, 4))
+    vector = np.ones(3)
+    if where == "matrix":
+        matrix[2, 1] = value
+    elif where == "vector":
+        vector[1] = value
+    assert all_finite(matrix, vector) == (where == "none")

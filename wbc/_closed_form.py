@@ -30,6 +30,20 @@ EMPTY = 2
 
 
 @njit(cache=True)
+def start_point(low: Vector, high: Vector) -> tuple[Vector, Mask, int]:
+    """The descent's start: ``clip(0, low, high)`` (n,), which rows are bounded (n,), how many."""
+    n = low.shape[0]
+    x = np.zeros(n)
+    bounded = np.empty(n, dtype=np.bool_)
+    count = 0
+    for i in range(n):
+        x[i] = min(max(0.0, low[i]), high[i])
+        bounded[i] = np.isfinite(low[i]) or np.isfinite(high[i])
+        count += bounded[i]
+    return x, bounded, count
+
+
+@njit(cache=True)
 def _inside(step: Vector, x: Vector, low: Vector, high: Vector, bounded: Mask, snap: float) -> bool:
     """Whether ``x + step`` keeps every bounded row within the level's snapped box."""
     for i in range(x.shape[0]):
@@ -64,7 +78,7 @@ def descend(
     A_stacked: Matrix, b_stacked: Vector, row_starts: Counts, level: int, x: Vector,
     basis: Matrix, basis_is_identity: bool, low: Vector, high: Vector, bounded: Mask,
     damping_squared: float, regularisation_scale: float, rank_rtol: float, rank_atol: float,
-    snap: float, xs: Matrix, ranks: Counts, frees: Counts, kinds: Counts,
+    snap: float, xs: Matrix, ranks: Counts, frees: Counts, kinds: Counts, norms: Vector,
 ) -> tuple[int, Vector, Matrix, bool]:  # fmt: skip
     """Closed-form levels from ``level`` on, until one needs a QP.
 
@@ -88,6 +102,9 @@ def descend(
         Outputs, one row/entry per level: the solution after the level (p, n), the rank it
         fixed, the free dimension it had and what happened (:data:`SOLVED`,
         :data:`NO_FREE_DIRECTION`, :data:`EMPTY`).
+    norms:
+        Output (p,): when every level is done, each level's residual ``||A_k x - b_k||`` at
+        the final ``x`` (as :func:`residual_norms`); untouched otherwise.
 
     Returns
     -------
@@ -148,6 +165,7 @@ def descend(
         ranks[level] = rank
         xs[level] = x
         level += 1
+    norms[:] = residual_norms(A_stacked, b_stacked, row_starts, x)
     return level, x, basis, basis_is_identity
 
 
@@ -163,3 +181,15 @@ def residual_norms(A_stacked: Matrix, b_stacked: Vector, row_starts: Counts, x: 
             total += residual[row] * residual[row]
         norms[level] = np.sqrt(total)
     return norms
+
+
+@njit(cache=True)
+def all_finite(matrix: Matrix, vector: Vector) -> bool:
+    """Whether every entry of ``matrix`` (any 2-D shape) and ``vector`` is finite."""
+    for value in matrix.flat:
+        if not np.isfinite(value):
+            return False
+    for value in vector:
+        if not np.isfinite(value):
+            return False
+    return True

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -41,6 +43,6 @@ def as_nonnegative(value: float, name: str) -> float:
 def as_positive(value: float, name: str) -> float:
     """Return ``value`` as a finite float > 0."""
     number = float(value)
-    if not np.isfinite(number) or number <= 0.0:
+    if not math.isfinite(number) or number <= 0.0:
         raise InvalidArgumentError(f"{name} must be a finite number > 0, got {value!r}")
     return number

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -11,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._validation import as_nonnegative, as_positive
+from ._closed_form import all_finite
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, UnknownNameError
 from .lexicographic import LexicographicSolver
@@ -137,6 +139,17 @@ class Controller:
         rows = np.cumsum([0] + [level.dimension for level in self.levels]).tolist()
         self._rows = rows[-1]
         self._level_rows = tuple(itertools.pairwise(rows))
+        self._row_counts = tuple(level.dimension for level in self.levels)
+        self._level_names = tuple(level.name for level in self.levels)
+        # Every task's rows in the stacked arrays and the shapes its outputs must have.
+        self._task_rows: list[tuple[Task, int, int, tuple[int, int], tuple[int]]] = []
+        for level, (first, _) in zip(self.levels, self._level_rows, strict=True):
+            for task in level.tasks:
+                end = first + task.dimension
+                self._task_rows.append(
+                    (task, first, end, (task.dimension, self.nv), (task.dimension,))
+                )
+                first = end
 
     def _assemble_checked(
         self, config: Configuration
@@ -162,37 +175,29 @@ class Controller:
         Never returns NaN: when a level is not solved the higher levels' solution is applied
         (``fallback`` says so), and a non-finite solution is replaced by zero velocity.
         """
-        dt = as_positive(dt, "dt")
+        if not (type(dt) is float and 0.0 < dt < math.inf):  # the common case, checked cheaply
+            dt = as_positive(dt, "dt")
         start = time.perf_counter()
         # Every level's rows go into one fresh stacked array (the levels' Jacobians and targets
         # are views of it): one finiteness check, and the residuals in one product.
         stacked_jacobian = np.empty((self._rows, self.nv))
         stacked_target = np.empty(self._rows)
-        jacobians = []
-        targets = []
         well_formed = True
-        for level, (first, last) in zip(self.levels, self._level_rows, strict=True):
-            row = first
-            for task in level.tasks:
-                jacobian, target = task.compute_jacobian_and_target(config)
-                end = row + task.dimension
-                jacobian_shape = getattr(jacobian, "shape", None)
-                target_shape = getattr(target, "shape", None)
-                if jacobian_shape != (task.dimension, self.nv) or target_shape != (task.dimension,):
-                    well_formed = False  # the solver's checks below say what is wrong
-                    break
-                stacked_jacobian[row:end] = jacobian
-                stacked_target[row:end] = target
-                row = end
-            if not well_formed:
+        for task, first, end, jacobian_shape, target_shape in self._task_rows:
+            jacobian, target = task.compute_jacobian_and_target(config)
+            if (
+                getattr(jacobian, "shape", None) != jacobian_shape
+                or getattr(target, "shape", None) != target_shape
+            ):
+                well_formed = False  # the solver's checks below say what is wrong
                 break
-            jacobians.append(stacked_jacobian[first:last])
-            targets.append(stacked_target[first:last])
+            stacked_jacobian[first:end] = jacobian
+            stacked_target[first:end] = target
+        jacobians = [stacked_jacobian[first:last] for first, last in self._level_rows]
+        targets = [stacked_target[first:last] for first, last in self._level_rows]
         assembled = time.perf_counter()
         bounds: VelocityBounds | None = None
-        if not well_formed or not (
-            np.isfinite(stacked_jacobian).all() and np.isfinite(stacked_target).all()
-        ):
+        if not well_formed or not all_finite(stacked_jacobian, stacked_target):
             # Some task gave a malformed or non-finite level: the checked path (which raises
             # the usual error naming the level), with every level assembled as before.
             jacobians, targets = self._assemble_checked(config)
@@ -206,7 +211,7 @@ class Controller:
             bounds = self.limits._velocity_bounds_checked(config.q, dt)
             solution = self._qp._solve_checked(
                 list(zip(jacobians, targets, strict=True)), bounds.lower, bounds.upper,
-                (stacked_jacobian, stacked_target),
+                (stacked_jacobian, stacked_target), self._row_counts,
             )  # fmt: skip
         else:
             solution = solve_nullspace(list(zip(jacobians, targets, strict=True)), self.damping)
@@ -226,7 +231,7 @@ class Controller:
         return TickResult(
             q_dot=q_dot,
             solution=solution,
-            level_names=tuple(level.name for level in self.levels),
+            level_names=self._level_names,
             jacobians=tuple(jacobians),
             targets=tuple(targets),
             bounds=bounds,

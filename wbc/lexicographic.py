@@ -35,7 +35,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._closed_form import NO_FREE_DIRECTION, SOLVED, descend, residual_norms
+from ._closed_form import NO_FREE_DIRECTION, SOLVED, descend, residual_norms, start_point
 from ._level_steps import (
     BOUND_SNAP,
     _check_bounds,
@@ -114,13 +114,15 @@ class LexicographicSolver:
         low: NDArray[np.float64],
         high: NDArray[np.float64],
         stacked: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+        row_counts: tuple[int, ...] | None = None,
     ) -> LexicographicResult:
         """:meth:`solve` on arguments already checked, for callers that build them well formed.
 
         Trusted: every ``A`` is a finite float64 ``(m_k, n)`` matrix, ``b`` a finite float64
         ``(m_k,)`` vector, ``low``/``high`` float64 ``(n,)`` without NaN and ``low <= high`` (what
         ``_check_levels``/``_check_bounds`` return). ``stacked``, when given, is every level's
-        ``A`` and ``b`` stacked in order, C-contiguous (saves stacking them again).
+        ``A`` and ``b`` stacked in order, C-contiguous (saves stacking them again); ``row_counts``
+        every level's number of rows.
 
         With bounds and a backend that accepts closed-form optima (``interior_status``), runs of
         levels whose optimum is interior are solved by the compiled :func:`~wbc._closed_form.descend`
@@ -128,10 +130,7 @@ class LexicographicSolver:
         leave the box goes to the backend's QP here, and the descent resumes after it.
         """
         n = low.shape[0]
-        finite = np.isfinite(low)
-        finite |= np.isfinite(high)
-        n_bounded = int(np.count_nonzero(finite))
-        x = np.minimum(np.maximum(np.zeros(n), low), high)  # np.clip, without its overhead
+        x, finite, n_bounded = start_point(low, high)
         # Orthonormal basis of the remaining freedom; None while it is still the identity
         # (the first level), so that products with it are skipped.
         basis: NDArray[np.float64] | None = None
@@ -145,15 +144,20 @@ class LexicographicSolver:
                 if levels
                 else np.empty(0),
             )
-        layout = self._layout([A.shape[0] for A, _ in levels])
+        layout = self._layout(
+            tuple(A.shape[0] for A, _ in levels) if row_counts is None else row_counts
+        )
         reports: list[tuple[bool, str, int, float, int, int]] = []
+        residuals: list[float] | None = None  # set when the compiled descent finishes the stack
         slot = 0
         while slot < len(levels):
             if interior_status is not None and n_bounded:
                 slot, x, basis = self._descend(
-                    slot, x, basis, low, high, finite, stacked, layout, interior_status, reports
-                )
+                    slot, x, basis, low, high, finite, n_bounded, stacked, layout,
+                    interior_status, reports,
+                )  # fmt: skip
                 if slot == len(levels):
+                    residuals = layout.norms.tolist()
                     break
             A, b = levels[slot]
             free = n if basis is None else basis.shape[1]
@@ -175,7 +179,8 @@ class LexicographicSolver:
                         (False, "not attempted (a higher level failed)", 0, 0.0, free_later, 0)
                     )
                 break
-        residuals = residual_norms(stacked[0], stacked[1], layout.row_starts, x).tolist()
+        if residuals is None:
+            residuals = residual_norms(stacked[0], stacked[1], layout.row_starts, x).tolist()
         level_reports = tuple(
             LevelReport(residual_norm, *report)
             for residual_norm, report in zip(residuals, reports, strict=True)
@@ -254,6 +259,7 @@ class LexicographicSolver:
         low: NDArray[np.float64],
         high: NDArray[np.float64],
         finite: NDArray[np.bool_],
+        n_bounded: int,
         stacked: tuple[NDArray[np.float64], NDArray[np.float64]],
         layout: _Layout,
         interior_status: str,
@@ -271,13 +277,13 @@ class LexicographicSolver:
             stacked[0], stacked[1], layout.row_starts, slot, x,
             self._workspace_identity(n) if basis is None else basis, basis is None,
             low, high, finite, self.damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP,
-            xs, layout.ranks, layout.frees, layout.kinds,
+            xs, layout.ranks, layout.frees, layout.kinds, layout.norms,
         )  # fmt: skip
         share = (time.perf_counter() - start) / max(reached - slot, 1)
         kinds = layout.kinds.tolist()
         ranks = layout.ranks.tolist()
         frees = layout.frees.tolist()
-        zeros = self._zeros(int(np.count_nonzero(finite)))
+        zeros = self._zeros(n_bounded)  # the multipliers of interior optima
         for level in range(slot, reached):
             if kinds[level] == SOLVED:
                 reports.append((True, interior_status, 0, share, frees[level], ranks[level]))
@@ -288,12 +294,11 @@ class LexicographicSolver:
                 reports.append((True, status, 0, 0.0, frees[level], 0))
         return reached, x, None if identity else basis_array
 
-    def _layout(self, rows: list[int]) -> _Layout:
+    def _layout(self, rows: tuple[int, ...]) -> _Layout:
         """Row offsets of the stacked levels and the descent's integer outputs, cached per shape."""
-        key = tuple(rows)
-        layout = self._layouts.get(key)
+        layout = self._layouts.get(rows)
         if layout is None:
-            layout = self._layouts[key] = _Layout(rows)
+            layout = self._layouts[rows] = _Layout(rows)
         return layout
 
     def _identity(self, n: int) -> NDArray[np.float64]:
@@ -325,11 +330,12 @@ class LexicographicSolver:
 class _Layout:
     """Where each level's rows sit in the stacked arrays, and the descent's per-level outputs."""
 
-    def __init__(self, rows: list[int]) -> None:
+    def __init__(self, rows: tuple[int, ...]) -> None:
         self.row_starts = np.cumsum([0, *rows], dtype=np.int64)
         self.ranks = np.zeros(len(rows), dtype=np.int64)
         self.frees = np.zeros(len(rows), dtype=np.int64)
         self.kinds = np.zeros(len(rows), dtype=np.int64)
+        self.norms = np.zeros(len(rows))
 
 
 def solve_lexicographic(

@@ -65,8 +65,21 @@ class JointLimits:
                 raise InvalidArgumentError(
                     f"velocity_limit must have shape ({nv},) with entries > 0, got {limit}"
                 )
-        self.velocity_limit = limit
+        limit.setflags(write=False)
+        self._velocity_limit = limit
+        self._minus_velocity_limit = -limit
         self._all_bounded = bool(self._bounded.all())
+        # q itself is the bounded joints' positions (no gather) when every joint is 1-DoF, in order
+        self._q_is_position = (
+            self._all_bounded
+            and model.nq == nv
+            and bool(np.array_equal(self._q_index, np.arange(nv)))
+        )
+
+    @property
+    def velocity_limit(self) -> NDArray[np.float64]:
+        """Velocity limit of every joint (nv,), rad/s or m/s; ``inf`` where none (read-only)."""
+        return self._velocity_limit
 
     def velocity_bounds(self, q: ArrayLike, dt: float) -> VelocityBounds:
         """Velocity box for one forward-Euler step of ``dt`` seconds from ``q`` (nq,).
@@ -79,17 +92,18 @@ class JointLimits:
 
     def _velocity_bounds_checked(self, q: NDArray[np.float64], dt: float) -> VelocityBounds:
         """:meth:`velocity_bounds` for a finite float ``q`` (nq,) and a finite ``dt > 0``."""
-        position = (
-            q[self._q_index]
-            if self._all_bounded
-            else np.where(self._bounded, q[self._q_index], 0.0)
-        )
+        if self._q_is_position:
+            position = q
+        elif self._all_bounded:
+            position = q[self._q_index]
+        else:
+            position = np.where(self._bounded, q[self._q_index], 0.0)
         # Clipping both position bounds into the velocity box keeps lower <= upper (clip is
         # monotone and q_min <= q_max). Beyond a limit by more than one step at full speed, both
         # bounds clip to the same velocity limit: recover at full speed, never faster.
         # (np.clip as minimum(maximum()), without its overhead.)
-        limit = self.velocity_limit
-        minus_limit = -limit
+        limit = self._velocity_limit
+        minus_limit = self._minus_velocity_limit
         lower = np.minimum(np.maximum((self.q_min - position) / dt, minus_limit), limit)
         upper = np.minimum(np.maximum((self.q_max - position) / dt, minus_limit), limit)
         return VelocityBounds(lower, upper)
