@@ -189,7 +189,7 @@ def all_finite(matrix: Matrix, vector: Vector) -> bool:
     for value in matrix.flat:
         if not np.isfinite(value):
             return False
-    for value in vector:
+    for value in vector:  # noqa: SIM110 (an explicit loop compiles; all(generator) does not)
         if not np.isfinite(value):
             return False
     return True

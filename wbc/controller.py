@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ._validation import as_nonnegative, as_positive
 from ._closed_form import all_finite
+from ._validation import as_nonnegative, as_positive
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, UnknownNameError
 from .lexicographic import LexicographicSolver
