@@ -140,6 +140,7 @@ class Controller:
         self._rows = rows[-1]
         self._level_rows = tuple(itertools.pairwise(rows))
         self._row_counts = tuple(level.dimension for level in self.levels)
+        self._no_rows = np.empty((0, self.nv))  # all_finite's matrix argument for a lone vector
         self._level_names = tuple(level.name for level in self.levels)
         # Every task's rows in the stacked arrays and the shapes its outputs must have.
         self._task_rows: list[tuple[Task, int, int, tuple[int, int], tuple[int]]] = []
@@ -216,13 +217,13 @@ class Controller:
         else:
             solution = solve_nullspace(list(zip(jacobians, targets, strict=True)), self.damping)
         solved = time.perf_counter()
-        q_dot = solution.x
+        q_dot = solution.x  # inside the bounds: the solver clips every level's solution
         fallback = "" if solution.solved else solution.status
-        if not np.isfinite(q_dot).all():
+        if not all_finite(self._no_rows, q_dot):
             q_dot = np.zeros(self.nv)
             fallback = fallback or "non-finite solution"
-        if bounds is not None:  # np.clip, without its overhead
-            q_dot = np.minimum(np.maximum(q_dot, bounds.lower), bounds.upper)
+            if bounds is not None:  # np.clip, without its overhead
+                q_dot = np.minimum(np.maximum(q_dot, bounds.lower), bounds.upper)
         timings = TickTimings(
             assembly=assembled - start,
             solve=solved - assembled,

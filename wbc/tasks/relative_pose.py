@@ -55,7 +55,8 @@ class RelativePoseTask(Task):
             raise InvalidArgumentError("frame and reference_frame must differ")
         self.frame = frame
         self.reference_frame = reference_frame
-        self.target = pin.SE3.Identity()
+        self._target_rotation = np.eye(3)
+        self._target_translation = np.zeros(3)
         if target is not None:
             self.set_target(target)
 
@@ -67,7 +68,13 @@ class RelativePoseTask(Task):
             )
         if not np.all(np.isfinite(target.homogeneous)):
             raise InvalidArgumentError(f"target must be finite, got\n{target}")
-        self.target = pin.SE3(target)
+        self._target_rotation = np.array(target.rotation)
+        self._target_translation = np.array(target.translation)
+
+    @property
+    def target(self) -> pin.SE3:
+        """Desired placement of ``frame`` in ``reference_frame`` (a copy; set with ``set_target``)."""
+        return pin.SE3(self._target_rotation, self._target_translation)
 
     def compute_relative_transform(self, config: Configuration) -> pin.SE3:
         """Measured placement of ``frame`` in ``reference_frame``."""
@@ -101,7 +108,7 @@ class RelativePoseTask(Task):
         rotation_2_t = placement_2.rotation.T
         offset = placement_1.translation - placement_2.translation
         # R_12 = R_2^T R_1, without SE3 copies
-        rotation_error = self.target.rotation @ (rotation_2_t @ placement_1.rotation).T
+        rotation_error = self._target_rotation @ (rotation_2_t @ placement_1.rotation).T
         return rotation_2_t, offset, rotation_error
 
     def _error(
@@ -112,7 +119,7 @@ class RelativePoseTask(Task):
     ) -> NDArray[np.float64]:
         error = np.empty(6)
         np.subtract(
-            self.target.translation, rotation_2_t @ offset, out=error[:3]
+            self._target_translation, rotation_2_t @ offset, out=error[:3]
         )  # p_12 = R_2^T offset
         error[3:] = pin.log3(rotation_error)
         return error
