@@ -28,6 +28,8 @@ from experiments.setter.polynomials import real_roots
 
 #: Roots this far outside [0, 1] (in tick fractions) still count, to survive rounding at the ends.
 _FRACTION_SLACK = 1e-9
+#: Safety factor of the no-root bound (covers (1 + slack)^3 and rounding many times over).
+_ROOT_BOUND_MARGIN = 1.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,6 +69,18 @@ class PaddleContact:
         object.__setattr__(self, "normal", as_unit_vector3(self.normal, "contact normal"))
         velocity = as_vector3(self.paddle_velocity, "paddle velocity")
         object.__setattr__(self, "paddle_velocity", velocity)
+
+
+def _no_root_near_the_tick(cubic: np.ndarray) -> bool:
+    """True when the cubic (highest power first) certainly has no root with s in [0, 1].
+
+    For |s| <= 1 + slack, |d(s) - d(0)| <= (1 + slack)^3 (|c3| + |c2| + |c1|); when |d(0)|
+    exceeds that bound (with a wide margin for rounding) d keeps its sign over the tick, so the
+    root search would find nothing in the tick. Exact early exit: no contact is ever missed.
+    """
+    return abs(float(cubic[3])) > _ROOT_BOUND_MARGIN * float(
+        abs(cubic[0]) + abs(cubic[1]) + abs(cubic[2])
+    )
 
 
 def _real_roots_in_tick(coefficients: np.ndarray) -> list[float]:
@@ -135,6 +149,8 @@ def detect_paddle_contact(
     b1 = ball_before.velocity * duration - (c1 - c0)
     b2 = np.array([0.0, 0.0, -0.5 * g * duration * duration])
     cubic = np.array([a1 @ b2, a0 @ b2 + a1 @ b1, a0 @ b1 + a1 @ b0, a0 @ b0])
+    if _no_root_near_the_tick(cubic):
+        return None  # the usual case: the ball is far from the paddle's plane
     slope = np.polyder(cubic)
     paddle_velocity = (c1 - c0) / duration
     for s in _real_roots_in_tick(cubic):

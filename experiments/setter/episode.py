@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.linalg import lapack
 
 from robots import DualPanda
 from wbc import JointLimits
@@ -82,7 +83,18 @@ class EpisodeLog:
 
 
 def _condition(matrix: np.ndarray) -> float:
-    singular_values = np.linalg.svd(matrix, compute_uv=False)
+    """2-norm condition number ``s_max / s_min`` (inf when rank-deficient).
+
+    LAPACK ``gesdd`` for the singular values only, called directly (as numpy's ``svd`` does,
+    without its per-call overhead: this runs five times per logged tick). An identity (the
+    posture task's Jacobian) is 1 without an SVD.
+    """
+    rows, columns = matrix.shape
+    if rows == columns and matrix[0, 0] == 1.0 and (matrix == np.eye(rows)).all():
+        return 1.0
+    _, singular_values, _, info = lapack.dgesdd(matrix, compute_uv=0)
+    if info != 0:  # did not converge: numpy raises LinAlgError as before
+        singular_values = np.linalg.svd(matrix, compute_uv=False)
     return float(singular_values[0] / singular_values[-1]) if singular_values[-1] > 0 else np.inf
 
 
