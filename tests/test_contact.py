@@ -197,3 +197,16 @@ def test_paddle_contact_validates_fields() -> None:
         PaddleContact(1.5, np.zeros(3), UP, np.zeros(3), 0.0)
     with pytest.raises(ScenarioError, match="offset"):
         PaddleContact(0.5, np.zeros(3), UP, np.zeros(3), -1.0)
+
+
+def test_no_root_bound_never_hides_a_root_in_the_tick(rng):
+    """Whenever the early exit says "no root", the exact root search finds none in the tick."""
+    from experiments.setter.contact import _no_root_near_the_tick, _real_roots_in_tick
+
+    exits = 0
+    for _ in range(3000):
+        cubic = rng.normal(size=4) * 10.0 ** rng.uniform(-6, 2, size=4)
+        if _no_root_near_the_tick(cubic):
+            exits += 1
+            assert _real_roots_in_tick(cubic) == []
+    assert exits > 300  # the bound is not vacuous
