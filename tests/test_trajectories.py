@@ -126,3 +126,16 @@ def test_splines_validate_inputs() -> None:
         PositionSpline([0, 0], [1, 0, 0], 1.0)
     with pytest.raises(ScenarioError, match="NaN"):
         PositionSpline([0, 0, 0], [1, 0, 0], 1.0).evaluate(float("nan"))
+
+
+def test_normal_spline_is_rodrigues_rotation_of_the_start(rng):
+    """The spline's precomputed Rodrigues terms give rotate_about_axis at every time."""
+    for _ in range(20):
+        n0, nf = (v / np.linalg.norm(v) for v in rng.normal(size=(2, 3)))
+        spline = NormalSpline(n0, nf, 0.7)
+        for t in np.linspace(-0.1, 0.8, 19):
+            normal, _ = spline.evaluate(t)
+            progress = min(max(t / 0.7, 0.0), 1.0)
+            progress = progress**3 * (10.0 + progress * (-15.0 + 6.0 * progress))
+            expected = rotate_about_axis(spline.start, spline.axis, spline.angle * progress)
+            np.testing.assert_allclose(normal, expected, atol=1e-14)

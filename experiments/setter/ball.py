@@ -32,7 +32,8 @@ def as_vector3(value: ArrayLike, name: str) -> np.ndarray:
         raise ScenarioError(f"{name} must be 3 finite numbers, got {value!r}") from error
     if array.shape != (3,):
         raise ScenarioError(f"{name} must have shape (3,), got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
+    x, y, z = array.tolist()
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         raise ScenarioError(f"{name} must be finite, got {array}")
     array.setflags(write=False)
     return array
@@ -41,7 +42,7 @@ def as_vector3(value: ArrayLike, name: str) -> np.ndarray:
 def as_unit_vector3(value: ArrayLike, name: str, tolerance: float = 1e-6) -> np.ndarray:
     """Return ``value`` (3,) renormalised; raise unless its norm is within ``tolerance`` of 1."""
     array = as_vector3(value, name)
-    norm = float(np.linalg.norm(array))
+    norm = math.sqrt(float(array @ array))
     if abs(norm - 1.0) > tolerance:
         raise ScenarioError(
             f"{name} must be a unit vector (norm 1 +- {tolerance}), got norm {norm}"

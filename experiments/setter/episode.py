@@ -135,10 +135,11 @@ def run_episode(
     last_plan_attempt = 0.0
     start = time.perf_counter()
     ran = n_ticks
+    center_after, normal_after = setter.paddle_center(), setter.paddle_normal()
     for k in range(n_ticks):
         t = k * dt
         tick_start = time.perf_counter()
-        center_before, normal_before = setter.paddle_center(), setter.paddle_normal()
+        center_before, normal_before = center_after, normal_after
         result = setter.step(t)
         center_after, normal_after = setter.paddle_center(), setter.paddle_normal()
         contact = detect_paddle_contact(
@@ -161,7 +162,9 @@ def run_episode(
                 if record is not None and record.reachable:
                     log.plans.append(_plan_entry(record, t + dt))
         a["tick_time"][k] = time.perf_counter() - tick_start
-        _record_tick(a, k, t, setter, result, ball, limits, record_conditions)
+        _record_tick(
+            a, k, t, setter, result, ball, limits, (center_after, normal_after), record_conditions
+        )
         ball = new_ball
         for status in result.solution.statuses:
             log.statuses[status] = log.statuses.get(status, 0) + 1
@@ -200,15 +203,16 @@ def _record_tick(
     result,
     ball: BallState,
     limits: JointLimits,
+    paddle: tuple[np.ndarray, np.ndarray],
     conditions: bool = True,
 ) -> None:
-    """Row ``k``: the state after the tick (q, paddle) and the solve's diagnostics."""
+    """Row ``k``: the state after the tick (q, paddle centre and normal) and the diagnostics."""
     config = setter.config
     a["t"][k] = t
     a["q"][k] = config.q
     a["q_dot"][k] = result.q_dot
-    a["paddle_position"][k] = setter.paddle_center()
-    a["paddle_normal"][k] = setter.paddle_normal()
+    a["paddle_position"][k] = paddle[0]
+    a["paddle_normal"][k] = paddle[1]
     a["ball_position"][k] = ball.position
     a["ball_velocity"][k] = ball.velocity
     a["target_position"][k] = setter.position.target_position

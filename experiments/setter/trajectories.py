@@ -107,6 +107,9 @@ class NormalSpline:
         else:
             self.angle = math.pi
             self.axis = _perpendicular_unit(self.start)
+        # Rodrigues' terms of the start normal, fixed for the spline (see rotate_about_axis)
+        self._axis_cross_start = np.cross(self.axis, self.start)
+        self._axial_start = self.axis * float(self.axis @ self.start)
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Desired unit normal (3,) and angular velocity (3,) in rad/s at time ``t`` (s).
@@ -117,5 +120,9 @@ class NormalSpline:
         progress, rate = quintic_profile(_check_time(t), self.duration)
         if progress >= 1.0:
             return self.end.copy(), np.zeros(3)
-        normal = rotate_about_axis(self.start, self.axis, self.angle * progress)
+        angle = self.angle * progress
+        cosine, sine = math.cos(angle), math.sin(angle)
+        # rotate_about_axis(self.start, self.axis, angle), with its fixed products precomputed
+        normal = self.start * cosine + self._axis_cross_start * sine
+        normal += self._axial_start * (1.0 - cosine)
         return normal, (self.angle * rate) * self.axis
