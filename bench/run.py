@@ -1,7 +1,8 @@
 """Benchmark of wbc's control tick: ``make bench`` or ``python bench/run.py [--ticks N]``.
 
-Everything is measured side by side in one run (the methods take turns tick by tick, so they
-see the same machine state), after a warm-up, and reported as median and 95th percentile:
+Everything is measured side by side in one run (the methods take turns in blocks of ``--block``
+ticks, so they see the same machine state; and once more alternating tick by tick, for the
+cold-cache figure), after a warm-up, and reported as median and 95th percentile:
 
 * the full 4-level tick on the dual Panda (``config.update`` + ``Controller.compute_velocity``
   with ``solver="qp"``), split by phase: kinematics, task assembly, each level's solve;
@@ -20,8 +21,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import os
-import platform
 import sys
 import time
 from collections.abc import Callable
@@ -34,6 +33,7 @@ HERE = Path(__file__).resolve().parent
 if str(HERE.parent) not in sys.path:  # ``python bench/run.py`` from the project root
     sys.path.insert(0, str(HERE.parent))
 
+from bench.report import Measurements, markdown, plot  # noqa: E402
 from bench.scenario import (  # noqa: E402
     DT,
     Case,
@@ -112,42 +112,44 @@ class SmallQP:
         return {"tick": time.perf_counter() - start}
 
 
-# --- statistics ---------------------------------------------------------------------------------
-
-
-def stats(values: list[float]) -> tuple[float, float]:
-    """(median, 95th percentile) in microseconds."""
-    array = np.asarray(values) * 1e6
-    return float(np.median(array)), float(np.percentile(array, 95))
+# --- side by side --------------------------------------------------------------------------------
 
 
 def run_side_by_side(
-    steps: dict[str, Callable[[], Sample]], ticks: int, warmup: int
+    steps: dict[str, Callable[[], Sample]], ticks: int, warmup: int, block: int = 1
 ) -> dict[str, list[Sample]]:
-    """Call every step once per tick, in turn; keep the samples after ``warmup`` ticks."""
+    """Every step ``warmup + ticks`` times, the steps taking turns ``block`` ticks at a time.
+
+    ``block=1`` alternates tick by tick (each tick runs right after the others' code: cold
+    caches); a larger block lets each method run as in its own control loop, while load drift
+    on the machine still hits all methods alike. Samples of the first ``warmup`` ticks of each
+    step are dropped.
+    """
+    if ticks < 1 or warmup < 0 or block < 1:
+        raise ValueError(
+            f"need ticks >= 1, warmup >= 0, block >= 1; got {ticks}, {warmup}, {block}"
+        )
     samples: dict[str, list[Sample]] = {name: [] for name in steps}
+    done = 0
     gc.collect()
-    for tick in range(warmup + ticks):
+    while done < warmup + ticks:
+        count = min(block, warmup + ticks - done)
         for name, step in steps.items():
-            sample = step()
-            if tick >= warmup:
-                sample.pop("result", None)
-                samples[name].append(sample)
+            for tick in range(done, done + count):
+                sample = step()
+                if tick >= warmup:
+                    sample.pop("result", None)
+                    samples[name].append(sample)
+        done += count
     return samples
-
-
-def column(samples: list[Sample], key: str) -> list[float]:
-    return [sample[key] for sample in samples]
-
-
-def fmt(value: float) -> str:
-    return f"{value:.1f}"
 
 
 # --- the measurements ---------------------------------------------------------------------------
 
 
-def main_tick(panda: Case, ticks: int, warmup: int) -> tuple[dict[str, list[Sample]], list[str]]:
+def main_tick(
+    panda: Case, ticks: int, warmup: int, block: int
+) -> tuple[dict[str, list[Sample]], list[str]]:
     qp, nullspace, pink = make_wbc(panda, "qp"), make_wbc(panda, "nullspace"), make_pink(panda)
     small = SmallQP()
     last: dict[str, Any] = {}
@@ -166,21 +168,37 @@ def main_tick(panda: Case, ticks: int, warmup: int) -> tuple[dict[str, list[Samp
         },
         ticks,
         warmup,
+        block,
     )
     level_names = list(qp.controller.levels[i].name for i in range(len(qp.controller.levels)))
     return samples, level_names
 
 
-def scaling_levels(panda: Case, ticks: int, warmup: int) -> dict[str, list[Sample]]:
+def cold_tick(panda: Case, ticks: int, warmup: int) -> dict[str, list[Sample]]:
+    """The three ticks alternating tick by tick (``block=1``): cold instruction/data caches."""
+    qp, nullspace, pink = make_wbc(panda, "qp"), make_wbc(panda, "nullspace"), make_pink(panda)
+    return run_side_by_side(
+        {
+            "qp": lambda: wbc_step(qp),
+            "nullspace": lambda: wbc_step(nullspace),
+            "pink": lambda: pink_step(pink),
+        },
+        ticks,
+        warmup,
+        block=1,
+    )
+
+
+def scaling_levels(panda: Case, ticks: int, warmup: int, block: int) -> dict[str, list[Sample]]:
     steps: dict[str, Callable[[], Sample]] = {}
     for levels in range(1, 7):
         for solver in ("qp", "nullspace"):
             setup = make_wbc(panda, solver, levels)
             steps[f"{solver}/{levels}"] = lambda setup=setup: wbc_step(setup)  # type: ignore[misc]
-    return run_side_by_side(steps, ticks, warmup)
+    return run_side_by_side(steps, ticks, warmup, block)
 
 
-def scaling_joints(case: Case, ticks: int, warmup: int) -> dict[str, list[Sample]]:
+def scaling_joints(case: Case, ticks: int, warmup: int, block: int) -> dict[str, list[Sample]]:
     qp, nullspace, pink = make_wbc(case, "qp"), make_wbc(case, "nullspace"), make_pink(case)
     return run_side_by_side(
         {
@@ -190,6 +208,7 @@ def scaling_joints(case: Case, ticks: int, warmup: int) -> dict[str, list[Sample
         },
         ticks,
         warmup,
+        block,
     )
 
 
@@ -224,192 +243,43 @@ def episode_real_time_factor(duration: float = EPISODE_DURATION) -> dict[str, fl
     return figures
 
 
-# --- report -------------------------------------------------------------------------------------
-
-
-def machine_details() -> list[str]:
-    import pinocchio
-    import proxsuite
-
-    cpu = platform.processor() or "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    try:
-        import pink
-
-        pink_version = pink.__version__
-    except ImportError:
-        pink_version = "not installed"
-    return [
-        f"- CPU: {cpu}; {os.cpu_count()} logical cores; {platform.system()} {platform.release()}",
-        f"- Python {platform.python_version()}, numpy {np.__version__}, "
-        f"pinocchio {pinocchio.__version__}, proxsuite {proxsuite.__version__}, pink {pink_version}",
-    ]
-
-
-def table(header: list[str], rows: list[list[str]]) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return lines
-
-
-def plot(levels: dict[str, list[Sample]], joints: dict[str, dict[str, list[Sample]]]) -> None:
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(10, 4))
-    left, right = fig.subplots(1, 2)
-    counts = list(range(1, 7))
-    for solver, style in (("qp", "o-"), ("nullspace", "s--")):
-        medians = [stats(column(levels[f"{solver}/{k}"], "tick"))[0] for k in counts]
-        p95 = [stats(column(levels[f"{solver}/{k}"], "tick"))[1] for k in counts]
-        left.plot(counts, medians, style, label=f"wbc {solver} (median)")
-        left.fill_between(counts, medians, p95, alpha=0.2)
-    left.set_xlabel("priority levels")
-    left.set_ylabel("tick (us)")
-    left.set_title("dual Panda: tick vs levels")
-    left.legend()
-    for method, style in (("qp", "o-"), ("nullspace", "s--"), ("pink", "^:")):
-        nvs, medians = [], []
-        for nv, samples in joints.items():
-            nvs.append(int(nv))
-            medians.append(stats(column(samples[method], "tick"))[0])
-        right.plot(nvs, medians, style, label=method if method == "pink" else f"wbc {method}")
-    right.set_xlabel("velocities nv (dual Panda 14, Talos 38)")
-    right.set_ylabel("tick (us, median)")
-    right.set_title("4 levels: tick vs joints")
-    right.legend()
-    fig.tight_layout()
-    fig.savefig(HERE / "scaling.png", dpi=120)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ticks", type=int, default=3000, help="measured ticks per figure")
     parser.add_argument("--warmup", type=int, default=300, help="ticks before measuring")
+    parser.add_argument(
+        "--block", type=int, default=50, help="ticks each method runs before the next takes over"
+    )
     parser.add_argument("--output", type=Path, default=HERE / "results.md")
     args = parser.parse_args(argv)
-    ticks, warmup = args.ticks, args.warmup
+    if args.ticks < 1 or args.warmup < 0 or args.block < 1:
+        parser.error("--ticks and --block must be >= 1 and --warmup >= 0")
+    ticks, warmup, block = args.ticks, args.warmup, args.block
     scale_ticks = max(200, ticks // 3)
 
     panda = dual_panda_case()
-    main_samples, level_names = main_tick(panda, ticks, warmup)
-    level_samples = scaling_levels(panda, scale_ticks, warmup)
+    main_samples, level_names = main_tick(panda, ticks, warmup, block)
+    cold_samples = cold_tick(panda, max(200, ticks // 2), warmup)
+    level_samples = scaling_levels(panda, scale_ticks, warmup, block)
     talos = talos_case()
-    talos_samples = scaling_joints(talos, scale_ticks, warmup)
-    episode = episode_real_time_factor()
-
-    qp, ns, pink = main_samples["qp"], main_samples["nullspace"], main_samples["pink"]
-    qp_tick, ns_tick, pink_tick = (stats(column(s, "tick")) for s in (qp, ns, pink))
-    small_qp = stats(column(main_samples["small_qp"], "tick"))
-
-    lines = ["# wbc control-tick benchmark", ""]
-    lines += machine_details()
-    lines += [
-        f"- `python bench/run.py --ticks {ticks} --warmup {warmup}`: {ticks} measured ticks "
-        f"(scaling: {scale_ticks}) after {warmup} warm-up ticks, dt = {DT} s, methods "
-        "interleaved tick by tick; times in microseconds.",
-        "",
-        "## Full 4-level tick, dual Panda (14 joints)",
-        "",
-    ]
-    rows = [["wbc qp: tick (kinematics + compute_velocity)", *map(fmt, qp_tick)]]
-    for key in ("kinematics", "assembly", "solve"):
-        rows.append([f"  qp {key}", *map(fmt, stats(column(qp, key)))])
-    for index, name in enumerate(level_names):
-        per_level = [sample["levels"][index] for sample in qp]
-        rows.append([f"  qp solve level {index + 1} ({name})", *map(fmt, stats(per_level))])
-    rows.append(["wbc nullspace (report's method): tick", *map(fmt, ns_tick)])
-    for key in ("kinematics", "assembly", "solve"):
-        rows.append([f"  nullspace {key}", *map(fmt, stats(column(ns, key)))])
-    rows.append(["pink: Configuration.update + solve_ik (proxqp)", *map(fmt, pink_tick)])
-    rows.append(["one small QP (warm ProxQP, level 1's size)", *map(fmt, small_qp)])
-    lines += table(["figure", "median", "p95"], rows)
-    unsolved = sum(not sample["solved"] for sample in qp)
-    lines += ["", f"qp ticks not fully solved: {unsolved} of {len(qp)}.", ""]
-
-    lines += ["## Scaling with the number of levels (dual Panda)", ""]
-    rows = []
-    previous = None
-    increments = []
-    for k in range(1, 7):
-        qp_k = stats(column(level_samples[f"qp/{k}"], "tick"))
-        ns_k = stats(column(level_samples[f"nullspace/{k}"], "tick"))
-        increment = "" if previous is None else fmt(qp_k[0] - previous)
-        if previous is not None:
-            increments.append(qp_k[0] - previous)
-        previous = qp_k[0]
-        rows.append([str(k), *map(fmt, qp_k), increment, *map(fmt, ns_k)])
-    lines += table(
-        ["levels", "qp median", "qp p95", "qp added by this level", "nullspace median",
-         "nullspace p95"],
-        rows,
+    talos_samples = scaling_joints(talos, scale_ticks, warmup, block)
+    measurements = Measurements(
+        command=f"python bench/run.py --ticks {ticks} --warmup {warmup} --block {block}",
+        ticks=ticks, scale_ticks=scale_ticks, warmup=warmup, block=block, dt=DT,
+        main=main_samples, level_names=level_names, cold=cold_samples, levels=level_samples,
+        joints=[(panda.name, panda.model.nv, main_samples),
+                (talos.name, talos.model.nv, talos_samples)],
+        episode=episode_real_time_factor(),
     )  # fmt: skip
-    lines += [
-        "",
-        "1: all tasks in one level; 2: chain | rest; 3: chain | normal+position | posture; "
-        "4: the report's; 5: chain split into position | rotation; 6: also position split "
-        "into xy | z.",
-        "",
-        "## Scaling with the number of joints (4 levels)",
-        "",
-    ]
-    joints = {str(panda.model.nv): main_samples, str(talos.model.nv): talos_samples}
-    rows = []
-    for case, samples in ((panda, main_samples), (talos, talos_samples)):
-        q_k, n_k, p_k = (stats(column(samples[m], "tick")) for m in ("qp", "nullspace", "pink"))
-        rows.append(
-            [case.name, str(case.model.nv), *map(fmt, q_k), *map(fmt, n_k), *map(fmt, p_k),
-             f"{q_k[0] / p_k[0]:.2f}"]
-        )  # fmt: skip
-    lines += table(
-        ["robot", "nv", "qp median", "qp p95", "nullspace median", "nullspace p95",
-         "pink median", "pink p95", "qp / pink"],
-        rows,
-    )  # fmt: skip
-
-    worst_increment = max(increments)
-    ratios = [
-        ("full qp tick / pink solve_ik tick", qp_tick[0] / pink_tick[0], TARGET_VS_PINK),
-        ("full qp tick / null-space tick", qp_tick[0] / ns_tick[0], TARGET_VS_NULLSPACE),
-        ("largest per-level increment / one small QP", worst_increment / small_qp[0],
-         TARGET_LEVEL_VS_SMALL_QP),
-    ]  # fmt: skip
-    lines += ["", "## Targets (ratios of medians, same run)", ""]
-    rows = [[name, f"{value:.2f}", f"<= {target}", "yes" if value <= target else "no"]
-            for name, value, target in ratios]  # fmt: skip
-    if episode is not None:
-        rtf = episode["real_time_factor"]
-        rows.append(
-            ["episode real-time factor (report scenario, 500 Hz, viewer off)", f"{rtf:.2f}",
-             f">= {TARGET_REAL_TIME_FACTOR}", "yes" if rtf >= TARGET_REAL_TIME_FACTOR else "no"]
-        )  # fmt: skip
-    lines += table(["ratio", "value", "target", "met"], rows)
-    if episode is not None:
-        lines += [
-            "",
-            f"## Episode (report scenario, {EPISODE_DURATION} s simulated, viewer off)",
-            "",
-        ]
-        lines += table(
-            ["figure", "with condition numbers (default)", "record_conditions=False"],
-            [
-                ["real-time factor", f"{episode['real_time_factor']:.2f}",
-                 f"{episode['real_time_factor_without_conditions']:.2f}"],
-                ["wall time per tick (us)", fmt(episode["wall_per_tick"]),
-                 fmt(episode["wall_per_tick_without_conditions"])],
-                ["median setter tick incl. contact (us)", fmt(episode["tick_median"]),
-                 fmt(episode["tick_median_without_conditions"])],
-            ],
-        )  # fmt: skip
-    lines += ["", "![scaling](scaling.png)", ""]
-
-    plot(level_samples, joints)
-    text = "\n".join(lines)
+    targets = {
+        "vs_pink": TARGET_VS_PINK,
+        "vs_nullspace": TARGET_VS_NULLSPACE,
+        "level_vs_small_qp": TARGET_LEVEL_VS_SMALL_QP,
+        "real_time_factor": TARGET_REAL_TIME_FACTOR,
+    }
+    text = markdown(measurements, targets, EPISODE_DURATION)
+    plot(level_samples, {str(nv): samples for _, nv, samples in measurements.joints},
+         HERE / "scaling.png")  # fmt: skip
     print(text)
     args.output.write_text(text)
     print(f"\nwrote {args.output} and {HERE / 'scaling.png'}")

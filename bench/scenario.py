@@ -28,7 +28,7 @@ from wbc import (
     PositionTask,
     PostureTask,
     RelativePoseTask,
-    Task,
+    TaskRows,
 )
 
 DT = 0.002  # the original program's control period (500 Hz)
@@ -123,25 +123,6 @@ def make_trajectory(case: Case) -> Trajectory:
     )
 
 
-class RowsTask(Task):
-    """Some rows of another task (for splitting a task over several levels)."""
-
-    def __init__(self, task: Task, rows: list[int], name: str) -> None:
-        super().__init__(1.0, name)
-        self.task = task
-        self.rows = np.array(rows)
-        self.dimension = len(rows)
-
-    def compute_error(self, config: Configuration) -> NDArray[np.float64]:
-        return self.task.compute_error(config)[self.rows] * (self.task.gain / self.gain)
-
-    def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
-        return self.task.compute_feedforward(config)[self.rows]
-
-    def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
-        return self.task.compute_jacobian(config)[self.rows]
-
-
 @dataclass
 class ReportTasks:
     """The report's four tasks (III.A-D) on one configuration."""
@@ -171,16 +152,16 @@ class ReportTasks:
         rows; 6: also the position task split into horizontal and vertical rows.
         """
         c, n, p, q = self.chain, self.normal, self.position, self.posture
-        chain_p = RowsTask(c, [0, 1, 2], "chain_position")
-        chain_r = RowsTask(c, [3, 4, 5], "chain_rotation")
+        chain_p = TaskRows(c, [0, 1, 2], "chain_position")
+        chain_r = TaskRows(c, [3, 4, 5], "chain_rotation")
         stacks: dict[int, list[Any]] = {
             1: [[c, n, p, q]],
             2: [c, [n, p, q]],
             3: [c, [n, p], q],
             4: [c, n, p, q],
             5: [chain_p, chain_r, n, p, q],
-            6: [chain_p, chain_r, n, RowsTask(p, [0, 1], "position_xy"),
-                RowsTask(p, [2], "position_z"), q],
+            6: [chain_p, chain_r, n, TaskRows(p, [0, 1], "position_xy"),
+                TaskRows(p, [2], "position_z"), q],
         }  # fmt: skip
         return stacks[levels]
 

@@ -11,6 +11,7 @@ from wbc._closed_form import (
     SOLVED,
     all_finite,
     descend,
+    finite_vector,
     residual_norms,
 )
 from wbc.lexicographic import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
@@ -138,3 +139,11 @@ def test_all_finite(where, value):
     elif where == "vector":
         vector[1] = value
     assert all_finite(matrix, vector) == (where == "none")
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf, 1.0])
+def test_finite_vector(value):
+    vector = np.zeros(5)
+    vector[3] = value
+    assert finite_vector(vector) == np.isfinite(value)
+    assert finite_vector(vector[::2]) is True  # strided views too (index 3 skipped)

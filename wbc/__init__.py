@@ -23,7 +23,7 @@ from .lexicographic import (
 )
 from .limits import JointLimits, VelocityBounds
 from .nullspace import damped_pseudo_inverse, solve_nullspace
-from .tasks import NormalTask, PositionTask, PostureTask, RelativePoseTask, Task
+from .tasks import NormalTask, PositionTask, PostureTask, RelativePoseTask, Task, TaskRows
 
 __all__ = [
     "SOLVERS",
@@ -41,6 +41,7 @@ __all__ = [
     "RelativePoseTask",
     "SolverError",
     "Task",
+    "TaskRows",
     "TickResult",
     "TickTimings",
     "UnknownNameError",

@@ -193,3 +193,12 @@ def all_finite(matrix: Matrix, vector: Vector) -> bool:
         if not np.isfinite(value):
             return False
     return True
+
+
+@njit(cache=True)
+def finite_vector(vector: Vector) -> bool:
+    """Whether every entry of the 1-D ``vector`` is finite (``np.isfinite(v).all()``, faster)."""
+    for value in vector:  # noqa: SIM110 (an explicit loop compiles; all(generator) does not)
+        if not np.isfinite(value):
+            return False
+    return True

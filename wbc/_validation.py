@@ -7,7 +7,10 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._closed_form import all_finite, finite_vector
 from .exceptions import InvalidArgumentError
+
+_NO_ENTRIES = np.empty(0)
 
 
 def as_finite_vector(value: ArrayLike, size: int | None, name: str) -> NDArray[np.float64]:
@@ -16,7 +19,7 @@ def as_finite_vector(value: ArrayLike, size: int | None, name: str) -> NDArray[n
     if array.ndim != 1 or (size is not None and array.shape[0] != size):
         expected = f"({size},)" if size is not None else "a 1-D vector"
         raise InvalidArgumentError(f"{name} must have shape {expected}, got {array.shape}")
-    if not np.isfinite(array).all():
+    if not finite_vector(array):
         raise InvalidArgumentError(f"{name} must be finite, got {array}")
     return array
 
@@ -27,7 +30,7 @@ def as_finite_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[n
     if array.ndim != 2 or (cols is not None and array.shape[1] != cols):
         expected = f"(m, {cols})" if cols is not None else "a 2-D matrix"
         raise InvalidArgumentError(f"{name} must have shape {expected}, got {array.shape}")
-    if not np.isfinite(array).all():
+    if not all_finite(array, _NO_ENTRIES):
         raise InvalidArgumentError(f"{name} must be finite")
     return array
 
@@ -35,7 +38,7 @@ def as_finite_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[n
 def as_nonnegative(value: float, name: str) -> float:
     """Return ``value`` as a finite float >= 0."""
     number = float(value)
-    if not np.isfinite(number) or number < 0.0:
+    if not math.isfinite(number) or number < 0.0:
         raise InvalidArgumentError(f"{name} must be a finite number >= 0, got {value!r}")
     return number
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ._closed_form import all_finite
+from ._closed_form import all_finite, finite_vector
 from ._validation import as_nonnegative, as_positive
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, UnknownNameError
@@ -20,6 +20,7 @@ from .limits import JointLimits, VelocityBounds
 from .nullspace import solve_nullspace
 from .qp_backends import QPBackend
 from .results import LexicographicResult
+from .tasks.rows import TaskRows
 from .tasks.task import Task
 
 #: Names accepted by :class:`Controller` for ``solver``.
@@ -45,6 +46,20 @@ class Level:
     def dimension(self) -> int:
         """Number of rows of the level."""
         return sum(task.dimension for task in self.tasks)
+
+
+@dataclass(frozen=True)
+class _TaskSlot:
+    """One task of the stack in :meth:`Controller.compute_velocity`: what to evaluate (the task,
+    or the parent of shared ``TaskRows``), which of its rows to keep (None: all), and where."""
+
+    task: Task
+    rows: NDArray[np.intp] | None
+    shared: bool
+    first: int
+    end: int
+    jacobian_shape: tuple[int, int]
+    target_shape: tuple[int]
 
 
 @dataclass(frozen=True)
@@ -140,17 +155,39 @@ class Controller:
         self._rows = rows[-1]
         self._level_rows = tuple(itertools.pairwise(rows))
         self._row_counts = tuple(level.dimension for level in self.levels)
-        self._no_rows = np.empty((0, self.nv))  # all_finite's matrix argument for a lone vector
         self._level_names = tuple(level.name for level in self.levels)
-        # Every task's rows in the stacked arrays and the shapes its outputs must have.
-        self._task_rows: list[tuple[Task, int, int, tuple[int, int], tuple[int]]] = []
-        for level, (first, _) in zip(self.levels, self._level_rows, strict=True):
+        self._task_rows = self._plan_rows()
+
+    def _plan_rows(self) -> list[_TaskSlot]:
+        """Where every task's rows go in the stacked arrays, and which tasks to evaluate once.
+
+        A task met more than once in the stack (several ``TaskRows`` of one parent, or the same
+        task object in two levels) is evaluated once per tick and its rows copied.
+        """
+        sources = [
+            task.task if isinstance(task, TaskRows) else task
+            for level in self.levels
+            for task in level.tasks
+        ]
+        counts: dict[int, int] = {}
+        for source in sources:
+            counts[id(source)] = counts.get(id(source), 0) + 1
+        slots = []
+        first = 0
+        for level in self.levels:
             for task in level.tasks:
-                end = first + task.dimension
-                self._task_rows.append(
-                    (task, first, end, (task.dimension, self.nv), (task.dimension,))
-                )
-                first = end
+                source = task.task if isinstance(task, TaskRows) else task
+                shared = counts[id(source)] > 1
+                rows = task.rows if isinstance(task, TaskRows) and shared else None
+                evaluated = source if shared else task
+                slots.append(
+                    _TaskSlot(
+                        evaluated, rows, shared, first, first + task.dimension,
+                        (evaluated.dimension, self.nv), (evaluated.dimension,),
+                    )
+                )  # fmt: skip
+                first += task.dimension
+        return slots
 
     def _assemble_checked(
         self, config: Configuration
@@ -184,16 +221,26 @@ class Controller:
         stacked_jacobian = np.empty((self._rows, self.nv))
         stacked_target = np.empty(self._rows)
         well_formed = True
-        for task, first, end, jacobian_shape, target_shape in self._task_rows:
-            jacobian, target = task.compute_jacobian_and_target(config)
+        shared: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+        for slot in self._task_rows:
+            outputs = shared.get(id(slot.task)) if slot.shared else None
+            if outputs is None:
+                outputs = slot.task.compute_jacobian_and_target(config)
+                if slot.shared:
+                    shared[id(slot.task)] = outputs
+            jacobian, target = outputs
             if (
-                getattr(jacobian, "shape", None) != jacobian_shape
-                or getattr(target, "shape", None) != target_shape
+                getattr(jacobian, "shape", None) != slot.jacobian_shape
+                or getattr(target, "shape", None) != slot.target_shape
             ):
                 well_formed = False  # the solver's checks below say what is wrong
                 break
-            stacked_jacobian[first:end] = jacobian
-            stacked_target[first:end] = target
+            if slot.rows is None:
+                stacked_jacobian[slot.first : slot.end] = jacobian
+                stacked_target[slot.first : slot.end] = target
+            else:
+                stacked_jacobian[slot.first : slot.end] = jacobian[slot.rows]
+                stacked_target[slot.first : slot.end] = target[slot.rows]
         jacobians = [stacked_jacobian[first:last] for first, last in self._level_rows]
         targets = [stacked_target[first:last] for first, last in self._level_rows]
         assembled = time.perf_counter()
@@ -219,7 +266,7 @@ class Controller:
         solved = time.perf_counter()
         q_dot = solution.x  # inside the bounds: the solver clips every level's solution
         fallback = "" if solution.solved else solution.status
-        if not all_finite(self._no_rows, q_dot):
+        if not finite_vector(q_dot):
             q_dot = np.zeros(self.nv)
             fallback = fallback or "non-finite solution"
             if bounds is not None:  # np.clip, without its overhead

@@ -4,6 +4,7 @@ from .normal import NormalTask
 from .position import PositionTask
 from .posture import PostureTask
 from .relative_pose import RelativePoseTask
+from .rows import TaskRows
 from .task import Task
 
-__all__ = ["NormalTask", "PositionTask", "PostureTask", "RelativePoseTask", "Task"]
+__all__ = ["NormalTask", "PositionTask", "PostureTask", "RelativePoseTask", "Task", "TaskRows"]
