@@ -228,7 +228,7 @@ def markdown(m: Measurements, targets: dict[str, float], episode_duration: float
          targets["level_vs_small_qp"]),
     ]  # fmt: skip
     lines += ["", "## Targets (ratios of medians, same run)", ""]
-    rows = [[name, f"{value:.2f}", f"<= {target}", "yes" if value <= target else "no"]
+    rows = [[name, f"{value:.3f}", f"<= {target}", "yes" if value <= target else "no"]
             for name, value, target in ratios]  # fmt: skip
     if m.episode is not None:
         rtf, target = m.episode["real_time_factor"], targets["real_time_factor"]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._closed_form import all_finite, finite_vector
+from ._kernels import all_finite, finite_vector
 from .exceptions import InvalidArgumentError
 
 _NO_ENTRIES = np.empty(0)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ._closed_form import all_finite, finite_vector
+from ._kernels import all_finite, finite_vector
 from ._validation import as_nonnegative, as_positive
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, UnknownNameError

@@ -35,7 +35,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._closed_form import NO_FREE_DIRECTION, SOLVED, descend, residual_norms, start_point
+from ._kernels import NO_FREE_DIRECTION, SOLVED, descend, residual_norms, start_point
 from ._level_steps import (
     BOUND_SNAP,
     _check_bounds,
@@ -125,7 +125,7 @@ class LexicographicSolver:
         every level's number of rows.
 
         With bounds and a backend that accepts closed-form optima (``interior_status``), runs of
-        levels whose optimum is interior are solved by the compiled :func:`~wbc._closed_form.descend`
+        levels whose optimum is interior are solved by the compiled :func:`~wbc._kernels.descend`
         (they share its wall time equally in their reports); a level whose closed-form step would
         leave the box goes to the backend's QP here, and the descent resumes after it.
         """

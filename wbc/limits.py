@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ._kernels import velocity_box
 from ._validation import as_finite_vector, as_positive
 from .exceptions import InvalidArgumentError
 
@@ -67,7 +68,6 @@ class JointLimits:
                 )
         limit.setflags(write=False)
         self._velocity_limit = limit
-        self._minus_velocity_limit = -limit
         self._all_bounded = bool(self._bounded.all())
         # q itself is the bounded joints' positions (no gather) when every joint is 1-DoF, in order
         self._q_is_position = (
@@ -101,12 +101,9 @@ class JointLimits:
         # Clipping both position bounds into the velocity box keeps lower <= upper (clip is
         # monotone and q_min <= q_max). Beyond a limit by more than one step at full speed, both
         # bounds clip to the same velocity limit: recover at full speed, never faster.
-        # (np.clip as minimum(maximum()), without its overhead.)
-        limit = self._velocity_limit
-        minus_limit = self._minus_velocity_limit
-        lower = np.minimum(np.maximum((self.q_min - position) / dt, minus_limit), limit)
-        upper = np.minimum(np.maximum((self.q_max - position) / dt, minus_limit), limit)
-        return VelocityBounds(lower, upper)
+        return VelocityBounds(
+            *velocity_box(position, self.q_min, self.q_max, self._velocity_limit, dt)
+        )
 
     def violation(self, q: ArrayLike) -> float:
         """Largest distance (rad) by which ``q`` is outside the position limits (0 if inside)."""

@@ -54,17 +54,31 @@ class NormalTask(Task):
         first /= np.linalg.norm(first)
         self.selection = np.vstack([first, np.cross(self.axis, first)])
         self._error_map = self.selection @ pin.skew(self.axis)
-        self.target_normal = self.compute_normal(config)
-        self.target_angular_velocity = np.zeros(3)
+        # Rows [error map; selection] and columns [n_d, w_d]: the target velocity is
+        # gain * (E R^T n_d) + A R^T w_d, read off (maps @ R^T @ targets) in two products.
+        self._maps = np.vstack([self._error_map, self.selection])
+        self._targets = np.zeros((3, 2))
+        self._targets[:, 0] = self.compute_normal(config)
 
     def set_target(self, normal: ArrayLike, angular_velocity: ArrayLike | None = None) -> None:
         """Desired normal (world, unit after normalisation) and its angular velocity (rad/s)."""
-        self.target_normal = _unit(normal, "normal")
-        self.target_angular_velocity = (
+        unit = _unit(normal, "normal")
+        velocity = (
             np.zeros(3)
             if angular_velocity is None
             else as_finite_vector(angular_velocity, 3, "angular_velocity")
         )
+        self._targets = np.column_stack([unit, velocity])
+
+    @property
+    def target_normal(self) -> NDArray[np.float64]:
+        """Desired unit normal in the world, shape ``(3,)`` (a copy; set with ``set_target``)."""
+        return self._targets[:, 0].copy()
+
+    @property
+    def target_angular_velocity(self) -> NDArray[np.float64]:
+        """Angular velocity of the desired normal (rad/s, world), shape ``(3,)`` (a copy)."""
+        return self._targets[:, 1].copy()
 
     def compute_normal(self, config: Configuration) -> NDArray[np.float64]:
         """The frame's axis in the world, shape ``(3,)``."""
@@ -87,14 +101,14 @@ class NormalTask(Task):
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Jacobian ``(2, nv)`` and ``feedforward + gain * error`` ``(2,)``, reading R once."""
         rotation_t = config.data.oMf[self.frame_id].rotation.T
-        target_velocity = self._error(rotation_t)
-        target_velocity *= self.gain
-        target_velocity += self._feedforward(rotation_t)
+        projected = self._maps @ (rotation_t @ self._targets)  # [E; A] R^T [n_d, w_d]
+        target_velocity = projected[:2, 0] * self.gain
+        target_velocity += projected[2:, 1]
         return self._jacobian(config, rotation_t), target_velocity
 
     def _error(self, rotation_t: NDArray[np.float64]) -> NDArray[np.float64]:
         # R^T (n x n_d) = axis x (R^T n_d), as n = R axis: the error is a fixed map of R^T n_d.
-        return np.asarray(self._error_map @ (rotation_t @ self.target_normal))
+        return np.asarray(self._error_map @ (rotation_t @ self._targets[:, 0]))
 
     def _jacobian(
         self, config: Configuration, rotation_t: NDArray[np.float64]
@@ -104,4 +118,4 @@ class NormalTask(Task):
         )
 
     def _feedforward(self, rotation_t: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.asarray(self.selection @ (rotation_t @ self.target_angular_velocity))
+        return np.asarray(self.selection @ (rotation_t @ self._targets[:, 1]))

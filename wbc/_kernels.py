@@ -1,4 +1,7 @@
-"""The lexicographic solver's closed-form levels, compiled: one call per run of interior levels.
+"""Compiled (numba) kernels of the control tick: the closed-form levels of the lexicographic
+solver, the velocity box, residuals and finiteness checks.
+
+Closed-form levels: one call per run of interior levels.
 
 In a control loop most levels' optima lie strictly inside the joint-velocity box: no bound is
 active and the level's QP optimum is its unconstrained regularised minimiser, which has a closed
@@ -202,3 +205,17 @@ def finite_vector(vector: Vector) -> bool:
         if not np.isfinite(value):
             return False
     return True
+
+
+@njit(cache=True)
+def velocity_box(
+    position: Vector, q_min: Vector, q_max: Vector, limit: Vector, dt: float
+) -> tuple[Vector, Vector]:
+    """``clip((q_min - position) / dt, -limit, limit)`` and the same for ``q_max`` (n,) each."""
+    n = position.shape[0]
+    lower = np.empty(n)
+    upper = np.empty(n)
+    for i in range(n):
+        lower[i] = min(max((q_min[i] - position[i]) / dt, -limit[i]), limit[i])
+        upper[i] = min(max((q_max[i] - position[i]) / dt, -limit[i]), limit[i])
+    return lower, upper

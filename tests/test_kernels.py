@@ -1,11 +1,11 @@
-"""Tests of the compiled closed-form descent (wbc/_closed_form.py)."""
+"""Tests of the compiled kernels (wbc/_kernels.py): the closed-form descent and helpers."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wbc._closed_form import (
+from wbc._kernels import (
     EMPTY,
     NO_FREE_DIRECTION,
     SOLVED,
@@ -13,6 +13,7 @@ from wbc._closed_form import (
     descend,
     finite_vector,
     residual_norms,
+    velocity_box,
 )
 from wbc.lexicographic import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
 
@@ -147,3 +148,16 @@ def test_finite_vector(value):
     vector[3] = value
     assert finite_vector(vector) == np.isfinite(value)
     assert finite_vector(vector[::2]) is True  # strided views too (index 3 skipped)
+
+
+def test_velocity_box_equals_the_numpy_clip(rng):
+    n = 9
+    position = rng.normal(size=n)
+    q_min, q_max = -1.0 + 0.3 * rng.normal(size=n), 1.0 + 0.3 * rng.normal(size=n)
+    q_min[0], q_max[1] = -np.inf, np.inf
+    limit = rng.uniform(0.5, 3.0, size=n)
+    limit[2] = np.inf
+    dt = 0.01
+    lower, upper = velocity_box(position, q_min, q_max, limit, dt)
+    np.testing.assert_array_equal(lower, np.clip((q_min - position) / dt, -limit, limit))
+    np.testing.assert_array_equal(upper, np.clip((q_max - position) / dt, -limit, limit))
