@@ -112,6 +112,16 @@ class Measurements:
     episode: dict[str, float] | None
 
 
+def round_ratios(samples: dict[str, list[Sample]], numerator: str, denominator: str) -> list[float]:
+    """Ratio of the two methods' median ticks in each round of the run, in time order."""
+    rounds = sorted({sample["round"] for sample in samples[numerator]})
+    return [
+        stats([x["tick"] for x in samples[numerator] if x["round"] == r])[0]
+        / stats([x["tick"] for x in samples[denominator] if x["round"] == r])[0]
+        for r in rounds
+    ]
+
+
 def _tick_section(m: Measurements) -> list[str]:
     qp, ns = m.main["qp"], m.main["nullspace"]
     rows = [["wbc qp: tick (kinematics + compute_velocity)", *map(fmt, stats(column(qp, "tick")))]]
@@ -131,6 +141,10 @@ def _tick_section(m: Measurements) -> list[str]:
     lines = table(["figure", "median", "p95"], rows)
     unsolved = sum(not sample["solved"] for sample in qp)
     lines += ["", f"qp ticks not fully solved: {unsolved} of {len(qp)}.", ""]
+    for other in ("pink", "nullspace"):
+        ratios = ", ".join(f"{r:.3f}" for r in round_ratios(m.main, "qp", other))
+        lines.append(f"qp / {other} in each fifth of the run, in time order: {ratios}.")
+    lines.append("")
     cold = {name: stats(column(samples, "tick")) for name, samples in m.cold.items()}
     lines += [
         "Cold caches: the same three ticks alternating *tick by tick* (each tick runs after the "

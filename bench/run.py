@@ -50,6 +50,7 @@ TARGET_VS_NULLSPACE = 1.0
 TARGET_LEVEL_VS_SMALL_QP = 1.0
 TARGET_REAL_TIME_FACTOR = 20.0
 EPISODE_DURATION = 10.0  # simulated seconds of the report scenario
+ROUNDS = 5  # the measured ticks' parts over which same-run ratios are also shown
 
 Sample = dict[str, Any]
 
@@ -116,14 +117,19 @@ class SmallQP:
 
 
 def run_side_by_side(
-    steps: dict[str, Callable[[], Sample]], ticks: int, warmup: int, block: int = 1
+    steps: dict[str, Callable[[], Sample]],
+    ticks: int,
+    warmup: int,
+    block: int = 1,
+    rounds: int = ROUNDS,
 ) -> dict[str, list[Sample]]:
     """Every step ``warmup + ticks`` times, the steps taking turns ``block`` ticks at a time.
 
     ``block=1`` alternates tick by tick (each tick runs right after the others' code: cold
     caches); a larger block lets each method run as in its own control loop, while load drift
     on the machine still hits all methods alike. Samples of the first ``warmup`` ticks of each
-    step are dropped.
+    step are dropped; the others carry ``"round"``: which of ``rounds`` consecutive, equal
+    parts of the run they belong to (for the spread of same-run ratios over time).
     """
     if ticks < 1 or warmup < 0 or block < 1:
         raise ValueError(
@@ -139,6 +145,7 @@ def run_side_by_side(
                 sample = step()
                 if tick >= warmup:
                     sample.pop("result", None)
+                    sample["round"] = (tick - warmup) * rounds // ticks
                     samples[name].append(sample)
         done += count
     return samples
@@ -245,7 +252,7 @@ def episode_real_time_factor(duration: float = EPISODE_DURATION) -> dict[str, fl
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--ticks", type=int, default=3000, help="measured ticks per figure")
+    parser.add_argument("--ticks", type=int, default=5000, help="measured ticks per figure")
     parser.add_argument("--warmup", type=int, default=300, help="ticks before measuring")
     parser.add_argument(
         "--block", type=int, default=50, help="ticks each method runs before the next takes over"
@@ -255,7 +262,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.ticks < 1 or args.warmup < 0 or args.block < 1:
         parser.error("--ticks and --block must be >= 1 and --warmup >= 0")
     ticks, warmup, block = args.ticks, args.warmup, args.block
-    scale_ticks = max(200, ticks // 3)
+    scale_ticks = ticks
 
     panda = dual_panda_case()
     main_samples, level_names = main_tick(panda, ticks, warmup, block)
