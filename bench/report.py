@@ -140,7 +140,15 @@ def _tick_section(m: Measurements) -> list[str]:
     rows.append(["one small QP (warm ProxQP, level 1's size)", *map(fmt, small_qp)])
     lines = table(["figure", "median", "p95"], rows)
     unsolved = sum(not sample["solved"] for sample in qp)
-    lines += ["", f"qp ticks not fully solved: {unsolved} of {len(qp)}.", ""]
+    lines += [
+        "",
+        "Levels whose optimum is interior are solved together in one compiled pass "
+        "(`wbc._kernels.descend`) and share its time equally; a level that needs ProxQP is "
+        "timed on its own.",
+        "",
+        f"qp ticks not fully solved: {unsolved} of {len(qp)}.",
+        "",
+    ]
     for other in ("pink", "nullspace"):
         ratios = ", ".join(f"{r:.3f}" for r in round_ratios(m.main, "qp", other))
         lines.append(f"qp / {other} in each fifth of the run, in time order: {ratios}.")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -14,7 +16,7 @@ from .task import Task
 
 def _unit(vector: ArrayLike, name: str) -> NDArray[np.float64]:
     array = as_finite_vector(vector, 3, name)
-    norm = float(np.linalg.norm(array))
+    norm = math.sqrt(float(array @ array))
     if norm < 1e-9:
         raise InvalidArgumentError(f"{name} must be a non-zero 3-vector, got {array}")
     return array / norm
@@ -64,11 +66,15 @@ class NormalTask(Task):
         """Desired normal (world, unit after normalisation) and its angular velocity (rad/s)."""
         unit = _unit(normal, "normal")
         velocity = (
-            np.zeros(3)
+            None
             if angular_velocity is None
             else as_finite_vector(angular_velocity, 3, "angular_velocity")
         )
-        self._targets = np.column_stack([unit, velocity])
+        targets = np.zeros((3, 2))  # a fresh array: views returned earlier keep their values
+        targets[:, 0] = unit
+        if velocity is not None:
+            targets[:, 1] = velocity
+        self._targets = targets
 
     @property
     def target_normal(self) -> NDArray[np.float64]:
