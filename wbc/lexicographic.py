@@ -46,6 +46,7 @@ from ._level_steps import (
     _solve_unbounded,
 )
 from ._validation import as_nonnegative
+from ._workspace import Layout, Workspace
 from .qp_backends import QPBackend, QPOutcome, make_backend
 from .results import LevelReport, LexicographicResult
 
@@ -85,10 +86,7 @@ class LexicographicSolver:
         self.damping = as_nonnegative(damping, "damping")
         self._last_x: dict[int, NDArray[np.float64]] = {}
         self._last_duals: dict[int, NDArray[np.float64]] = {}
-        self._identities: dict[int, NDArray[np.float64]] = {}
-        self._workspace_identities: dict[int, NDArray[np.float64]] = {}
-        self._zero_duals: dict[int, NDArray[np.float64]] = {}
-        self._layouts: dict[tuple[int, ...], _Layout] = {}
+        self._workspace = Workspace()
 
     def solve(
         self,
@@ -144,7 +142,7 @@ class LexicographicSolver:
                 if levels
                 else np.empty(0),
             )
-        layout = self._layout(
+        layout = self._workspace.layout(
             tuple(A.shape[0] for A, _ in levels) if row_counts is None else row_counts
         )
         reports: list[tuple[bool, str, int, float, int, int]] = []
@@ -205,7 +203,7 @@ class LexicographicSolver:
         (unchanged ``x``/``basis`` and rank 0 when it failed).
         """
         n = x.shape[0]
-        full_basis = self._identity(n) if basis is None else basis
+        full_basis = self._workspace.identity(n) if basis is None else basis
         projected = A if basis is None else A @ basis
         target = b - A @ x
         # One SVD gives the rank and the next basis. Singular values below the rank tolerance
@@ -261,7 +259,7 @@ class LexicographicSolver:
         finite: NDArray[np.bool_],
         n_bounded: int,
         stacked: tuple[NDArray[np.float64], NDArray[np.float64]],
-        layout: _Layout,
+        layout: Layout,
         interior_status: str,
         reports: list[tuple[bool, str, int, float, int, int]],
     ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None]:
@@ -275,7 +273,7 @@ class LexicographicSolver:
         start = time.perf_counter()
         reached, x, basis_array, identity = descend(
             stacked[0], stacked[1], layout.row_starts, slot, x,
-            self._workspace_identity(n) if basis is None else basis, basis is None,
+            self._workspace.kernel_identity(n) if basis is None else basis, basis is None,
             low, high, finite, self.damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP,
             xs, layout.ranks, layout.frees, layout.kinds, layout.norms,
         )  # fmt: skip
@@ -283,7 +281,7 @@ class LexicographicSolver:
         kinds = layout.kinds.tolist()
         ranks = layout.ranks.tolist()
         frees = layout.frees.tolist()
-        zeros = self._zeros(n_bounded)  # the multipliers of interior optima
+        zeros = self._workspace.zeros(n_bounded)  # the multipliers of interior optima
         for level in range(slot, reached):
             if kinds[level] == SOLVED:
                 reports.append((True, interior_status, 0, share, frees[level], ranks[level]))
@@ -293,49 +291,6 @@ class LexicographicSolver:
                 status = "no free direction" if kinds[level] == NO_FREE_DIRECTION else "empty"
                 reports.append((True, status, 0, 0.0, frees[level], 0))
         return reached, x, None if identity else basis_array
-
-    def _layout(self, rows: tuple[int, ...]) -> _Layout:
-        """Row offsets of the stacked levels and the descent's integer outputs, cached per shape."""
-        layout = self._layouts.get(rows)
-        if layout is None:
-            layout = self._layouts[rows] = _Layout(rows)
-        return layout
-
-    def _identity(self, n: int) -> NDArray[np.float64]:
-        """``np.eye(n)``, cached (read-only)."""
-        identity = self._identities.get(n)
-        if identity is None:
-            identity = np.eye(n)
-            identity.setflags(write=False)
-            self._identities[n] = identity
-        return identity
-
-    def _workspace_identity(self, n: int) -> NDArray[np.float64]:
-        """``np.eye(n)`` for the compiled descent (writable, as it expects; it never writes)."""
-        identity = self._workspace_identities.get(n)
-        if identity is None:
-            identity = self._workspace_identities[n] = np.eye(n)
-        return identity
-
-    def _zeros(self, n: int) -> NDArray[np.float64]:
-        """A shared read-only ``np.zeros(n)``: the multipliers of an interior optimum."""
-        zeros = self._zero_duals.get(n)
-        if zeros is None:
-            zeros = np.zeros(n)
-            zeros.setflags(write=False)
-            self._zero_duals[n] = zeros
-        return zeros
-
-
-class _Layout:
-    """Where each level's rows sit in the stacked arrays, and the descent's per-level outputs."""
-
-    def __init__(self, rows: tuple[int, ...]) -> None:
-        self.row_starts = np.cumsum([0, *rows], dtype=np.int64)
-        self.ranks = np.zeros(len(rows), dtype=np.int64)
-        self.frees = np.zeros(len(rows), dtype=np.int64)
-        self.kinds = np.zeros(len(rows), dtype=np.int64)
-        self.norms = np.zeros(len(rows))
 
 
 def solve_lexicographic(

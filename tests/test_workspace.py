@@ -1,0 +1,32 @@
+"""Tests of the solver's per-shape caches (wbc/_workspace.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wbc._workspace import Workspace
+
+
+def test_identities_and_zeros_are_cached_and_the_shared_ones_read_only():
+    workspace = Workspace()
+    identity = workspace.identity(4)
+    assert identity is workspace.identity(4)
+    np.testing.assert_array_equal(identity, np.eye(4))
+    with pytest.raises(ValueError):
+        identity[0, 0] = 2.0
+    zeros = workspace.zeros(3)
+    assert zeros is workspace.zeros(3) and not zeros.any()
+    with pytest.raises(ValueError):
+        zeros[0] = 1.0
+    kernel_identity = workspace.kernel_identity(4)
+    assert kernel_identity is workspace.kernel_identity(4) and kernel_identity.flags.writeable
+    assert kernel_identity is not identity
+
+
+def test_layout_row_starts_and_outputs():
+    layout = Workspace().layout((6, 2, 0, 14))
+    assert layout.row_starts.tolist() == [0, 6, 8, 8, 22]
+    assert layout.row_starts.dtype == np.int64
+    for output in (layout.ranks, layout.frees, layout.kinds, layout.norms):
+        assert output.shape == (4,)
