@@ -56,7 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = OneLineParser(prog="python -m experiments.edge_scan")
     parser.add_argument("--out", type=Path, default=Path("results/edge_scan"))
     args = parser.parse_args(argv)
-    from experiments.monte_carlo import rows_to_csv
+    from experiments.setter.sweep_results import rows_to_csv
 
     rows = scan(np.round(np.arange(-0.60, -0.345, 0.01), 3).tolist())
     lines = [

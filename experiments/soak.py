@@ -86,8 +86,8 @@ def count_failures(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; exit status 1 when a crash, NaN, limit violation or chain error occurred."""
-    from experiments.monte_carlo import rows_to_csv
     from experiments.setter.storage import save_json, write_bytes_atomically
+    from experiments.setter.sweep_results import rows_to_csv
 
     parser = OneLineParser(prog="python -m experiments.soak")
     parser.add_argument("--throws", type=int, default=1000)

@@ -140,7 +140,7 @@ def check_targets(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def rows_csv(rows: Sequence[dict[str, Any]]) -> bytes:
-    from experiments.monte_carlo import rows_to_csv
+    from experiments.setter.sweep_results import rows_to_csv
 
     return rows_to_csv(rows)
 

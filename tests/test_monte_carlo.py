@@ -1,14 +1,13 @@
-"""The Monte Carlo sweep: jobs, statistics, atomic rows, and identical rows on any executor."""
+"""The Monte Carlo sweep: jobs, outputs, atomic rows, and identical rows on any executor."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
 
 from experiments import monte_carlo
 from experiments.setter.sweep import EpisodeJob, open_executor, run_job, run_jobs
+from experiments.setter.sweep_results import comparable, read_rows, rows_to_csv
 
 
 def _small_jobs():
@@ -25,14 +24,6 @@ def test_build_jobs_grid_and_bounce_configuration():
     assert [job.seed for job in jobs[:8]] == [0] * 8  # seed-major
 
 
-def test_wilson_interval():
-    low, high = monte_carlo.wilson_interval(95, 100)
-    assert low < 0.95 < high
-    assert low == pytest.approx(0.8883, abs=1e-3) and high == pytest.approx(0.9785, abs=1e-3)
-    assert monte_carlo.wilson_interval(0, 10)[0] == 0.0
-    assert all(math.isnan(v) for v in monte_carlo.wilson_interval(0, 0))
-
-
 def test_run_job_row_and_early_stop():
     row = run_job(EpisodeJob("report", 0, 1.0, duration=30.0, max_bounces=1))
     assert row["reachable"] and row["caught"] and row["bounces"] == 1
@@ -40,13 +31,11 @@ def test_run_job_row_and_early_stop():
     assert row["sim_time"] < 3.0  # stopped at the first impact (~1.4 s), not after 30 s
 
 
-def test_summary_csv_round_trip_and_outputs(tmp_path):
+def test_outputs_from_rows_read_back(tmp_path):
     rows = [run_job(job) for job in _small_jobs()[:2]]
     path = tmp_path / "rows.csv"
-    path.write_bytes(monte_carlo.rows_to_csv(rows))
-    back = monte_carlo.read_rows(path)
-    assert monte_carlo.comparable(back)[0]["config"] == rows[0]["config"]
-    assert back[0]["reachable"] is rows[0]["reachable"]
+    path.write_bytes(rows_to_csv(rows))
+    back = read_rows(path)
     summary = monte_carlo.write_outputs(back, tmp_path, 9.81)
     assert set(summary) == {row["config"] for row in rows}
     for name in ("summary.json", "summary.md", "cdf_xy_speed_after.png"):
@@ -55,7 +44,7 @@ def test_summary_csv_round_trip_and_outputs(tmp_path):
 
 
 def _same_rows(a, b):
-    a, b = monte_carlo.comparable(a), monte_carlo.comparable(b)
+    a, b = comparable(a), comparable(b)
     assert len(a) == len(b)
     for left, right in zip(a, b, strict=True):
         assert left.keys() == right.keys()

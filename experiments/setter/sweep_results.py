@@ -1,0 +1,207 @@
+"""The Monte Carlo sweep's results: statistics, the summary table, CSV rows and CDF plots.
+
+A sweep's rows (one flat dict per episode, see :mod:`experiments.setter.sweep`) are written with
+:func:`rows_to_csv` and read back, types restored, with :func:`read_rows`. :func:`summarise`
+reduces them per configuration (success rate over reachable throws with a 95% Wilson interval,
+median and 95th percentile of each error in :data:`ERROR_COLUMNS`), :func:`markdown_table`
+renders that summary and :func:`plot_cdfs` draws the error CDFs. :func:`complete_seeds` keeps an
+interrupted sweep paired; :func:`comparable` drops the columns that measure the machine.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .storage import write_bytes_atomically
+from .sweep import TIMING_COLUMNS
+
+#: Success: the ball leaves the first impact with an x-y speed below this (m/s).
+SUCCESS_XY_SPEED = 0.05
+#: Error columns summarised (median, 95th percentile) over reachable throws.
+ERROR_COLUMNS = (
+    "xy_speed_after", "position_error", "normal_error", "closed_chain_error_max",
+    "joint_limit_violation_max", "condition_mean",
+)  # fmt: skip
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
+    """95% Wilson score interval of a binomial proportion (NaN when there are no trials)."""
+    if trials == 0:
+        return math.nan, math.nan
+    p = successes / trials
+    denominator = 1 + z * z / trials
+    center = (p + z * z / (2 * trials)) / denominator
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denominator
+    return max(0.0, center - half), min(1.0, center + half)
+
+
+def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per configuration: counts, success rate and its interval, error quantiles."""
+    out: dict[str, dict[str, Any]] = {}
+    for config in dict.fromkeys(row["config"] for row in rows):
+        group = [row for row in rows if row["config"] == config]
+        reachable = [row for row in group if row["reachable"]]
+        caught = [row for row in reachable if row["caught"]]
+        successes = sum(1 for row in caught if row["xy_speed_after"] < SUCCESS_XY_SPEED)
+        low, high = wilson_interval(successes, len(reachable))
+        entry: dict[str, Any] = {
+            "throws": len(group),
+            "reachable": len(reachable),
+            "caught": len(caught),
+            "successes": successes,
+            "success_rate": successes / len(reachable) if reachable else math.nan,
+            "success_ci95": [low, high],
+            "max_bounces": max(int(row["max_bounces"] or 0) for row in group),
+        }
+        for column in ERROR_COLUMNS:
+            values = np.array([row[column] for row in caught], dtype=float)
+            values = values[np.isfinite(values)]
+            entry[column] = {
+                "median": float(np.median(values)) if values.size else math.nan,
+                "p95": float(np.percentile(values, 95)) if values.size else math.nan,
+            }
+        bounces = np.array([row["bounces"] for row in reachable], dtype=float)
+        entry["bounces"] = {
+            "median": float(np.median(bounces)) if bounces.size else math.nan,
+            "p05": float(np.percentile(bounces, 5)) if bounces.size else math.nan,
+            "at_cap": int(np.sum(bounces >= entry["max_bounces"])),
+        }
+        speed = np.array([row["ticks_per_second"] for row in group], dtype=float)
+        entry["ticks_per_second_median"] = float(np.median(speed))
+        out[config] = entry
+    return out
+
+
+def markdown_table(summary: dict[str, dict[str, Any]], gravity: float) -> str:
+    """The summary as one markdown table."""
+    lines = [
+        f"Random throws at g = {gravity:g} m/s^2. Success: x-y speed after the first impact "
+        f"< {SUCCESS_XY_SPEED} m/s, over reachable throws (95% Wilson interval). Errors: median "
+        "/ 95th percentile over reachable, caught throws. Bounces: consecutive paddle bounces "
+        "(median / 5th percentile), counted only where max bounces > 1.",
+        "",
+        "| configuration | throws | reachable | caught | success | 95% CI | x-y speed (m/s) "
+        "| position error (m) | closed-chain error | joint-limit violation (rad) | cond. mean "
+        "| bounces (max) | ticks/s |",
+        "| --- | ---: | ---: | ---: | ---: | --- | --- | --- | --- | --- | --- | --- | ---: |",
+    ]
+    for config, e in summary.items():
+        low, high = e["success_ci95"]
+        bounces = (
+            f"{e['bounces']['median']:.0f} / {e['bounces']['p05']:.0f} ({e['max_bounces']})"
+            if e["max_bounces"] > 1
+            else "n/a"
+        )
+        lines.append(
+            f"| {config} | {e['throws']} | {e['reachable']} | {e['caught']} "
+            f"| {100 * e['success_rate']:.1f}% | [{100 * low:.1f}, {100 * high:.1f}]% "
+            + " ".join(
+                f"| {_g(e[c]['median'])} / {_g(e[c]['p95'])}"
+                for c in (
+                    "xy_speed_after",
+                    "position_error",
+                    "closed_chain_error_max",
+                    "joint_limit_violation_max",
+                )
+            )
+            + f" | {e['condition_mean']['median']:.1f} | {bounces} "
+            f"| {e['ticks_per_second_median']:.0f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _g(value: float) -> str:
+    """``value`` in the table's scientific notation, ``n/a`` when not finite."""
+    return "n/a" if not math.isfinite(value) else f"{value:.2e}"
+
+
+def rows_to_csv(rows: Sequence[dict[str, Any]]) -> bytes:
+    """Every row, one CSV line each (columns of the first row)."""
+    buffer = io.StringIO()
+    if rows:
+        writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+    return buffer.getvalue().encode()
+
+
+def _parse(value: str) -> Any:
+    """One CSV field back to a bool, None, int, float or (else) the string itself."""
+    if value in ("True", "False"):
+        return value == "True"
+    if value in ("", "None"):
+        return None
+    for kind in (int, float):
+        try:
+            return kind(value)
+        except ValueError:
+            pass
+    return value
+
+
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    """Rows back from a ``rows.csv`` (types restored)."""
+    with path.open(newline="") as stream:
+        return [{k: _parse(v) for k, v in row.items()} for row in csv.DictReader(stream)]
+
+
+def plot_cdfs(rows: Sequence[dict[str, Any]], out: Path, gravity: float) -> list[Path]:
+    """CDFs of the x-y speed and the position error at the first impact, one curve per
+    configuration (reachable, caught throws)."""
+    from matplotlib.figure import Figure
+
+    paths = []
+    for column, label in (
+        ("xy_speed_after", "x-y speed after the first impact (m/s)"),
+        ("position_error", "paddle position error at the first impact (m)"),
+    ):
+        figure = Figure(figsize=(8, 4.5))
+        axis = figure.subplots()
+        for config in dict.fromkeys(row["config"] for row in rows):
+            values = np.sort(
+                [
+                    row[column]
+                    for row in rows
+                    if row["config"] == config and row["reachable"] and row["caught"]
+                ]
+            )
+            values = values[np.isfinite(values)]
+            if values.size:
+                floor = np.maximum(values, 1e-12)
+                axis.step(floor, np.arange(1, values.size + 1) / values.size, where="post",
+                          label=config)  # fmt: skip
+        if column == "xy_speed_after":
+            axis.axvline(SUCCESS_XY_SPEED, color="k", linestyle=":", label="success threshold")
+        axis.set_xscale("log")
+        axis.set_xlabel(label)
+        axis.set_ylabel("fraction of caught reachable throws")
+        axis.set_title(f"CDF, g = {gravity:g}")
+        axis.grid(alpha=0.3, which="both")
+        axis.legend(fontsize=7)
+        figure.tight_layout()
+        path = out / f"cdf_{column}.png"
+        buffer = io.BytesIO()
+        figure.savefig(buffer, dpi=110, format="png")
+        paths.append(write_bytes_atomically(path, buffer.getvalue()))
+    return paths
+
+
+def complete_seeds(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Only the throws that every configuration finished (an interrupted sweep stays paired)."""
+    configs = set(row["config"] for row in rows)
+    per_seed: dict[int, set[str]] = {}
+    for row in rows:
+        per_seed.setdefault(int(row["seed"]), set()).add(row["config"])
+    return [row for row in rows if per_seed[int(row["seed"])] == configs]
+
+
+def comparable(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Rows without the timing columns (what must not depend on the executor)."""
+    return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in rows]
