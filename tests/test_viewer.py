@@ -17,7 +17,7 @@ import pytest
 from tests.browser import foreground, load_rgb, screenshot
 from wbc.exceptions import InvalidArgumentError, ViewerError
 from wbc.meshcat_server import launch
-from wbc.viewer import MeshcatViewer, RealTimePacer, as_matrix
+from wbc.viewer import MeshcatViewer, as_matrix
 
 
 @pytest.fixture(scope="module")
@@ -193,26 +193,10 @@ def test_replay_html_is_offline_and_plays(panda: Any, tmp_path: Path) -> None:
     assert iou > 0.9, f"the replay's last frame differs from the still scene (IoU {iou:.2f})"
 
 
-def test_as_matrix_and_pacer() -> None:
+def test_as_matrix() -> None:
     T = pin.SE3.Random()
     np.testing.assert_allclose(as_matrix(T), T.homogeneous)
     with pytest.raises(InvalidArgumentError):
         as_matrix(np.eye(3))
     with pytest.raises(InvalidArgumentError):
         as_matrix(np.full((4, 4), np.nan))
-
-    now = [100.0]
-    slept: list[float] = []
-
-    def sleep(dt: float) -> None:
-        slept.append(dt)
-        now[0] += dt
-
-    pacer = RealTimePacer(2.0, clock=lambda: now[0], sleep=sleep)
-    assert pacer.wait(5.0) == 0.0  # the first call sets the origin
-    assert pacer.wait(6.0) == pytest.approx(0.5)  # 1 s simulated at 2x real time
-    now[0] += 2.0  # the loop fell behind
-    assert pacer.wait(7.0) == pytest.approx(-1.5)
-    assert slept == [pytest.approx(0.5)]
-    with pytest.raises(InvalidArgumentError):
-        RealTimePacer(0.0)

@@ -12,7 +12,8 @@ import numpy as np
 
 from robots import DualPanda
 from wbc import ViewerError
-from wbc.viewer import MeshcatViewer, RealTimePacer
+from wbc.pacing import RealTimePacer
+from wbc.viewer import MeshcatViewer
 
 from .ball import BallState
 from .setter import BallSetter
