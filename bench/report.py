@@ -207,8 +207,13 @@ def _joints_section(m: Measurements) -> list[str]:
     )  # fmt: skip
 
 
-def _episode_section(episode: dict[str, float], duration: float) -> list[str]:
-    lines = ["", f"## Episode (report scenario, {duration} s simulated, viewer off)", ""]
+def _episode_section(episode: dict[str, float], duration: float, repeats: int) -> list[str]:
+    lines = [
+        "",
+        f"## Episode (report scenario, {duration} s simulated, viewer off; medians of "
+        f"{repeats} runs)",
+        "",
+    ]
     return lines + table(
         ["figure", "with condition numbers (default)", "record_conditions=False"],
         [
@@ -222,7 +227,9 @@ def _episode_section(episode: dict[str, float], duration: float) -> list[str]:
     )  # fmt: skip
 
 
-def markdown(m: Measurements, targets: dict[str, float], episode_duration: float) -> str:
+def markdown(
+    m: Measurements, targets: dict[str, float], episode_duration: float, episode_repeats: int
+) -> str:
     """``bench/results.md``: the tables, the targets met or not, the machine."""
     lines = ["# wbc control-tick benchmark", "", *machine_details()]
     lines += [
@@ -260,6 +267,6 @@ def markdown(m: Measurements, targets: dict[str, float], episode_duration: float
         )  # fmt: skip
     lines += table(["ratio", "value", "target", "met"], rows)
     if m.episode is not None:
-        lines += _episode_section(m.episode, episode_duration)
+        lines += _episode_section(m.episode, episode_duration, episode_repeats)
     lines += ["", "![scaling](scaling.png)", ""]
     return "\n".join(lines)

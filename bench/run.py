@@ -50,6 +50,7 @@ TARGET_VS_NULLSPACE = 1.0
 TARGET_LEVEL_VS_SMALL_QP = 1.0
 TARGET_REAL_TIME_FACTOR = 20.0
 EPISODE_DURATION = 10.0  # simulated seconds of the report scenario
+EPISODE_REPEATS = 3  # episodes per real-time-factor figure (their median)
 ROUNDS = 5  # the measured ticks' parts over which same-run ratios are also shown
 
 Sample = dict[str, Any]
@@ -219,8 +220,12 @@ def scaling_joints(case: Case, ticks: int, warmup: int, block: int) -> dict[str,
     )
 
 
-def episode_real_time_factor(duration: float = EPISODE_DURATION) -> dict[str, float] | None:
+def episode_real_time_factor(
+    duration: float = EPISODE_DURATION, repeats: int = EPISODE_REPEATS
+) -> dict[str, float] | None:
     """The ball-setting episode's real-time factor (simulated seconds per wall second).
+
+    Each figure is the median over ``repeats`` episodes, the two variants alternating.
 
     ``run_episode(load_dual_panda(), make_throw("report"), SetterSettings(), BallWorld(),
     duration=...)`` with the viewer off; ``log.summary()["real_time_factor"]``. Also measured with
@@ -237,17 +242,23 @@ def episode_real_time_factor(duration: float = EPISODE_DURATION) -> dict[str, fl
     except ImportError as error:
         print(f"episode real-time factor: skipped (experiments.setter: {error})")
         return None
-    figures: dict[str, float] = {}
-    for key, conditions in (("", True), ("_without_conditions", False)):
-        log = run_episode(
-            load_dual_panda(), make_throw("report"), SetterSettings(), BallWorld(),
-            duration=duration, record_conditions=conditions,
-        )  # fmt: skip
-        summary = log.summary()
-        figures[f"real_time_factor{key}"] = float(summary["real_time_factor"])  # type: ignore[arg-type]
-        figures[f"tick_median{key}"] = float(summary["tick_time_median"]) * 1e6  # type: ignore[arg-type]
-        figures[f"wall_per_tick{key}"] = log.wall_time / log.ticks * 1e6
-    return figures
+    runs: dict[str, list[float]] = {}
+    robot = load_dual_panda()
+    for _ in range(repeats):
+        for key, conditions in (("", True), ("_without_conditions", False)):
+            log = run_episode(
+                robot, make_throw("report"), SetterSettings(), BallWorld(),
+                duration=duration, record_conditions=conditions,
+            )  # fmt: skip
+            summary = log.summary()
+            figures = {
+                f"real_time_factor{key}": float(summary["real_time_factor"]),  # type: ignore[arg-type]
+                f"tick_median{key}": float(summary["tick_time_median"]) * 1e6,  # type: ignore[arg-type]
+                f"wall_per_tick{key}": log.wall_time / log.ticks * 1e6,
+            }
+            for name, value in figures.items():
+                runs.setdefault(name, []).append(value)
+    return {name: float(np.median(values)) for name, values in runs.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -284,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
         "level_vs_small_qp": TARGET_LEVEL_VS_SMALL_QP,
         "real_time_factor": TARGET_REAL_TIME_FACTOR,
     }
-    text = markdown(measurements, targets, EPISODE_DURATION)
+    text = markdown(measurements, targets, EPISODE_DURATION, EPISODE_REPEATS)
     plot(level_samples, {str(nv): samples for _, nv, samples in measurements.joints},
          HERE / "scaling.png")  # fmt: skip
     print(text)
