@@ -182,21 +182,6 @@ def main_tick(
     return samples, level_names
 
 
-def cold_tick(panda: Case, ticks: int, warmup: int) -> dict[str, list[Sample]]:
-    """The three ticks alternating tick by tick (``block=1``): cold instruction/data caches."""
-    qp, nullspace, pink = make_wbc(panda, "qp"), make_wbc(panda, "nullspace"), make_pink(panda)
-    return run_side_by_side(
-        {
-            "qp": lambda: wbc_step(qp),
-            "nullspace": lambda: wbc_step(nullspace),
-            "pink": lambda: pink_step(pink),
-        },
-        ticks,
-        warmup,
-        block=1,
-    )
-
-
 def scaling_levels(panda: Case, ticks: int, warmup: int, block: int) -> dict[str, list[Sample]]:
     steps: dict[str, Callable[[], Sample]] = {}
     for levels in range(1, 7):
@@ -206,7 +191,9 @@ def scaling_levels(panda: Case, ticks: int, warmup: int, block: int) -> dict[str
     return run_side_by_side(steps, ticks, warmup, block)
 
 
-def scaling_joints(case: Case, ticks: int, warmup: int, block: int) -> dict[str, list[Sample]]:
+def three_methods(case: Case, ticks: int, warmup: int, block: int) -> dict[str, list[Sample]]:
+    """wbc qp, wbc nullspace and pink on ``case`` (the joint scaling; with ``block=1`` the
+    cold-cache figure)."""
     qp, nullspace, pink = make_wbc(case, "qp"), make_wbc(case, "nullspace"), make_pink(case)
     return run_side_by_side(
         {
@@ -277,10 +264,10 @@ def main(argv: list[str] | None = None) -> int:
 
     panda = dual_panda_case()
     main_samples, level_names = main_tick(panda, ticks, warmup, block)
-    cold_samples = cold_tick(panda, max(200, ticks // 2), warmup)
+    cold_samples = three_methods(panda, max(200, ticks // 2), warmup, block=1)
     level_samples = scaling_levels(panda, scale_ticks, warmup, block)
     talos = talos_case()
-    talos_samples = scaling_joints(talos, scale_ticks, warmup, block)
+    talos_samples = three_methods(talos, scale_ticks, warmup, block)
     measurements = Measurements(
         command=f"python bench/run.py --ticks {ticks} --warmup {warmup} --block {block}",
         ticks=ticks, scale_ticks=scale_ticks, warmup=warmup, block=block, dt=DT,
