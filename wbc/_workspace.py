@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TypeVar
+
 import numpy as np
 from numpy.typing import NDArray
+
+Key = TypeVar("Key")
+Value = TypeVar("Value")
 
 
 class Layout:
@@ -33,32 +39,28 @@ class Workspace:
 
     def identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)``, read-only."""
-        identity = self._identities.get(n)
-        if identity is None:
-            identity = np.eye(n)
-            identity.setflags(write=False)
-            self._identities[n] = identity
-        return identity
+        return _cached(self._identities, n, lambda: _read_only(np.eye(n)))
 
     def kernel_identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)`` for the compiled descent (writable, as numba expects; never written)."""
-        identity = self._kernel_identities.get(n)
-        if identity is None:
-            identity = self._kernel_identities[n] = np.eye(n)
-        return identity
+        return _cached(self._kernel_identities, n, lambda: np.eye(n))
 
     def zeros(self, n: int) -> NDArray[np.float64]:
         """``np.zeros(n)``, read-only: the multipliers of an interior optimum."""
-        zeros = self._zeros.get(n)
-        if zeros is None:
-            zeros = np.zeros(n)
-            zeros.setflags(write=False)
-            self._zeros[n] = zeros
-        return zeros
+        return _cached(self._zeros, n, lambda: _read_only(np.zeros(n)))
 
     def layout(self, rows: tuple[int, ...]) -> Layout:
         """The :class:`Layout` of levels with these row counts."""
-        layout = self._layouts.get(rows)
-        if layout is None:
-            layout = self._layouts[rows] = Layout(rows)
-        return layout
+        return _cached(self._layouts, rows, lambda: Layout(rows))
+
+
+def _cached(cache: dict[Key, Value], key: Key, make: Callable[[], Value]) -> Value:
+    value = cache.get(key)
+    if value is None:
+        value = cache[key] = make()
+    return value
+
+
+def _read_only(array: NDArray[np.float64]) -> NDArray[np.float64]:
+    array.setflags(write=False)
+    return array
