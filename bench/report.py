@@ -110,6 +110,7 @@ class Measurements:
     levels: dict[str, list[Sample]]  # "qp/k", "nullspace/k" for k = 1..6 levels
     joints: list[tuple[str, int, dict[str, list[Sample]]]]  # (robot, nv, samples by method)
     episode: dict[str, float] | None
+    per_level: list[tuple[str, float]]  # (level, median us of its own descent call)
 
 
 def round_ratios(samples: dict[str, list[Sample]], numerator: str, denominator: str) -> list[float]:
@@ -144,7 +145,10 @@ def _tick_section(m: Measurements) -> list[str]:
         "",
         "Levels whose optimum is interior are solved together in one compiled pass "
         "(`wbc._kernels.descend`) and share its time equally; a level that needs ProxQP is "
-        "timed on its own.",
+        "timed on its own. Each level in a descent call of its own (`bench/per_level.py`, "
+        "including ~1.7 us of call overhead each): "
+        + ", ".join(f"{name} {fmt(value)}" for name, value in m.per_level)
+        + " us.",
         "",
         f"qp ticks not fully solved: {unsolved} of {len(qp)}.",
         "",

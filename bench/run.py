@@ -33,6 +33,7 @@ HERE = Path(__file__).resolve().parent
 if str(HERE.parent) not in sys.path:  # ``python bench/run.py`` from the project root
     sys.path.insert(0, str(HERE.parent))
 
+from bench.per_level import per_level_medians  # noqa: E402
 from bench.report import Measurements, markdown, plot  # noqa: E402
 from bench.scenario import (  # noqa: E402
     DT,
@@ -275,6 +276,7 @@ def main(argv: list[str] | None = None) -> int:
         joints=[(panda.name, panda.model.nv, main_samples),
                 (talos.name, talos.model.nv, talos_samples)],
         episode=episode_real_time_factor(),
+        per_level=per_level_medians(),
     )  # fmt: skip
     targets = {
         "vs_pink": TARGET_VS_PINK,

@@ -1,0 +1,75 @@
+"""Each level's own cost inside the compiled descent (``python bench/per_level.py``).
+
+In a tick, the levels whose optimum is interior are solved in one compiled call and share its
+time; this measures them one at a time instead: for a recorded tick of the 4-level stack,
+:func:`wbc._kernels.descend` runs level k alone (its ``row_starts`` cut after level k), from the
+state the higher levels left, many times. Each figure includes one kernel call's dispatch
+(~1.7 us), so their sum exceeds the one-call descent.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+if str(HERE.parent) not in sys.path:  # ``python bench/per_level.py`` from the project root
+    sys.path.insert(0, str(HERE.parent))
+
+from bench.scenario import DT, dual_panda_case, make_wbc  # noqa: E402
+from wbc._kernels import descend, start_point  # noqa: E402
+from wbc.lexicographic import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION  # noqa: E402
+
+
+def per_level_medians(ticks: int = 300, repeats: int = 2000) -> list[tuple[str, float]]:
+    """(level name, median us of its own descent call) for the 4-level stack after ``ticks``."""
+    setup = make_wbc(dual_panda_case(), "qp")
+    for _ in range(ticks):
+        setup.set_targets()
+        setup.config.update(setup.q)
+        result = setup.controller.compute_velocity(setup.config, DT)
+        setup.q = setup.config.integrate(result.q_dot, DT)
+        setup.t += DT
+    A = np.ascontiguousarray(np.vstack(result.jacobians))
+    b = np.concatenate(result.targets)
+    rows = np.cumsum([0] + [J.shape[0] for J in result.jacobians]).astype(np.int64)
+    low, high = result.bounds.lower, result.bounds.upper
+    x, bounded, _ = start_point(low, high)
+    n, p = x.shape[0], len(result.jacobians)
+    basis, identity = np.eye(n), True
+    outputs = (
+        np.empty((p, n)),
+        np.zeros(p, np.int64),
+        np.zeros(p, np.int64),
+        np.zeros(p, np.int64),
+    )
+    medians = []
+    for level, name in enumerate(result.level_names):
+        cut = rows[: level + 2]  # the stack ends after this level
+        norms = np.zeros(level + 1)
+
+        def call(level=level, cut=cut, x=x, basis=basis, identity=identity, norms=norms):  # type: ignore[no-untyped-def]
+            return descend(
+                A, b, cut, level, x, basis, identity, low, high, bounded, 0.0, REGULARISATION,
+                RANK_RTOL, RANK_ATOL, BOUND_SNAP, *outputs, norms,
+            )  # fmt: skip
+
+        reached, x_next, basis_next, identity_next = call()
+        if reached != level + 1:
+            raise RuntimeError(f"level {name} needs a QP at this tick: pick another tick")
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            call()
+            times.append(time.perf_counter() - start)
+        medians.append((name, float(np.median(times)) * 1e6))
+        x, basis, identity = x_next, basis_next, identity_next
+    return medians
+
+
+if __name__ == "__main__":
+    for level_name, median in per_level_medians():
+        print(f"{level_name:>14}: {median:6.1f} us")
