@@ -13,7 +13,9 @@ class LevelReport:
     """Diagnostics of one level of a lexicographic solve.
 
     ``residual`` is ``||A x - b||`` at the *final* solution (task units); ``free_dimension`` the
-    number of free directions the level could use; ``rank`` how many it then fixed.
+    number of free directions the level could use; ``rank`` how many it then fixed;
+    ``solve_time`` the level's wall time (s): levels solved in closed form in one compiled call
+    (status ``SOLVED_INTERIOR``) share that call's time equally.
     """
 
     residual: float
