@@ -7,6 +7,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,10 +49,10 @@ class Level:
         return sum(task.dimension for task in self.tasks)
 
 
-@dataclass(frozen=True)
-class _TaskSlot:
+class _TaskSlot(NamedTuple):
     """One task of the stack in :meth:`Controller.compute_velocity`: what to evaluate (the task,
-    or the parent of shared ``TaskRows``), which of its rows to keep (None: all), and where."""
+    or the parent of shared ``TaskRows``), which of its rows to keep (None: all), and where.
+    (A named tuple: the tick unpacks it, which is cheaper than seven attribute reads.)"""
 
     task: Task
     rows: NDArray[np.intp] | None
@@ -222,25 +223,25 @@ class Controller:
         stacked_target = np.empty(self._rows)
         well_formed = True
         shared: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-        for slot in self._task_rows:
-            outputs = shared.get(id(slot.task)) if slot.shared else None
+        for task, rows, is_shared, first, end, jacobian_shape, target_shape in self._task_rows:
+            outputs = shared.get(id(task)) if is_shared else None
             if outputs is None:
-                outputs = slot.task.compute_jacobian_and_target(config)
-                if slot.shared:
-                    shared[id(slot.task)] = outputs
+                outputs = task.compute_jacobian_and_target(config)
+                if is_shared:
+                    shared[id(task)] = outputs
             jacobian, target = outputs
             if (
-                getattr(jacobian, "shape", None) != slot.jacobian_shape
-                or getattr(target, "shape", None) != slot.target_shape
+                getattr(jacobian, "shape", None) != jacobian_shape
+                or getattr(target, "shape", None) != target_shape
             ):
                 well_formed = False  # the solver's checks below say what is wrong
                 break
-            if slot.rows is None:
-                stacked_jacobian[slot.first : slot.end] = jacobian
-                stacked_target[slot.first : slot.end] = target
+            if rows is None:
+                stacked_jacobian[first:end] = jacobian
+                stacked_target[first:end] = target
             else:
-                stacked_jacobian[slot.first : slot.end] = jacobian[slot.rows]
-                stacked_target[slot.first : slot.end] = target[slot.rows]
+                stacked_jacobian[first:end] = jacobian[rows]
+                stacked_target[first:end] = target[rows]
         jacobians = [stacked_jacobian[first:last] for first, last in self._level_rows]
         targets = [stacked_target[first:last] for first, last in self._level_rows]
         assembled = time.perf_counter()
