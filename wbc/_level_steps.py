@@ -1,5 +1,6 @@
 """Building blocks of one level of :class:`~wbc.lexicographic.LexicographicSolver`: argument
-checks, the closed-form steps, the level's box and the guarded backend call."""
+checks, the unbounded least-squares step, the level's snapped box and the guarded backend call.
+(The interior levels' closed form is compiled, in :mod:`wbc._kernels`.)"""
 
 from __future__ import annotations
 

@@ -25,6 +25,10 @@ matrices (from an SVD, so repeated or dependent rows cost nothing). Level ``k`` 
 which has no equality constraint at all, and ``z = 0`` is always feasible: it can never be
 infeasible. The set ``{x_prev + Z z}`` is exactly ``{x : A_i x = A_i x_i*, i < k}``, so the
 optimum is the same; the bounds keep every level's solution inside the box.
+
+A level whose optimum is interior (no bound active) needs no QP: its closed form in the singular
+directions of ``A_k Z`` is the optimum, computed in compiled code (:mod:`wbc._kernels`) for a
+run of such levels at once; ProxQP solves only the levels that touch a bound.
 """
 
 from __future__ import annotations
