@@ -158,6 +158,7 @@ def test_velocity_box_equals_the_numpy_clip(rng):
     limit = rng.uniform(0.5, 3.0, size=n)
     limit[2] = np.inf
     dt = 0.01
-    lower, upper = velocity_box(position, q_min, q_max, limit, dt)
+    q_index = np.arange(n, dtype=np.int64)[::-1].copy()
+    lower, upper = velocity_box(position[::-1].copy(), q_index, q_min, q_max, limit, dt)
     np.testing.assert_array_equal(lower, np.clip((q_min - position) / dt, -limit, limit))
     np.testing.assert_array_equal(upper, np.clip((q_max - position) / dt, -limit, limit))

@@ -209,13 +209,18 @@ def finite_vector(vector: Vector) -> bool:
 
 @njit(cache=True)
 def velocity_box(
-    position: Vector, q_min: Vector, q_max: Vector, limit: Vector, dt: float
+    q: Vector, q_index: Counts, q_min: Vector, q_max: Vector, limit: Vector, dt: float
 ) -> tuple[Vector, Vector]:
-    """``clip((q_min - position) / dt, -limit, limit)`` and the same for ``q_max`` (n,) each."""
-    n = position.shape[0]
+    """``clip((q_min - p) / dt, -limit, limit)`` and the same for ``q_max``, (nv,) each.
+
+    ``p[i] = q[q_index[i]]`` is velocity coordinate i's joint position; for an unbounded
+    coordinate (``q_min = -inf``, ``q_max = inf``) any finite entry of ``q`` gives the same box.
+    """
+    n = q_index.shape[0]
     lower = np.empty(n)
     upper = np.empty(n)
     for i in range(n):
-        lower[i] = min(max((q_min[i] - position[i]) / dt, -limit[i]), limit[i])
-        upper[i] = min(max((q_max[i] - position[i]) / dt, -limit[i]), limit[i])
+        position = q[q_index[i]]
+        lower[i] = min(max((q_min[i] - position) / dt, -limit[i]), limit[i])
+        upper[i] = min(max((q_max[i] - position) / dt, -limit[i]), limit[i])
     return lower, upper

@@ -47,7 +47,7 @@ class JointLimits:
         nv = model.nv
         self.q_min = np.full(nv, -np.inf)
         self.q_max = np.full(nv, np.inf)
-        self._q_index = np.zeros(nv, dtype=int)
+        self._q_index = np.zeros(nv, dtype=np.int64)
         self._bounded = np.zeros(nv, dtype=bool)
         for joint in model.joints[1:]:
             if joint.nq == 1 and joint.nv == 1:
@@ -68,13 +68,6 @@ class JointLimits:
                 )
         limit.setflags(write=False)
         self._velocity_limit = limit
-        self._all_bounded = bool(self._bounded.all())
-        # q itself is the bounded joints' positions (no gather) when every joint is 1-DoF, in order
-        self._q_is_position = (
-            self._all_bounded
-            and model.nq == nv
-            and bool(np.array_equal(self._q_index, np.arange(nv)))
-        )
 
     @property
     def velocity_limit(self) -> NDArray[np.float64]:
@@ -92,17 +85,11 @@ class JointLimits:
 
     def _velocity_bounds_checked(self, q: NDArray[np.float64], dt: float) -> VelocityBounds:
         """:meth:`velocity_bounds` for a finite float ``q`` (nq,) and a finite ``dt > 0``."""
-        if self._q_is_position:
-            position = q
-        elif self._all_bounded:
-            position = q[self._q_index]
-        else:
-            position = np.where(self._bounded, q[self._q_index], 0.0)
         # Clipping both position bounds into the velocity box keeps lower <= upper (clip is
         # monotone and q_min <= q_max). Beyond a limit by more than one step at full speed, both
         # bounds clip to the same velocity limit: recover at full speed, never faster.
         return VelocityBounds(
-            *velocity_box(position, self.q_min, self.q_max, self._velocity_limit, dt)
+            *velocity_box(q, self._q_index, self.q_min, self.q_max, self._velocity_limit, dt)
         )
 
     def violation(self, q: ArrayLike) -> float:
