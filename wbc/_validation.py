@@ -7,10 +7,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._kernels import all_finite, finite_vector
+from ._kernels import finite_vector
 from .exceptions import InvalidArgumentError
-
-_NO_ENTRIES = np.empty(0)
 
 
 def as_finite_vector(value: ArrayLike, size: int | None, name: str) -> NDArray[np.float64]:
@@ -30,7 +28,7 @@ def as_finite_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[n
     if array.ndim != 2 or (cols is not None and array.shape[1] != cols):
         expected = f"(m, {cols})" if cols is not None else "a 2-D matrix"
         raise InvalidArgumentError(f"{name} must have shape {expected}, got {array.shape}")
-    if not all_finite(array, _NO_ENTRIES):
+    if not np.isfinite(array).all():
         raise InvalidArgumentError(f"{name} must be finite")
     return array
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -165,22 +166,18 @@ class Controller:
         A task met more than once in the stack (several ``TaskRows`` of one parent, or the same
         task object in two levels) is evaluated once per tick and its rows copied.
         """
-        sources = [
-            task.task if isinstance(task, TaskRows) else task
-            for level in self.levels
-            for task in level.tasks
-        ]
-        counts: dict[int, int] = {}
-        for source in sources:
-            counts[id(source)] = counts.get(id(source), 0) + 1
+
+        def source(task: Task) -> Task:
+            return task.task if isinstance(task, TaskRows) else task
+
+        uses = Counter(id(source(task)) for level in self.levels for task in level.tasks)
         slots = []
         first = 0
         for level in self.levels:
             for task in level.tasks:
-                source = task.task if isinstance(task, TaskRows) else task
-                shared = counts[id(source)] > 1
-                rows = task.rows if isinstance(task, TaskRows) and shared else None
-                evaluated = source if shared else task
+                shared = uses[id(source(task))] > 1
+                evaluated = source(task) if shared else task
+                rows = task.rows if shared and isinstance(task, TaskRows) else None
                 slots.append(
                     _TaskSlot(
                         evaluated, rows, shared, first, first + task.dimension,

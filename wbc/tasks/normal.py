@@ -55,10 +55,10 @@ class NormalTask(Task):
         first = helper - np.dot(helper, self.axis) * self.axis
         first /= np.linalg.norm(first)
         self.selection = np.vstack([first, np.cross(self.axis, first)])
-        self._error_map = self.selection @ pin.skew(self.axis)
+        error_map = self.selection @ pin.skew(self.axis)
         # Rows [error map; selection] and columns [n_d, w_d]: the target velocity is
         # gain * (E R^T n_d) + A R^T w_d, read off (maps @ R^T @ targets) in two products.
-        self._maps = np.vstack([self._error_map, self.selection])
+        self._maps = np.vstack([error_map, self.selection])
         self._targets = np.zeros((3, 2))
         self._targets[:, 0] = self.compute_normal(config)
 
@@ -92,29 +92,34 @@ class NormalTask(Task):
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T (n x n_d)``, shape ``(2,)`` (rad, as sin of the misalignment)."""
-        return self._error(config.data.oMf[self.frame_id].rotation.T)
+        return self._projected(self._rotation_t(config))[:2, 0].copy()
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T J_w``, shape ``(2, nv)``."""
-        return self._jacobian(config, config.data.oMf[self.frame_id].rotation.T)
+        return self._jacobian(config, self._rotation_t(config))
 
     def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T w_d``, shape ``(2,)``."""
-        return self._feedforward(config.data.oMf[self.frame_id].rotation.T)
+        return self._projected(self._rotation_t(config))[2:, 1].copy()
 
     def compute_jacobian_and_target(
         self, config: Configuration
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Jacobian ``(2, nv)`` and ``feedforward + gain * error`` ``(2,)``, reading R once."""
-        rotation_t = config.data.oMf[self.frame_id].rotation.T
-        projected = self._maps @ (rotation_t @ self._targets)  # [E; A] R^T [n_d, w_d]
+        rotation_t = self._rotation_t(config)
+        projected = self._projected(rotation_t)
         target_velocity = projected[:2, 0] * self.gain
         target_velocity += projected[2:, 1]
         return self._jacobian(config, rotation_t), target_velocity
 
-    def _error(self, rotation_t: NDArray[np.float64]) -> NDArray[np.float64]:
-        # R^T (n x n_d) = axis x (R^T n_d), as n = R axis: the error is a fixed map of R^T n_d.
-        return np.asarray(self._error_map @ (rotation_t @ self._targets[:, 0]))
+    def _rotation_t(self, config: Configuration) -> NDArray[np.float64]:
+        return np.asarray(config.data.oMf[self.frame_id].rotation.T)
+
+    def _projected(self, rotation_t: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``[E; A] R^T [n_d, w_d]`` (4, 2): the error is its top-left (2,), the feed-forward
+        its bottom-right (2,). (R^T (n x n_d) = axis x (R^T n_d), as n = R axis: the error is
+        the fixed map E of R^T n_d.)"""
+        return np.asarray(self._maps @ (rotation_t @ self._targets))
 
     def _jacobian(
         self, config: Configuration, rotation_t: NDArray[np.float64]
@@ -122,6 +127,3 @@ class NormalTask(Task):
         return np.asarray(
             (self.selection @ rotation_t) @ config.get_frame_jacobian(self.frame_id)[3:]
         )
-
-    def _feedforward(self, rotation_t: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.asarray(self.selection @ (rotation_t @ self._targets[:, 1]))
