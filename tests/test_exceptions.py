@@ -15,12 +15,13 @@ from wbc import (
     Configuration,
     Controller,
     InvalidArgumentError,
-    JointLimits,
     NormalTask,
+    PositionLimit,
     PositionTask,
     PostureTask,
     RelativePoseTask,
     UnknownNameError,
+    VelocityLimit,
     WbcError,
     solve_lexicographic,
 )
@@ -37,7 +38,6 @@ def cases(dual_panda, config):
     normal = NormalTask(config, dual_panda.paddle_frame)
     chain = dual_panda.make_closed_chain_task(config)
     posture = PostureTask(config)
-    limits = JointLimits(dual_panda.model)
     nan_se3 = pin.SE3(np.eye(3), np.array([np.nan, 0.0, 0.0]))
     return [
         ("q with NaN", lambda: config.update(np.full(14, np.nan)), InvalidArgumentError, "finite"),
@@ -53,13 +53,15 @@ def cases(dual_panda, config):
         ("unknown frame", lambda: PositionTask(config, "padle"), UnknownNameError, "paddle"),
         ("unknown reference frame", lambda: RelativePoseTask(config, "paddle", "nope"), UnknownNameError, "left_panda_hand_tcp"),
         ("dt = 0", lambda: Controller(config, [position]).compute_velocity(config, 0.0), InvalidArgumentError, "dt"),
-        ("dt < 0 for the limits", lambda: limits.velocity_bounds(config.q, -0.1), InvalidArgumentError, "dt"),
+        ("dt < 0", lambda: Controller(config, [position]).compute_velocity(config, -0.1), InvalidArgumentError, "dt"),
         ("negative damping", lambda: Controller(config, [position], damping=-0.1), InvalidArgumentError, "damping"),
         ("unknown solver", lambda: Controller(config, [position], solver="magic"), UnknownNameError, "nullspace"),
         ("unknown qp backend", lambda: Controller(config, [position], backend="no-such-solver"), UnknownNameError, "proxqp"),
         ("bounds crossed", lambda: solve_lexicographic([(np.eye(2), np.zeros(2))], [1, 1], [0, 0]), InvalidArgumentError, "empty"),
         ("bounds with NaN", lambda: solve_lexicographic([(np.eye(2), np.zeros(2))], [np.nan, 0], [1, 1]), InvalidArgumentError, "NaN"),
-        ("velocity limit negative", lambda: JointLimits(dual_panda.model, velocity_limit=-np.ones(14)), InvalidArgumentError, "velocity_limit"),
+        ("velocity limit negative", lambda: VelocityLimit(dual_panda.model, velocity_limit=-np.ones(14)), InvalidArgumentError, "velocity_limit"),
+        ("position margin too large", lambda: PositionLimit(dual_panda.model, margin=2.0), InvalidArgumentError, "margin"),
+        ("not a limit", lambda: Controller(config, [position], limits=[object()]), InvalidArgumentError, "Limit"),
         ("paddle radius 0", lambda: load_dual_panda(paddle_radius=0.0), InvalidArgumentError, "paddle_radius"),
         ("unknown hand frame", lambda: load_dual_panda(hand_frame="palm"), UnknownNameError, "panda_hand_tcp"),
         ("unknown ordering", lambda: SetterSettings(ordering="random"), ScenarioError, "normal-first"),

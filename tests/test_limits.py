@@ -1,4 +1,5 @@
-"""JointLimits: one tick's velocity box from the position limits over dt and the velocity limits."""
+"""The built-in limits: one tick's velocity box from the position limits over dt and the velocity
+limits, intersected in the controller's default order (velocity, then position)."""
 
 from __future__ import annotations
 
@@ -6,9 +7,29 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc import InvalidArgumentError, JointLimits
+from wbc import CommandHistory, Configuration, InvalidArgumentError, PositionLimit, VelocityLimit
+from wbc.limits import VelocityBounds, intersect
 
 from .conftest import random_configuration
+
+
+class JointLimits:
+    """The default limits of a model as one object: the box the controller computes."""
+
+    def __init__(self, model, velocity_limit=None, position_margin=0.0):
+        self.model = model
+        self.velocity = VelocityLimit(model, velocity_limit)
+        self.position = PositionLimit(model, position_margin)
+        self.q_min, self.q_max = self.position.q_min, self.position.q_max
+        self.velocity_limit = self.velocity.velocity_limit
+        self.violation = self.position.violation
+
+    def velocity_bounds(self, q, dt) -> VelocityBounds:
+        config = Configuration(self.model, q)
+        history = CommandHistory(self.model.nv)
+        boxes = [limit.bounds(config, dt, history) for limit in (self.velocity, self.position)]
+        return intersect(boxes, self.model.nv)
+
 
 DTS = (0.001, 0.002, 0.01, 0.1)
 
@@ -148,7 +169,7 @@ def test_position_margin(dual_panda):
     assert limits.violation(q) == pytest.approx(margin / 2)
     assert np.all(limits.velocity_bounds(q, 0.002).upper < 0.0)
     # the narrowest Panda range is joint 4 (about 3.0 rad): a 2 rad margin empties it
-    with pytest.raises(InvalidArgumentError):
+    with pytest.raises(InvalidArgumentError, match="margin"):
         JointLimits(model, position_margin=2.0)
 
 
@@ -213,16 +234,21 @@ def test_bad_velocity_limit(dual_panda, velocity_limit):
         JointLimits(dual_panda.model, velocity_limit=velocity_limit)
 
 
-@pytest.mark.parametrize("dt", [0.0, -0.002, np.nan, np.inf])
-def test_bad_dt(dual_panda, limits, dt):
-    with pytest.raises(InvalidArgumentError, match="dt"):
-        limits.velocity_bounds(dual_panda.q_home, dt)
-
-
 def test_non_finite_q(dual_panda, limits):
     q = np.array(dual_panda.q_home)
     q[2] = np.nan
     with pytest.raises(InvalidArgumentError):
-        limits.velocity_bounds(q, 0.002)
+        limits.velocity_bounds(q, 0.002)  # the configuration refuses it
     with pytest.raises(InvalidArgumentError):
         limits.violation(q)
+
+
+def test_intersection_keeps_the_earlier_box_where_they_disagree():
+    first = VelocityBounds(np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 0.0]))
+    second = VelocityBounds(np.array([-0.5, 2.0, -3.0]), np.array([0.5, 3.0, -2.0]))
+    box = intersect([first, second], 3)
+    np.testing.assert_array_equal(box.lower, [-0.5, 1.0, 0.0])
+    np.testing.assert_array_equal(box.upper, [0.5, 1.0, 0.0])
+    assert np.all(intersect([], 3).lower == -np.inf)
+    with pytest.raises(InvalidArgumentError, match="shape"):
+        intersect([first, VelocityBounds(np.zeros(2), np.zeros(2))], 3)

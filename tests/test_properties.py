@@ -13,7 +13,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from wbc import Configuration, Controller, JointLimits, NormalTask, PositionTask, PostureTask
+from wbc import (
+    Configuration,
+    Controller,
+    NormalTask,
+    PositionLimit,
+    PositionTask,
+    PostureTask,
+    VelocityLimit,
+)
 
 DT = 0.002
 PROPERTY_SETTINGS = settings(
@@ -32,7 +40,15 @@ def stack(dual_panda):
     position = PositionTask(config, dual_panda.paddle_frame)
     posture = PostureTask(config)
     tasks = [chain, normal, position, posture]
-    return config, tasks, JointLimits(dual_panda.model)
+    return config, tasks, _Limits(dual_panda.model)
+
+
+class _Limits:
+    """The model's velocity limit and position-limit violation, as the tests read them."""
+
+    def __init__(self, model):
+        self.velocity_limit = VelocityLimit(model).velocity_limit
+        self.violation = PositionLimit(model).violation
 
 
 fractions = st.lists(st.floats(0.0, 1.0), min_size=14, max_size=14)

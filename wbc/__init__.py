@@ -21,21 +21,30 @@ from .lexicographic import (
     LexicographicSolver,
     solve_lexicographic,
 )
-from .limits import JointLimits, VelocityBounds
+from .limits import (
+    CommandHistory,
+    Limit,
+    PositionLimit,
+    VelocityBounds,
+    VelocityLimit,
+    default_limits,
+)
 from .nullspace import damped_pseudo_inverse, solve_nullspace
 from .tasks import NormalTask, PositionTask, PostureTask, RelativePoseTask, Task, TaskRows
 
 __all__ = [
     "SOLVERS",
+    "CommandHistory",
     "Configuration",
     "Controller",
     "InvalidArgumentError",
-    "JointLimits",
     "Level",
     "LevelReport",
     "LexicographicResult",
     "LexicographicSolver",
+    "Limit",
     "NormalTask",
+    "PositionLimit",
     "PositionTask",
     "PostureTask",
     "RelativePoseTask",
@@ -46,9 +55,11 @@ __all__ = [
     "TickTimings",
     "UnknownNameError",
     "VelocityBounds",
+    "VelocityLimit",
     "ViewerError",
     "WbcError",
     "damped_pseudo_inverse",
+    "default_limits",
     "solve_lexicographic",
     "solve_nullspace",
 ]

@@ -18,7 +18,7 @@ from ._validation import as_nonnegative, as_positive
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, UnknownNameError
 from .lexicographic import LexicographicSolver
-from .limits import JointLimits, VelocityBounds
+from .limits import CommandHistory, Limit, VelocityBounds, default_limits, intersect
 from .nullspace import solve_nullspace
 from .qp_backends import QPBackend
 from .results import LexicographicResult
@@ -120,7 +120,8 @@ class Controller:
         ``"qp"``: the lexicographic ProxQP hierarchy with joint-limit bounds; ``"nullspace"``: the
         report's damped null-space projections (no bounds).
     limits:
-        Joint limits used by ``"qp"``; built from the model when omitted.
+        The :class:`~wbc.limits.Limit` objects whose boxes bound ``q_dot`` (``"qp"`` only), in
+        priority order; the model's velocity and position limits when omitted.
     damping:
         ``"qp"``: Tikhonov term of every level (0 by default); ``"nullspace"``: the report's gamma.
     backend:
@@ -132,7 +133,7 @@ class Controller:
         config: Configuration,
         stack: Sequence[Level | Task | Sequence[Task]],
         solver: str = "qp",
-        limits: JointLimits | None = None,
+        limits: Sequence[Limit] | None = None,
         damping: float | None = None,
         backend: str | QPBackend = "proxqp",
     ) -> None:
@@ -149,7 +150,14 @@ class Controller:
                     )
         self.solver = solver
         self.nv = config.nv
-        self.limits = limits if limits is not None else JointLimits(config.model)
+        self.limits = tuple(default_limits(config.model) if limits is None else limits)
+        for limit in self.limits:
+            if not isinstance(limit, Limit):
+                raise InvalidArgumentError(
+                    f"limits must be Limit objects (a name and bounds(config, dt, history)), "
+                    f"got {type(limit).__name__}"
+                )
+        self.history = CommandHistory(config.nv)
         default_damping = 0.0 if solver == "qp" else 0.1
         self.damping = as_nonnegative(default_damping if damping is None else damping, "damping")
         self._qp = LexicographicSolver(backend, self.damping) if solver == "qp" else None
@@ -205,6 +213,13 @@ class Controller:
             )
         return jacobians, targets
 
+    def reset(self) -> None:
+        """The robot is at rest: forget the previous commands (see :class:`CommandHistory`)."""
+        self.history.reset()
+
+    def _bounds(self, config: Configuration, dt: float) -> VelocityBounds:
+        return intersect([limit.bounds(config, dt, self.history) for limit in self.limits], self.nv)
+
     def compute_velocity(self, config: Configuration, dt: float) -> TickResult:
         """Joint velocity for one step of ``dt`` seconds from ``config`` (already updated).
 
@@ -249,12 +264,12 @@ class Controller:
             jacobians, targets = self._assemble_checked(config)
             pairs = list(zip(jacobians, targets, strict=True))
             if self._qp is not None:
-                bounds = self.limits.velocity_bounds(config.q, dt)
+                bounds = self._bounds(config, dt)
                 solution = self._qp.solve(pairs, bounds.lower, bounds.upper)
             else:
                 solution = solve_nullspace(pairs, self.damping)
         elif self._qp is not None:
-            bounds = self.limits._velocity_bounds_checked(config.q, dt)
+            bounds = self._bounds(config, dt)
             solution = self._qp._solve_checked(
                 list(zip(jacobians, targets, strict=True)), bounds.lower, bounds.upper,
                 (stacked_jacobian, stacked_target), self._row_counts,
@@ -269,6 +284,7 @@ class Controller:
             fallback = fallback or "non-finite solution"
             if bounds is not None:  # np.clip, without its overhead
                 q_dot = np.minimum(np.maximum(q_dot, bounds.lower), bounds.upper)
+        self.history.record(q_dot, dt)
         timings = TickTimings(
             assembly=assembled - start,
             solve=solved - assembled,

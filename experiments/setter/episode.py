@@ -11,7 +11,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from robots import DualPanda
-from wbc import JointLimits
+from wbc import PositionLimit
 
 from .ball import BallState, BallWorld, ballistic_state, step_ball
 from .contact import PaddleContact, detect_paddle_contact, resolve_paddle_contact
@@ -125,7 +125,7 @@ def run_episode(
     dt = settings.dt
     n_ticks = max(1, round(duration / dt))
     setter = BallSetter(robot, settings, world.gravity)
-    limits = JointLimits(robot.model)
+    limits = PositionLimit(robot.model)
     ball = BallState(throw.p0, throw.v0)
     log = EpisodeLog(
         settings, throw, world, _allocate(n_ticks, robot.model.nq, len(setter.controller.levels))
@@ -202,7 +202,7 @@ def _record_tick(
     setter: BallSetter,
     result,
     ball: BallState,
-    limits: JointLimits,
+    limits: PositionLimit,
     paddle: tuple[np.ndarray, np.ndarray],
     conditions: bool = True,
 ) -> None:

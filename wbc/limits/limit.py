@@ -1,0 +1,99 @@
+"""The extension point for limits: each :class:`Limit` contributes a box on the next command.
+
+A control tick asks every limit of the controller for a box ``lower <= q_dot <= upper`` on the
+joint velocity it is about to command (shape ``(nv,)``, rad/s or m/s) and intersects them (see
+:func:`intersect`). A limit sees the configuration, the step ``dt`` and the
+:class:`CommandHistory`: what the controller commanded before (so acceleration and jerk limits
+can bound the change of the command).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..configuration import Configuration
+from ..exceptions import InvalidArgumentError
+from .kernels import intersect_boxes
+
+
+@dataclass(frozen=True)
+class VelocityBounds:
+    """Box ``lower <= q_dot <= upper`` on the joint velocity, shape ``(nv,)`` each.
+
+    ``lower <= upper`` everywhere; infinite entries mean no bound.
+    """
+
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+
+
+class CommandHistory:
+    """What the controller commanded at the previous ticks (its state between ticks).
+
+    Attributes
+    ----------
+    velocity:
+        The last command ``q_dot`` (nv,), rad/s; zero at rest.
+    acceleration:
+        Its backward difference ``(q_dot - q_dot_before) / dt`` (nv,), rad/s^2; zero at rest.
+    ticks:
+        Commands issued since the last :meth:`reset` (0: the robot is at rest).
+    """
+
+    def __init__(self, nv: int) -> None:
+        self.velocity = np.zeros(nv)
+        self.acceleration = np.zeros(nv)
+        self.ticks = 0
+
+    def reset(self) -> None:
+        """The robot is at rest: zero velocity and acceleration."""
+        self.velocity = np.zeros(self.velocity.shape[0])
+        self.acceleration = np.zeros(self.velocity.shape[0])
+        self.ticks = 0
+
+    def record(self, q_dot: NDArray[np.float64], dt: float) -> None:
+        """Remember the command ``q_dot`` (nv,) just issued for a step of ``dt`` seconds."""
+        self.acceleration = (q_dot - self.velocity) / dt
+        self.velocity = q_dot.copy()
+        self.ticks += 1
+
+
+@runtime_checkable
+class Limit(Protocol):
+    """A box on the next joint-velocity command.
+
+    ``name`` labels the limit in diagnostics. :meth:`bounds` must return ``lower <= upper``
+    (shape ``(nv,)`` each, infinite entries for joints it does not bound).
+    """
+
+    name: str
+
+    def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> VelocityBounds:
+        """The box for a step of ``dt`` seconds (s) from ``config`` after ``history``."""
+        ...
+
+
+def intersect(boxes: list[VelocityBounds], nv: int) -> VelocityBounds:
+    """The intersection of the boxes in priority order, never empty.
+
+    Each box is projected into the intersection of the boxes before it: where two limits
+    disagree (no common velocity for a joint), the earlier limit wins and the later one is met
+    as closely as the earlier allows. Without boxes, the unbounded box of size ``nv``.
+    """
+    if not boxes:
+        return VelocityBounds(np.full(nv, -np.inf), np.full(nv, np.inf))
+    for box in boxes:
+        if box.lower.shape != (nv,) or box.upper.shape != (nv,):
+            raise InvalidArgumentError(
+                f"a limit's box must have shape ({nv},), got {box.lower.shape} and "
+                f"{box.upper.shape}"
+            )
+    lower = boxes[0].lower
+    upper = boxes[0].upper
+    for box in boxes[1:]:
+        lower, upper = intersect_boxes(lower, upper, box.lower, box.upper)
+    return VelocityBounds(lower, upper)
