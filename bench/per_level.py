@@ -2,7 +2,7 @@
 
 In a tick, the levels whose optimum is interior are solved in one compiled call and share its
 time; this measures them one at a time instead: for a recorded tick of the 4-level stack,
-:func:`wbc._kernels.descend` runs level k alone (its ``row_starts`` cut after level k), from the
+:func:`wbc.solver.kernels.descend` runs level k alone (its ``row_starts`` cut after level k), from the
 state the higher levels left, many times. Each figure includes one kernel call's dispatch
 (~1.7 us), so their sum exceeds the one-call descent.
 """
@@ -20,8 +20,15 @@ if str(HERE.parent) not in sys.path:  # ``python bench/per_level.py`` from the p
     sys.path.insert(0, str(HERE.parent))
 
 from bench.scenario import DT, dual_panda_case, make_wbc  # noqa: E402
-from wbc._kernels import descend, start_point  # noqa: E402
-from wbc.lexicographic import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION  # noqa: E402
+from wbc.solver.kernels import (  # noqa: E402
+    Box,
+    DescentOutputs,
+    Stack,
+    Tolerances,
+    descend,
+    start_point,
+)
+from wbc.solver.tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION  # noqa: E402
 
 
 def per_level_medians(ticks: int = 300, repeats: int = 2000) -> list[tuple[str, float]]:
@@ -34,28 +41,23 @@ def per_level_medians(ticks: int = 300, repeats: int = 2000) -> list[tuple[str, 
         setup.q = setup.config.integrate(result.q_dot, DT)
         setup.t += DT
     A = np.ascontiguousarray(np.vstack(result.jacobians))
-    b = np.concatenate(result.targets)
+    b = np.concatenate(result.desired_velocities)
     rows = np.cumsum([0] + [J.shape[0] for J in result.jacobians]).astype(np.int64)
     low, high = result.bounds.lower, result.bounds.upper
     x, bounded, _ = start_point(low, high)
     n, p = x.shape[0], len(result.jacobians)
     basis, identity = np.eye(n), True
-    outputs = (
-        np.empty((p, n)),
-        np.zeros(p, np.int64),
-        np.zeros(p, np.int64),
-        np.zeros(p, np.int64),
-    )
+    box = Box(low, high, bounded)
+    tolerances = Tolerances(0.0, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP)
     medians = []
     for level, name in enumerate(result.level_names):
         cut = rows[: level + 2]  # the stack ends after this level
-        norms = np.zeros(level + 1)
+        outputs = DescentOutputs(
+            np.empty((p, n)), *(np.zeros(p, np.int64) for _ in range(3)), np.zeros(level + 1)
+        )
 
-        def call(level=level, cut=cut, x=x, basis=basis, identity=identity, norms=norms):  # type: ignore[no-untyped-def]
-            return descend(
-                A, b, cut, level, x, basis, identity, low, high, bounded, 0.0, REGULARISATION,
-                RANK_RTOL, RANK_ATOL, BOUND_SNAP, *outputs, norms,
-            )  # fmt: skip
+        def call(level=level, cut=cut, x=x, basis=basis, identity=identity, outputs=outputs):  # type: ignore[no-untyped-def]
+            return descend(Stack(A, b, cut), level, x, basis, identity, box, tolerances, outputs)
 
         reached, x_next, basis_next, identity_next = call()
         if reached != level + 1:

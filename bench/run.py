@@ -95,13 +95,13 @@ class SmallQP:
     """One warm-started ProxQP solve of a level-sized QP: the first level of the latest tick."""
 
     def __init__(self) -> None:
-        from wbc.qp_backends import ProxQPBackend
+        from wbc.solver.backends import ProxQPBackend
 
         self._backend = ProxQPBackend()
         self._qp: Any = None
 
     def step(self, result: Any) -> Sample:
-        A, b = result.jacobians[0], result.targets[0]
+        A, b = result.jacobians[0], result.desired_velocities[0]
         n = A.shape[1]
         H = A.T @ A + 1e-9 * np.trace(A.T @ A) * np.eye(n)
         g = -A.T @ b

@@ -18,12 +18,3 @@ def dual_panda() -> DualPanda:
 def rng() -> np.random.Generator:
     """A seeded generator, fresh for every test."""
     return np.random.default_rng(20261212)
-
-
-def random_configuration(
-    robot: DualPanda, rng: np.random.Generator, margin: float = 0.05
-) -> np.ndarray:
-    """A configuration drawn uniformly inside the joint limits (shrunk by ``margin`` rad)."""
-    low = robot.model.lowerPositionLimit + margin
-    high = robot.model.upperPositionLimit - margin
-    return rng.uniform(low, high)

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tests.conftest import random_configuration
+from tests.helpers import random_configuration
 from wbc import Configuration, InvalidArgumentError, UnknownNameError, WbcError
 
 

@@ -6,18 +6,19 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from tests.helpers import random_configuration
 from wbc import (
     Configuration,
     Controller,
+    Fallback,
     InvalidArgumentError,
+    LevelStatus,
     NormalTask,
     PositionTask,
     PostureTask,
     UnknownNameError,
 )
-from wbc.qp_backends import ProxQPBackend, QPOutcome
-
-from .conftest import random_configuration
+from wbc.solver.backends import ProxQPBackend, QPOutcome
 
 DT = 0.002
 TILT = np.deg2rad(20.0)  # the largest tilt of the normal in the tracking test
@@ -57,7 +58,7 @@ def level_residuals(tick):
     return np.array(
         [
             np.linalg.norm(J @ tick.q_dot - b)
-            for J, b in zip(tick.jacobians, tick.targets, strict=True)
+            for J, b in zip(tick.jacobians, tick.desired_velocities, strict=True)
         ]
     )
 
@@ -289,10 +290,11 @@ def test_a_failing_level_falls_back_to_the_higher_levels(dual_panda, rng, mode, 
         higher = higher_only.compute_velocity(config, DT)
         if reference.fallback:
             continue
-        assert tick.fallback == tick.solution.status
-        assert tick.solution.status.startswith("failed at level 2: ")
-        assert tick.solution.statuses[2].startswith(status)
-        assert tick.solution.statuses[3] == "not attempted (a higher level failed)"
+        assert tick.fallback is Fallback.HIGHER_LEVELS
+        assert tick.solution.status.startswith("failed at level 2: FAILED")
+        assert tick.solution.statuses[2] is LevelStatus.FAILED
+        assert tick.solution.levels[2].detail.startswith(status)
+        assert tick.solution.statuses[3] is LevelStatus.NOT_ATTEMPTED
         assert [level.solved for level in tick.solution.levels] == [True, True, False, False]
         assert np.all(np.isfinite(tick.q_dot)) and np.all(np.isfinite(tick.solution.x))
         assert_within_bounds(dual_panda, config.q, tick.q_dot)
@@ -336,8 +338,8 @@ class BrokenTask(PositionTask):
             return jacobian[0]
         return jacobian
 
-    def compute_target_velocity(self, config):
-        target = super().compute_target_velocity(config)
+    def compute_desired_velocity(self, config):
+        target = super().compute_desired_velocity(config)
         return np.full(3, np.inf) if self.fault == "inf target" else target
 
 
@@ -345,9 +347,12 @@ class BrokenTask(PositionTask):
 @pytest.mark.parametrize(
     ("fault", "message"),
     [
-        ("nan jacobian", "A of level 2 must be finite"),
-        ("inf target", "b of level 2 must be finite"),
-        ("flat jacobian", "A of level 2 must have shape"),
+        ("nan jacobian", r"A of level 2 \('position'\) must be finite"),
+        ("inf target", r"b of level 2 \('position'\) must be finite"),
+        (
+            "flat jacobian",
+            r"task 'position': compute_jacobian must return an array of shape \(3, 14\)",
+        ),
     ],
 )
 def test_a_misbehaving_task_raises_the_solvers_error(dual_panda, solver, fault, message):
@@ -372,7 +377,7 @@ def test_the_controllers_solve_equals_the_public_solver(dual_panda, rng):
         randomise(dual_panda, config, tasks, rng)
         tick = controller.compute_velocity(config, DT)
         reference = solve_lexicographic(
-            list(zip(tick.jacobians, tick.targets, strict=True)), tick.bounds.lower,
+            list(zip(tick.jacobians, tick.desired_velocities, strict=True)), tick.bounds.lower,
             tick.bounds.upper,
         )  # fmt: skip
         assert tick.solution.statuses == reference.statuses
@@ -380,3 +385,38 @@ def test_the_controllers_solve_equals_the_public_solver(dual_panda, rng):
             level.rank for level in reference.levels
         ]
         np.testing.assert_allclose(tick.residuals, reference.residuals, rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize("dt", ["0.002", True, None, [0.002]], ids=["str", "bool", "none", "list"])
+def test_dt_must_be_a_real_number(dual_panda, dt):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    controller = Controller(config, make_stack(dual_panda, config))
+    with pytest.raises(InvalidArgumentError, match="dt must be a real number"):
+        controller.compute_velocity(config, dt)
+
+
+def test_strict_raises_instead_of_falling_back(dual_panda, rng):
+    from wbc import SolverError
+
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    tasks = make_stack(dual_panda, config)
+    strict = Controller(config, tasks, backend=FaultyBackend("fail"), strict=True)
+    randomise(dual_panda, config, tasks, rng)
+    with pytest.raises(SolverError, match="failed at level 2: FAILED"):
+        for _ in range(20):  # some ticks may keep level 2 interior
+            strict.compute_velocity(config, DT)
+            randomise(dual_panda, config, tasks, rng)
+
+
+def test_the_history_records_commands_and_reset_forgets_them(dual_panda, rng):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    tasks = make_stack(dual_panda, config)
+    controller = Controller(config, tasks)
+    randomise(dual_panda, config, tasks, rng)
+    first = controller.compute_velocity(config, DT).q_dot
+    second = controller.compute_velocity(config, DT).q_dot
+    assert controller.history.ticks == 2
+    np.testing.assert_array_equal(controller.history.velocity, second)
+    np.testing.assert_allclose(controller.history.acceleration, (second - first) / DT)
+    controller.reset()
+    assert controller.history.ticks == 0 and not controller.history.velocity.any()

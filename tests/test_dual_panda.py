@@ -9,9 +9,8 @@ import pytest
 
 from robots import load_dual_panda
 from robots.dual_panda import ORIGINAL_START_LEFT, ORIGINAL_START_RIGHT
+from tests.helpers import random_configuration
 from wbc import Configuration, InvalidArgumentError, UnknownNameError
-
-from .conftest import random_configuration
 
 #: The facts file's start configuration, arm 1 then arm 2 (rad).
 FACTS_START = np.concatenate(

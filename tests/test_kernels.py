@@ -1,21 +1,27 @@
-"""Tests of the compiled kernels (wbc/_kernels.py): the closed-form descent and helpers."""
+"""Tests of the solver's compiled kernels (wbc/solver/kernels.py): the closed-form descent, the
+rank rule, the snapped box and the residuals."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wbc._kernels import (
+from wbc._validation import all_finite, finite_vector
+from wbc.limits.kernels import position_box
+from wbc.solver.kernels import (
     EMPTY,
     NO_FREE_DIRECTION,
     SOLVED,
-    all_finite,
+    Box,
+    DescentOutputs,
+    Stack,
+    Tolerances,
     descend,
-    finite_vector,
+    rank_of,
     residual_norms,
-    velocity_box,
+    snapped_slack,
 )
-from wbc.lexicographic import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
+from wbc.solver.tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
 
 
 def _run(levels, low, high, start=0, x=None, damping=0.0):
@@ -29,9 +35,10 @@ def _run(levels, low, high, start=0, x=None, damping=0.0):
     norms = np.full(p, np.nan)
     x0 = np.zeros(n) if x is None else x
     reached, x_out, basis, identity = descend(
-        A, b, row_starts, start, x0, np.eye(n), True, low, high, np.isfinite(low),
-        damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP, xs, ranks, frees, kinds,
-        norms,
+        Stack(A, b, row_starts), start, x0, np.eye(n), True,
+        Box(low, high, np.isfinite(low) | np.isfinite(high)),
+        Tolerances(damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP),
+        DescentOutputs(xs, ranks, frees, kinds, norms),
     )  # fmt: skip
     if reached == p:
         expected = [np.linalg.norm(a @ x_out - v) for a, v in levels]
@@ -127,7 +134,7 @@ def test_residual_norms_match_numpy(rng):
     x = rng.normal(size=5)
     row_starts = np.array([0, 2, 2, 9], dtype=np.int64)
     expected = [np.linalg.norm(A[i:j] @ x - b[i:j]) for i, j in [(0, 2), (2, 2), (2, 9)]]
-    np.testing.assert_allclose(residual_norms(A, b, row_starts, x), expected, rtol=1e-14)
+    np.testing.assert_allclose(residual_norms(Stack(A, b, row_starts), x), expected, rtol=1e-14)
 
 
 @pytest.mark.parametrize("where", ["matrix", "vector", "none"])
@@ -150,15 +157,42 @@ def test_finite_vector(value):
     assert finite_vector(vector[::2]) is True  # strided views too (index 3 skipped)
 
 
-def test_velocity_box_equals_the_numpy_clip(rng):
+def test_position_box_is_the_step_to_each_limit(rng):
     n = 9
     position = rng.normal(size=n)
     q_min, q_max = -1.0 + 0.3 * rng.normal(size=n), 1.0 + 0.3 * rng.normal(size=n)
     q_min[0], q_max[1] = -np.inf, np.inf
-    limit = rng.uniform(0.5, 3.0, size=n)
-    limit[2] = np.inf
     dt = 0.01
     q_index = np.arange(n, dtype=np.int64)[::-1].copy()
-    lower, upper = velocity_box(position[::-1].copy(), q_index, q_min, q_max, limit, dt)
-    np.testing.assert_array_equal(lower, np.clip((q_min - position) / dt, -limit, limit))
-    np.testing.assert_array_equal(upper, np.clip((q_max - position) / dt, -limit, limit))
+    lower, upper = position_box(position[::-1].copy(), q_index, q_min, q_max, dt)
+    np.testing.assert_array_equal(lower, (q_min - position) / dt)
+    np.testing.assert_array_equal(upper, (q_max - position) / dt)
+
+
+@pytest.mark.parametrize(
+    ("values", "scale", "rank"),
+    [
+        ([3.0, 1.0, 1e-11], 3.0, 2),
+        ([3.0, 1.0, 1e-9], 3.0, 3),
+        ([], 0.0, 0),
+        ([1e-13], 1e-13, 0),
+        ([1e-3], 1e8, 0),  # judged against a larger scale: numerically zero
+    ],
+    ids=["drops-tiny", "keeps-small", "empty", "below-atol", "other-scale"],
+)
+def test_rank_rule(values, scale, rank):
+    assert rank_of(np.array(values, dtype=float), scale, RANK_RTOL, RANK_ATOL) == rank
+
+
+@pytest.mark.parametrize(
+    ("low", "high", "x", "expected"),
+    [
+        (-1.0, 1.0, 0.0, (-1.0, 1.0)),
+        (-1.0, 1.0, 1.0 - 1e-9, (-2.0 + 1e-9, 0.0)),
+        (-1.0, 1.0, -1.0 + 1e-9, (0.0, 2.0 - 1e-9)),
+        (-np.inf, np.inf, 5.0, (-np.inf, np.inf)),
+    ],
+    ids=["inside", "near-upper", "near-lower", "unbounded"],
+)
+def test_snapped_slack(low, high, x, expected):
+    assert snapped_slack(low, high, x, BOUND_SNAP) == pytest.approx(expected, rel=1e-12)

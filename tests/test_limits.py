@@ -7,10 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from tests.helpers import random_configuration
 from wbc import CommandHistory, Configuration, InvalidArgumentError, PositionLimit, VelocityLimit
 from wbc.limits import VelocityBounds, intersect
-
-from .conftest import random_configuration
 
 
 class JointLimits:

@@ -5,8 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import random_configuration
-from tests.jacobian_check import assert_fused_matches_separate, finite_difference_jacobian
+from tests.helpers import (
+    assert_desired_velocity_consistent,
+    finite_difference_jacobian,
+    random_configuration,
+)
 from wbc import Configuration, InvalidArgumentError, NormalTask
 
 
@@ -62,10 +65,10 @@ def test_rejects_zero_normal(dual_panda):
         NormalTask(config, dual_panda.paddle_frame, axis=(0.0, 0.0, 0.0))
 
 
-def test_fused_jacobian_and_target_equal_the_separate_methods(dual_panda, rng):
+def test_desired_velocity_is_feedforward_plus_gain_error_and_never_stale(dual_panda, rng):
     config = Configuration(dual_panda.model)
     task = NormalTask(config, dual_panda.paddle_frame, gain=7.0)
     for _ in range(10):
         config.update(random_configuration(dual_panda, rng))
         task.set_target(rng.normal(size=3), angular_velocity=rng.normal(size=3))
-        assert_fused_matches_separate(task, config)
+        assert_desired_velocity_consistent(task, config)

@@ -15,6 +15,7 @@ import pytest
 from wbc import (
     InvalidArgumentError,
     LevelReport,
+    LevelStatus,
     LexicographicResult,
     damped_pseudo_inverse,
     solve_lexicographic,
@@ -164,7 +165,7 @@ def test_same_result_type_as_the_qp_solver(rng):
     assert len(result.levels) == len(reference.levels) == 3
     assert all(isinstance(level, LevelReport) for level in result.levels)
     assert result.solved and result.status == "solved"
-    assert result.statuses == ("closed form",) * 3
+    assert result.statuses == (LevelStatus.SOLVED_CLOSED_FORM,) * 3
     assert result.residuals.shape == (3,)
     np.testing.assert_allclose(result.residuals, residuals(levels, result.x), rtol=1e-12)
     assert all(level.iterations == 0 and level.solve_time >= 0.0 for level in result.levels)
@@ -175,8 +176,8 @@ def test_non_finite_output_gives_zero_and_a_status():
     with np.errstate(over="ignore", invalid="ignore"):
         result = solve_nullspace([(huge, np.ones(2))], damping=0.1)
     assert not result.solved
-    assert result.statuses == ("non-finite",)
-    assert result.status == "failed at level 0: non-finite"
+    assert result.statuses == (LevelStatus.NON_FINITE,)
+    assert result.status == "failed at level 0: NON_FINITE"
     np.testing.assert_array_equal(result.x, np.zeros(3))
 
 

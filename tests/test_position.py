@@ -5,8 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import random_configuration
-from tests.jacobian_check import assert_fused_matches_separate, finite_difference_jacobian
+from tests.helpers import (
+    assert_desired_velocity_consistent,
+    finite_difference_jacobian,
+    random_configuration,
+)
 from wbc import Configuration, InvalidArgumentError, PositionTask
 
 
@@ -25,7 +28,7 @@ def test_target_velocity_is_feedforward_plus_gain_times_error(dual_panda):
     task = PositionTask(config, dual_panda.paddle_frame, gain=20.0)
     position = task.compute_position(config)
     task.set_target(position + np.array([0.0, 0.0, 0.1]), velocity=np.array([1.0, 0.0, 0.0]))
-    np.testing.assert_allclose(task.compute_target_velocity(config), [1.0, 0.0, 2.0], atol=1e-12)
+    np.testing.assert_allclose(task.compute_desired_velocity(config), [1.0, 0.0, 2.0], atol=1e-12)
 
 
 def test_rejects_bad_target(dual_panda):
@@ -36,10 +39,10 @@ def test_rejects_bad_target(dual_panda):
         task.set_target([0.0, 1.0])
 
 
-def test_fused_jacobian_and_target_equal_the_separate_methods(dual_panda, rng):
+def test_desired_velocity_is_feedforward_plus_gain_error_and_never_stale(dual_panda, rng):
     config = Configuration(dual_panda.model)
     task = PositionTask(config, dual_panda.paddle_frame, gain=7.0)
     for _ in range(10):
         config.update(random_configuration(dual_panda, rng))
         task.set_target(rng.normal(size=3), velocity=rng.normal(size=3))
-        assert_fused_matches_separate(task, config)
+        assert_desired_velocity_consistent(task, config)

@@ -5,8 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import random_configuration
-from tests.jacobian_check import assert_fused_matches_separate, finite_difference_jacobian
+from tests.helpers import (
+    assert_desired_velocity_consistent,
+    finite_difference_jacobian,
+    random_configuration,
+)
 from wbc import Configuration, InvalidArgumentError, PostureTask
 
 
@@ -27,7 +30,7 @@ def test_report_form(dual_panda, rng):
     task = PostureTask(config, gain=10.0)
     task.set_target(target)
     np.testing.assert_allclose(
-        task.compute_target_velocity(config), 10.0 * (target - q), atol=1e-12
+        task.compute_desired_velocity(config), 10.0 * (target - q), atol=1e-12
     )
 
 
@@ -37,10 +40,10 @@ def test_rejects_wrong_size(dual_panda):
         task.set_target(np.zeros(9))
 
 
-def test_fused_jacobian_and_target_equal_the_separate_methods(dual_panda, rng):
+def test_desired_velocity_is_feedforward_plus_gain_error_and_never_stale(dual_panda, rng):
     config = Configuration(dual_panda.model)
     task = PostureTask(config, gain=7.0)
     for _ in range(10):
         config.update(random_configuration(dual_panda, rng))
         task.set_target(random_configuration(dual_panda, rng))
-        assert_fused_matches_separate(task, config)
+        assert_desired_velocity_consistent(task, config)

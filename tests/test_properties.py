@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 from wbc import (
     Configuration,
     Controller,
+    Fallback,
     NormalTask,
     PositionLimit,
     PositionTask,
@@ -75,7 +76,7 @@ def test_command_is_finite_and_inside_the_limits(dual_panda, stack, q_fraction, 
     config, tasks, limits, q = _apply(dual_panda, stack, q_fraction, point, direction)
     tick = Controller(config, tasks).compute_velocity(config, DT)
     assert np.all(np.isfinite(tick.q_dot))
-    assert tick.fallback == "", tick.fallback
+    assert tick.fallback is Fallback.NONE, tick.solution.status
     q_next = q + tick.q_dot * DT
     assert np.all(q_next >= dual_panda.model.lowerPositionLimit - 1e-9)
     assert np.all(q_next <= dual_panda.model.upperPositionLimit + 1e-9)
@@ -126,7 +127,7 @@ def test_singular_stretched_arms_with_unreachable_targets(dual_panda, stack, sol
         tick = Controller(config, tasks, solver=solver).compute_velocity(config, DT)
         assert np.all(np.isfinite(tick.q_dot))
         if solver == "qp":
-            assert tick.fallback == ""
+            assert tick.fallback is Fallback.NONE
             assert np.all(np.abs(tick.q_dot) <= limits.velocity_limit + 1e-9)
             partial = Controller(config, tasks[:2]).compute_velocity(config, DT).residuals
             assert np.all(tick.residuals[:2] <= partial + 1e-8)

@@ -6,8 +6,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tests.conftest import random_configuration
-from tests.jacobian_check import assert_fused_matches_separate, finite_difference_jacobian
+from tests.helpers import (
+    assert_desired_velocity_consistent,
+    finite_difference_jacobian,
+    random_configuration,
+)
 from wbc import Configuration, InvalidArgumentError, RelativePoseTask, UnknownNameError
 
 
@@ -48,11 +51,11 @@ def test_construction_validates(dual_panda):
         RelativePoseTask(config, dual_panda.left_hand_frame, dual_panda.paddle_frame, gain=-1.0)
 
 
-def test_fused_jacobian_and_target_equal_the_separate_methods(dual_panda, rng):
+def test_desired_velocity_is_feedforward_plus_gain_error_and_never_stale(dual_panda, rng):
     config = Configuration(dual_panda.model)
     task = RelativePoseTask(config, dual_panda.left_hand_frame, dual_panda.paddle_frame, gain=7.0)
     pin.seed(3)
     for _ in range(10):
         config.update(random_configuration(dual_panda, rng))
         task.set_target(pin.SE3.Random())
-        assert_fused_matches_separate(task, config)
+        assert_desired_velocity_consistent(task, config)

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import random_configuration
-from tests.jacobian_check import assert_fused_matches_separate, finite_difference_jacobian
+from tests.helpers import finite_difference_jacobian, random_configuration
 from wbc import (
     Configuration,
     Controller,
@@ -26,23 +25,24 @@ def test_rows_are_the_parents_rows(dual_panda, rng):
     parent = PositionTask(config, dual_panda.paddle_frame, gain=4.0)
     parent.set_target(rng.normal(size=3), velocity=rng.normal(size=3))
     rows = TaskRows(parent, [2, 0])
-    assert rows.dimension == 2 and rows.gain == 4.0 and rows.name == "position[2, 0]"
-    np.testing.assert_array_equal(rows.compute_error(config), parent.compute_error(config)[[2, 0]])
+    assert rows.dimension == 2 and rows.name == "position[2, 0]" and rows.task is parent
+    assert rows.rows.tolist() == [2, 0] and not rows.rows.flags.writeable
+    controller = Controller(config, [rows, PostureTask(config)])
+    tick = controller.compute_velocity(config, DT)
+    np.testing.assert_array_equal(tick.jacobians[0], parent.compute_jacobian(config)[[2, 0]])
     np.testing.assert_array_equal(
-        rows.compute_jacobian(config), parent.compute_jacobian(config)[[2, 0]]
+        tick.desired_velocities[0], parent.compute_desired_velocity(config)[[2, 0]]
     )
-    np.testing.assert_array_equal(
-        rows.compute_target_velocity(config), parent.compute_target_velocity(config)[[2, 0]]
-    )
-    assert_fused_matches_separate(rows, config)
 
 
-def test_jacobian_matches_finite_differences(dual_panda, rng):
-    config = Configuration(dual_panda.model, random_configuration(dual_panda, rng))
+def test_a_view_is_not_a_task(dual_panda):
+    config = Configuration(dual_panda.model)
     parent = RelativePoseTask(config, dual_panda.left_hand_frame, dual_panda.paddle_frame)
     rows = TaskRows(parent, [3, 4, 5])
-    numeric = finite_difference_jacobian(rows, config)
-    np.testing.assert_allclose(rows.compute_jacobian(config), numeric, atol=1e-5)
+    assert not hasattr(rows, "gain") and not hasattr(rows, "compute_error")
+    numeric = finite_difference_jacobian(parent, config)[[3, 4, 5]]
+    tick = Controller(config, [rows]).compute_velocity(config, DT)
+    np.testing.assert_allclose(tick.jacobians[0], numeric, atol=1e-5)
 
 
 @pytest.mark.parametrize(
@@ -62,13 +62,13 @@ def test_not_a_task_is_rejected():
 
 
 class CountingPositionTask(PositionTask):
-    """Counts evaluations (the fused method is overridden, so it is the one counted)."""
+    """Counts evaluations of its Jacobian."""
 
     calls = 0
 
-    def compute_jacobian_and_target(self, config):
+    def compute_jacobian(self, config):
         CountingPositionTask.calls += 1
-        return super().compute_jacobian_and_target(config)
+        return super().compute_jacobian(config)
 
 
 def test_controller_evaluates_a_split_task_once_per_tick(dual_panda, rng):

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from tests.conftest import random_configuration
-from tests.jacobian_check import assert_fused_matches_separate
-from wbc import Configuration, PositionTask, Task
+from tests.helpers import random_configuration
+from wbc import Configuration, Controller, PositionTask, Task
 
 
 class ConstantTask(Task):
@@ -23,9 +23,14 @@ class ConstantTask(Task):
         return jacobian
 
 
-class ShiftedPositionTask(PositionTask):
-    """Overrides a separate method of a built-in task (which has its own fused shortcut)."""
+class OffsetPositionTask(PositionTask):
+    """A new user's override of a public method of a built-in task: aim 0.1 m beside the target."""
 
+    def compute_position(self, config):
+        return super().compute_position(config) + np.array([0.1, 0.0, 0.0])
+
+
+class ShiftedPositionTask(PositionTask):
     def compute_feedforward(self, config):
         return super().compute_feedforward(config) + 1.0
 
@@ -35,26 +40,31 @@ class ScaledJacobianPositionTask(PositionTask):
         return 2.0 * super().compute_jacobian(config)
 
 
-def test_generic_fused_method_calls_the_two_methods(dual_panda):
+def test_the_desired_velocity_is_feedforward_plus_gain_times_error(dual_panda):
     config = Configuration(dual_panda.model)
     task = ConstantTask(gain=3.0, name="constant")
-    jacobian, target = task.compute_jacobian_and_target(config)
-    np.testing.assert_array_equal(jacobian, task.compute_jacobian(config))
-    np.testing.assert_array_equal(target, [3.0, -6.0])
+    np.testing.assert_array_equal(task.compute_desired_velocity(config), [3.0, -6.0])
+    np.testing.assert_array_equal(task.compute_feedforward(config), [0.0, 0.0])
 
 
-def test_a_subclass_override_is_never_bypassed_by_a_built_in_shortcut(dual_panda, rng):
+def test_an_overridden_public_method_is_honoured_through_the_controller(dual_panda):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    task = OffsetPositionTask(config, dual_panda.paddle_frame, gain=1.0)
+    task.set_target(PositionTask(config, dual_panda.paddle_frame).compute_position(config))
+    np.testing.assert_allclose(task.compute_desired_velocity(config), [-0.1, 0.0, 0.0], atol=1e-12)
+    tick = Controller(config, [task]).compute_velocity(config, 0.002)
+    np.testing.assert_allclose(tick.desired_velocities[0], [-0.1, 0.0, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "cls", [ShiftedPositionTask, ScaledJacobianPositionTask], ids=lambda c: c.__name__
+)
+def test_every_override_reaches_the_controller(dual_panda, rng, cls):
     config = Configuration(dual_panda.model, random_configuration(dual_panda, rng))
-    assert PositionTask.compute_jacobian_and_target is not Task.compute_jacobian_and_target
-    for cls in (ShiftedPositionTask, ScaledJacobianPositionTask):
-        assert cls.compute_jacobian_and_target is Task.compute_jacobian_and_target
-        task = cls(config, dual_panda.paddle_frame, gain=5.0)
-        task.set_target(rng.normal(size=3), velocity=rng.normal(size=3))
-        assert_fused_matches_separate(task, config)
-    shifted = ShiftedPositionTask(config, dual_panda.paddle_frame, gain=5.0)
-    plain = PositionTask(config, dual_panda.paddle_frame, gain=5.0)
+    task = cls(config, dual_panda.paddle_frame, gain=5.0)
+    task.set_target(rng.normal(size=3), velocity=rng.normal(size=3))
+    tick = Controller(config, [task]).compute_velocity(config, 0.002)
+    np.testing.assert_array_equal(tick.jacobians[0], task.compute_jacobian(config))
     np.testing.assert_allclose(
-        shifted.compute_jacobian_and_target(config)[1],
-        plain.compute_jacobian_and_target(config)[1] + 1.0,
-        atol=1e-14,
+        tick.desired_velocities[0], task.compute_desired_velocity(config), atol=1e-14
     )

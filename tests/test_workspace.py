@@ -1,11 +1,11 @@
-"""Tests of the solver's per-shape caches (wbc/_workspace.py)."""
+"""Tests of the solver's per-shape caches (wbc/solver/_workspace.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wbc._workspace import Workspace
+from wbc.solver._workspace import Workspace
 
 
 def test_identities_and_zeros_are_cached_and_the_shared_ones_read_only():
@@ -24,9 +24,11 @@ def test_identities_and_zeros_are_cached_and_the_shared_ones_read_only():
     assert kernel_identity is not identity
 
 
-def test_layout_row_starts_and_outputs():
-    layout = Workspace().layout((6, 2, 0, 14))
-    assert layout.row_starts.tolist() == [0, 6, 8, 8, 22]
-    assert layout.row_starts.dtype == np.int64
-    for output in (layout.ranks, layout.frees, layout.kinds, layout.norms):
+def test_descent_outputs_reuse_counts_and_give_fresh_solutions():
+    workspace = Workspace()
+    first = workspace.outputs((6, 2, 0, 14), 5)
+    again = workspace.outputs((6, 2, 0, 14), 5)
+    for output in (first.ranks, first.frees, first.kinds, first.norms):
         assert output.shape == (4,)
+    assert first.ranks is again.ranks and first.kinds.dtype == np.int64
+    assert first.xs.shape == (4, 5) and first.xs is not again.xs

@@ -1,25 +1,21 @@
 """wbc: strict-priority whole-body control on Pinocchio.
 
 A :class:`Configuration` runs the kinematics once per tick; tasks read errors and Jacobians from
-it; a :class:`Controller` solves an ordered list of :class:`Level` objects either as a
-lexicographic sequence of ProxQP problems (:func:`solve_lexicographic`) or with the damped
-null-space method (:func:`solve_nullspace`).
+it; :class:`Limit` objects bound the next joint-velocity command; a :class:`Controller` solves an
+ordered list of :class:`Level` objects either as a lexicographic sequence of ProxQP problems
+(:func:`solve_lexicographic`) or with the damped null-space method (:func:`solve_nullspace`).
 """
 
 from .configuration import Configuration
-from .controller import SOLVERS, Controller, Level, TickResult, TickTimings
+from .controller import SOLVERS, Controller, Fallback, TickResult, TickTimings, VelocityController
 from .exceptions import (
     InvalidArgumentError,
+    ModelMismatchError,
     SolverError,
+    TaskShapeError,
     UnknownNameError,
     ViewerError,
     WbcError,
-)
-from .lexicographic import (
-    LevelReport,
-    LexicographicResult,
-    LexicographicSolver,
-    solve_lexicographic,
 )
 from .limits import (
     CommandHistory,
@@ -29,7 +25,17 @@ from .limits import (
     VelocityLimit,
     default_limits,
 )
-from .nullspace import damped_pseudo_inverse, solve_nullspace
+from .solver import (
+    LevelReport,
+    LevelStatus,
+    LexicographicResult,
+    LexicographicSolver,
+    StackedLevels,
+    damped_pseudo_inverse,
+    solve_lexicographic,
+    solve_nullspace,
+)
+from .stack import Level
 from .tasks import NormalTask, PositionTask, PostureTask, RelativePoseTask, Task, TaskRows
 
 __all__ = [
@@ -37,24 +43,30 @@ __all__ = [
     "CommandHistory",
     "Configuration",
     "Controller",
+    "Fallback",
     "InvalidArgumentError",
     "Level",
     "LevelReport",
+    "LevelStatus",
     "LexicographicResult",
     "LexicographicSolver",
     "Limit",
+    "ModelMismatchError",
     "NormalTask",
     "PositionLimit",
     "PositionTask",
     "PostureTask",
     "RelativePoseTask",
     "SolverError",
+    "StackedLevels",
     "Task",
     "TaskRows",
+    "TaskShapeError",
     "TickResult",
     "TickTimings",
     "UnknownNameError",
     "VelocityBounds",
+    "VelocityController",
     "VelocityLimit",
     "ViewerError",
     "WbcError",

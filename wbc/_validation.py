@@ -1,14 +1,37 @@
-"""Small argument checks shared by the library (each raises :class:`InvalidArgumentError`)."""
+"""Small argument checks shared by the library (each raises :class:`InvalidArgumentError`), and
+the compiled finiteness tests they use."""
 
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from ._kernels import finite_vector
 from .exceptions import InvalidArgumentError
+
+
+@njit(cache=True)
+def all_finite(matrix: NDArray[np.float64], vector: NDArray[np.float64]) -> bool:
+    """Whether every entry of ``matrix`` (any 2-D shape) and ``vector`` (1-D) is finite."""
+    for value in matrix.flat:
+        if not np.isfinite(value):
+            return False
+    for value in vector:  # noqa: SIM110 (an explicit loop compiles; all(generator) does not)
+        if not np.isfinite(value):
+            return False
+    return True
+
+
+@njit(cache=True)
+def finite_vector(vector: NDArray[np.float64]) -> bool:
+    """Whether every entry of the 1-D ``vector`` is finite (``np.isfinite(v).all()``, faster)."""
+    for value in vector:  # noqa: SIM110 (an explicit loop compiles; all(generator) does not)
+        if not np.isfinite(value):
+            return False
+    return True
 
 
 def as_finite_vector(value: ArrayLike, size: int | None, name: str) -> NDArray[np.float64]:
@@ -34,7 +57,11 @@ def as_finite_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[n
 
 
 def as_nonnegative(value: float, name: str) -> float:
-    """Return ``value`` as a finite float >= 0."""
+    """Return ``value`` as a finite float >= 0 (a real number: not a string or a bool)."""
+    if isinstance(value, (str, bytes, bool)) or not isinstance(value, numbers.Real):
+        raise InvalidArgumentError(
+            f"{name} must be a real number >= 0, got {type(value).__name__} {value!r}"
+        )
     number = float(value)
     if not math.isfinite(number) or number < 0.0:
         raise InvalidArgumentError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -42,7 +69,11 @@ def as_nonnegative(value: float, name: str) -> float:
 
 
 def as_positive(value: float, name: str) -> float:
-    """Return ``value`` as a finite float > 0."""
+    """Return ``value`` as a finite float > 0 (a real number: not a string or a bool)."""
+    if isinstance(value, (str, bytes, bool)) or not isinstance(value, numbers.Real):
+        raise InvalidArgumentError(
+            f"{name} must be a real number > 0, got {type(value).__name__} {value!r}"
+        )
     number = float(value)
     if not math.isfinite(number) or number <= 0.0:
         raise InvalidArgumentError(f"{name} must be a finite number > 0, got {value!r}")

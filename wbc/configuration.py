@@ -42,6 +42,7 @@ class Configuration:
         self._frame_ids = {frame.name: index for index, frame in enumerate(model.frames)}
         self._jacobians: dict[int, NDArray[np.float64]] = {}
         self._q = np.zeros(model.nq)
+        self._revision = 0
         self.update(pin.neutral(model) if q is None else q)
 
     @property
@@ -53,6 +54,12 @@ class Configuration:
     def nv(self) -> int:
         """Size of the velocity vector (the number of task-Jacobian columns)."""
         return int(self.model.nv)
+
+    @property
+    def revision(self) -> int:
+        """Counts the calls of :meth:`update`: a value computed from this configuration stays
+        valid while ``revision`` is unchanged (tasks key their per-tick caches on it)."""
+        return self._revision
 
     @property
     def q(self) -> NDArray[np.float64]:
@@ -67,6 +74,7 @@ class Configuration:
         pin.computeJointJacobians(self.model, self.data, q_checked)
         pin.updateFramePlacements(self.model, self.data)
         self._jacobians.clear()
+        self._revision += 1
 
     def get_frame_id(self, frame_name: str) -> int:
         """Index of the frame called ``frame_name``; the error lists the model's frames."""

@@ -1,72 +1,62 @@
-"""A priority stack of tasks plus a solver: one control tick's joint velocity and diagnostics."""
+"""A priority stack of tasks plus a solver: one control tick's joint velocity and diagnostics.
+
+One tick (:meth:`Controller.compute_velocity`), each step in its own module:
+
+1. the caller has run :meth:`Configuration.update` (the kinematics, once);
+2. the tasks' Jacobians and desired velocities are stacked per level (:mod:`wbc.stack`);
+3. the limits' boxes are intersected (:mod:`wbc.limits`);
+4. the levels are solved in priority order (:mod:`wbc.solver`);
+5. the command is made safe and remembered (:class:`~wbc.limits.CommandHistory`), and
+   returned with its diagnostics as a :class:`TickResult`.
+"""
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
-from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from enum import StrEnum
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ._kernels import all_finite, finite_vector
-from ._validation import as_nonnegative, as_positive
+from ._validation import as_nonnegative, as_positive, finite_vector
 from .configuration import Configuration
-from .exceptions import InvalidArgumentError, UnknownNameError
-from .lexicographic import LexicographicSolver
+from .exceptions import InvalidArgumentError, SolverError, UnknownNameError
 from .limits import CommandHistory, Limit, VelocityBounds, default_limits, intersect
-from .nullspace import solve_nullspace
-from .qp_backends import QPBackend
-from .results import LexicographicResult
-from .tasks.rows import TaskRows
-from .tasks.task import Task
+from .solver import (
+    Box,
+    LexicographicResult,
+    LexicographicSolver,
+    QPBackend,
+    StackedLevels,
+    solve_nullspace_stacked,
+)
+from .stack import Level, StackAssembly, StackItem
 
 #: Names accepted by :class:`Controller` for ``solver``.
 SOLVERS = ("qp", "nullspace")
 
 
-@dataclass(frozen=True)
-class Level:
-    """One priority level: tasks stacked into a single least-squares objective."""
+class Fallback(StrEnum):
+    """Whether the tick applied the full solution, and if not, what it applied instead."""
 
-    tasks: tuple[Task, ...]
-    name: str
+    #: The full solution was applied.
+    NONE = "none"
+    #: A level was not solved: the higher levels' solution was applied.
+    HIGHER_LEVELS = "higher_levels"
+    #: The solution was not finite: zero velocity (clipped into the box) was applied.
+    ZERO_VELOCITY = "zero_velocity"
 
-    @classmethod
-    def of(cls, tasks: Task | Sequence[Task], name: str | None = None) -> Level:
-        """A level from one task or a sequence of tasks; named after its tasks by default."""
-        task_tuple = (tasks,) if isinstance(tasks, Task) else tuple(tasks)
-        if not task_tuple or not all(isinstance(task, Task) for task in task_tuple):
-            raise InvalidArgumentError(f"a level needs one or more Task objects, got {tasks!r}")
-        return cls(task_tuple, name or "+".join(task.name for task in task_tuple))
-
-    @property
-    def dimension(self) -> int:
-        """Number of rows of the level."""
-        return sum(task.dimension for task in self.tasks)
-
-
-class _TaskSlot(NamedTuple):
-    """One task of the stack in :meth:`Controller.compute_velocity`: what to evaluate (the task,
-    or the parent of shared ``TaskRows``), which of its rows to keep (None: all), and where.
-    (A named tuple: the tick unpacks it, which is cheaper than seven attribute reads.)"""
-
-    task: Task
-    rows: NDArray[np.intp] | None
-    shared: bool
-    first: int
-    end: int
-    jacobian_shape: tuple[int, int]
-    target_shape: tuple[int]
+    def __bool__(self) -> bool:
+        return self is not Fallback.NONE
 
 
 @dataclass(frozen=True)
 class TickTimings:
-    """Wall time of the phases of one tick (seconds); ``solve_per_level`` has one per level."""
+    """Wall time of the phases of one tick (s); ``solve_per_level`` has one entry per level."""
 
     assembly: float
     solve: float
@@ -82,24 +72,26 @@ class TickResult:
     q_dot:
         Joint velocity to apply, shape ``(nv,)``; always finite and inside ``bounds``.
     solution:
-        The solver's :class:`~wbc.lexicographic.LexicographicResult` (residuals, statuses).
+        The solver's :class:`~wbc.solver.LexicographicResult` (residuals, statuses).
     level_names:
         Names of the levels, in priority order.
-    jacobians, targets:
+    jacobians, desired_velocities:
         Each level's stacked Jacobian ``(m_k, nv)`` and desired task velocity ``(m_k,)``.
     bounds:
         The velocity box used (``None`` for the unbounded null-space method).
     fallback:
-        Empty when the full solution was applied; otherwise why a safe command was used.
+        :attr:`Fallback.NONE` when the full solution was applied (false in a boolean test).
+    timings:
+        Wall times of the tick's phases.
     """
 
     q_dot: NDArray[np.float64]
     solution: LexicographicResult
     level_names: tuple[str, ...]
     jacobians: tuple[NDArray[np.float64], ...]
-    targets: tuple[NDArray[np.float64], ...]
+    desired_velocities: tuple[NDArray[np.float64], ...]
     bounds: VelocityBounds | None
-    fallback: str
+    fallback: Fallback
     timings: TickTimings
 
     @property
@@ -108,48 +100,65 @@ class TickResult:
         return self.solution.residuals
 
 
+class VelocityController(Protocol):
+    """What runs a control loop: a stack of levels turned into a joint velocity each tick."""
+
+    levels: tuple[Level, ...]
+
+    def compute_velocity(self, config: Configuration, dt: float) -> TickResult:
+        """The joint velocity for a step of ``dt`` seconds from ``config`` (already updated)."""
+        ...
+
+    def reset(self) -> None:
+        """The robot is at rest: forget any state kept between ticks."""
+        ...
+
+
 class Controller:
     """Strict-priority velocity controller over an ordered list of levels.
 
     Parameters
     ----------
+    config:
+        The kinematics cache of the robot; every task must be built on this model (checked,
+        as are the shapes of every task's outputs).
     stack:
-        The priority stack, most important first: each item a :class:`Level`, a task, or a
-        sequence of tasks (stacked into one level). Reordering the list reorders priorities.
+        The priority stack, most important first: each item a :class:`~wbc.stack.Level`, a
+        task, a :class:`~wbc.tasks.TaskRows`, or a sequence of them (stacked into one level).
     solver:
-        ``"qp"``: the lexicographic ProxQP hierarchy with joint-limit bounds; ``"nullspace"``: the
-        report's damped null-space projections (no bounds).
+        ``"qp"``: the lexicographic hierarchy under the limits' box; ``"nullspace"``: damped
+        null-space projections (no bounds).
     limits:
-        The :class:`~wbc.limits.Limit` objects whose boxes bound ``q_dot`` (``"qp"`` only), in
+        :class:`~wbc.limits.Limit` objects whose boxes bound ``q_dot`` (``"qp"`` only), in
         priority order; the model's velocity and position limits when omitted.
     damping:
-        ``"qp"``: Tikhonov term of every level (0 by default); ``"nullspace"``: the report's gamma.
+        ``"qp"``: Tikhonov term of every level (0 by default); ``"nullspace"``: gamma (0.1).
     backend:
-        QP backend for ``"qp"``: ``"proxqp"`` or a ``qpsolvers`` solver name.
+        QP backend for ``"qp"``: ``"proxqp"``, a ``qpsolvers`` solver name, or a backend object.
+    strict:
+        Raise :class:`~wbc.exceptions.SolverError` when a level is not solved, instead of
+        applying the higher levels' solution.
     """
 
     def __init__(
         self,
         config: Configuration,
-        stack: Sequence[Level | Task | Sequence[Task]],
+        stack: Sequence[Level | StackItem | Sequence[StackItem]],
         solver: str = "qp",
         limits: Sequence[Limit] | None = None,
         damping: float | None = None,
         backend: str | QPBackend = "proxqp",
+        strict: bool = False,
     ) -> None:
         if solver not in SOLVERS:
             raise UnknownNameError("solver", solver, SOLVERS)
         self.levels = tuple(item if isinstance(item, Level) else Level.of(item) for item in stack)
         if not self.levels:
             raise InvalidArgumentError("the priority stack needs at least one level")
-        for level in self.levels:
-            for task in level.tasks:
-                if task.compute_jacobian(config).shape != (task.dimension, config.nv):
-                    raise InvalidArgumentError(
-                        f"task {task.name!r} gives a Jacobian of the wrong shape for this model"
-                    )
         self.solver = solver
         self.nv = config.nv
+        self.model = config.model
+        self.strict = bool(strict)
         self.limits = tuple(default_limits(config.model) if limits is None else limits)
         for limit in self.limits:
             if not isinstance(limit, Limit):
@@ -157,146 +166,71 @@ class Controller:
                     f"limits must be Limit objects (a name and bounds(config, dt, history)), "
                     f"got {type(limit).__name__}"
                 )
-        self.history = CommandHistory(config.nv)
         default_damping = 0.0 if solver == "qp" else 0.1
         self.damping = as_nonnegative(default_damping if damping is None else damping, "damping")
         self._qp = LexicographicSolver(backend, self.damping) if solver == "qp" else None
-        rows = np.cumsum([0] + [level.dimension for level in self.levels]).tolist()
-        self._rows = rows[-1]
-        self._level_rows = tuple(itertools.pairwise(rows))
-        self._row_counts = tuple(level.dimension for level in self.levels)
-        self._level_names = tuple(level.name for level in self.levels)
-        self._task_rows = self._plan_rows()
-
-    def _plan_rows(self) -> list[_TaskSlot]:
-        """Where every task's rows go in the stacked arrays, and which tasks to evaluate once.
-
-        A task met more than once in the stack (several ``TaskRows`` of one parent, or the same
-        task object in two levels) is evaluated once per tick and its rows copied.
-        """
-
-        def source(task: Task) -> Task:
-            return task.task if isinstance(task, TaskRows) else task
-
-        uses = Counter(id(source(task)) for level in self.levels for task in level.tasks)
-        slots = []
-        first = 0
-        for level in self.levels:
-            for task in level.tasks:
-                shared = uses[id(source(task))] > 1
-                evaluated = source(task) if shared else task
-                rows = task.rows if shared and isinstance(task, TaskRows) else None
-                slots.append(
-                    _TaskSlot(
-                        evaluated, rows, shared, first, first + task.dimension,
-                        (evaluated.dimension, self.nv), (evaluated.dimension,),
-                    )
-                )  # fmt: skip
-                first += task.dimension
-        return slots
-
-    def _assemble_checked(
-        self, config: Configuration
-    ) -> tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]:
-        """Every level's Jacobian and target, stacked as given (for the solver to check)."""
-        jacobians = []
-        targets = []
-        for level in self.levels:
-            if len(level.tasks) == 1:  # a copy, as vstack would give
-                task = level.tasks[0]
-                jacobians.append(np.array(task.compute_jacobian(config), dtype=float))
-                targets.append(np.array(task.compute_target_velocity(config), dtype=float))
-                continue
-            jacobians.append(np.vstack([task.compute_jacobian(config) for task in level.tasks]))
-            targets.append(
-                np.concatenate([task.compute_target_velocity(config) for task in level.tasks])
-            )
-        return jacobians, targets
+        self._assembly = StackAssembly(self.levels, config)
+        self.history = CommandHistory(config.nv)
 
     def reset(self) -> None:
         """The robot is at rest: forget the previous commands (see :class:`CommandHistory`)."""
         self.history.reset()
 
-    def _bounds(self, config: Configuration, dt: float) -> VelocityBounds:
-        return intersect([limit.bounds(config, dt, self.history) for limit in self.limits], self.nv)
-
     def compute_velocity(self, config: Configuration, dt: float) -> TickResult:
-        """Joint velocity for one step of ``dt`` seconds from ``config`` (already updated).
+        """Joint velocity for one step of ``dt`` seconds (s) from ``config`` (already updated).
 
         Never returns NaN: when a level is not solved the higher levels' solution is applied
-        (``fallback`` says so), and a non-finite solution is replaced by zero velocity.
+        (``fallback`` says so; with ``strict=True`` a :class:`SolverError` is raised instead).
         """
         if not (type(dt) is float and 0.0 < dt < math.inf):  # the common case, checked cheaply
             dt = as_positive(dt, "dt")
+        if config.model is not self.model:
+            raise InvalidArgumentError("config is a configuration of another model")
         start = time.perf_counter()
-        # Every level's rows go into one fresh stacked array (the levels' Jacobians and targets
-        # are views of it): one finiteness check, and the residuals in one product.
-        stacked_jacobian = np.empty((self._rows, self.nv))
-        stacked_target = np.empty(self._rows)
-        well_formed = True
-        shared: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-        for task, rows, is_shared, first, end, jacobian_shape, target_shape in self._task_rows:
-            outputs = shared.get(id(task)) if is_shared else None
-            if outputs is None:
-                outputs = task.compute_jacobian_and_target(config)
-                if is_shared:
-                    shared[id(task)] = outputs
-            jacobian, target = outputs
-            if (
-                getattr(jacobian, "shape", None) != jacobian_shape
-                or getattr(target, "shape", None) != target_shape
-            ):
-                well_formed = False  # the solver's checks below say what is wrong
-                break
-            if rows is None:
-                stacked_jacobian[first:end] = jacobian
-                stacked_target[first:end] = target
-            else:
-                stacked_jacobian[first:end] = jacobian[rows]
-                stacked_target[first:end] = target[rows]
-        jacobians = [stacked_jacobian[first:last] for first, last in self._level_rows]
-        targets = [stacked_target[first:last] for first, last in self._level_rows]
+        problem = self._assembly.assemble(config)
         assembled = time.perf_counter()
-        bounds: VelocityBounds | None = None
-        if not well_formed or not all_finite(stacked_jacobian, stacked_target):
-            # Some task gave a malformed or non-finite level: the checked path (which raises
-            # the usual error naming the level), with every level assembled as before.
-            jacobians, targets = self._assemble_checked(config)
-            pairs = list(zip(jacobians, targets, strict=True))
-            if self._qp is not None:
-                bounds = self._bounds(config, dt)
-                solution = self._qp.solve(pairs, bounds.lower, bounds.upper)
-            else:
-                solution = solve_nullspace(pairs, self.damping)
-        elif self._qp is not None:
-            bounds = self._bounds(config, dt)
-            solution = self._qp._solve_checked(
-                list(zip(jacobians, targets, strict=True)), bounds.lower, bounds.upper,
-                (stacked_jacobian, stacked_target), self._row_counts,
-            )  # fmt: skip
-        else:
-            solution = solve_nullspace(list(zip(jacobians, targets, strict=True)), self.damping)
+        bounds = self.bounds(config, dt) if self._qp is not None else None
+        solution = self._solve(problem, bounds)
         solved = time.perf_counter()
-        q_dot = solution.x  # inside the bounds: the solver clips every level's solution
-        fallback = "" if solution.solved else solution.status
-        if not finite_vector(q_dot):
-            q_dot = np.zeros(self.nv)
-            fallback = fallback or "non-finite solution"
-            if bounds is not None:  # np.clip, without its overhead
-                q_dot = np.minimum(np.maximum(q_dot, bounds.lower), bounds.upper)
+        q_dot, fallback = self._command(solution, bounds)
         self.history.record(q_dot, dt)
-        timings = TickTimings(
-            assembly=assembled - start,
-            solve=solved - assembled,
-            solve_per_level=tuple(level.solve_time for level in solution.levels),
-        )
         return TickResult(
             q_dot=q_dot,
             solution=solution,
-            level_names=self._level_names,
-            jacobians=tuple(jacobians),
-            targets=tuple(targets),
+            level_names=self._assembly.names,
+            jacobians=tuple(problem.level(k)[0] for k in range(len(problem))),
+            desired_velocities=tuple(problem.level(k)[1] for k in range(len(problem))),
             bounds=bounds,
             fallback=fallback,
-            timings=timings,
+            timings=TickTimings(
+                assembly=assembled - start,
+                solve=solved - assembled,
+                solve_per_level=tuple(level.solve_time for level in solution.levels),
+            ),
         )
+
+    def bounds(self, config: Configuration, dt: float) -> VelocityBounds:
+        """The intersection of the limits' boxes for a step of ``dt`` s from ``config``."""
+        return intersect([limit.bounds(config, dt, self.history) for limit in self.limits], self.nv)
+
+    def _solve(self, problem: StackedLevels, bounds: VelocityBounds | None) -> LexicographicResult:
+        if self._qp is None or bounds is None:
+            return solve_nullspace_stacked(problem, self.damping)
+        return self._qp.solve_stacked(problem, Box(bounds.lower, bounds.upper, self.nv))
+
+    def _command(
+        self, solution: LexicographicResult, bounds: VelocityBounds | None
+    ) -> tuple[NDArray[np.float64], Fallback]:
+        """The command to apply: the solution (inside the box), or a safe one."""
+        if not solution.solved and self.strict:
+            raise SolverError(f"the tick was not solved: {solution.status}")
+        q_dot = solution.x
+        fallback = Fallback.NONE if solution.solved else Fallback.HIGHER_LEVELS
+        if not finite_vector(q_dot):
+            if self.strict:
+                raise SolverError("the solution is not finite")
+            q_dot = np.zeros(self.nv)
+            fallback = Fallback.ZERO_VELOCITY
+            if bounds is not None:
+                q_dot = np.minimum(np.maximum(q_dot, bounds.lower), bounds.upper)
+        return q_dot, fallback

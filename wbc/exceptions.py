@@ -34,8 +34,21 @@ class UnknownNameError(WbcError, KeyError):
         return str(self.args[0])
 
 
+class TaskShapeError(InvalidArgumentError):
+    """A task's error, Jacobian, feed-forward or desired velocity has the wrong shape.
+
+    The message names the task, the method, the expected and the actual shape.
+    """
+
+
+class ModelMismatchError(InvalidArgumentError):
+    """A task was built for another robot model than the controller's (its frame indices would
+    point at other frames)."""
+
+
 class SolverError(WbcError):
-    """A QP solve did not produce a usable solution (status other than solved, or non-finite)."""
+    """A level was not solved and the controller was asked to fail rather than fall back
+    (``Controller(..., strict=True)``); the message gives the solver's status."""
 
 
 class ViewerError(WbcError):

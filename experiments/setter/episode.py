@@ -8,10 +8,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.linalg import lapack
 
 from robots import DualPanda
 from wbc import PositionLimit
+from wbc.solver import condition_number
 
 from .ball import BallState, BallWorld, ballistic_state, step_ball
 from .contact import PaddleContact, detect_paddle_contact, resolve_paddle_contact
@@ -80,22 +80,6 @@ class EpisodeLog:
             if self.wall_time > 0
             else None,
         }
-
-
-def _condition(matrix: np.ndarray) -> float:
-    """2-norm condition number ``s_max / s_min`` (inf when rank-deficient).
-
-    LAPACK ``gesdd`` for the singular values only, called directly (as numpy's ``svd`` does,
-    without its per-call overhead: this runs five times per logged tick). An identity (the
-    posture task's Jacobian) is 1 without an SVD.
-    """
-    rows, columns = matrix.shape
-    if rows == columns and matrix[0, 0] == 1.0 and (matrix == np.eye(rows)).all():
-        return 1.0
-    _, singular_values, _, info = lapack.dgesdd(matrix, compute_uv=0)
-    if info != 0:  # did not converge: numpy raises LinAlgError as before
-        singular_values = np.linalg.svd(matrix, compute_uv=False)
-    return float(singular_values[0] / singular_values[-1]) if singular_values[-1] > 0 else np.inf
 
 
 def run_episode(
@@ -224,8 +208,8 @@ def _record_tick(
         jacobians = dict(zip(result.level_names, result.jacobians, strict=True))
         for column, name in enumerate(TASK_NAMES):
             if name in jacobians:
-                a["condition_tasks"][k, column] = _condition(jacobians[name])
-        a["condition_stacked"][k] = _condition(
+                a["condition_tasks"][k, column] = condition_number(jacobians[name])
+        a["condition_stacked"][k] = condition_number(
             np.vstack([jacobians["closed_chain"], jacobians["normal"], jacobians["position"]])
         )
     else:

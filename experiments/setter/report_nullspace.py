@@ -27,8 +27,9 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from wbc import Configuration, Level, TickResult, TickTimings, damped_pseudo_inverse
-from wbc.nullspace import closed_form_result
+from wbc import Configuration, Fallback, Level, TickResult, TickTimings, damped_pseudo_inverse
+from wbc.solver import closed_form_result
+from wbc.stack import StackAssembly
 from wbc.tasks import PostureTask
 
 from .errors import ScenarioError
@@ -75,17 +76,17 @@ class ArmSplitNullspaceController:
         self.arm1, self.arm2 = arm1, arm2
         self.damping = float(damping)
         self.limits = None
+        self._assembly = StackAssembly(self.levels, config)
+
+    def reset(self) -> None:
+        """Nothing is kept between ticks."""
 
     def compute_velocity(self, config: Configuration, dt: float) -> TickResult:
         """Joint velocity of one tick (no bounds: the report's method enforces none)."""
         start = time.perf_counter()
-        jacobians = [
-            np.vstack([t.compute_jacobian(config) for t in lv.tasks]) for lv in self.levels
-        ]
-        targets = [
-            np.concatenate([t.compute_target_velocity(config) for t in lv.tasks])
-            for lv in self.levels
-        ]
+        problem = self._assembly.assemble(config)
+        jacobians = [problem.level(k)[0] for k in range(len(problem))]
+        targets = [problem.level(k)[1] for k in range(len(problem))]
         assembled = time.perf_counter()
         gamma, n = self.damping, self.nv
         primary = jacobians[0]
@@ -110,9 +111,9 @@ class ArmSplitNullspaceController:
             solution=solution,
             level_names=tuple(level.name for level in self.levels),
             jacobians=tuple(jacobians),
-            targets=tuple(targets),
+            desired_velocities=tuple(targets),
             bounds=None,
-            fallback="" if finite else "non-finite solution",
+            fallback=Fallback.NONE if finite else Fallback.ZERO_VELOCITY,
             timings=TickTimings(
                 assembly=assembled - start, solve=solved - assembled, solve_per_level=tuple(times)
             ),

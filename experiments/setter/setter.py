@@ -17,6 +17,7 @@ from wbc import (
     PostureTask,
     RelativePoseTask,
     TickResult,
+    VelocityController,
 )
 
 from .ball import BallState
@@ -136,11 +137,13 @@ class BallSetter:
         self._position_spline: PositionSpline | None = None
         self._normal_spline: NormalSpline | None = None
         self._spline_start = 0.0
-        self._probe: tuple[Configuration, NormalTask, PositionTask, Controller] | None = None
+        self._probe: tuple[Configuration, NormalTask, PositionTask, VelocityController] | None = (
+            None
+        )
 
     def _build(
         self, config: Configuration, settings: SetterSettings
-    ) -> tuple[RelativePoseTask, NormalTask, PositionTask, PostureTask, Controller]:
+    ) -> tuple[RelativePoseTask, NormalTask, PositionTask, PostureTask, VelocityController]:
         chain = self.robot.make_closed_chain_task(config, gain=settings.task_gain)
         normal = NormalTask(config, self.robot.paddle_frame, gain=settings.task_gain)
         position = PositionTask(config, self.robot.paddle_frame, gain=settings.task_gain)
@@ -149,11 +152,11 @@ class BallSetter:
         stack = build_priority_stack(
             chain, normal, position, posture if settings.posture else None, settings.ordering
         )
-        controller: Controller
+        controller: VelocityController
         if settings.solver == ARM_SPLIT_SOLVER:
             from .report_nullspace import ArmSplitNullspaceController
 
-            controller = ArmSplitNullspaceController(  # type: ignore[assignment]
+            controller = ArmSplitNullspaceController(
                 config, stack, self.robot.left_joints, self.robot.right_joints, settings.damping
             )
         else:

@@ -1,4 +1,4 @@
-"""Position of a frame's origin in the world: 3 rows (report III.C)."""
+"""Position of a frame's origin in the world: 3 rows."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from .task import Task
 class PositionTask(Task):
     """Move the origin of ``frame`` to a target point.
 
-    ``e = p_d - p`` (m), ``J = J_v`` (3, nv) with world axes, feedforward ``v_d`` (m/s).
+    ``e = p_d - p`` (m), ``J = J_v`` (3, nv) with world axes, feed-forward ``v_d`` (m/s).
     The target defaults to the frame's position at construction.
     """
 
@@ -22,25 +22,25 @@ class PositionTask(Task):
     def __init__(
         self, config: Configuration, frame: str, gain: float = 20.0, name: str = "position"
     ) -> None:
-        super().__init__(gain, name)
+        super().__init__(gain, name, config.model)
         self.frame_id = config.get_frame_id(frame)
         self.frame = frame
-        self.target_position = self.compute_position(config)
-        self.target_velocity = np.zeros(3)
+        self.target_position = np.array(config.data.oMf[self.frame_id].translation)
+        self.feedforward_velocity = np.zeros(3)
 
     def set_target(self, position: ArrayLike, velocity: ArrayLike | None = None) -> None:
-        """Target point (m, world) and its velocity (m/s, world; zero if omitted)."""
+        """Target point ``p_d`` (m, world) and its velocity ``v_d`` (m/s, world; zero if omitted)."""
         self.target_position = as_finite_vector(position, 3, "position")
-        self.target_velocity = (
+        self.feedforward_velocity = (
             np.zeros(3) if velocity is None else as_finite_vector(velocity, 3, "velocity")
         )
 
     def compute_position(self, config: Configuration) -> NDArray[np.float64]:
-        """The frame's origin in the world, shape ``(3,)``."""
+        """The frame's origin in the world, shape ``(3,)`` (m)."""
         return np.array(config.data.oMf[self.frame_id].translation)
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
-        """``p_d - p``, shape ``(3,)``."""
+        """``p_d - p``, shape ``(3,)`` (m)."""
         return self.target_position - self.compute_position(config)
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
@@ -48,14 +48,5 @@ class PositionTask(Task):
         return np.asarray(config.get_frame_jacobian(self.frame_id)[:3])
 
     def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
-        """``v_d``, shape ``(3,)``."""
-        return self.target_velocity
-
-    def compute_jacobian_and_target(
-        self, config: Configuration
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``J_v`` ``(3, nv)`` and ``v_d + gain * (p_d - p)`` ``(3,)``."""
-        target_velocity = self.target_position - config.data.oMf[self.frame_id].translation
-        target_velocity *= self.gain
-        target_velocity += self.target_velocity
-        return self.compute_jacobian(config), target_velocity
+        """``v_d``, shape ``(3,)`` (m/s)."""
+        return self.feedforward_velocity

@@ -1,6 +1,8 @@
-"""Relative pose of one frame in another: a closed kinematic chain (report III.A)."""
+"""Relative pose of one frame in another: a closed kinematic chain (6 rows)."""
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -9,6 +11,14 @@ from numpy.typing import NDArray
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from .task import Task
+
+
+class _Relative(NamedTuple):
+    """Quantities of the two placements shared by the error and the Jacobian."""
+
+    rotation_2_t: NDArray[np.float64]  # R_2^T (3, 3)
+    offset: NDArray[np.float64]  # p_1 - p_2 in the world (3,)
+    rotation_12: NDArray[np.float64]  # R_12 = R_2^T R_1 (3, 3)
 
 
 class RelativePoseTask(Task):
@@ -23,9 +33,9 @@ class RelativePoseTask(Task):
 
         J = [ R_2^T (J_v1 - J_v2 + [p_1 - p_2]_x J_w2) ;  Jlog3 . R_2^T (J_w1 - J_w2) ]
 
-    Note the report prints ``[p_1 - p_2]_x J_v2``; the rate of ``p_12`` needs the reference
-    frame's *angular* Jacobian ``J_w2``. ``Jlog3`` (the Jacobian of the rotation log) makes the
-    rotation rows the exact derivative of the error; it is the identity at the target.
+    The rate of ``p_12`` involves the reference frame's angular Jacobian ``J_w2``; ``Jlog3`` (the
+    Jacobian of the rotation log) makes the rotation rows the exact derivative of the error (it is
+    the identity at the target).
 
     Parameters
     ----------
@@ -48,7 +58,7 @@ class RelativePoseTask(Task):
         gain: float = 20.0,
         name: str = "relative_pose",
     ) -> None:
-        super().__init__(gain, name)
+        super().__init__(gain, name, config.model)
         self.frame_id = config.get_frame_id(frame)
         self.reference_frame_id = config.get_frame_id(reference_frame)
         if self.frame_id == self.reference_frame_id:
@@ -57,6 +67,7 @@ class RelativePoseTask(Task):
         self.reference_frame = reference_frame
         self._target_rotation = np.eye(3)
         self._target_translation = np.zeros(3)
+        self._cache: tuple[Configuration | None, int, _Relative | None] = (None, -1, None)
         if target is not None:
             self.set_target(target)
 
@@ -83,59 +94,42 @@ class RelativePoseTask(Task):
         return transform_reference_to_world.actInv(transform_frame_to_world)
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
-        """``[p_d12 - p_12; log3(R_d12 R_12^T)]``, shape ``(6,)``."""
-        return self._error(*self._relative(config))
+        """``[p_d12 - p_12; log3(R_d12 R_12^T)]``, shape ``(6,)`` (m, rad)."""
+        relative = self._relative(config)
+        error = np.empty(6)
+        np.subtract(
+            self._target_translation, relative.rotation_2_t @ relative.offset, out=error[:3]
+        )
+        error[3:] = pin.log3(self._target_rotation @ relative.rotation_12.T)
+        return error
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """Shape ``(6, nv)``; see the class docstring."""
-        return self._jacobian(config, *self._relative(config))
-
-    def compute_jacobian_and_target(
-        self, config: Configuration
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Jacobian ``(6, nv)`` and target velocity ``(6,)``, sharing the relative placement."""
         relative = self._relative(config)
-        target_velocity = self._error(*relative)
-        target_velocity *= self.gain
-        return self._jacobian(config, *relative), target_velocity
+        jacobian_2 = config.get_frame_jacobian(self.reference_frame_id)
+        difference = config.get_frame_jacobian(self.frame_id) - jacobian_2  # [Jv1-Jv2; Jw1-Jw2]
+        difference[:3] += pin.skew(relative.offset) @ jacobian_2[3:]
+        # M = R_d R_12^T moves as M exp(-[w_12] dt), so d/dt log3(M) = -Jlog3(M) w_12.
+        rotation_error = self._target_rotation @ relative.rotation_12.T
+        jacobian = np.empty_like(difference)
+        np.matmul(relative.rotation_2_t, difference[:3], out=jacobian[:3])
+        np.matmul(
+            pin.Jlog3(rotation_error) @ relative.rotation_2_t, difference[3:], out=jacobian[3:]
+        )
+        return jacobian
 
-    def _relative(
-        self, config: Configuration
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """``R_2^T`` (3, 3), ``p_1 - p_2`` (3,) in the world and ``R_d12 R_12^T`` (3, 3)."""
+    def _relative(self, config: Configuration) -> _Relative:
+        """The placements' shared quantities, computed once per configuration update."""
+        cached_config, revision, relative = self._cache
+        if relative is not None and cached_config is config and revision == config.revision:
+            return relative
         placement_1 = config.data.oMf[self.frame_id]
         placement_2 = config.data.oMf[self.reference_frame_id]
         rotation_2_t = placement_2.rotation.T
-        offset = placement_1.translation - placement_2.translation
-        # R_12 = R_2^T R_1, without SE3 copies
-        rotation_error = self._target_rotation @ (rotation_2_t @ placement_1.rotation).T
-        return rotation_2_t, offset, rotation_error
-
-    def _error(
-        self,
-        rotation_2_t: NDArray[np.float64],
-        offset: NDArray[np.float64],
-        rotation_error: NDArray[np.float64],
-    ) -> NDArray[np.float64]:
-        error = np.empty(6)
-        np.subtract(
-            self._target_translation, rotation_2_t @ offset, out=error[:3]
-        )  # p_12 = R_2^T offset
-        error[3:] = pin.log3(rotation_error)
-        return error
-
-    def _jacobian(
-        self,
-        config: Configuration,
-        rotation_2_t: NDArray[np.float64],
-        offset: NDArray[np.float64],
-        rotation_error: NDArray[np.float64],
-    ) -> NDArray[np.float64]:
-        jacobian_2 = config.get_frame_jacobian(self.reference_frame_id)
-        difference = config.get_frame_jacobian(self.frame_id) - jacobian_2  # [Jv1-Jv2; Jw1-Jw2]
-        difference[:3] += pin.skew(offset) @ jacobian_2[3:]
-        # M = R_d R_12^T moves as M exp(-[w_12] dt), so d/dt log3(M) = -Jlog3(M) w_12.
-        jacobian = np.empty_like(difference)
-        np.matmul(rotation_2_t, difference[:3], out=jacobian[:3])
-        np.matmul(pin.Jlog3(rotation_error) @ rotation_2_t, difference[3:], out=jacobian[3:])
-        return jacobian
+        relative = _Relative(
+            rotation_2_t,
+            placement_1.translation - placement_2.translation,
+            rotation_2_t @ placement_1.rotation,
+        )
+        self._cache = (config, config.revision, relative)
+        return relative

@@ -7,18 +7,17 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from .task import Task
 
 
-class TaskRows(Task):
-    """Rows ``rows`` of ``task`` as a task of their own, e.g. a position's height above its x-y.
+class TaskRows:
+    """A view of rows ``rows`` of ``task`` for a level of their own (e.g. a position's height
+    above its x-y position).
 
-    Its error, Jacobian, feed-forward and target velocity are the parent task's rows (the
-    parent's gain applies; ``gain`` is the parent's and cannot be set here). Inside a
-    :class:`~wbc.controller.Controller`, a parent split over several levels is evaluated once
-    per tick for all its ``TaskRows``.
+    Not a task: the controller evaluates the parent ``task`` (once per tick, however many
+    ``TaskRows`` of it the stack holds) and keeps these rows of its Jacobian and desired
+    velocity; the parent's gain applies.
 
     Parameters
     ----------
@@ -46,38 +45,14 @@ class TaskRows(Task):
                 f"{task.name!r}, got {indices}"
             )
         self.task = task
-        self.rows = np.array(indices, dtype=np.intp)
+        self.rows: NDArray[np.intp] = np.array(indices, dtype=np.intp)
         self.rows.setflags(write=False)
-        self.dimension = len(indices)
         self.name = name or f"{task.name}{indices}"
 
     @property
-    def gain(self) -> float:  # type: ignore[override]
-        """The parent task's gain (1/s)."""
-        return self.task.gain
-
-    def compute_error(self, config: Configuration) -> NDArray[np.float64]:
-        """The parent's error rows, shape ``(len(rows),)``."""
-        return np.asarray(self.task.compute_error(config)[self.rows])
-
-    def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
-        """The parent's Jacobian rows, shape ``(len(rows), nv)``."""
-        return np.asarray(self.task.compute_jacobian(config)[self.rows])
-
-    def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
-        """The parent's feed-forward rows, shape ``(len(rows),)``."""
-        return np.asarray(self.task.compute_feedforward(config)[self.rows])
-
-    def compute_target_velocity(self, config: Configuration) -> NDArray[np.float64]:
-        """The parent's target-velocity rows, shape ``(len(rows),)``."""
-        return np.asarray(self.task.compute_target_velocity(config)[self.rows])
-
-    def compute_jacobian_and_target(
-        self, config: Configuration
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The rows of the parent's ``compute_jacobian_and_target``."""
-        jacobian, target = self.task.compute_jacobian_and_target(config)
-        return np.asarray(jacobian[self.rows]), np.asarray(target[self.rows])
+    def dimension(self) -> int:
+        """Number of rows kept."""
+        return int(self.rows.shape[0])
 
     def __repr__(self) -> str:
         return f"TaskRows({self.task!r}, rows={self.rows.tolist()}, name={self.name!r})"

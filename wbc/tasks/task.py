@@ -1,14 +1,19 @@
-"""The task interface: an error, a Jacobian and a desired task velocity.
+"""The task interface: an error to drive to zero, its Jacobian, and the target's own velocity.
 
-A task of dimension ``m`` on a model with ``nv`` velocities provides
+A task of dimension ``m`` gives, at a configuration:
 
-* ``compute_error(config)``: shape ``(m,)``, *target minus current*, in task units;
-* ``compute_jacobian(config)``: shape ``(m, nv)``, maps a joint velocity to the task velocity;
-* ``compute_feedforward(config)``: shape ``(m,)``, the target's own velocity (zero by default).
+- ``compute_error(config)``: target minus current, shape ``(m,)`` (task units);
+- ``compute_jacobian(config)``: shape ``(m, nv)``, ``d(current)/dt = J q_dot``;
+- ``compute_feedforward(config)``: the target's own velocity, shape ``(m,)`` (zero by default).
 
-The desired task velocity is ``feedforward + gain * error`` and a solver looks for ``q_dot`` with
-``J q_dot ~= desired``: with a perfect solution the error decays as ``exp(-gain t)``.
-Sign convention: near the target, ``d(error)/dt = feedforward - J q_dot``.
+The *desired task velocity* is ``feedforward + gain * error`` (:meth:`Task.compute_desired_velocity`)
+and a solver looks for ``q_dot`` with ``J q_dot ~= desired``: with a perfect solution the error
+decays as ``exp(-gain t)``. Sign convention: near the target, ``d(error)/dt = feedforward - J q_dot``.
+
+The controller calls exactly two methods per task and tick, ``compute_jacobian`` and
+``compute_desired_velocity``, so overriding any public method is honoured. A task that shares
+work between its error and its Jacobian keeps it in a per-configuration cache
+(:meth:`Configuration.revision <wbc.configuration.Configuration.revision>` tells when it is stale).
 """
 
 from __future__ import annotations
@@ -16,18 +21,11 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from .._validation import as_nonnegative
 from ..configuration import Configuration
-
-#: The methods that :meth:`Task.compute_jacobian_and_target` stands for.
-_FUSED_METHODS = (
-    "compute_error",
-    "compute_jacobian",
-    "compute_feedforward",
-    "compute_target_velocity",
-)
 
 
 class Task(ABC):
@@ -39,23 +37,17 @@ class Task(ABC):
         Error feedback gain (1/s), >= 0.
     name:
         Label used in diagnostics.
+    model:
+        The Pinocchio model the task was built for (its frame indices refer to it), or None for
+        a task that works with any model; a controller refuses a task built for another model.
     """
 
     dimension: int
 
-    def __init_subclass__(cls, **kwargs: object) -> None:
-        """A subclass that overrides one of the separate methods but not the fused one gets the
-        generic :meth:`compute_jacobian_and_target` (which calls its methods) back: a built-in
-        task's shortcut must never bypass a user's override."""
-        super().__init_subclass__(**kwargs)
-        if "compute_jacobian_and_target" not in cls.__dict__ and any(
-            name in cls.__dict__ for name in _FUSED_METHODS
-        ):
-            cls.compute_jacobian_and_target = Task.compute_jacobian_and_target  # type: ignore[method-assign]
-
-    def __init__(self, gain: float, name: str) -> None:
+    def __init__(self, gain: float, name: str, model: pin.Model | None = None) -> None:
         self.gain = as_nonnegative(gain, "gain")
-        self.name = name
+        self.name = str(name)
+        self.model = model
 
     @abstractmethod
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
@@ -69,21 +61,11 @@ class Task(ABC):
         """Velocity of the target itself, shape ``(dimension,)``; zero unless set."""
         return np.zeros(self.dimension)
 
-    def compute_target_velocity(self, config: Configuration) -> NDArray[np.float64]:
+    def compute_desired_velocity(self, config: Configuration) -> NDArray[np.float64]:
         """Desired task velocity ``feedforward + gain * error``, shape ``(dimension,)``."""
-        return self.compute_feedforward(config) + self.gain * self.compute_error(config)
-
-    def compute_jacobian_and_target(
-        self, config: Configuration
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``(compute_jacobian(config), compute_target_velocity(config))`` in one call.
-
-        The controller calls this once per task and tick. Override it when the Jacobian and the
-        error share intermediate quantities (the built-in tasks do), so they are computed once;
-        the values must equal the two separate methods'. (A subclass that overrides a separate
-        method without this one gets this generic version back, see ``__init_subclass__``.)
-        """
-        return self.compute_jacobian(config), self.compute_target_velocity(config)
+        desired = self.compute_error(config) * self.gain
+        desired += self.compute_feedforward(config)
+        return desired
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, gain={self.gain})"

@@ -1,13 +1,14 @@
-"""Tests of the per-level QP backends (wbc/qp_backends.py)."""
+"""Tests of the per-level QP backends (wbc/solver/backends.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from tests.test_qp_polish import _exact, _random_qp
+from tests.helpers import exact_qp_solution as _exact
+from tests.helpers import random_qp as _random_qp
 from wbc import UnknownNameError
-from wbc.qp_backends import INTERIOR_STATUS, ProxQPBackend, QpsolversBackend, make_backend
+from wbc.solver.backends import ProxQPBackend, QpsolversBackend, make_backend
 
 
 def test_proxqp_matches_an_exact_active_set_solver(rng):
@@ -22,9 +23,9 @@ def test_proxqp_matches_an_exact_active_set_solver(rng):
 def test_interior_optimum_is_returned_without_iterations(rng):
     H, g, C, lower, upper = _random_qp(rng)
     outcome = ProxQPBackend().solve(0, H, 1e-3 * g, C, lower, upper, None, None)
-    assert outcome.solved and outcome.status == INTERIOR_STATUS and outcome.iterations == 0
-    assert ProxQPBackend().interior_status == INTERIOR_STATUS
-    assert ProxQPBackend(polish=False).interior_status is None
+    assert outcome.solved and outcome.interior and outcome.iterations == 0
+    assert ProxQPBackend().accepts_closed_form
+    assert not ProxQPBackend(polish=False).accepts_closed_form
 
 
 def test_warm_start_gives_the_same_answer(rng):

@@ -8,34 +8,20 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from .kernels import DescentOutputs
+
 Key = TypeVar("Key")
 Value = TypeVar("Value")
 
 
-class Layout:
-    """Where each level's rows sit in the stacked arrays, and the compiled descent's outputs.
-
-    ``row_starts`` (p + 1,) int64: level k's rows are ``row_starts[k]:row_starts[k + 1]``;
-    ``ranks``, ``frees``, ``kinds`` (p,) int64 and ``norms`` (p,) are written by
-    :func:`~wbc._kernels.descend` and read right after each call.
-    """
-
-    def __init__(self, rows: tuple[int, ...]) -> None:
-        self.row_starts = np.cumsum([0, *rows], dtype=np.int64)
-        self.ranks = np.zeros(len(rows), dtype=np.int64)
-        self.frees = np.zeros(len(rows), dtype=np.int64)
-        self.kinds = np.zeros(len(rows), dtype=np.int64)
-        self.norms = np.zeros(len(rows))
-
-
 class Workspace:
-    """Per-shape caches: identities, zero multipliers and the level layouts."""
+    """Per-shape caches: identities, zero multipliers and the descent's output arrays."""
 
     def __init__(self) -> None:
         self._identities: dict[int, NDArray[np.float64]] = {}
         self._kernel_identities: dict[int, NDArray[np.float64]] = {}
         self._zeros: dict[int, NDArray[np.float64]] = {}
-        self._layouts: dict[tuple[int, ...], Layout] = {}
+        self._counts: dict[int, tuple[NDArray[np.int64], ...]] = {}
 
     def identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)``, read-only."""
@@ -49,9 +35,15 @@ class Workspace:
         """``np.zeros(n)``, read-only: the multipliers of an interior optimum."""
         return _cached(self._zeros, n, lambda: _read_only(np.zeros(n)))
 
-    def layout(self, rows: tuple[int, ...]) -> Layout:
-        """The :class:`Layout` of levels with these row counts."""
-        return _cached(self._layouts, rows, lambda: Layout(rows))
+    def outputs(self, rows: tuple[int, ...], n: int) -> DescentOutputs:
+        """Output arrays of the compiled descent for levels with these row counts and ``n``
+        variables: the per-level counts and norms are reused (read right after each call), the
+        solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts)."""
+        levels = len(rows)
+        ranks, frees, kinds = _cached(
+            self._counts, levels, lambda: tuple(np.zeros(levels, dtype=np.int64) for _ in range(3))
+        )
+        return DescentOutputs(np.empty((levels, n)), ranks, frees, kinds, np.zeros(levels))
 
 
 def _cached(cache: dict[Key, Value], key: Key, make: Callable[[], Value]) -> Value:

@@ -1,6 +1,6 @@
 """QP backends for the lexicographic solver: ProxQP (dense, reused and warm-started) or qpsolvers.
 
-Every level of :mod:`wbc.lexicographic` reduces to one small QP in the level's free coordinates
+Every level of :mod:`wbc.solver.lexicographic` reduces to one small QP in the level's free coordinates
 ``z`` (shape ``(r,)``)::
 
     minimise    1/2 z^T H z + g^T z
@@ -20,18 +20,9 @@ import numpy as np
 from numpy.typing import NDArray
 from proxsuite import proxqp
 
-from .exceptions import UnknownNameError
-from .qp_polish import interior_minimiser, polish_solution
-
-#: ProxQP settings used by default: tight absolute accuracy (its default 1e-5 is too loose for
-#: a hierarchy whose lower levels are fixed to the higher levels' optimum), no relative term.
-DEFAULT_EPS_ABS = 1e-9
-DEFAULT_MAX_ITER = 2000
-INFEASIBILITY_EPS = 1e-14
-#: Status of a level whose unconstrained optimum lies inside the bounds: exact, in closed form,
-#: no QP iterations (ProxQP would converge to the same point).
-INTERIOR_STATUS = "SOLVED_INTERIOR"
-MAX_INNER_ITER = 200
+from ..exceptions import UnknownNameError
+from .polish import interior_minimiser, polish_solution
+from .tolerances import DEFAULT_EPS_ABS, DEFAULT_MAX_ITER, INFEASIBILITY_EPS, MAX_INNER_ITER
 
 
 @dataclass(frozen=True)
@@ -52,6 +43,8 @@ class QPOutcome:
         Iterations the solver reports (0 when it does not say).
     solve_time:
         Wall time of the solve call, seconds.
+    interior:
+        True when no bound is active and ``z`` is the unconstrained minimiser (closed form).
     """
 
     z: NDArray[np.float64]
@@ -60,10 +53,15 @@ class QPOutcome:
     status: str
     iterations: int
     solve_time: float
+    interior: bool = False
 
 
 class QPBackend(Protocol):
-    """Solves the per-level QP; ``slot`` identifies the level so state can be kept per level."""
+    """Solves the per-level QP; ``slot`` identifies the level so state can be kept per level.
+
+    A backend may also have ``accepts_closed_form``: True lets the solver skip :meth:`solve` for
+    levels whose optimum is interior (exact, in closed form); without it, always called.
+    """
 
     name: str
 
@@ -87,7 +85,7 @@ class ProxQPBackend:
 
     When the unconstrained minimiser is feasible (no bound active, the common case in a
     control loop) it is the exact optimum and is returned directly (:func:`interior_minimiser`:
-    status :data:`INTERIOR_STATUS` and 0 iterations: it passes ProxQP's optimality test with zero
+    ``interior=True`` and 0 iterations: it passes ProxQP's optimality test with zero
     multipliers); ProxQP, which would converge to the same point, and the polish are skipped.
     Otherwise, between ticks the object is updated in place and solved from a warm start (the caller's guess
     of the primal and the previous tick's inequality multipliers). A solve that ends in any status
@@ -98,14 +96,9 @@ class ProxQPBackend:
     name = "proxqp"
 
     @property
-    def interior_status(self) -> str | None:
-        """Status of a QP whose unconstrained optimum is feasible, solved in closed form.
-
-        :class:`~wbc.lexicographic.LexicographicSolver` then takes that optimum from the SVD it
-        computes anyway and does not call :meth:`solve`; None (``polish=False``: ProxQP's own
-        answer is wanted) means always call it.
-        """
-        return INTERIOR_STATUS if self.polish else None
+    def accepts_closed_form(self) -> bool:
+        """True unless ``polish=False`` (then ProxQP's own answer is wanted on every level)."""
+        return self.polish
 
     def __init__(
         self,
@@ -157,7 +150,7 @@ class ProxQPBackend:
                 interior = None
             if interior is not None:
                 elapsed = time.perf_counter() - start
-                return QPOutcome(interior, np.zeros(n_in), True, INTERIOR_STATUS, 0, elapsed)
+                return QPOutcome(interior, np.zeros(n_in), True, "", 0, elapsed, interior=True)
         try:
             qp = self._qps.get(slot)
             if qp is not None and qp.model.dim == n and qp.model.n_in == n_in:
@@ -197,6 +190,8 @@ class QpsolversBackend:
     Stateless: no warm start. Useful to cross-check ProxQP or to use a solver with other
     numerical trade-offs.
     """
+
+    accepts_closed_form = False
 
     def __init__(self, solver: str, **solver_options: Any) -> None:
         import qpsolvers

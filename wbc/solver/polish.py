@@ -1,6 +1,6 @@
 """Exact refinements of a level's QP answer: the active-set polish and the interior minimiser.
 
-Both take the QP of :mod:`wbc.qp_backends` (``min 1/2 z^T H z + g^T z`` subject to
+Both take the QP of :mod:`wbc.solver.backends` (``min 1/2 z^T H z + g^T z`` subject to
 ``lower <= C z <= upper``) and return a better answer or None (keep the solver's).
 """
 
@@ -10,10 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import lapack
 
-#: A polished point may raise the objective by at most this (relative) before it is rejected.
-POLISH_OBJECTIVE_RTOL = 1e-9
-#: Multipliers below this (relative to the largest) mark a row as inactive for the polish.
-DUAL_ACTIVE_RTOL = 1e-7
+from .tolerances import DUAL_ACTIVE_RTOL, POLISH_FEASIBILITY_TOL, POLISH_OBJECTIVE_RTOL
 
 
 def polish_solution(
@@ -24,7 +21,7 @@ def polish_solution(
     upper: NDArray[np.float64],
     z: NDArray[np.float64],
     duals: NDArray[np.float64],
-    active_tolerance: float = 1e-7,
+    active_tolerance: float = POLISH_FEASIBILITY_TOL,
 ) -> NDArray[np.float64] | None:
     """Refine an approximate solution to machine precision on its active set, or return None.
 

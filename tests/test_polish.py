@@ -1,26 +1,12 @@
-"""Tests of the exact refinements of a QP answer (wbc/qp_polish.py)."""
+"""Tests of the exact refinements of a QP answer (wbc/solver/polish.py)."""
 
 from __future__ import annotations
 
 import numpy as np
-import qpsolvers
 
-from wbc.qp_polish import interior_minimiser, polish_solution
-
-
-def _random_qp(rng, n=6, m=6):
-    factor = rng.normal(size=(n, n))
-    H = factor @ factor.T + 0.1 * np.eye(n)
-    g = rng.normal(size=n) * 3.0
-    C = rng.normal(size=(m, n))
-    lower, upper = -np.ones(m), np.ones(m)
-    return H, g, C, lower, upper
-
-
-def _exact(H, g, C, lower, upper):
-    G = np.vstack([C, -C])
-    h = np.concatenate([upper, -lower])
-    return qpsolvers.solve_qp(H, g, G, h, solver="daqp", dual_tol=1e-12, primal_tol=1e-12)
+from tests.helpers import exact_qp_solution as _exact
+from tests.helpers import random_qp as _random_qp
+from wbc.solver.polish import interior_minimiser, polish_solution
 
 
 def test_polish_recovers_the_exact_optimum_from_a_rough_answer(rng):
@@ -29,7 +15,7 @@ def test_polish_recovers_the_exact_optimum_from_a_rough_answer(rng):
     (From ProxQP's default 1e-5 the polish usually declines: the rough point's objective is
     then below the optimum's by more than its 1e-9 tolerance, as it is slightly infeasible.)
     """
-    from wbc.qp_backends import ProxQPBackend
+    from wbc.solver.backends import ProxQPBackend
 
     rough_solver = ProxQPBackend(polish=False)
     polished_count = 0

@@ -1,4 +1,4 @@
-"""The report's method: damped pseudo-inverses and successive null-space projections (IV.A).
+"""The damped null-space method: damped pseudo-inverses and successive null-space projections.
 
 With the damped inverse ``J^+ = (J^T J + gamma^2 I)^-1 J^T``, every level's own joint velocity
 ``q_dot_k = J_k^+ x_dot_k`` is projected into the null space of all higher levels::
@@ -7,11 +7,8 @@ With the damped inverse ``J^+ = (J^T J + gamma^2 I)^-1 J^T``, every level's own 
 
 where ``J_12`` stacks ``J_1`` and ``J_2``. No bounds are enforced. With ``gamma > 0`` the projectors
 are not exact, so lower levels leak into higher ones; that is the method's price for robustness
-near singularities.
-
-The report builds the secondary and tertiary velocities from arm 2's columns and maps them to
-arm 1 through the closed chain; that construction is specific to two arms. Here every level uses
-its full Jacobian, which is the generic form of the same formula.
+near singularities. Every level uses its full Jacobian (``docs/report.md`` compares this with the
+seed report's two-arm construction).
 """
 
 from __future__ import annotations
@@ -22,9 +19,9 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._level_steps import _check_levels
-from ._validation import as_nonnegative
-from .results import LevelReport, LexicographicResult
+from .._validation import as_nonnegative
+from .problem import StackedLevels
+from .results import LevelReport, LevelStatus, LexicographicResult
 
 
 def damped_pseudo_inverse(jacobian: NDArray[np.float64], damping: float) -> NDArray[np.float64]:
@@ -43,8 +40,8 @@ def closed_form_result(
 ) -> LexicographicResult:
     """Package a closed-form solution ``x`` (n,) of the levels ``(J_k, x_dot_k)`` as a result.
 
-    A non-finite ``x`` is replaced by zero velocity and every level reports ``solved=False``
-    (status ``"non-finite"``); otherwise the status is ``"closed form"``.
+    A non-finite ``x`` is replaced by zero velocity and every level reports
+    :attr:`~LevelStatus.NON_FINITE`; otherwise :attr:`~LevelStatus.SOLVED_CLOSED_FORM`.
     """
     finite = bool(np.all(np.isfinite(x)))
     if not finite:
@@ -52,8 +49,8 @@ def closed_form_result(
     reports = tuple(
         LevelReport(
             residual=float(np.linalg.norm(jacobian @ x - target)),
-            solved=finite,
-            status="closed form" if finite else "non-finite",
+            status=LevelStatus.SOLVED_CLOSED_FORM if finite else LevelStatus.NON_FINITE,
+            detail="",
             iterations=0,
             solve_time=elapsed,
             free_dimension=x.shape[0],
@@ -69,12 +66,17 @@ def solve_nullspace(
 ) -> LexicographicResult:
     """Solve the levels ``(J_k, x_dot_k)`` with the report's damped null-space formula.
 
-    ``damping`` is the report's gamma (0 gives the exact Moore-Penrose pseudo-inverse). Returns
-    the same :class:`~wbc.lexicographic.LexicographicResult` as the QP solver; ``status`` of each
-    level is ``"closed form"`` (or ``"non-finite"`` when the output is not finite).
+    ``damping`` is gamma (0 gives the exact Moore-Penrose pseudo-inverse). Returns the same
+    :class:`~wbc.solver.results.LexicographicResult` as the QP solver.
     """
+    return solve_nullspace_stacked(StackedLevels.from_pairs(levels), damping)
+
+
+def solve_nullspace_stacked(problem: StackedLevels, damping: float = 0.1) -> LexicographicResult:
+    """:func:`solve_nullspace` on validated levels."""
     gamma = as_nonnegative(damping, "damping")
-    checked, n = _check_levels(levels, None)
+    n = problem.n
+    checked = [problem.level(index) for index in range(len(problem))]
     x = np.zeros(n)
     stacked = np.zeros((0, n))
     times = []

@@ -1,0 +1,40 @@
+"""The strict hierarchy's solvers: the lexicographic QP sequence and the damped null-space method.
+
+:class:`LexicographicSolver` (and :func:`solve_lexicographic`) solve levels ``(A_k, b_k)`` in
+priority order under a box; :func:`solve_nullspace` is the damped null-space method, for
+comparison. Both return a :class:`LexicographicResult` with one :class:`LevelReport` per level.
+"""
+
+from .backends import ProxQPBackend, QPBackend, QPOutcome, QpsolversBackend, make_backend
+from .lexicographic import LexicographicSolver, solve_lexicographic
+from .linalg import condition_number, full_svd, singular_values
+from .nullspace import (
+    closed_form_result,
+    damped_pseudo_inverse,
+    solve_nullspace,
+    solve_nullspace_stacked,
+)
+from .problem import Box, StackedLevels
+from .results import LevelReport, LevelStatus, LexicographicResult
+
+__all__ = [
+    "Box",
+    "LevelReport",
+    "LevelStatus",
+    "LexicographicResult",
+    "LexicographicSolver",
+    "ProxQPBackend",
+    "QPBackend",
+    "QPOutcome",
+    "QpsolversBackend",
+    "StackedLevels",
+    "closed_form_result",
+    "condition_number",
+    "damped_pseudo_inverse",
+    "full_svd",
+    "make_backend",
+    "singular_values",
+    "solve_lexicographic",
+    "solve_nullspace",
+    "solve_nullspace_stacked",
+]

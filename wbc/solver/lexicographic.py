@@ -1,0 +1,290 @@
+"""Strict-priority (lexicographic) least squares as a sequence of small QPs.
+
+Given levels ``(A_1, b_1), ..., (A_p, b_p)`` (level 1 is the most important) and bounds
+``lower <= x <= upper``, level ``k`` solves::
+
+    x_k* = argmin_x ||A_k x - b_k||^2 + damping^2 ||x||^2
+           subject to A_i x = A_i x_i*   for every higher level i < k
+                      lower <= x <= upper
+
+in its null-space form: after level ``k-1`` the solver keeps ``x_prev`` (inside the bounds) and
+an orthonormal basis ``Z`` of the null space of the stacked higher-level matrices (SVD), and
+level ``k`` searches ``x = x_prev + Z z`` under ``lower - x_prev <= Z z <= upper - x_prev`` only:
+``z = 0`` is always feasible, so no level can be infeasible. Levels whose optimum is interior are
+solved in closed form by compiled code; a level that touches a bound goes to the QP backend.
+``docs/hierarchy.md`` explains the formulation and why it is used.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_nonnegative
+from ._steps import guarded_solve, solve_unbounded
+from ._workspace import Workspace
+from .backends import QPBackend, QPOutcome, make_backend
+from .kernels import (
+    EMPTY,
+    NO_FREE_DIRECTION,
+    SOLVED,
+    DescentOutputs,
+    Stack,
+    Tolerances,
+    descend,
+    rank_of,
+    residual_norms,
+    snapped_slacks,
+    start_point,
+)
+from .kernels import Box as KernelBox
+from .linalg import full_svd
+from .problem import Box, StackedLevels
+from .results import LevelReport, LevelStatus, LexicographicResult
+from .tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
+
+
+class _Pending(NamedTuple):
+    """A level's report before the final residuals are known."""
+
+    status: LevelStatus
+    detail: str
+    iterations: int
+    solve_time: float
+    free_dimension: int
+    rank: int
+
+
+_KIND_STATUS = {
+    SOLVED: LevelStatus.SOLVED_INTERIOR,
+    NO_FREE_DIRECTION: LevelStatus.NO_FREE_DIRECTION,
+    EMPTY: LevelStatus.EMPTY,
+}
+
+
+class LexicographicSolver:
+    """Reusable lexicographic solver: keeps one QP per level and warm-starts it between calls.
+
+    Parameters
+    ----------
+    backend:
+        ``"proxqp"`` (default, dense ProxQP objects reused between calls) or a ``qpsolvers``
+        solver name, or a :class:`~wbc.solver.backends.QPBackend` instance.
+    damping:
+        ``damping^2 ||x||^2`` is added to every level's objective (>= 0).
+    """
+
+    def __init__(self, backend: str | QPBackend = "proxqp", damping: float = 0.0) -> None:
+        self.backend = make_backend(backend) if isinstance(backend, str) else backend
+        self.damping = as_nonnegative(damping, "damping")
+        self._tolerances = Tolerances(
+            self.damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP
+        )
+        self._closed_form = bool(getattr(self.backend, "accepts_closed_form", False))
+        self._last_x: dict[int, NDArray[np.float64]] = {}
+        self._last_duals: dict[int, NDArray[np.float64]] = {}
+        self._workspace = Workspace()
+
+    def solve(
+        self,
+        levels: Sequence[tuple[ArrayLike, ArrayLike]],
+        lower: ArrayLike | None = None,
+        upper: ArrayLike | None = None,
+    ) -> LexicographicResult:
+        """Solve the levels ``(A_k (m_k, n), b_k (m_k,))`` in priority order under
+        ``lower <= x <= upper`` ((n,) each; ``None`` or infinite entries: unbounded)."""
+        n_hint = None if lower is None else np.asarray(lower).shape[0]
+        problem = StackedLevels.from_pairs(levels, n_hint)
+        return self.solve_stacked(problem, Box(lower, upper, problem.n))
+
+    def solve_stacked(self, problem: StackedLevels, box: Box) -> LexicographicResult:
+        """Solve validated levels in a validated box.
+
+        A level whose QP fails stops the descent: ``x`` is then the higher levels' solution and
+        the failed level reports :attr:`~LevelStatus.FAILED`, the later ones
+        :attr:`~LevelStatus.NOT_ATTEMPTED`.
+        """
+        n = problem.n
+        x, bounded, n_bounded = start_point(box.lower, box.upper)
+        kernel_box = KernelBox(box.lower, box.upper, bounded)
+        stack = Stack(problem.A, problem.b, problem.row_starts)
+        outputs = self._workspace.outputs(problem.row_counts, n)
+        basis: NDArray[np.float64] | None = None  # None while it is the identity (level 0)
+        reports: list[_Pending] = []
+        residuals: list[float] | None = None  # set when the compiled descent finishes
+        slot = 0
+        while slot < len(problem):
+            if self._closed_form and n_bounded:
+                slot, x, basis = self._descend(slot, x, basis, stack, kernel_box, outputs, reports)
+                if slot == len(problem):
+                    residuals = outputs.norms.tolist()
+                    break
+            A, b = problem.level(slot)
+            free = n if basis is None else basis.shape[1]
+            if free == 0 or A.shape[0] == 0:
+                status = LevelStatus.NO_FREE_DIRECTION if free == 0 else LevelStatus.EMPTY
+                reports.append(_Pending(status, "", 0, 0.0, free, 0))
+                slot += 1
+                continue
+            outcome, x, basis, rank = self._solve_level(slot, A, b, x, basis, box, bounded)
+            reports.append(_report(outcome, n_bounded > 0, free, rank))
+            slot += 1
+            if not outcome.solved:
+                for _ in range(slot, len(problem)):
+                    free_later = n if basis is None else basis.shape[1]
+                    reports.append(_Pending(LevelStatus.NOT_ATTEMPTED, "", 0, 0.0, free_later, 0))
+                break
+        if residuals is None:
+            residuals = residual_norms(stack, x).tolist()
+        return LexicographicResult(
+            x,
+            tuple(
+                LevelReport(
+                    residual=residual,
+                    status=report.status,
+                    detail=report.detail,
+                    iterations=report.iterations,
+                    solve_time=report.solve_time,
+                    free_dimension=report.free_dimension,
+                    rank=report.rank,
+                )
+                for residual, report in zip(residuals, reports, strict=True)
+            ),
+        )
+
+    def _solve_level(
+        self,
+        slot: int,
+        A: NDArray[np.float64],
+        b: NDArray[np.float64],
+        x: NDArray[np.float64],
+        basis: NDArray[np.float64] | None,
+        box: Box,
+        bounded: NDArray[np.bool_],
+    ) -> tuple[QPOutcome, NDArray[np.float64], NDArray[np.float64] | None, int]:
+        """One level by the backend's QP (or by least squares when nothing is bounded).
+
+        Returns ``(outcome, x, basis, rank)``: when solved, the new solution, the null-space
+        basis left for the next levels and the rank fixed; else ``x``/``basis`` unchanged and 0.
+        """
+        n = x.shape[0]
+        full_basis = self._workspace.identity(n) if basis is None else basis
+        projected = A if basis is None else A @ basis
+        target = b - A @ x
+        _, singular_values, vh = full_svd(projected)
+        largest = float(singular_values[0]) if singular_values.shape[0] else 0.0
+        rank = rank_of(singular_values, largest, RANK_RTOL, RANK_ATOL)
+        bounded_rows = np.flatnonzero(bounded)
+        if bounded_rows.size:
+            regularisation = max(
+                self.damping**2, REGULARISATION * float(singular_values @ singular_values)
+            )
+            slack_low, slack_high = snapped_slacks(
+                x, box.lower, box.upper, bounded_rows, BOUND_SNAP
+            )
+            hessian = projected.T @ projected
+            hessian += regularisation * np.eye(hessian.shape[0])
+            gradient = -projected.T @ target + regularisation * (full_basis.T @ x)
+            last_x = self._last_x.get(slot)
+            guess = (
+                None if last_x is None or last_x.shape != x.shape else full_basis.T @ (last_x - x)
+            )
+            outcome = guarded_solve(
+                self.backend, slot, hessian, gradient, full_basis[bounded_rows], slack_low,
+                slack_high, guess, self._last_duals.get(slot),
+            )  # fmt: skip
+        else:
+            scale = float(np.linalg.norm(A, 2))
+            outcome = solve_unbounded(projected, target, self.damping, full_basis.T @ x, scale)
+        if not outcome.solved:
+            return outcome, x, basis, 0
+        step = outcome.z if basis is None else basis @ outcome.z
+        x = np.minimum(np.maximum(x + step, box.lower), box.upper)
+        self._last_x[slot] = x
+        if outcome.duals is not None:
+            self._last_duals[slot] = outcome.duals
+        rotated = vh.T if basis is None else basis @ vh.T  # free directions along M's V
+        return outcome, x, np.ascontiguousarray(rotated[:, rank:]), rank
+
+    def _descend(
+        self,
+        slot: int,
+        x: NDArray[np.float64],
+        basis: NDArray[np.float64] | None,
+        stack: Stack,
+        box: KernelBox,
+        outputs: DescentOutputs,
+        reports: list[_Pending],
+    ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None]:
+        """Closed-form levels from ``slot`` on (compiled); returns the first level left to solve.
+
+        Appends one report per level passed (they share the call's wall time equally; residuals
+        are filled in at the end) and keeps each solved level's ``x`` and zero multipliers for
+        the next tick's warm start.
+        """
+        n = x.shape[0]
+        start = time.perf_counter()
+        identity = basis is None
+        start_basis = self._workspace.kernel_identity(n) if basis is None else basis
+        reached, x, basis_array, still_identity = descend(
+            stack, slot, x, start_basis, identity, box, self._tolerances, outputs
+        )
+        share = (time.perf_counter() - start) / max(reached - slot, 1)
+        kinds = outputs.kinds.tolist()
+        ranks = outputs.ranks.tolist()
+        frees = outputs.frees.tolist()
+        zeros = self._workspace.zeros(int(box.bounded.sum()))
+        for level in range(slot, reached):
+            status = _KIND_STATUS[kinds[level]]
+            solved = status is LevelStatus.SOLVED_INTERIOR
+            reports.append(
+                _Pending(
+                    status,
+                    "",
+                    0,
+                    share if solved else 0.0,
+                    frees[level],
+                    ranks[level] if solved else 0,
+                )
+            )
+            if solved:
+                self._last_x[level] = outputs.xs[level]
+                self._last_duals[level] = zeros
+        return reached, x, None if still_identity else basis_array
+
+
+def _report(outcome: QPOutcome, bounded: bool, free: int, rank: int) -> _Pending:
+    """The report of a level solved outside the compiled descent (residual filled in later)."""
+    if not outcome.solved:
+        status = LevelStatus.NON_FINITE if outcome.status == "non-finite" else LevelStatus.FAILED
+    elif outcome.interior:
+        status = LevelStatus.SOLVED_INTERIOR
+    else:
+        status = LevelStatus.SOLVED_QP if bounded else LevelStatus.SOLVED_LEAST_SQUARES
+    return _Pending(
+        status, outcome.status, outcome.iterations, outcome.solve_time, free,
+        rank if outcome.solved else 0,
+    )  # fmt: skip
+
+
+def solve_lexicographic(
+    levels: Sequence[tuple[ArrayLike, ArrayLike]],
+    lower: ArrayLike | None = None,
+    upper: ArrayLike | None = None,
+    damping: float = 0.0,
+    backend: str = "proxqp",
+) -> LexicographicResult:
+    """Solve a strict-priority least-squares problem once (no state kept between calls).
+
+    Level ``k`` minimises ``||A_k x - b_k||^2 (+ damping^2 ||x||^2)`` subject to
+    ``A_i x = A_i x_i*`` for every higher level ``i`` and ``lower <= x <= upper``.
+    For a control loop, keep a :class:`LexicographicSolver` instead to warm-start every tick.
+
+    Returns a :class:`~wbc.solver.results.LexicographicResult` with ``.x`` (n,), ``.residuals``
+    (p,) and ``.statuses``.
+    """
+    return LexicographicSolver(backend=backend, damping=damping).solve(levels, lower, upper)

@@ -1,0 +1,33 @@
+"""The numerical tolerances of the lexicographic solver, in one place.
+
+Every level's arithmetic (compiled closed form and QP path alike) reads these constants.
+"""
+
+from __future__ import annotations
+
+#: Singular values below ``RANK_RTOL * largest + RANK_ATOL`` count as zero when a level's rows
+#: are removed from the remaining freedom.
+RANK_RTOL = 1e-10
+RANK_ATOL = 1e-12
+#: Relative Tikhonov term of every bounded level (times the sum of the level's squared singular
+#: values) when ``damping**2`` is smaller: it makes the QP strictly convex and only picks the
+#: smallest step among a level's optima.
+REGULARISATION = 1e-9
+#: A level's distance to a bound (units of x) below which the next levels may not move towards
+#: that bound at all: tightens the box by at most this much, and spares the QP a sliver.
+BOUND_SNAP = 1e-7
+#: ProxQP's absolute accuracy (its default 1e-5 is too loose for a hierarchy whose lower levels
+#: are fixed to the higher levels' optimum); no relative term.
+DEFAULT_EPS_ABS = 1e-9
+#: ProxQP's iteration caps (outer and inner).
+DEFAULT_MAX_ITER = 2000
+MAX_INNER_ITER = 200
+#: ProxQP's infeasibility certificates: a level is feasible by construction (z = 0), so only
+#: real certificates count.
+INFEASIBILITY_EPS = 1e-14
+#: The active-set polish: a polished point may raise the objective by at most this (relative);
+#: multipliers below ``DUAL_ACTIVE_RTOL`` (relative to the largest) mark a row inactive; a
+#: polished point may violate a row by at most ``POLISH_FEASIBILITY_TOL``.
+POLISH_OBJECTIVE_RTOL = 1e-9
+DUAL_ACTIVE_RTOL = 1e-7
+POLISH_FEASIBILITY_TOL = 1e-7
