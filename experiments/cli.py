@@ -1,13 +1,109 @@
-"""What every command line of the experiments shares: errors are one line and exit status 2."""
+"""What every command line of the experiments shares: errors are one line and exit status 2.
+
+Besides the parser, the checks that must run before any simulation: output paths that cannot be
+written (:func:`unwritable_reason`, :func:`check_outputs`) and episode logs too large to allocate
+(:func:`check_log_size`). Each returns the error message (or None), so a caller reports it
+through its parser: one line on stderr, status 2, and nothing simulated.
+"""
 
 from __future__ import annotations
 
 import argparse
-from typing import NoReturn
+import math
+import os
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any, NoReturn
+
+#: Default folder of every study's outputs: untracked (``out/`` is gitignored). ``make results``
+#: writes the committed ``results/`` instead.
+OUT = Path("out") / "results"
+
+#: Upper estimate of one episode tick's log (bytes): ~60 float64 columns on the dual Panda.
+LOG_BYTES_PER_TICK = 512
+#: The largest episode log a command line agrees to allocate (bytes).
+MAX_LOG_BYTES = 2 * 1024**3
+
+
+class DefaultsHelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` with each option's default, except for flags and options without one."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.default is False:
+            return action.help
+        return super()._get_help_string(action)
 
 
 class OneLineParser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line on stderr (no usage dump) and status 2."""
+    """An argument parser whose errors are one line on stderr (no usage dump) and status 2;
+    ``--help`` shows every option's default."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", DefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def unwritable_reason(path: Path, folder: bool = False) -> str | None:
+    """Why ``path`` (a file, or a folder if ``folder``) cannot be written, or None if it can.
+
+    Nothing is created: the path itself must be of the right kind if it exists, and its first
+    existing ancestor must be a writable directory (the missing folders are made later).
+    """
+    path = Path(path)
+    if path.exists():
+        if folder and not path.is_dir():
+            return f"{path} is not a folder"
+        if not folder and path.is_dir():
+            return f"{path} is a folder, not a file"
+        if folder:
+            return None if os.access(path, os.W_OK | os.X_OK) else f"{path} is not writable"
+    ancestor = path.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        return f"cannot write {path}: {ancestor} is not a folder"
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        return f"cannot write {path}: {ancestor} is not writable"
+    return None
+
+
+def check_outputs(
+    parser: argparse.ArgumentParser,
+    files: Iterable[tuple[str, Path | None]] = (),
+    folders: Iterable[tuple[str, Path | None]] = (),
+) -> None:
+    """Exit through ``parser.error`` (status 2, one line) on the first unwritable output;
+    ``files``/``folders`` are ``(option, path)`` pairs, None paths are skipped."""
+    for option, path, folder in [(o, p, False) for o, p in files] + [
+        (o, p, True) for o, p in folders
+    ]:
+        reason = None if path is None else unwritable_reason(path, folder)
+        if reason is not None:
+            parser.error(f"{option}: {reason}")
+
+
+def check_duration(parser: argparse.ArgumentParser, duration: float, dt: float) -> None:
+    """Exit through ``parser.error`` unless ``--duration`` is a finite number > 0 whose log at
+    ``dt`` can be allocated."""
+    if not math.isfinite(duration) or duration <= 0:
+        parser.error(f"--duration must be > 0, got {duration}")
+    too_long = check_log_size(duration, dt)
+    if too_long is not None:
+        parser.error(too_long)
+
+
+def check_log_size(duration: float, dt: float) -> str | None:
+    """Why an episode of ``duration`` s at ``dt`` s cannot be logged, or None if it can: its
+    log is allocated up front, at most :data:`MAX_LOG_BYTES`."""
+    ticks = duration / dt
+    if ticks * LOG_BYTES_PER_TICK <= MAX_LOG_BYTES:
+        return None
+    longest = MAX_LOG_BYTES // LOG_BYTES_PER_TICK * dt
+    return (
+        f"--duration {duration:g} s at --dt {dt:g} s is {ticks:.3g} ticks, a log of "
+        f"{ticks * LOG_BYTES_PER_TICK / 1024**3:.3g} GiB; the maximum is {longest:g} s "
+        f"at this dt ({MAX_LOG_BYTES / 1024**3:g} GiB)"
+    )

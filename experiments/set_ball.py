@@ -10,12 +10,16 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OneLineParser
+from experiments.cli import OneLineParser, check_duration, check_outputs
 from experiments.setter.ball import BallWorld
 from experiments.setter.errors import ScenarioError
 from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
 from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS, SetterSettings
 from wbc import WbcError
+
+#: The longest control period (s): the task gain (20/s) times dt must stay <= 1, or a tick
+#: overshoots its target and the paddle turns too far within one tick.
+MAX_DT = 1.0 / SetterSettings.task_gain
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -24,19 +28,25 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m experiments.set_ball",
         description="Dual-arm Panda sets a ball straight up with a strict task hierarchy.",
     )
-    parser.add_argument("--scenario", choices=SCENARIOS, default="report")
+    parser.add_argument("--scenario", choices=SCENARIOS, default="report", help="the throw")
     parser.add_argument("--p0", type=float, nargs=3, metavar=("X", "Y", "Z"), help="ball start (m)")
     parser.add_argument(
         "--v0", type=float, nargs=3, metavar=("X", "Y", "Z"), help="ball velocity (m/s)"
     )
     parser.add_argument("--gravity", type=float, default=1.0, help="m/s^2 (report world: 1.0)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the random scenario")
-    parser.add_argument("--ordering", choices=ORDERINGS, default="normal-first")
+    parser.add_argument(
+        "--seed", type=int, default=None, help="seed of --scenario random only (default: 0)"
+    )
+    parser.add_argument(
+        "--ordering", choices=ORDERINGS, default="normal-first", help="which task comes first"
+    )
     parser.add_argument("--no-posture", action="store_true", help="drop the posture level")
-    parser.add_argument("--solver", choices=SETTER_SOLVERS, default="qp")
+    parser.add_argument("--solver", choices=SETTER_SOLVERS, default="qp", help="the hierarchy")
     parser.add_argument("--paddle-radius", type=float, default=0.15, help="m")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
-    parser.add_argument("--dt", type=float, default=0.002, help="control period (s)")
+    parser.add_argument(
+        "--dt", type=float, default=0.002, help=f"control period (s), at most {MAX_DT:g}"
+    )
     parser.add_argument("--json", type=Path, help="write the summary here")
     parser.add_argument("--log", type=Path, help="write the time series here (.npz)")
     parser.add_argument("--html", type=Path, help="write an offline replay page here")
@@ -45,8 +55,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse, before anything is built or simulated, what would fail later (``parser.error``:
+    one line on stderr, status 2)."""
+    if not np.isfinite(args.dt) or not 0 < args.dt <= MAX_DT:
+        size = "too large" if args.dt > MAX_DT else "not > 0"
+        parser.error(
+            f"--dt {args.dt:g} s is {size}: the control period must be in (0, {MAX_DT:g}] s"
+        )
+    check_duration(parser, args.duration, args.dt)
+    if args.seed is not None and args.scenario != "random":
+        parser.error(f"--seed only applies to --scenario random (got --scenario {args.scenario})")
+    check_outputs(
+        parser,
+        files=[("--json", args.json), ("--log", args.log), ("--html", args.html)],
+        folders=[("--plots", args.plots)],
+    )
+
+
 def _throw(args: argparse.Namespace) -> Throw:
-    throw = make_throw(args.scenario, args.gravity, args.seed)
+    throw = make_throw(args.scenario, args.gravity, 0 if args.seed is None else args.seed)
     if args.p0 is None and args.v0 is None:
         return throw
     return Throw(
@@ -87,6 +115,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for a bad argument)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    check_arguments(parser, args)
     try:
         return _run(args)
     except (ScenarioError, WbcError) as error:
@@ -100,8 +129,6 @@ def _run(args: argparse.Namespace) -> int:
     from experiments.setter.storage import save_json, save_log_arrays
     from robots import load_dual_panda
 
-    if not np.isfinite(args.duration) or args.duration <= 0:
-        raise ScenarioError(f"--duration must be > 0, got {args.duration}")
     settings = SetterSettings(
         ordering=args.ordering, posture=not args.no_posture, solver=args.solver, dt=args.dt
     )
