@@ -10,13 +10,14 @@ desired normal. The grip's reach ends where the probe's position error leaves ze
 
 from __future__ import annotations
 
+import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from experiments.cli import OneLineParser
+from experiments.cli import OUT, OneLineParser, check_outputs
 from experiments.setter.storage import write_bytes_atomically
 
 
@@ -51,11 +52,23 @@ def scan(vx_values: Sequence[float]) -> list[dict[str, float]]:
     return rows
 
 
+def build_parser() -> argparse.ArgumentParser:
+    """The command line."""
+    parser = OneLineParser(
+        prog="python -m experiments.edge_scan",
+        description="How the edge throw was found: the report's throw family scanned over "
+        "v_x, each impact point probed with the setter's reachability check. Writes scan.md "
+        "and scan.csv into --out.",
+    )
+    parser.add_argument("--out", type=Path, default=OUT / "edge_scan", help="output folder")
+    return parser
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
-    parser = OneLineParser(prog="python -m experiments.edge_scan")
-    parser.add_argument("--out", type=Path, default=Path("results/edge_scan"))
+    parser = build_parser()
     args = parser.parse_args(argv)
+    check_outputs(parser, folders=[("--out", args.out)])
     from experiments.setter.sweep_results import rows_to_csv
 
     rows = scan(np.round(np.arange(-0.60, -0.345, 0.01), 3).tolist())

@@ -28,8 +28,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from experiments.cli import OneLineParser
-from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS
+from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import EpisodeJob, open_executor, run_jobs
 from experiments.setter.sweep_results import (
@@ -136,21 +136,30 @@ def write_outputs(rows: Sequence[dict[str, Any]], out: Path, gravity: float) -> 
 def build_parser() -> argparse.ArgumentParser:
     """The command line."""
     parser = OneLineParser(
-        prog="python -m experiments.monte_carlo", description=__doc__.splitlines()[0]
+        prog="python -m experiments.monte_carlo",
+        description="Many seeded random throws over the setter's configurations (orderings x "
+        "posture on/off x solvers), each on the same throws. Writes rows.csv (checkpointed; "
+        "--resume skips its finished rows), summary.json, summary.md and cdf_*.png into --out.",
     )
     parser.add_argument("--throws", type=int, default=200, help="throws per configuration")
     parser.add_argument("--gravity", type=float, default=1.0, help="m/s^2 (real: 9.81)")
-    parser.add_argument("--solvers", nargs="+", default=["qp", "nullspace"], choices=SETTER_SOLVERS)
+    parser.add_argument(
+        "--solvers", nargs="+", default=["qp", "nullspace"], choices=SETTER_SOLVERS,
+        help="the solvers of the grid",
+    )  # fmt: skip
     parser.add_argument("--duration", type=float, default=30.0, help="longest episode (s)")
     parser.add_argument("--max-bounces", type=int, default=5, help="end a counted episode here")
-    parser.add_argument("--bounces-for", choices=("headline", "all"), default="headline")
-    parser.add_argument("--seed-offset", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("results/monte_carlo"))
-    parser.add_argument("--workers", type=int, default=None, help="local processes (cores)")
+    parser.add_argument(
+        "--bounces-for", choices=("headline", "all"), default="headline",
+        help="configurations whose bounces are counted (the others stop at the first impact)",
+    )  # fmt: skip
+    parser.add_argument("--seed-offset", type=int, default=0, help="first seed")
+    parser.add_argument("--out", type=Path, default=OUT / "monte_carlo", help="output folder")
+    parser.add_argument("--workers", type=int, default=None, help="local processes (default: one per core)")
     parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     parser.add_argument("--resume", action="store_true", help="keep finished rows of rows.csv")
     parser.add_argument("--time-budget", type=float, help="stop waiting after this many s")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
         "--summary-only", action="store_true", help="summarise the rows.csv in --out, run nothing"
     )
@@ -159,11 +168,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
-    args = build_parser().parse_args(argv)
-    if args.throws < 1 or args.max_bounces < 1 or args.gravity <= 0 or args.duration <= 0:
-        print("monte_carlo: error: --throws, --max-bounces, --gravity, --duration must be > 0",
-              file=sys.stderr)  # fmt: skip
-        return 2
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.throws < 1 or args.max_bounces < 1 or args.gravity <= 0:
+        parser.error("--throws, --max-bounces and --gravity must be > 0")
+    check_duration(parser, args.duration, SetterSettings.dt)
+    if args.summary_only:
+        if not (args.out / "rows.csv").is_file():
+            parser.error(f"--summary-only: no rows to summarise, {args.out / 'rows.csv'} missing")
+        check_outputs(parser, files=[("--out", args.out / "summary.json")])
+    else:
+        check_outputs(parser, folders=[("--out", args.out)])
     jobs = build_jobs(
         args.throws, args.gravity, args.solvers, args.duration, args.max_bounces,
         args.bounces_for, args.seed_offset,

@@ -10,6 +10,7 @@ Writes ``table.md``, ``summary.json`` into ``--out``.
 
 from __future__ import annotations
 
+import argparse
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -18,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OneLineParser
-from experiments.setter.setter import SETTER_SOLVERS
+from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.setter.setter import SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import get_robot, open_executor, run_jobs
 
@@ -45,7 +46,6 @@ def run_case(case: PostureCase) -> dict[str, Any]:
     from experiments.setter.ball import BallWorld
     from experiments.setter.episode import TASK_NAMES, run_episode
     from experiments.setter.scenarios import make_throw
-    from experiments.setter.setter import SetterSettings
 
     robot = get_robot()
     scene = None
@@ -139,16 +139,33 @@ def plot_conditions(on: dict[str, Any], off: dict[str, Any], path: Path, solver:
     return path
 
 
+def build_parser() -> argparse.ArgumentParser:
+    """The command line."""
+    parser = OneLineParser(
+        prog="python -m experiments.posture",
+        description="The posture task (report V.B, Table II, Figs. 4-7): the report throw with "
+        "and without the posture level, for each solver. Writes table.md, summary.json, "
+        "condition_<solver>.png and pose_<solver>_posture-<on|off>.png into --out.",
+    )
+    parser.add_argument("--out", type=Path, default=OUT / "posture", help="output folder")
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated s per case")
+    parser.add_argument(
+        "--solvers", nargs="+", default=list(SOLVERS), choices=SETTER_SOLVERS, help="the solvers"
+    )
+    parser.add_argument(
+        "--html", action="store_true", help="also write offline replays (~30 MB each)"
+    )
+    parser.add_argument("--workers", type=int, default=None, help="local processes (default: one per core)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
-    parser = OneLineParser(prog="python -m experiments.posture")
-    parser.add_argument("--out", type=Path, default=Path("results/posture"))
-    parser.add_argument("--duration", type=float, default=10.0)
-    parser.add_argument("--solvers", nargs="+", default=list(SOLVERS), choices=SETTER_SOLVERS)
-    parser.add_argument("--html", action="store_true", help="also write offline replays")
-    parser.add_argument("--workers", type=int, default=None)
-    parser.add_argument("--no-progress", action="store_true")
+    parser = build_parser()
     args = parser.parse_args(argv)
+    check_duration(parser, args.duration, SetterSettings.dt)
+    check_outputs(parser, folders=[("--out", args.out)])
     from experiments.setter.plots import plot_pose
 
     args.out.mkdir(parents=True, exist_ok=True)

@@ -12,6 +12,7 @@ controller then applied its safe fallback). It prints the counts, writes every r
 
 from __future__ import annotations
 
+import argparse
 import sys
 import traceback
 from collections.abc import Sequence
@@ -20,7 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OneLineParser
+from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.setter.setter import SETTER_SOLVERS, SetterSettings
 from experiments.setter.sweep import EpisodeJob, get_robot, open_executor, run_jobs
 
 CHAIN_LIMIT = 1e-3  # m
@@ -39,7 +41,6 @@ def soak_job(job: EpisodeJob) -> dict[str, Any]:
         from experiments.setter.ball import BallWorld
         from experiments.setter.episode import run_episode
         from experiments.setter.scenarios import make_throw
-        from experiments.setter.setter import SetterSettings
 
         log = run_episode(
             get_robot(), make_throw("random", job.gravity, job.seed),
@@ -84,21 +85,39 @@ def count_failures(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
     }
 
 
+def build_parser() -> argparse.ArgumentParser:
+    """The command line."""
+    parser = OneLineParser(
+        prog="python -m experiments.soak",
+        description="Soak test: many seeded random throws with the default setter, each to its "
+        "first impact, counting crashes, non-finite values, joint-limit violations, closed-chain "
+        "errors above 1 mm and unsolved ticks. Writes rows.csv and counts.json into --out; exit "
+        "status 1 if any hard count is non-zero.",
+    )
+    parser.add_argument("--throws", type=int, default=1000, help="number of random throws")
+    parser.add_argument("--gravity", type=float, default=1.0, help="m/s^2 (real: 9.81)")
+    parser.add_argument(
+        "--seed-offset", type=int, default=100_000, help="first seed (apart from Monte Carlo's)"
+    )
+    parser.add_argument("--solver", choices=SETTER_SOLVERS, default="qp", help="the hierarchy")
+    parser.add_argument("--duration", type=float, default=15.0, help="longest episode (s)")
+    parser.add_argument("--workers", type=int, default=None, help="local processes (default: one per core)")
+    parser.add_argument("--out", type=Path, default=OUT / "soak", help="output folder")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; exit status 1 when a crash, NaN, limit violation or chain error occurred."""
     from experiments.setter.storage import save_json, write_bytes_atomically
     from experiments.setter.sweep_results import rows_to_csv
 
-    parser = OneLineParser(prog="python -m experiments.soak")
-    parser.add_argument("--throws", type=int, default=1000)
-    parser.add_argument("--gravity", type=float, default=1.0)
-    parser.add_argument("--seed-offset", type=int, default=100_000)
-    parser.add_argument("--solver", choices=("qp", "nullspace"), default="qp")
-    parser.add_argument("--duration", type=float, default=15.0, help="longest episode (s)")
-    parser.add_argument("--workers", type=int, default=None)
-    parser.add_argument("--out", type=Path, default=Path("results/soak"))
-    parser.add_argument("--no-progress", action="store_true")
+    parser = build_parser()
     args = parser.parse_args(argv)
+    if args.throws < 1 or args.gravity <= 0:
+        parser.error("--throws and --gravity must be > 0")
+    check_duration(parser, args.duration, SetterSettings.dt)
+    check_outputs(parser, folders=[("--out", args.out)])
     jobs = [
         EpisodeJob(seed=args.seed_offset + index, gravity=args.gravity, solver=args.solver,
                    duration=args.duration, max_bounces=1, record_conditions=False)

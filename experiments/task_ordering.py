@@ -14,6 +14,7 @@ reachable, so the flag changes nothing for them.
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from collections.abc import Sequence
@@ -23,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OneLineParser
-from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS
+from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import EpisodeJob, get_robot, open_executor, run_jobs, summary_row
 
@@ -55,7 +56,6 @@ def run_case(case: Case) -> dict[str, Any]:
     from experiments.setter.ball import BallWorld
     from experiments.setter.episode import run_episode
     from experiments.setter.scenarios import make_throw
-    from experiments.setter.setter import SetterSettings
 
     job = EpisodeJob(
         case.scenario, 0, case.gravity, case.ordering, True, case.solver, case.duration,
@@ -145,17 +145,34 @@ def rows_csv(rows: Sequence[dict[str, Any]]) -> bytes:
     return rows_to_csv(rows)
 
 
+def build_parser() -> argparse.ArgumentParser:
+    """The command line."""
+    parser = OneLineParser(
+        prog="python -m experiments.task_ordering",
+        description="Task ordering (report V.A, Table I, Figs. 2-3): normal-first vs "
+        "position-first for each solver on the singular, report and edge throws. Writes "
+        "table.md, rows.csv, summary.json and ball_velocity_<scenario>.png into --out.",
+    )
+    parser.add_argument("--out", type=Path, default=OUT / "task_ordering", help="output folder")
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated s per case")
+    parser.add_argument(
+        "--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS, help="the throws"
+    )
+    parser.add_argument(
+        "--solvers", nargs="+", default=list(SOLVERS), choices=SETTER_SOLVERS, help="the solvers"
+    )
+    parser.add_argument("--workers", type=int, default=None, help="local processes (default: one per core)")
+    parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
-    parser = OneLineParser(prog="python -m experiments.task_ordering")
-    parser.add_argument("--out", type=Path, default=Path("results/task_ordering"))
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated s per case")
-    parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
-    parser.add_argument("--solvers", nargs="+", default=list(SOLVERS), choices=SETTER_SOLVERS)
-    parser.add_argument("--workers", type=int, default=None)
-    parser.add_argument("--dask", metavar="ADDRESS")
-    parser.add_argument("--no-progress", action="store_true")
+    parser = build_parser()
     args = parser.parse_args(argv)
+    check_duration(parser, args.duration, SetterSettings.dt)
+    check_outputs(parser, folders=[("--out", args.out)])
     from experiments.setter.plots import plot_velocity_grid
 
     cases = [
