@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean experiments experiments-full soak
+.PHONY: run test lint bench bench-commit clean experiments experiments-full results results-full soak
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -23,29 +23,46 @@ lint: $(STAMP)
 	$(PY) -m ruff format --check .
 	$(PY) -m mypy
 
-# The report's tables and figures plus a reduced Monte Carlo sweep (~10 min on 2 cores).
+# The studies write into $(RESULTS): by default the untracked out/results (out/ is gitignored,
+# so `git status` stays clean); `make results` / `make results-full` rewrite the committed results/.
+RESULTS ?= out/results
+
+# The report's tables and figures plus a reduced Monte Carlo sweep (~2 min on 2 cores).
 MC_THROWS ?= 12
 experiments: $(STAMP)
-	$(PY) -m experiments.edge_scan --out results/edge_scan
-	$(PY) -m experiments.task_ordering --out results/task_ordering --no-progress
-	$(PY) -m experiments.posture --out results/posture --no-progress
-	$(PY) -m experiments.monte_carlo --throws $(MC_THROWS) --gravity 1.0 --out results/monte_carlo/g1.0
-	$(PY) -m experiments.monte_carlo --throws $(MC_THROWS) --gravity 9.81 --out results/monte_carlo/g9.81
-	$(PY) -m experiments.make_report
+	$(PY) -m experiments.edge_scan --out $(RESULTS)/edge_scan
+	$(PY) -m experiments.task_ordering --out $(RESULTS)/task_ordering --no-progress
+	$(PY) -m experiments.posture --out $(RESULTS)/posture --no-progress
+	$(PY) -m experiments.monte_carlo --throws $(MC_THROWS) --gravity 1.0 --out $(RESULTS)/monte_carlo/g1.0
+	$(PY) -m experiments.monte_carlo --throws $(MC_THROWS) --gravity 9.81 --out $(RESULTS)/monte_carlo/g9.81
+	$(PY) -m experiments.make_report --results $(RESULTS)
 
-# The long sweep: 200 throws x 8 configurations at g = 1 and 9.81 (hours on 2 cores; resumable;
+# The long sweep: 200 throws x 8 configurations at g = 1 and 9.81 (~12 min on 2 cores; resumable;
 # DASK=tcp://host:8786 runs it on a cluster).
 experiments-full: $(STAMP)
-	$(PY) -m experiments.monte_carlo --throws 200 --gravity 1.0 --out results/monte_carlo_full/g1.0 --resume $(if $(DASK),--dask $(DASK))
-	$(PY) -m experiments.monte_carlo --throws 200 --gravity 9.81 --out results/monte_carlo_full/g9.81 --resume $(if $(DASK),--dask $(DASK))
-	$(PY) -m experiments.make_report
+	$(PY) -m experiments.monte_carlo --throws 200 --gravity 1.0 --out $(RESULTS)/monte_carlo_full/g1.0 --resume $(if $(DASK),--dask $(DASK))
+	$(PY) -m experiments.monte_carlo --throws 200 --gravity 9.81 --out $(RESULTS)/monte_carlo_full/g9.81 --resume $(if $(DASK),--dask $(DASK))
+	$(PY) -m experiments.make_report --results $(RESULTS)
+
+# The committed results/ (REPORT.md, tables, figures, rows): rerun on purpose, then commit.
+results:
+	$(MAKE) experiments RESULTS=results
+
+results-full:
+	$(MAKE) experiments-full RESULTS=results
 
 # 1000 random throws, counting crashes, NaN, joint-limit violations and closed-chain errors.
 soak: $(STAMP)
-	$(PY) -m experiments.soak --throws 1000 --out results/soak
+	$(PY) -m experiments.soak --throws 1000 --out $(RESULTS)/soak
 
+# The benchmark writes out/bench/results.md and out/bench/scaling.png; bench-commit rewrites the
+# committed bench/results.md and bench/scaling.png.
+BENCH_OUT ?= out/bench
 bench: $(STAMP)
-	$(PY) -m pip install --quiet -e ".[dev,bench]" && $(PY) bench/run.py
+	$(PY) -m pip install --quiet -e ".[dev,bench]" && $(PY) bench/run.py --output $(BENCH_OUT)/results.md
+
+bench-commit:
+	$(MAKE) bench BENCH_OUT=bench
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache build *.egg-info

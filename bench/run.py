@@ -14,12 +14,13 @@ cold-cache figure), after a warm-up, and reported as median and 95th percentile:
   the "each extra level costs at most one small QP" target;
 * scaling with the number of levels (1..6) and of joints (dual Panda, 14, vs Talos, 38).
 
-Prints markdown tables and writes ``bench/results.md`` and ``bench/scaling.png``.
+Prints markdown tables and writes ``--output`` (default ``out/bench/results.md``, untracked) and
+``scaling.png`` beside it; ``make bench-commit`` writes the committed ``bench/results.md`` and
+``bench/scaling.png``.
 """
 
 from __future__ import annotations
 
-import argparse
 import gc
 import sys
 import time
@@ -45,6 +46,7 @@ from bench.scenario import (  # noqa: E402
     make_wbc,
     talos_case,
 )
+from experiments.cli import OneLineParser, check_outputs  # noqa: E402
 
 TARGET_VS_PINK = 0.35
 TARGET_VS_NULLSPACE = 1.0
@@ -52,6 +54,8 @@ TARGET_LEVEL_VS_SMALL_QP = 1.0
 TARGET_REAL_TIME_FACTOR = 20.0
 EPISODE_DURATION = 10.0  # simulated seconds of the report scenario
 EPISODE_REPEATS = 3  # episodes per real-time-factor figure (their median)
+#: Default output: untracked (``out/`` is gitignored); ``make bench-commit`` writes ``bench/``.
+OUTPUT = Path("out") / "bench" / "results.md"
 ROUNDS = 5  # the measured ticks' parts over which same-run ratios are also shown
 
 Sample = dict[str, Any]
@@ -250,16 +254,26 @@ def episode_real_time_factor(
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    """Entry point: measure, print the tables, write ``--output`` and ``scaling.png`` beside it."""
+    parser = OneLineParser(
+        prog="python bench/run.py",
+        description="Benchmark of wbc's control tick against its peers; writes the tables to "
+        "--output and the scaling figure beside it (scaling.png).",
+    )
     parser.add_argument("--ticks", type=int, default=5000, help="measured ticks per figure")
     parser.add_argument("--warmup", type=int, default=300, help="ticks before measuring")
     parser.add_argument(
         "--block", type=int, default=50, help="ticks each method runs before the next takes over"
     )
-    parser.add_argument("--output", type=Path, default=HERE / "results.md")
+    parser.add_argument(
+        "--output", type=Path, default=OUTPUT,
+        help="the markdown tables (make bench-commit: bench/results.md, the committed copy)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     if args.ticks < 1 or args.warmup < 0 or args.block < 1:
         parser.error("--ticks and --block must be >= 1 and --warmup >= 0")
+    figure = args.output.with_name("scaling.png")
+    check_outputs(parser, files=[("--output", args.output), ("--output", figure)])
     ticks, warmup, block = args.ticks, args.warmup, args.block
     scale_ticks = ticks
 
@@ -285,11 +299,12 @@ def main(argv: list[str] | None = None) -> int:
         "real_time_factor": TARGET_REAL_TIME_FACTOR,
     }
     text = markdown(measurements, targets, EPISODE_DURATION, EPISODE_REPEATS)
+    args.output.parent.mkdir(parents=True, exist_ok=True)
     plot(level_samples, {str(nv): samples for _, nv, samples in measurements.joints},
-         HERE / "scaling.png")  # fmt: skip
+         figure)  # fmt: skip
     print(text)
     args.output.write_text(text)
-    print(f"\nwrote {args.output} and {HERE / 'scaling.png'}")
+    print(f"\nwrote {args.output} and {figure}")
     return 0
 
 
