@@ -155,7 +155,9 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     parser.add_argument("--seed-offset", type=int, default=0, help="first seed")
     parser.add_argument("--out", type=Path, default=OUT / "monte_carlo", help="output folder")
-    parser.add_argument("--workers", type=int, default=None, help="local processes (default: one per core)")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="local processes (default: one per core)"
+    )
     parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     parser.add_argument("--resume", action="store_true", help="keep finished rows of rows.csv")
     parser.add_argument("--time-budget", type=float, help="stop waiting after this many s")

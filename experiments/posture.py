@@ -155,7 +155,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--html", action="store_true", help="also write offline replays (~30 MB each)"
     )
-    parser.add_argument("--workers", type=int, default=None, help="local processes (default: one per core)")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="local processes (default: one per core)"
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 

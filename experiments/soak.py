@@ -101,7 +101,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--solver", choices=SETTER_SOLVERS, default="qp", help="the hierarchy")
     parser.add_argument("--duration", type=float, default=15.0, help="longest episode (s)")
-    parser.add_argument("--workers", type=int, default=None, help="local processes (default: one per core)")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="local processes (default: one per core)"
+    )
     parser.add_argument("--out", type=Path, default=OUT / "soak", help="output folder")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser

@@ -161,7 +161,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--solvers", nargs="+", default=list(SOLVERS), choices=SETTER_SOLVERS, help="the solvers"
     )
-    parser.add_argument("--workers", type=int, default=None, help="local processes (default: one per core)")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="local processes (default: one per core)"
+    )
     parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
