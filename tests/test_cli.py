@@ -1,11 +1,19 @@
-"""Every experiment's command line answers a bad flag with status 2 and one line on stderr."""
+"""Every experiment's command line: a bad flag or an unwritable output exits 2 with one line on
+stderr before anything runs; ``--help`` documents every option with its default; the default
+outputs are untracked."""
 
 from __future__ import annotations
 
+import argparse
+import importlib
 import subprocess
 import sys
+from pathlib import Path
+from typing import Any
 
 import pytest
+
+from experiments.setter.setter import SETTER_SOLVERS
 
 MODULES = [
     "set_ball",
@@ -16,6 +24,7 @@ MODULES = [
     "soak",
     "make_report",
 ]
+STUDIES = ["task_ordering", "posture", "monte_carlo", "edge_scan", "soak"]
 
 
 @pytest.mark.parametrize("module", MODULES)
@@ -30,3 +39,115 @@ def test_bad_flag_exits_2_with_one_line(module):
         f"python -m experiments.{module}: error: unrecognized arguments: --no-such-flag"
     ]
     assert result.stdout == ""
+
+
+def _parser(module: str) -> argparse.ArgumentParser:
+    return importlib.import_module(f"experiments.{module}").build_parser()
+
+
+@pytest.mark.parametrize("module", MODULES)
+def test_help_has_a_plain_description_and_documents_every_option(module):
+    parser = _parser(module)
+    assert (
+        parser.description
+        and "``" not in parser.description
+        and ":func:" not in (parser.description)
+    )
+    for action in parser._actions:
+        assert action.help, f"{module}: {action.option_strings} has no help"
+    assert issubclass(parser.formatter_class, argparse.ArgumentDefaultsHelpFormatter)
+
+
+def test_set_ball_help_shows_the_defaults():
+    text = " ".join(_parser("set_ball").format_help().split())
+    assert "simulated seconds (default: 20.0)" in text
+    assert "(default: report)" in text and "(default: qp)" in text
+
+
+@pytest.mark.parametrize("module", ["soak", "task_ordering", "posture", "monte_carlo"])
+def test_every_setter_solver_is_offered(module):
+    option = "--solver" if module == "soak" else "--solvers"
+    action = next(a for a in _parser(module)._actions if option in a.option_strings)
+    assert tuple(action.choices) == tuple(SETTER_SOLVERS)
+
+
+@pytest.mark.parametrize("module", [*STUDIES, "make_report"])
+def test_default_outputs_are_untracked(module):
+    option = "--results" if module == "make_report" else "--out"
+    action = next(a for a in _parser(module)._actions if option in a.option_strings)
+    assert Path(action.default).parts[0] == "out"  # gitignored
+
+
+def _never(*args: Any, **kwargs: Any) -> Any:
+    raise AssertionError("ran before checking its arguments")
+
+
+@pytest.fixture
+def nothing_runs(monkeypatch):
+    """Every study's work functions fail the test if called."""
+    for module in STUDIES:
+        loaded = importlib.import_module(f"experiments.{module}")
+        for name in ("open_executor", "run_jobs", "run_sweep", "scan", "build_jobs"):
+            if hasattr(loaded, name):
+                monkeypatch.setattr(loaded, name, _never)
+    monkeypatch.setattr("experiments.make_report.build", _never)
+
+
+def _exits_2_with_one_line(main, argv, capsys) -> str:
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert captured.out == ""
+    return lines[0]
+
+
+@pytest.mark.parametrize("module", [*STUDIES, "make_report"])
+@pytest.mark.parametrize("kind", ["parent-is-a-file", "out-is-a-file"])
+def test_unwritable_out_exits_2_before_running(module, kind, tmp_path, capsys, nothing_runs):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    out = blocker / "sub" if kind == "parent-is-a-file" else blocker
+    option = "--results" if module == "make_report" else "--out"
+    main = importlib.import_module(f"experiments.{module}").main
+    line = _exits_2_with_one_line(main, [option, str(out)], capsys)
+    assert option in line and str(blocker) in line
+
+
+@pytest.mark.parametrize(
+    ("module", "argv", "needle"),
+    [
+        ("monte_carlo", ["--duration", "1e9"], "maximum"),
+        ("soak", ["--duration", "1e9"], "maximum"),
+        ("task_ordering", ["--duration", "1e9"], "maximum"),
+        ("posture", ["--duration", "-1"], "--duration"),
+        ("monte_carlo", ["--throws", "0"], "--throws"),
+        ("monte_carlo", ["--summary-only", "--out", "no/such/folder"], "rows.csv"),
+    ],
+)
+def test_study_bad_values_exit_2_before_running(module, argv, needle, capsys, nothing_runs):
+    main = importlib.import_module(f"experiments.{module}").main
+    assert needle in _exits_2_with_one_line(main, argv, capsys)
+
+
+def test_make_report_reads_the_folder_it_is_given(tmp_path, capsys):
+    from experiments.make_report import main
+
+    (tmp_path / "task_ordering").mkdir()
+    (tmp_path / "task_ordering" / "table.md").write_text("| the table from tmp |\n")
+    assert main(["--results", str(tmp_path)]) == 0
+    report = (tmp_path / "REPORT.md").read_text()
+    assert "| the table from tmp |" in report and "not run" in report  # the rest is missing
+
+
+def test_bench_output_is_untracked_and_checked_first(tmp_path, monkeypatch, capsys):
+    sys.path.insert(0, str(Path(__file__).parents[1]))
+    bench_run = importlib.import_module("bench.run")
+    assert bench_run.OUTPUT.parts[0] == "out"
+    monkeypatch.setattr(bench_run, "dual_panda_case", _never)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    line = _exits_2_with_one_line(bench_run.main, ["--output", str(blocker / "r.md")], capsys)
+    assert "--output" in line

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from experiments import set_ball
 from experiments.set_ball import main
 from tests.browser import foreground, load_rgb, screenshot
 
@@ -44,6 +45,86 @@ def test_bad_input_exits_2_with_one_line(args, needle):
     assert len(lines) == 1, result.stderr
     assert needle in lines[0]
     assert "Traceback" not in result.stderr
+
+
+@pytest.fixture
+def no_episode(monkeypatch):
+    """set_ball's simulation fails the test if it starts."""
+
+    def never(args):
+        raise AssertionError("the episode ran before the arguments were checked")
+
+    monkeypatch.setattr(set_ball, "_run", never)
+
+
+def _refused(argv, capsys) -> str:
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and captured.out == "", captured.err
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("argv", "needles"),
+    [
+        (["--dt", "1"], ("--dt 1 s is too large", f"(0, {set_ball.MAX_DT:g}]")),
+        (["--dt", "0.06"], ("too large",)),
+        (["--dt", "0"], ("not > 0",)),
+        (["--dt", "nan"], ("--dt",)),
+        (["--duration", "1e9"], ("maximum is", "GiB")),
+        (["--duration", "1e5", "--dt", "0.001"], ("maximum is",)),
+        (["--duration", "inf"], ("--duration",)),
+        (["--seed", "3"], ("--seed only applies to --scenario random",)),
+        (["--scenario", "edge", "--seed", "0"], ("--seed only applies to --scenario random",)),
+    ],
+)
+def test_bad_values_are_refused_before_simulating(argv, needles, capsys, no_episode):
+    line = _refused(argv, capsys)
+    for needle in needles:
+        assert needle in line
+
+
+@pytest.mark.parametrize("option", ["--json", "--log", "--html", "--plots"])
+@pytest.mark.parametrize("kind", ["parent-is-a-file", "deep-under-a-file", "kind-mismatch"])
+def test_unwritable_output_is_refused_before_simulating(option, kind, tmp_path, capsys, no_episode):
+    blocker = tmp_path / "file.txt"
+    blocker.write_text("a regular file")
+    path = {
+        "parent-is-a-file": blocker / "out.x",
+        "deep-under-a-file": blocker / "a" / "b" / "out.x",
+        # --plots wants a folder (here a file); the others want a file (here a folder)
+        "kind-mismatch": blocker if option == "--plots" else tmp_path,
+    }[kind]
+    line = _refused([option, str(path)], capsys)
+    assert line.startswith(f"python -m experiments.set_ball: error: {option}: ")
+
+
+def test_good_values_reach_the_episode(tmp_path, monkeypatch):
+    seen = []
+    monkeypatch.setattr(set_ball, "_run", lambda args: seen.append(args) or 0)
+    argv = ["--scenario", "random", "--seed", "7", "--dt", str(set_ball.MAX_DT)]
+    assert main([*argv, "--json", str(tmp_path / "new" / "s.json"), "--plots", str(tmp_path)]) == 0
+    assert seen[0].seed == 7
+    assert main([]) == 0 and seen[1].seed is None  # the report throw: no seed involved
+    assert not (tmp_path / "new").exists()  # checking creates nothing
+
+
+def test_log_size_estimate_bounds_the_real_log():
+    from experiments.cli import LOG_BYTES_PER_TICK
+    from experiments.setter.episode import _allocate
+
+    arrays = _allocate(1000, 14, 4)  # the dual Panda, four levels
+    assert sum(a.nbytes for a in arrays.values()) <= 1000 * LOG_BYTES_PER_TICK
+
+
+def test_the_largest_dt_runs(tmp_path):
+    path = tmp_path / "s.json"
+    assert main(["--dt", str(set_ball.MAX_DT), "--duration", "2", "--json", str(path)]) == 0
+    summary = json.loads(path.read_text())
+    assert summary["ticks"] == 40 and summary["caught"]
 
 
 def test_short_run_writes_summary_and_log(tmp_path):

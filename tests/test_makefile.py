@@ -1,0 +1,58 @@
+"""The Makefile's default targets write only into the untracked ``out/``; the explicit targets
+``results``, ``results-full`` and ``bench-commit`` rewrite the committed files."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parents[1]
+COMMITTED = re.compile(r"--(?:out|results|output) (?:results|bench)\b")
+OUTPUT = re.compile(r"(--(?:out|results|output|json|log|html|plots)) (\S+)")
+
+pytestmark = pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
+
+
+def _commands(target: str) -> str:
+    """What ``make <target>`` would run (dry run; the venv step is assumed done)."""
+    result = subprocess.run(
+        ["make", "-n", "-C", str(ROOT), target, "STAMP=", "PY=python"],
+        capture_output=True, text=True, timeout=60, check=True,
+    )  # fmt: skip
+    return result.stdout
+
+
+@pytest.mark.parametrize(
+    "target", ["run", "test", "bench", "experiments", "experiments-full", "soak"]
+)
+def test_default_targets_write_only_untracked_files(target):
+    commands = _commands(target)
+    assert "python" in commands
+    assert not COMMITTED.search(commands), commands
+    for option, path in OUTPUT.findall(commands):
+        assert Path(path).parts[0] == "out", f"{target}: {option} {path}"
+
+
+@pytest.mark.parametrize(
+    ("target", "expected"),
+    [
+        ("results", "--results results"),
+        ("results-full", "--out results/monte_carlo_full/g1.0"),
+        ("bench-commit", "--output bench/results.md"),
+    ],
+)
+def test_explicit_targets_write_the_committed_files(target, expected):
+    assert expected in _commands(target)
+
+
+def test_makefile_and_readme_agree_on_run_times():
+    makefile = (ROOT / "Makefile").read_text()
+    readme = (ROOT / "README.md").read_text()
+    for target, time in (("experiments", "~2 min"), ("experiments-full", "~12 min")):
+        assert re.search(rf"make {target} +#[^\n]*{time}", readme), target
+        block = makefile.split(f"\n{target}:", 1)[0].rsplit("\n\n", 1)[-1]
+        assert time in block, target
