@@ -65,8 +65,9 @@ def test_local_pool_and_dask_local_cluster_give_the_same_rows():
         local = run_jobs(jobs, pool, progress=False)
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-        dashboard_address=None,
+        dashboard_address="127.0.0.1:0",  # None still serves HTTP on 8787: warns when it is taken
     ) as cluster:  # fmt: skip
+        assert cluster.scheduler.http_server.port not in (0, 8787)  # a free port of its own
         remote = monte_carlo.run_sweep(jobs, _tmp_out(), dask_address=cluster.scheduler_address,
                                        progress=False)  # fmt: skip
     _same_rows(local, remote)
