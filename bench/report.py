@@ -10,9 +10,12 @@ import os
 import platform
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 Sample = dict[str, Any]
 
@@ -62,24 +65,30 @@ def table(header: list[str], rows: list[list[str]]) -> list[str]:
     return lines
 
 
-def plot(
-    levels: dict[str, list[Sample]], joints: dict[str, dict[str, list[Sample]]], path: Path
-) -> None:
-    """The tick against the number of levels (left) and of joints (right), saved to ``path``."""
+def scaling_figure(
+    levels: dict[str, list[Sample]], joints: dict[str, dict[str, list[Sample]]]
+) -> Figure:
+    """The tick against the number of levels (left) and of joints (right).
+
+    Left, each solver's shaded band spans its median to its 95th percentile tick. Legends sit
+    below the axes.
+    """
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(10, 4))
+    fig = Figure(figsize=(10, 4.8), layout="constrained")
     left, right = fig.subplots(1, 2)
     counts = list(range(1, 7))
-    for solver, style in (("qp", "o-"), ("nullspace", "s--")):
+    for solver, style, colour in (("qp", "o-", "C0"), ("nullspace", "s--", "C1")):
         medians = [stats(column(levels[f"{solver}/{k}"], "tick"))[0] for k in counts]
         p95 = [stats(column(levels[f"{solver}/{k}"], "tick"))[1] for k in counts]
-        left.plot(counts, medians, style, label=f"wbc {solver} (median)")
-        left.fill_between(counts, medians, p95, alpha=0.2)
+        left.plot(counts, medians, style, color=colour, label=f"wbc {solver} (median)")
+        left.fill_between(counts, medians, p95, alpha=0.2, color=colour,
+                          label=f"wbc {solver}: median to 95th percentile")  # fmt: skip
     left.set_xlabel("priority levels")
     left.set_ylabel("tick (us)")
     left.set_title("dual Panda: tick vs levels")
-    left.legend()
+    left.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncols=2, fontsize=8,
+                frameon=False)  # fmt: skip
     for method, style in (("qp", "o-"), ("nullspace", "s--"), ("pink", "^:")):
         nvs, medians = [], []
         for nv, samples in joints.items():
@@ -89,9 +98,16 @@ def plot(
     right.set_xlabel("velocities nv (dual Panda 14, Talos 38)")
     right.set_ylabel("tick (us, median)")
     right.set_title("4 levels: tick vs joints")
-    right.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    right.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncols=3, fontsize=8,
+                 frameon=False)  # fmt: skip
+    return fig
+
+
+def plot(
+    levels: dict[str, list[Sample]], joints: dict[str, dict[str, list[Sample]]], path: Path
+) -> None:
+    """:func:`scaling_figure`, saved to ``path``."""
+    scaling_figure(levels, joints).savefig(path, dpi=120)
 
 
 @dataclass
