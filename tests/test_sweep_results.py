@@ -4,10 +4,20 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from experiments.setter.sweep import EpisodeJob, run_job
-from experiments.setter.sweep_results import comparable, read_rows, rows_to_csv, wilson_interval
+from experiments.setter.sweep_results import (
+    CDF_FLOOR,
+    cdf_figure,
+    comparable,
+    plot_cdfs,
+    read_rows,
+    rows_to_csv,
+    wilson_interval,
+)
+from tests.test_plots import legend_overlaps
 
 
 def test_wilson_interval():
@@ -30,3 +40,29 @@ def test_csv_round_trip(tmp_path):
     back = read_rows(path)
     assert comparable(back)[0]["config"] == rows[0]["config"]
     assert back[0]["reachable"] is rows[0]["reachable"]
+
+
+def _rows() -> list[dict]:
+    """Two configurations: one exact (zeros, below the plot's floor), one with spread errors."""
+    rows = []
+    for seed in range(10):
+        for config, value in (("exact/qp", 0.0), ("spread/nullspace", 10.0 ** (-seed / 3))):
+            rows.append({"config": config, "seed": seed, "reachable": True, "caught": True,
+                         "xy_speed_after": value, "position_error": value})  # fmt: skip
+    return rows
+
+
+def test_cdf_says_where_it_clamps_and_its_legend_covers_no_curve(tmp_path):
+    figure = cdf_figure(_rows(), "xy_speed_after", "x-y speed (m/s)", 1.0)
+    axis = figure.axes[0]
+    assert f"values below {CDF_FLOOR:g} (e.g. exact zeros) shown at {CDF_FLOOR:g}" in (
+        axis.get_xlabel()
+    )
+    labels = [text.get_text() for text in figure.legends[0].get_texts()]
+    assert f"exact/qp (10 of 10 below {CDF_FLOOR:g})" in labels
+    assert "spread/nullspace" in labels  # nothing clamped: no note
+    assert min(np.min(line.get_xdata()) for line in axis.lines) == CDF_FLOOR
+    assert legend_overlaps(figure) == []
+    paths = plot_cdfs(_rows(), tmp_path, 1.0)
+    assert [path.name for path in paths] == ["cdf_xy_speed_after.png", "cdf_position_error.png"]
+    assert all(path.stat().st_size > 10_000 for path in paths)

@@ -15,12 +15,15 @@ import io
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .storage import write_bytes_atomically
 from .sweep import TIMING_COLUMNS
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: Success: the ball leaves the first impact with an x-y speed below this (m/s).
 SUCCESS_XY_SPEED = 0.05
@@ -152,44 +155,66 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
         return [{k: _parse(v) for k, v in row.items()} for row in csv.DictReader(stream)]
 
 
-def plot_cdfs(rows: Sequence[dict[str, Any]], out: Path, gravity: float) -> list[Path]:
-    """CDFs of the x-y speed and the position error at the first impact, one curve per
-    configuration (reachable, caught throws)."""
+#: CDF plots draw values below this (e.g. exact zeros, on a log axis) at this value.
+CDF_FLOOR = 1e-12
+#: The CDF plots' columns and axis labels.
+CDF_COLUMNS = (
+    ("xy_speed_after", "x-y speed after the first impact (m/s)"),
+    ("position_error", "paddle position error at the first impact (m)"),
+)
+
+
+def cdf_figure(rows: Sequence[dict[str, Any]], column: str, label: str, gravity: float) -> Figure:
+    """CDF of ``column`` over the reachable, caught throws, one curve per configuration.
+
+    Values below :data:`CDF_FLOOR` are drawn at it, and the figure says so (with how many per
+    configuration). Curves that coincide stay visible: each is drawn thinner than the one before
+    and in its own dash pattern. The legend sits below the axes.
+    """
     from matplotlib.figure import Figure
 
+    figure = Figure(figsize=(8, 6), layout="constrained")
+    axis = figure.subplots()
+    configs = list(dict.fromkeys(row["config"] for row in rows))
+    styles = ("-", "--", "-.", ":")
+    for index, config in enumerate(configs):
+        values = np.sort(
+            [
+                row[column]
+                for row in rows
+                if row["config"] == config and row["reachable"] and row["caught"]
+            ]
+        )
+        values = values[np.isfinite(values)]
+        if not values.size:
+            continue
+        clamped = int(np.sum(values < CDF_FLOOR))
+        note = f" ({clamped} of {values.size} below {CDF_FLOOR:g})" if clamped else ""
+        width = 1.0 + 2.0 * (len(configs) - 1 - index) / max(1, len(configs) - 1)
+        axis.step(np.maximum(values, CDF_FLOOR), np.arange(1, values.size + 1) / values.size,
+                  where="post", label=config + note, linestyle=styles[index % len(styles)],
+                  linewidth=width)  # fmt: skip
+    if column == "xy_speed_after":
+        axis.axvline(SUCCESS_XY_SPEED, color="k", linestyle=":", label="success threshold")
+    axis.set_xscale("log")
+    axis.set_xlabel(
+        f"{label}\nvalues below {CDF_FLOOR:g} (e.g. exact zeros) shown at {CDF_FLOOR:g}"
+    )
+    axis.set_ylabel("fraction of caught reachable throws")
+    axis.set_title(f"CDF, g = {gravity:g}")
+    axis.grid(alpha=0.3, which="both")
+    figure.legend(loc="outside lower center", ncols=2, fontsize=7, frameon=False)
+    return figure
+
+
+def plot_cdfs(rows: Sequence[dict[str, Any]], out: Path, gravity: float) -> list[Path]:
+    """:func:`cdf_figure` of each of :data:`CDF_COLUMNS`, written to ``out/cdf_<column>.png``."""
     paths = []
-    for column, label in (
-        ("xy_speed_after", "x-y speed after the first impact (m/s)"),
-        ("position_error", "paddle position error at the first impact (m)"),
-    ):
-        figure = Figure(figsize=(8, 4.5))
-        axis = figure.subplots()
-        for config in dict.fromkeys(row["config"] for row in rows):
-            values = np.sort(
-                [
-                    row[column]
-                    for row in rows
-                    if row["config"] == config and row["reachable"] and row["caught"]
-                ]
-            )
-            values = values[np.isfinite(values)]
-            if values.size:
-                floor = np.maximum(values, 1e-12)
-                axis.step(floor, np.arange(1, values.size + 1) / values.size, where="post",
-                          label=config)  # fmt: skip
-        if column == "xy_speed_after":
-            axis.axvline(SUCCESS_XY_SPEED, color="k", linestyle=":", label="success threshold")
-        axis.set_xscale("log")
-        axis.set_xlabel(label)
-        axis.set_ylabel("fraction of caught reachable throws")
-        axis.set_title(f"CDF, g = {gravity:g}")
-        axis.grid(alpha=0.3, which="both")
-        axis.legend(fontsize=7)
-        figure.tight_layout()
-        path = out / f"cdf_{column}.png"
+    for column, label in CDF_COLUMNS:
+        figure = cdf_figure(rows, column, label, gravity)
         buffer = io.BytesIO()
         figure.savefig(buffer, dpi=110, format="png")
-        paths.append(write_bytes_atomically(path, buffer.getvalue()))
+        paths.append(write_bytes_atomically(out / f"cdf_{column}.png", buffer.getvalue()))
     return paths
 
 
