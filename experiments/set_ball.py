@@ -96,7 +96,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from experiments.setter.episode import run_episode
-    from experiments.setter.plots import plot_ball_velocity, plot_condition_numbers
+    from experiments.setter.plots import write_episode_figures
     from experiments.setter.storage import save_json, save_log_arrays
     from robots import load_dual_panda
 
@@ -122,11 +122,9 @@ def _run(args: argparse.Namespace) -> int:
             save_json(args.json, summary)
         if args.log:
             save_log_arrays(args.log, log)
-        if args.plots:
-            plot_ball_velocity(log, args.plots / "ball_velocity.png")
-            plot_condition_numbers(log, args.plots / "condition_numbers.png")
+        figures = write_episode_figures(log, robot.model, args.plots) if args.plots else []
         print_summary(summary)
-        for path in (args.json, args.log, args.plots):
+        for path in (args.json, args.log, *figures):
             if path is not None:
                 print(f"wrote {path}")
         if scene is not None and args.html:
