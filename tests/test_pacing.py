@@ -1,11 +1,11 @@
-"""Tests of the real-time pacer (wbc/pacing.py)."""
+"""Tests of the real-time pacer (wbc/viz/pacing.py)."""
 
 from __future__ import annotations
 
 import pytest
 
 from wbc.exceptions import InvalidArgumentError
-from wbc.pacing import RealTimePacer
+from wbc.viz.pacing import RealTimePacer
 
 
 def test_pacer_sleeps_to_match_the_simulated_time_and_reports_lateness() -> None:

@@ -27,7 +27,7 @@ def test_transform_z_to_direction_is_a_rotation():
 
 @pytest.mark.viewer
 def test_killed_viewer_server_does_not_stop_the_episode(dual_panda, caplog):
-    scene = SetterScene(dual_panda, live=False, record=True, request_timeout=2.0)
+    scene = SetterScene(dual_panda, live=False, record=True, request_timeout=2.0, rate=1000.0)
     killed = False
 
     def observer(t, setter, ball):
@@ -40,8 +40,7 @@ def test_killed_viewer_server_does_not_stop_the_episode(dual_panda, caplog):
     try:
         with caplog.at_level(logging.WARNING):
             # recording sends nothing until the end: force a request every tick by going live
-            scene.live = True
-            scene._pacer.rate = 1000.0  # do not wait in real time
+            scene.live = True  # at 1000 x real time: do not wait
             log = run_episode(dual_panda, make_throw("report"), duration=0.5, observer=observer)
         assert log.ticks == 250
         assert scene.failure is not None

@@ -1,4 +1,4 @@
-"""Tests of :mod:`wbc.viewer`: loopback-only server, no hangs, and an offline HTML replay."""
+"""Tests of :mod:`wbc.viz.viewer`: loopback-only server, no hangs, and an offline HTML replay."""
 
 from __future__ import annotations
 
@@ -14,10 +14,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tests.browser import foreground, load_rgb, screenshot
+from tests.browser import LiveBrowser, foreground, load_rgb, screenshot
 from wbc.exceptions import InvalidArgumentError, ViewerError
-from wbc.meshcat_server import launch
-from wbc.viewer import MeshcatViewer, as_matrix
+from wbc.viz.viewer import MeshcatViewer
 
 
 @pytest.fixture(scope="module")
@@ -117,24 +116,35 @@ def test_stalled_server_times_out(panda: Any) -> None:
 
 
 @pytest.mark.viewer
-def test_start_failures_are_viewer_errors() -> None:
-    with pytest.raises(InvalidArgumentError, match="loopback"):
-        launch(host="0.0.0.0")
-    with pytest.raises(InvalidArgumentError, match="port"):
-        MeshcatViewer(pin.Model(), pin.GeometryModel(), port=70000)
-    with pytest.raises(ViewerError, match="did not start within"):
-        launch(timeout=1e-3)
-    with socket.socket() as busy:
-        busy.bind(("127.0.0.1", 0))
-        busy.listen()
-        with pytest.raises(ViewerError, match="exited"):
-            launch(port=busy.getsockname()[1])
-    server = launch()
-    try:
-        assert server.zmq_url.startswith("tcp://127.0.0.1:")
-    finally:
-        server.stop()
-    assert server.exit_code() is not None
+def test_wait_for_client_times_out_without_a_browser(panda: Any) -> None:
+    with MeshcatViewer(panda.model, panda.visual_model) as viewer:
+        start = time.monotonic()
+        assert not viewer.wait_for_client(0.5)
+        assert 0.5 <= time.monotonic() - start < 2.0
+        assert (viewer.browsers().connected, viewer.browsers().drawn) == (0, 0)
+        with pytest.raises(InvalidArgumentError):
+            viewer.wait_for_client(0.0)
+        os.kill(viewer.server_pid, signal.SIGKILL)
+        with pytest.raises(ViewerError):
+            viewer.serve_forever()
+
+
+@pytest.mark.viewer
+@pytest.mark.browser
+def test_live_page_shows_the_robot_once_a_browser_drew_it(panda: Any, tmp_path: Path) -> None:
+    with MeshcatViewer(panda.model, panda.visual_model) as viewer:
+        _scene(viewer)
+        viewer.display(panda.q0)
+        start = time.monotonic()
+        with LiveBrowser(viewer.url, tmp_path / "chromium") as browser:
+            assert viewer.wait_for_client(120.0), "Chromium never drew the live page"
+            waited = time.monotonic() - start
+            assert viewer.browsers().connected == 1
+            browser.screenshot(tmp_path / "live.png")
+    image = load_rgb(tmp_path / "live.png")
+    middle = image[image.shape[0] // 4 : 3 * image.shape[0] // 4, 256:768]
+    neutral = (middle.min(axis=-1) > 120) & (np.ptp(middle, axis=-1) < 40)  # white/grey robot
+    assert neutral.sum() > 2000, f"no robot in the middle of the live page ({waited:.1f} s)"
 
 
 def _scene(viewer: MeshcatViewer) -> None:
@@ -191,12 +201,3 @@ def test_replay_html_is_offline_and_plays(panda: Any, tmp_path: Path) -> None:
     reference = foreground(tmp_path / "still.png")
     iou = (replay & reference).sum() / (replay | reference).sum()
     assert iou > 0.9, f"the replay's last frame differs from the still scene (IoU {iou:.2f})"
-
-
-def test_as_matrix() -> None:
-    T = pin.SE3.Random()
-    np.testing.assert_allclose(as_matrix(T), T.homogeneous)
-    with pytest.raises(InvalidArgumentError):
-        as_matrix(np.eye(3))
-    with pytest.raises(InvalidArgumentError):
-        as_matrix(np.full((4, 4), np.nan))

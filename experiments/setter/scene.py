@@ -7,13 +7,13 @@ an offline HTML replay.
 from __future__ import annotations
 
 import logging
+import time
 
 import numpy as np
 
 from robots import DualPanda
-from wbc import ViewerError
-from wbc.pacing import RealTimePacer
-from wbc.viewer import MeshcatViewer
+from wbc import InvalidArgumentError, ViewerError
+from wbc.viz import MeshcatViewer, RealTimePacer
 
 from .ball import BallState
 from .setter import BallSetter
@@ -46,8 +46,8 @@ def translation(point: np.ndarray) -> np.ndarray:
 class SetterScene:
     """A viewer observer: ``scene(t, setter, ball)`` after every tick.
 
-    ``live`` streams at real time (``LIVE_FPS`` frames of simulated time per second); ``record``
-    keeps one animation at ``fps`` for :meth:`save_replay`. If the viewer's server dies or stops
+    ``live`` streams at ``rate`` times real time (``LIVE_FPS`` frames per simulated second);
+    ``record`` keeps one animation at ``fps`` for :meth:`save_replay`. If the viewer's server dies or stops
     answering mid-episode, the scene logs one warning and goes quiet (``failure`` says why): the
     episode goes on without it.
     """
@@ -59,6 +59,7 @@ class SetterScene:
         record: bool,
         fps: float = 30.0,
         request_timeout: float = 10.0,
+        rate: float = 1.0,
     ) -> None:
         self.viewer = MeshcatViewer(
             robot.model, robot.visual_model, request_timeout=request_timeout
@@ -71,10 +72,32 @@ class SetterScene:
         self.viewer.set_camera(position=(3.0, -2.2, 2.6), target=(0.0, 0.0, 1.4))
         self.viewer.display(robot.q_home)
         self.failure: str | None = None
-        self._pacer = RealTimePacer(1.0)
+        self._pacer = RealTimePacer(rate)
         self._next_live = 0.0
         if record:
             self.viewer.start_recording(fps)
+
+    def wait_for_watcher(self, browser_timeout: float | None = None, delay: float = 0.0) -> None:
+        """Before the episode: wait for a browser to draw the scene, then ``delay`` more seconds.
+
+        ``browser_timeout`` (s; None: do not wait) bounds the wait; raises
+        :class:`~wbc.ViewerError` when no browser has drawn the scene by then.
+        """
+        if delay < 0 or not np.isfinite(delay):
+            raise InvalidArgumentError(f"the start delay must be >= 0 s, got {delay}")
+        if browser_timeout is not None:
+            start = time.monotonic()
+            if not self.viewer.wait_for_client(browser_timeout):
+                raise ViewerError(
+                    f"no browser opened {self.url} within {browser_timeout:g} s "
+                    "(open it, or give --wait-for-browser more seconds)"
+                )
+            logger.info("a browser drew the scene after %.1f s", time.monotonic() - start)
+        time.sleep(delay)
+
+    def keep_open(self) -> int:
+        """After the episode: keep the page served until SIGINT/SIGTERM; return the signal."""
+        return self.viewer.serve_forever()
 
     @property
     def url(self) -> str:

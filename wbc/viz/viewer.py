@@ -1,7 +1,7 @@
 """A model-agnostic meshcat viewer for a Pinocchio robot, plus primitives, and an HTML replay.
 
 The meshcat server runs in a subprocess that listens on loopback only (see
-:mod:`wbc.meshcat_server`); the robot meshes are drawn by Pinocchio's own
+:mod:`wbc.viz.server`); the robot meshes are drawn by Pinocchio's own
 :class:`pinocchio.visualize.MeshcatVisualizer`. Every request to the server has a timeout: a server
 that dies or stops answering gives :class:`~wbc.exceptions.ViewerError`, never a hang.
 
@@ -15,37 +15,29 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import time
 import weakref
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any, TypeAlias
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ._validation import as_finite_vector, as_positive
-from .exceptions import InvalidArgumentError, ViewerError
-from .meshcat_server import connect, launch, ordered_replay_html, write_atomically
+from .._validation import as_finite_vector, as_positive
+from ..exceptions import InvalidArgumentError, ViewerError
+from .poses import Y_TO_Z, Pose, as_matrix, translation
+from .server import (
+    ClientStatus,
+    connect,
+    launch,
+    ordered_replay_html,
+    request_clients,
+    write_atomically,
+)
 
 logger = logging.getLogger(__name__)
-
-Pose: TypeAlias = "NDArray[np.float64] | pin.SE3"
-_Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])  # meshcat y-axis→z
-
-
-def as_matrix(pose: Pose | ArrayLike) -> NDArray[np.float64]:
-    """Return ``pose`` (4x4 matrix or :class:`pinocchio.SE3`) as a finite (4, 4) float matrix."""
-    T = np.asarray(pose.homogeneous if isinstance(pose, pin.SE3) else pose, dtype=float)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-        raise InvalidArgumentError(f"a pose must be a finite (4, 4) matrix or SE3, got {T.shape}")
-    return T
-
-
-def _translation(p: ArrayLike) -> NDArray[np.float64]:
-    T = np.eye(4)
-    T[:3, 3] = as_finite_vector(p, 3, "position")
-    return T
 
 
 class MeshcatViewer:
@@ -156,7 +148,7 @@ class MeshcatViewer:
         import meshcat.geometry as mg
 
         geometry = mg.Cylinder(as_positive(length, "length"), as_positive(radius, "radius"))
-        self._add(name, geometry, rgba, _Y_TO_Z)
+        self._add(name, geometry, rgba, Y_TO_Z)
 
     def add_disk(
         self, name: str, radius: float, thickness: float = 0.01, rgba: ArrayLike = (0.2, 0.4, 1, 1)
@@ -179,10 +171,10 @@ class MeshcatViewer:
 
         length, radius = as_positive(length, "length"), as_positive(radius, "radius")
         head = min(0.25 * length, 6 * radius)
-        shaft = _translation([0, 0, (length - head) / 2]) @ _Y_TO_Z
+        shaft = translation([0, 0, (length - head) / 2]) @ Y_TO_Z
         self._add(name, mg.Cylinder(length - head, radius), rgba, shaft)
         cone = mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.5 * radius)
-        self._add(f"{name}/head", cone, rgba, _translation([0, 0, length - head / 2]) @ _Y_TO_Z)
+        self._add(f"{name}/head", cone, rgba, translation([0, 0, length - head / 2]) @ Y_TO_Z)
 
     def add_marker(
         self,
@@ -193,7 +185,7 @@ class MeshcatViewer:
     ) -> None:
         """Add a small sphere at ``position``, shape (3,) in m (world frame)."""
         self.add_sphere(name, radius, rgba)
-        self.set_transform(name, _translation(position))
+        self.set_transform(name, translation(position))
 
     def set_transform(self, name: str, pose: Pose | ArrayLike) -> None:
         """Place object ``name`` at ``pose`` (4x4 or SE3, world frame)."""
@@ -215,7 +207,7 @@ class MeshcatViewer:
         """Put the camera at ``position`` looking at (orbiting around) ``target``, both (3,) m."""
         p = as_finite_vector(position, 3, "position") - as_finite_vector(target, 3, "target")
         with self._guard("moving the camera"):
-            self._vis["/Cameras/default"].set_transform(_translation(target))
+            self._vis["/Cameras/default"].set_transform(translation(target))
             camera = self._vis["/Cameras/default/rotated/<object>"]
             camera.set_property("position", [p[0], p[2], -p[1]])  # three.js is y-up
 
@@ -277,6 +269,35 @@ class MeshcatViewer:
             html = self._vis.static_html()
         write_atomically(path, ordered_replay_html(html))
         return path
+
+    def browsers(self) -> ClientStatus:
+        """Browsers on :attr:`url`: ``connected`` (websocket open), ``drawn`` (scene drawn)."""
+        with self._guard("asking about browsers"):
+            return request_clients(self._vis.window.zmq_socket)
+
+    def wait_for_client(self, timeout: float, poll: float = 0.1) -> bool:
+        """Wait at most ``timeout`` s for a browser to open :attr:`url` and draw the scene.
+
+        Returns True as soon as one has drawn everything sent so far (what follows then shows
+        live), False on timeout. ``poll`` (s) is the period of the checks.
+        """
+        deadline = time.monotonic() + as_positive(timeout, "timeout")
+        poll = as_positive(poll, "poll")
+        while self.browsers().drawn == 0:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return False
+            time.sleep(min(poll, remaining))
+        return True
+
+    def serve_forever(self) -> int:
+        """Keep serving the page, as it is, until SIGINT or SIGTERM; return the signal number.
+
+        Call from the main thread. Raises :class:`ViewerError` if the server exits meanwhile.
+        """
+        with self._guard("serving the page"):
+            pass
+        return self._server.serve_until_signal()
 
     def close(self) -> None:
         """Disconnect and stop the server subprocess; idempotent."""

@@ -1,21 +1,13 @@
-"""A meshcat server that listens on loopback only, run as ``python -m wbc.meshcat_server``.
+"""Start and reach the loopback meshcat server (:mod:`wbc.viz.bridge`, run as ``python -m wbc.viz``).
 
-Also the plumbing that :mod:`wbc.viewer` builds on: :func:`launch` (start it as a subprocess with a
-timeout), :func:`connect` (a client whose requests time out) and :func:`ordered_replay_html`.
-
-meshcat's own ``meshcat.servers.zmqserver`` binds its web server to every interface (0.0.0.0)
-whatever URL it prints. This module reuses meshcat's :class:`ZMQWebSocketBridge` (scene tree,
-websocket forwarding, ``static_html`` page generation) but binds both the HTTP/websocket socket and
-the ZeroMQ REP socket to ``--host`` (127.0.0.1 by default; non-loopback hosts are refused).
-
-On start it prints two lines to stdout, ``zmq_url=tcp://127.0.0.1:P`` and
-``web_url=http://127.0.0.1:Q/static/``, then sends all further output to stderr. Port 0 (the
-default) lets the OS pick a free port. The server exits by itself when its parent process dies.
+The plumbing that :mod:`wbc.viz.viewer` builds on: :func:`launch` (start the server as a
+subprocess with a timeout), :func:`connect` (a client whose requests time out),
+:func:`request_clients` (how many browsers are connected and have drawn the scene),
+:func:`ordered_replay_html` and :func:`write_atomically` (the offline replay page).
 """
 
 from __future__ import annotations
 
-import argparse
 import base64
 import ipaddress
 import json
@@ -23,20 +15,22 @@ import logging
 import os
 import re
 import selectors
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import uuid
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import IO, Any
 
-from .exceptions import InvalidArgumentError, ViewerError
+from ..exceptions import InvalidArgumentError, ViewerError
 
 logger = logging.getLogger(__name__)
 
 LOOPBACK_NAMES = ("localhost",)
+CLIENTS_REQUEST = b"clients"  # answered by the server with ClientStatus as JSON
 
 
 def is_loopback(host: str) -> bool:
@@ -51,7 +45,7 @@ def is_loopback(host: str) -> bool:
 
 @dataclass
 class ServerProcess:
-    """A running ``wbc.meshcat_server`` subprocess (see :func:`launch`)."""
+    """A running loopback server subprocess (see :func:`launch`)."""
 
     proc: subprocess.Popen[bytes]
     zmq_url: str
@@ -66,6 +60,35 @@ class ServerProcess:
         """Return the end of the server's stderr (for error messages)."""
         self.log.seek(0)
         return self.log.read().decode("utf-8", "replace")[-max_chars:].strip()
+
+    def serve_until_signal(self, poll: float = 0.2) -> int:
+        """Block until SIGINT or SIGTERM arrives, then return its number; the server keeps running.
+
+        Call from the main thread (Python runs signal handlers there). The previous handlers are
+        back on return. Raises :class:`ViewerError` when the server exits first. ``poll`` (s) is how
+        often the process is checked.
+        """
+        if threading.current_thread() is not threading.main_thread():
+            raise ViewerError("serving until a signal needs the main thread")
+        received: list[int] = []
+        stop = threading.Event()
+
+        def handler(signum: int, _frame: object) -> None:
+            received.append(signum)
+            stop.set()
+
+        previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            while not stop.wait(poll):
+                code = self.exit_code()
+                if code is not None:
+                    raise ViewerError(
+                        f"the meshcat server exited with code {code}: {self.log_tail()}"
+                    )
+        finally:
+            for signum, previous_handler in previous.items():
+                signal.signal(signum, previous_handler)
+        return received[0]
 
     def stop(self, timeout: float = 3.0, close_log: bool = True) -> None:
         """Terminate (then kill) the process and wait for it; idempotent."""
@@ -108,10 +131,10 @@ def launch(
     """
     if not is_loopback(host):
         raise InvalidArgumentError(f"the meshcat server only listens on loopback, not {host!r}")
-    package_root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    package_root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
-    cmd = [sys.executable, "-u", "-m", "wbc.meshcat_server", "--host", host]
+    cmd = [sys.executable, "-u", "-m", "wbc.viz", "--host", host]
     cmd += ["--port", str(_port(port, "port")), "--zmq-port", str(_port(zmq_port, "zmq_port"))]
     cmd += ["--parent-pid", str(os.getpid())]
     log = tempfile.TemporaryFile(prefix="wbc-meshcat-")  # noqa: SIM115 (owned by ServerProcess)
@@ -170,6 +193,30 @@ def connect(server: ServerProcess, timeout: float) -> tuple[Any, Any]:
     return meshcat.Visualizer(window=window), context
 
 
+@dataclass(frozen=True)
+class ClientStatus:
+    """Browsers on the viewer page: ``connected`` websockets, ``drawn`` of them drew the scene."""
+
+    connected: int
+    drawn: int
+
+
+def request_clients(socket: Any) -> ClientStatus:
+    """Ask the server behind the ZeroMQ REQ ``socket`` about its browsers (never blocks it).
+
+    Asking also makes every connected browser that has not drawn the scene yet render and answer,
+    so repeated requests see ``drawn`` rise once a browser has handled the scene tree. Raises
+    ``zmq.ZMQError`` on a timeout and :class:`ViewerError` on an unexpected answer.
+    """
+    socket.send(CLIENTS_REQUEST)
+    reply = socket.recv()
+    try:
+        status = json.loads(reply)
+        return ClientStatus(int(status["connected"]), int(status["drawn"]))
+    except (ValueError, KeyError, TypeError) as error:
+        raise ViewerError(f"unexpected answer to {CLIENTS_REQUEST!r}: {reply[:200]!r}") from error
+
+
 _COMMAND = re.compile(
     r'fetch\("(data:application/octet-binary;base64,[A-Za-z0-9+/=]*)"\)\s*'
     r"\.then\(res => res\.arrayBuffer\(\)\)\s*"
@@ -220,70 +267,3 @@ def write_atomically(path: str | os.PathLike[str], text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-
-
-def _make_bridge(host: str, web_port: int, zmq_port: int) -> Any:
-    """Build a meshcat ``ZMQWebSocketBridge`` bound to ``host`` only; return it."""
-    import tornado.httpserver
-    import tornado.ioloop
-    import tornado.netutil
-    import zmq
-    from meshcat.servers.tree import SceneTree
-    from meshcat.servers.zmqserver import ZMQWebSocketBridge
-
-    class LoopbackBridge(ZMQWebSocketBridge):
-        """meshcat's bridge, with every socket bound to ``host`` (parent ``__init__`` skipped)."""
-
-        def __init__(self) -> None:
-            self.host = host
-            self.websocket_pool: set[Any] = set()
-            self.app = self.make_app()
-            self.ioloop = tornado.ioloop.IOLoop.current()
-            self.context = zmq.Context()
-            zmq_host = f"[{host}]" if ":" in host else host
-            port = "*" if zmq_port == 0 else str(zmq_port)
-            self.zmq_socket, self.zmq_stream, _ = self.setup_zmq(f"tcp://{zmq_host}:{port}")
-            self.zmq_url = self.zmq_socket.getsockopt_string(zmq.LAST_ENDPOINT)
-            sockets = tornado.netutil.bind_sockets(web_port, address=host)
-            self.http_server = tornado.httpserver.HTTPServer(self.app)
-            self.http_server.add_sockets(sockets)
-            self.fileserver_port = sockets[0].getsockname()[1]
-            self.web_url = f"http://{zmq_host}:{self.fileserver_port}/static/"
-            self.tree = SceneTree()
-
-    return LoopbackBridge()
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the loopback meshcat server until killed (or until the parent process exits)."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--host", default="127.0.0.1", help="loopback address to bind")
-    parser.add_argument("--port", type=int, default=0, help="HTTP/websocket port (0: any free)")
-    parser.add_argument("--zmq-port", type=int, default=0, help="ZeroMQ port (0: any free)")
-    parser.add_argument("--parent-pid", type=int, default=None, help="exit when this pid is gone")
-    args = parser.parse_args(argv)
-    if not is_loopback(args.host):
-        parser.error(f"--host must be a loopback address, got {args.host!r}")
-
-    import tornado.ioloop
-
-    bridge = _make_bridge(args.host, args.port, args.zmq_port)
-    print(f"zmq_url={bridge.zmq_url}", flush=True)
-    print(f"web_url={bridge.web_url}", flush=True)
-    sys.stdout = sys.stderr  # meshcat prints diagnostics; keep the parent's stdout pipe quiet
-
-    if args.parent_pid is not None:
-        parent = args.parent_pid
-
-        def check_parent() -> None:
-            if os.getppid() != parent:
-                print("meshcat_server: parent process is gone, exiting", file=sys.stderr)
-                bridge.ioloop.stop()
-
-        tornado.ioloop.PeriodicCallback(check_parent, 500.0).start()
-    bridge.run()
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
