@@ -42,6 +42,20 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--html", type=Path, help="write an offline replay page here")
     parser.add_argument("--plots", type=Path, help="write the figures into this folder")
     parser.add_argument("--viewer", action="store_true", help="stream live to a meshcat page")
+    parser.add_argument(
+        "--wait-for-browser",
+        type=float,
+        nargs="?",
+        const=120.0,
+        metavar="SECONDS",
+        help="viewer: start once a browser shows the page (default 120 s, then exit 2)",
+    )
+    parser.add_argument(
+        "--start-delay", type=float, default=0.0, metavar="S", help="viewer: wait S s more first"
+    )
+    parser.add_argument(
+        "--keep-open", action="store_true", help="viewer: serve the page on until Ctrl-C"
+    )
     return parser
 
 
@@ -109,13 +123,17 @@ def _run(args: argparse.Namespace) -> int:
     throw = _throw(args)
     robot = load_dual_panda(paddle_radius=args.paddle_radius)
     scene = None
-    if args.viewer or args.html:
+    live = args.viewer or args.keep_open or args.wait_for_browser is not None
+    live = live or args.start_delay != 0.0  # every viewer flag implies --viewer
+    if live or args.html:
         from experiments.setter.scene import SetterScene
 
-        scene = SetterScene(robot, live=args.viewer, record=args.html is not None)
-        if args.viewer:
+        scene = SetterScene(robot, live=live, record=args.html is not None)
+        if live:
             print(f"meshcat viewer: {scene.url}", flush=True)
     try:
+        if scene is not None and live:
+            scene.wait_for_watcher(args.wait_for_browser, args.start_delay)
         log = run_episode(robot, throw, settings, world, args.duration, observer=scene)
         summary = log.summary()
         if args.json:
@@ -132,6 +150,9 @@ def _run(args: argparse.Namespace) -> int:
         if scene is not None and args.html:
             scene.save_replay(str(args.html))  # last: a viewer failure loses nothing else
             print(f"wrote {args.html}")
+        if scene is not None and args.keep_open:
+            print(f"episode over; serving {scene.url} until Ctrl-C", flush=True)
+            scene.keep_open()
     finally:
         if scene is not None:
             scene.close()
