@@ -22,6 +22,9 @@ logger = logging.getLogger(__name__)
 
 BALL_RADIUS = 0.03  # display only: the ball is a point in the simulation (as in the report)
 LIVE_FPS = 30.0
+# Both arms, the paddle and the ball's first approach fill most of a landscape page (m, world).
+CAMERA_POSITION = (1.15, -0.64, 2.2)
+CAMERA_TARGET = (0.05, 0.0, 1.45)
 
 
 def transform_z_to_direction(origin: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -69,7 +72,7 @@ class SetterScene:
         self.viewer.add_sphere("ball", BALL_RADIUS, (1.0, 0.55, 0.0, 1.0))
         self.viewer.add_marker("impact", np.zeros(3), radius=0.015, rgba=(0.1, 0.8, 0.2, 0.8))
         self.viewer.add_arrow("desired_normal", 0.25, rgba=(0.1, 0.4, 1.0, 1.0))
-        self.viewer.set_camera(position=(3.0, -2.2, 2.6), target=(0.0, 0.0, 1.4))
+        self.viewer.set_camera(position=CAMERA_POSITION, target=CAMERA_TARGET)
         self.viewer.display(robot.q_home)
         self.failure: str | None = None
         self._pacer = RealTimePacer(rate)

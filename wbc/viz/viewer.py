@@ -204,10 +204,17 @@ class MeshcatViewer:
             self._vis[name].delete()
 
     def set_camera(self, position: ArrayLike, target: ArrayLike = (0.0, 0.0, 0.0)) -> None:
-        """Put the camera at ``position`` looking at (orbiting around) ``target``, both (3,) m."""
-        p = as_finite_vector(position, 3, "position") - as_finite_vector(target, 3, "target")
+        """Put the camera at ``position`` looking at (orbiting around) ``target``, both (3,) m.
+
+        meshcat's orbit controls always look at the page's origin, so the page shows the whole
+        world (objects, grid, axes, lights) moved by ``-target``; poses keep world coordinates.
+        """
+        target = as_finite_vector(target, 3, "target")
+        p = as_finite_vector(position, 3, "position") - target
         with self._guard("moving the camera"):
-            self._vis["/Cameras/default"].set_transform(translation(target))
+            for root in ("/meshcat", "/Grid", "/Axes", "/Lights"):
+                self._vis[root].set_transform(translation(-target))
+            self._vis["/Cameras/default"].set_transform(np.eye(4))
             camera = self._vis["/Cameras/default/rotated/<object>"]
             camera.set_property("position", [p[0], p[2], -p[1]])  # three.js is y-up
 
