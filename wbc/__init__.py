@@ -23,10 +23,13 @@ from .lexicographic import (
 )
 from .limits import (
     CommandHistory,
+    KinematicLimits,
     Limit,
+    MotionLimit,
     PositionLimit,
     VelocityBounds,
     VelocityLimit,
+    check_commands,
     default_limits,
 )
 from .nullspace import damped_pseudo_inverse, solve_nullspace
@@ -38,11 +41,13 @@ __all__ = [
     "Configuration",
     "Controller",
     "InvalidArgumentError",
+    "KinematicLimits",
     "Level",
     "LevelReport",
     "LexicographicResult",
     "LexicographicSolver",
     "Limit",
+    "MotionLimit",
     "NormalTask",
     "PositionLimit",
     "PositionTask",
@@ -58,6 +63,7 @@ __all__ = [
     "VelocityLimit",
     "ViewerError",
     "WbcError",
+    "check_commands",
     "damped_pseudo_inverse",
     "default_limits",
     "solve_lexicographic",

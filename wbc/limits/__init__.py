@@ -2,12 +2,17 @@
 
 The controller intersects the boxes of its limits in priority order (:func:`intersect`); the
 built-in limits are :class:`VelocityLimit` and :class:`PositionLimit` (in that order by
-default: a joint outside its position range comes back at most at its velocity limit).
+default: a joint outside its position range comes back at most at its velocity limit), and
+:class:`MotionLimit` (position, velocity, acceleration and jerk with braking: replaces both for
+a robot with acceleration and jerk limits, such as a Panda). :func:`check_commands` says whether
+a command stream respects given :class:`KinematicLimits`.
 """
 
 import pinocchio as pin
 
+from .check import CommandCheck, KinematicLimits, Violation, check_commands
 from .limit import CommandHistory, Limit, VelocityBounds, intersect
+from .motion import MotionLimit
 from .position import PositionLimit
 from .velocity import VelocityLimit
 
@@ -18,11 +23,16 @@ def default_limits(model: pin.Model) -> list[Limit]:
 
 
 __all__ = [
+    "CommandCheck",
     "CommandHistory",
+    "KinematicLimits",
     "Limit",
+    "MotionLimit",
     "PositionLimit",
     "VelocityBounds",
     "VelocityLimit",
+    "Violation",
+    "check_commands",
     "default_limits",
     "intersect",
 ]

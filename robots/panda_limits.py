@@ -1,0 +1,76 @@
+"""Franka Emika Panda joint limits, as published by Franka.
+
+Source: "Limits for Panda", Franka Control Interface (FCI) documentation
+(https://frankaemika.github.io/docs/control_parameters.html). Positions in rad, velocity rad/s,
+acceleration rad/s^2, jerk rad/s^3, joint space, per joint 1-7. example-robot-data's Panda URDF
+carries the same position and velocity limits but no acceleration or jerk limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from wbc import KinematicLimits, MotionLimit, UnknownNameError
+
+
+@dataclass(frozen=True)
+class JointLimit:
+    """One joint's published limits: position range (rad) and the largest speed (rad/s),
+    acceleration (rad/s^2) and jerk (rad/s^3), each symmetric."""
+
+    name: str
+    q_min: float
+    q_max: float
+    velocity: float
+    acceleration: float
+    jerk: float
+
+
+#: The Panda's seven arm joints (FCI docs, "Limits for Panda").
+PANDA_JOINT_LIMITS: tuple[JointLimit, ...] = (
+    JointLimit("panda_joint1", -2.8973, 2.8973, 2.175, 15.0, 7500.0),
+    JointLimit("panda_joint2", -1.7628, 1.7628, 2.175, 7.5, 3750.0),
+    JointLimit("panda_joint3", -2.8973, 2.8973, 2.175, 10.0, 5000.0),
+    JointLimit("panda_joint4", -3.0718, -0.0698, 2.175, 12.5, 6250.0),
+    JointLimit("panda_joint5", -2.8973, 2.8973, 2.61, 15.0, 7500.0),
+    JointLimit("panda_joint6", -0.0175, 3.7525, 2.61, 20.0, 10000.0),
+    JointLimit("panda_joint7", -2.8973, 2.8973, 2.61, 20.0, 10000.0),
+)
+
+#: Name prefixes of the dual-arm model's joints (``robots.dual_panda``).
+DUAL_PANDA_PREFIXES = ("left_", "right_")
+
+
+def panda_joint_limits(
+    model: pin.Model, prefixes: tuple[str, ...] = DUAL_PANDA_PREFIXES
+) -> KinematicLimits:
+    """The Panda limits per velocity coordinate of ``model`` (nv,), found by joint name.
+
+    Every joint of ``model`` must be a Panda arm joint, possibly behind one of ``prefixes``
+    (the dual-arm model: ``left_panda_joint1`` ... ``right_panda_joint7``, velocity coordinates
+    0-13; its fingers are locked, so not in the model).
+    """
+    table = {joint.name: joint for joint in PANDA_JOINT_LIMITS}
+    rows = np.zeros((5, model.nv))
+    for joint_id in range(1, model.njoints):
+        full_name = model.names[joint_id]
+        name = full_name
+        for prefix in prefixes:
+            name = name.removeprefix(prefix)
+        joint = model.joints[joint_id]
+        if name not in table or joint.nv != 1:
+            raise UnknownNameError("Panda joint", full_name, [j.name for j in PANDA_JOINT_LIMITS])
+        limit = table[name]
+        rows[:, joint.idx_v] = (
+            limit.q_min, limit.q_max, limit.velocity, limit.acceleration, limit.jerk,
+        )  # fmt: skip
+    return KinematicLimits.of(*rows)
+
+
+def panda_motion_limit(model: pin.Model, **margins: float) -> MotionLimit:
+    """A :class:`~wbc.MotionLimit` with the Panda's published limits (``margins``: its
+    ``position_margin`` and ``rate_margin``)."""
+    return MotionLimit.from_limits(model, panda_joint_limits(model), **margins)

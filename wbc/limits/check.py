@@ -1,0 +1,213 @@
+"""Would a robot accept this command stream? Joint limits checked the way Franka's FCI does.
+
+The rules (libfranka's joint-velocity interface, one command per tick of ``dt`` s):
+
+* the commanded velocity ``q_dot_k`` within ``[-velocity, velocity]``;
+* its backward difference ``(q_dot_k - q_dot_{k-1}) / dt`` within ``[-acceleration,
+  acceleration]``, and that one's backward difference within ``[-jerk, jerk]``, from rest:
+  ``q_dot_{-1} = 0`` and the acceleration before the first command 0;
+* the motion ends at rest: the last command exactly zero;
+* the positions inside ``[q_min, q_max]``.
+
+A value counts as a violation only beyond ``limit * (1 + tolerance)`` (positions: beyond the
+bound by ``tolerance * (1 + |bound|)`` rad), so floating-point round-off of an exact command
+(1e-16 relative, amplified by the two divisions by ``dt``) is not reported. The default
+tolerance, 1e-9, is far below libfranka's own margin (it subtracts 1e-3 from its limits).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_finite_matrix, as_finite_vector, as_positive
+from ..exceptions import InvalidArgumentError
+
+
+@dataclass(frozen=True)
+class KinematicLimits:
+    """Per-coordinate joint limits, shape ``(n,)`` each (read-only arrays).
+
+    ``q_min``/``q_max`` in rad (``-inf``/``inf``: none), ``velocity`` rad/s, ``acceleration``
+    rad/s^2, ``jerk`` rad/s^3 (> 0, ``inf``: none). Build with :meth:`of` to have them checked.
+    """
+
+    q_min: NDArray[np.float64]
+    q_max: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    acceleration: NDArray[np.float64]
+    jerk: NDArray[np.float64]
+
+    @classmethod
+    def of(
+        cls,
+        q_min: ArrayLike,
+        q_max: ArrayLike,
+        velocity: ArrayLike,
+        acceleration: ArrayLike,
+        jerk: ArrayLike,
+    ) -> KinematicLimits:
+        """Checked limits: equal shapes ``(n,)``, ``q_min <= q_max``, the rates > 0."""
+        arrays = {}
+        values = {"q_min": q_min, "q_max": q_max, "velocity": velocity}
+        values |= {"acceleration": acceleration, "jerk": jerk}
+        for name, value in values.items():
+            array = np.array(value, dtype=float)
+            if array.ndim != 1 or np.any(np.isnan(array)):
+                raise InvalidArgumentError(
+                    f"{name} must be a 1-D vector without NaN, got {value!r}"
+                )
+            array.setflags(write=False)
+            arrays[name] = array
+        shapes = {array.shape for array in arrays.values()}
+        if len(shapes) != 1:
+            raise InvalidArgumentError(f"the limits must have one shape (n,), got {shapes}")
+        for name in ("velocity", "acceleration", "jerk"):
+            if np.any(arrays[name] <= 0.0):
+                raise InvalidArgumentError(f"{name} limits must be > 0, got {arrays[name]}")
+        if np.any(arrays["q_min"] > arrays["q_max"]):
+            raise InvalidArgumentError("q_min must be <= q_max for every coordinate")
+        return cls(**arrays)
+
+    @property
+    def size(self) -> int:
+        """Number of coordinates ``n``."""
+        return int(self.q_min.shape[0])
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One limit broken: at ``tick`` (``time = tick * dt`` s), coordinate ``joint``, ``limit``
+    one of ``"position"``, ``"velocity"``, ``"acceleration"``, ``"jerk"``, ``"rest"``; ``value``
+    and the ``bound`` it broke (same unit; for ``"rest"``: the last command and 0)."""
+
+    tick: int
+    time: float
+    joint: int
+    limit: str
+    value: float
+    bound: float
+
+
+@dataclass(frozen=True)
+class CommandCheck:
+    """The verdict on a command stream.
+
+    ``executable`` when no limit is broken and the stream ends at rest. The ratios are the
+    largest ``|value| / limit`` over ticks and coordinates (0 for an empty stream). At most
+    ``max_violations`` violations are listed (``violation_count`` has them all), by tick.
+    """
+
+    executable: bool
+    ends_at_rest: bool
+    velocity_ratio_max: float
+    acceleration_ratio_max: float
+    jerk_ratio_max: float
+    violations: tuple[Violation, ...]
+    violation_count: int
+
+
+def _rate_violations(
+    values: NDArray[np.float64], limit: NDArray[np.float64], name: str, dt: float, tol: float
+) -> tuple[float, list[Violation]]:
+    ratio = np.abs(values) / limit
+    ticks, joints = np.nonzero(ratio > 1.0 + tol)
+    found = [
+        Violation(int(k), k * dt, int(j), name, float(values[k, j]), float(limit[j]))
+        for k, j in zip(ticks, joints, strict=True)
+    ]
+    return float(np.max(ratio, initial=0.0)), found
+
+
+def check_commands(
+    q_dot: ArrayLike,
+    dt: float,
+    limits: KinematicLimits,
+    positions: ArrayLike | None = None,
+    tolerance: float = 1e-9,
+    max_violations: int = 100,
+) -> CommandCheck:
+    """Check a command stream against ``limits`` (see the module docstring for the rules).
+
+    Parameters
+    ----------
+    q_dot:
+        The commands, shape ``(T, n)`` (rad/s), one per tick of ``dt`` s, the first from rest.
+    positions:
+        ``(T, n)``: the position at which each command was issued (rad); or ``(n,)``: the start,
+        from which ``q_{k+1} = q_k + q_dot_k dt``. Either way the position after the last
+        command is checked too. Omitted: positions are not checked.
+    tolerance:
+        Relative slack before a value counts as a violation (>= 0).
+    """
+    dt = as_positive(dt, "dt")
+    commands = as_finite_matrix(q_dot, limits.size, "q_dot")
+    if not 0.0 <= tolerance < 1.0:
+        raise InvalidArgumentError(f"tolerance must be in [0, 1), got {tolerance}")
+    velocity = commands
+    previous = np.vstack([np.zeros((1, limits.size)), commands[:-1]])
+    acceleration = (velocity - previous) / dt
+    acceleration_before = np.vstack([np.zeros((1, limits.size)), acceleration[:-1]])
+    jerk = (acceleration - acceleration_before) / dt
+    violations: list[Violation] = []
+    ratios = []
+    for values, limit, name in (
+        (velocity, limits.velocity, "velocity"),
+        (acceleration, limits.acceleration, "acceleration"),
+        (jerk, limits.jerk, "jerk"),
+    ):
+        ratio, found = _rate_violations(values, limit, name, dt, tolerance)
+        ratios.append(ratio)
+        violations += found
+    if positions is not None:
+        violations += _position_violations(positions, commands, dt, limits, tolerance)
+    ends_at_rest = commands.shape[0] > 0 and not np.any(commands[-1])
+    if not ends_at_rest:
+        last = commands.shape[0] - 1
+        for j in np.flatnonzero(commands[-1]) if last >= 0 else ():
+            violations.append(Violation(last, last * dt, int(j), "rest", commands[-1, j], 0.0))
+    violations.sort(key=lambda violation: (violation.tick, violation.joint))
+    return CommandCheck(
+        executable=ends_at_rest and not violations,
+        ends_at_rest=ends_at_rest,
+        velocity_ratio_max=ratios[0],
+        acceleration_ratio_max=ratios[1],
+        jerk_ratio_max=ratios[2],
+        violations=tuple(violations[:max_violations]),
+        violation_count=len(violations),
+    )
+
+
+def _position_violations(
+    positions: ArrayLike,
+    commands: NDArray[np.float64],
+    dt: float,
+    limits: KinematicLimits,
+    tolerance: float,
+) -> list[Violation]:
+    """Positions ``(T + 1, n)`` (before every command and after the last) outside the limits."""
+    array = np.asarray(positions, dtype=float)
+    if array.ndim == 1:
+        start = as_finite_vector(array, limits.size, "positions")
+        steps = np.vstack([np.zeros((1, limits.size)), commands * dt])
+        path = start + np.cumsum(steps, axis=0)
+    else:
+        issued = as_finite_matrix(array, limits.size, "positions")
+        if issued.shape[0] != commands.shape[0]:
+            raise InvalidArgumentError(
+                f"positions must have one row per command ({commands.shape[0]}), got "
+                f"{issued.shape[0]}"
+            )
+        path = np.vstack([issued, issued[-1:] + commands[-1:] * dt]) if len(issued) else issued
+    low = limits.q_min - tolerance * (1.0 + np.abs(limits.q_min))
+    high = limits.q_max + tolerance * (1.0 + np.abs(limits.q_max))
+    found = []
+    for ticks, joints, bound in (
+        (*np.nonzero(path < low), limits.q_min),
+        (*np.nonzero(path > high), limits.q_max),
+    ):
+        for k, j in zip(ticks, joints, strict=True):
+            found.append(Violation(int(k), k * dt, int(j), "position", path[k, j], bound[j]))
+    return found

@@ -1,0 +1,232 @@
+"""Compiled kernels of :class:`~wbc.limits.motion.MotionLimit` (numba), one joint at a time.
+
+Notation (one joint, one tick of ``dt`` s): ``p`` the position (rad), ``v`` the last command
+(rad/s), ``a`` its backward difference (rad/s^2); a command ``u`` leads to ``p + u dt``, ``u``,
+``(u - v) / dt``. ``A`` and ``J`` are the acceleration and jerk limits, ``c = J dt`` the largest
+change of the acceleration in one tick. The derivation is in ``docs/panda-limits.md``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+Vector = NDArray[np.float64]
+
+#: Iterations of the bracketing search (Illinois steps, every fourth one a bisection).
+_MAX_ITERATIONS = 80
+
+
+@njit(cache=True)
+def ramp_sum(a: float, c: float) -> float:
+    """``sum_{k>=1} max(a - k c, 0)`` (rad/s^2): what a ramp of the acceleration from ``a`` down to
+    0 at ``c`` per tick still adds (times ``dt``) to the velocity; 0 for ``a <= c``."""
+    if a <= c:
+        return 0.0
+    m = math.ceil(a / c) - 1.0  # the k >= 1 with k c < a
+    return m * a - c * m * (m + 1.0) * 0.5
+
+
+@njit(cache=True)
+def settle_velocity(v: float, a: float, dt: float, c: float) -> float:
+    """The velocity (rad/s) at which the acceleration, ramped to 0 at the jerk limit, leaves the
+    joint: ``v + dt sum_k sign(a) max(|a| - k c, 0)``. Nondecreasing in ``v`` and in ``a``."""
+    if a >= 0.0:
+        return v + dt * ramp_sum(a, c)
+    return v - dt * ramp_sum(-a, c)
+
+
+@njit(cache=True)
+def excursion_up(v: float, a: float, dt: float, a_max: float, c: float) -> float:
+    """Largest further displacement (rad, >= 0) under the hardest braking from ``(v, a)``.
+
+    The hardest braking lowers the acceleration by ``c`` per tick down to ``-a_max`` and holds
+    it; every feasible command sequence is pointwise above it, so no sequence stays lower. The
+    result is nondecreasing in ``v`` and in ``a``.
+    """
+    best = 0.0
+    position = 0.0
+    velocity = v
+    acceleration = a
+    while acceleration > -a_max:  # the ramp: at most (a + a_max) / c + 1 ticks
+        acceleration = max(acceleration - c, -a_max)
+        velocity += acceleration * dt
+        position += velocity * dt
+        best = max(best, position)
+    if velocity > 0.0:  # then -a_max: velocity - j a_max dt, j >= 1, while positive
+        step = a_max * dt
+        n = math.ceil(velocity / step) - 1.0
+        best = max(best, position + dt * (n * velocity - step * n * (n + 1.0) * 0.5))
+    return best
+
+
+@njit(cache=True)
+def upper_excess(
+    p: float, v: float, u: float, dt: float, q_max: float, v_max: float, a_max: float, c: float
+) -> float:
+    """How far the state after command ``u`` is beyond the upper-side conditions (> 0: out).
+
+    ``max(u + dt ramp_sum(a) - v_max, p + u dt + excursion_up - q_max)`` with ``a = (u - v) / dt``
+    (the velocity's peak, the position's peak), nondecreasing in ``u``.
+    """
+    a = (u - v) / dt
+    excess = u + dt * ramp_sum(a, c) - v_max  # the velocity's peak
+    if q_max < math.inf:
+        excess = max(excess, p + u * dt + excursion_up(u, a, dt, a_max, c) - q_max)
+    return excess
+
+
+@njit(cache=True)
+def largest_command(
+    p: float, v: float, low: float, high: float, dt: float,
+    q_max: float, v_max: float, a_max: float, c: float,
+) -> float:  # fmt: skip
+    """The largest ``u`` in ``[low, high]`` with ``upper_excess(u) <= 0`` (``low`` if none).
+
+    The excess is nondecreasing in ``u``, so every command in ``[low, result]`` passes too. The
+    returned value is always one that was evaluated and passed (or ``low``): a certified point.
+    """
+    f_high = upper_excess(p, v, high, dt, q_max, v_max, a_max, c)
+    if f_high <= 0.0:
+        return high
+    f_low = upper_excess(p, v, low, dt, q_max, v_max, a_max, c)
+    if f_low > 0.0:
+        return low
+    side = 0
+    for iteration in range(_MAX_ITERATIONS):
+        if high - low <= 1e-13 * (1.0 + abs(low)):
+            break
+        x = 0.5 * (low + high)
+        if iteration % 4 != 3 and f_high > f_low:  # Illinois regula falsi
+            x = (low * f_high - high * f_low) / (f_high - f_low)
+            if not low < x < high:
+                x = 0.5 * (low + high)
+        f_x = upper_excess(p, v, x, dt, q_max, v_max, a_max, c)
+        if f_x <= 0.0:
+            low, f_low = x, f_x
+            if side == -1:
+                f_high *= 0.5
+            side = -1
+        else:
+            high, f_high = x, f_x
+            if side == 1:
+                f_low *= 0.5
+            side = 1
+    return low
+
+
+@njit(cache=True)
+def motion_box(
+    q: Vector, q_index: NDArray[np.int64], velocity: Vector, acceleration: Vector, dt: float,
+    q_min: Vector, q_max: Vector, v_max: Vector, a_max: Vector, j_max: Vector,
+) -> tuple[Vector, Vector]:  # fmt: skip
+    """The box ``lower <= u <= upper`` (nv,) of commands leading to admitted states.
+
+    Per joint: the acceleration/jerk interval ``[b_lo, b_hi]``, cut above by the upper-side
+    conditions and below by their mirror image. From an admitted state ``lower <= upper`` (see
+    the docs); from any other state the box is still a point or an interval (best effort).
+    """
+    n = q_index.shape[0]
+    lower = np.empty(n)
+    upper = np.empty(n)
+    for i in range(n):
+        p = q[q_index[i]]
+        v = velocity[i]
+        a = acceleration[i]
+        c = j_max[i] * dt
+        b_lo = v + dt * max(a - c, -a_max[i])  # the hardest braking's first command
+        b_hi = v + dt * min(a + c, a_max[i])
+        if b_lo > b_hi:  # |a| > a_max + c: only outside the admitted set
+            b_lo = b_hi = (v + dt * a_max[i]) if a > 0.0 else (v - dt * a_max[i])
+        high = largest_command(p, v, b_lo, b_hi, dt, q_max[i], v_max[i], a_max[i], c)
+        low = -largest_command(-p, -v, -b_hi, -b_lo, dt, -q_min[i], v_max[i], a_max[i], c)
+        if low <= high:
+            lower[i] = low
+            upper[i] = high
+        else:  # only outside the admitted set
+            lower[i] = upper[i] = 0.5 * (low + high)
+    return lower, upper
+
+
+@njit(cache=True)
+def state_excess(
+    q: Vector, q_index: NDArray[np.int64], velocity: Vector, acceleration: Vector, dt: float,
+    q_min: Vector, q_max: Vector, v_max: Vector, a_max: Vector, j_max: Vector,
+) -> Vector:  # fmt: skip
+    """Per joint (nv,): the largest excess over the admitted set's conditions, each divided by
+    ``1 + |limit|`` (<= 0: admitted)."""
+    n = q_index.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        p = q[q_index[i]]
+        v = velocity[i]
+        a = acceleration[i]
+        c = j_max[i] * dt
+        excess = (abs(a) - a_max[i]) / (1.0 + a_max[i])
+        if v_max[i] < math.inf:
+            scale = 1.0 + v_max[i]
+            excess = max(excess, (v + dt * ramp_sum(a, c) - v_max[i]) / scale)
+            excess = max(excess, (-v_max[i] - v + dt * ramp_sum(-a, c)) / scale)
+        if q_max[i] < math.inf:
+            top = p + excursion_up(v, a, dt, a_max[i], c)
+            excess = max(excess, (top - q_max[i]) / (1.0 + abs(q_max[i])))
+        if q_min[i] > -math.inf:
+            bottom = p - excursion_up(-v, -a, dt, a_max[i], c)
+            excess = max(excess, (q_min[i] - bottom) / (1.0 + abs(q_min[i])))
+        out[i] = excess
+    return out
+
+
+@njit(cache=True)
+def braking_commands(
+    lower: Vector, upper: Vector, velocity: Vector, acceleration: Vector, dt: float,
+    j_max: Vector, snap: float,
+) -> Vector:  # fmt: skip
+    """Per joint (nv,): the command of ``[lower, upper]`` whose settle velocity is 0 (the ramp
+    that lands exactly at rest), clipped into the box; 0 itself when it is in the box and the
+    landing command is within ``snap`` (rad/s) of it."""
+    n = lower.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        v = velocity[i]
+        c = j_max[i] * dt
+        low = lower[i]
+        high = upper[i]
+        f_low = settle_velocity(low, (low - v) / dt, dt, c)
+        f_high = settle_velocity(high, (high - v) / dt, dt, c)
+        if f_low >= 0.0:
+            command = low
+        elif f_high <= 0.0:
+            command = high
+        else:
+            side = 0
+            for iteration in range(_MAX_ITERATIONS):
+                if high - low <= 1e-15 * (1.0 + abs(low)):
+                    break
+                x = 0.5 * (low + high)
+                if iteration % 4 != 3:
+                    x = (low * f_high - high * f_low) / (f_high - f_low)
+                    if not low < x < high:
+                        x = 0.5 * (low + high)
+                f_x = settle_velocity(x, (x - v) / dt, dt, c)
+                if f_x == 0.0:
+                    low = high = x
+                    break
+                if f_x < 0.0:
+                    low, f_low = x, f_x
+                    if side == -1:
+                        f_high *= 0.5
+                    side = -1
+                else:
+                    high, f_high = x, f_x
+                    if side == 1:
+                        f_low *= 0.5
+                    side = 1
+            command = low if -f_low <= f_high else high
+        if lower[i] <= 0.0 <= upper[i] and abs(command) <= snap:
+            command = 0.0
+        out[i] = command
+    return out
