@@ -128,6 +128,8 @@ def check_commands(
     positions: ArrayLike | None = None,
     tolerance: float = 1e-9,
     max_violations: int = 100,
+    initial_velocity: ArrayLike | None = None,
+    initial_acceleration: ArrayLike | None = None,
 ) -> CommandCheck:
     """Check a command stream against ``limits`` (see the module docstring for the rules).
 
@@ -141,15 +143,23 @@ def check_commands(
         command is checked too. Omitted: positions are not checked.
     tolerance:
         Relative slack before a value counts as a violation (>= 0).
+    initial_velocity, initial_acceleration:
+        ``q_dot_{-1}`` and the acceleration before the first command (n,); zero (from rest) by
+        default. Give them to check a window of a longer stream.
     """
     dt = as_positive(dt, "dt")
     commands = as_finite_matrix(q_dot, limits.size, "q_dot")
     if not 0.0 <= tolerance < 1.0:
         raise InvalidArgumentError(f"tolerance must be in [0, 1), got {tolerance}")
+    n = limits.size
+    v_start = np.zeros(n) if initial_velocity is None else initial_velocity
+    a_start = np.zeros(n) if initial_acceleration is None else initial_acceleration
+    v_before = as_finite_vector(v_start, n, "initial_velocity")
+    a_before = as_finite_vector(a_start, n, "initial_acceleration")
     velocity = commands
-    previous = np.vstack([np.zeros((1, limits.size)), commands[:-1]])
+    previous = np.vstack([v_before[None, :], commands[:-1]])
     acceleration = (velocity - previous) / dt
-    acceleration_before = np.vstack([np.zeros((1, limits.size)), acceleration[:-1]])
+    acceleration_before = np.vstack([a_before[None, :], acceleration[:-1]])
     jerk = (acceleration - acceleration_before) / dt
     violations: list[Violation] = []
     ratios = []

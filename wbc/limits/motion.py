@@ -168,6 +168,11 @@ class MotionLimit:
                 f"the margin) must exceed twice the stopping distance {needed[narrow]} rad"
             )
 
+    @property
+    def admitted_limits(self) -> KinematicLimits:
+        """The limits the admitted set is built on: ``limits`` shrunk by the margins (nv,)."""
+        return KinematicLimits.of(self._q_min, self._q_max, self._v_max, self._a_max, self._j_max)
+
     def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> VelocityBounds:
         """The viable box (nv,) for a step of ``dt`` s from ``config`` after ``history``."""
         return VelocityBounds(
@@ -183,7 +188,7 @@ class MotionLimit:
         """A command (nv,) in the box that brakes every joint towards rest as fast as the limits
         allow; issued every tick (and recorded in ``history``), it reaches exactly zero velocity
         and acceleration in finitely many ticks. ``snap`` (rad/s): a landing command this close
-        to 0 is replaced by exactly 0."""
+        to 0 is replaced by exactly 0 (even when round-off put the box ``snap`` away from 0)."""
         box = self.bounds(config, dt, history)
         return braking_commands(
             box.lower, box.upper, history.velocity, history.acceleration, dt, self._j_max, snap

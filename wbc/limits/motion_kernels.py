@@ -186,8 +186,9 @@ def braking_commands(
     j_max: Vector, snap: float,
 ) -> Vector:  # fmt: skip
     """Per joint (nv,): the command of ``[lower, upper]`` whose settle velocity is 0 (the ramp
-    that lands exactly at rest), clipped into the box; 0 itself when it is in the box and the
-    landing command is within ``snap`` (rad/s) of it."""
+    that lands exactly at rest), clipped into the box; exactly 0 when that command and the box
+    are within ``snap`` (rad/s) of 0 (the box may then be missed by ``snap``: round-off at a
+    position limit can leave a box like ``[1e-16, ...]`` that would never let the joint rest)."""
     n = lower.shape[0]
     out = np.empty(n)
     for i in range(n):
@@ -226,7 +227,7 @@ def braking_commands(
                         f_low *= 0.5
                     side = 1
             command = low if -f_low <= f_high else high
-        if lower[i] <= 0.0 <= upper[i] and abs(command) <= snap:
+        if lower[i] <= snap and upper[i] >= -snap and abs(command) <= snap:
             command = 0.0
         out[i] = command
     return out
