@@ -18,6 +18,8 @@ Vector = NDArray[np.float64]
 
 #: Iterations of the bracketing search (Illinois steps, every fourth one a bisection).
 _MAX_ITERATIONS = 80
+#: The search stops at a passing command whose excess is this close to 0 (rad or rad/s).
+_CLOSE_ENOUGH = 1e-12
 
 
 @njit(cache=True)
@@ -97,7 +99,7 @@ def largest_command(
         return low
     side = 0
     for iteration in range(_MAX_ITERATIONS):
-        if high - low <= 1e-13 * (1.0 + abs(low)):
+        if high - low <= 1e-13 * (1.0 + abs(low)) or f_low > -_CLOSE_ENOUGH:
             break
         x = 0.5 * (low + high)
         if iteration % 4 != 3 and f_high > f_low:  # Illinois regula falsi
