@@ -62,7 +62,7 @@ def admitted_state(limit, rng, dt):
 @pytest.mark.parametrize("dt", DTS, ids=DT_IDS)
 def test_the_box_is_never_empty_and_leads_to_admitted_states(limit, rng, dt):
     lim = limit.limits
-    states = 1000  # x 14 joints: 14 000 joint states per dt
+    states = 3400  # x 3 dts: over 10^4 admitted states (x 14 joints)
     for _ in range(states):
         q, v, a = admitted_state(limit, rng, dt)
         assert limit.admits(q, v, a, dt)
