@@ -19,10 +19,13 @@ from .exceptions import (
 )
 from .limits import (
     CommandHistory,
+    KinematicLimits,
     Limit,
+    MotionLimit,
     PositionLimit,
     VelocityBounds,
     VelocityLimit,
+    check_commands,
     default_limits,
 )
 from .solver import (
@@ -45,6 +48,7 @@ __all__ = [
     "Controller",
     "Fallback",
     "InvalidArgumentError",
+    "KinematicLimits",
     "Level",
     "LevelReport",
     "LevelStatus",
@@ -52,6 +56,7 @@ __all__ = [
     "LexicographicSolver",
     "Limit",
     "ModelMismatchError",
+    "MotionLimit",
     "NormalTask",
     "PositionLimit",
     "PositionTask",
@@ -70,6 +75,7 @@ __all__ = [
     "VelocityLimit",
     "ViewerError",
     "WbcError",
+    "check_commands",
     "damped_pseudo_inverse",
     "default_limits",
     "solve_lexicographic",
