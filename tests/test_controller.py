@@ -72,12 +72,14 @@ def assert_within_bounds(robot, q, q_dot, tolerance=1e-9):
     assert np.all(np.abs(q_dot) <= model.velocityLimit + tolerance)
 
 
-def test_bounds_hold_on_random_configurations_and_targets(dual_panda, rng):
+@pytest.mark.parametrize("seed", range(12), ids=lambda seed: f"seed-{seed}")
+def test_bounds_hold_on_random_configurations_and_targets(dual_panda, seed):
+    rng = np.random.default_rng(seed)
     config = Configuration(dual_panda.model, dual_panda.q_home)
     tasks = make_stack(dual_panda, config)
     controller = Controller(config, tasks, solver="qp")
     failed = 0
-    for _ in range(1200):
+    for _ in range(100):
         randomise(dual_panda, config, tasks, rng)
         tick = controller.compute_velocity(config, DT)
         assert tick.q_dot.shape == (14,)
@@ -87,7 +89,7 @@ def test_bounds_hold_on_random_configurations_and_targets(dual_panda, rng):
         assert np.all(np.isfinite(tick.solution.x))
         failed += bool(tick.fallback)
     # the hierarchy itself solves (almost) every tick; the bounds above hold either way
-    assert failed <= 12
+    assert failed <= 1
 
 
 def test_outside_the_limits_every_joint_heads_back(dual_panda, rng):
