@@ -14,6 +14,7 @@ from wbc.solver.kernels import (
     SOLVED,
     Box,
     DescentOutputs,
+    Held,
     Stack,
     Tolerances,
     descend,
@@ -34,12 +35,15 @@ def _run(levels, low, high, start=0, x=None, damping=0.0):
     ranks, frees, kinds = (np.full(p, -1, dtype=np.int64) for _ in range(3))
     norms = np.full(p, np.nan)
     x0 = np.zeros(n) if x is None else x
-    reached, x_out, basis, identity = descend(
-        Stack(A, b, row_starts), start, x0, np.eye(n), True,
-        Box(low, high, np.isfinite(low) | np.isfinite(high)),
+    no_rows = np.zeros(p + 1, dtype=np.int64)
+    reached, x_out, basis, identity, held = descend(
+        Stack(A, b, row_starts, np.zeros((0, n)), np.zeros(0), no_rows), start, x0, np.eye(n),
+        True, Box(low, high, np.isfinite(low) | np.isfinite(high)),
+        Held(np.zeros((0, n)), np.zeros(0)), 0,
         Tolerances(damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP),
-        DescentOutputs(xs, ranks, frees, kinds, norms),
+        DescentOutputs(xs, ranks, frees, kinds, norms, np.full(p, np.nan)),
     )  # fmt: skip
+    assert held == 0
     if reached == p:
         expected = [np.linalg.norm(a @ x_out - v) for a, v in levels]
         np.testing.assert_allclose(norms, expected, rtol=1e-12, atol=1e-15)
@@ -134,7 +138,8 @@ def test_residual_norms_match_numpy(rng):
     x = rng.normal(size=5)
     row_starts = np.array([0, 2, 2, 9], dtype=np.int64)
     expected = [np.linalg.norm(A[i:j] @ x - b[i:j]) for i, j in [(0, 2), (2, 2), (2, 9)]]
-    np.testing.assert_allclose(residual_norms(Stack(A, b, row_starts), x), expected, rtol=1e-14)
+    stack = Stack(A, b, row_starts, np.zeros((0, 5)), np.zeros(0), np.zeros(4, dtype=np.int64))
+    np.testing.assert_allclose(residual_norms(stack, x), expected, rtol=1e-14)
 
 
 @pytest.mark.parametrize("where", ["matrix", "vector", "none"])

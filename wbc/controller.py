@@ -75,8 +75,9 @@ class TickResult:
         The solver's :class:`~wbc.solver.LexicographicResult` (residuals, statuses).
     level_names:
         Names of the levels, in priority order.
-    jacobians, desired_velocities:
-        Each level's stacked Jacobian ``(m_k, nv)`` and desired task velocity ``(m_k,)``.
+    problem:
+        The levels solved: every level's stacked Jacobian and desired task velocity (see
+        :attr:`jacobians` and :attr:`desired_velocities`).
     bounds:
         The velocity box used (``None`` for the unbounded null-space method).
     fallback:
@@ -88,8 +89,7 @@ class TickResult:
     q_dot: NDArray[np.float64]
     solution: LexicographicResult
     level_names: tuple[str, ...]
-    jacobians: tuple[NDArray[np.float64], ...]
-    desired_velocities: tuple[NDArray[np.float64], ...]
+    problem: StackedLevels
     bounds: VelocityBounds | None
     fallback: Fallback
     timings: TickTimings
@@ -98,6 +98,16 @@ class TickResult:
     def residuals(self) -> NDArray[np.float64]:
         """``||J_k q_dot - x_dot_k||`` per level, shape ``(p,)``."""
         return self.solution.residuals
+
+    @property
+    def jacobians(self) -> tuple[NDArray[np.float64], ...]:
+        """Each level's stacked Jacobian ``(m_k, nv)`` (views of :attr:`problem`)."""
+        return tuple(self.problem.level(k)[0] for k in range(len(self.problem)))
+
+    @property
+    def desired_velocities(self) -> tuple[NDArray[np.float64], ...]:
+        """Each level's desired task velocity ``(m_k,)`` (views of :attr:`problem`)."""
+        return tuple(self.problem.level(k)[1] for k in range(len(self.problem)))
 
 
 class VelocityController(Protocol):
@@ -198,8 +208,7 @@ class Controller:
             q_dot=q_dot,
             solution=solution,
             level_names=self._assembly.names,
-            jacobians=tuple(problem.level(k)[0] for k in range(len(problem))),
-            desired_velocities=tuple(problem.level(k)[1] for k in range(len(problem))),
+            problem=problem,
             bounds=bounds,
             fallback=fallback,
             timings=TickTimings(

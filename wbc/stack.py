@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, ModelMismatchError, TaskShapeError
-from .solver import StackedLevels
+from .solver import LevelLayout, StackedLevels
 from .tasks.rows import TaskRows
 from .tasks.task import Task
 
@@ -106,9 +106,11 @@ class StackAssembly:
     def __init__(self, levels: Sequence[Level], config: Configuration) -> None:
         self.levels = tuple(levels)
         self.nv = config.nv
-        self.row_counts = tuple(level.dimension for level in self.levels)
+        self.layout = LevelLayout(
+            [level.dimension for level in self.levels], [level.name for level in self.levels]
+        )
         self.names = tuple(level.name for level in self.levels)
-        self.rows = sum(self.row_counts)
+        self.rows = self.layout.rows
 
         def source(item: StackItem) -> Task:
             return item.task if isinstance(item, TaskRows) else item
@@ -152,7 +154,7 @@ class StackAssembly:
             else:
                 jacobian_stack[first:end] = jacobian[rows]
                 target_stack[first:end] = target[rows]
-        return StackedLevels(jacobian_stack, target_stack, self.row_counts, self.names)
+        return StackedLevels(jacobian_stack, target_stack, self.layout)
 
 
 def _check_shape(task: Task, method: str, value: object, shape: tuple[int, ...]) -> None:

@@ -110,8 +110,7 @@ class ArmSplitNullspaceController:
             q_dot=solution.x,
             solution=solution,
             level_names=tuple(level.name for level in self.levels),
-            jacobians=tuple(jacobians),
-            desired_velocities=tuple(targets),
+            problem=problem,
             bounds=None,
             fallback=Fallback.NONE if finite else Fallback.ZERO_VELOCITY,
             timings=TickTimings(

@@ -14,11 +14,12 @@ from .nullspace import (
     solve_nullspace,
     solve_nullspace_stacked,
 )
-from .problem import Box, StackedLevels
+from .problem import Box, LevelLayout, StackedLevels
 from .results import LevelReport, LevelStatus, LexicographicResult
 
 __all__ = [
     "Box",
+    "LevelLayout",
     "LevelReport",
     "LevelStatus",
     "LexicographicResult",

@@ -4,14 +4,15 @@ least-squares step and the guarded call of the QP backend."""
 from __future__ import annotations
 
 import time
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .backends import QPBackend, QPOutcome
-from .kernels import rank_of
+from .kernels import Held, held_slack, rank_of, snapped_slacks
 from .linalg import full_svd
-from .tolerances import RANK_ATOL, RANK_RTOL
+from .tolerances import BOUND_SNAP, MOVABLE_ROW_TOL, RANK_ATOL, RANK_RTOL, REGULARISATION
 
 
 def solve_unbounded(
@@ -76,3 +77,72 @@ def guarded_solve(
             outcome.iterations, outcome.solve_time,
         )  # fmt: skip
     return outcome
+
+
+class MixedLevelQP(NamedTuple):
+    """A level's QP in ``y = (z, w)``: ``min 1/2 y^T H y + g^T y`` s.t. ``lower <= rows y <= upper``."""
+
+    hessian: NDArray[np.float64]
+    gradient: NDArray[np.float64]
+    rows: NDArray[np.float64]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+
+
+def mixed_level_qp(
+    projected: NDArray[np.float64],
+    target: NDArray[np.float64],
+    own_C: NDArray[np.float64],
+    own_d: NDArray[np.float64],
+    held: Held,
+    x: NDArray[np.float64],
+    basis: NDArray[np.float64],
+    low: NDArray[np.float64],
+    high: NDArray[np.float64],
+    bounded_rows: NDArray[np.intp],
+    damping: float,
+    singular_values: NDArray[np.float64],
+) -> MixedLevelQP:
+    """The QP of a level with inequality rows, in the free coordinates ``z`` (r,) of
+    ``x + Z z`` and one slack ``w`` (q,) per own inequality row::
+
+        minimise    ||M z - c||^2 + ||w||^2 + rho ||x + Z z||^2
+        subject to  C_k (x + Z z) - w <= d_k              (the level's own rows)
+                    C_h (x + Z z)     <= d_h              (rows held from higher levels)
+                    low <= x + Z z <= high                (the box, snapped)
+
+    ``M = A_k Z`` (m, r), ``c = b_k - A_k x`` (m,); ``rho`` a tiny Tikhonov term (or
+    ``damping**2``) that makes the QP strictly convex. ``z = 0`` with ``w = max(C_k x - d_k, 0)``
+    is feasible, so the QP always has a solution.
+    """
+    free = basis.shape[1]
+    own = own_C.shape[0]
+    projected_own = own_C @ basis
+    scale = float(singular_values @ singular_values) + float(np.sum(projected_own**2))
+    regularisation = max(damping**2, REGULARISATION * max(scale, 1.0))
+    hessian = np.zeros((free + own, free + own))
+    hessian[:free, :free] = projected.T @ projected
+    hessian[:free, :free] += regularisation * np.eye(free)
+    hessian[free:, free:] = np.eye(own)  # ||w||^2 = 1/2 w^T (2 I) w, scaled like ||M z - c||^2
+    gradient = np.zeros(free + own)
+    gradient[:free] = -projected.T @ target + regularisation * (basis.T @ x)
+    # A held row that the level's freedom cannot move (C_h Z = 0) stays as it is: left out, as
+    # a zero row with a zero bound is a degenerate constraint for the QP.
+    held_projected = held.C @ basis
+    moving = np.flatnonzero(np.abs(held_projected).max(axis=1, initial=0.0) > MOVABLE_ROW_TOL)
+    held_rows = moving.shape[0]
+    rows = np.zeros((own + held_rows + bounded_rows.shape[0], free + own))
+    lower = np.full(rows.shape[0], -np.inf)
+    upper = np.empty(rows.shape[0])
+    rows[:own, :free] = projected_own
+    rows[:own, free:] = -np.eye(own)
+    upper[:own] = own_d - own_C @ x
+    if held_rows:
+        rows[own : own + held_rows, :free] = held_projected[moving]
+        upper[own : own + held_rows] = [
+            held_slack(held.C[r], held.d[r], x, BOUND_SNAP) for r in moving
+        ]
+    first_box = own + held_rows
+    rows[first_box:, :free] = basis[bounded_rows]
+    lower[first_box:], upper[first_box:] = snapped_slacks(x, low, high, bounded_rows, BOUND_SNAP)
+    return MixedLevelQP(hessian, gradient, rows, lower, upper)

@@ -8,7 +8,7 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from .kernels import DescentOutputs
+from .kernels import DescentOutputs, Held
 
 Key = TypeVar("Key")
 Value = TypeVar("Value")
@@ -21,6 +21,7 @@ class Workspace:
         self._identities: dict[int, NDArray[np.float64]] = {}
         self._kernel_identities: dict[int, NDArray[np.float64]] = {}
         self._zeros: dict[int, NDArray[np.float64]] = {}
+        self._held: dict[tuple[int, int], Held] = {}
         self._counts: dict[int, tuple[NDArray[np.int64], ...]] = {}
 
     def identity(self, n: int) -> NDArray[np.float64]:
@@ -35,6 +36,10 @@ class Workspace:
         """``np.zeros(n)``, read-only: the multipliers of an interior optimum."""
         return _cached(self._zeros, n, lambda: _read_only(np.zeros(n)))
 
+    def held(self, rows: int, n: int) -> Held:
+        """Room for ``rows`` held inequality rows of ``n`` variables (reused between calls)."""
+        return _cached(self._held, (rows, n), lambda: Held(np.zeros((rows, n)), np.zeros(rows)))
+
     def outputs(self, rows: tuple[int, ...], n: int) -> DescentOutputs:
         """Output arrays of the compiled descent for levels with these row counts and ``n``
         variables: the per-level counts and norms are reused (read right after each call), the
@@ -43,7 +48,9 @@ class Workspace:
         ranks, frees, kinds = _cached(
             self._counts, levels, lambda: tuple(np.zeros(levels, dtype=np.int64) for _ in range(3))
         )
-        return DescentOutputs(np.empty((levels, n)), ranks, frees, kinds, np.zeros(levels))
+        return DescentOutputs(
+            np.empty((levels, n)), ranks, frees, kinds, np.zeros(levels), np.zeros(levels)
+        )
 
 
 def _cached(cache: dict[Key, Value], key: Key, make: Callable[[], Value]) -> Value:

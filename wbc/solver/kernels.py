@@ -40,11 +40,23 @@ class Tolerances(NamedTuple):
 
 
 class Stack(NamedTuple):
-    """The stacked levels: ``A`` (m, n), ``b`` (m,), ``row_starts`` (p + 1,) int64."""
+    """The stacked levels: ``A`` (m, n), ``b`` (m,), ``row_starts`` (p + 1,) int64, and their
+    inequality rows ``C`` (k, n), ``d`` (k,), ``inequality_starts`` (p + 1,) int64."""
 
     A: Matrix
     b: Vector
     row_starts: Counts
+    C: Matrix
+    d: Vector
+    inequality_starts: Counts
+
+
+class Held(NamedTuple):
+    """The higher levels' inequality rows the next levels must keep, ``C x <= d`` (rows
+    ``[:count]`` of arrays with room for every inequality row of the stack)."""
+
+    C: Matrix
+    d: Vector
 
 
 class Box(NamedTuple):
@@ -58,14 +70,15 @@ class Box(NamedTuple):
 class DescentOutputs(NamedTuple):
     """Written by :func:`descend`, one row/entry per level: the solution after the level
     (p, n), the rank it fixed, the free dimension it had, what happened (:data:`SOLVED`,
-    :data:`NO_FREE_DIRECTION`, :data:`EMPTY`); ``norms`` (p,): when every level is done, each
-    level's residual at the final ``x``."""
+    :data:`NO_FREE_DIRECTION`, :data:`EMPTY`); ``norms`` and ``violations`` (p,): when every
+    level is done, each level's residual and inequality violation at the final ``x``."""
 
     xs: Matrix
     ranks: Counts
     frees: Counts
     kinds: Counts
     norms: Vector
+    violations: Vector
 
 
 @njit(cache=True)
@@ -122,14 +135,43 @@ def start_point(low: Vector, high: Vector) -> tuple[Vector, Mask, int]:
 
 
 @njit(cache=True)
-def _inside(step: Vector, x: Vector, box: Box, snap: float) -> bool:
+def held_slack(row: Vector, bound: float, x: Vector, snap: float) -> float:
+    """How far ``row . x`` may still grow under ``bound`` (0 within ``snap`` of it, never < 0):
+    the higher levels' solution keeps their rows to within the QP's tolerance."""
+    slack: float = bound - row @ x
+    return slack if slack >= snap else 0.0
+
+
+@njit(cache=True)
+def _inside(
+    step: Vector, x: Vector, box: Box, held: Held, held_count: int, own_C: Matrix,
+    own_d: Vector, snap: float,
+) -> bool:  # fmt: skip
+    """Whether ``x + step`` keeps every bound and held row (snapped) and meets ``own_C``."""
     for i in range(x.shape[0]):
         if not box.bounded[i]:
             continue
         slack_low, slack_high = snapped_slack(box.low[i], box.high[i], x[i], snap)
         if not (step[i] >= slack_low and step[i] <= slack_high):  # NaN fails: the QP decides
             return False
+    for r in range(held_count):
+        if not held.C[r] @ step <= held_slack(held.C[r], held.d[r], x, snap):
+            return False
+    for r in range(own_C.shape[0]):  # noqa: SIM110 (an explicit loop compiles)
+        if not own_C[r] @ (x + step) <= own_d[r]:
+            return False
     return True
+
+
+@njit(cache=True)
+def hold_rows(held: Held, held_count: int, own_C: Matrix, own_d: Vector, x: Vector) -> int:
+    """Append a solved level's rows to ``held`` as ``C x <= d + w*`` with its optimal slack
+    ``w* = max(C x - d, 0)`` at ``x``; returns the new count."""
+    for r in range(own_C.shape[0]):
+        held.C[held_count] = own_C[r]
+        held.d[held_count] = max(own_d[r], own_C[r] @ x)
+        held_count += 1
+    return held_count
 
 
 @njit(cache=True)
@@ -152,27 +194,41 @@ def descend(
     basis: Matrix,
     basis_is_identity: bool,
     box: Box,
+    held: Held,
+    held_count: int,
     tolerances: Tolerances,
     out: DescentOutputs,
-) -> tuple[int, Vector, Matrix, bool]:
+) -> tuple[int, Vector, Matrix, bool, int]:
     """Closed-form levels from ``level`` on, until one needs a QP.
 
     ``x`` (n,) and ``basis`` (n, free) are the higher levels' solution and the orthonormal
     basis of their null space (``basis_is_identity`` while no level was solved: then ``basis`` is
-    ``I``). Writes ``out`` for the levels passed. Returns ``(level, x, basis,
-    basis_is_identity)``: the first level not solved here (``p`` when all were) and the state
-    before it.
+    ``I``); ``held[:held_count]`` their inequality rows. A level's closed form is its optimum
+    when it keeps every bound and held row and meets the level's own inequality rows (no slack
+    needed). Writes ``out`` for the levels passed. Returns ``(level, x, basis,
+    basis_is_identity, held_count)``: the first level not solved here (``p`` when all were) and
+    the state before it.
     """
     levels = stack.row_starts.shape[0] - 1
     while level < levels:
         first = stack.row_starts[level]
         last = stack.row_starts[level + 1]
+        own_C = stack.C[stack.inequality_starts[level] : stack.inequality_starts[level + 1]]
+        own_d = stack.d[stack.inequality_starts[level] : stack.inequality_starts[level + 1]]
         free = basis.shape[1]
         out.frees[level] = free
         if free == 0 or last == first:
-            out.kinds[level] = NO_FREE_DIRECTION if free == 0 else EMPTY
+            if free > 0 and not _inside(
+                np.zeros_like(x), x, box, held, held_count, own_C, own_d, tolerances.snap
+            ):
+                return level, x, basis, basis_is_identity, held_count
+            if free == 0:
+                out.kinds[level] = NO_FREE_DIRECTION
+            else:  # met where it stands (its own rows need no slack) or no rows at all
+                out.kinds[level] = SOLVED if own_C.shape[0] else EMPTY
             out.ranks[level] = 0
             out.xs[level] = x
+            held_count = hold_rows(held, held_count, own_C, own_d, x)
             level += 1
             continue
         A = stack.A[first:last]
@@ -183,8 +239,8 @@ def descend(
             regularisation = max(tolerances.damping_squared, tolerances.regularisation * free)
             target = b - x - regularisation * x
             step = basis @ ((basis.T @ target) / (1.0 + regularisation))
-            if not _inside(step, x, box, tolerances.snap):
-                return level, x, basis, basis_is_identity
+            if not _inside(step, x, box, held, held_count, own_C, own_d, tolerances.snap):
+                return level, x, basis, basis_is_identity, held_count
             x = np.minimum(np.maximum(x + step, box.low), box.high)
             basis = np.empty((x.shape[0], 0))
             rank = free
@@ -206,17 +262,19 @@ def descend(
             head = singular_values * (u.T @ target)[:count] + regularisation * weights[:count]
             weights[:count] = head / (squares + regularisation)
             step = rotated @ weights
-            if not _inside(step, x, box, tolerances.snap):
-                return level, x, basis, basis_is_identity
+            if not _inside(step, x, box, held, held_count, own_C, own_d, tolerances.snap):
+                return level, x, basis, basis_is_identity, held_count
             x = np.minimum(np.maximum(x + step, box.low), box.high)
             basis = np.ascontiguousarray(rotated[:, rank:])
             basis_is_identity = False
         out.kinds[level] = SOLVED
         out.ranks[level] = rank
         out.xs[level] = x
+        held_count = hold_rows(held, held_count, own_C, own_d, x)
         level += 1
     out.norms[:] = residual_norms(stack, x)
-    return level, x, basis, basis_is_identity
+    out.violations[:] = violation_norms(stack, x)
+    return level, x, basis, basis_is_identity, held_count
 
 
 @njit(cache=True)
@@ -229,5 +287,20 @@ def residual_norms(stack: Stack, x: Vector) -> Vector:
         total = 0.0
         for row in range(stack.row_starts[level], stack.row_starts[level + 1]):
             total += residual[row] * residual[row]
+        norms[level] = np.sqrt(total)
+    return norms
+
+
+@njit(cache=True)
+def violation_norms(stack: Stack, x: Vector) -> Vector:
+    """``||max(C_k x - d_k, 0)||`` of every level (p,)."""
+    levels = stack.inequality_starts.shape[0] - 1
+    norms = np.zeros(levels)
+    for level in range(levels):
+        total = 0.0
+        for row in range(stack.inequality_starts[level], stack.inequality_starts[level + 1]):
+            excess = stack.C[row] @ x - stack.d[row]
+            if excess > 0.0:
+                total += excess * excess
         norms[level] = np.sqrt(total)
     return norms

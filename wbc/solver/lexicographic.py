@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_nonnegative
-from ._steps import guarded_solve, solve_unbounded
+from ._steps import guarded_solve, mixed_level_qp, solve_unbounded
 from ._workspace import Workspace
 from .backends import QPBackend, QPOutcome, make_backend
 from .kernels import (
@@ -33,13 +33,16 @@ from .kernels import (
     NO_FREE_DIRECTION,
     SOLVED,
     DescentOutputs,
+    Held,
     Stack,
     Tolerances,
     descend,
+    hold_rows,
     rank_of,
     residual_norms,
     snapped_slacks,
     start_point,
+    violation_norms,
 )
 from .kernels import Box as KernelBox
 from .linalg import full_svd
@@ -111,40 +114,63 @@ class LexicographicSolver:
         n = problem.n
         x, bounded, n_bounded = start_point(box.lower, box.upper)
         kernel_box = KernelBox(box.lower, box.upper, bounded)
-        stack = Stack(problem.A, problem.b, problem.row_starts)
+        stack = Stack(
+            problem.A, problem.b, problem.row_starts, problem.C, problem.d,
+            problem.layout.inequality_starts,
+        )  # fmt: skip
+        held = self._workspace.held(problem.layout.inequality_rows, n)
+        held_count = 0
         outputs = self._workspace.outputs(problem.row_counts, n)
         basis: NDArray[np.float64] | None = None  # None while it is the identity (level 0)
         reports: list[_Pending] = []
-        residuals: list[float] | None = None  # set when the compiled descent finishes
+        finished = False  # True when the compiled descent finishes (and wrote the residuals)
+        descend_allowed = self._closed_form and (n_bounded > 0 or problem.has_inequalities)
         slot = 0
         while slot < len(problem):
-            if self._closed_form and n_bounded:
-                slot, x, basis = self._descend(slot, x, basis, stack, kernel_box, outputs, reports)
+            if descend_allowed:
+                slot, x, basis, held_count = self._descend(
+                    slot, x, basis, stack, kernel_box, held, held_count, outputs, reports
+                )
                 if slot == len(problem):
-                    residuals = outputs.norms.tolist()
+                    finished = True
                     break
             A, b = problem.level(slot)
+            own_C, own_d = problem.inequalities(slot)
             free = n if basis is None else basis.shape[1]
-            if free == 0 or A.shape[0] == 0:
+            if free == 0 or (A.shape[0] == 0 and own_C.shape[0] == 0):
                 status = LevelStatus.NO_FREE_DIRECTION if free == 0 else LevelStatus.EMPTY
                 reports.append(_Pending(status, "", 0, 0.0, free, 0))
+                held_count = hold_rows(held, held_count, own_C, own_d, x)
                 slot += 1
                 continue
-            outcome, x, basis, rank = self._solve_level(slot, A, b, x, basis, box, bounded)
-            reports.append(_report(outcome, n_bounded > 0, free, rank))
+            if own_C.shape[0] or held_count:
+                level_held = Held(held.C[:held_count], held.d[:held_count])
+                outcome, x, basis, rank = self._solve_mixed_level(
+                    slot, A, b, own_C, own_d, level_held, x, basis, box, bounded
+                )
+            else:
+                outcome, x, basis, rank = self._solve_level(slot, A, b, x, basis, box, bounded)
+            reports.append(
+                _report(outcome, n_bounded > 0 or held_count > 0 or own_C.shape[0] > 0, free, rank)
+            )
             slot += 1
             if not outcome.solved:
                 for _ in range(slot, len(problem)):
                     free_later = n if basis is None else basis.shape[1]
                     reports.append(_Pending(LevelStatus.NOT_ATTEMPTED, "", 0, 0.0, free_later, 0))
                 break
-        if residuals is None:
+            held_count = hold_rows(held, held_count, own_C, own_d, x)
+        if finished:
+            residuals, violations = outputs.norms.tolist(), outputs.violations.tolist()
+        else:
             residuals = residual_norms(stack, x).tolist()
+            violations = violation_norms(stack, x).tolist()
         return LexicographicResult(
             x,
             tuple(
                 LevelReport(
                     residual=residual,
+                    violation=violation,
                     status=report.status,
                     detail=report.detail,
                     iterations=report.iterations,
@@ -152,9 +178,53 @@ class LexicographicSolver:
                     free_dimension=report.free_dimension,
                     rank=report.rank,
                 )
-                for residual, report in zip(residuals, reports, strict=True)
+                for residual, violation, report in zip(residuals, violations, reports, strict=True)
             ),
         )
+
+    def _solve_mixed_level(
+        self,
+        slot: int,
+        A: NDArray[np.float64],
+        b: NDArray[np.float64],
+        own_C: NDArray[np.float64],
+        own_d: NDArray[np.float64],
+        held: Held,
+        x: NDArray[np.float64],
+        basis: NDArray[np.float64] | None,
+        box: Box,
+        bounded: NDArray[np.bool_],
+    ) -> tuple[QPOutcome, NDArray[np.float64], NDArray[np.float64] | None, int]:
+        """A level with inequality rows of its own or held from above, as one QP in the free
+        coordinates and the slacks of its own rows (see :func:`mixed_level_qp`)."""
+        n = x.shape[0]
+        full_basis = self._workspace.identity(n) if basis is None else basis
+        projected = A if basis is None else A @ basis
+        _, singular_values, vh = full_svd(projected)
+        largest = float(singular_values[0]) if singular_values.shape[0] else 0.0
+        rank = rank_of(singular_values, largest, RANK_RTOL, RANK_ATOL)
+        qp = mixed_level_qp(
+            projected, b - A @ x, own_C, own_d, held, x, full_basis, box.lower, box.upper,
+            np.flatnonzero(bounded), self.damping, singular_values,
+        )  # fmt: skip
+        last_z = self._last_x.get(slot)
+        guess = None
+        if last_z is not None and last_z.shape == x.shape:
+            guess = np.concatenate([full_basis.T @ (last_z - x), np.zeros(own_C.shape[0])])
+        outcome = guarded_solve(
+            self.backend, slot, qp.hessian, qp.gradient, qp.rows, qp.lower, qp.upper, guess,
+            self._last_duals.get(slot),
+        )  # fmt: skip
+        if not outcome.solved:
+            return outcome, x, basis, 0
+        z = outcome.z[: full_basis.shape[1]]
+        step = z if basis is None else basis @ z
+        x = np.minimum(np.maximum(x + step, box.lower), box.upper)
+        self._last_x[slot] = x
+        if outcome.duals is not None:
+            self._last_duals[slot] = outcome.duals
+        rotated = vh.T if basis is None else basis @ vh.T
+        return outcome, x, np.ascontiguousarray(rotated[:, rank:]), rank
 
     def _solve_level(
         self,
@@ -217,9 +287,11 @@ class LexicographicSolver:
         basis: NDArray[np.float64] | None,
         stack: Stack,
         box: KernelBox,
+        held: Held,
+        held_count: int,
         outputs: DescentOutputs,
         reports: list[_Pending],
-    ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None]:
+    ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None, int]:
         """Closed-form levels from ``slot`` on (compiled); returns the first level left to solve.
 
         Appends one report per level passed (they share the call's wall time equally; residuals
@@ -230,9 +302,10 @@ class LexicographicSolver:
         start = time.perf_counter()
         identity = basis is None
         start_basis = self._workspace.kernel_identity(n) if basis is None else basis
-        reached, x, basis_array, still_identity = descend(
-            stack, slot, x, start_basis, identity, box, self._tolerances, outputs
-        )
+        reached, x, basis_array, still_identity, held_count = descend(
+            stack, slot, x, start_basis, identity, box, held, held_count, self._tolerances,
+            outputs,
+        )  # fmt: skip
         share = (time.perf_counter() - start) / max(reached - slot, 1)
         kinds = outputs.kinds.tolist()
         ranks = outputs.ranks.tolist()
@@ -254,7 +327,7 @@ class LexicographicSolver:
             if solved:
                 self._last_x[level] = outputs.xs[level]
                 self._last_duals[level] = zeros
-        return reached, x, None if still_identity else basis_array
+        return reached, x, None if still_identity else basis_array, held_count
 
 
 def _report(outcome: QPOutcome, bounded: bool, free: int, rank: int) -> _Pending:

@@ -13,6 +13,9 @@ def full_svd(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """``np.linalg.svd(matrix, full_matrices=True)``: ``U (m, m)``, ``s (min(m, n),)``,
     ``V^T (n, n)``. Raises numpy's ``LinAlgError`` if LAPACK does not converge."""
+    if matrix.size == 0:
+        rows, columns = matrix.shape
+        return np.eye(rows), np.zeros(0), np.eye(columns)
     u, singular_values, vh, info = lapack.dgesdd(matrix, compute_uv=1, full_matrices=1)
     if info != 0:
         return np.linalg.svd(matrix, full_matrices=True)

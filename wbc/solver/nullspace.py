@@ -49,6 +49,7 @@ def closed_form_result(
     reports = tuple(
         LevelReport(
             residual=float(np.linalg.norm(jacobian @ x - target)),
+            violation=0.0,
             status=LevelStatus.SOLVED_CLOSED_FORM if finite else LevelStatus.NON_FINITE,
             detail="",
             iterations=0,

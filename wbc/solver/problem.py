@@ -1,6 +1,8 @@
 """The solver's validated inputs: the stacked levels and the box.
 
-Validation happens once, when one of these is built; the solver then trusts them.
+A level is ``(A_k, b_k)`` (minimise ``||A_k x - b_k||^2``) or ``(A_k, b_k, C_k, d_k)`` (also
+minimise the violation of ``C_k x <= d_k``); either part may have zero rows. Validation happens
+once, when one of these is built; the solver then trusts them.
 """
 
 from __future__ import annotations
@@ -10,12 +12,60 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import all_finite, as_finite_matrix, as_finite_vector
+from .._validation import all_finite, as_finite_matrix, as_finite_vector, ordered_without_nan
 from ..exceptions import InvalidArgumentError
 
 
+class LevelLayout:
+    """How many equality and inequality rows each level has (and optional names), validated once.
+
+    ``row_starts`` (p + 1,) int64: level k's rows of ``A``/``b`` are
+    ``row_starts[k]:row_starts[k + 1]``; ``inequality_starts`` the same for ``C``/``d``.
+    """
+
+    def __init__(
+        self,
+        row_counts: Sequence[int],
+        names: Sequence[str] | None = None,
+        inequality_counts: Sequence[int] | None = None,
+    ) -> None:
+        self.row_counts = tuple(int(count) for count in row_counts)
+        self.inequality_counts = (
+            (0,) * len(self.row_counts)
+            if inequality_counts is None
+            else tuple(int(count) for count in inequality_counts)
+        )
+        if any(count < 0 for count in self.row_counts + self.inequality_counts):
+            raise InvalidArgumentError(
+                f"row counts must be >= 0, got {list(self.row_counts)} (equalities) and "
+                f"{list(self.inequality_counts)} (inequalities)"
+            )
+        if len(self.inequality_counts) != len(self.row_counts):
+            raise InvalidArgumentError(
+                f"{len(self.inequality_counts)} inequality counts for {len(self.row_counts)} levels"
+            )
+        self.names = tuple(names) if names is not None else None
+        if self.names is not None and len(self.names) != len(self.row_counts):
+            raise InvalidArgumentError(
+                f"{len(self.names)} names given for {len(self.row_counts)} levels"
+            )
+        self.rows = sum(self.row_counts)
+        self.inequality_rows = sum(self.inequality_counts)
+        self.row_starts = np.cumsum([0, *self.row_counts], dtype=np.int64)
+        self.row_starts.setflags(write=False)
+        self.inequality_starts = np.cumsum([0, *self.inequality_counts], dtype=np.int64)
+        self.inequality_starts.setflags(write=False)
+
+    def __len__(self) -> int:
+        return len(self.row_counts)
+
+    def label(self, index: int) -> str:
+        """``level k`` or ``level k ('name')`` for messages."""
+        return f"level {index}" + (f" ({self.names[index]!r})" if self.names else "")
+
+
 class StackedLevels:
-    """Every level's ``(A_k, b_k)`` stacked in priority order, validated.
+    """Every level's ``(A_k, b_k)`` and ``(C_k, d_k)`` stacked in priority order, validated.
 
     Parameters
     ----------
@@ -24,68 +74,87 @@ class StackedLevels:
         array when it is not one already).
     b:
         Every level's target stacked, shape ``(m,)``, finite.
-    row_counts:
-        Rows per level, ``sum(row_counts) == m``, each >= 0.
-    names:
-        Optional label per level, used in error messages.
+    layout:
+        The rows of each level (:class:`LevelLayout`, ``layout.rows == m``), or the row counts.
+    C, d:
+        Every level's inequality rows ``C_k x <= d_k`` stacked, shapes ``(k, n)`` and ``(k,)``
+        (``layout.inequality_rows == k``); none when omitted. ``d`` may hold ``inf`` (no bound).
     """
 
     def __init__(
         self,
         A: ArrayLike,
         b: ArrayLike,
-        row_counts: Sequence[int],
-        names: Sequence[str] | None = None,
+        layout: LevelLayout | Sequence[int],
+        C: ArrayLike | None = None,
+        d: ArrayLike | None = None,
     ) -> None:
         self.A = np.ascontiguousarray(A, dtype=np.float64)
         self.b = np.ascontiguousarray(b, dtype=np.float64)
-        self.row_counts = tuple(int(count) for count in row_counts)
-        self.names = tuple(names) if names is not None else None
-        if self.A.ndim != 2:
-            raise InvalidArgumentError(f"A must be a 2-D matrix (m, n), got shape {self.A.shape}")
-        total = sum(self.row_counts)
-        if any(count < 0 for count in self.row_counts) or total != self.A.shape[0]:
+        self.layout = layout if isinstance(layout, LevelLayout) else LevelLayout(layout)
+        rows = self.layout.rows
+        if self.A.ndim != 2 or self.A.shape[0] != rows:
             raise InvalidArgumentError(
-                f"row_counts {list(self.row_counts)} must be >= 0 and add up to the "
-                f"{self.A.shape[0]} rows of A"
+                f"A must have shape ({rows}, n) for levels of {list(self.layout.row_counts)} "
+                f"rows, got {self.A.shape}"
             )
-        if self.b.shape != (total,):
-            raise InvalidArgumentError(f"b must have shape ({total},), got {self.b.shape}")
-        if self.names is not None and len(self.names) != len(self.row_counts):
+        if self.b.shape != (rows,):
+            raise InvalidArgumentError(f"b must have shape ({rows},), got {self.b.shape}")
+        n = self.A.shape[1]
+        k = self.layout.inequality_rows
+        self.C = np.ascontiguousarray(np.empty((0, n)) if C is None else C, dtype=np.float64)
+        self.d = np.ascontiguousarray(np.empty(0) if d is None else d, dtype=np.float64)
+        if self.C.shape != (k, n) or self.d.shape != (k,):
             raise InvalidArgumentError(
-                f"{len(self.names)} names given for {len(self.row_counts)} levels"
+                f"C and d must have shapes ({k}, {n}) and ({k},) for levels of "
+                f"{list(self.layout.inequality_counts)} inequality rows, got {self.C.shape} "
+                f"and {self.d.shape}"
             )
-        self.row_starts = np.cumsum([0, *self.row_counts], dtype=np.int64)
-        if not all_finite(self.A, self.b):
+        if not all_finite(self.A, self.b) or not all_finite(self.C, self.d[self.d != np.inf]):
             self._raise_non_finite()
 
     @classmethod
     def from_pairs(
         cls, levels: Sequence[tuple[ArrayLike, ArrayLike]], n: int | None = None
     ) -> StackedLevels:
-        """From pairs ``(A_k, b_k)``, each checked (the message names the level).
+        """From ``(A_k, b_k)`` or ``(A_k, b_k, C_k, d_k)`` per level, each checked (the
+        message names the level); ``d_k`` may hold ``inf``.
 
         ``n`` is the number of columns when known (needed when there are no levels).
         """
-        matrices = []
-        targets = []
+        checked = []
         for index, level in enumerate(levels):
-            if len(level) != 2:
+            if len(level) not in (2, 4):
                 raise InvalidArgumentError(
-                    f"level {index} must be a pair (A, b), got {len(level)} items"
+                    f"level {index} must be (A, b) or (A, b, C, d), got {len(level)} items"
                 )
             A = as_finite_matrix(level[0], n, f"A of level {index}")
             n = A.shape[1]
-            matrices.append(A)
-            targets.append(as_finite_vector(level[1], A.shape[0], f"b of level {index}"))
+            b = as_finite_vector(level[1], A.shape[0], f"b of level {index}")
+            if len(level) == 4:
+                C = as_finite_matrix(level[2], n, f"C of level {index}")
+                d = np.asarray(level[3], dtype=float)
+                if d.shape != (C.shape[0],) or np.isnan(d).any() or (d == -np.inf).any():
+                    raise InvalidArgumentError(
+                        f"d of level {index} must have shape ({C.shape[0]},) without NaN or "
+                        f"-inf, got shape {d.shape}"
+                    )
+            else:
+                C, d = np.empty((0, n)), np.empty(0)
+            checked.append((A, b, C, d))
         if n is None:
             raise InvalidArgumentError(
                 "the problem size is unknown: give at least one level or bounds"
             )
         return cls(
-            np.concatenate(matrices) if matrices else np.empty((0, n)),
-            np.concatenate(targets) if targets else np.empty(0),
-            [A.shape[0] for A in matrices],
+            np.concatenate([A for A, _, _, _ in checked]) if checked else np.empty((0, n)),
+            np.concatenate([b for _, b, _, _ in checked]) if checked else np.empty(0),
+            LevelLayout(
+                [A.shape[0] for A, _, _, _ in checked],
+                inequality_counts=[C.shape[0] for _, _, C, _ in checked],
+            ),
+            np.concatenate([C for _, _, C, _ in checked]) if checked else np.empty((0, n)),
+            np.concatenate([d for _, _, _, d in checked]) if checked else np.empty(0),
         )
 
     @property
@@ -93,25 +162,45 @@ class StackedLevels:
         """Number of variables (columns)."""
         return int(self.A.shape[1])
 
+    @property
+    def row_starts(self) -> NDArray[np.int64]:
+        """(p + 1,): level k's rows are ``row_starts[k]:row_starts[k + 1]``."""
+        return self.layout.row_starts
+
+    @property
+    def row_counts(self) -> tuple[int, ...]:
+        """Rows per level."""
+        return self.layout.row_counts
+
     def __len__(self) -> int:
-        return len(self.row_counts)
+        return len(self.layout)
+
+    @property
+    def has_inequalities(self) -> bool:
+        """Whether any level has inequality rows."""
+        return self.layout.inequality_rows > 0
 
     def level(self, index: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Views ``(A_k (m_k, n), b_k (m_k,))`` of level ``index``."""
-        first, last = int(self.row_starts[index]), int(self.row_starts[index + 1])
+        first, last = int(self.layout.row_starts[index]), int(self.layout.row_starts[index + 1])
         return self.A[first:last], self.b[first:last]
 
-    def label(self, index: int) -> str:
-        """``level k`` or ``level k ('name')`` for messages."""
-        return f"level {index}" + (f" ({self.names[index]!r})" if self.names else "")
+    def inequalities(self, index: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Views ``(C_k (k_k, n), d_k (k_k,))`` of level ``index``."""
+        starts = self.layout.inequality_starts
+        first, last = int(starts[index]), int(starts[index + 1])
+        return self.C[first:last], self.d[first:last]
 
     def _raise_non_finite(self) -> None:
-        for index in range(len(self.row_counts)):
+        for index in range(len(self.layout)):
             A, b = self.level(index)
-            if not np.isfinite(A).all():
-                raise InvalidArgumentError(f"A of {self.label(index)} must be finite")
-            if not np.isfinite(b).all():
-                raise InvalidArgumentError(f"b of {self.label(index)} must be finite")
+            C, d = self.inequalities(index)
+            label = self.layout.label(index)
+            for name, value in (("A", A), ("b", b), ("C", C)):
+                if not np.isfinite(value).all():
+                    raise InvalidArgumentError(f"{name} of {label} must be finite")
+            if np.isnan(d).any() or (d == -np.inf).any():
+                raise InvalidArgumentError(f"d of {label} must not hold NaN or -inf")
 
 
 class Box:
@@ -126,6 +215,11 @@ class Box:
         for name, bound in (("lower", low), ("upper", high)):
             if bound.shape != (n,):
                 raise InvalidArgumentError(f"{name} must have shape ({n},), got {bound.shape}")
+        if ordered_without_nan(low, high):
+            self.lower = low
+            self.upper = high
+            return
+        for name, bound in (("lower", low), ("upper", high)):
             if np.isnan(bound).any():
                 raise InvalidArgumentError(f"{name} must not contain NaN")
         if (low > high).any():

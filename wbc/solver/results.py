@@ -48,6 +48,9 @@ class LevelReport:
     ----------
     residual:
         ``||A x - b||`` at the *final* solution (task units).
+    violation:
+        ``||max(C x - d, 0)||`` at the final solution: how far the level's inequality rows are
+        from being met (0 when met, or when the level has none).
     status:
         What happened (:class:`LevelStatus`).
     detail:
@@ -64,6 +67,7 @@ class LevelReport:
     """
 
     residual: float
+    violation: float
     status: LevelStatus
     detail: str
     iterations: int
@@ -96,6 +100,11 @@ class LexicographicResult:
     def residuals(self) -> NDArray[np.float64]:
         """``||A_k x - b_k||`` for every level, shape ``(p,)``."""
         return np.array([level.residual for level in self.levels])
+
+    @property
+    def violations(self) -> NDArray[np.float64]:
+        """``||max(C_k x - d_k, 0)||`` for every level, shape ``(p,)``."""
+        return np.array([level.violation for level in self.levels])
 
     @property
     def solved(self) -> bool:

@@ -16,6 +16,9 @@ REGULARISATION = 1e-9
 #: A level's distance to a bound (units of x) below which the next levels may not move towards
 #: that bound at all: tightens the box by at most this much, and spares the QP a sliver.
 BOUND_SNAP = 1e-7
+#: A held inequality row whose projection on a level's free directions is below this (entrywise)
+#: cannot be moved by that level and is left out of its QP.
+MOVABLE_ROW_TOL = 1e-12
 #: ProxQP's absolute accuracy (its default 1e-5 is too loose for a hierarchy whose lower levels
 #: are fixed to the higher levels' optimum); no relative term.
 DEFAULT_EPS_ABS = 1e-9

@@ -1,0 +1,188 @@
+"""Inequality rows in the strict hierarchy (wbc/solver/lexicographic.py with (A, b, C, d) levels),
+against an independent reference: the literal slack formulation solved level by level by an
+interior-point solver (Clarabel through qpsolvers)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import qpsolvers
+
+from wbc import LevelStatus, solve_lexicographic
+
+N = 8
+#: How far the reference may leave the higher levels' optima (their literal constraints).
+RELAX = 1e-10
+
+
+def objective(level, x):
+    """Level k's objective ``||A x - b||^2 + ||max(C x - d, 0)||^2``."""
+    A, b, C, d = level
+    return float(np.sum((A @ x - b) ** 2) + np.sum(np.maximum(C @ x - d, 0.0) ** 2))
+
+
+def reference(levels, lower, upper):
+    """Each level's optimal objective by the slack formulation (variables ``y`` and ``w``).
+
+    The higher levels' equalities are kept by searching ``x = x_prev + N y`` with ``N`` a basis of
+    their null space (numpy's SVD), their inequality rows ``C_i x <= d_i + w_i*`` as rows (within
+    RELAX), the level's own rows as ``C_k x - w <= d_k``; each level solved by Clarabel (an
+    interior-point method; quadprog, a dual active-set method, if Clarabel stops short).
+    """
+    n = lower.shape[0]
+    equalities = np.zeros((0, n))
+    held_C = np.zeros((0, n))
+    held_d = np.zeros(0)
+    optima = []
+    x = np.clip(np.zeros(n), lower, upper)
+    for A, b, C, d in levels:
+        if equalities.shape[0]:
+            _, s, vh = np.linalg.svd(equalities)
+            rank = int(np.sum(s > 1e-9 * s[0]))
+            basis = vh[rank:].T
+        else:
+            basis = np.eye(n)
+        r, q = basis.shape[1], C.shape[0]
+        M = A @ basis
+        P = np.zeros((r + q, r + q))
+        P[:r, :r] = 2.0 * M.T @ M + 1e-10 * np.eye(r)
+        P[r:, r:] = 2.0 * np.eye(q)
+        c = np.zeros(r + q)
+        c[:r] = -2.0 * M.T @ (b - A @ x)
+        G = np.vstack([
+            np.hstack([C @ basis, -np.eye(q)]),
+            np.hstack([held_C @ basis, np.zeros((held_C.shape[0], q))]),
+            np.hstack([basis, np.zeros((n, q))]),
+            np.hstack([-basis, np.zeros((n, q))]),
+        ])  # fmt: skip
+        keep = np.concatenate([held_d - held_C @ x, upper - x, x - lower])  # >= 0 up to RELAX
+        h = np.concatenate([d - C @ x, np.maximum(keep + RELAX, 0.0)])
+        solution = qpsolvers.solve_problem(
+            qpsolvers.Problem(P, c, G, h), solver="clarabel", tol_gap_abs=1e-11,
+            tol_gap_rel=1e-11, tol_feas=1e-11, max_iter=400,
+        )  # fmt: skip
+        # Clarabel's "almost solved" (its reduced accuracy, ~1e-8) is accurate enough here; where
+        # it stalls on a degenerate level, quadprog (a dual active-set method) decides
+        if str(solution.extras.get("status")) in ("Solved", "AlmostSolved"):
+            y = solution.x
+        else:
+            y = qpsolvers.solve_qp(P + 1e-9 * np.eye(r + q), c, G, h, solver="quadprog")
+        assert y is not None, "the reference found no solution"
+        x = x + basis @ y[:r]
+        optima.append(objective((A, b, C, d), x))
+        equalities = np.vstack([equalities, A])
+        held_C = np.vstack([held_C, C])
+        held_d = np.concatenate([held_d, np.maximum(d, C @ x)])
+    return optima
+
+
+def random_level(rng, rows, inequalities, rank=None):
+    A = rng.normal(size=(rows, N))
+    if rank is not None and rows:
+        A = rng.normal(size=(rows, rank)) @ rng.normal(size=(rank, N))
+    C = rng.normal(size=(inequalities, N))
+    return A, rng.normal(size=rows) * 2.0, C, rng.normal(size=inequalities) - 0.5
+
+
+def random_problem(rng, kind):
+    if kind == "inequality-top":  # only inequalities on top, then equalities
+        return [random_level(rng, 0, 4), random_level(rng, 3, 0), random_level(rng, N, 0)]
+    if kind == "infeasible-top":  # inequality rows that the box cannot meet
+        top = random_level(rng, 0, 3)
+        top = (top[0], top[1], top[2], top[3] - 20.0)
+        return [top, random_level(rng, 2, 1), random_level(rng, N, 0)]
+    if kind == "rank-deficient":
+        return [
+            random_level(rng, 4, 0, rank=2),
+            random_level(rng, 3, 2, rank=1),
+            random_level(rng, N, 1),
+        ]
+    # mixed: each level's inequalities conflict with its equalities
+    first = random_level(rng, 2, 2)
+    first = (
+        first[0],
+        first[1],
+        np.vstack([first[0][0], -first[0][1]]),
+        np.array([first[1][0] - 1.0, -first[1][1] - 1.0]),
+    )
+    return [first, random_level(rng, 3, 3), random_level(rng, N, 2)]
+
+
+KINDS = ["inequality-top", "infeasible-top", "rank-deficient", "mixed"]
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("seed", range(30), ids=lambda seed: f"seed-{seed}")
+def test_lexicographically_optimal_against_the_slack_reference(kind, seed):
+    rng = np.random.default_rng(1000 + seed)
+    levels = random_problem(rng, kind)
+    bound = rng.uniform(0.3, 2.0, size=N)
+    lower, upper = -bound, bound
+    result = solve_lexicographic(levels, lower, upper)
+    assert result.solved, result.status
+    assert np.all(result.x >= lower - 1e-9) and np.all(result.x <= upper + 1e-9)
+    expected = reference(levels, lower, upper)
+    for index, (level, optimum) in enumerate(zip(levels, expected, strict=True)):
+        achieved = objective(level, result.x)
+        assert achieved <= optimum + 1e-6 * max(1.0, optimum), (index, achieved, optimum)
+        assert achieved >= optimum - 1e-6 * max(1.0, optimum), (index, achieved, optimum)
+        A, b, C, d = level
+        assert result.levels[index].residual == pytest.approx(
+            np.linalg.norm(A @ result.x - b), abs=1e-12
+        )
+        violation = np.linalg.norm(np.maximum(C @ result.x - d, 0.0))
+        assert result.levels[index].violation == pytest.approx(violation, abs=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(20), ids=lambda seed: f"seed-{seed}")
+def test_a_lower_level_never_changes_a_higher_levels_objective(seed):
+    rng = np.random.default_rng(2000 + seed)
+    levels = random_problem(rng, KINDS[seed % len(KINDS)])
+    lower, upper = -np.ones(N), np.ones(N)
+    for depth in range(1, len(levels)):
+        short = solve_lexicographic(levels[:depth], lower, upper)
+        full = solve_lexicographic(levels, lower, upper)
+        for index in range(depth):
+            before = objective(levels[index], short.x)
+            after = objective(levels[index], full.x)
+            assert after <= before + 1e-7 * max(1.0, before)
+
+
+def test_an_inequality_level_met_where_it_stands_needs_no_qp():
+    levels = [
+        (np.zeros((0, 2)), np.zeros(0), np.array([[1.0, 1.0]]), np.array([0.5])),
+        (np.eye(2), np.array([0.1, 0.1])),
+    ]
+    result = solve_lexicographic(levels, -np.ones(2), np.ones(2))
+    assert result.statuses == (LevelStatus.SOLVED_INTERIOR, LevelStatus.SOLVED_INTERIOR)
+    np.testing.assert_allclose(result.x, [0.1, 0.1], atol=1e-8)
+
+
+def test_an_unmeetable_top_level_is_met_as_closely_as_possible():
+    # x0 <= -10 inside the box [-1, 1]: the closest is x0 = -1, and the posture keeps x1
+    levels = [
+        (np.zeros((0, 2)), np.zeros(0), np.array([[1.0, 0.0]]), np.array([-10.0])),
+        (np.eye(2), np.array([0.5, 0.5])),
+    ]
+    result = solve_lexicographic(levels, -np.ones(2), np.ones(2))
+    assert result.solved
+    np.testing.assert_allclose(result.x, [-1.0, 0.5], atol=1e-7)
+    assert result.violations[0] == pytest.approx(9.0, abs=1e-7)
+
+
+@pytest.mark.parametrize(
+    ("level", "message"),
+    [
+        ((np.eye(2), np.zeros(2), np.eye(2)), "(A, b) or (A, b, C, d)"),
+        ((np.eye(2), np.zeros(2), np.eye(3), np.zeros(3)), "C of level 0"),
+        ((np.eye(2), np.zeros(2), np.eye(2), np.zeros(3)), "d of level 0"),
+        ((np.eye(2), np.zeros(2), np.eye(2), np.array([np.nan, 0.0])), "d of level 0"),
+        ((np.eye(2), np.zeros(2), np.eye(2), np.array([-np.inf, 0.0])), "d of level 0"),
+    ],
+    ids=["three-items", "C-columns", "d-shape", "d-nan", "d-minus-inf"],
+)
+def test_malformed_inequality_levels_are_refused(level, message):
+    from wbc import InvalidArgumentError
+
+    with pytest.raises(InvalidArgumentError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        solve_lexicographic([level], -np.ones(2), np.ones(2))
