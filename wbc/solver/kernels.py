@@ -138,7 +138,7 @@ def start_point(low: Vector, high: Vector) -> tuple[Vector, Mask, int]:
 def held_slack(row: Vector, bound: float, x: Vector, snap: float) -> float:
     """How far ``row . x`` may still grow under ``bound`` (0 within ``snap`` of it, never < 0):
     the higher levels' solution keeps their rows to within the QP's tolerance."""
-    slack: float = bound - row @ x
+    slack = bound - float(row @ x)
     return slack if slack >= snap else 0.0
 
 
