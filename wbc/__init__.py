@@ -7,6 +7,7 @@ ordered list of :class:`Level` objects either as a lexicographic sequence of Pro
 """
 
 from .configuration import Configuration
+from .constraints import CollisionAvoidance, InequalityConstraint
 from .controller import SOLVERS, Controller, Fallback, TickResult, TickTimings, VelocityController
 from .exceptions import (
     InvalidArgumentError,
@@ -43,10 +44,12 @@ from .tasks import NormalTask, PositionTask, PostureTask, RelativePoseTask, Task
 
 __all__ = [
     "SOLVERS",
+    "CollisionAvoidance",
     "CommandHistory",
     "Configuration",
     "Controller",
     "Fallback",
+    "InequalityConstraint",
     "InvalidArgumentError",
     "KinematicLimits",
     "Level",

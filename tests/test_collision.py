@@ -1,0 +1,195 @@
+"""CollisionAvoidance: the velocity-damper rows against finite differences of coal's distance,
+the influence distance, the N closest pairs, penetration, validation; the offline checker."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from robots.collision import setter_collision_model
+from tests.helpers import random_configuration
+from wbc import Configuration, InvalidArgumentError, ModelMismatchError, UnknownNameError
+from wbc.constraints import CollisionAvoidance, InequalityConstraint, min_pair_distances
+
+RADIUS = 0.1
+WALL = 0.3  # the fixed sphere's centre on x (m)
+
+
+@pytest.fixture(scope="module")
+def slider():
+    """A sphere on a prismatic x joint and a fixed sphere at x = WALL: d = WALL - q - 2 RADIUS."""
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelPX(), pin.SE3.Identity(), "x")
+    model.lowerPositionLimit[:] = -1.0
+    model.upperPositionLimit[:] = 1.0
+    geometry_model = pin.GeometryModel()
+    for name, parent, x in (("ball", joint, 0.0), ("wall", 0, WALL)):
+        placement = pin.SE3(np.eye(3), np.array([x, 0.0, 0.0]))
+        geometry_model.addGeometryObject(
+            pin.GeometryObject(name, parent, 0, placement, coal.Sphere(RADIUS))
+        )
+    geometry_model.addGeometryObject(
+        pin.GeometryObject("shell", joint, 0, pin.SE3.Identity(), coal.Sphere(0.05))
+    )
+    return model, geometry_model
+
+
+@pytest.fixture(scope="module")
+def setter_model(dual_panda):
+    return setter_collision_model(dual_panda)
+
+
+def slider_rows(slider, distance, dt=0.01, **options):
+    model, geometry_model = slider
+    constraint = CollisionAvoidance(model, geometry_model, [("ball", "wall")], **options)
+    config = Configuration(model, [WALL - 2 * RADIUS - distance])
+    return constraint, config, *constraint.compute_inequalities(config, dt)
+
+
+@pytest.mark.parametrize(
+    "distance", [0.045, 0.03, 0.01, 0.0005, -0.02], ids=["near_di", "mid", "at_ds", "touch", "pen"]
+)
+def test_slider_row_is_the_velocity_damper(slider, distance):
+    constraint, _, rows, bounds = slider_rows(slider, distance)
+    # moving the ball towards the wall (+x) shrinks d at 1 m/s per m/s
+    np.testing.assert_allclose(rows, [[1.0]], atol=1e-9)
+    rate = 0.5 / (0.05 - 0.01)
+    np.testing.assert_allclose(bounds, [rate * (distance - 0.01)], atol=1e-8)
+    assert constraint.max_rows == 1 and constraint.unresolved_pairs == ()
+
+
+def test_penetration_asks_to_separate(slider):
+    constraint, config, rows, bounds = slider_rows(slider, -0.03)
+    (pair,) = constraint.pair_distances(config)
+    assert pair.distance == pytest.approx(-0.03, abs=1e-9)
+    np.testing.assert_allclose(pair.normal, [1.0, 0.0, 0.0], atol=1e-9)
+    # q_dot <= negative bound: the ball must move away (-x) at >= rate (d_s - d)
+    assert bounds[0] < 0.0 and rows[0, 0] > 0.0
+
+
+@pytest.mark.parametrize("distance", [0.05, 0.2], ids=["at_di", "far"])
+def test_pairs_beyond_influence_give_no_row(slider, distance):
+    _, _, rows, bounds = slider_rows(slider, distance)
+    assert rows.shape == (0, 1) and bounds.shape == (0,)
+
+
+def test_large_step_caps_the_rate(slider):
+    _, _, _, bounds = slider_rows(slider, 0.03, dt=0.5)
+    assert bounds[0] == pytest.approx((0.03 - 0.01) / 0.5)
+
+
+def test_follows_the_protocol_and_caches_per_revision(slider):
+    constraint, config, rows, _ = slider_rows(slider, 0.03)
+    assert isinstance(constraint, InequalityConstraint)
+    assert constraint.model is slider[0] and constraint.name == "collision"
+    again, _ = constraint.compute_inequalities(config, 0.01)
+    assert again is rows and not rows.flags.writeable
+    config.update([WALL - 2 * RADIUS - 0.2])
+    assert constraint.compute_inequalities(config, 0.01)[0].shape == (0, 1)
+
+
+@pytest.mark.parametrize("seed", range(6), ids=lambda s: f"seed{s}")
+def test_rows_match_finite_differences_on_the_dual_panda(dual_panda, setter_model, seed):
+    rng = np.random.default_rng(seed)
+    constraint = CollisionAvoidance(
+        dual_panda.model, setter_model, influence_distance=0.3, max_pairs=400, tolerance=1e-10
+    )
+    config = Configuration(dual_panda.model)
+    q = random_configuration(dual_panda, rng)
+    config.update(q)
+    rows, _ = constraint.compute_inequalities(config, 0.01)
+    pairs = constraint.pair_distances(config)
+    assert rows.shape == (len(pairs), 14) and len(pairs) >= 3
+    v = rng.standard_normal(14)
+    eps = 1e-6
+    shifted = []
+    for sign in (1.0, -1.0):
+        config.update(pin.integrate(dual_panda.model, q, sign * eps * v))
+        shifted.append({(p.first, p.second): p.distance for p in constraint.pair_distances(config)})
+    checked = 0
+    for row, pair in zip(rows, pairs, strict=True):
+        key = (pair.first, pair.second)
+        if pair.distance <= 0.0 or key not in shifted[0] or key not in shifted[1]:
+            continue  # penetration depth (EPA) is not smooth; a pair leaving the set is skipped
+        rate = (shifted[0][key] - shifted[1][key]) / (2 * eps)
+        assert -row @ v == pytest.approx(rate, rel=1e-5, abs=1e-6), key
+        checked += 1
+    assert checked >= 3
+
+
+@pytest.mark.parametrize("seed", range(3), ids=lambda s: f"seed{s}")
+def test_rows_are_the_closest_pairs_within_influence(dual_panda, setter_model, seed):
+    rng = np.random.default_rng(100 + seed)
+    q = random_configuration(dual_panda, rng)
+    config = Configuration(dual_panda.model, q)
+    exact = {
+        (m.first, m.second): m.distance
+        for m in min_pair_distances(dual_panda.model, setter_model, None, q[None])
+    }
+    influence = 0.25
+    within = sorted(d for d in exact.values() if d < influence)
+    wide = CollisionAvoidance(
+        dual_panda.model, setter_model, influence_distance=influence, max_pairs=400
+    )
+    found = wide.pair_distances(config)
+    # the broad phase drops no pair within d_i
+    assert len(found) == len(within)
+    np.testing.assert_allclose([p.distance for p in found], within, atol=1e-5)
+    narrow = CollisionAvoidance(
+        dual_panda.model, setter_model, influence_distance=influence, max_pairs=3
+    )
+    rows, _ = narrow.compute_inequalities(config, 0.01)
+    assert rows.shape == (min(3, len(within)), 14) and narrow.max_rows == 3
+    kept = narrow.pair_distances(config)
+    assert [(p.first, p.second) for p in kept] == [(p.first, p.second) for p in found[:3]]
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"safety_distance": 0.0}, "safety_distance must be a finite number > 0"),
+        ({"safety_distance": float("nan")}, "safety_distance must be a finite number > 0"),
+        ({"influence_distance": 0.01}, "must exceed safety_distance"),
+        ({"xi": -1.0}, "xi must be a finite number > 0"),
+        ({"max_pairs": 0}, "max_pairs must be an integer >= 1"),
+        ({"max_pairs": 2.5}, "max_pairs must be an integer >= 1"),
+        ({"pairs": []}, "at least one pair"),
+        ({"pairs": [("ball", "ball")]}, "pairs a geometry with itself"),
+        ({"pairs": [("ball", "wall"), ("wall", "ball")]}, "listed twice"),
+        ({"pairs": [("ball", "shell")]}, "distance never changes"),
+        ({"pairs": [(0, 7)]}, r"valid indices 0\.\.2"),
+        ({"pairs": [("ball",)]}, "a pair has two geometries"),
+    ],
+    ids=["ds0", "dsnan", "di_le_ds", "xi", "n0", "nfloat", "empty", "self", "twice",
+         "same_joint", "index", "single"],
+)  # fmt: skip
+def test_invalid_arguments_say_what_is_valid(slider, options, message):
+    model, geometry_model = slider
+    options = {"pairs": [("ball", "wall")], **options}
+    with pytest.raises(InvalidArgumentError, match=message):
+        CollisionAvoidance(model, geometry_model, **options)
+
+
+def test_unknown_geometry_lists_the_names(slider):
+    with pytest.raises(UnknownNameError, match="valid geometrys are: ball, shell, wall"):
+        CollisionAvoidance(*slider, [("ball", "floor")])
+
+
+def test_other_model_is_refused(slider, dual_panda):
+    constraint = CollisionAvoidance(*slider, [("ball", "wall")])
+    with pytest.raises(ModelMismatchError):
+        constraint.compute_inequalities(Configuration(dual_panda.model), 0.01)
+    with pytest.raises(InvalidArgumentError, match="dt must be"):
+        constraint.compute_inequalities(Configuration(slider[0]), 0.0)
+
+
+def test_min_pair_distances_gives_the_minimum_and_when(slider):
+    model, geometry_model = slider
+    q_log = np.linspace(-0.1, 0.1, 21)[:, None]  # d from 0.2 down to 0.0
+    (minimum,) = min_pair_distances(model, geometry_model, [("wall", "ball")], q_log)
+    assert (minimum.first, minimum.second) == ("ball", "wall")
+    assert minimum.distance == pytest.approx(0.0, abs=1e-9) and minimum.sample == 20
+    with pytest.raises(InvalidArgumentError, match=r"shape \(T, 1\)"):
+        min_pair_distances(model, geometry_model, [("wall", "ball")], np.zeros((3, 2)))

@@ -1,0 +1,32 @@
+"""Inequality constraints: rows ``C q_dot <= d`` on the next joint-velocity command.
+
+:class:`InequalityConstraint` is the protocol a level's inequality source follows;
+:class:`CollisionAvoidance` is a velocity damper on the distances of geometry pairs (coal
+through Pinocchio). :func:`min_pair_distances` checks a logged motion offline.
+"""
+
+from .collision import CollisionAvoidance, PairDistance
+from .constraint import InequalityConstraint, no_inequalities
+from .geometry import (
+    GeometryPair,
+    PairMinimum,
+    bounding_spheres,
+    convex_geometry_model,
+    convex_hull,
+    min_pair_distances,
+    resolve_pairs,
+)
+
+__all__ = [
+    "CollisionAvoidance",
+    "GeometryPair",
+    "InequalityConstraint",
+    "PairDistance",
+    "PairMinimum",
+    "bounding_spheres",
+    "convex_geometry_model",
+    "convex_hull",
+    "min_pair_distances",
+    "no_inequalities",
+    "resolve_pairs",
+]

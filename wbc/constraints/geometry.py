@@ -1,0 +1,190 @@
+"""Geometry helpers for collision constraints: pair lookup and checks, bounding spheres, convex
+collision models, and an offline checker of the minimum distance of each pair along a log.
+
+Distances are signed (m): > 0 apart, < 0 in penetration (coal's EPA gives the depth for convex
+shapes and primitives; for BVH meshes coal reports no depth, see
+:func:`convex_geometry_model`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from ..exceptions import InvalidArgumentError, UnknownNameError
+
+#: A pair of geometries, by name or by index in the geometry model.
+GeometryPair = tuple[str | int, str | int]
+
+
+def _geometry_index(geometry_model: pin.GeometryModel, key: str | int, names: list[str]) -> int:
+    if isinstance(key, str):
+        if key not in names:
+            raise UnknownNameError("geometry", key, names)
+        return names.index(key)
+    if isinstance(key, (int, np.integer)) and not isinstance(key, bool):
+        if not 0 <= int(key) < len(names):
+            raise InvalidArgumentError(
+                f"geometry index {key} is out of range: the model has {len(names)} geometries "
+                f"(valid indices 0..{len(names) - 1})"
+            )
+        return int(key)
+    raise InvalidArgumentError(
+        f"a pair names two geometries by name (str) or index (int), got {key!r}"
+    )
+
+
+def resolve_pairs(
+    model: pin.Model,
+    geometry_model: pin.GeometryModel,
+    pairs: Sequence[GeometryPair] | None,
+) -> list[tuple[int, int]]:
+    """Geometry indices ``(first, second)`` (``first < second``) of ``pairs``, checked.
+
+    ``None`` takes the geometry model's registered collision pairs. Raises
+    :class:`~wbc.InvalidArgumentError` for an empty list, a geometry paired with itself, a
+    repeated pair, two geometries on the same joint (their distance never changes), or a
+    geometry whose parent joint is not in ``model``; :class:`~wbc.UnknownNameError` (listing
+    the valid names) for an unknown geometry name.
+    """
+    names = [geometry.name for geometry in geometry_model.geometryObjects]
+    if pairs is None:
+        pairs = [(pair.first, pair.second) for pair in geometry_model.collisionPairs]
+    resolved: list[tuple[int, int]] = []
+    for pair in pairs:
+        if len(pair) != 2:
+            raise InvalidArgumentError(f"a pair has two geometries, got {pair!r}")
+        first, second = sorted(_geometry_index(geometry_model, key, names) for key in pair)
+        label = f"({names[first]!r}, {names[second]!r})"
+        if first == second:
+            raise InvalidArgumentError(f"pair {label} pairs a geometry with itself")
+        if (first, second) in resolved:
+            raise InvalidArgumentError(f"pair {label} is listed twice")
+        joints = [geometry_model.geometryObjects[i].parentJoint for i in (first, second)]
+        if max(joints) >= model.njoints:
+            raise InvalidArgumentError(
+                f"pair {label}: parent joint {max(joints)} is not in the model "
+                f"({model.njoints} joints): was the geometry model built for this model?"
+            )
+        if joints[0] == joints[1]:
+            raise InvalidArgumentError(
+                f"pair {label}: both geometries hang on joint {model.names[joints[0]]!r}, "
+                "so their distance never changes; pair geometries on different joints"
+            )
+        resolved.append((first, second))
+    if not resolved:
+        raise InvalidArgumentError("pairs must list at least one pair of geometries")
+    return resolved
+
+
+def pair_model(
+    geometry_model: pin.GeometryModel, pairs: Sequence[tuple[int, int]]
+) -> pin.GeometryModel:
+    """A copy of ``geometry_model`` whose collision pairs are exactly ``pairs``, in order."""
+    copy = geometry_model.copy()
+    copy.removeAllCollisionPairs()
+    for first, second in pairs:
+        copy.addCollisionPair(pin.CollisionPair(first, second))
+    return copy
+
+
+def bounding_spheres(
+    geometry_model: pin.GeometryModel,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Each geometry's bounding sphere in its own frame: centres (n, 3) m and radii (n,) m.
+
+    Unbounded shapes (planes, half-spaces) get an infinite radius: always candidates.
+    """
+    count = len(geometry_model.geometryObjects)
+    centres = np.zeros((count, 3))
+    radii = np.full(count, np.inf)
+    for index, geometry in enumerate(geometry_model.geometryObjects):
+        shape = geometry.geometry
+        if isinstance(shape, (coal.Plane, coal.Halfspace)):
+            continue
+        shape.computeLocalAABB()
+        radius = float(shape.aabb_radius)
+        if np.isfinite(radius) and radius >= 0.0:
+            centres[index] = shape.aabb_center
+            radii[index] = radius + float(shape.getSweptSphereRadius())
+    return centres, radii
+
+
+def convex_geometry_model(geometry_model: pin.GeometryModel) -> pin.GeometryModel:
+    """A copy of ``geometry_model`` with every BVH mesh replaced by its convex hull.
+
+    Coal's mesh-mesh distance is slow (~0.2 ms a pair for the Panda's meshes), gives no normal
+    and no penetration depth; GJK/EPA on convex hulls take about a microsecond and give a signed
+    distance with a normal (see :func:`convex_hull`). Primitives (boxes, cylinders...) are kept. The copy shares the
+    primitive shapes with the original; the visual model is unaffected.
+    """
+    copy = geometry_model.copy()
+    for geometry in copy.geometryObjects:
+        shape = geometry.geometry
+        if isinstance(shape, coal.BVHModelBase):
+            geometry.geometry = convex_hull(np.asarray(shape.vertices()))
+    return copy
+
+
+def convex_hull(points: ArrayLike) -> coal.ConvexBase:
+    """The convex hull (qhull) of ``points`` (n, 3), m, as a coal convex shape.
+
+    (Built from the points rather than with ``BVHModel.buildConvexRepresentation``: in coal
+    3.0 the latter's GJK results depend on the previous call, by up to 0.1 mm for the Panda.)
+    """
+    array = np.asarray(points, dtype=float)
+    if array.ndim != 2 or array.shape[1] != 3 or array.shape[0] < 4:
+        raise InvalidArgumentError(f"points must have shape (n >= 4, 3), got {array.shape}")
+    vertices = coal.StdVec_Vec3s()
+    for point in array:
+        vertices.append(point)
+    return coal.Convex.convexHull(vertices, False, "")
+
+
+@dataclass(frozen=True)
+class PairMinimum:
+    """The smallest signed distance ``distance`` (m) of the pair ``(first, second)`` (geometry
+    names) along a log, first reached at sample ``sample`` (row of ``q_log``)."""
+
+    first: str
+    second: str
+    distance: float
+    sample: int
+
+
+def min_pair_distances(
+    model: pin.Model,
+    geometry_model: pin.GeometryModel,
+    pairs: Sequence[GeometryPair] | None,
+    q_log: ArrayLike,
+) -> list[PairMinimum]:
+    """The minimum distance of each pair over the configurations ``q_log`` (T, nq), exactly
+    (no broad phase), with the sample where it occurs; in the order of ``pairs`` (None: the
+    geometry model's registered pairs). Multiply ``sample`` by the log's step to get a time."""
+    log = np.asarray(q_log, dtype=float)
+    if log.ndim != 2 or log.shape[0] == 0 or log.shape[1] != model.nq:
+        raise InvalidArgumentError(
+            f"q_log must have shape (T, {model.nq}) with T >= 1, got {log.shape}"
+        )
+    if not np.isfinite(log).all():
+        raise InvalidArgumentError("q_log must be finite")
+    indices = resolve_pairs(model, geometry_model, pairs)
+    checked = pair_model(geometry_model, indices)
+    geometry_data = pin.GeometryData(checked)
+    data = model.createData()
+    distances = np.empty((log.shape[0], len(indices)))
+    for sample, q in enumerate(log):
+        pin.updateGeometryPlacements(model, data, checked, geometry_data, q)
+        pin.computeDistances(checked, geometry_data)
+        distances[sample] = [result.min_distance for result in geometry_data.distanceResults]
+    names = [geometry.name for geometry in geometry_model.geometryObjects]
+    worst = np.argmin(distances, axis=0)
+    return [
+        PairMinimum(names[first], names[second], float(distances[worst[k], k]), int(worst[k]))
+        for k, (first, second) in enumerate(indices)
+    ]
