@@ -1,5 +1,7 @@
-"""Robot models built for the demos: the dual-arm Panda with its paddle, and the Panda's limits."""
+"""Robot models built for the demos: the dual-arm Panda with its paddle, its collision model,
+and the Panda's limits."""
 
+from .collision import add_obstacle, setter_collision_avoidance, setter_collision_model
 from .dual_panda import DualPanda, converge_home, load_dual_panda
 from .panda_limits import (
     PANDA_JOINT_LIMITS,
@@ -12,8 +14,11 @@ __all__ = [
     "PANDA_JOINT_LIMITS",
     "DualPanda",
     "JointLimit",
+    "add_obstacle",
     "converge_home",
     "load_dual_panda",
     "panda_joint_limits",
     "panda_motion_limit",
+    "setter_collision_avoidance",
+    "setter_collision_model",
 ]
