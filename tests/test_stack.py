@@ -91,7 +91,7 @@ def test_a_task_that_forgot_super_init_gets_a_clear_error(dual_panda):
 
 @pytest.mark.parametrize("item", ["position", 3, None], ids=["str", "int", "none"])
 def test_a_level_holds_only_tasks(item):
-    with pytest.raises(InvalidArgumentError, match="Task or TaskRows"):
+    with pytest.raises(InvalidArgumentError, match="Task, TaskRows or InequalityConstraint"):
         Level.of([item])  # type: ignore[list-item]
 
 
@@ -102,3 +102,69 @@ def test_level_names_and_dimensions(dual_panda):
     level = Level.of([position, posture])
     assert level.name == "position+posture" and level.dimension == 17
     assert Level.of(position, "paddle").name == "paddle"
+
+
+class SpeedCap:
+    """An inequality constraint: joint ``joint``'s velocity at most ``cap`` (rad/s)."""
+
+    def __init__(self, nv, joint=0, cap=0.1, rows=None):
+        self.name = "speed_cap"
+        self.model = None
+        self.max_rows = 1
+        self.nv, self.joint, self.cap, self.rows = nv, joint, cap, rows
+
+    def compute_inequalities(self, config, dt):
+        if self.rows is not None:
+            return self.rows
+        C = np.zeros((1, self.nv))
+        C[0, self.joint] = 1.0
+        return C, np.array([self.cap])
+
+
+def test_an_inequality_level_above_the_tasks_is_a_hard_constraint(dual_panda):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    posture = PostureTask(config, gain=10.0)
+    target = np.array(dual_panda.q_home)
+    target[0] += 1.0  # pulls joint 0 at 10 rad/s (its limit: 2.175)
+    posture.set_target(target)
+    controller = Controller(config, [SpeedCap(config.nv), posture])
+    tick = controller.compute_velocity(config, 0.002)
+    assert tick.solution.solved
+    assert tick.q_dot[0] == pytest.approx(0.1, abs=1e-9)
+    assert tick.solution.violations[0] == pytest.approx(0.0, abs=1e-12)
+    free = Controller(config, [posture]).compute_velocity(config, 0.002)
+    np.testing.assert_allclose(tick.q_dot[1:], free.q_dot[1:], atol=1e-9)
+
+
+def test_a_constraint_and_a_task_share_a_level(dual_panda):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    posture = PostureTask(config, gain=10.0)
+    target = np.array(dual_panda.q_home)
+    target[0] += 0.1
+    posture.set_target(target)
+    tick = Controller(config, [[SpeedCap(config.nv), posture]]).compute_velocity(config, 0.002)
+    # one level: ||q_dot - 1.0 e_0||^2 + max(q_dot_0 - 0.1, 0)^2 -> q_dot_0 = (1.0 + 0.1) / 2
+    assert tick.q_dot[0] == pytest.approx(0.55, abs=1e-6)
+    assert tick.solution.violations[0] == pytest.approx(0.45, abs=1e-6)
+
+
+def test_constraints_need_the_qp_solver(dual_panda):
+    config = Configuration(dual_panda.model)
+    with pytest.raises(InvalidArgumentError, match="null-space method has no inequality"):
+        Controller(config, [SpeedCap(config.nv), PostureTask(config)], solver="nullspace")
+
+
+@pytest.mark.parametrize(
+    "rows",
+    [
+        (np.zeros((1, 3)), np.zeros(1)),
+        (np.zeros((2, 14)), np.zeros(2)),
+        (np.zeros(14), np.zeros(1)),
+    ],
+    ids=["columns", "too-many", "one-dimensional"],
+)
+def test_malformed_constraint_rows_name_the_constraint(dual_panda, rows):
+    config = Configuration(dual_panda.model)
+    controller = Controller(config, [SpeedCap(config.nv, rows=rows), PostureTask(config)])
+    with pytest.raises(TaskShapeError, match="constraint 'speed_cap'"):
+        controller.compute_velocity(config, 0.002)

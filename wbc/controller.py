@@ -180,6 +180,11 @@ class Controller:
         self.damping = as_nonnegative(default_damping if damping is None else damping, "damping")
         self._qp = LexicographicSolver(backend, self.damping) if solver == "qp" else None
         self._assembly = StackAssembly(self.levels, config)
+        if solver == "nullspace" and self._assembly.has_constraints:
+            raise InvalidArgumentError(
+                "the null-space method has no inequality rows: use solver='qp' with "
+                "inequality constraints"
+            )
         self.history = CommandHistory(config.nv)
 
     def reset(self) -> None:
@@ -197,7 +202,7 @@ class Controller:
         if config.model is not self.model:
             raise InvalidArgumentError("config is a configuration of another model")
         start = time.perf_counter()
-        problem = self._assembly.assemble(config)
+        problem = self._assembly.assemble(config, dt)
         assembled = time.perf_counter()
         bounds = self.bounds(config, dt) if self._qp is not None else None
         solution = self._solve(problem, bounds)

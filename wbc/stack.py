@@ -1,4 +1,5 @@
-"""The priority stack: levels of tasks, checked against a model, and assembled once per tick."""
+"""The priority stack: levels of tasks and inequality constraints, checked against a model, and
+assembled once per tick."""
 
 from __future__ import annotations
 
@@ -11,13 +12,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .configuration import Configuration
+from .constraints import InequalityConstraint
 from .exceptions import InvalidArgumentError, ModelMismatchError, TaskShapeError
 from .solver import LevelLayout, StackedLevels
 from .tasks.rows import TaskRows
 from .tasks.task import Task
 
-#: What a level may hold: tasks, or some rows of a task.
-StackItem = Task | TaskRows
+#: What a level may hold: tasks, some rows of a task, or inequality constraints.
+StackItem = Task | TaskRows | InequalityConstraint
 
 
 def check_item(item: object) -> StackItem:
@@ -25,8 +27,11 @@ def check_item(item: object) -> StackItem:
     if isinstance(item, TaskRows):
         return item
     if not isinstance(item, Task):
+        if isinstance(item, InequalityConstraint):
+            return item
         raise InvalidArgumentError(
-            f"a level holds Task or TaskRows objects, got {type(item).__name__} {item!r}"
+            f"a level holds Task, TaskRows or InequalityConstraint objects, got "
+            f"{type(item).__name__} {item!r}"
         )
     if not all(hasattr(item, attribute) for attribute in ("name", "gain", "model")):
         raise InvalidArgumentError(
@@ -46,7 +51,8 @@ class Level:
     @classmethod
     def of(cls, tasks: StackItem | Sequence[StackItem], name: str | None = None) -> Level:
         """A level from one item or a sequence of them; named after its items by default."""
-        items = (tasks,) if isinstance(tasks, (Task, TaskRows)) else tuple(tasks)
+        single = isinstance(tasks, (Task, TaskRows, InequalityConstraint))
+        items: tuple[object, ...] = (tasks,) if single else tuple(tasks)  # type: ignore[arg-type]
         if not items:
             raise InvalidArgumentError(f"a level needs one or more tasks, got {tasks!r}")
         checked = tuple(check_item(item) for item in items)
@@ -54,8 +60,28 @@ class Level:
 
     @property
     def dimension(self) -> int:
-        """Number of rows of the level."""
-        return sum(item.dimension for item in self.tasks)
+        """Number of equality rows of the level (its tasks' rows)."""
+        return sum(item.dimension for item in self.tasks if isinstance(item, (Task, TaskRows)))
+
+    @property
+    def constraints(self) -> tuple[InequalityConstraint, ...]:
+        """The level's inequality constraints."""
+        return tuple(item for item in self.tasks if not isinstance(item, (Task, TaskRows)))
+
+
+def check_constraint(constraint: InequalityConstraint, config: Configuration) -> None:
+    """Refuse a constraint built for another model, or with a bad ``max_rows``."""
+    model = constraint.model
+    if model is not None and model is not config.model and model != config.model:
+        raise ModelMismatchError(
+            f"constraint {constraint.name!r} was built for another model than the "
+            f"controller's ({config.model.name!r}, nv = {config.nv})"
+        )
+    if not isinstance(constraint.max_rows, int) or constraint.max_rows < 0:
+        raise InvalidArgumentError(
+            f"constraint {constraint.name!r}: max_rows must be an integer >= 0, got "
+            f"{constraint.max_rows!r}"
+        )
 
 
 def check_task(task: Task, config: Configuration) -> None:
@@ -112,18 +138,27 @@ class StackAssembly:
         self.names = tuple(level.name for level in self.levels)
         self.rows = self.layout.rows
 
-        def source(item: StackItem) -> Task:
+        def source(item: Task | TaskRows) -> Task:
             return item.task if isinstance(item, TaskRows) else item
 
-        for task in {
-            id(source(item)): source(item) for level in levels for item in level.tasks
-        }.values():
+        task_items = [
+            [item for item in level.tasks if isinstance(item, (Task, TaskRows))]
+            for level in self.levels
+        ]
+        unique = {id(source(item)): source(item) for items in task_items for item in items}
+        for task in unique.values():
             check_task(task, config)
-        uses = Counter(id(source(item)) for level in self.levels for item in level.tasks)
+        self.constraints = tuple(level.constraints for level in self.levels)
+        for constraints in self.constraints:
+            for constraint in constraints:
+                check_constraint(constraint, config)
+        self.has_constraints = any(self.constraints)
+        self._layouts: dict[tuple[int, ...], LevelLayout] = {}
+        uses = Counter(id(source(item)) for items in task_items for item in items)
         self._slots = []
         first = 0
-        for level in self.levels:
-            for item in level.tasks:
+        for items in task_items:
+            for item in items:
                 task = source(item)
                 rows = item.rows if isinstance(item, TaskRows) else None
                 self._slots.append(
@@ -134,8 +169,9 @@ class StackAssembly:
                 )  # fmt: skip
                 first += item.dimension
 
-    def assemble(self, config: Configuration) -> StackedLevels:
-        """Every task's Jacobian and desired velocity at ``config``, stacked and validated."""
+    def assemble(self, config: Configuration, dt: float) -> StackedLevels:
+        """Every task's Jacobian and desired velocity and every constraint's rows at ``config``
+        for a step of ``dt`` seconds, stacked and validated."""
         jacobian_stack = np.empty((self.rows, self.nv))
         target_stack = np.empty(self.rows)
         shared: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
@@ -154,7 +190,48 @@ class StackAssembly:
             else:
                 jacobian_stack[first:end] = jacobian[rows]
                 target_stack[first:end] = target[rows]
-        return StackedLevels(jacobian_stack, target_stack, self.layout)
+        if not self.has_constraints:
+            return StackedLevels(jacobian_stack, target_stack, self.layout)
+        C, d, counts = self._inequalities(config, dt)
+        layout = self._layouts.get(counts)
+        if layout is None:
+            layout = self._layouts[counts] = LevelLayout(
+                self.layout.row_counts, self.layout.names, counts
+            )
+        return StackedLevels(jacobian_stack, target_stack, layout, C, d)
+
+    def _inequalities(
+        self, config: Configuration, dt: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[int, ...]]:
+        """Every level's constraint rows stacked, and how many each level has."""
+        matrices = []
+        bounds = []
+        counts = []
+        for constraints in self.constraints:
+            count = 0
+            for constraint in constraints:
+                C, d = constraint.compute_inequalities(config, dt)
+                shape = getattr(C, "shape", None)
+                rows = shape[0] if isinstance(shape, tuple) and len(shape) == 2 else -1
+                if (
+                    rows < 0
+                    or shape != (rows, self.nv)
+                    or getattr(d, "shape", None) != (rows,)
+                    or rows > constraint.max_rows
+                ):
+                    raise TaskShapeError(
+                        f"constraint {constraint.name!r}: compute_inequalities must return C of "
+                        f"shape (k, {self.nv}) and d of shape (k,) with k <= max_rows = "
+                        f"{constraint.max_rows}, got {getattr(C, 'shape', None)} and "
+                        f"{getattr(d, 'shape', None)}"
+                    )
+                matrices.append(C)
+                bounds.append(d)
+                count += rows
+            counts.append(count)
+        if not matrices:
+            return np.zeros((0, self.nv)), np.zeros(0), tuple(counts)
+        return np.concatenate(matrices), np.concatenate(bounds), tuple(counts)
 
 
 def _check_shape(task: Task, method: str, value: object, shape: tuple[int, ...]) -> None:

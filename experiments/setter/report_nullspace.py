@@ -84,7 +84,7 @@ class ArmSplitNullspaceController:
     def compute_velocity(self, config: Configuration, dt: float) -> TickResult:
         """Joint velocity of one tick (no bounds: the report's method enforces none)."""
         start = time.perf_counter()
-        problem = self._assembly.assemble(config)
+        problem = self._assembly.assemble(config, dt)
         jacobians = [problem.level(k)[0] for k in range(len(problem))]
         targets = [problem.level(k)[1] for k in range(len(problem))]
         assembled = time.perf_counter()

@@ -67,8 +67,14 @@ def polish_solution(
 
     # With the right active set the polished point is the exact optimum; with a wrong one it is
     # worse than the QP's answer, which this comparison rejects (to the QP's own accuracy).
+    # A QP answer that breaks an active row by v can sit below the optimum by about |multiplier| v:
+    # the polished point may exceed its objective by that much, and by the relative tolerance.
+    values = C @ z
+    violation = float(np.max(np.maximum(values - upper, lower - values), initial=0.0))
     reference = objective(z)
-    if objective(polished) > reference + POLISH_OBJECTIVE_RTOL * (1.0 + abs(reference)):
+    allowance = POLISH_OBJECTIVE_RTOL * (1.0 + abs(reference))
+    allowance += max(violation, 0.0) * (1.0 + float(np.abs(duals).sum()))
+    if objective(polished) > reference + allowance:
         return None
     return polished
 
