@@ -39,14 +39,28 @@ from .solver import (
     solve_nullspace,
 )
 from .stack import Level
-from .tasks import NormalTask, PositionTask, PostureTask, RelativePoseTask, Task, TaskRows
+from .tasks import (
+    ComTask,
+    DampingTask,
+    FrameTask,
+    NormalTask,
+    OrientationTask,
+    PositionTask,
+    PostureTask,
+    RelativePoseTask,
+    Task,
+    TaskRows,
+)
 
 __all__ = [
     "SOLVERS",
+    "ComTask",
     "CommandHistory",
     "Configuration",
     "Controller",
+    "DampingTask",
     "Fallback",
+    "FrameTask",
     "InvalidArgumentError",
     "KinematicLimits",
     "Level",
@@ -58,6 +72,7 @@ __all__ = [
     "ModelMismatchError",
     "MotionLimit",
     "NormalTask",
+    "OrientationTask",
     "PositionLimit",
     "PositionTask",
     "PostureTask",

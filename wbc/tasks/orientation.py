@@ -1,0 +1,121 @@
+"""Orientation of a frame in the world: 3 rows."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_finite_vector
+from ..configuration import Configuration
+from ..exceptions import InvalidArgumentError
+from .frame import RotationError, rotation_error
+from .task import Task
+
+
+def as_rotation(value: ArrayLike, name: str = "rotation") -> NDArray[np.float64]:
+    """``value`` as a rotation matrix (3, 3): finite, orthonormal to 1e-6, determinant +1."""
+    matrix = np.array(value, dtype=float)
+    if matrix.shape != (3, 3) or not np.isfinite(matrix).all():
+        raise InvalidArgumentError(
+            f"{name} must be a finite rotation matrix of shape (3, 3), got shape {matrix.shape}"
+        )
+    if not np.allclose(matrix.T @ matrix, np.eye(3), atol=1e-6) or np.linalg.det(matrix) < 0.0:
+        raise InvalidArgumentError(
+            f"{name} must be a rotation matrix (R^T R = I, det R = +1), got\n{matrix}"
+        )
+    return matrix
+
+
+class OrientationTask(Task):
+    """Turn ``frame`` to a target orientation in the world (3 rows), whatever its position.
+
+    With ``R`` the frame's rotation in the world and ``R_d`` the target's, in world axes::
+
+        e = log3(R_d R^T)                  (3,)      rad (a rotation vector)
+        J = Jlog3(R_d R^T) J_w             (3, nv)
+        feedforward = Jlog3(R_d R^T) R R_d^T w_d      rad/s
+
+    ``J_w`` is the frame's angular Jacobian (world axes) and ``w_d`` the target's own angular
+    velocity (rad/s, world). These are the rotation rows of :class:`FrameTask`. The error is
+    continuous up to a half turn (``|e| < pi``); at exactly pi the direction is ambiguous.
+
+    Parameters
+    ----------
+    config:
+        Used to resolve the frame name and read the default target (the current orientation).
+    frame:
+        A frame name of the model.
+    target:
+        Desired rotation of ``frame`` in the world, a rotation matrix (3, 3); the current one if
+        omitted.
+    gain:
+        Error feedback gain (1/s), >= 0.
+    """
+
+    dimension = 3
+
+    def __init__(
+        self,
+        config: Configuration,
+        frame: str,
+        target: ArrayLike | None = None,
+        gain: float = 20.0,
+        name: str = "orientation",
+    ) -> None:
+        super().__init__(gain, name, config.model)
+        self.frame_id = config.get_frame_id(frame)
+        self.frame = frame
+        rotation = config.data.oMf[self.frame_id].rotation if target is None else target
+        self._target = as_rotation(rotation, "target")
+        self._angular_velocity = np.zeros(3)
+        self._cache: tuple[Configuration | None, int, RotationError | None] = (None, -1, None)
+
+    def set_target(self, rotation: ArrayLike, angular_velocity: ArrayLike | None = None) -> None:
+        """Desired rotation (3, 3) in the world and its angular velocity ``w_d`` (3,), rad/s in
+        world axes (zero if omitted). A ``pin.SE3`` gives its rotation."""
+        if isinstance(rotation, pin.SE3):
+            rotation = rotation.rotation
+        self._target = as_rotation(rotation, "rotation")
+        self._angular_velocity = (
+            np.zeros(3)
+            if angular_velocity is None
+            else as_finite_vector(angular_velocity, 3, "angular_velocity")
+        )
+        self._cache = (None, -1, None)
+
+    @property
+    def target(self) -> NDArray[np.float64]:
+        """Desired rotation in the world, shape ``(3, 3)`` (a copy; see :meth:`set_target`)."""
+        return self._target.copy()
+
+    def compute_rotation(self, config: Configuration) -> NDArray[np.float64]:
+        """The frame's rotation in the world, shape ``(3, 3)`` (a copy)."""
+        return np.array(config.data.oMf[self.frame_id].rotation)
+
+    def compute_error(self, config: Configuration) -> NDArray[np.float64]:
+        """``log3(R_d R^T)``, shape ``(3,)`` (rad, world axes)."""
+        return self._rotation(config).error.copy()
+
+    def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
+        """``Jlog3(R_d R^T) J_w``, shape ``(3, nv)``."""
+        angular = config.get_frame_jacobian(self.frame_id)[3:]
+        return np.asarray(self._rotation(config).jacobian_log @ angular)
+
+    def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
+        """``Jlog3(R_d R^T) R R_d^T w_d``, shape ``(3,)`` (rad/s)."""
+        if not self._angular_velocity.any():
+            return np.zeros(3)
+        rotation = self._rotation(config)
+        return np.asarray(
+            rotation.jacobian_log @ (rotation.rotation_error.T @ self._angular_velocity)
+        )
+
+    def _rotation(self, config: Configuration) -> RotationError:
+        """The rotation error and its log Jacobian, computed once per configuration update."""
+        cached_config, revision, cached = self._cache
+        if cached is not None and cached_config is config and revision == config.revision:
+            return cached
+        computed = rotation_error(config.data.oMf[self.frame_id].rotation, self._target)
+        self._cache = (config, config.revision, computed)
+        return computed
