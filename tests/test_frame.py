@@ -103,3 +103,20 @@ def test_rejects_bad_arguments(dual_panda):
         task.set_target(pin.SE3.Identity(), velocity=[0.0, 1.0])
     with pytest.raises(InvalidArgumentError):
         FrameTask(config, dual_panda.paddle_frame, gain=-1.0)
+
+
+def test_an_unknown_frame_on_a_large_model_suggests_the_closest_names(talos):
+    config = Configuration(talos)
+    with pytest.raises(UnknownNameError) as caught:
+        FrameTask(config, "left_sole")
+    message = str(caught.value)
+    assert "left_sole_link" in message and f"{len(talos.frames)} valid frames" in message
+    assert len(message) < 300, message
+    assert len(caught.value.valid) == len(talos.frames)  # all of them, for code
+    with pytest.raises(UnknownNameError, match="none is close"):
+        config.get_frame_id("qwertzuiop")
+
+
+def test_an_unknown_frame_on_a_small_model_lists_every_frame(dual_panda):
+    with pytest.raises(UnknownNameError, match="valid frames are: .*left_panda_hand_tcp"):
+        Configuration(dual_panda.model).get_frame_id("nope")

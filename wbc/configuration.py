@@ -77,7 +77,11 @@ class Configuration:
         self._revision += 1
 
     def get_frame_id(self, frame_name: str) -> int:
-        """Index of the frame called ``frame_name``; the error lists the model's frames."""
+        """Index of the frame called ``frame_name``.
+
+        An unknown name raises :class:`~wbc.exceptions.UnknownNameError`: its message lists the
+        model's frames, or for a large model (over 64 frames) the closest names and the count.
+        """
         try:
             return self._frame_ids[frame_name]
         except KeyError:

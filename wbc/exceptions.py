@@ -7,6 +7,7 @@ whole family at once, or one specific child. Argument errors also derive from :c
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Iterable
 
 
@@ -21,14 +22,41 @@ class InvalidArgumentError(WbcError, ValueError):
 class UnknownNameError(WbcError, KeyError):
     """A name (frame, joint, solver, ordering...) is not one of the valid names.
 
-    The message lists the valid names.
+    The message lists the valid names, or, when there are more than :attr:`MAX_LISTED` of them
+    (a humanoid's frames), the closest few (``difflib``, and names containing the one given)
+    and their count; :attr:`valid` always holds them all, sorted.
     """
+
+    #: Longer lists of valid names are summarised by their closest matches.
+    MAX_LISTED = 64
+    #: How many close matches a summarised message gives at most.
+    MATCHES = 5
 
     def __init__(self, kind: str, name: str, valid: Iterable[str]) -> None:
         self.kind = kind
         self.name = name
         self.valid = sorted(valid)
-        super().__init__(f"unknown {kind} {name!r}; valid {kind}s are: {', '.join(self.valid)}")
+        super().__init__(self._message())
+
+    def closest(self) -> list[str]:
+        """Up to :attr:`MATCHES` valid names closest to :attr:`name`, best first."""
+        text = str(self.name)
+        matches = difflib.get_close_matches(text, self.valid, n=self.MATCHES, cutoff=0.5)
+        folded = text.casefold()
+        if folded:
+            matches += [v for v in self.valid if folded in v.casefold() and v not in matches]
+        return matches[: self.MATCHES]
+
+    def _message(self) -> str:
+        head = f"unknown {self.kind} {self.name!r}"
+        if len(self.valid) <= self.MAX_LISTED:
+            return f"{head}; valid {self.kind}s are: {', '.join(self.valid)}"
+        matches = self.closest()
+        found = f"the closest are: {', '.join(matches)}" if matches else "none is close"
+        return (
+            f"{head}; of the {len(self.valid)} valid {self.kind}s, {found} (the error's "
+            f"`valid` attribute lists them all)"
+        )
 
     def __str__(self) -> str:  # KeyError would otherwise print the repr of the message
         return str(self.args[0])
