@@ -1,0 +1,1 @@
+"""Short scripts over the library, each run by ``tests/test_examples.py``."""

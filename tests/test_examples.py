@@ -1,0 +1,56 @@
+"""Every script of ``examples/`` runs (shortened) as a subprocess, exits 0 and prints what it
+achieved."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: script -> (arguments, patterns the output must match: each number a small error)
+EXAMPLES = {
+    "panda_reach": (
+        ["--duration", "1.5"],
+        [r"position error: +(\S+) m", r"orientation error: +(\S+) rad", r"executable=True"],
+    ),
+    "ur5_circle": (["--duration", "2.5"], [r"over the last lap: max (\S+) m"]),
+    "talos_balance": (
+        ["--duration", "1.0"],
+        [r"feet drift: (\S+) m, (\S+) rad", r"CoM horizontal error: (\S+) m",
+         r"left hand error: (\S+) m", r"right hand error: (\S+) m"],
+    ),
+}  # fmt: skip
+
+LIMITS = {"panda_reach": 5e-3, "ur5_circle": 1e-3, "talos_balance": 5e-3}
+
+
+def test_every_example_is_tested():
+    scripts = {path.stem for path in (ROOT / "examples").glob("*.py")} - {"__init__"}
+    assert scripts == set(EXAMPLES)
+
+
+@pytest.mark.parametrize("name", sorted(EXAMPLES))
+def test_example_runs_and_reports(name):
+    arguments, patterns = EXAMPLES[name]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    result = subprocess.run(
+        [sys.executable, "-m", f"examples.{name}", *arguments],
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=240,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stdout + result.stderr
+    for pattern in patterns:
+        match = re.search(pattern, result.stdout)
+        assert match, f"{pattern!r} not in:\n{result.stdout}"
+        for value in match.groups():
+            assert float(value) < LIMITS[name], result.stdout
+
+
+def test_examples_are_short():
+    for path in (ROOT / "examples").glob("*.py"):
+        assert len(path.read_text().splitlines()) <= 85, path.name
