@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench bench-commit clean experiments experiments-full results results-full soak
+.PHONY: run test lint docs bench bench-commit clean experiments experiments-full results results-full soak
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,6 +22,10 @@ lint: $(STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 	$(PY) -m mypy
+
+# The API reference site from the docstrings (mkdocs, strict): out/site/index.html, offline.
+docs: $(STAMP)
+	$(PY) -m mkdocs build --strict --site-dir out/site
 
 # The studies write into $(RESULTS): by default the untracked out/results (out/ is gitignored,
 # so `git status` stays clean); `make results` / `make results-full` rewrite the committed results/.

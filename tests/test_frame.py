@@ -118,5 +118,5 @@ def test_an_unknown_frame_on_a_large_model_suggests_the_closest_names(talos):
 
 
 def test_an_unknown_frame_on_a_small_model_lists_every_frame(dual_panda):
-    with pytest.raises(UnknownNameError, match="valid frames are: .*left_panda_hand_tcp"):
+    with pytest.raises(UnknownNameError, match=r"valid frames are: .*left_panda_hand_tcp"):
         Configuration(dual_panda.model).get_frame_id("nope")
