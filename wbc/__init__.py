@@ -40,15 +40,29 @@ from .solver import (
     solve_nullspace,
 )
 from .stack import Level
-from .tasks import NormalTask, PositionTask, PostureTask, RelativePoseTask, Task, TaskRows
+from .tasks import (
+    ComTask,
+    DampingTask,
+    FrameTask,
+    NormalTask,
+    OrientationTask,
+    PositionTask,
+    PostureTask,
+    RelativePoseTask,
+    Task,
+    TaskRows,
+)
 
 __all__ = [
     "SOLVERS",
     "CollisionAvoidance",
+    "ComTask",
     "CommandHistory",
     "Configuration",
     "Controller",
+    "DampingTask",
     "Fallback",
+    "FrameTask",
     "InequalityConstraint",
     "InvalidArgumentError",
     "KinematicLimits",
@@ -61,6 +75,7 @@ __all__ = [
     "ModelMismatchError",
     "MotionLimit",
     "NormalTask",
+    "OrientationTask",
     "PositionLimit",
     "PositionTask",
     "PostureTask",
