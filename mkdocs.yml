@@ -25,6 +25,7 @@ nav:
       - wbc: api/wbc.md
       - wbc.tasks: api/tasks.md
       - wbc.limits: api/limits.md
+      - wbc.constraints: api/constraints.md
       - wbc.solver: api/solver.md
       - wbc.viz: api/viz.md
       - robots: api/robots.md

@@ -16,7 +16,7 @@ import pytest
 from tests.browser import find_chromium, load_rgb, screenshot
 
 ROOT = Path(__file__).resolve().parents[1]
-PUBLIC = ("wbc", "wbc.tasks", "wbc.limits", "wbc.solver", "wbc.viz", "robots")
+PUBLIC = ("wbc", "wbc.tasks", "wbc.limits", "wbc.constraints", "wbc.solver", "wbc.viz", "robots")
 
 pytest.importorskip("mkdocs")
 pytest.importorskip("mkdocstrings")
