@@ -20,6 +20,10 @@ EXAMPLES = {
         [r"position error: +(\S+) m", r"orientation error: +(\S+) rad", r"executable=True"],
     ),
     "ur5_circle": (["--duration", "2.5"], [r"over the last lap: max (\S+) m"]),
+    "panda_avoid": (
+        ["--duration", "1.5"],
+        [r"without avoidance: closest (\S+) mm", r"with avoidance: closest (\S+) mm"],
+    ),
     "talos_balance": (
         ["--duration", "1.0"],
         [r"feet drift: (\S+) m, (\S+) rad", r"CoM horizontal error: (\S+) m",
@@ -28,6 +32,9 @@ EXAMPLES = {
 }  # fmt: skip
 
 LIMITS = {"panda_reach": 5e-3, "ur5_circle": 1e-3, "talos_balance": 5e-3}
+#: panda_avoid: without avoidance the arm goes through the sphere (< -5 mm); with it, it keeps
+#: the 10 mm safety distance (to 0.5 mm).
+AVOIDANCE = (lambda closest: closest < -5.0, lambda closest: closest > 9.5)
 
 
 def test_every_example_is_tested():
@@ -47,7 +54,12 @@ def test_example_runs_and_reports(name):
     for pattern in patterns:
         match = re.search(pattern, result.stdout)
         assert match, f"{pattern!r} not in:\n{result.stdout}"
-        for value in match.groups():
+    if name == "panda_avoid":
+        values = [float(re.search(p, result.stdout).group(1)) for p in patterns]  # type: ignore[union-attr]
+        assert all(check(v) for check, v in zip(AVOIDANCE, values, strict=True)), result.stdout
+        return
+    for pattern in patterns:
+        for value in re.search(pattern, result.stdout).groups():  # type: ignore[union-attr]
             assert float(value) < LIMITS[name], result.stdout
 
 

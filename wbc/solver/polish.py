@@ -34,8 +34,8 @@ def polish_solution(
     # Active rows by their multipliers (ProxQP: positive at the upper bound, negative at the
     # lower): a row touching its bound with a zero multiplier is weakly active and left free.
     threshold = DUAL_ACTIVE_RTOL * (1.0 + float(np.max(np.abs(duals), initial=0.0)))
-    at_upper = duals > threshold
-    at_lower = duals < -threshold
+    at_upper = (duals > threshold) & np.isfinite(upper)
+    at_lower = (duals < -threshold) & np.isfinite(lower)
     active = at_upper | at_lower
     target = np.where(at_upper, upper, lower)[active]
     rows = C[active]
