@@ -39,13 +39,15 @@ def build() -> tuple[pin.Model, pin.GeometryModel, np.ndarray]:
     return model, geometry, panda.q0[:7]
 
 
-def reach(model, geometry, q0, duration, avoid):  # type: ignore[no-untyped-def]
+def reach(
+    model: pin.Model, geometry: pin.GeometryModel, q0: np.ndarray, duration: float, avoid: bool
+) -> tuple[np.ndarray, float]:
     """Drive the hand 35 cm forward through the sphere's side; returns (q log, position error)."""
     config = wbc.Configuration(model, q0)
     position = wbc.PositionTask(config, "panda_hand_tcp", gain=4.0)
     posture = wbc.PostureTask(config, gain=1.0)
     position.set_target(position.compute_position(config) + np.array([0.35, 0.0, -0.15]))
-    stack: list = [position, posture]
+    stack: list[wbc.Task | CollisionAvoidance] = [position, posture]
     if avoid:  # the hard constraint: a level of inequality rows above every task
         stack.insert(0, CollisionAvoidance(model, geometry, [("obstacle", link) for link in LINKS]))
     motion = wbc.MotionLimit.from_limits(model, panda_joint_limits(model))
