@@ -20,15 +20,14 @@ if str(HERE.parent) not in sys.path:  # ``python bench/per_level.py`` from the p
     sys.path.insert(0, str(HERE.parent))
 
 from bench.scenario import DT, dual_panda_case, make_wbc  # noqa: E402
+from wbc.solver.descent import descend  # noqa: E402
 from wbc.solver.kernels import (  # noqa: E402
     Box,
     DescentOutputs,
     Stack,
-    Tolerances,
-    descend,
+    make_tolerances,
     start_point,
 )
-from wbc.solver.tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION  # noqa: E402
 
 
 def per_level_medians(ticks: int = 300, repeats: int = 2000) -> list[tuple[str, float]]:
@@ -48,13 +47,14 @@ def per_level_medians(ticks: int = 300, repeats: int = 2000) -> list[tuple[str, 
     n, p = x.shape[0], len(result.jacobians)
     basis, identity = np.eye(n), True
     box = Box(low, high, bounded)
-    tolerances = Tolerances(0.0, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP)
+    tolerances = make_tolerances(0.0)
     medians = []
     for level, name in enumerate(result.level_names):
         cut = rows[: level + 2]  # the stack ends after this level
         outputs = DescentOutputs(
-            np.empty((p, n)), *(np.zeros(p, np.int64) for _ in range(3)), np.zeros(level + 1)
-        )
+            np.empty((p, n)), *(np.zeros(p, np.int64) for _ in range(3)), np.zeros(level + 1),
+            np.zeros(p, np.int64), np.zeros((p, n), np.int8),
+        )  # fmt: skip
 
         def call(level=level, cut=cut, x=x, basis=basis, identity=identity, outputs=outputs):  # type: ignore[no-untyped-def]
             return descend(Stack(A, b, cut), level, x, basis, identity, box, tolerances, outputs)

@@ -8,6 +8,7 @@ import pytest
 
 from wbc._validation import all_finite, finite_vector
 from wbc.limits.kernels import position_box
+from wbc.solver.descent import descend
 from wbc.solver.kernels import (
     EMPTY,
     NO_FREE_DIRECTION,
@@ -15,30 +16,29 @@ from wbc.solver.kernels import (
     Box,
     DescentOutputs,
     Stack,
-    Tolerances,
-    descend,
+    make_tolerances,
     rank_of,
     residual_norms,
     snapped_slack,
 )
-from wbc.solver.tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
+from wbc.solver.tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL
 
 
-def _run(levels, low, high, start=0, x=None, damping=0.0):
+def _run(levels, low, high, start=0, x=None, damping=0.0, active_set=False):
     n = low.shape[0]
     A = np.ascontiguousarray(np.vstack([a for a, _ in levels]))
     b = np.concatenate([v for _, v in levels])
     row_starts = np.cumsum([0] + [a.shape[0] for a, _ in levels]).astype(np.int64)
     p = len(levels)
     xs = np.full((p, n), np.nan)
-    ranks, frees, kinds = (np.full(p, -1, dtype=np.int64) for _ in range(3))
+    ranks, frees, kinds, iterations = (np.full(p, -1, dtype=np.int64) for _ in range(4))
     norms = np.full(p, np.nan)
     x0 = np.zeros(n) if x is None else x
     reached, x_out, basis, identity = descend(
         Stack(A, b, row_starts), start, x0, np.eye(n), True,
         Box(low, high, np.isfinite(low) | np.isfinite(high)),
-        Tolerances(damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP),
-        DescentOutputs(xs, ranks, frees, kinds, norms),
+        make_tolerances(damping, active_set),
+        DescentOutputs(xs, ranks, frees, kinds, norms, iterations, np.zeros((p, n), np.int8)),
     )  # fmt: skip
     if reached == p:
         expected = [np.linalg.norm(a @ x_out - v) for a, v in levels]

@@ -135,12 +135,13 @@ def test_matches_recursive_pseudo_inverse_without_bounds():
         np.testing.assert_allclose(result.residuals, expected, rtol=1e-8, atol=1e-8)
 
 
-def test_matches_exact_active_set_reference_with_bounds():
+@pytest.mark.parametrize("active_set", [True, False], ids=["active_set", "proxqp"])
+def test_matches_exact_active_set_reference_with_bounds(active_set):
     rng = np.random.default_rng(7)
     compared = 0
     for _ in range(150):
         levels, lower, upper = random_problem(rng, bounded=True)
-        result = solve_lexicographic(levels, lower, upper)
+        result = solve_lexicographic(levels, lower, upper, active_set=active_set)
         assert result.solved, result.status
         assert np.all(result.x >= lower) and np.all(result.x <= upper)
         expected = exact_active_set_reference(levels, lower, upper)
@@ -154,14 +155,15 @@ def test_matches_exact_active_set_reference_with_bounds():
     assert compared >= 80  # the reference solves most problems; the others are checked below
 
 
-def test_not_worse_than_interior_point_reference_with_bounds():
+@pytest.mark.parametrize("active_set", [True, False], ids=["active_set", "proxqp"])
+def test_not_worse_than_interior_point_reference_with_bounds(active_set):
     """Every bounded problem, also the degenerate ones DAQP gives up on. The interior-point
     reference holds higher levels only to a 1e-8 band, which lets its lower levels gain up to
     ~1e-5 (times the multipliers): hence the looser tolerance."""
     rng = np.random.default_rng(7)
     for _ in range(150):
         levels, lower, upper = random_problem(rng, bounded=True)
-        result = solve_lexicographic(levels, lower, upper)
+        result = solve_lexicographic(levels, lower, upper, active_set=active_set)
         expected, _ = reference_lexicographic(levels, lower, upper)
         assert lexicographically_not_worse(result.residuals, expected, 1e-4), (
             result.residuals,

@@ -22,6 +22,7 @@ class Workspace:
         self._kernel_identities: dict[int, NDArray[np.float64]] = {}
         self._zeros: dict[int, NDArray[np.float64]] = {}
         self._counts: dict[int, tuple[NDArray[np.int64], ...]] = {}
+        self._states: dict[tuple[int, int], NDArray[np.int8]] = {}
 
     def identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)``, read-only."""
@@ -38,12 +39,16 @@ class Workspace:
     def outputs(self, rows: tuple[int, ...], n: int) -> DescentOutputs:
         """Output arrays of the compiled descent for levels with these row counts and ``n``
         variables: the per-level counts and norms are reused (read right after each call), the
-        solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts)."""
+        solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts), the
+        active sets ``states`` (p, n) persist from call to call (the next call's warm start)."""
         levels = len(rows)
-        ranks, frees, kinds = _cached(
-            self._counts, levels, lambda: tuple(np.zeros(levels, dtype=np.int64) for _ in range(3))
+        ranks, frees, kinds, iterations = _cached(
+            self._counts, levels, lambda: tuple(np.zeros(levels, dtype=np.int64) for _ in range(4))
         )
-        return DescentOutputs(np.empty((levels, n)), ranks, frees, kinds, np.zeros(levels))
+        states = _cached(self._states, (levels, n), lambda: np.zeros((levels, n), dtype=np.int8))
+        return DescentOutputs(
+            np.empty((levels, n)), ranks, frees, kinds, np.zeros(levels), iterations, states
+        )
 
 
 def _cached(cache: dict[Key, Value], key: Key, make: Callable[[], Value]) -> Value:

@@ -89,8 +89,10 @@ class ProxQPBackend:
     multipliers); ProxQP, which would converge to the same point, and the polish are skipped.
     Otherwise, between ticks the object is updated in place and solved from a warm start (the caller's guess
     of the primal and the previous tick's inequality multipliers). A solve that ends in any status
-    but solved is retried once from a cold start with a looser tolerance (``retry_factor``);
-    every solved answer is then polished on its active set (:func:`polish_solution`).
+    but solved (the iteration cap included) is retried once from a cold start with a looser
+    tolerance (``retry_factor``) and counts as solved only if the retry reports solved (the
+    status then names the first attempt's); ``iterations`` adds both attempts'. Every solved
+    answer is then polished on its active set (:func:`polish_solution`).
     """
 
     name = "proxqp"
@@ -111,7 +113,7 @@ class ProxQPBackend:
         self.max_iter = int(max_iter)
         self.polish = polish
         self.retry_factor = float(retry_factor)
-        self._qps: dict[int, proxqp.dense.QP] = {}
+        self._qps: dict[tuple[int, int, int], proxqp.dense.QP] = {}  # (slot, n, n_in)
 
     def _new_qp(self, n: int, n_in: int, eps_abs: float) -> proxqp.dense.QP:
         qp = proxqp.dense.QP(n, 0, n_in)
@@ -152,18 +154,24 @@ class ProxQPBackend:
                 elapsed = time.perf_counter() - start
                 return QPOutcome(interior, np.zeros(n_in), True, "", 0, elapsed, interior=True)
         try:
-            qp = self._qps.get(slot)
-            if qp is not None and qp.model.dim == n and qp.model.n_in == n_in:
+            # One QP object per slot and size: a level whose free dimension changes from tick
+            # to tick (bounds binding and releasing) keeps each size's object, not re-created.
+            key = (slot, n, n_in)
+            qp = self._qps.get(key)
+            if qp is not None:
                 qp.update(H, g, None, None, C, lower, upper)
             else:
                 qp = self._new_qp(n, n_in, self.eps_abs)
                 qp.init(H, g, None, None, C, lower, upper)
-                self._qps[slot] = qp
+                self._qps[key] = qp
             x0 = np.zeros(n) if z_guess is None else z_guess
             usable_duals = duals_guess is not None and duals_guess.shape[0] == n_in
             qp.solve(x0, np.zeros(0), duals_guess if usable_duals else np.zeros(n_in))
             iterations = int(qp.results.info.iter)
-            if qp.results.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
+            first_status = qp.results.info.status
+            if first_status != proxqp.QPSolverOutput.PROXQP_SOLVED:
+                # Any other status (the iteration cap included) is not an answer: retried once
+                # from a cold start at the looser tolerance; solved only if the retry says so.
                 retry = self._new_qp(n, n_in, self.eps_abs * self.retry_factor)
                 retry.init(H, g, None, None, C, lower, upper)
                 retry.solve(np.zeros(n), np.zeros(0), np.zeros(n_in))
@@ -181,7 +189,11 @@ class ProxQPBackend:
             if polished is not None:
                 z = polished
         elapsed = time.perf_counter() - start
-        return QPOutcome(z, duals, solved, status.name, iterations, elapsed)
+        name = status.name
+        if first_status != proxqp.QPSolverOutput.PROXQP_SOLVED:
+            name = f"{name} (retry at eps_abs {self.eps_abs * self.retry_factor:g} after "
+            name += f"{first_status.name})"
+        return QPOutcome(z, duals, solved, name, iterations, elapsed)
 
 
 class QpsolversBackend:

@@ -1,13 +1,16 @@
 """Compiled (numba) arithmetic of the lexicographic solver, shared by its Python and compiled
-paths: the rank rule, the snapped box, the closed-form descent through interior levels, the
-start point and the residuals.
+paths: the rank rule, the snapped box, the start point and the residuals, and the argument
+types of the compiled descent (:mod:`wbc.solver.descent`).
 
 A level's optimum is *interior* when its regularised least-squares minimiser keeps every bounded
 row strictly inside the level's (snapped) box: no bound is active, every multiplier is zero, and
 the minimiser, which has a closed form in the singular directions of ``M = A Z``, *is* the QP's
-optimum. :func:`descend` runs that closed form level after level and stops at the first level
-whose step would leave the box; that level needs a QP. Compiled once per machine
-(``cache=True``: numba keeps the machine code on disk).
+optimum. :func:`~wbc.solver.descent.descend` runs that closed form level after level; a level
+whose step would leave the box is solved by the exact active-set method, and the descent stops
+at a level only when that method gives up (the level then needs the QP backend). Compiled once
+per machine (``cache=True``: numba keeps the machine code on disk; note that numba does not
+notice when a *called* compiled function's module changes: after editing one of these modules
+remove ``wbc/solver/__pycache__/*.nb[ic]``).
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from . import tolerances as tol
+
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 Mask = NDArray[np.bool_]
@@ -27,6 +32,11 @@ Counts = NDArray[np.int64]
 SOLVED = 0
 NO_FREE_DIRECTION = 1
 EMPTY = 2
+#: A bound is active: solved exactly by the compiled active-set method (KKT checked).
+ACTIVE_SET = 3
+#: Written for the level :func:`descend` stopped at when the active-set method did not solve
+#: it: ``GAVE_UP + `` the method's status (:mod:`wbc.solver.active_set`).
+GAVE_UP = 10
 
 
 class Tolerances(NamedTuple):
@@ -37,6 +47,25 @@ class Tolerances(NamedTuple):
     rank_rtol: float
     rank_atol: float
     snap: float
+    #: The active-set method's iteration cap (0: bounded levels go to the QP backend), its
+    #: feasibility tolerance (units of x), relative dual and stationarity tolerances and the
+    #: relative pivot below which working rows count as dependent.
+    active_set_iterations: int
+    feasibility: float
+    dual_rtol: float
+    stationarity_rtol: float
+    independence_rtol: float
+
+
+def make_tolerances(damping: float, active_set: bool = True) -> Tolerances:
+    """The solver's :class:`Tolerances` (:mod:`wbc.solver.tolerances`) for ``damping``;
+    ``active_set=False``: bounded levels are left to the QP backend."""
+    return Tolerances(
+        damping**2, tol.REGULARISATION, tol.RANK_RTOL, tol.RANK_ATOL, tol.BOUND_SNAP,
+        tol.ACTIVE_SET_MAX_ITER if active_set else 0, tol.ACTIVE_SET_FEASIBILITY,
+        tol.ACTIVE_SET_DUAL_RTOL, tol.ACTIVE_SET_STATIONARITY_RTOL,
+        tol.ACTIVE_SET_INDEPENDENCE_RTOL,
+    )  # fmt: skip
 
 
 class Stack(NamedTuple):
@@ -58,14 +87,18 @@ class Box(NamedTuple):
 class DescentOutputs(NamedTuple):
     """Written by :func:`descend`, one row/entry per level: the solution after the level
     (p, n), the rank it fixed, the free dimension it had, what happened (:data:`SOLVED`,
-    :data:`NO_FREE_DIRECTION`, :data:`EMPTY`); ``norms`` (p,): when every level is done, each
-    level's residual at the final ``x``."""
+    :data:`NO_FREE_DIRECTION`, :data:`EMPTY`, :data:`ACTIVE_SET`), the active-set iterations;
+    ``norms`` (p,): when every level is done, each level's residual at the final ``x``.
+    ``states`` (p, n) int8 is read and written: each level's active bounds (+1 upper, -1 lower),
+    last tick's on entry (the active-set method's warm start)."""
 
     xs: Matrix
     ranks: Counts
     frees: Counts
     kinds: Counts
     norms: Vector
+    iterations: Counts
+    states: NDArray[np.int8]
 
 
 @njit(cache=True)
@@ -119,104 +152,6 @@ def start_point(low: Vector, high: Vector) -> tuple[Vector, Mask, int]:
         bounded[i] = np.isfinite(low[i]) or np.isfinite(high[i])
         count += bounded[i]
     return x, bounded, count
-
-
-@njit(cache=True)
-def _inside(step: Vector, x: Vector, box: Box, snap: float) -> bool:
-    for i in range(x.shape[0]):
-        if not box.bounded[i]:
-            continue
-        slack_low, slack_high = snapped_slack(box.low[i], box.high[i], x[i], snap)
-        if not (step[i] >= slack_low and step[i] <= slack_high):  # NaN fails: the QP decides
-            return False
-    return True
-
-
-@njit(cache=True)
-def _is_identity(A: Matrix) -> bool:
-    rows, columns = A.shape
-    if rows != columns:
-        return False
-    for i in range(rows):
-        for j in range(columns):
-            if A[i, j] != (1.0 if i == j else 0.0):
-                return False
-    return True
-
-
-@njit(cache=True)
-def descend(
-    stack: Stack,
-    level: int,
-    x: Vector,
-    basis: Matrix,
-    basis_is_identity: bool,
-    box: Box,
-    tolerances: Tolerances,
-    out: DescentOutputs,
-) -> tuple[int, Vector, Matrix, bool]:
-    """Closed-form levels from ``level`` on, until one needs a QP.
-
-    ``x`` (n,) and ``basis`` (n, free) are the higher levels' solution and the orthonormal
-    basis of their null space (``basis_is_identity`` while no level was solved: then ``basis`` is
-    ``I``). Writes ``out`` for the levels passed. Returns ``(level, x, basis,
-    basis_is_identity)``: the first level not solved here (``p`` when all were) and the state
-    before it.
-    """
-    levels = stack.row_starts.shape[0] - 1
-    while level < levels:
-        first = stack.row_starts[level]
-        last = stack.row_starts[level + 1]
-        free = basis.shape[1]
-        out.frees[level] = free
-        if free == 0 or last == first:
-            out.kinds[level] = NO_FREE_DIRECTION if free == 0 else EMPTY
-            out.ranks[level] = 0
-            out.xs[level] = x
-            level += 1
-            continue
-        A = stack.A[first:last]
-        b = stack.b[first:last]
-        if not basis_is_identity and _is_identity(A):
-            # A = I: M = Z has orthonormal columns, every singular value is 1 and the rank is the
-            # whole freedom; the general step below with s = 1: z = Z^T (c - rho x) / (1 + rho).
-            regularisation = max(tolerances.damping_squared, tolerances.regularisation * free)
-            target = b - x - regularisation * x
-            step = basis @ ((basis.T @ target) / (1.0 + regularisation))
-            if not _inside(step, x, box, tolerances.snap):
-                return level, x, basis, basis_is_identity
-            x = np.minimum(np.maximum(x + step, box.low), box.high)
-            basis = np.empty((x.shape[0], 0))
-            rank = free
-        else:
-            projected = np.ascontiguousarray(A @ basis)
-            target = b - A @ x
-            u, singular_values, vh = np.linalg.svd(projected, full_matrices=True)
-            count = singular_values.shape[0]
-            largest = singular_values[0] if count else 0.0
-            rank = rank_of(singular_values, largest, tolerances.rank_rtol, tolerances.rank_atol)
-            rotated = np.ascontiguousarray(basis @ vh.T)  # free directions along M's V
-            squares = singular_values * singular_values
-            regularisation = max(
-                tolerances.damping_squared, tolerances.regularisation * squares.sum()
-            )
-            # z = V w with w_i = (s_i (U^T c)_i - rho (W^T x)_i) / (s_i^2 + rho) along M's
-            # singular directions and w_i = -(W^T x)_i past them (W = Z V): the QP's H z = -g.
-            weights = -(rotated.T @ x)
-            head = singular_values * (u.T @ target)[:count] + regularisation * weights[:count]
-            weights[:count] = head / (squares + regularisation)
-            step = rotated @ weights
-            if not _inside(step, x, box, tolerances.snap):
-                return level, x, basis, basis_is_identity
-            x = np.minimum(np.maximum(x + step, box.low), box.high)
-            basis = np.ascontiguousarray(rotated[:, rank:])
-            basis_is_identity = False
-        out.kinds[level] = SOLVED
-        out.ranks[level] = rank
-        out.xs[level] = x
-        level += 1
-    out.norms[:] = residual_norms(stack, x)
-    return level, x, basis, basis_is_identity
 
 
 @njit(cache=True)

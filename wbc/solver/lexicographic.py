@@ -11,7 +11,10 @@ in its null-space form: after level ``k-1`` the solver keeps ``x_prev`` (inside 
 an orthonormal basis ``Z`` of the null space of the stacked higher-level matrices (SVD), and
 level ``k`` searches ``x = x_prev + Z z`` under ``lower - x_prev <= Z z <= upper - x_prev`` only:
 ``z = 0`` is always feasible, so no level can be infeasible. Levels whose optimum is interior are
-solved in closed form by compiled code; a level that touches a bound goes to the QP backend.
+solved in closed form by compiled code; a level that touches a bound is solved, in the same
+compiled call, by an exact active-set method warm-started with last tick's active set
+(:mod:`wbc.solver.active_set`); only when its answer fails the KKT check does the level go to
+the QP backend.
 ``docs/hierarchy.md`` explains the formulation and why it is used.
 """
 
@@ -19,7 +22,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,42 +30,22 @@ from .._validation import as_nonnegative
 from ._steps import guarded_solve, solve_unbounded
 from ._workspace import Workspace
 from .backends import QPBackend, QPOutcome, make_backend
+from .descent import descend
+from .kernels import Box as KernelBox
 from .kernels import (
-    EMPTY,
-    NO_FREE_DIRECTION,
-    SOLVED,
     DescentOutputs,
     Stack,
-    Tolerances,
-    descend,
+    make_tolerances,
     rank_of,
     residual_norms,
     snapped_slacks,
     start_point,
 )
-from .kernels import Box as KernelBox
 from .linalg import full_svd
 from .problem import Box, StackedLevels
+from .reports import KIND_STATUS, Pending, backend_report, handed_on
 from .results import LevelReport, LevelStatus, LexicographicResult
 from .tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
-
-
-class _Pending(NamedTuple):
-    """A level's report before the final residuals are known."""
-
-    status: LevelStatus
-    detail: str
-    iterations: int
-    solve_time: float
-    free_dimension: int
-    rank: int
-
-
-_KIND_STATUS = {
-    SOLVED: LevelStatus.SOLVED_INTERIOR,
-    NO_FREE_DIRECTION: LevelStatus.NO_FREE_DIRECTION,
-    EMPTY: LevelStatus.EMPTY,
-}
 
 
 class LexicographicSolver:
@@ -76,14 +58,18 @@ class LexicographicSolver:
         solver name, or a :class:`~wbc.solver.backends.QPBackend` instance.
     damping:
         ``damping^2 ||x||^2`` is added to every level's objective (>= 0).
+    active_set:
+        Solve bounded levels by the compiled active-set method first (exact, KKT-checked; the
+        backend only when its answer fails the check). False: every bounded level goes to the
+        backend. Only with a backend that accepts closed forms (ProxQP with its polish).
     """
 
-    def __init__(self, backend: str | QPBackend = "proxqp", damping: float = 0.0) -> None:
+    def __init__(
+        self, backend: str | QPBackend = "proxqp", damping: float = 0.0, active_set: bool = True
+    ) -> None:
         self.backend = make_backend(backend) if isinstance(backend, str) else backend
         self.damping = as_nonnegative(damping, "damping")
-        self._tolerances = Tolerances(
-            self.damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP
-        )
+        self._tolerances = make_tolerances(self.damping, active_set)
         self._closed_form = bool(getattr(self.backend, "accepts_closed_form", False))
         self._last_x: dict[int, NDArray[np.float64]] = {}
         self._last_duals: dict[int, NDArray[np.float64]] = {}
@@ -114,29 +100,31 @@ class LexicographicSolver:
         stack = Stack(problem.A, problem.b, problem.row_starts)
         outputs = self._workspace.outputs(problem.row_counts, n)
         basis: NDArray[np.float64] | None = None  # None while it is the identity (level 0)
-        reports: list[_Pending] = []
+        reports: list[Pending] = []
         residuals: list[float] | None = None  # set when the compiled descent finishes
         slot = 0
         while slot < len(problem):
+            note = ""  # why the compiled active-set method handed this level on, if it did
             if self._closed_form and n_bounded:
                 slot, x, basis = self._descend(slot, x, basis, stack, kernel_box, outputs, reports)
                 if slot == len(problem):
                     residuals = outputs.norms.tolist()
                     break
+                note = handed_on(int(outputs.kinds[slot]), int(outputs.iterations[slot]))
             A, b = problem.level(slot)
             free = n if basis is None else basis.shape[1]
             if free == 0 or A.shape[0] == 0:
                 status = LevelStatus.NO_FREE_DIRECTION if free == 0 else LevelStatus.EMPTY
-                reports.append(_Pending(status, "", 0, 0.0, free, 0))
+                reports.append(Pending(status, "", 0, 0.0, free, 0))
                 slot += 1
                 continue
             outcome, x, basis, rank = self._solve_level(slot, A, b, x, basis, box, bounded)
-            reports.append(_report(outcome, n_bounded > 0, free, rank))
+            reports.append(backend_report(outcome, n_bounded > 0, free, rank, note))
             slot += 1
             if not outcome.solved:
                 for _ in range(slot, len(problem)):
                     free_later = n if basis is None else basis.shape[1]
-                    reports.append(_Pending(LevelStatus.NOT_ATTEMPTED, "", 0, 0.0, free_later, 0))
+                    reports.append(Pending(LevelStatus.NOT_ATTEMPTED, "", 0, 0.0, free_later, 0))
                 break
         if residuals is None:
             residuals = residual_norms(stack, x).tolist()
@@ -218,7 +206,7 @@ class LexicographicSolver:
         stack: Stack,
         box: KernelBox,
         outputs: DescentOutputs,
-        reports: list[_Pending],
+        reports: list[Pending],
     ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None]:
         """Closed-form levels from ``slot`` on (compiled); returns the first level left to solve.
 
@@ -237,38 +225,29 @@ class LexicographicSolver:
         kinds = outputs.kinds.tolist()
         ranks = outputs.ranks.tolist()
         frees = outputs.frees.tolist()
+        iterations = outputs.iterations.tolist()
         zeros = self._workspace.zeros(int(box.bounded.sum()))
         for level in range(slot, reached):
-            status = _KIND_STATUS[kinds[level]]
-            solved = status is LevelStatus.SOLVED_INTERIOR
+            status = KIND_STATUS[kinds[level]]
+            interior = status is LevelStatus.SOLVED_INTERIOR
+            solved = interior or status is LevelStatus.SOLVED_ACTIVE_SET
             reports.append(
-                _Pending(
+                Pending(
                     status,
                     "",
-                    0,
+                    iterations[level] if solved else 0,
                     share if solved else 0.0,
                     frees[level],
                     ranks[level] if solved else 0,
                 )
             )
-            if solved:
+            if solved:  # the backend's warm start, should it get this level next tick
                 self._last_x[level] = outputs.xs[level]
-                self._last_duals[level] = zeros
+                if interior:
+                    self._last_duals[level] = zeros
+                else:
+                    self._last_duals.pop(level, None)
         return reached, x, None if still_identity else basis_array
-
-
-def _report(outcome: QPOutcome, bounded: bool, free: int, rank: int) -> _Pending:
-    """The report of a level solved outside the compiled descent (residual filled in later)."""
-    if not outcome.solved:
-        status = LevelStatus.NON_FINITE if outcome.status == "non-finite" else LevelStatus.FAILED
-    elif outcome.interior:
-        status = LevelStatus.SOLVED_INTERIOR
-    else:
-        status = LevelStatus.SOLVED_QP if bounded else LevelStatus.SOLVED_LEAST_SQUARES
-    return _Pending(
-        status, outcome.status, outcome.iterations, outcome.solve_time, free,
-        rank if outcome.solved else 0,
-    )  # fmt: skip
 
 
 def solve_lexicographic(
@@ -277,14 +256,16 @@ def solve_lexicographic(
     upper: ArrayLike | None = None,
     damping: float = 0.0,
     backend: str = "proxqp",
+    active_set: bool = True,
 ) -> LexicographicResult:
     """Solve a strict-priority least-squares problem once (no state kept between calls).
 
     Level ``k`` minimises ``||A_k x - b_k||^2 (+ damping^2 ||x||^2)`` subject to
     ``A_i x = A_i x_i*`` for every higher level ``i`` and ``lower <= x <= upper``.
     For a control loop, keep a :class:`LexicographicSolver` instead to warm-start every tick.
+    ``active_set``: as for :class:`LexicographicSolver`.
 
     Returns a :class:`~wbc.solver.results.LexicographicResult` with ``.x`` (n,), ``.residuals``
     (p,) and ``.statuses``.
     """
-    return LexicographicSolver(backend=backend, damping=damping).solve(levels, lower, upper)
+    return LexicographicSolver(backend, damping, active_set).solve(levels, lower, upper)

@@ -14,6 +14,9 @@ class LevelStatus(StrEnum):
 
     #: Closed form: the level's optimum keeps every bound inactive (no QP iterations).
     SOLVED_INTERIOR = "SOLVED_INTERIOR"
+    #: A bound is active: the compiled active-set method solved the level exactly (its answer
+    #: passed the KKT check; ``LevelReport.iterations`` counts its steps).
+    SOLVED_ACTIVE_SET = "SOLVED_ACTIVE_SET"
     #: The QP backend solved the level (some bound may be active).
     SOLVED_QP = "SOLVED_QP"
     #: No bounds at all: linear least squares by SVD.
@@ -53,7 +56,7 @@ class LevelReport:
     detail:
         The backend's own status (e.g. ``"PROXQP_SOLVED"``), or why it failed; ``""`` if none.
     iterations:
-        QP iterations (0 for closed forms).
+        QP or active-set iterations (0 for closed forms).
     solve_time:
         The level's wall time (s); levels solved in closed form in one compiled call share that
         call's time equally.

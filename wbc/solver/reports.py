@@ -1,0 +1,57 @@
+"""Per-level reports of the lexicographic solver before the final residuals are known."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from .active_set import DEPENDENT_ROWS, ITERATION_CAP, KKT_FAILED
+from .backends import QPOutcome
+from .kernels import ACTIVE_SET, EMPTY, GAVE_UP, NO_FREE_DIRECTION, SOLVED
+from .results import LevelStatus
+
+
+class Pending(NamedTuple):
+    """A level's report before the final residuals are known."""
+
+    status: LevelStatus
+    detail: str
+    iterations: int
+    solve_time: float
+    free_dimension: int
+    rank: int
+
+
+GAVE_UP_REASONS = {
+    ITERATION_CAP: "iteration cap",
+    DEPENDENT_ROWS: "dependent working rows",
+    KKT_FAILED: "KKT check failed",
+}
+
+KIND_STATUS = {
+    SOLVED: LevelStatus.SOLVED_INTERIOR,
+    NO_FREE_DIRECTION: LevelStatus.NO_FREE_DIRECTION,
+    EMPTY: LevelStatus.EMPTY,
+    ACTIVE_SET: LevelStatus.SOLVED_ACTIVE_SET,
+}
+
+
+def handed_on(kind: int, iterations: int) -> str:
+    """The detail of a level the compiled active-set method handed to the backend, or ""."""
+    reason = GAVE_UP_REASONS.get(kind - GAVE_UP)
+    return "" if reason is None else f"active set: {reason} after {iterations} iterations"
+
+
+def backend_report(outcome: QPOutcome, bounded: bool, free: int, rank: int, note: str) -> Pending:
+    """The report of a level solved outside the compiled descent (residual filled in later);
+    ``note`` (if any) is appended to the backend's status in ``detail``."""
+    if not outcome.solved:
+        status = LevelStatus.NON_FINITE if outcome.status == "non-finite" else LevelStatus.FAILED
+    elif outcome.interior:
+        status = LevelStatus.SOLVED_INTERIOR
+    else:
+        status = LevelStatus.SOLVED_QP if bounded else LevelStatus.SOLVED_LEAST_SQUARES
+    detail = f"{outcome.status}; {note}" if note else outcome.status
+    return Pending(
+        status, detail, outcome.iterations, outcome.solve_time, free,
+        rank if outcome.solved else 0,
+    )  # fmt: skip
