@@ -269,7 +269,13 @@ def main(argv: list[str] | None = None) -> int:
         "--output", type=Path, default=OUTPUT,
         help="the markdown tables (make bench-commit: bench/results.md, the committed copy)",
     )  # fmt: skip
+    parser.add_argument(
+        "--quick", action="store_true",
+        help="a short run to check the bench (300 ticks, 1 episode of 3 s, short bounded runs)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    if args.quick:
+        args.ticks, args.warmup = 300, 50
     if args.ticks < 1 or args.warmup < 0 or args.block < 1:
         parser.error("--ticks and --block must be >= 1 and --warmup >= 0")
     figure = args.output.with_name("scaling.png")
@@ -289,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
         main=main_samples, level_names=level_names, cold=cold_samples, levels=level_samples,
         joints=[(panda.name, panda.model.nv, main_samples),
                 (talos.name, talos.model.nv, talos_samples)],
-        episode=episode_real_time_factor(),
+        episode=episode_real_time_factor(*((3.0, 1) if args.quick else ())),
         per_level=per_level_medians(),
     )  # fmt: skip
     targets = {
@@ -299,6 +305,9 @@ def main(argv: list[str] | None = None) -> int:
         "real_time_factor": TARGET_REAL_TIME_FACTOR,
     }
     text = markdown(measurements, targets, EPISODE_DURATION, EPISODE_REPEATS)
+    from bench.bounded import report as bounded_report
+
+    text += "\n\n" + bounded_report(args.quick) + "\n"
     args.output.parent.mkdir(parents=True, exist_ok=True)
     plot(level_samples, {str(nv): samples for _, nv, samples in measurements.joints},
          figure)  # fmt: skip

@@ -77,9 +77,12 @@ def _multipliers(y: Vector, y0: Vector, Q: Matrix, R: Matrix, count: int) -> Vec
 
 
 @njit(cache=True)
-def _feasible(y: Vector, G: Matrix, low: Vector, high: Vector, tolerance: float) -> bool:
+def _feasible(y: Vector, G: Matrix, low: Vector, high: Vector, feasibility: float) -> bool:
+    """``low <= G y <= high`` to ``feasibility (1 + |G_i| |y|)`` (the round-off scale)."""
     values = G @ y
+    magnitudes = np.abs(G) @ np.abs(y)
     for i in range(values.shape[0]):
+        tolerance = feasibility * (1.0 + magnitudes[i])
         if not (values[i] >= low[i] - tolerance and values[i] <= high[i] + tolerance):
             return False
     return True
@@ -211,12 +214,12 @@ def kkt_holds(
     each to its round-off scale: ``low <= G y <= high`` to ``feasibility (1 + |G_i| |y|)``, a
     multiplier only on a row at its bound (same tolerance) with the right sign, and
     ``|y - y0 + G^T multipliers| <= stationarity_rtol (1 + |y0| + |G|^T |multipliers|)``."""
+    if not _feasible(y, G, low, high, feasibility):
+        return False
     values = G @ y
     magnitudes = np.abs(G) @ np.abs(y)
     for i in range(values.shape[0]):
         tolerance = feasibility * (1.0 + magnitudes[i])
-        if not (values[i] >= low[i] - tolerance and values[i] <= high[i] + tolerance):
-            return False
         if multipliers[i] > 0.0 and not abs(values[i] - high[i]) <= tolerance:
             return False
         if multipliers[i] < 0.0 and not abs(values[i] - low[i]) <= tolerance:

@@ -1,0 +1,291 @@
+"""Bench of the bounded scenarios (``python bench/bounded.py [--quick]``): ticks where the box
+binds. Every figure is measured side by side in one process, the methods alternating in blocks;
+medians, p95 and p99 in microseconds, ratios of medians from the same run.
+
+1. single Panda, target out of reach (velocity limits saturate): wbc vs embodik vs pink;
+2. random bounded 4-level problems (14 variables, rows 6/2/3/14) with a reused solver vs DAQP's
+   prioritized mode (a speed anchor: not exactly lexicographic);
+3. the dual Panda's moving targets under the Panda's MotionLimit at 1 kHz;
+4. the g = 9.81 ball episode (the controller tick inside the episode) vs pink's tick on the
+   dual Panda's moving targets (measured right before it);
+5. one bounded level vs one warm ProxQP of the same size (the single Panda's levels).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import sys
+import time
+from collections import Counter
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+if str(HERE.parent) not in sys.path:
+    sys.path.insert(0, str(HERE.parent))
+
+from bench.bounded_cases import (  # noqa: E402
+    FAR_TARGET,
+    HAND,
+    make_single_panda,
+    random_bounded_problem,
+    single_panda_model,
+)
+from wbc import LevelStatus, LexicographicSolver  # noqa: E402
+
+Stats = dict[str, float]
+
+
+def stats(values: list[float]) -> Stats:
+    a = np.asarray(values) * 1e6
+    return {"median": float(np.median(a)), "p95": float(np.percentile(a, 95)),
+            "p99": float(np.percentile(a, 99))}  # fmt: skip
+
+
+def alternate(
+    steps: dict[str, Callable[[], float]], ticks: int, warmup: int, block: int
+) -> dict[str, Stats]:
+    times: dict[str, list[float]] = {name: [] for name in steps}
+    done = 0
+    while done < ticks + warmup:
+        for name, step in steps.items():
+            for k in range(done, min(done + block, ticks + warmup)):
+                elapsed = step()
+                if k >= warmup:
+                    times[name].append(elapsed)
+        done += block
+    return {name: stats(values) for name, values in times.items()}
+
+
+class LevelCount:
+    """Share of levels by status (reaching the QP = active set or ProxQP)."""
+
+    def __init__(self) -> None:
+        self.counts: Counter[str] = Counter()
+
+    def add(self, levels: Any) -> None:
+        for level in levels:
+            self.counts[level.status.value] += 1
+
+    def line(self) -> str:
+        total = sum(self.counts.values()) or 1
+        bounded = (
+            self.counts[LevelStatus.SOLVED_ACTIVE_SET.value]
+            + self.counts[LevelStatus.SOLVED_QP.value]
+        )
+        parts = ", ".join(f"{k} {v / total:.1%}" for k, v in sorted(self.counts.items()))
+        return f"levels reaching the QP (active set or ProxQP): {bounded / total:.1%} ({parts})"
+
+
+def single_panda(ticks: int, warmup: int, block: int) -> tuple[dict[str, Stats], str]:
+    import embodik
+    import pink
+    from pink.limits import ConfigurationLimit, VelocityLimit
+    from pink.tasks import FrameTask, PostureTask
+
+    dt = 0.002
+    wbc = make_single_panda(dt)
+    count = LevelCount()
+
+    def wbc_step() -> float:
+        start = time.perf_counter()
+        wbc.config.update(wbc.q)
+        result = wbc.controller.compute_velocity(wbc.config, dt)
+        elapsed = time.perf_counter() - start
+        count.add(result.solution.levels)
+        wbc.q = wbc.config.integrate(result.q_dot, dt)
+        return elapsed
+
+    model, q0, urdf = single_panda_model()
+    robot = embodik.RobotModel(urdf, [f"panda_joint{i}" for i in range(1, 8)])
+    solver = embodik.KinematicsSolver(robot)
+    solver.dt = dt
+    rotation = np.array(wbc.config.get_transform_frame_to_world(HAND).rotation)
+    tasks = [solver.add_frame_task("position", HAND, embodik.TaskType.FRAME_POSITION),
+             solver.add_frame_task("orientation", HAND, embodik.TaskType.FRAME_ORIENTATION),
+             solver.add_posture_task("posture")]  # fmt: skip
+    for priority, task in enumerate(tasks):
+        task.priority = priority
+    tasks[0].set_target_position(FAR_TARGET)
+    tasks[1].set_target_orientation(np.asfortranarray(rotation))
+    tasks[2].set_target_configuration(q0)
+    q_e = [q0.copy()]
+
+    def embodik_step() -> float:
+        start = time.perf_counter()
+        robot.update_configuration(q_e[0])
+        velocity = np.array(solver.solve_velocity(q_e[0]).solution)
+        elapsed = time.perf_counter() - start
+        q_e[0] = q_e[0] + velocity * dt
+        return elapsed
+
+    configuration = pink.Configuration(model, model.createData(), q0)
+    import pinocchio as pin
+
+    frame = FrameTask(HAND, position_cost=1.0, orientation_cost=1e-2, gain=20.0 * dt)
+    frame.set_target(pin.SE3(rotation, FAR_TARGET))
+    posture = PostureTask(cost=1e-4, gain=10.0 * dt)
+    posture.set_target(q0)
+    limits = [ConfigurationLimit(model), VelocityLimit(model)]
+    q_p = [q0.copy()]
+    pink_failures = [0]
+
+    def pink_step() -> float:
+        start = time.perf_counter()
+        configuration.update(q_p[0])
+        try:
+            velocity = pink.solve_ik(
+                configuration, [frame, posture], dt, solver="proxqp", limits=limits,
+                safety_break=False,
+            )  # fmt: skip
+        except pink.exceptions.NoSolutionFound:
+            pink_failures[0] += 1
+            velocity = np.zeros(model.nv)
+        elapsed = time.perf_counter() - start
+        q_p[0] = configuration.integrate(velocity, dt)
+        return elapsed
+
+    figures = alternate(
+        {"wbc": wbc_step, "embodik": embodik_step, "pink": pink_step}, ticks, warmup, block
+    )
+    return figures, f"{count.line()}; pink found no solution on {pink_failures[0]} ticks"
+
+
+def random_problems(count: int, repeats: int) -> tuple[dict[str, Stats], str]:
+    import daqp
+
+    rng = np.random.default_rng(12)
+    problems = [random_bounded_problem(rng) for _ in range(count)]
+    solver = LexicographicSolver()
+    levels_count = LevelCount()
+    stacked = []
+    for levels, lower, upper in problems:
+        A = np.vstack([a for a, _ in levels])
+        b = np.concatenate([v for _, v in levels])
+        n = A.shape[1]
+        breaks = (n + np.cumsum([a.shape[0] for a, _ in levels])).astype(ctypes.c_int)
+        stacked.append((A, np.concatenate([upper, b]), np.concatenate([lower, b]),
+                        np.zeros(n + A.shape[0], dtype=ctypes.c_int),
+                        np.concatenate([[n], breaks]).astype(ctypes.c_int), n))  # fmt: skip
+    index = [0, 0]
+
+    def wbc_step() -> float:
+        levels, lower, upper = problems[index[0] % count]
+        index[0] += 1
+        start = time.perf_counter()
+        result = solver.solve(levels, lower, upper)
+        elapsed = time.perf_counter() - start
+        levels_count.add(result.levels)
+        return elapsed
+
+    def daqp_step() -> float:
+        A, high, low, sense, breaks, n = stacked[index[1] % count]
+        index[1] += 1
+        start = time.perf_counter()
+        daqp.solve(1e-9 * np.eye(n), np.zeros(n), A, high, low, sense, breaks)
+        return time.perf_counter() - start
+
+    figures = alternate(
+        {"wbc": wbc_step, "daqp_prioritized": daqp_step}, count * repeats, count, count
+    )
+    return figures, levels_count.line()
+
+
+def motion_limits(ticks: int, warmup: int) -> tuple[dict[str, Stats], str]:
+    from bench.scenario import dual_panda_case, make_wbc
+    from robots.panda_limits import panda_motion_limit
+    from wbc import Controller
+
+    setup = make_wbc(dual_panda_case(), "qp")
+    setup.controller = Controller(
+        setup.config, setup.tasks.stack(4), limits=[panda_motion_limit(setup.config.model)]
+    )
+    dt = 0.001
+    count = LevelCount()
+
+    def step() -> float:
+        setup.set_targets()
+        start = time.perf_counter()
+        setup.config.update(setup.q)
+        result = setup.controller.compute_velocity(setup.config, dt)
+        elapsed = time.perf_counter() - start
+        count.add(result.solution.levels)
+        setup.q = setup.config.integrate(result.q_dot, dt)
+        setup.t += dt
+        return elapsed
+
+    return alternate({"wbc_motion_1khz": step}, ticks, warmup, ticks), count.line()
+
+
+def episode(duration: float) -> dict[str, Stats]:
+    from bench.scenario import dual_panda_case, make_pink
+    from experiments.setter.ball import BallWorld
+    from experiments.setter.episode import run_episode
+    from experiments.setter.scenarios import make_throw
+    from experiments.setter.setter import SetterSettings
+    from robots.dual_panda import load_dual_panda
+
+    pink_setup = make_pink(dual_panda_case())
+    pink_times = []
+    for k in range(1500):
+        pink_setup.set_targets()
+        start = time.perf_counter()
+        pink_setup.configuration.update(pink_setup.q)
+        velocity = pink_setup.solve(
+            pink_setup.configuration, pink_setup.tasks, 0.002, solver="proxqp"
+        )
+        if k >= 200:
+            pink_times.append(time.perf_counter() - start)
+        pink_setup.advance(velocity)
+    log = run_episode(load_dual_panda(), make_throw("report", 9.81), SetterSettings(),
+                      BallWorld(gravity=9.81), duration=duration)  # fmt: skip
+    return {"episode_tick_g9.81": stats(list(log.arrays["tick_time"])),
+            "pink_dual_panda_tick": stats(pink_times)}  # fmt: skip
+
+
+def report(quick: bool) -> str:
+    """The bounded scenarios' markdown section."""
+    ticks, warmup = (600, 100) if quick else (4000, 300)
+    lines = [
+        "## Bounded scenarios (`python bench/bounded.py" + (" --quick" if quick else "") + "`)",
+        "",
+    ]
+
+    def table(title: str, figures: dict[str, Stats], note: str, base: str) -> None:
+        lines.extend([f"### {title}", "", note, "", "| method | median us | p95 us | p99 us | median / " + base + " |",
+                      "|---|---|---|---|---|"])  # fmt: skip
+        for name, s in figures.items():
+            ratio = s["median"] / figures[base]["median"] if base in figures else float("nan")
+            lines.append(
+                f"| {name} | {s['median']:.1f} | {s['p95']:.1f} | {s['p99']:.1f} | {ratio:.2f} |"
+            )
+        lines.append("")
+
+    figures, note = single_panda(ticks, warmup, 50)
+    table("1. single Panda, target out of reach (dt 2 ms)", figures, note, "embodik")
+    figures, note = random_problems(100 if quick else 300, 3 if quick else 10)
+    table("2. random bounded 4-level problems, reused solver", figures, note, "daqp_prioritized")
+    figures, note = motion_limits(ticks, warmup)
+    table(
+        "3. dual Panda moving targets, Panda MotionLimit, 1 kHz", figures, note, "wbc_motion_1khz"
+    )
+    figures = episode(3.0 if quick else 10.0)
+    table(
+        "4. g = 9.81 episode (controller tick) vs pink's dual Panda tick",
+        figures,
+        "",
+        "pink_dual_panda_tick",
+    )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    print(report("--quick" in (argv if argv is not None else sys.argv[1:])))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
