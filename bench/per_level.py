@@ -20,15 +20,15 @@ if str(HERE.parent) not in sys.path:  # ``python bench/per_level.py`` from the p
     sys.path.insert(0, str(HERE.parent))
 
 from bench.scenario import DT, dual_panda_case, make_wbc  # noqa: E402
+from wbc.solver.descent import descend  # noqa: E402
 from wbc.solver.kernels import (  # noqa: E402
     Box,
     DescentOutputs,
+    Held,
     Stack,
-    Tolerances,
-    descend,
+    make_tolerances,
     start_point,
 )
-from wbc.solver.tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION  # noqa: E402
 
 
 def per_level_medians(ticks: int = 300, repeats: int = 2000) -> list[tuple[str, float]]:
@@ -48,18 +48,21 @@ def per_level_medians(ticks: int = 300, repeats: int = 2000) -> list[tuple[str, 
     n, p = x.shape[0], len(result.jacobians)
     basis, identity = np.eye(n), True
     box = Box(low, high, bounded)
-    tolerances = Tolerances(0.0, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP)
+    tolerances = make_tolerances(0.0)
     medians = []
     for level, name in enumerate(result.level_names):
         cut = rows[: level + 2]  # the stack ends after this level
         outputs = DescentOutputs(
-            np.empty((p, n)), *(np.zeros(p, np.int64) for _ in range(3)), np.zeros(level + 1)
-        )
+            np.empty((p, n)), *(np.zeros(p, np.int64) for _ in range(3)), np.zeros(level + 1),
+            np.zeros(p, np.int64), np.zeros((p, n), np.int8), np.zeros(level + 1),
+        )  # fmt: skip
+        stack = Stack(A, b, cut, np.zeros((0, n)), np.zeros(0), np.zeros(level + 2, np.int64))
+        held = Held(np.zeros((0, n)), np.zeros(0))
 
-        def call(level=level, cut=cut, x=x, basis=basis, identity=identity, outputs=outputs):  # type: ignore[no-untyped-def]
-            return descend(Stack(A, b, cut), level, x, basis, identity, box, tolerances, outputs)
+        def call(level=level, stack=stack, x=x, basis=basis, identity=identity, outputs=outputs):  # type: ignore[no-untyped-def]
+            return descend(stack, level, x, basis, identity, box, held, 0, tolerances, outputs)
 
-        reached, x_next, basis_next, identity_next = call()
+        reached, x_next, basis_next, identity_next, _ = call()
         if reached != level + 1:
             raise RuntimeError(f"level {name} needs a QP at this tick: pick another tick")
         times = []

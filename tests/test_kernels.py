@@ -8,6 +8,7 @@ import pytest
 
 from wbc._validation import all_finite, finite_vector
 from wbc.limits.kernels import position_box
+from wbc.solver.descent import descend
 from wbc.solver.kernels import (
     EMPTY,
     NO_FREE_DIRECTION,
@@ -16,32 +17,31 @@ from wbc.solver.kernels import (
     DescentOutputs,
     Held,
     Stack,
-    Tolerances,
-    descend,
+    make_tolerances,
     rank_of,
     residual_norms,
     snapped_slack,
 )
-from wbc.solver.tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
+from wbc.solver.tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL
 
 
-def _run(levels, low, high, start=0, x=None, damping=0.0):
+def _run(levels, low, high, start=0, x=None, damping=0.0, active_set=False):
     n = low.shape[0]
     A = np.ascontiguousarray(np.vstack([a for a, _ in levels]))
     b = np.concatenate([v for _, v in levels])
     row_starts = np.cumsum([0] + [a.shape[0] for a, _ in levels]).astype(np.int64)
     p = len(levels)
     xs = np.full((p, n), np.nan)
-    ranks, frees, kinds = (np.full(p, -1, dtype=np.int64) for _ in range(3))
+    ranks, frees, kinds, iterations = (np.full(p, -1, dtype=np.int64) for _ in range(4))
     norms = np.full(p, np.nan)
     x0 = np.zeros(n) if x is None else x
-    no_rows = np.zeros(p + 1, dtype=np.int64)
     reached, x_out, basis, identity, held = descend(
-        Stack(A, b, row_starts, np.zeros((0, n)), np.zeros(0), no_rows), start, x0, np.eye(n),
-        True, Box(low, high, np.isfinite(low) | np.isfinite(high)),
-        Held(np.zeros((0, n)), np.zeros(0)), 0,
-        Tolerances(damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP),
-        DescentOutputs(xs, ranks, frees, kinds, norms, np.full(p, np.nan)),
+        Stack(A, b, row_starts, np.zeros((0, n)), np.zeros(0), np.zeros(p + 1, np.int64)), start,
+        x0, np.eye(n), True, Box(low, high, np.isfinite(low) | np.isfinite(high)),
+        Held(np.zeros((0, n)), np.zeros(0)), 0, make_tolerances(damping, active_set),
+        DescentOutputs(
+            xs, ranks, frees, kinds, norms, iterations, np.zeros((p, n), np.int8), np.zeros(p)
+        ),
     )  # fmt: skip
     assert held == 0
     if reached == p:

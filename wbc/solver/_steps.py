@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .backends import QPBackend, QPOutcome
-from .kernels import Held, held_slack, rank_of, snapped_slacks
+from .kernels import Held, held_slack, level_regularisation, rank_of, snapped_slacks
 from .linalg import full_svd
 from .tolerances import BOUND_SNAP, MOVABLE_ROW_TOL, RANK_ATOL, RANK_RTOL, REGULARISATION
 
@@ -118,8 +118,8 @@ def mixed_level_qp(
     free = basis.shape[1]
     own = own_C.shape[0]
     projected_own = own_C @ basis
-    scale = float(singular_values @ singular_values) + float(np.sum(projected_own**2))
-    regularisation = max(damping**2, REGULARISATION * max(scale, 1.0))
+    size = float(singular_values @ singular_values) + float(np.sum(projected_own**2))
+    regularisation = level_regularisation(damping**2, REGULARISATION, size)
     hessian = np.zeros((free + own, free + own))
     hessian[:free, :free] = projected.T @ projected
     hessian[:free, :free] += regularisation * np.eye(free)
@@ -129,7 +129,10 @@ def mixed_level_qp(
     # A held row that the level's freedom cannot move (C_h Z = 0) stays as it is: left out, as
     # a zero row with a zero bound is a degenerate constraint for the QP.
     held_projected = held.C @ basis
-    moving = np.flatnonzero(np.abs(held_projected).max(axis=1, initial=0.0) > MOVABLE_ROW_TOL)
+    sizes = np.maximum(1.0, np.abs(held.C).max(axis=1, initial=0.0))
+    moving = np.flatnonzero(
+        np.abs(held_projected).max(axis=1, initial=0.0) > MOVABLE_ROW_TOL * sizes
+    )
     held_rows = moving.shape[0]
     rows = np.zeros((own + held_rows + bounded_rows.shape[0], free + own))
     lower = np.full(rows.shape[0], -np.inf)

@@ -21,8 +21,9 @@ class Workspace:
         self._identities: dict[int, NDArray[np.float64]] = {}
         self._kernel_identities: dict[int, NDArray[np.float64]] = {}
         self._zeros: dict[int, NDArray[np.float64]] = {}
-        self._held: dict[tuple[int, int], Held] = {}
         self._counts: dict[int, tuple[NDArray[np.int64], ...]] = {}
+        self._states: dict[tuple[int, int], NDArray[np.int8]] = {}
+        self._held: dict[tuple[int, int], Held] = {}
 
     def identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)``, read-only."""
@@ -40,17 +41,24 @@ class Workspace:
         """Room for ``rows`` held inequality rows of ``n`` variables (reused between calls)."""
         return _cached(self._held, (rows, n), lambda: Held(np.zeros((rows, n)), np.zeros(rows)))
 
-    def outputs(self, rows: tuple[int, ...], n: int) -> DescentOutputs:
+    def outputs(self, rows: tuple[int, ...], n: int, inequalities: int = 0) -> DescentOutputs:
         """Output arrays of the compiled descent for levels with these row counts and ``n``
         variables: the per-level counts and norms are reused (read right after each call), the
-        solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts)."""
+        solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts), the
+        active sets ``states`` (p, n + inequalities) persist from call to call (the next call's
+        warm start)."""
         levels = len(rows)
-        ranks, frees, kinds = _cached(
-            self._counts, levels, lambda: tuple(np.zeros(levels, dtype=np.int64) for _ in range(3))
+        ranks, frees, kinds, iterations = _cached(
+            self._counts, levels, lambda: tuple(np.zeros(levels, dtype=np.int64) for _ in range(4))
+        )
+        width = n + inequalities
+        states = _cached(
+            self._states, (levels, width), lambda: np.zeros((levels, width), dtype=np.int8)
         )
         return DescentOutputs(
-            np.empty((levels, n)), ranks, frees, kinds, np.zeros(levels), np.zeros(levels)
-        )
+            np.empty((levels, n)), ranks, frees, kinds, np.zeros(levels), iterations, states,
+            np.zeros(levels),
+        )  # fmt: skip
 
 
 def _cached(cache: dict[Key, Value], key: Key, make: Callable[[], Value]) -> Value:

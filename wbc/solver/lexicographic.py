@@ -1,17 +1,22 @@
 """Strict-priority (lexicographic) least squares as a sequence of small QPs.
 
-Given levels ``(A_1, b_1), ..., (A_p, b_p)`` (level 1 is the most important) and bounds
-``lower <= x <= upper``, level ``k`` solves::
+Given levels ``(A_1, b_1), ..., (A_p, b_p)`` (level 1 is the most important), each possibly
+with inequality rows ``C_k x <= d_k``, and bounds ``lower <= x <= upper``, level ``k`` solves::
 
-    x_k* = argmin_x ||A_k x - b_k||^2 + damping^2 ||x||^2
-           subject to A_i x = A_i x_i*   for every higher level i < k
+    x_k* = argmin_x ||A_k x - b_k||^2 + ||w_k||^2 + damping^2 ||x||^2
+           subject to C_k x <= d_k + w_k
+                      A_i x = A_i x_i*,  C_i x <= d_i + w_i*   for every higher level i < k
                       lower <= x <= upper
 
 in its null-space form: after level ``k-1`` the solver keeps ``x_prev`` (inside the bounds) and
 an orthonormal basis ``Z`` of the null space of the stacked higher-level matrices (SVD), and
 level ``k`` searches ``x = x_prev + Z z`` under ``lower - x_prev <= Z z <= upper - x_prev`` only:
-``z = 0`` is always feasible, so no level can be infeasible. Levels whose optimum is interior are
-solved in closed form by compiled code; a level that touches a bound goes to the QP backend.
+``z = 0`` is always feasible, so no level can be infeasible (the higher levels' inequality rows
+are kept at their optimal slack ``w_i*``: ``z = 0`` meets them too). Levels whose optimum is interior are
+solved in closed form by compiled code; a level that touches a bound is solved, in the same
+compiled call, by an exact active-set method warm-started with last tick's active set
+(:mod:`wbc.solver.active_set`); only when its answer fails the KKT check does the level go to
+the QP backend.
 ``docs/hierarchy.md`` explains the formulation and why it is used.
 """
 
@@ -19,7 +24,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,45 +32,25 @@ from .._validation import as_nonnegative
 from ._steps import guarded_solve, mixed_level_qp, solve_unbounded
 from ._workspace import Workspace
 from .backends import QPBackend, QPOutcome, make_backend
+from .descent import descend
+from .kernels import Box as KernelBox
 from .kernels import (
-    EMPTY,
-    NO_FREE_DIRECTION,
-    SOLVED,
     DescentOutputs,
     Held,
     Stack,
-    Tolerances,
-    descend,
     hold_rows,
+    make_tolerances,
     rank_of,
     residual_norms,
     snapped_slacks,
     start_point,
     violation_norms,
 )
-from .kernels import Box as KernelBox
 from .linalg import full_svd
 from .problem import Box, StackedLevels
+from .reports import KIND_STATUS, Pending, backend_report, handed_on
 from .results import LevelReport, LevelStatus, LexicographicResult
 from .tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
-
-
-class _Pending(NamedTuple):
-    """A level's report before the final residuals are known."""
-
-    status: LevelStatus
-    detail: str
-    iterations: int
-    solve_time: float
-    free_dimension: int
-    rank: int
-
-
-_KIND_STATUS = {
-    SOLVED: LevelStatus.SOLVED_INTERIOR,
-    NO_FREE_DIRECTION: LevelStatus.NO_FREE_DIRECTION,
-    EMPTY: LevelStatus.EMPTY,
-}
 
 
 class LexicographicSolver:
@@ -79,14 +63,18 @@ class LexicographicSolver:
         solver name, or a :class:`~wbc.solver.backends.QPBackend` instance.
     damping:
         ``damping^2 ||x||^2`` is added to every level's objective (>= 0).
+    active_set:
+        Solve bounded levels by the compiled active-set method first (exact, KKT-checked; the
+        backend only when its answer fails the check). False: every bounded level goes to the
+        backend. Only with a backend that accepts closed forms (ProxQP with its polish).
     """
 
-    def __init__(self, backend: str | QPBackend = "proxqp", damping: float = 0.0) -> None:
+    def __init__(
+        self, backend: str | QPBackend = "proxqp", damping: float = 0.0, active_set: bool = True
+    ) -> None:
         self.backend = make_backend(backend) if isinstance(backend, str) else backend
         self.damping = as_nonnegative(damping, "damping")
-        self._tolerances = Tolerances(
-            self.damping**2, REGULARISATION, RANK_RTOL, RANK_ATOL, BOUND_SNAP
-        )
+        self._tolerances = make_tolerances(self.damping, active_set)
         self._closed_form = bool(getattr(self.backend, "accepts_closed_form", False))
         self._last_x: dict[int, NDArray[np.float64]] = {}
         self._last_duals: dict[int, NDArray[np.float64]] = {}
@@ -114,32 +102,35 @@ class LexicographicSolver:
         n = problem.n
         x, bounded, n_bounded = start_point(box.lower, box.upper)
         kernel_box = KernelBox(box.lower, box.upper, bounded)
+        layout = problem.layout
         stack = Stack(
-            problem.A, problem.b, problem.row_starts, problem.C, problem.d,
-            problem.layout.inequality_starts,
+            problem.A, problem.b, layout.row_starts, problem.C, problem.d,
+            layout.inequality_starts,
         )  # fmt: skip
-        held = self._workspace.held(problem.layout.inequality_rows, n)
+        held = self._workspace.held(layout.inequality_rows, n)
         held_count = 0
-        outputs = self._workspace.outputs(problem.row_counts, n)
+        outputs = self._workspace.outputs(layout.row_counts, n, layout.inequality_rows)
         basis: NDArray[np.float64] | None = None  # None while it is the identity (level 0)
-        reports: list[_Pending] = []
-        finished = False  # True when the compiled descent finishes (and wrote the residuals)
-        descend_allowed = self._closed_form and (n_bounded > 0 or problem.has_inequalities)
+        reports: list[Pending] = []
+        finished = False  # the compiled descent solved the last level (and wrote the norms)
+        compiled = self._closed_form and (n_bounded > 0 or problem.has_inequalities)
         slot = 0
         while slot < len(problem):
-            if descend_allowed:
+            note = ""  # why the compiled active-set method handed this level on, if it did
+            if compiled:
                 slot, x, basis, held_count = self._descend(
                     slot, x, basis, stack, kernel_box, held, held_count, outputs, reports
                 )
                 if slot == len(problem):
                     finished = True
                     break
+                note = handed_on(int(outputs.kinds[slot]), int(outputs.iterations[slot]))
             A, b = problem.level(slot)
             own_C, own_d = problem.inequalities(slot)
             free = n if basis is None else basis.shape[1]
             if free == 0 or (A.shape[0] == 0 and own_C.shape[0] == 0):
                 status = LevelStatus.NO_FREE_DIRECTION if free == 0 else LevelStatus.EMPTY
-                reports.append(_Pending(status, "", 0, 0.0, free, 0))
+                reports.append(Pending(status, "", 0, 0.0, free, 0))
                 held_count = hold_rows(held, held_count, own_C, own_d, x)
                 slot += 1
                 continue
@@ -150,14 +141,13 @@ class LexicographicSolver:
                 )
             else:
                 outcome, x, basis, rank = self._solve_level(slot, A, b, x, basis, box, bounded)
-            reports.append(
-                _report(outcome, n_bounded > 0 or held_count > 0 or own_C.shape[0] > 0, free, rank)
-            )
+            constrained = n_bounded > 0 or held_count > 0 or own_C.shape[0] > 0
+            reports.append(backend_report(outcome, constrained, free, rank, note))
             slot += 1
             if not outcome.solved:
                 for _ in range(slot, len(problem)):
                     free_later = n if basis is None else basis.shape[1]
-                    reports.append(_Pending(LevelStatus.NOT_ATTEMPTED, "", 0, 0.0, free_later, 0))
+                    reports.append(Pending(LevelStatus.NOT_ATTEMPTED, "", 0, 0.0, free_later, 0))
                 break
             held_count = hold_rows(held, held_count, own_C, own_d, x)
         if finished:
@@ -195,8 +185,8 @@ class LexicographicSolver:
         box: Box,
         bounded: NDArray[np.bool_],
     ) -> tuple[QPOutcome, NDArray[np.float64], NDArray[np.float64] | None, int]:
-        """A level with inequality rows of its own or held from above, as one QP in the free
-        coordinates and the slacks of its own rows (see :func:`mixed_level_qp`)."""
+        """A level with inequality rows of its own or held from above, as one QP of the backend
+        in the free coordinates and the slacks of its own rows (see :func:`mixed_level_qp`)."""
         n = x.shape[0]
         full_basis = self._workspace.identity(n) if basis is None else basis
         projected = A if basis is None else A @ basis
@@ -207,10 +197,10 @@ class LexicographicSolver:
             projected, b - A @ x, own_C, own_d, held, x, full_basis, box.lower, box.upper,
             np.flatnonzero(bounded), self.damping, singular_values,
         )  # fmt: skip
-        last_z = self._last_x.get(slot)
+        last_x = self._last_x.get(slot)
         guess = None
-        if last_z is not None and last_z.shape == x.shape:
-            guess = np.concatenate([full_basis.T @ (last_z - x), np.zeros(own_C.shape[0])])
+        if last_x is not None and last_x.shape == x.shape:
+            guess = np.concatenate([full_basis.T @ (last_x - x), np.zeros(own_C.shape[0])])
         outcome = guarded_solve(
             self.backend, slot, qp.hessian, qp.gradient, qp.rows, qp.lower, qp.upper, guess,
             self._last_duals.get(slot),
@@ -218,8 +208,7 @@ class LexicographicSolver:
         if not outcome.solved:
             return outcome, x, basis, 0
         z = outcome.z[: full_basis.shape[1]]
-        step = z if basis is None else basis @ z
-        x = np.minimum(np.maximum(x + step, box.lower), box.upper)
+        x = np.minimum(np.maximum(x + (z if basis is None else basis @ z), box.lower), box.upper)
         self._last_x[slot] = x
         if outcome.duals is not None:
             self._last_duals[slot] = outcome.duals
@@ -290,7 +279,7 @@ class LexicographicSolver:
         held: Held,
         held_count: int,
         outputs: DescentOutputs,
-        reports: list[_Pending],
+        reports: list[Pending],
     ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None, int]:
         """Closed-form levels from ``slot`` on (compiled); returns the first level left to solve.
 
@@ -310,38 +299,29 @@ class LexicographicSolver:
         kinds = outputs.kinds.tolist()
         ranks = outputs.ranks.tolist()
         frees = outputs.frees.tolist()
+        iterations = outputs.iterations.tolist()
         zeros = self._workspace.zeros(int(box.bounded.sum()))
         for level in range(slot, reached):
-            status = _KIND_STATUS[kinds[level]]
-            solved = status is LevelStatus.SOLVED_INTERIOR
+            status = KIND_STATUS[kinds[level]]
+            interior = status is LevelStatus.SOLVED_INTERIOR
+            solved = interior or status is LevelStatus.SOLVED_ACTIVE_SET
             reports.append(
-                _Pending(
+                Pending(
                     status,
                     "",
-                    0,
+                    iterations[level] if solved else 0,
                     share if solved else 0.0,
                     frees[level],
                     ranks[level] if solved else 0,
                 )
             )
-            if solved:
+            if solved:  # the backend's warm start, should it get this level next tick
                 self._last_x[level] = outputs.xs[level]
-                self._last_duals[level] = zeros
+                if interior:
+                    self._last_duals[level] = zeros
+                else:
+                    self._last_duals.pop(level, None)
         return reached, x, None if still_identity else basis_array, held_count
-
-
-def _report(outcome: QPOutcome, bounded: bool, free: int, rank: int) -> _Pending:
-    """The report of a level solved outside the compiled descent (residual filled in later)."""
-    if not outcome.solved:
-        status = LevelStatus.NON_FINITE if outcome.status == "non-finite" else LevelStatus.FAILED
-    elif outcome.interior:
-        status = LevelStatus.SOLVED_INTERIOR
-    else:
-        status = LevelStatus.SOLVED_QP if bounded else LevelStatus.SOLVED_LEAST_SQUARES
-    return _Pending(
-        status, outcome.status, outcome.iterations, outcome.solve_time, free,
-        rank if outcome.solved else 0,
-    )  # fmt: skip
 
 
 def solve_lexicographic(
@@ -350,14 +330,16 @@ def solve_lexicographic(
     upper: ArrayLike | None = None,
     damping: float = 0.0,
     backend: str = "proxqp",
+    active_set: bool = True,
 ) -> LexicographicResult:
     """Solve a strict-priority least-squares problem once (no state kept between calls).
 
     Level ``k`` minimises ``||A_k x - b_k||^2 (+ damping^2 ||x||^2)`` subject to
     ``A_i x = A_i x_i*`` for every higher level ``i`` and ``lower <= x <= upper``.
     For a control loop, keep a :class:`LexicographicSolver` instead to warm-start every tick.
+    ``active_set``: as for :class:`LexicographicSolver`.
 
     Returns a :class:`~wbc.solver.results.LexicographicResult` with ``.x`` (n,), ``.residuals``
     (p,) and ``.statuses``.
     """
-    return LexicographicSolver(backend=backend, damping=damping).solve(levels, lower, upper)
+    return LexicographicSolver(backend, damping, active_set).solve(levels, lower, upper)

@@ -16,9 +16,9 @@ REGULARISATION = 1e-9
 #: A level's distance to a bound (units of x) below which the next levels may not move towards
 #: that bound at all: tightens the box by at most this much, and spares the QP a sliver.
 BOUND_SNAP = 1e-7
-#: A held inequality row whose projection on a level's free directions is below this (entrywise)
-#: cannot be moved by that level and is left out of its QP.
-MOVABLE_ROW_TOL = 1e-12
+#: A held inequality row whose projection on a level's free directions is below this (entrywise,
+#: relative to the row's largest entry) cannot be moved by that level and is left out of it.
+MOVABLE_ROW_TOL = 1e-10
 #: ProxQP's absolute accuracy (its default 1e-5 is too loose for a hierarchy whose lower levels
 #: are fixed to the higher levels' optimum); no relative term.
 DEFAULT_EPS_ABS = 1e-9
@@ -34,3 +34,14 @@ INFEASIBILITY_EPS = 1e-14
 POLISH_OBJECTIVE_RTOL = 1e-9
 DUAL_ACTIVE_RTOL = 1e-7
 POLISH_FEASIBILITY_TOL = 1e-7
+#: The compiled active-set method of bounded levels (:mod:`wbc.solver.active_set`): its
+#: iteration cap (each iteration adds or drops one bound; a level has at most n bounded rows),
+#: the feasibility tolerance of its answer (units of x, as ProxQP's ``eps_abs``), multipliers
+#: below ``ACTIVE_SET_DUAL_RTOL`` (relative to the largest) count as zero, the KKT check's
+#: relative stationarity tolerance, and the relative pivot below which a working row counts as
+#: dependent on the others.
+ACTIVE_SET_MAX_ITER = 200
+ACTIVE_SET_FEASIBILITY = 1e-9
+ACTIVE_SET_DUAL_RTOL = 1e-10
+ACTIVE_SET_STATIONARITY_RTOL = 1e-9
+ACTIVE_SET_INDEPENDENCE_RTOL = 1e-9

@@ -1,0 +1,257 @@
+"""The compiled descent of the lexicographic solver: level after level in one call, each
+interior level in closed form and each bounded one by the exact active-set method
+(:mod:`wbc.solver.active_set`), until a level needs the QP backend.
+
+The arithmetic it shares with the Python path (the rank rule, the snapped box, the residuals)
+and its argument types live in :mod:`wbc.solver.kernels`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from .active_set import KKT_FAILED, OPTIMAL, kkt_holds, project
+from .kernels import (
+    ACTIVE_SET,
+    EMPTY,
+    GAVE_UP,
+    NO_FREE_DIRECTION,
+    SOLVED,
+    Box,
+    DescentOutputs,
+    Held,
+    Matrix,
+    Stack,
+    Tolerances,
+    Vector,
+    held_slack,
+    hold_rows,
+    level_regularisation,
+    rank_of,
+    residual_norms,
+    snapped_slack,
+    violation_norms,
+)
+from .tolerances import MOVABLE_ROW_TOL
+
+
+@njit(cache=True)
+def _inside(
+    step: Vector, x: Vector, box: Box, held: Held, held_count: int, own_C: Matrix,
+    own_d: Vector, snap: float,
+) -> bool:  # fmt: skip
+    """Whether ``x + step`` keeps every bound and held row (snapped) and meets ``own_C``."""
+    for i in range(x.shape[0]):
+        if not box.bounded[i]:
+            continue
+        slack_low, slack_high = snapped_slack(box.low[i], box.high[i], x[i], snap)
+        if not (step[i] >= slack_low and step[i] <= slack_high):  # NaN fails: the QP decides
+            return False
+    for r in range(held_count):
+        if not held.C[r] @ step <= held_slack(held.C[r], held.d[r], x, snap):
+            return False
+    for r in range(own_C.shape[0]):  # noqa: SIM110 (an explicit loop compiles)
+        if not own_C[r] @ (x + step) <= own_d[r]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _is_identity(A: Matrix) -> bool:
+    rows, columns = A.shape
+    if rows != columns:
+        return False
+    for i in range(rows):
+        for j in range(columns):
+            if A[i, j] != (1.0 if i == j else 0.0):
+                return False
+    return True
+
+
+@njit(cache=True)
+def bounded_step(
+    rotated: Matrix,
+    curvature: Vector,
+    weights: Vector,
+    x: Vector,
+    box: Box,
+    held: Held,
+    held_count: int,
+    own_C: Matrix,
+    own_d: Vector,
+    tolerances: Tolerances,
+    states: NDArray[np.int8],
+) -> tuple[Vector, int, int]:
+    """A bounded level's exact step ``W w`` (n,) by :func:`~wbc.solver.active_set.project`
+    (``W`` (n, r) the rotated free directions, ``diag(curvature)`` the Hessian in them,
+    ``weights`` the unconstrained optimum), under the box, the held rows and the level's own
+    inequality rows (each with a slack ``s``, weighed as ``||s||^2``). In ``y = (D^(1/2) w,
+    s - s0)`` with ``s0 = max(C x - d, 0)`` the level is a least-distance problem with ``y = 0``
+    feasible. ``states`` (n + k,): the rows' active sides (box rows, then held rows, then own
+    rows by their index among the stack's inequality rows), read as the warm start and written.
+    Returns ``(step, iterations, status)``: ``OPTIMAL`` only when the method found an optimum
+    and it passes the KKT check."""
+    n, free = rotated.shape
+    own = own_C.shape[0]
+    rows = np.flatnonzero(box.bounded)
+    root = np.sqrt(curvature)
+    moving = np.zeros(held_count, dtype=np.bool_)
+    held_projected = np.empty((held_count, free))
+    for r in range(held_count):
+        along = held.C[r] @ rotated  # judged before the scaling, against the row's own size
+        moving[r] = np.abs(along).max() > MOVABLE_ROW_TOL * max(1.0, np.abs(held.C[r]).max())
+        held_projected[r] = along / root
+    m = rows.shape[0] + int(moving.sum()) + own
+    G = np.zeros((m, free + own))
+    low = np.full(m, -np.inf)
+    high = np.empty(m)
+    index = np.empty(m, dtype=np.int64)  # each row's place in ``states``
+    k = 0
+    for i in rows:
+        G[k, :free] = rotated[i] / root
+        low[k], high[k] = snapped_slack(box.low[i], box.high[i], x[i], tolerances.snap)
+        index[k] = i
+        k += 1
+    for r in range(held_count):
+        if moving[r]:
+            G[k, :free] = held_projected[r]
+            high[k] = held_slack(held.C[r], held.d[r], x, tolerances.snap)
+            index[k] = n + r
+            k += 1
+    y0 = np.zeros(free + own)
+    y0[:free] = root * weights
+    for r in range(own):
+        excess = max(own_C[r] @ x - own_d[r], 0.0)
+        G[k, :free] = (own_C[r] @ rotated) / root
+        G[k, free + r] = -1.0
+        high[k] = max(own_d[r] - own_C[r] @ x, 0.0)
+        y0[free + r] = -excess
+        index[k] = n + held_count + r
+        k += 1
+    guess = np.empty(m, dtype=np.int8)
+    for k in range(m):
+        guess[k] = states[index[k]]
+    y, multipliers, iterations, status = project(
+        y0, G, low, high, guess, tolerances.active_set_iterations, tolerances.feasibility,
+        tolerances.dual_rtol, tolerances.independence_rtol,
+    )  # fmt: skip
+    states[:] = 0
+    if status == OPTIMAL and not kkt_holds(
+        y, y0, G, low, high, multipliers, tolerances.feasibility, tolerances.stationarity_rtol
+    ):
+        status = KKT_FAILED
+    if status != OPTIMAL:
+        return np.zeros(n), iterations, status
+    for k in range(m):
+        states[index[k]] = guess[k]
+    return rotated @ (y[:free] / root), iterations, status
+
+
+@njit(cache=True)
+def descend(
+    stack: Stack,
+    level: int,
+    x: Vector,
+    basis: Matrix,
+    basis_is_identity: bool,
+    box: Box,
+    held: Held,
+    held_count: int,
+    tolerances: Tolerances,
+    out: DescentOutputs,
+) -> tuple[int, Vector, Matrix, bool, int]:
+    """Closed-form levels from ``level`` on, until one needs a QP.
+
+    ``x`` (n,) and ``basis`` (n, free) are the higher levels' solution and the orthonormal
+    basis of their null space (``basis_is_identity`` while no level was solved: then ``basis`` is
+    ``I``); ``held[:held_count]`` their inequality rows. Writes ``out`` for the levels passed.
+    Returns ``(level, x, basis, basis_is_identity, held_count)``: the first level not solved
+    here (``p`` when all were) and the state before it.
+    """
+    levels = stack.row_starts.shape[0] - 1
+    while level < levels:
+        first = stack.row_starts[level]
+        last = stack.row_starts[level + 1]
+        own_C = stack.C[stack.inequality_starts[level] : stack.inequality_starts[level + 1]]
+        own_d = stack.d[stack.inequality_starts[level] : stack.inequality_starts[level + 1]]
+        free = basis.shape[1]
+        out.frees[level] = free
+        if free == 0 or (last == first and own_C.shape[0] == 0):
+            out.kinds[level] = NO_FREE_DIRECTION if free == 0 else EMPTY
+            out.ranks[level] = 0
+            out.xs[level] = x
+            held_count = hold_rows(held, held_count, own_C, own_d, x)
+            level += 1
+            continue
+        A = stack.A[first:last]
+        b = stack.b[first:last]
+        own_size = 0.0
+        for r in range(own_C.shape[0]):
+            projected_row = own_C[r] @ basis
+            own_size += projected_row @ projected_row
+        if last == first:
+            # inequality rows only: the regularised pull of x towards 0 in the free directions
+            regularisation = level_regularisation(
+                tolerances.damping_squared, tolerances.regularisation, own_size
+            )
+            rotated = basis
+            weights = -(basis.T @ x)
+            curvature = np.full(free, regularisation)
+            rank = 0
+        elif not basis_is_identity and _is_identity(A) and own_C.shape[0] == 0:
+            # A = I: M = Z has orthonormal columns, every singular value is 1 and the rank is the
+            # whole freedom; the general step below with s = 1: z = Z^T (c - rho x) / (1 + rho).
+            regularisation = max(tolerances.damping_squared, tolerances.regularisation * free)
+            rotated = basis
+            weights = (basis.T @ (b - x - regularisation * x)) / (1.0 + regularisation)
+            curvature = np.full(free, 1.0 + regularisation)
+            rank = free
+        else:
+            projected = np.ascontiguousarray(A @ basis)
+            target = b - A @ x
+            u, singular_values, vh = np.linalg.svd(projected, full_matrices=True)
+            count = singular_values.shape[0]
+            largest = singular_values[0] if count else 0.0
+            rank = rank_of(singular_values, largest, tolerances.rank_rtol, tolerances.rank_atol)
+            rotated = np.ascontiguousarray(basis @ vh.T)  # free directions along M's V
+            squares = singular_values * singular_values
+            regularisation = level_regularisation(
+                tolerances.damping_squared, tolerances.regularisation, squares.sum() + own_size
+            )
+            # z = V w with w_i = (s_i (U^T c)_i - rho (W^T x)_i) / (s_i^2 + rho) along M's
+            # singular directions and w_i = -(W^T x)_i past them (W = Z V): the QP's H z = -g,
+            # H = diag(curvature) in these coordinates.
+            weights = -(rotated.T @ x)
+            head = singular_values * (u.T @ target)[:count] + regularisation * weights[:count]
+            curvature = np.full(free, regularisation)
+            curvature[:count] += squares
+            weights[:count] = head / curvature[:count]
+        step = rotated @ weights
+        kind = SOLVED
+        out.iterations[level] = 0
+        if not _inside(step, x, box, held, held_count, own_C, own_d, tolerances.snap):
+            if tolerances.active_set_iterations <= 0:
+                out.kinds[level] = -1
+                return level, x, basis, basis_is_identity, held_count
+            step, iterations, status = bounded_step(
+                rotated, curvature, weights, x, box, held, held_count, own_C, own_d, tolerances,
+                out.states[level],
+            )  # fmt: skip
+            out.iterations[level] = iterations
+            if status != OPTIMAL:
+                out.kinds[level] = GAVE_UP + status
+                return level, x, basis, basis_is_identity, held_count
+            kind = ACTIVE_SET
+        x = np.minimum(np.maximum(x + step, box.low), box.high)
+        basis = np.ascontiguousarray(rotated[:, rank:])
+        basis_is_identity = basis_is_identity and last == first  # only rows of C: Z unchanged
+        out.kinds[level] = kind
+        out.ranks[level] = rank
+        out.xs[level] = x
+        held_count = hold_rows(held, held_count, own_C, own_d, x)
+        level += 1
+    out.norms[:] = residual_norms(stack, x)
+    out.violations[:] = violation_norms(stack, x)
+    return level, x, basis, basis_is_identity, held_count
