@@ -59,7 +59,15 @@ def per_level_medians(ticks: int = 300, repeats: int = 2000) -> list[tuple[str, 
         stack = Stack(A, b, cut, np.zeros((0, n)), np.zeros(0), np.zeros(level + 2, np.int64))
         held = Held(np.zeros((0, n)), np.zeros(0))
 
-        def call(level=level, stack=stack, x=x, basis=basis, identity=identity, outputs=outputs):  # type: ignore[no-untyped-def]
+        def call(
+            level=level,
+            stack=stack,
+            x=x,
+            basis=basis,
+            identity=identity,
+            outputs=outputs,
+            held=held,
+        ):  # type: ignore[no-untyped-def]
             return descend(stack, level, x, basis, identity, box, held, 0, tolerances, outputs)
 
         reached, x_next, basis_next, identity_next, _ = call()
