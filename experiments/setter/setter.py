@@ -6,12 +6,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robots import DualPanda
+from robots import DualPanda, panda_motion_limit
 from wbc import (
     SOLVERS,
     Configuration,
     Controller,
     Level,
+    Limit,
+    MotionLimit,
     NormalTask,
     PositionTask,
     PostureTask,
@@ -34,6 +36,12 @@ ARM_SPLIT_SOLVER = "nullspace-arm-split"
 SETTER_SOLVERS = (*SOLVERS, ARM_SPLIT_SOLVER)
 #: Shortest spline (s): a plan made just before an impact still moves smoothly.
 MIN_APPROACH_TIME = 0.05
+#: Joint limits of the ``qp`` hierarchy: ``panda`` (the Panda's published position, velocity,
+#: acceleration and jerk limits, :class:`~wbc.MotionLimit`: commands a real Panda accepts) or
+#: ``ideal`` (the model's position and velocity limits only: the report's idealised arms).
+LIMIT_MODES = ("panda", "ideal")
+#: The reachability probe's control period (s).
+PROBE_DT = 0.02
 
 
 @dataclass(frozen=True)
@@ -48,7 +56,9 @@ class SetterSettings:
     secondary/tertiary velocities built from arm 2's columns and mapped to arm 1 through the
     chain (report III.B-C). ``attempt_unreachable`` tracks a plan even when the reachability
     probe says the arms cannot meet it (the hierarchy then sacrifices its lower levels); by
-    default such a throw is not attempted.
+    default such a throw is not attempted. ``limits`` is ``"panda"`` (:data:`LIMIT_MODES`):
+    the ``qp`` hierarchy's box is the Panda's :class:`~wbc.MotionLimit`, so every command is one
+    a real Panda accepts (the null-space solvers have no box: their commands are only checked).
     """
 
     ordering: str = "normal-first"
@@ -62,11 +72,16 @@ class SetterSettings:
     approach_fraction: float = 0.5
     reach_tolerance: float = 0.02
     attempt_unreachable: bool = False
+    limits: str = "panda"
 
     def __post_init__(self) -> None:
         if self.ordering not in ORDERINGS:
             raise ScenarioError(
                 f"unknown ordering {self.ordering!r}; valid orderings are: {', '.join(ORDERINGS)}"
+            )
+        if self.limits not in LIMIT_MODES:
+            raise ScenarioError(
+                f"unknown limits {self.limits!r}; valid limits are: {', '.join(LIMIT_MODES)}"
             )
         if self.solver not in SETTER_SOLVERS:
             raise ScenarioError(
@@ -109,6 +124,7 @@ class PlanRecord:
     reachable: bool
     reach_position_error: float
     reach_normal_error: float
+    in_time: bool = True
 
     @property
     def impact_time(self) -> float:
@@ -128,6 +144,8 @@ class BallSetter:
         self.settings = settings
         self.gravity = float(gravity)
         self.config = Configuration(robot.model, robot.q_home)
+        #: The Panda's limits (also the reference of the command checker in every mode).
+        self.motion_limit: MotionLimit = panda_motion_limit(robot.model)
         self.chain, self.normal, self.position, self.posture, self.controller = self._build(
             self.config, settings
         )
@@ -153,6 +171,9 @@ class BallSetter:
             chain, normal, position, posture if settings.posture else None, settings.ordering
         )
         controller: VelocityController
+        limits: list[Limit] | None = None
+        if settings.limits == "panda" and settings.solver == "qp":
+            limits = [self.motion_limit]
         if settings.solver == ARM_SPLIT_SOLVER:
             from .report_nullspace import ArmSplitNullspaceController
 
@@ -161,7 +182,9 @@ class BallSetter:
             )
         else:
             damping = settings.damping if settings.solver == "nullspace" else 0.0
-            controller = Controller(config, stack, solver=settings.solver, damping=damping)
+            controller = Controller(
+                config, stack, solver=settings.solver, damping=damping, limits=limits
+            )
         return chain, normal, position, posture, controller
 
     def paddle_center(self) -> np.ndarray:
@@ -177,19 +200,23 @@ class BallSetter:
 
         Answered with the hierarchy itself: a copy of the robot is driven from the current
         configuration to the static targets (normal first, bounded QP) for up to 2 s of
-        simulated time in 20 ms steps. Returns (reachable, position error m, normal error rad).
+        simulated time in 20 ms steps (with the settings' limits at that period, from rest).
+        Returns (reachable, position error m, normal error rad).
         """
         if self._probe is None:
             probe_config = Configuration(self.robot.model, self.config.q)
-            probe_settings = SetterSettings(solver="qp", ordering="normal-first")
+            probe_settings = SetterSettings(
+                solver="qp", ordering="normal-first", limits=self.settings.limits
+            )
             _, normal_task, position_task, _, controller = self._build(probe_config, probe_settings)
             self._probe = (probe_config, normal_task, position_task, controller)
         probe_config, normal_task, position_task, controller = self._probe
         probe_config.update(self.config.q)
+        controller.reset()  # the probe starts at rest, with its own history
         normal_task.set_target(normal)
         position_task.set_target(point)
-        dt = 0.02
-        for _ in range(100):
+        dt = PROBE_DT
+        for _ in range(round(2.0 / dt)):
             result = controller.compute_velocity(probe_config, dt)
             probe_config.update(probe_config.integrate(result.q_dot, dt))
         position_error = float(np.linalg.norm(position_task.compute_error(probe_config)))

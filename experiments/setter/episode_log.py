@@ -1,0 +1,231 @@
+"""What an episode records: one row per tick, the impacts and plans, and the JSON summary.
+
+The summary checks the logged command stream the way a real Panda would
+(:func:`command_check`): against the Panda's published limits whatever limits the setter ran
+with, so the ``panda`` and ``ideal`` modes can be compared.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from robots import panda_joint_limits
+from wbc import KinematicLimits, PositionLimit, TickResult, check_commands
+from wbc.limits import CommandCheck
+from wbc.solver import condition_number
+
+from .ball import BallState, BallWorld, ballistic_state
+from .contact import PaddleContact, resolve_paddle_contact
+from .scenarios import Throw
+from .setter import BallSetter, PlanRecord, SetterSettings
+
+#: Task names in the order of the condition-number columns of the log.
+TASK_NAMES = ("closed_chain", "normal", "position", "posture")
+
+
+@dataclass
+class EpisodeLog:
+    """Time series (one row per tick, the braking ticks last) and events; see :meth:`summary`.
+
+    ``q_start`` is the configuration before the first tick; ``limits`` the Panda's published
+    limits the command stream is checked against.
+    """
+
+    settings: SetterSettings
+    throw: Throw
+    world: BallWorld
+    arrays: dict[str, np.ndarray]
+    q_start: np.ndarray
+    limits: KinematicLimits
+    impacts: list[dict[str, Any]] = field(default_factory=list)
+    plans: list[dict[str, Any]] = field(default_factory=list)
+    statuses: dict[str, int] = field(default_factory=dict)
+    wall_time: float = 0.0
+    _check: CommandCheck | None = field(default=None, repr=False)
+
+    @property
+    def ticks(self) -> int:
+        """Number of control ticks logged (the braking ticks included)."""
+        return int(self.arrays["t"].shape[0])
+
+    def command_check(self) -> CommandCheck:
+        """The logged commands checked against the Panda's limits, from rest (cached)."""
+        if self._check is None:
+            self._check = command_check(self.arrays, self.q_start, self.settings.dt, self.limits)
+        return self._check
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-friendly summary (see the README for each key)."""
+        a = self.arrays
+        stacked = a["condition_stacked"]
+        finite = stacked[np.isfinite(stacked)]
+        reachable = bool(self.plans) and bool(self.plans[0]["reachable"])
+        first = self.impacts[0] if self.impacts else None
+        check = self.command_check()
+        braking = a["braking"]
+        chain = np.maximum(a["chain_position_error"], a["chain_rotation_error"])
+        return {
+            "throw": self.throw.as_dict(),
+            "settings": {k: getattr(self.settings, k) for k in self.settings.__dataclass_fields__},
+            "gravity": self.world.gravity,
+            "reachable": reachable,
+            "caught": first is not None,
+            "impacts": self.impacts,
+            "bounces": len(self.impacts),
+            "xy_speed_after_first_impact": None if first is None else first["xy_speed_after"],
+            "plans": self.plans,
+            "closed_chain_error_max": float(np.max(chain)),
+            "closed_chain_position_error_max": float(np.max(a["chain_position_error"])),
+            "closed_chain_rotation_error_max": float(np.max(a["chain_rotation_error"])),
+            "joint_limit_violation_max": float(np.max(a["joint_limit_violation"])),
+            "executable": check.executable,
+            "velocity_ratio_max": check.velocity_ratio_max,
+            "acceleration_ratio_max": check.acceleration_ratio_max,
+            "jerk_ratio_max": check.jerk_ratio_max,
+            "command_violations": check.violation_count,
+            "first_violation": asdict(check.violations[0]) if check.violations else None,
+            "last_command_max": float(np.max(np.abs(a["q_dot"][-1]))) if self.ticks else None,
+            "braking_ticks": int(np.sum(braking)),
+            "braking_chain_error_max": float(np.max(chain[braking], initial=0.0)),
+            "condition_number": {
+                "mean": float(np.mean(finite)) if finite.size else None,
+                "std": float(np.std(finite)) if finite.size else None,
+            },
+            "ticks": self.ticks,
+            "unsolved_ticks": int(np.sum(~a["solved"])),
+            "statuses": self.statuses,
+            "tick_time_median": float(np.median(a["tick_time"])),
+            "tick_time_p95": float(np.percentile(a["tick_time"], 95)),
+            "real_time_factor": float(a["t"][-1] + self.settings.dt) / self.wall_time
+            if self.wall_time > 0
+            else None,
+        }
+
+
+def command_check(
+    arrays: dict[str, np.ndarray], q_start: np.ndarray, dt: float, limits: KinematicLimits
+) -> CommandCheck:
+    """The logged ``q_dot`` stream under the robot's rules (from rest, ending at rest), with the
+    position at which each command was issued (the row before's ``q``; ``q_start`` first)."""
+    q_dot = arrays["q_dot"]
+    issued = np.vstack([q_start[None, :], arrays["q"][:-1]])
+    return check_commands(q_dot, dt, limits, issued if len(q_dot) else q_start)
+
+
+def checker_limits(setter: BallSetter) -> KinematicLimits:
+    """The Panda's published limits for the setter's robot (the checker's reference)."""
+    return panda_joint_limits(setter.robot.model)
+
+
+def allocate_arrays(n: int, nq: int, n_levels: int) -> dict[str, np.ndarray]:
+    """The log's columns for ``n`` ticks."""
+    vectors = ("paddle_position", "paddle_normal", "ball_position", "ball_velocity")
+    arrays: dict[str, np.ndarray] = {name: np.zeros((n, 3)) for name in vectors}
+    arrays.update(
+        t=np.zeros(n), q=np.zeros((n, nq)), q_dot=np.zeros((n, nq)),
+        residuals=np.zeros((n, n_levels)), condition_tasks=np.full((n, len(TASK_NAMES)), np.nan),
+        condition_stacked=np.zeros(n), chain_position_error=np.zeros(n),
+        chain_rotation_error=np.zeros(n), joint_limit_violation=np.zeros(n),
+        solved=np.zeros(n, dtype=bool), tick_time=np.zeros(n), solve_time=np.zeros(n),
+        target_position=np.zeros((n, 3)), target_normal=np.zeros((n, 3)),
+        braking=np.zeros(n, dtype=bool),
+    )  # fmt: skip
+    return arrays
+
+
+def record_state(
+    a: dict[str, np.ndarray],
+    k: int,
+    t: float,
+    setter: BallSetter,
+    q_dot: np.ndarray,
+    ball: BallState,
+    limits: PositionLimit,
+    paddle: tuple[np.ndarray, np.ndarray],
+) -> None:
+    """Row ``k``: the state after the tick (q, paddle, ball, targets, chain, limits)."""
+    config = setter.config
+    a["t"][k] = t
+    a["q"][k] = config.q
+    a["q_dot"][k] = q_dot
+    a["paddle_position"][k] = paddle[0]
+    a["paddle_normal"][k] = paddle[1]
+    a["ball_position"][k] = ball.position
+    a["ball_velocity"][k] = ball.velocity
+    a["target_position"][k] = setter.position.target_position
+    a["target_normal"][k] = setter.normal.target_normal
+    chain_error = setter.chain.compute_error(config)
+    a["chain_position_error"][k] = np.linalg.norm(chain_error[:3])
+    a["chain_rotation_error"][k] = np.linalg.norm(chain_error[3:])
+    a["joint_limit_violation"][k] = limits.violation(config.q)
+
+
+def record_diagnostics(
+    a: dict[str, np.ndarray], k: int, result: TickResult, conditions: bool = True
+) -> None:
+    """Row ``k``: the controller's residuals, status, solve time and condition numbers."""
+    a["residuals"][k] = result.residuals
+    a["solved"][k] = result.solution.solved
+    a["solve_time"][k] = result.timings.solve
+    if conditions:
+        jacobians = dict(zip(result.level_names, result.jacobians, strict=True))
+        for column, name in enumerate(TASK_NAMES):
+            if name in jacobians:
+                a["condition_tasks"][k, column] = condition_number(jacobians[name])
+        a["condition_stacked"][k] = condition_number(
+            np.vstack([jacobians["closed_chain"], jacobians["normal"], jacobians["position"]])
+        )
+    else:
+        a["condition_stacked"][k] = np.nan
+
+
+def impact_entry(
+    t: float,
+    ball: BallState,
+    dt: float,
+    gravity: float,
+    contact: PaddleContact,
+    plan: PlanRecord | None,
+) -> dict[str, object]:
+    """The log entry of one paddle impact."""
+    before = ballistic_state(ball, contact.fraction * dt, gravity).velocity
+    after = resolve_paddle_contact(ball, dt, gravity, contact)
+    # velocity just after the bounce: the end-of-tick velocity with gravity's share taken back
+    velocity_after = after.velocity + np.array([0.0, 0.0, gravity * (1.0 - contact.fraction) * dt])
+    entry: dict[str, object] = {
+        "t": float(t + contact.fraction * dt),
+        "point": contact.point.tolist(),
+        "position_error": float(contact.offset),
+        "velocity_before": before.tolist(),
+        "velocity_after": velocity_after.tolist(),
+        "xy_speed_after": float(np.linalg.norm(velocity_after[:2])),
+        "normal": contact.normal.tolist(),
+    }
+    if plan is not None:
+        entry["planned_point"] = plan.plan.point.tolist()
+        entry["desired_normal"] = plan.plan.desired_normal.tolist()
+        entry["normal_error"] = float(
+            np.arccos(np.clip(contact.normal @ plan.plan.desired_normal, -1.0, 1.0))
+        )
+    return entry
+
+
+def plan_entry(record: PlanRecord | None, t: float) -> dict[str, object]:
+    """The log entry of one plan (``found`` False: no impact ahead)."""
+    if record is None:
+        return {"t": t, "found": False, "reachable": False}
+    return {
+        "t": record.t,
+        "found": True,
+        "reachable": record.reachable,
+        "impact_time": record.impact_time,
+        "point": record.plan.point.tolist(),
+        "desired_normal": record.plan.desired_normal.tolist(),
+        "height_fallback": record.plan.used_height_fallback,
+        "reach_position_error": record.reach_position_error,
+        "reach_normal_error": record.reach_normal_error,
+        "in_time": record.in_time,
+    }
