@@ -25,6 +25,7 @@ from wbc import (
 from .ball import BallState
 from .errors import ScenarioError
 from .planner import ImpactPlan, plan_impact
+from .probe import ReachProbe
 from .trajectories import NormalSpline, PositionSpline
 
 #: Orderings of the secondary and tertiary levels.
@@ -40,8 +41,6 @@ MIN_APPROACH_TIME = 0.05
 #: acceleration and jerk limits, :class:`~wbc.MotionLimit`: commands a real Panda accepts) or
 #: ``ideal`` (the model's position and velocity limits only: the report's idealised arms).
 LIMIT_MODES = ("panda", "ideal")
-#: The reachability probe's control period (s).
-PROBE_DT = 0.02
 
 
 @dataclass(frozen=True)
@@ -155,9 +154,7 @@ class BallSetter:
         self._position_spline: PositionSpline | None = None
         self._normal_spline: NormalSpline | None = None
         self._spline_start = 0.0
-        self._probe: tuple[Configuration, NormalTask, PositionTask, VelocityController] | None = (
-            None
-        )
+        self._probe: ReachProbe | None = None
 
     def _build(
         self, config: Configuration, settings: SetterSettings
@@ -195,35 +192,32 @@ class BallSetter:
         """Paddle normal now (unit, world), shape ``(3,)``."""
         return self.normal.compute_normal(self.config)
 
+    def _probe_copy(self) -> ReachProbe:
+        if self._probe is None:
+            settings = SetterSettings(
+                solver="qp", ordering="normal-first", limits=self.settings.limits
+            )
+
+            def build(config: Configuration) -> tuple[NormalTask, PositionTask, VelocityController]:
+                _, normal, position, _, controller = self._build(config, settings)
+                return normal, position, controller
+
+            self._probe = ReachProbe(
+                self.config.q, self.robot.model, build, self.settings.reach_tolerance
+            )
+        return self._probe
+
     def check_reachable(self, point: np.ndarray, normal: np.ndarray) -> tuple[bool, float, float]:
         """Can the arms hold the paddle centre at ``point`` facing ``normal``?
 
         Answered with the hierarchy itself: a copy of the robot is driven from the current
         configuration to the static targets (normal first, bounded QP) for up to 2 s of
-        simulated time in 20 ms steps (with the settings' limits at that period, from rest).
+        simulated time in 20 ms steps (with the settings' limits at that period, from rest;
+        :class:`~experiments.setter.probe.ReachProbe`).
         Returns (reachable, position error m, normal error rad).
         """
-        if self._probe is None:
-            probe_config = Configuration(self.robot.model, self.config.q)
-            probe_settings = SetterSettings(
-                solver="qp", ordering="normal-first", limits=self.settings.limits
-            )
-            _, normal_task, position_task, _, controller = self._build(probe_config, probe_settings)
-            self._probe = (probe_config, normal_task, position_task, controller)
-        probe_config, normal_task, position_task, controller = self._probe
-        probe_config.update(self.config.q)
-        controller.reset()  # the probe starts at rest, with its own history
-        normal_task.set_target(normal)
-        position_task.set_target(point)
-        dt = PROBE_DT
-        for _ in range(round(2.0 / dt)):
-            result = controller.compute_velocity(probe_config, dt)
-            probe_config.update(probe_config.integrate(result.q_dot, dt))
-        position_error = float(np.linalg.norm(position_task.compute_error(probe_config)))
-        cosine = float(np.clip(normal_task.compute_normal(probe_config) @ normal, -1.0, 1.0))
-        normal_error = float(np.arccos(cosine))
-        reachable = position_error < self.settings.reach_tolerance and normal_error < 0.05
-        return reachable, position_error, normal_error
+        result = self._probe_copy().hold(self.config.q, point, normal)
+        return result.reached, result.position_error, result.normal_error
 
     def replan(self, t: float, ball: BallState) -> PlanRecord | None:
         """Plan the next impact from the ball's state at time ``t``; start the splines if the
@@ -241,21 +235,49 @@ class BallSetter:
         reachable, position_error, normal_error = self.check_reachable(
             plan.point, plan.desired_normal
         )
-        record = PlanRecord(t, plan, reachable, position_error, normal_error)
-        attempt = reachable or self.settings.attempt_unreachable
+        approach = max(MIN_APPROACH_TIME, self.settings.approach_fraction * plan.time_to_impact)
+        in_time = True
+        if reachable and self.settings.limits == "panda":
+            # with the Panda's limits, can the arms also get there by the impact?
+            self._start_splines(t, plan.point, plan.desired_normal, approach)
+            assert self._position_spline is not None and self._normal_spline is not None
+            controller = self.controller
+            velocity = controller.history.velocity if isinstance(controller, Controller) else None
+            rehearsal = self._probe_copy().rehearse(
+                self.config.q, velocity, self._position_spline, self._normal_spline,
+                plan.time_to_impact,
+            )  # fmt: skip
+            in_time = rehearsal.reached
+            position_error = max(position_error, rehearsal.position_error)
+            normal_error = max(normal_error, rehearsal.normal_error)
+        record = PlanRecord(
+            t, plan, reachable and in_time, position_error, normal_error, in_time=in_time
+        )
+        attempt = record.reachable or self.settings.attempt_unreachable
         self.active_plan = record if attempt else None
         if attempt:
-            approach = max(MIN_APPROACH_TIME, self.settings.approach_fraction * plan.time_to_impact)
             self._start_splines(t, plan.point, plan.desired_normal, approach)
         else:
             self._start_splines(t, self.home_center, self.home_normal, 1.0)
         return record
 
+    def paddle_twist(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The paddle's linear (m/s) and angular (rad/s) velocity under the last command (3,)
+        each, world axes; None when the controller keeps no history (the ``ideal`` mode's
+        splines start from rest, as the report's)."""
+        if self.settings.limits != "panda" or not isinstance(self.controller, Controller):
+            return None
+        jacobian = self.config.get_frame_jacobian(self.robot.paddle_frame)
+        twist = jacobian @ self.controller.history.velocity
+        return twist[:3], twist[3:]
+
     def _start_splines(
         self, t: float, point: np.ndarray, normal: np.ndarray, duration: float
     ) -> None:
-        self._position_spline = PositionSpline(self.paddle_center(), point, duration)
-        self._normal_spline = NormalSpline(self.paddle_normal(), normal, duration)
+        twist = self.paddle_twist()
+        linear, angular = (None, None) if twist is None else twist
+        self._position_spline = PositionSpline(self.paddle_center(), point, duration, linear)
+        self._normal_spline = NormalSpline(self.paddle_normal(), normal, duration, angular)
         self._spline_start = t
 
     def set_targets(self, t: float) -> None:

@@ -3,6 +3,11 @@
 Both use the quintic rest-to-rest profile s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, whose velocity
 and acceleration vanish at both ends (report III.B-C). Before t = 0 they hold the start, after
 the duration they hold the end.
+
+Given a start velocity (``v0`` / ``omega0``: the paddle's, when a plan is made while it moves,
+e.g. just after an impact), they start from it instead of from rest: the quintic that matches
+position and velocity at the start (acceleration 0) and rest at the end, so the reference asks
+for no velocity step (a real arm cannot make one).
 """
 
 from __future__ import annotations
@@ -14,6 +19,9 @@ import numpy as np
 from experiments.setter.ball import ArrayLike, as_unit_vector3, as_vector3, check_positive
 from experiments.setter.errors import ScenarioError
 
+#: A moving start (``omega0``) is used for turns below this angle (rad): the normalised
+#: quintic stays far from the origin.
+MAX_MOVING_TURN = 2.0
 #: Below this sine of the angle between n0 and nf the rotation axis is not defined by n0 x nf.
 _PARALLEL_SINE = 1e-12
 
@@ -24,6 +32,19 @@ def quintic_profile(t: float, duration: float) -> tuple[float, float]:
     progress = tau**3 * (10.0 + tau * (-15.0 + 6.0 * tau))
     rate = 30.0 * tau**2 * (1.0 - tau) ** 2 / duration
     return progress, rate
+
+
+def quintic_from_motion(
+    t: float, duration: float, delta: np.ndarray, velocity: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Displacement (from the start) and velocity at ``t`` of the quintic from velocity
+    ``velocity`` (acceleration 0) to rest after displacement ``delta``, in ``duration`` s."""
+    tau = min(max(float(t) / duration, 0.0), 1.0)
+    v = velocity * duration
+    c3, c4, c5 = 10.0 * delta - 6.0 * v, -15.0 * delta + 8.0 * v, 6.0 * delta - 3.0 * v
+    position = tau * (v + tau * tau * (c3 + tau * (c4 + tau * c5)))
+    rate = (v + tau * tau * (3.0 * c3 + tau * (4.0 * c4 + tau * 5.0 * c5))) / duration
+    return position, rate
 
 
 def _check_time(t: float) -> float:
@@ -42,19 +63,30 @@ class PositionSpline:
         Start and end positions (m).
     duration : float
         Time to travel (s), > 0.
+    v0 : array_like, shape (3,), optional
+        Start velocity (m/s); rest by default (then the path is a straight line).
     """
 
-    def __init__(self, p0: ArrayLike, pf: ArrayLike, duration: float) -> None:
+    def __init__(
+        self, p0: ArrayLike, pf: ArrayLike, duration: float, v0: ArrayLike | None = None
+    ) -> None:
         self.start = as_vector3(p0, "p0")
         self.end = as_vector3(pf, "pf")
         self.duration = check_positive(duration, "duration")
+        self.start_velocity = np.zeros(3) if v0 is None else as_vector3(v0, "v0")
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Position (3,) in m and velocity (3,) in m/s at ``t`` (s), clipped to [0, duration]."""
-        progress, rate = quintic_profile(_check_time(t), self.duration)
+        time = _check_time(t)
         displacement = self.end - self.start
-        if progress >= 1.0:
+        if time >= self.duration:
             return self.end.copy(), np.zeros(3)
+        if np.any(self.start_velocity):
+            offset, velocity = quintic_from_motion(
+                time, self.duration, displacement, self.start_velocity
+            )
+            return self.start + offset, velocity
+        progress, rate = quintic_profile(time, self.duration)
         return self.start + progress * displacement, rate * displacement
 
 
@@ -89,12 +121,21 @@ class NormalSpline:
         Start and end unit normals (norm within 1e-6 of 1; they are renormalised).
     duration : float
         Time to turn (s), > 0.
+    omega0 : array_like, shape (3,), optional
+        Start angular velocity (rad/s) of the normal. When it moves ``n0`` (and the turn is
+        below :data:`MAX_MOVING_TURN`), the normal is instead the normalised quintic from ``n0``
+        with rate ``omega0 x n0`` to ``nf`` at rest, turning at ``n x dn/dt``.
     """
 
-    def __init__(self, n0: ArrayLike, nf: ArrayLike, duration: float) -> None:
+    def __init__(
+        self, n0: ArrayLike, nf: ArrayLike, duration: float, omega0: ArrayLike | None = None
+    ) -> None:
         self.start = as_unit_vector3(n0, "n0")
         self.end = as_unit_vector3(nf, "nf")
         self.duration = check_positive(duration, "duration")
+        rate = np.zeros(3) if omega0 is None else np.cross(as_vector3(omega0, "omega0"), self.start)
+        turn = math.acos(min(1.0, max(-1.0, float(self.start @ self.end))))
+        self.start_rate = rate if turn < MAX_MOVING_TURN else np.zeros(3)
         cross = np.cross(self.start, self.end)
         sine = float(np.linalg.norm(cross))
         cosine = float(self.start @ self.end)
@@ -117,9 +158,19 @@ class NormalSpline:
         The angular velocity is alpha_dot(t) a; it is zero outside (0, duration), where the
         spline holds ``n0`` (before) or ``nf`` (after).
         """
-        progress, rate = quintic_profile(_check_time(t), self.duration)
-        if progress >= 1.0:
+        time = _check_time(t)
+        if time >= self.duration:
             return self.end.copy(), np.zeros(3)
+        if np.any(self.start_rate):
+            offset, rate_vector = quintic_from_motion(
+                time, self.duration, self.end - self.start, self.start_rate
+            )
+            vector = self.start + offset
+            length = float(np.linalg.norm(vector))
+            unit = vector / length
+            unit_rate = (rate_vector - unit * float(unit @ rate_vector)) / length
+            return unit, np.cross(unit, unit_rate)
+        progress, rate = quintic_profile(time, self.duration)
         angle = self.angle * progress
         cosine, sine = math.cos(angle), math.sin(angle)
         # rotate_about_axis(self.start, self.axis, angle), with its fixed products precomputed

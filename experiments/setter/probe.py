@@ -1,0 +1,92 @@
+"""The setter's look-ahead: a copy of the robot driven with the same hierarchy and limits.
+
+:meth:`ReachProbe.hold` asks whether the arms can hold the paddle at a pose at all (2 s towards
+the static targets, from rest); :meth:`ReachProbe.rehearse` whether they can be there *in time*:
+the copy tracks the very splines the setter is about to follow, from the robot's current
+command, up to the planned impact. Both run at :data:`PROBE_DT` with the setter's limits at that
+period (with the Panda's limits the acceleration limit is what binds: 20 ms is ten times its
+jerk ramp), on their own command history.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from wbc import Configuration, Controller, NormalTask, PositionTask, VelocityController
+
+from .trajectories import NormalSpline, PositionSpline
+
+#: The probe's control period (s).
+PROBE_DT = 0.02
+#: How long the static probe drives the copy towards its targets (s).
+HOLD_TIME = 2.0
+#: Largest normal error (rad) of a reachable pose.
+NORMAL_TOLERANCE = 0.05
+
+
+@dataclass(frozen=True)
+class ProbeResult:
+    """Whether the pose was reached (position error m and normal error rad below tolerance)."""
+
+    reached: bool
+    position_error: float
+    normal_error: float
+
+
+Builder = Callable[[Configuration], tuple[NormalTask, PositionTask, VelocityController]]
+
+
+class ReachProbe:
+    """A copy of the robot (its configuration, tasks and controller built by ``build``)."""
+
+    def __init__(self, q: np.ndarray, model, build: Builder, position_tolerance: float) -> None:
+        self.config = Configuration(model, q)
+        self.normal, self.position, self.controller = build(self.config)
+        self.position_tolerance = float(position_tolerance)
+
+    def _result(self, point: np.ndarray, normal: np.ndarray) -> ProbeResult:
+        position_error = float(np.linalg.norm(self.position.compute_position(self.config) - point))
+        cosine = float(np.clip(self.normal.compute_normal(self.config) @ normal, -1.0, 1.0))
+        normal_error = float(np.arccos(cosine))
+        reached = position_error < self.position_tolerance and normal_error < NORMAL_TOLERANCE
+        return ProbeResult(reached, position_error, normal_error)
+
+    def _tick(self) -> None:
+        result = self.controller.compute_velocity(self.config, PROBE_DT)
+        self.config.update(self.config.integrate(result.q_dot, PROBE_DT))
+
+    def hold(self, q: np.ndarray, point: np.ndarray, normal: np.ndarray) -> ProbeResult:
+        """From ``q`` at rest, drive the static targets for :data:`HOLD_TIME` s."""
+        self.config.update(q)
+        self.controller.reset()
+        self.normal.set_target(normal)
+        self.position.set_target(point)
+        for _ in range(round(HOLD_TIME / PROBE_DT)):
+            self._tick()
+        return self._result(point, normal)
+
+    def rehearse(
+        self,
+        q: np.ndarray,
+        velocity: np.ndarray | None,
+        position_spline: PositionSpline,
+        normal_spline: NormalSpline,
+        time_to_impact: float,
+    ) -> ProbeResult:
+        """From ``q`` moving at joint velocity ``velocity`` (None: at rest), track the splines
+        until ``time_to_impact`` s; the error at that time against the splines' ends."""
+        self.config.update(q)
+        self.controller.reset()
+        if velocity is not None and isinstance(self.controller, Controller):
+            self.controller.history.velocity = np.array(velocity, dtype=float)
+        for k in range(max(1, round(time_to_impact / PROBE_DT))):
+            t = k * PROBE_DT
+            position, linear = position_spline.evaluate(t)
+            normal, angular = normal_spline.evaluate(t)
+            self.position.set_target(position, linear)
+            self.normal.set_target(normal, angular)
+            self._tick()
+        return self._result(position_spline.end, normal_spline.end)
