@@ -27,7 +27,8 @@ lint: $(STAMP)
 # so `git status` stays clean); `make results` / `make results-full` rewrite the committed results/.
 RESULTS ?= out/results
 
-# The report's tables and figures plus a reduced Monte Carlo sweep (~2 min on 2 cores).
+# The report's tables and figures plus a reduced Monte Carlo sweep, with the Panda's limits
+# (the default) and again with the ideal position+velocity limits into $(RESULTS)/ideal.
 MC_THROWS ?= 12
 experiments: $(STAMP)
 	$(PY) -m experiments.edge_scan --out $(RESULTS)/edge_scan
@@ -35,6 +36,10 @@ experiments: $(STAMP)
 	$(PY) -m experiments.posture --out $(RESULTS)/posture --no-progress
 	$(PY) -m experiments.monte_carlo --throws $(MC_THROWS) --gravity 1.0 --out $(RESULTS)/monte_carlo/g1.0
 	$(PY) -m experiments.monte_carlo --throws $(MC_THROWS) --gravity 9.81 --out $(RESULTS)/monte_carlo/g9.81
+	$(PY) -m experiments.task_ordering --limits ideal --out $(RESULTS)/ideal/task_ordering --no-progress
+	$(PY) -m experiments.posture --limits ideal --out $(RESULTS)/ideal/posture --no-progress
+	$(PY) -m experiments.monte_carlo --limits ideal --throws $(MC_THROWS) --gravity 1.0 --out $(RESULTS)/ideal/monte_carlo/g1.0
+	$(PY) -m experiments.monte_carlo --limits ideal --throws $(MC_THROWS) --gravity 9.81 --out $(RESULTS)/ideal/monte_carlo/g9.81
 	$(PY) -m experiments.make_report --results $(RESULTS)
 
 # The long sweep: 200 throws x 8 configurations at g = 1 and 9.81 (~12 min on 2 cores; resumable;
@@ -51,9 +56,13 @@ results:
 results-full:
 	$(MAKE) experiments-full RESULTS=results
 
-# 1000 random throws, counting crashes, NaN, joint-limit violations and closed-chain errors.
+# Random throws, counting crashes, NaN, joint-limit violations, closed-chain errors and
+# commands that break a Panda limit: 1000 at g = 1 and 300 at g = 9.81.
+SOAK_THROWS ?= 1000
+SOAK_THROWS_G981 ?= 300
 soak: $(STAMP)
-	$(PY) -m experiments.soak --throws 1000 --out $(RESULTS)/soak
+	$(PY) -m experiments.soak --throws $(SOAK_THROWS) --out $(RESULTS)/soak
+	$(PY) -m experiments.soak --throws $(SOAK_THROWS_G981) --gravity 9.81 --out $(RESULTS)/soak_g9.81
 
 # The benchmark writes out/bench/results.md and out/bench/scaling.png; bench-commit rewrites the
 # committed bench/results.md and bench/scaling.png.

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
-from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS, SetterSettings
+from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import EpisodeJob, open_executor, run_jobs
 from experiments.setter.sweep_results import (
@@ -58,6 +58,7 @@ def build_jobs(
     max_bounces: int = 5,
     bounces_for: str = "headline",
     seed_offset: int = 0,
+    limits: str = "panda",
 ) -> list[EpisodeJob]:
     """The sweep's jobs, seed-major (an interrupted sweep covers every configuration alike)."""
     configs = list(itertools.product(ORDERINGS, (True, False), solvers))
@@ -68,14 +69,15 @@ def build_jobs(
             jobs.append(
                 EpisodeJob(
                     "random", seed, gravity, ordering, posture, solver, duration,
-                    max_bounces=max_bounces if counted else 1,
+                    max_bounces=max_bounces if counted else 1, limits=limits,
                 )
             )  # fmt: skip
     return jobs
 
 
 def _job_key(row: dict[str, Any]) -> tuple[Any, ...]:
-    return (row["config"], int(row["seed"]), float(row["gravity"]), row["max_bounces"])
+    limits = row.get("limits") or "ideal"  # rows written before the limits column: ideal
+    return (row["config"], int(row["seed"]), float(row["gravity"]), row["max_bounces"], limits)
 
 
 def run_sweep(
@@ -94,7 +96,8 @@ def run_sweep(
     if resume and csv_path.exists():
         done = {_job_key(row): row for row in read_rows(csv_path)}
     keys = [
-        (job.config_name, job.seed, float(job.gravity), job.max_bounces) for job in jobs
+        (job.config_name, job.seed, float(job.gravity), job.max_bounces, job.limits)
+        for job in jobs
     ]  # fmt: skip
     todo = [job for job, key in zip(jobs, keys, strict=True) if key not in done]
     last_write = started = time.monotonic()
@@ -154,6 +157,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="configurations whose bounces are counted (the others stop at the first impact)",
     )  # fmt: skip
     parser.add_argument("--seed-offset", type=int, default=0, help="first seed")
+    parser.add_argument(
+        "--limits", choices=LIMIT_MODES, default="panda",
+        help="the qp hierarchy's joint limits (ideal: position and velocity only)",
+    )  # fmt: skip
     parser.add_argument("--out", type=Path, default=OUT / "monte_carlo", help="output folder")
     parser.add_argument(
         "--workers", type=int, default=None, help="local processes (default: one per core)"
@@ -183,7 +190,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_outputs(parser, folders=[("--out", args.out)])
     jobs = build_jobs(
         args.throws, args.gravity, args.solvers, args.duration, args.max_bounces,
-        args.bounces_for, args.seed_offset,
+        args.bounces_for, args.seed_offset, args.limits,
     )  # fmt: skip
     if args.summary_only:
         rows = [row for row in read_rows(args.out / "rows.csv") if row["gravity"] == args.gravity]

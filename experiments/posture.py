@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
-from experiments.setter.setter import SETTER_SOLVERS, SetterSettings
+from experiments.setter.setter import LIMIT_MODES, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import get_robot, open_executor, run_jobs
 
@@ -39,6 +39,7 @@ class PostureCase:
     scenario: str = "report"
     duration: float = 10.0
     html: str | None = None
+    limits: str = "panda"
 
 
 def run_case(case: PostureCase) -> dict[str, Any]:
@@ -56,7 +57,7 @@ def run_case(case: PostureCase) -> dict[str, Any]:
     try:
         log = run_episode(
             robot, make_throw(case.scenario), SetterSettings(solver=case.solver,
-            posture=case.posture), BallWorld(), case.duration, observer=scene,
+            posture=case.posture, limits=case.limits), BallWorld(), case.duration, observer=scene,
         )  # fmt: skip
         if scene is not None and case.html:
             scene.save_replay(case.html)
@@ -75,6 +76,8 @@ def run_case(case: PostureCase) -> dict[str, Any]:
         "bounces": summary["bounces"],
         "xy_speed_after_first_impact": summary["xy_speed_after_first_impact"],
         "closed_chain_error_max": summary["closed_chain_error_max"],
+        "executable": summary["executable"],
+        "acceleration_ratio_max": summary["acceleration_ratio_max"],
         "final_q": a["q"][-1].tolist(),
         "final_paddle_position": a["paddle_position"][-1].tolist(),
         "final_paddle_normal": a["paddle_normal"][-1].tolist(),
@@ -91,10 +94,11 @@ def markdown_table(results: Sequence[dict[str, Any]]) -> str:
     """Table II, ours beside the report's."""
     lines = [
         "| solver | posture on: mean +/- std | posture off: mean +/- std | on lower mean? "
-        "| on lower std? | final pose on / off |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| on lower std? | final pose on / off | executable on / off | accel. ratio on / off |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
         f"| **report, Table II** | {REPORT_TABLE_II['on'][0]:.2f} +/- {REPORT_TABLE_II['on'][1]:.2f} "
-        f"| {REPORT_TABLE_II['off'][0]:.2f} +/- {REPORT_TABLE_II['off'][1]:.2f} | yes | yes | ~23 / ~40 |",
+        f"| {REPORT_TABLE_II['off'][0]:.2f} +/- {REPORT_TABLE_II['off'][1]:.2f} | yes | yes "
+        "| ~23 / ~40 | n/a | n/a |",
     ]
     by = {(r["solver"], r["posture"]): r for r in results}
     for solver in dict.fromkeys(r["solver"] for r in results):
@@ -106,7 +110,9 @@ def markdown_table(results: Sequence[dict[str, Any]]) -> str:
             f"| {off['condition_mean']:.2f} +/- {off['condition_std']:.2f} "
             f"| {'yes' if on['condition_mean'] < off['condition_mean'] else 'no'} "
             f"| {'yes' if on['condition_std'] < off['condition_std'] else 'no'} "
-            f"| {on['condition_final']:.1f} / {off['condition_final']:.1f} |"
+            f"| {on['condition_final']:.1f} / {off['condition_final']:.1f} "
+            f"| {'yes' if on['executable'] else 'no'} / {'yes' if off['executable'] else 'no'} "
+            f"| {on['acceleration_ratio_max']:.3g} / {off['acceleration_ratio_max']:.3g} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -158,6 +164,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--workers", type=int, default=None, help="local processes (default: one per core)"
     )
+    parser.add_argument(
+        "--limits", choices=LIMIT_MODES, default="panda", help="the qp hierarchy's joint limits"
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -176,6 +185,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             solver,
             posture,
             duration=args.duration,
+            limits=args.limits,
             html=str(args.out / f"replay_{solver}_posture-{'on' if posture else 'off'}.html")
             if args.html
             else None,

@@ -14,7 +14,7 @@ from experiments.cli import OneLineParser, check_duration, check_outputs
 from experiments.setter.ball import BallWorld
 from experiments.setter.errors import ScenarioError
 from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
-from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS, SetterSettings
+from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from wbc import WbcError
 
 #: The longest control period (s): the task gain (20/s) times dt must stay <= 1, or a tick
@@ -42,6 +42,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--no-posture", action="store_true", help="drop the posture level")
     parser.add_argument("--solver", choices=SETTER_SOLVERS, default="qp", help="the hierarchy")
+    parser.add_argument(
+        "--limits", choices=LIMIT_MODES, default="panda",
+        help="qp joint limits: panda (position, velocity, acceleration, jerk; commands a real "
+        "Panda accepts, braking to rest at the end) or ideal (position and velocity only)",
+    )  # fmt: skip
     parser.add_argument("--paddle-radius", type=float, default=0.15, help="m")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
     parser.add_argument(
@@ -111,6 +116,12 @@ def print_summary(summary: dict[str, Any]) -> None:
          _number(summary["impacts"][0]["position_error"] if summary["impacts"] else None)),
         ("closed-chain error max (m | rad)", _number(summary["closed_chain_error_max"])),
         ("joint-limit violation max (rad)", _number(summary["joint_limit_violation_max"])),
+        ("executable on a Panda", summary["executable"]),
+        ("max |value| / Panda limit: vel, acc, jerk",
+         ", ".join(_number(summary[f"{k}_ratio_max"]) for k in ("velocity", "acceleration", "jerk"))),
+        ("first violation", _violation(summary["first_violation"])),
+        ("braking ticks (closed-chain error max)",
+         f"{summary['braking_ticks']} ({_number(summary['braking_chain_error_max'])})"),
         ("cond [J_p; J_s; J_t] mean +/- std",
          "n/a" if condition["mean"] is None else f"{condition['mean']:.2f} +/- {condition['std']:.3f}"),
         ("ticks (unsolved)", f"{summary['ticks']} ({summary['unsolved_ticks']})"),
@@ -119,6 +130,15 @@ def print_summary(summary: dict[str, Any]) -> None:
     width = max(len(name) for name, _ in rows)
     for name, value in rows:
         print(f"{name:<{width}}  {value}")
+
+
+def _violation(violation: dict[str, Any] | None) -> str:
+    if violation is None:
+        return "none"
+    return (
+        f"{violation['limit']} of joint {violation['joint']} at t = {violation['time']:.4g} s: "
+        f"{violation['value']:.4g} (limit {violation['bound']:.4g})"
+    )
 
 
 def _number(value: float | None) -> str:
@@ -144,7 +164,11 @@ def _run(args: argparse.Namespace) -> int:
     from robots import load_dual_panda
 
     settings = SetterSettings(
-        ordering=args.ordering, posture=not args.no_posture, solver=args.solver, dt=args.dt
+        ordering=args.ordering,
+        posture=not args.no_posture,
+        solver=args.solver,
+        dt=args.dt,
+        limits=args.limits,
     )
     world = BallWorld(gravity=args.gravity)
     throw = _throw(args)

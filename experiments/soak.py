@@ -5,8 +5,10 @@ seeded random throws (default 1000, seeds from ``--seed-offset`` so they differ 
 Carlo sweep's) with the default setter (normal first, posture on, ``qp``), each to its first
 impact or until the ball falls below the table top, and counts: crashes (an exception anywhere
 in the episode), non-finite values in q or q_dot, ticks whose joint positions leave the limits,
-episodes whose closed-chain error exceeds 1e-3 m, and ticks where a level was not solved (the
-controller then applied its safe fallback). It prints the counts, writes every row to
+episodes whose closed-chain error exceeds 1e-3 m, ticks where a level was not solved (the
+controller then applied its safe fallback), and -- the issue-11 check -- commands that break a
+Panda limit (``check_commands``: velocity, acceleration, jerk from rest, positions, the last
+command exactly zero after the braking phase) and episodes a Panda would abort. It prints the counts, writes every row to
 ``--out``/rows.csv and the counts to counts.json, and exits 1 if any hard count is non-zero.
 """
 
@@ -22,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
-from experiments.setter.setter import SETTER_SOLVERS, SetterSettings
+from experiments.setter.setter import LIMIT_MODES, SETTER_SOLVERS, SetterSettings
 from experiments.setter.sweep import EpisodeJob, get_robot, open_executor, run_jobs
 
 CHAIN_LIMIT = 1e-3  # m
@@ -30,6 +32,8 @@ LIMIT_TOLERANCE = 1e-9  # rad
 ROW_COLUMNS = (
     "reachable", "caught", "ticks", "nan_ticks", "limit_violation_ticks",
     "joint_limit_violation_max", "closed_chain_position_error_max", "unsolved_ticks",
+    "executable", "command_violations", "first_violation", "velocity_ratio_max",
+    "acceleration_ratio_max", "jerk_ratio_max", "braking_ticks", "braking_chain_error_max",
 )  # fmt: skip
 
 
@@ -44,7 +48,8 @@ def soak_job(job: EpisodeJob) -> dict[str, Any]:
 
         log = run_episode(
             get_robot(), make_throw("random", job.gravity, job.seed),
-            SetterSettings(solver=job.solver), BallWorld(gravity=job.gravity), job.duration,
+            SetterSettings(solver=job.solver, limits=job.limits), BallWorld(gravity=job.gravity),
+            job.duration,
             stop_after_impacts=job.max_bounces, stop_below=job.stop_below,
             record_conditions=False,
         )  # fmt: skip
@@ -63,8 +68,23 @@ def soak_job(job: EpisodeJob) -> dict[str, Any]:
         joint_limit_violation_max=summary["joint_limit_violation_max"],
         closed_chain_position_error_max=summary["closed_chain_position_error_max"],
         unsolved_ticks=summary["unsolved_ticks"],
+        executable=summary["executable"],
+        command_violations=summary["command_violations"],
+        first_violation=_violation_text(summary["first_violation"]),
+        braking_ticks=summary["braking_ticks"],
+        braking_chain_error_max=summary["braking_chain_error_max"],
+        **{
+            f"{k}_ratio_max": summary[f"{k}_ratio_max"]
+            for k in ("velocity", "acceleration", "jerk")
+        },
     )
     return row
+
+
+def _violation_text(violation: dict[str, Any] | None) -> str:
+    if violation is None:
+        return ""
+    return f"{violation['limit']} joint {violation['joint']} t={violation['time']:.4g}"
 
 
 def count_failures(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
@@ -79,6 +99,8 @@ def count_failures(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
             row["closed_chain_position_error_max"] > CHAIN_LIMIT for row in done
         ),
         "unsolved_ticks": sum(row["unsolved_ticks"] for row in done),
+        "command_violations": sum(row["command_violations"] for row in done),
+        "episodes_not_executable": sum(not row["executable"] for row in done),
         "ticks": sum(row["ticks"] for row in done),
         "reachable": sum(bool(row["reachable"]) for row in done),
         "caught": sum(bool(row["caught"]) for row in done),
@@ -91,7 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m experiments.soak",
         description="Soak test: many seeded random throws with the default setter, each to its "
         "first impact, counting crashes, non-finite values, joint-limit violations, closed-chain "
-        "errors above 1 mm and unsolved ticks. Writes rows.csv and counts.json into --out; exit "
+        "errors above 1 mm, unsolved ticks and commands that break a Panda limit. Writes rows.csv and counts.json into --out; exit "
         "status 1 if any hard count is non-zero.",
     )
     parser.add_argument("--throws", type=int, default=1000, help="number of random throws")
@@ -100,6 +122,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--seed-offset", type=int, default=100_000, help="first seed (apart from Monte Carlo's)"
     )
     parser.add_argument("--solver", choices=SETTER_SOLVERS, default="qp", help="the hierarchy")
+    parser.add_argument(
+        "--limits", choices=LIMIT_MODES, default="panda", help="the qp hierarchy's joint limits"
+    )
     parser.add_argument("--duration", type=float, default=15.0, help="longest episode (s)")
     parser.add_argument(
         "--workers", type=int, default=None, help="local processes (default: one per core)"
@@ -122,7 +147,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     check_outputs(parser, folders=[("--out", args.out)])
     jobs = [
         EpisodeJob(seed=args.seed_offset + index, gravity=args.gravity, solver=args.solver,
-                   duration=args.duration, max_bounces=1, record_conditions=False)
+                   duration=args.duration, max_bounces=1, record_conditions=False,
+                   limits=args.limits)
         for index in range(args.throws)
     ]  # fmt: skip
     with open_executor(args.workers) as executor:
@@ -133,7 +159,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     width = max(len(name) for name in counts)
     for name, value in counts.items():
         print(f"{name:<{width}}  {value}")
-    hard = ("crashes", "nan_ticks", "joint_limit_violation_ticks", "episodes_chain_error_over_1mm")
+    hard = (
+        "crashes", "nan_ticks", "joint_limit_violation_ticks", "episodes_chain_error_over_1mm",
+        "command_violations", "episodes_not_executable",
+    )  # fmt: skip
     return 1 if any(counts[name] for name in hard) else 0
 
 

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
-from experiments.setter.setter import ORDERINGS, SETTER_SOLVERS, SetterSettings
+from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import EpisodeJob, get_robot, open_executor, run_jobs, summary_row
 
@@ -49,6 +49,7 @@ class Case:
     ordering: str
     duration: float = 10.0
     gravity: float = 1.0
+    limits: str = "panda"
 
 
 def run_case(case: Case) -> dict[str, Any]:
@@ -59,9 +60,11 @@ def run_case(case: Case) -> dict[str, Any]:
 
     job = EpisodeJob(
         case.scenario, 0, case.gravity, case.ordering, True, case.solver, case.duration,
-        max_bounces=None, stop_below=None, attempt_unreachable=True,
+        max_bounces=None, stop_below=None, attempt_unreachable=True, limits=case.limits,
     )  # fmt: skip
-    settings = SetterSettings(ordering=case.ordering, solver=case.solver, attempt_unreachable=True)
+    settings = SetterSettings(
+        ordering=case.ordering, solver=case.solver, attempt_unreachable=True, limits=case.limits
+    )
     log = run_episode(
         get_robot(), make_throw(case.scenario, case.gravity), settings,
         BallWorld(gravity=case.gravity), case.duration,
@@ -79,13 +82,18 @@ def _fmt(value: float) -> str:
     return "not caught" if value is None or not math.isfinite(value) else f"{value:.3g}"
 
 
+def _yes(value: bool) -> str:
+    return "yes" if value else "no"
+
+
 def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
     """Table I, ours beside the report's: one line per scenario and solver."""
     lines = [
         "| throw | solver | x-y speed after impact, normal-first (m/s) | position-first (m/s) "
         "| ratio PF/NF | position error, normal-first (m) | position-first (m) "
-        "| bounces NF / PF | closed-chain error max NF / PF |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- | --- |",
+        "| bounces NF / PF | closed-chain error max NF / PF | executable NF / PF "
+        "| accel. ratio NF / PF |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- | --- | --- | --- |",
     ]
     report = REPORT_TABLE_I
     lines.append(
@@ -93,7 +101,7 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
         f"| {report['position-first']['xy_speed_after']:.4g} "
         f"| {report['position-first']['xy_speed_after'] / report['normal-first']['xy_speed_after']:.0f} "
         f"| {report['normal-first']['position_error']:.4g} "
-        f"| {report['position-first']['position_error']:.4g} | 'several' / 1 | n/a |"
+        f"| {report['position-first']['position_error']:.4g} | 'several' / 1 | n/a | n/a | n/a |"
     )
     by_key = {(r["scenario"], r["solver"], r["ordering"]): r for r in rows}
     for scenario in dict.fromkeys(r["scenario"] for r in rows):
@@ -108,7 +116,9 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
                 f"| {_fmt(nf['xy_speed_after'])} | {_fmt(pf['xy_speed_after'])} "
                 f"| {_fmt(ratio)} | {_fmt(nf['position_error'])} | {_fmt(pf['position_error'])} "
                 f"| {nf['bounces']} / {pf['bounces']} "
-                f"| {nf['closed_chain_error_max']:.1e} / {pf['closed_chain_error_max']:.1e} |"
+                f"| {nf['closed_chain_error_max']:.1e} / {pf['closed_chain_error_max']:.1e} "
+                f"| {_yes(nf['executable'])} / {_yes(pf['executable'])} "
+                f"| {nf['acceleration_ratio_max']:.3g} / {pf['acceleration_ratio_max']:.3g} |"
             )
     return "\n".join(lines) + "\n"
 
@@ -165,6 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--workers", type=int, default=None, help="local processes (default: one per core)"
     )
     parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
+    parser.add_argument(
+        "--limits", choices=LIMIT_MODES, default="panda", help="the qp hierarchy's joint limits"
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -178,7 +191,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from experiments.setter.plots import plot_velocity_grid
 
     cases = [
-        Case(scenario, solver, ordering, args.duration)
+        Case(scenario, solver, ordering, args.duration, limits=args.limits)
         for scenario in args.scenarios
         for solver in args.solvers
         for ordering in ORDERINGS

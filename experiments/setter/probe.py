@@ -10,7 +10,7 @@ jerk ramp), on their own command history.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +25,9 @@ PROBE_DT = 0.02
 HOLD_TIME = 2.0
 #: Largest normal error (rad) of a reachable pose.
 NORMAL_TOLERANCE = 0.05
+#: Approach durations (fractions of the time to impact) tried when the setter's own is too fast
+#: for the limited arms: the quintic's peak acceleration falls with the square of its duration.
+RETRY_APPROACH_FRACTIONS = (0.75, 0.95)
 
 
 @dataclass(frozen=True)
@@ -36,6 +39,7 @@ class ProbeResult:
     normal_error: float
 
 
+SplineFactory = Callable[[float], tuple[PositionSpline, NormalSpline]]
 Builder = Callable[[Configuration], tuple[NormalTask, PositionTask, VelocityController]]
 
 
@@ -90,3 +94,23 @@ class ReachProbe:
             self.normal.set_target(normal, angular)
             self._tick()
         return self._result(position_spline.end, normal_spline.end)
+
+
+def choose_approach(
+    probe: ReachProbe,
+    q: np.ndarray,
+    velocity: np.ndarray | None,
+    time_to_impact: float,
+    durations: Sequence[float],
+    splines: SplineFactory,
+) -> tuple[float, ProbeResult]:
+    """The first approach duration whose splines (``splines(duration)``) the probe meets by the
+    impact, with its rehearsal; else the last duration tried and its (failed) rehearsal."""
+    result = ProbeResult(False, float("inf"), float("inf"))
+    duration = durations[-1]
+    for duration in durations:
+        position_spline, normal_spline = splines(duration)
+        result = probe.rehearse(q, velocity, position_spline, normal_spline, time_to_impact)
+        if result.reached:
+            break
+    return duration, result

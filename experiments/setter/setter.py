@@ -25,7 +25,7 @@ from wbc import (
 from .ball import BallState
 from .errors import ScenarioError
 from .planner import ImpactPlan, plan_impact
-from .probe import ReachProbe
+from .probe import RETRY_APPROACH_FRACTIONS, ReachProbe, choose_approach
 from .trajectories import NormalSpline, PositionSpline
 
 #: Orderings of the secondary and tertiary levels.
@@ -238,14 +238,16 @@ class BallSetter:
         approach = max(MIN_APPROACH_TIME, self.settings.approach_fraction * plan.time_to_impact)
         in_time = True
         if reachable and self.settings.limits == "panda":
-            # with the Panda's limits, can the arms also get there by the impact?
-            self._start_splines(t, plan.point, plan.desired_normal, approach)
-            assert self._position_spline is not None and self._normal_spline is not None
+            # with the Panda's limits, can the arms also get there by the impact? (a longer
+            # approach, if the default one is too fast for them)
             controller = self.controller
             velocity = controller.history.velocity if isinstance(controller, Controller) else None
-            rehearsal = self._probe_copy().rehearse(
-                self.config.q, velocity, self._position_spline, self._normal_spline,
-                plan.time_to_impact,
+            fractions = (self.settings.approach_fraction, *RETRY_APPROACH_FRACTIONS)
+            durations = [max(MIN_APPROACH_TIME, f * plan.time_to_impact) for f in fractions]
+            approach, rehearsal = choose_approach(
+                self._probe_copy(), self.config.q, velocity, plan.time_to_impact,
+                [d for d in dict.fromkeys(durations) if d >= approach],
+                lambda duration: self._splines(plan.point, plan.desired_normal, duration),
             )  # fmt: skip
             in_time = rehearsal.reached
             position_error = max(position_error, rehearsal.position_error)
@@ -271,13 +273,20 @@ class BallSetter:
         twist = jacobian @ self.controller.history.velocity
         return twist[:3], twist[3:]
 
+    def _splines(
+        self, point: np.ndarray, normal: np.ndarray, duration: float
+    ) -> tuple[PositionSpline, NormalSpline]:
+        twist = self.paddle_twist()
+        linear, angular = (None, None) if twist is None else twist
+        return (
+            PositionSpline(self.paddle_center(), point, duration, linear),
+            NormalSpline(self.paddle_normal(), normal, duration, angular),
+        )
+
     def _start_splines(
         self, t: float, point: np.ndarray, normal: np.ndarray, duration: float
     ) -> None:
-        twist = self.paddle_twist()
-        linear, angular = (None, None) if twist is None else twist
-        self._position_spline = PositionSpline(self.paddle_center(), point, duration, linear)
-        self._normal_spline = NormalSpline(self.paddle_normal(), normal, duration, angular)
+        self._position_spline, self._normal_spline = self._splines(point, normal, duration)
         self._spline_start = t
 
     def set_targets(self, t: float) -> None:

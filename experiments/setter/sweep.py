@@ -56,6 +56,7 @@ class EpisodeJob:
     stop_below: float | None = TABLE_TOP
     record_conditions: bool = True
     attempt_unreachable: bool = False
+    limits: str = "panda"
 
     @property
     def config_name(self) -> str:
@@ -92,6 +93,14 @@ def summary_row(job: EpisodeJob, log: Any) -> dict[str, Any]:
         "position_error": math.nan if first is None else first["position_error"],
         "normal_error": math.nan if first is None else first.get("normal_error", math.nan),
         "bounces": consecutive_bounces(log),
+        "in_time": bool(summary["plans"]) and bool(summary["plans"][0].get("in_time", False)),
+        "executable": summary["executable"],
+        "velocity_ratio_max": summary["velocity_ratio_max"],
+        "acceleration_ratio_max": summary["acceleration_ratio_max"],
+        "jerk_ratio_max": summary["jerk_ratio_max"],
+        "command_violations": summary["command_violations"],
+        "braking_ticks": summary["braking_ticks"],
+        "braking_chain_error_max": summary["braking_chain_error_max"],
         "closed_chain_error_max": summary["closed_chain_error_max"],
         "joint_limit_violation_max": summary["joint_limit_violation_max"],
         "condition_mean": _nan(summary["condition_number"]["mean"]),
@@ -122,6 +131,7 @@ def run_job(job: EpisodeJob) -> dict[str, Any]:
         posture=job.posture,
         solver=job.solver,
         attempt_unreachable=job.attempt_unreachable,
+        limits=job.limits,
     )
     log = run_episode(
         get_robot(),

@@ -76,6 +76,11 @@ def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "p05": float(np.percentile(bounces, 5)) if bounces.size else math.nan,
             "at_cap": int(np.sum(bounces >= entry["max_bounces"])),
         }
+        entry["executable"] = sum(1 for row in group if row.get("executable"))
+        ratios = [row.get("acceleration_ratio_max") for row in group]
+        entry["acceleration_ratio_max"] = max(
+            (r for r in ratios if r is not None), default=math.nan
+        )
         speed = np.array([row["ticks_per_second"] for row in group], dtype=float)
         entry["ticks_per_second_median"] = float(np.median(speed))
         out[config] = entry
@@ -88,12 +93,15 @@ def markdown_table(summary: dict[str, dict[str, Any]], gravity: float) -> str:
         f"Random throws at g = {gravity:g} m/s^2. Success: x-y speed after the first impact "
         f"< {SUCCESS_XY_SPEED} m/s, over reachable throws (95% Wilson interval). Errors: median "
         "/ 95th percentile over reachable, caught throws. Bounces: consecutive paddle bounces "
-        "(median / 5th percentile), counted only where max bounces > 1.",
+        "(median / 5th percentile), counted only where max bounces > 1. Executable: episodes "
+        "whose whole command stream a Panda accepts (`check_commands`, published limits); "
+        "accel. ratio: the largest |commanded acceleration| / limit over all episodes.",
         "",
         "| configuration | throws | reachable | caught | success | 95% CI | x-y speed (m/s) "
         "| position error (m) | closed-chain error | joint-limit violation (rad) | cond. mean "
-        "| bounces (max) | ticks/s |",
-        "| --- | ---: | ---: | ---: | ---: | --- | --- | --- | --- | --- | --- | --- | ---: |",
+        "| bounces (max) | executable | accel. ratio | ticks/s |",
+        "| --- | ---: | ---: | ---: | ---: | --- | --- | --- | --- | --- | --- | --- | ---: "
+        "| ---: | ---: |",
     ]
     for config, e in summary.items():
         low, high = e["success_ci95"]
@@ -115,9 +123,14 @@ def markdown_table(summary: dict[str, dict[str, Any]], gravity: float) -> str:
                 )
             )
             + f" | {e['condition_mean']['median']:.1f} | {bounces} "
+            f"| {e['executable']} / {e['throws']} | {_ratio(e['acceleration_ratio_max'])} "
             f"| {e['ticks_per_second_median']:.0f} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _ratio(value: float) -> str:
+    return "n/a" if not math.isfinite(value) else f"{value:.3g}"
 
 
 def _g(value: float) -> str:
