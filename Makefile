@@ -28,7 +28,8 @@ lint: $(STAMP)
 RESULTS ?= out/results
 
 # The report's tables and figures plus a reduced Monte Carlo sweep, with the Panda's limits
-# (the default) and again with the ideal position+velocity limits into $(RESULTS)/ideal.
+# (the default) and again with the ideal position+velocity limits into $(RESULTS)/ideal
+# (~12 min on 2 shared cores).
 MC_THROWS ?= 12
 experiments: $(STAMP)
 	$(PY) -m experiments.edge_scan --out $(RESULTS)/edge_scan

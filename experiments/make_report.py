@@ -22,6 +22,65 @@ def _read(path: Path) -> str:
     return path.read_text() if path.exists() else f"*(not run: {path} missing)*\n"
 
 
+IDEAL = "ideal"
+
+
+def _limits_section(results: Path) -> list[str]:
+    """What the Panda's limits changed: each Table I case's commands under both modes."""
+    parts = [
+        "## 0. Commands a real Panda accepts (issue 11)\n",
+        "Every study below runs twice: with the Panda's published position, velocity, "
+        "acceleration and jerk limits (`--limits panda`, the default: `wbc.MotionLimit` is the "
+        "`qp` hierarchy's box, the controller starts at rest and each episode ends with a "
+        "chain-aware braking phase to an exactly zero command), and with the idealised "
+        "position+velocity limits of the report (`--limits ideal`, under `ideal/`). Every "
+        "logged command stream is checked the way libfranka does (`wbc.check_commands`, 1 "
+        "command per tick, backward differences from rest, last command zero) against the "
+        "*published* limits in both modes. What changed and why: under `ideal` the hierarchy "
+        "may reverse a joint within one tick (an acceleration of hundreds of times the limit; a "
+        "Panda aborts on the first such cycle); under `panda` the box caps each command's "
+        "change, the splines start from the paddle's current velocity after an impact (no "
+        "velocity step), and the reachability probe rehearses each plan under the limits, so a "
+        "throw the arms cannot meet in time is reported unreachable. The null-space solvers "
+        "have no box: under `panda` they get the braking phase and the splines, not the limits, "
+        "and their commands are only checked.\n",
+        "| throw | solver | ordering | limits | executable | velocity / acceleration / jerk "
+        "ratio max | x-y speed after 1st impact (m/s) | bounces |",
+        "| --- | --- | --- | --- | --- | --- | ---: | ---: |",
+    ]
+    for label, folder in (("panda", results), (IDEAL, results / IDEAL)):
+        summary = folder / "task_ordering" / "summary.json"
+        if not summary.exists():
+            continue
+        for row in json.loads(summary.read_text())["rows"]:
+            speed = row["xy_speed_after"]
+            parts.append(
+                f"| {row['scenario']} | {row['solver']} | {row['ordering']} | {label} "
+                f"| {'yes' if row['executable'] else 'no'} | {row['velocity_ratio_max']:.3g} / "
+                f"{row['acceleration_ratio_max']:.3g} / {row['jerk_ratio_max']:.3g} "
+                f"| {'n/a' if speed is None else f'{speed:.3g}'} | {row['bounces']} |"
+            )
+    parts.append("")
+    for name in ("soak", "soak_g9.81"):
+        counts = results / name / "counts.json"
+        if counts.exists():
+            parts += [
+                f"Soak `{name}` (`make soak`, random throws to the first impact):\n",
+                "```json\n" + counts.read_text().strip() + "\n```\n",
+            ]
+    return parts
+
+
+def _both(results: Path, study: str, file: str) -> list[str]:
+    """A study's table with the Panda's limits, then with the ideal ones."""
+    return [
+        "With the Panda's limits (`--limits panda`):\n",
+        _read(results / study / file),
+        "With the ideal limits (`--limits ideal`, the report's idealised arms):\n",
+        _read(results / IDEAL / study / file),
+    ]
+
+
 def build(results: Path) -> str:
     """The report's markdown text."""
     parts = [
@@ -31,6 +90,7 @@ def build(results: Path) -> str:
         "`make results-full` runs the long sweep; `make experiments` and "
         "`make experiments-full` do the same into the untracked `out/results`). Gravity 1.0 unless stated, 0.15 m paddle, "
         "example-robot-data's Panda.\n",
+        *_limits_section(results),
         "## 1. Task ordering (report V.A, Table I)\n",
         "x-y speed of the ball just after the first impact and paddle position error at that "
         "impact (impact point to paddle centre). `qp`: our strict lexicographic QP hierarchy "
@@ -38,7 +98,7 @@ def build(results: Path) -> str:
         "14-column damped pseudo-inverse); `nullspace-arm-split`: the report's own construction "
         "(arm 2's columns, arm 1 through the closed chain, report III.B-C). `edge`: a throw met "
         "5 cm beyond the grip's reach (see `experiments/edge_scan.py`), attempted anyway.\n",
-        _read(results / "task_ordering" / "table.md"),
+        *_both(results, "task_ordering", "table.md"),
     ]
     summary = results / "task_ordering" / "summary.json"
     if summary.exists():
@@ -55,20 +115,23 @@ def build(results: Path) -> str:
         "## 2. The posture task (report V.B, Table II)\n",
         "Condition number of the stacked `[J_p; J_s; J_t]` over a 10 s episode of the report "
         "throw, with and without the posture level.\n",
-        _read(results / "posture" / "table.md"),
+        *_both(results, "posture", "table.md"),
     ]
     for figure in sorted((results / "posture").glob("condition_*.png")):
         parts.append(f"![{figure.stem}](posture/{figure.name})\n")
     for figure in sorted((results / "posture").glob("pose_*.png")):
         parts.append(f"![{figure.stem}](posture/{figure.name})\n")
     parts.append("## 3. Many throws (Monte Carlo)\n")
-    for folder in ("monte_carlo_full", "monte_carlo"):
+    for folder in ("monte_carlo_full", "monte_carlo", f"{IDEAL}/monte_carlo"):
         for run in sorted((results / folder).glob("g*")):
             if not (run / "summary.md").exists():
                 continue
             label = "long sweep" if folder == "monte_carlo_full" else "`make experiments` size"
+            limits = "ideal limits" if folder.startswith(IDEAL) else "Panda limits"
+            if folder == "monte_carlo_full":
+                limits = "ideal limits (not rerun for issue 11)"
             parts += [
-                f"### {label}, {run.name.replace('g', 'g = ', 1)}\n",
+                f"### {label}, {run.name.replace('g', 'g = ', 1)}, {limits}\n",
                 (run / "summary.md").read_text(),
                 f"Rows: [`{folder}/{run.name}/rows.csv`]({folder}/{run.name}/rows.csv)\n",
                 f"![cdf]({folder}/{run.name}/cdf_xy_speed_after.png)\n",

@@ -71,7 +71,7 @@ def run_case(case: PostureCase) -> dict[str, Any]:
         "posture": case.posture,
         "condition_mean": summary["condition_number"]["mean"],
         "condition_std": summary["condition_number"]["std"],
-        "condition_final": float(a["condition_stacked"][-1]),
+        "condition_final": float(a["condition_stacked"][~a["braking"]][-1]),  # last control tick
         "caught": summary["caught"],
         "bounces": summary["bounces"],
         "xy_speed_after_first_impact": summary["xy_speed_after_first_impact"],

@@ -39,14 +39,16 @@ def test_report_throw_is_set_straight_up_and_keeps_bouncing(report_episode):
 def test_log_shapes_and_summary_keys(report_episode):
     arrays = report_episode.arrays
     ticks = report_episode.ticks
+    rows = ticks + report_episode.braking_ticks  # the braking ticks are logged after the rest
     assert ticks == 3000
-    assert arrays["q"].shape == (ticks, 14)
-    assert arrays["residuals"].shape == (ticks, 4)
-    assert np.all(np.isfinite(arrays["condition_stacked"]))
+    assert arrays["q"].shape == (rows, 14)
+    assert arrays["residuals"].shape == (rows, 4)
+    assert np.all(np.isfinite(arrays["condition_stacked"][~arrays["braking"]]))
     summary = report_episode.summary()
     for key in (
         "impacts", "closed_chain_error_max", "joint_limit_violation_max", "condition_number",
-        "ticks", "reachable",
+        "ticks", "reachable", "executable", "velocity_ratio_max", "acceleration_ratio_max",
+        "jerk_ratio_max", "first_violation", "braking_ticks", "braking_chain_error_max",
     ):  # fmt: skip
         assert key in summary
     assert set(summary["condition_number"]) == {"mean", "std"}

@@ -35,6 +35,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
         (["--paddle-radius", "0"], "paddle_radius"),
         (["--p0", "1", "2"], "--p0"),
         (["--no-such-flag"], "--no-such-flag"),
+        (["--limits", "infinite"], "--limits"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(args, needle):
@@ -137,8 +138,10 @@ def test_short_run_writes_summary_and_log(tmp_path):
     assert status == 0
     summary = json.loads(summary_path.read_text())
     assert summary["ticks"] == 100 and summary["reachable"]
+    assert summary["executable"] and summary["first_violation"] is None
     with np.load(log_path) as data:
-        assert data["q"].shape == (100, 14)
+        assert data["q"].shape == (100 + summary["braking_ticks"], 14)
+        assert not np.any(data["q_dot"][-1])  # at rest
     assert (tmp_path / "plots" / "ball_velocity.png").stat().st_size > 10_000
     assert (tmp_path / "plots" / "condition_numbers.png").stat().st_size > 10_000
 
@@ -167,3 +170,14 @@ def test_replay_of_an_episode_shows_the_robot_paddle_and_ball(tmp_path: Path):
     assert foreground(png).mean() > 0.01, "the screenshot looks like an empty background"
     assert robot.sum() > 3000, "no robot in the screenshot"
     assert paddle.sum() > 200, "no paddle (or ball) in the screenshot"
+
+
+def test_ideal_limits_are_an_option_and_the_checker_still_reports(tmp_path, capsys):
+    path = tmp_path / "s.json"
+    assert main(["--limits", "ideal", "--duration", "0.1", "--json", str(path)]) == 0
+    summary = json.loads(path.read_text())
+    assert summary["settings"]["limits"] == "ideal" and summary["braking_ticks"] == 0
+    assert not summary["executable"]  # the last command is not zero, at least
+    for key in ("velocity_ratio_max", "acceleration_ratio_max", "jerk_ratio_max"):
+        assert summary[key] >= 0.0
+    assert "executable on a Panda" in capsys.readouterr().out

@@ -15,6 +15,7 @@ def test_clean_throws_count_zero_failures():
     assert counts["throws"] == 2 and counts["crashes"] == 0
     assert counts["nan_ticks"] == 0 and counts["joint_limit_violation_ticks"] == 0
     assert counts["episodes_chain_error_over_1mm"] == 0
+    assert counts["command_violations"] == 0 and counts["episodes_not_executable"] == 0
     assert counts["ticks"] > 0
 
 

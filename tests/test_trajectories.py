@@ -139,3 +139,33 @@ def test_normal_spline_is_rodrigues_rotation_of_the_start(rng):
             progress = progress**3 * (10.0 + progress * (-15.0 + 6.0 * progress))
             expected = rotate_about_axis(spline.start, spline.axis, spline.angle * progress)
             np.testing.assert_allclose(normal, expected, atol=1e-14)
+
+
+def test_splines_from_motion_start_at_the_current_velocity_and_end_at_rest():
+    from experiments.setter.trajectories import NormalSpline, PositionSpline
+
+    rng = np.random.default_rng(3)
+    duration, h = 0.7, 1e-6
+    p0, pf, v0 = rng.normal(size=(3, 3))
+    spline = PositionSpline(p0, pf, duration, v0)
+    np.testing.assert_allclose(spline.evaluate(0.0)[1], v0)  # no velocity step
+    np.testing.assert_allclose(spline.evaluate(duration - 1e-9)[0], pf, atol=1e-8)
+    np.testing.assert_allclose(spline.evaluate(duration - 1e-9)[1], 0.0, atol=1e-6)
+    t = 0.3
+    slope = (spline.evaluate(t + h)[0] - spline.evaluate(t - h)[0]) / (2 * h)
+    np.testing.assert_allclose(slope, spline.evaluate(t)[1], atol=1e-6)
+    n0 = np.array([0.0, 0.0, 1.0])
+    nf = np.array([0.3, 0.1, 1.0]) / np.linalg.norm([0.3, 0.1, 1.0])
+    omega0 = np.array([0.5, -1.0, 0.2])
+    turning = NormalSpline(n0, nf, duration, omega0)
+    normal, omega = turning.evaluate(0.0)
+    np.testing.assert_allclose(np.cross(omega, normal), np.cross(omega0, n0), atol=1e-12)
+    normal, omega = turning.evaluate(t)
+    rate = (turning.evaluate(t + h)[0] - turning.evaluate(t - h)[0]) / (2 * h)
+    assert abs(np.linalg.norm(normal) - 1.0) < 1e-12
+    np.testing.assert_allclose(rate, np.cross(omega, normal), atol=1e-6)
+    np.testing.assert_allclose(turning.evaluate(duration)[0], nf)
+    # from rest: exactly the rest-to-rest splines
+    rest = PositionSpline(p0, pf, duration)
+    assert np.array_equal(PositionSpline(p0, pf, duration, np.zeros(3)).evaluate(t)[0],
+                          rest.evaluate(t)[0])  # fmt: skip

@@ -48,8 +48,14 @@ class EpisodeLog:
 
     @property
     def ticks(self) -> int:
-        """Number of control ticks logged (the braking ticks included)."""
-        return int(self.arrays["t"].shape[0])
+        """Number of control ticks (the braking ticks after them not counted; the arrays have
+        ``ticks + braking_ticks`` rows)."""
+        return int(np.sum(~self.arrays["braking"]))
+
+    @property
+    def braking_ticks(self) -> int:
+        """Number of braking ticks logged after the control ticks."""
+        return int(np.sum(self.arrays["braking"]))
 
     def command_check(self) -> CommandCheck:
         """The logged commands checked against the Panda's limits, from rest (cached)."""
@@ -87,8 +93,8 @@ class EpisodeLog:
             "jerk_ratio_max": check.jerk_ratio_max,
             "command_violations": check.violation_count,
             "first_violation": asdict(check.violations[0]) if check.violations else None,
-            "last_command_max": float(np.max(np.abs(a["q_dot"][-1]))) if self.ticks else None,
-            "braking_ticks": int(np.sum(braking)),
+            "last_command_max": float(np.max(np.abs(a["q_dot"][-1]))) if len(braking) else None,
+            "braking_ticks": self.braking_ticks,
             "braking_chain_error_max": float(np.max(chain[braking], initial=0.0)),
             "condition_number": {
                 "mean": float(np.mean(finite)) if finite.size else None,
