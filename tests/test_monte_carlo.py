@@ -48,7 +48,11 @@ def _same_rows(a, b):
     assert len(a) == len(b)
     for left, right in zip(a, b, strict=True):
         assert left.keys() == right.keys()
-        for key in left:
+        # A tick the QP leaves unsolved (position-first at g = 9.81 under the Panda's motion
+        # limit: ProxQP stops short on a saturated box) applies the higher levels' solution, and
+        # where it stops depends on round-off: such episodes agree in their outcome only.
+        settled = left["unsolved_ticks"] == 0 and right["unsolved_ticks"] == 0
+        for key in left if settled else ("config", "seed", "reachable", "caught", "bounces"):
             x, y = left[key], right[key]
             if isinstance(x, float) and isinstance(y, float):
                 # ProxQP is deterministic to round-off only (README); the normal error is an
@@ -71,6 +75,7 @@ def test_local_pool_and_dask_local_cluster_give_the_same_rows():
         remote = monte_carlo.run_sweep(jobs, _tmp_out(), dask_address=cluster.scheduler_address,
                                        progress=False)  # fmt: skip
     _same_rows(local, remote)
+    assert any(row["unsolved_ticks"] == 0 for row in local)  # compared in full
     assert np.all([row["caught"] for row in local if row["reachable"]])
 
 
