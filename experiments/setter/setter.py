@@ -6,12 +6,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robots import DualPanda
+from robots import DualPanda, panda_motion_limit
 from wbc import (
     SOLVERS,
     Configuration,
     Controller,
     Level,
+    Limit,
+    MotionLimit,
     NormalTask,
     PositionTask,
     PostureTask,
@@ -23,6 +25,7 @@ from wbc import (
 from .ball import BallState
 from .errors import ScenarioError
 from .planner import ImpactPlan, plan_impact
+from .probe import RETRY_APPROACH_FRACTIONS, ReachProbe, choose_approach
 from .trajectories import NormalSpline, PositionSpline
 
 #: Orderings of the secondary and tertiary levels.
@@ -34,6 +37,10 @@ ARM_SPLIT_SOLVER = "nullspace-arm-split"
 SETTER_SOLVERS = (*SOLVERS, ARM_SPLIT_SOLVER)
 #: Shortest spline (s): a plan made just before an impact still moves smoothly.
 MIN_APPROACH_TIME = 0.05
+#: Joint limits of the ``qp`` hierarchy: ``panda`` (the Panda's published position, velocity,
+#: acceleration and jerk limits, :class:`~wbc.MotionLimit`: commands a real Panda accepts) or
+#: ``ideal`` (the model's position and velocity limits only: the report's idealised arms).
+LIMIT_MODES = ("panda", "ideal")
 
 
 @dataclass(frozen=True)
@@ -48,7 +55,9 @@ class SetterSettings:
     secondary/tertiary velocities built from arm 2's columns and mapped to arm 1 through the
     chain (report III.B-C). ``attempt_unreachable`` tracks a plan even when the reachability
     probe says the arms cannot meet it (the hierarchy then sacrifices its lower levels); by
-    default such a throw is not attempted.
+    default such a throw is not attempted. ``limits`` is ``"panda"`` (:data:`LIMIT_MODES`):
+    the ``qp`` hierarchy's box is the Panda's :class:`~wbc.MotionLimit`, so every command is one
+    a real Panda accepts (the null-space solvers have no box: their commands are only checked).
     """
 
     ordering: str = "normal-first"
@@ -62,11 +71,16 @@ class SetterSettings:
     approach_fraction: float = 0.5
     reach_tolerance: float = 0.02
     attempt_unreachable: bool = False
+    limits: str = "panda"
 
     def __post_init__(self) -> None:
         if self.ordering not in ORDERINGS:
             raise ScenarioError(
                 f"unknown ordering {self.ordering!r}; valid orderings are: {', '.join(ORDERINGS)}"
+            )
+        if self.limits not in LIMIT_MODES:
+            raise ScenarioError(
+                f"unknown limits {self.limits!r}; valid limits are: {', '.join(LIMIT_MODES)}"
             )
         if self.solver not in SETTER_SOLVERS:
             raise ScenarioError(
@@ -109,6 +123,7 @@ class PlanRecord:
     reachable: bool
     reach_position_error: float
     reach_normal_error: float
+    in_time: bool = True
 
     @property
     def impact_time(self) -> float:
@@ -128,6 +143,8 @@ class BallSetter:
         self.settings = settings
         self.gravity = float(gravity)
         self.config = Configuration(robot.model, robot.q_home)
+        #: The Panda's limits (also the reference of the command checker in every mode).
+        self.motion_limit: MotionLimit = panda_motion_limit(robot.model)
         self.chain, self.normal, self.position, self.posture, self.controller = self._build(
             self.config, settings
         )
@@ -137,9 +154,7 @@ class BallSetter:
         self._position_spline: PositionSpline | None = None
         self._normal_spline: NormalSpline | None = None
         self._spline_start = 0.0
-        self._probe: tuple[Configuration, NormalTask, PositionTask, VelocityController] | None = (
-            None
-        )
+        self._probe: ReachProbe | None = None
 
     def _build(
         self, config: Configuration, settings: SetterSettings
@@ -153,6 +168,9 @@ class BallSetter:
             chain, normal, position, posture if settings.posture else None, settings.ordering
         )
         controller: VelocityController
+        limits: list[Limit] | None = None
+        if settings.limits == "panda" and settings.solver == "qp":
+            limits = [self.motion_limit]
         if settings.solver == ARM_SPLIT_SOLVER:
             from .report_nullspace import ArmSplitNullspaceController
 
@@ -161,7 +179,9 @@ class BallSetter:
             )
         else:
             damping = settings.damping if settings.solver == "nullspace" else 0.0
-            controller = Controller(config, stack, solver=settings.solver, damping=damping)
+            controller = Controller(
+                config, stack, solver=settings.solver, damping=damping, limits=limits
+            )
         return chain, normal, position, posture, controller
 
     def paddle_center(self) -> np.ndarray:
@@ -172,31 +192,32 @@ class BallSetter:
         """Paddle normal now (unit, world), shape ``(3,)``."""
         return self.normal.compute_normal(self.config)
 
+    def _probe_copy(self) -> ReachProbe:
+        if self._probe is None:
+            settings = SetterSettings(
+                solver="qp", ordering="normal-first", limits=self.settings.limits
+            )
+
+            def build(config: Configuration) -> tuple[NormalTask, PositionTask, VelocityController]:
+                _, normal, position, _, controller = self._build(config, settings)
+                return normal, position, controller
+
+            self._probe = ReachProbe(
+                self.config.q, self.robot.model, build, self.settings.reach_tolerance
+            )
+        return self._probe
+
     def check_reachable(self, point: np.ndarray, normal: np.ndarray) -> tuple[bool, float, float]:
         """Can the arms hold the paddle centre at ``point`` facing ``normal``?
 
         Answered with the hierarchy itself: a copy of the robot is driven from the current
         configuration to the static targets (normal first, bounded QP) for up to 2 s of
-        simulated time in 20 ms steps. Returns (reachable, position error m, normal error rad).
+        simulated time in 20 ms steps (with the settings' limits at that period, from rest;
+        :class:`~experiments.setter.probe.ReachProbe`).
+        Returns (reachable, position error m, normal error rad).
         """
-        if self._probe is None:
-            probe_config = Configuration(self.robot.model, self.config.q)
-            probe_settings = SetterSettings(solver="qp", ordering="normal-first")
-            _, normal_task, position_task, _, controller = self._build(probe_config, probe_settings)
-            self._probe = (probe_config, normal_task, position_task, controller)
-        probe_config, normal_task, position_task, controller = self._probe
-        probe_config.update(self.config.q)
-        normal_task.set_target(normal)
-        position_task.set_target(point)
-        dt = 0.02
-        for _ in range(100):
-            result = controller.compute_velocity(probe_config, dt)
-            probe_config.update(probe_config.integrate(result.q_dot, dt))
-        position_error = float(np.linalg.norm(position_task.compute_error(probe_config)))
-        cosine = float(np.clip(normal_task.compute_normal(probe_config) @ normal, -1.0, 1.0))
-        normal_error = float(np.arccos(cosine))
-        reachable = position_error < self.settings.reach_tolerance and normal_error < 0.05
-        return reachable, position_error, normal_error
+        result = self._probe_copy().hold(self.config.q, point, normal)
+        return result.reached, result.position_error, result.normal_error
 
     def replan(self, t: float, ball: BallState) -> PlanRecord | None:
         """Plan the next impact from the ball's state at time ``t``; start the splines if the
@@ -214,21 +235,58 @@ class BallSetter:
         reachable, position_error, normal_error = self.check_reachable(
             plan.point, plan.desired_normal
         )
-        record = PlanRecord(t, plan, reachable, position_error, normal_error)
-        attempt = reachable or self.settings.attempt_unreachable
+        approach = max(MIN_APPROACH_TIME, self.settings.approach_fraction * plan.time_to_impact)
+        in_time = True
+        if reachable and self.settings.limits == "panda":
+            # with the Panda's limits, can the arms also get there by the impact? (a longer
+            # approach, if the default one is too fast for them)
+            controller = self.controller
+            velocity = controller.history.velocity if isinstance(controller, Controller) else None
+            fractions = (self.settings.approach_fraction, *RETRY_APPROACH_FRACTIONS)
+            durations = [max(MIN_APPROACH_TIME, f * plan.time_to_impact) for f in fractions]
+            approach, rehearsal = choose_approach(
+                self._probe_copy(), self.config.q, velocity, plan.time_to_impact,
+                [d for d in dict.fromkeys(durations) if d >= approach],
+                lambda duration: self._splines(plan.point, plan.desired_normal, duration),
+            )  # fmt: skip
+            in_time = rehearsal.reached
+            position_error = max(position_error, rehearsal.position_error)
+            normal_error = max(normal_error, rehearsal.normal_error)
+        record = PlanRecord(
+            t, plan, reachable and in_time, position_error, normal_error, in_time=in_time
+        )
+        attempt = record.reachable or self.settings.attempt_unreachable
         self.active_plan = record if attempt else None
         if attempt:
-            approach = max(MIN_APPROACH_TIME, self.settings.approach_fraction * plan.time_to_impact)
             self._start_splines(t, plan.point, plan.desired_normal, approach)
         else:
             self._start_splines(t, self.home_center, self.home_normal, 1.0)
         return record
 
+    def paddle_twist(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The paddle's linear (m/s) and angular (rad/s) velocity under the last command (3,)
+        each, world axes; None when the controller keeps no history (the ``ideal`` mode's
+        splines start from rest, as the report's)."""
+        if self.settings.limits != "panda" or not isinstance(self.controller, Controller):
+            return None
+        jacobian = self.config.get_frame_jacobian(self.robot.paddle_frame)
+        twist = jacobian @ self.controller.history.velocity
+        return twist[:3], twist[3:]
+
+    def _splines(
+        self, point: np.ndarray, normal: np.ndarray, duration: float
+    ) -> tuple[PositionSpline, NormalSpline]:
+        twist = self.paddle_twist()
+        linear, angular = (None, None) if twist is None else twist
+        return (
+            PositionSpline(self.paddle_center(), point, duration, linear),
+            NormalSpline(self.paddle_normal(), normal, duration, angular),
+        )
+
     def _start_splines(
         self, t: float, point: np.ndarray, normal: np.ndarray, duration: float
     ) -> None:
-        self._position_spline = PositionSpline(self.paddle_center(), point, duration)
-        self._normal_spline = NormalSpline(self.paddle_normal(), normal, duration)
+        self._position_spline, self._normal_spline = self._splines(point, normal, duration)
         self._spline_start = t
 
     def set_targets(self, t: float) -> None:
