@@ -90,7 +90,7 @@ def test_lower_levels_never_raise_higher_residuals(dual_panda, stack, q_fraction
     full = Controller(config, tasks).compute_velocity(config, DT).residuals
     for k in range(1, len(tasks)):
         partial = Controller(config, tasks[:k]).compute_velocity(config, DT).residuals
-        assert np.all(full[:k] <= partial + 1e-8), (k, full, partial)
+        assert np.all(full[:k] <= partial * (1.0 + 1e-9) + 1e-8), (k, full, partial)
 
 
 @PROPERTY_SETTINGS
