@@ -47,6 +47,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="qp joint limits: panda (position, velocity, acceleration, jerk; commands a real "
         "Panda accepts, braking to rest at the end) or ideal (position and velocity only)",
     )  # fmt: skip
+    parser.add_argument(
+        "--no-collision-avoidance", action="store_true",
+        help="drop the qp hierarchy's collision avoidance (velocity dampers on the arm-arm, "
+        "table, paddle and obstacle pairs, in the top level with the closed chain)",
+    )  # fmt: skip
     parser.add_argument("--paddle-radius", type=float, default=0.15, help="m")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
     parser.add_argument(
@@ -124,12 +129,20 @@ def print_summary(summary: dict[str, Any]) -> None:
          f"{summary['braking_ticks']} ({_number(summary['braking_chain_error_max'])})"),
         ("cond [J_p; J_s; J_t] mean +/- std",
          "n/a" if condition["mean"] is None else f"{condition['mean']:.2f} +/- {condition['std']:.3f}"),
+        ("closest collision pair (m)", _closest(summary.get("collision_distance_min"))),
         ("ticks (unsolved)", f"{summary['ticks']} ({summary['unsolved_ticks']})"),
         ("tick time median (ms)", f"{1e3 * summary['tick_time_median']:.3f}"),
     ]  # fmt: skip
     width = max(len(name) for name, _ in rows)
     for name, value in rows:
         print(f"{name:<{width}}  {value}")
+
+
+def _closest(closest: dict[str, Any] | None) -> str:
+    if closest is None:
+        return "n/a"
+    first, second = closest["pair"]
+    return f"{closest['distance']:.4f} ({first} - {second} at t = {closest['t']:.3f} s)"
 
 
 def _violation(violation: dict[str, Any] | None) -> str:
@@ -158,8 +171,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from experiments.setter.collisions import closest_approach
     from experiments.setter.episode import run_episode
     from experiments.setter.plots import write_episode_figures
+    from experiments.setter.scenarios import pole_collision_model
     from experiments.setter.storage import save_json, save_log_arrays
     from robots import load_dual_panda
 
@@ -169,10 +184,14 @@ def _run(args: argparse.Namespace) -> int:
         solver=args.solver,
         dt=args.dt,
         limits=args.limits,
+        collision_avoidance=not args.no_collision_avoidance,
     )
     world = BallWorld(gravity=args.gravity)
     throw = _throw(args)
     robot = load_dual_panda(paddle_radius=args.paddle_radius)
+    collision_model = (
+        pole_collision_model(robot, visual=True) if args.scenario == "collision" else None
+    )
     scene = None
     live = args.viewer or args.keep_open or args.wait_for_browser is not None
     live = live or args.start_delay != 0.0  # every viewer flag implies --viewer
@@ -185,8 +204,16 @@ def _run(args: argparse.Namespace) -> int:
     try:
         if scene is not None and live:
             scene.wait_for_watcher(args.wait_for_browser, args.start_delay)
-        log = run_episode(robot, throw, settings, world, args.duration, observer=scene)
+        log = run_episode(
+            robot, throw, settings, world, args.duration, observer=scene,
+            collision_model=collision_model,
+        )  # fmt: skip
         summary = log.summary()
+        closest = closest_approach(robot, log.arrays["q"], collision_model)
+        summary["collision_distance_min"] = {
+            "distance": closest.distance, "pair": [closest.first, closest.second],
+            "t": closest.sample * settings.dt,
+        }  # fmt: skip
         if args.json:
             save_json(args.json, summary)
         if args.log:

@@ -12,6 +12,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+import pinocchio as pin
 
 from robots import DualPanda
 from wbc import Controller, PositionLimit
@@ -51,6 +52,7 @@ def run_episode(
     stop_after_impacts: int | None = None,
     stop_below: float | None = None,
     record_conditions: bool = True,
+    collision_model: pin.GeometryModel | None = None,
 ) -> EpisodeLog:
     """Throw the ball and run the setter for ``duration`` seconds (at ``settings.dt``), then
     (Panda limits, ``qp``) brake to rest.
@@ -62,12 +64,14 @@ def run_episode(
     height ``h`` (m), e.g. the table top: the run of consecutive bounces is over.
     ``record_conditions=False`` skips the per-tick condition-number SVDs (the condition columns
     stay NaN). The log then holds only the ticks that ran (and the braking ticks).
+    ``collision_model``: the setter's collision geometries (e.g. with obstacles added by
+    :func:`robots.add_obstacle`); :func:`robots.setter_collision_model` when omitted.
     """
     settings = settings or SetterSettings()
     world = world or BallWorld()
     dt = settings.dt
     n_ticks = max(1, round(duration / dt))
-    setter = BallSetter(robot, settings, world.gravity)
+    setter = BallSetter(robot, settings, world.gravity, collision_model)
     setter.controller.reset()  # a motion starts at rest
     limits = PositionLimit(robot.model)
     ball = BallState(throw.p0, throw.v0)

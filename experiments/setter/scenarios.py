@@ -5,13 +5,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import coal
 import numpy as np
+import pinocchio as pin
+
+from robots import DualPanda, add_obstacle, setter_collision_model
 
 from .ball import as_vector3, check_positive
 from .errors import ScenarioError
 
 #: Scenario names accepted by :func:`make_throw`.
-SCENARIOS = ("report", "singular", "edge", "random")
+SCENARIOS = ("report", "singular", "edge", "random", "collision")
 #: The ``edge`` throw: the report's p0 and v0_z with a slower v0_x, so the ball is met farther out.
 #: Found by ``python -m experiments.edge_scan`` (scan of v0_x, i.e. of the impact distance): with
 #: v0_x >= -0.43 the two-handed grip cannot put the paddle centre on the impact point while
@@ -72,14 +76,14 @@ def random_throw(
 def make_throw(
     scenario: str, gravity: float = 1.0, seed: int = 0, aim_center: np.ndarray | None = None
 ) -> Throw:
-    """The throw of a named scenario (``report``, ``singular``, ``edge`` or ``random`` with
-    ``seed``).
+    """The throw of a named scenario (``report``, ``singular``, ``edge``, ``random`` with
+    ``seed``, or ``collision``: the report throw, with :func:`pole_collision_model`'s pole).
 
     ``report`` and ``singular`` are the original program's throws for its g = 1 world; ``edge``
     is ours (see ``EDGE_V0X``).
     """
-    if scenario == "report":
-        return Throw(np.array([1.5, 0.0, 1.5]), np.array([-1.0, 0.0, 0.85]), "report")
+    if scenario in ("report", "collision"):  # collision: the same throw, a pole in the way
+        return Throw(np.array([1.5, 0.0, 1.5]), np.array([-1.0, 0.0, 0.85]), scenario)
     if scenario == "singular":
         return Throw(np.array([1.5, 0.0, 1.5]), np.array([-0.55, 0.0, 0.85]), "singular")
     if scenario == "edge":
@@ -89,3 +93,30 @@ def make_throw(
     raise ScenarioError(
         f"unknown scenario {scenario!r}; valid scenarios are: {', '.join(SCENARIOS)}"
     )
+
+
+#: The ``collision`` scenario: the report throw with a pole standing on the table at this (x, y)
+#: (m, world), where without collision avoidance an arm comes within 5 mm of it (found by
+#: ``python -m experiments.collision_scan``).
+COLLISION_POLE = (0.10, -0.70)
+#: The pole: a box of this width (m, square section) and height (m), standing on the table top
+#: (z = 1 m), under the left arm's second link.
+POLE_WIDTH = 0.05
+POLE_HEIGHT = 0.35
+
+
+def pole_collision_model(
+    robot: DualPanda,
+    where: tuple[float, float] = COLLISION_POLE,
+    height: float = POLE_HEIGHT,
+    visual: bool = False,
+) -> pin.GeometryModel:
+    """The setter's collision model with a pole (``obstacle_pole``) of ``height`` (m) at
+    ``where`` (x, y, m); ``visual``: also add it to ``robot.visual_model`` (for the viewer;
+    this changes the robot)."""
+    model = setter_collision_model(robot)
+    placement = pin.SE3(np.eye(3), np.array([where[0], where[1], 1.0 + height / 2]))
+    visual_model = robot.visual_model if visual else robot.visual_model.copy()
+    shape = coal.Box(POLE_WIDTH, POLE_WIDTH, height)
+    add_obstacle(model, visual_model, "obstacle_pole", shape, placement)
+    return model

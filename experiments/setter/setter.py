@@ -5,10 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
-from robots import DualPanda, panda_motion_limit
+from robots import DualPanda, panda_motion_limit, setter_collision_avoidance
 from wbc import (
     SOLVERS,
+    CollisionAvoidance,
     Configuration,
     Controller,
     Level,
@@ -58,6 +60,9 @@ class SetterSettings:
     default such a throw is not attempted. ``limits`` is ``"panda"`` (:data:`LIMIT_MODES`):
     the ``qp`` hierarchy's box is the Panda's :class:`~wbc.MotionLimit`, so every command is one
     a real Panda accepts (the null-space solvers have no box: their commands are only checked).
+    ``collision_avoidance`` puts velocity dampers on the setter's collision pairs (arm vs arm,
+    table, paddle, obstacles; :func:`robots.setter_collision_avoidance`) into the top level,
+    beside the closed chain (``qp`` only: the null-space solvers have no inequality rows).
     """
 
     ordering: str = "normal-first"
@@ -72,6 +77,7 @@ class SetterSettings:
     reach_tolerance: float = 0.02
     attempt_unreachable: bool = False
     limits: str = "panda"
+    collision_avoidance: bool = True
 
     def __post_init__(self) -> None:
         if self.ordering not in ORDERINGS:
@@ -106,12 +112,15 @@ def build_priority_stack(
     position: PositionTask,
     posture: PostureTask | None,
     ordering: str,
+    avoidance: CollisionAvoidance | None = None,
 ) -> list[Level]:
-    """The priority stack as plain data: closed chain, then normal/position in ``ordering``,
-    then posture (if given)."""
+    """The priority stack as plain data: closed chain (with the collision avoidance's rows, if
+    given, in the same top level), then normal/position in ``ordering``, then posture (if
+    given)."""
     middle = [normal, position] if ordering == "normal-first" else [position, normal]
-    tasks = [chain, *middle] + ([posture] if posture is not None else [])
-    return [Level.of(task) for task in tasks]
+    top = Level.of([chain] if avoidance is None else [chain, avoidance], "closed_chain")
+    lower = [*middle] + ([posture] if posture is not None else [])
+    return [top, *(Level.of(task) for task in lower)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,13 +147,24 @@ class BallSetter:
     by one tick: it sets the targets of the time, solves, and integrates ``q`` (forward Euler).
     """
 
-    def __init__(self, robot: DualPanda, settings: SetterSettings, gravity: float) -> None:
+    def __init__(
+        self,
+        robot: DualPanda,
+        settings: SetterSettings,
+        gravity: float,
+        collision_model: pin.GeometryModel | None = None,
+    ) -> None:
         self.robot = robot
         self.settings = settings
         self.gravity = float(gravity)
         self.config = Configuration(robot.model, robot.q_home)
         #: The Panda's limits (also the reference of the command checker in every mode).
         self.motion_limit: MotionLimit = panda_motion_limit(robot.model)
+        #: Collision avoidance of the ``qp`` hierarchy (None when off): velocity dampers on the
+        #: setter's pairs of ``collision_model`` (default :func:`robots.setter_collision_model`).
+        self.avoidance: CollisionAvoidance | None = None
+        if settings.collision_avoidance and settings.solver == "qp":
+            self.avoidance = setter_collision_avoidance(robot, collision_model)
         self.chain, self.normal, self.position, self.posture, self.controller = self._build(
             self.config, settings
         )
@@ -164,9 +184,11 @@ class BallSetter:
         position = PositionTask(config, self.robot.paddle_frame, gain=settings.task_gain)
         posture = PostureTask(config, gain=settings.posture_gain)
         posture.set_target(self.robot.q_home)
+        avoidance = self.avoidance if settings.solver == "qp" else None
         stack = build_priority_stack(
-            chain, normal, position, posture if settings.posture else None, settings.ordering
-        )
+            chain, normal, position, posture if settings.posture else None, settings.ordering,
+            avoidance,
+        )  # fmt: skip
         controller: VelocityController
         limits: list[Limit] | None = None
         if settings.limits == "panda" and settings.solver == "qp":
