@@ -26,6 +26,7 @@ from wbc import (
     RelativePoseTask,
     UnknownNameError,
 )
+from wbc.validation import as_positive
 
 #: The original program's start configuration (rad), arm 1 then arm 2 (facts file).
 ORIGINAL_START_LEFT = (
@@ -158,10 +159,7 @@ def load_dual_panda(
     home_tolerance:
         Closed-chain error (m and rad) that ``q_home`` must reach.
     """
-    if not np.isfinite(paddle_radius) or paddle_radius <= 0.0:
-        raise InvalidArgumentError(
-            f"paddle_radius must be a finite number > 0, got {paddle_radius}"
-        )
+    paddle_radius = as_positive(paddle_radius, "paddle_radius")
     if hand_frame not in HAND_FRAMES:
         raise UnknownNameError("hand frame", hand_frame, HAND_FRAMES)
     rotation = (

@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbc._validation import all_finite, finite_vector
 from wbc.limits.kernels import position_box
 from wbc.solver.descent import descend
 from wbc.solver.kernels import (
@@ -23,6 +22,7 @@ from wbc.solver.kernels import (
     snapped_slack,
 )
 from wbc.solver.tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL
+from wbc.validation import all_finite, finite_vector
 
 
 def _run(levels, low, high, start=0, x=None, damping=0.0, active_set=False):

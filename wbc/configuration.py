@@ -12,8 +12,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ._validation import as_finite_vector
 from .exceptions import InvalidArgumentError, UnknownNameError
+from .validation import as_finite_vector
 
 
 class Configuration:

@@ -22,7 +22,6 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from ._validation import as_nonnegative, as_positive, finite_vector
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, SolverError, UnknownNameError
 from .limits import CommandHistory, Limit, VelocityBounds, default_limits, intersect
@@ -35,6 +34,7 @@ from .solver import (
     solve_nullspace_stacked,
 )
 from .stack import Level, StackAssembly, StackItem
+from .validation import as_nonnegative, as_positive, finite_vector
 
 #: Names accepted by :class:`Controller` for ``solver``.
 SOLVERS = ("qp", "nullspace")

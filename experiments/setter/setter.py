@@ -23,6 +23,7 @@ from wbc import (
     TickResult,
     VelocityController,
 )
+from wbc.validation import as_nonnegative, as_positive
 
 from .ball import BallState
 from .errors import ScenarioError
@@ -93,13 +94,9 @@ class SetterSettings:
                 f"unknown solver {self.solver!r}; valid solvers are: {', '.join(SETTER_SOLVERS)}"
             )
         for name in ("task_gain", "posture_gain", "damping"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value < 0:
-                raise ScenarioError(f"{name} must be a finite number >= 0, got {value!r}")
+            as_nonnegative(getattr(self, name), name, ScenarioError)
         for name in ("dt", "reach_tolerance"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value <= 0:
-                raise ScenarioError(f"{name} must be a finite number > 0, got {value!r}")
+            as_positive(getattr(self, name), name, ScenarioError)
         if not 0.0 < self.approach_fraction <= 1.0:
             raise ScenarioError(
                 f"approach_fraction must be in (0, 1], got {self.approach_fraction}"

@@ -28,9 +28,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .._validation import as_positive
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError, ModelMismatchError
+from ..validation import as_positive
 from .geometry import GeometryPair, bounding_spheres, pair_model, resolve_pairs
 
 #: Below this |d| (m) the normal comes from coal rather than from the witness points.

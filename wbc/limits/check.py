@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_finite_matrix, as_finite_vector, as_positive
 from ..exceptions import InvalidArgumentError
+from ..validation import as_finite_matrix, as_finite_vector, as_positive
 
 
 @dataclass(frozen=True)

@@ -23,9 +23,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_finite_vector, as_nonnegative, as_positive
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
+from ..validation import as_finite_vector, as_nonnegative, as_positive
 from .check import CommandCheck, KinematicLimits, check_commands
 from .limit import CommandHistory, VelocityBounds
 from .motion_kernels import braking_commands, motion_box, state_excess

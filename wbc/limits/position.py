@@ -15,9 +15,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_finite_vector, as_nonnegative
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
+from ..validation import as_finite_vector, as_nonnegative
 from .kernels import position_box
 from .limit import CommandHistory, VelocityBounds
 

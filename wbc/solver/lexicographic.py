@@ -28,7 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_nonnegative
+from ..validation import as_nonnegative
 from ._steps import guarded_solve, mixed_level_qp, solve_unbounded
 from ._workspace import Workspace
 from .backends import QPBackend, QPOutcome, make_backend

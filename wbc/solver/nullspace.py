@@ -19,7 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_nonnegative
+from ..validation import as_nonnegative
 from .problem import StackedLevels
 from .results import LevelReport, LevelStatus, LexicographicResult
 

@@ -12,8 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import all_finite, as_finite_matrix, as_finite_vector, ordered_without_nan
 from ..exceptions import InvalidArgumentError
+from ..validation import all_finite, as_finite_matrix, as_finite_vector, ordered_without_nan
 
 
 class LevelLayout:

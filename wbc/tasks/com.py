@@ -6,9 +6,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_finite_vector
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
+from ..validation import as_finite_vector
 from .task import Task
 
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_finite_vector
 from ..configuration import Configuration
+from ..validation import as_finite_vector
 from .task import Task
 
 

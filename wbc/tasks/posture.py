@@ -6,8 +6,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_finite_vector
 from ..configuration import Configuration
+from ..validation import as_finite_vector
 from .task import Task
 
 

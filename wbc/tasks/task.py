@@ -24,8 +24,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .._validation import as_nonnegative
 from ..configuration import Configuration
+from ..validation import as_nonnegative
 
 
 class Task(ABC):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from .._validation import as_positive
+from ..validation import as_positive
 
 
 class RealTimePacer:

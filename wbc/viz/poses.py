@@ -8,8 +8,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_finite_vector
 from ..exceptions import InvalidArgumentError
+from ..validation import as_finite_vector
 
 Pose: TypeAlias = "NDArray[np.float64] | pin.SE3"
 Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])  # meshcat y-axis→z

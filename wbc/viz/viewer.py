@@ -25,8 +25,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .._validation import as_finite_vector, as_positive
 from ..exceptions import InvalidArgumentError, ViewerError
+from ..validation import as_finite_vector, as_positive
 from .poses import Y_TO_Z, Pose, as_matrix, translation
 from .server import (
     ClientStatus,

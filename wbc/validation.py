@@ -1,5 +1,5 @@
-"""Small argument checks shared by the library (each raises :class:`InvalidArgumentError`), and
-the compiled finiteness tests they use."""
+"""Argument checks for the library and its users (each raises :class:`InvalidArgumentError`, or
+the subclass given as ``error``), and the compiled finiteness tests they use."""
 
 from __future__ import annotations
 
@@ -65,25 +65,25 @@ def as_finite_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[n
     return array
 
 
-def as_nonnegative(value: float, name: str) -> float:
+def as_nonnegative(
+    value: float, name: str, error: type[InvalidArgumentError] = InvalidArgumentError
+) -> float:
     """Return ``value`` as a finite float >= 0 (a real number: not a string or a bool)."""
     if isinstance(value, (str, bytes, bool)) or not isinstance(value, numbers.Real):
-        raise InvalidArgumentError(
-            f"{name} must be a real number >= 0, got {type(value).__name__} {value!r}"
-        )
+        raise error(f"{name} must be a real number >= 0, got {type(value).__name__} {value!r}")
     number = float(value)
     if not math.isfinite(number) or number < 0.0:
-        raise InvalidArgumentError(f"{name} must be a finite number >= 0, got {value!r}")
+        raise error(f"{name} must be a finite number >= 0, got {value!r}")
     return number
 
 
-def as_positive(value: float, name: str) -> float:
+def as_positive(
+    value: float, name: str, error: type[InvalidArgumentError] = InvalidArgumentError
+) -> float:
     """Return ``value`` as a finite float > 0 (a real number: not a string or a bool)."""
     if isinstance(value, (str, bytes, bool)) or not isinstance(value, numbers.Real):
-        raise InvalidArgumentError(
-            f"{name} must be a real number > 0, got {type(value).__name__} {value!r}"
-        )
+        raise error(f"{name} must be a real number > 0, got {type(value).__name__} {value!r}")
     number = float(value)
     if not math.isfinite(number) or number <= 0.0:
-        raise InvalidArgumentError(f"{name} must be a finite number > 0, got {value!r}")
+        raise error(f"{name} must be a finite number > 0, got {value!r}")
     return number
