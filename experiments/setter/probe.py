@@ -28,6 +28,8 @@ NORMAL_TOLERANCE = 0.05
 #: Approach durations (fractions of the time to impact) tried when the setter's own is too fast
 #: for the limited arms: the quintic's peak acceleration falls with the square of its duration.
 RETRY_APPROACH_FRACTIONS = (0.75, 0.95)
+#: Largest error (m/s) of the paddle's velocity at the impact of a plan that ends moving.
+SPEED_TOLERANCE = 0.1
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,7 @@ class ProbeResult:
     reached: bool
     position_error: float
     normal_error: float
+    speed_error: float = 0.0
 
 
 SplineFactory = Callable[[float], tuple[PositionSpline, NormalSpline]]
@@ -79,9 +82,11 @@ class ReachProbe:
         position_spline: PositionSpline,
         normal_spline: NormalSpline,
         time_to_impact: float,
+        end_velocity: np.ndarray | None = None,
     ) -> ProbeResult:
         """From ``q`` moving at joint velocity ``velocity`` (None: at rest), track the splines
-        until ``time_to_impact`` s; the error at that time against the splines' ends."""
+        until ``time_to_impact`` s; the error at that time against the splines' ends (and, with
+        ``end_velocity``, the paddle's velocity over the last tick against it)."""
         self.config.update(q)
         self.controller.reset()
         if velocity is not None and isinstance(self.controller, Controller):
@@ -92,8 +97,15 @@ class ReachProbe:
             normal, angular = normal_spline.evaluate(t)
             self.position.set_target(position, linear)
             self.normal.set_target(normal, angular)
+            before = self.position.compute_position(self.config)
             self._tick()
-        return self._result(position_spline.end, normal_spline.end)
+        result = self._result(position_spline.end, normal_spline.end)
+        if end_velocity is None:
+            return result
+        moved = (self.position.compute_position(self.config) - before) / PROBE_DT
+        speed_error = float(np.linalg.norm(moved - end_velocity))
+        reached = result.reached and speed_error < SPEED_TOLERANCE
+        return ProbeResult(reached, result.position_error, result.normal_error, speed_error)
 
 
 def choose_approach(

@@ -192,7 +192,7 @@ class BallSetter:
         """Paddle normal now (unit, world), shape ``(3,)``."""
         return self.normal.compute_normal(self.config)
 
-    def _probe_copy(self) -> ReachProbe:
+    def probe_copy(self) -> ReachProbe:
         if self._probe is None:
             settings = SetterSettings(
                 solver="qp", ordering="normal-first", limits=self.settings.limits
@@ -216,7 +216,7 @@ class BallSetter:
         :class:`~experiments.setter.probe.ReachProbe`).
         Returns (reachable, position error m, normal error rad).
         """
-        result = self._probe_copy().hold(self.config.q, point, normal)
+        result = self.probe_copy().hold(self.config.q, point, normal)
         return result.reached, result.position_error, result.normal_error
 
     def replan(self, t: float, ball: BallState) -> PlanRecord | None:
@@ -245,7 +245,7 @@ class BallSetter:
             fractions = (self.settings.approach_fraction, *RETRY_APPROACH_FRACTIONS)
             durations = [max(MIN_APPROACH_TIME, f * plan.time_to_impact) for f in fractions]
             approach, rehearsal = choose_approach(
-                self._probe_copy(), self.config.q, velocity, plan.time_to_impact,
+                self.probe_copy(), self.config.q, velocity, plan.time_to_impact,
                 [d for d in dict.fromkeys(durations) if d >= approach],
                 lambda duration: self._splines(plan.point, plan.desired_normal, duration),
             )  # fmt: skip
@@ -286,8 +286,11 @@ class BallSetter:
     def _start_splines(
         self, t: float, point: np.ndarray, normal: np.ndarray, duration: float
     ) -> None:
-        self._position_spline, self._normal_spline = self._splines(point, normal, duration)
-        self._spline_start = t
+        self.follow(t, *self._splines(point, normal, duration))
+
+    def follow(self, t: float, position: PositionSpline, normal: NormalSpline) -> None:
+        """Track these splines from time ``t`` (s) on (e.g. a subclass's own plan)."""
+        self._position_spline, self._normal_spline, self._spline_start = position, normal, t
 
     def set_targets(self, t: float) -> None:
         """Targets of the normal and position tasks at time ``t`` (s), from the splines."""

@@ -8,6 +8,10 @@ Given a start velocity (``v0`` / ``omega0``: the paddle's, when a plan is made w
 e.g. just after an impact), they start from it instead of from rest: the quintic that matches
 position and velocity at the start (acceleration 0) and rest at the end, so the reference asks
 for no velocity step (a real arm cannot make one).
+
+A position spline may also end moving (``vf``: the paddle's velocity at a set's impact, with
+acceleration 0); it then coasts on at ``vf`` for :data:`COAST_TIME` s after its end (the ball
+may come a little late) and holds there.
 """
 
 from __future__ import annotations
@@ -22,6 +26,8 @@ from experiments.setter.errors import ScenarioError
 #: A moving start (``omega0``) is used for turns below this angle (rad): the normalised
 #: quintic stays far from the origin.
 MAX_MOVING_TURN = 2.0
+#: How long a spline that ends moving coasts on at its end velocity (s), then holds.
+COAST_TIME = 0.1
 #: Below this sine of the angle between n0 and nf the rotation axis is not defined by n0 x nf.
 _PARALLEL_SINE = 1e-12
 
@@ -35,16 +41,27 @@ def quintic_profile(t: float, duration: float) -> tuple[float, float]:
 
 
 def quintic_from_motion(
-    t: float, duration: float, delta: np.ndarray, velocity: np.ndarray
+    t: float,
+    duration: float,
+    delta: np.ndarray,
+    velocity: np.ndarray,
+    end_velocity: np.ndarray | None = None,
+    acceleration: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Displacement (from the start) and velocity at ``t`` of the quintic from velocity
-    ``velocity`` (acceleration 0) to rest after displacement ``delta``, in ``duration`` s."""
+    ``velocity`` and ``acceleration`` (default 0) to ``end_velocity`` (default rest;
+    acceleration 0) after displacement ``delta``, in ``duration`` s."""
     tau = min(max(float(t) / duration, 0.0), 1.0)
     v = velocity * duration
-    c3, c4, c5 = 10.0 * delta - 6.0 * v, -15.0 * delta + 8.0 * v, 6.0 * delta - 3.0 * v
-    position = tau * (v + tau * tau * (c3 + tau * (c4 + tau * c5)))
-    rate = (v + tau * tau * (3.0 * c3 + tau * (4.0 * c4 + tau * 5.0 * c5))) / duration
-    return position, rate
+    c2 = np.zeros_like(v) if acceleration is None else 0.5 * acceleration * duration**2
+    a = delta - v - c2  # what the start velocity and acceleration alone do not cover
+    b = (-v if end_velocity is None else end_velocity * duration - v) - 2.0 * c2
+    c = -2.0 * c2
+    c3, c4 = 10.0 * a - 4.0 * b + 0.5 * c, 7.0 * b - 15.0 * a - c
+    c5 = 6.0 * a - 3.0 * b + 0.5 * c
+    position = tau * (v + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
+    rate = v + tau * (2.0 * c2 + tau * (3.0 * c3 + tau * (4.0 * c4 + tau * 5.0 * c5)))
+    return position, rate / duration
 
 
 def _check_time(t: float) -> float:
@@ -65,25 +82,47 @@ class PositionSpline:
         Time to travel (s), > 0.
     v0 : array_like, shape (3,), optional
         Start velocity (m/s); rest by default (then the path is a straight line).
+    vf : array_like, shape (3,), optional
+        End velocity (m/s); rest by default. Non-zero: after ``duration`` the spline coasts at
+        ``vf`` for :data:`COAST_TIME` s, then holds.
+    a0 : array_like, shape (3,), optional
+        Start acceleration (m/s^2); 0 by default (e.g. a revision continues a spline's).
     """
 
     def __init__(
-        self, p0: ArrayLike, pf: ArrayLike, duration: float, v0: ArrayLike | None = None
+        self,
+        p0: ArrayLike,
+        pf: ArrayLike,
+        duration: float,
+        v0: ArrayLike | None = None,
+        vf: ArrayLike | None = None,
+        a0: ArrayLike | None = None,
     ) -> None:
         self.start = as_vector3(p0, "p0")
         self.end = as_vector3(pf, "pf")
         self.duration = check_positive(duration, "duration")
         self.start_velocity = np.zeros(3) if v0 is None else as_vector3(v0, "v0")
+        self.end_velocity = np.zeros(3) if vf is None else as_vector3(vf, "vf")
+        self.start_acceleration = np.zeros(3) if a0 is None else as_vector3(a0, "a0")
+
+    def acceleration(self, t: float, step: float = 1e-5) -> np.ndarray:
+        """Acceleration (3,) in m/s^2 at ``t`` (s), by a central difference of the velocity."""
+        return (self.evaluate(t + step)[1] - self.evaluate(t - step)[1]) / (2.0 * step)
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Position (3,) in m and velocity (3,) in m/s at ``t`` (s), clipped to [0, duration]."""
+        """Position (3,) in m and velocity (3,) in m/s at ``t`` (s), clipped to [0, duration]
+        (or, ending moving, coasting on for :data:`COAST_TIME` s)."""
         time = _check_time(t)
         displacement = self.end - self.start
         if time >= self.duration:
-            return self.end.copy(), np.zeros(3)
-        if np.any(self.start_velocity):
+            coast = min(time - self.duration, COAST_TIME)
+            moving = coast < COAST_TIME
+            velocity = self.end_velocity.copy() if moving else np.zeros(3)
+            return self.end + coast * self.end_velocity, velocity
+        start, end, acceleration = self.start_velocity, self.end_velocity, self.start_acceleration
+        if np.any(start) or np.any(end) or np.any(acceleration):
             offset, velocity = quintic_from_motion(
-                time, self.duration, displacement, self.start_velocity
+                time, self.duration, displacement, start, end, acceleration
             )
             return self.start + offset, velocity
         progress, rate = quintic_profile(time, self.duration)

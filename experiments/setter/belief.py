@@ -1,0 +1,79 @@
+"""What the setter knows of the ball: the true state (exact sensing) or a camera and a fit.
+
+With a camera (:mod:`~experiments.setter.sensing`) the estimate is the ballistic least-squares
+fit of the pictures since the last impact (:class:`~experiments.setter.estimator.BallisticFit`).
+At an impact, which the setter feels (the time, and its own paddle's normal and velocity there),
+the fit restarts from a prior: the estimate just before the impact, reflected at the paddle.
+Pictures taken before the impact that arrive after it are dropped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .ball import BallState, ballistic_state
+from .contact import reflect_velocity
+from .estimator import BallisticFit
+from .sensing import Camera, CameraSettings
+
+#: Floor of the prior's position standard deviation after an impact (m).
+PRIOR_POSITION_STD = 0.002
+#: Floor of the prior's velocity standard deviation after an impact (m/s): the reflection's
+#: model error (paddle velocity and normal over the tick).
+PRIOR_VELOCITY_STD = 0.05
+#: The setter plans only once the velocity estimate is this good (m/s, standard deviation).
+PLAN_VELOCITY_STD = 0.1
+
+
+class BallBelief:
+    """The setter's view of the ball; ``camera`` None: the true state, at once."""
+
+    def __init__(self, gravity: float, camera: CameraSettings | None = None, seed: int = 0):
+        self.gravity = float(gravity)
+        self.settings = camera
+        self.camera = None if camera is None else Camera(camera, seed)
+        self.fit = None if camera is None else BallisticFit(gravity, camera.noise)
+        self._truth: BallState | None = None
+        self._truth_t = 0.0
+
+    def observe(self, t: float, ball: BallState) -> bool:
+        """The true ball at tick time ``t``; returns whether new information arrived."""
+        if self.camera is None or self.fit is None:
+            self._truth, self._truth_t = ball, float(t)
+            return True
+        self.camera.capture(t, ball.position)
+        arrived = [m for m in self.camera.deliver(t) if m.t >= self.fit.t_ref]
+        for measurement in arrived:
+            self.fit.add(measurement.t, measurement.position)
+        return bool(arrived)
+
+    def estimate(self, t: float) -> BallState | None:
+        """The ball at time ``t`` as the setter believes it; None before it knows anything or
+        while the estimate is too uncertain to plan on (:data:`PLAN_VELOCITY_STD`)."""
+        if self.fit is None:
+            if self._truth is None:
+                return None
+            return ballistic_state(self._truth, float(t) - self._truth_t, self.gravity)
+        if self.fit.velocity_std(t) > PLAN_VELOCITY_STD:
+            return None
+        return self.fit.estimate(t)
+
+    def on_impact(
+        self, t: float, normal: np.ndarray, paddle_velocity: np.ndarray, restitution: float
+    ) -> None:
+        """The paddle hit the ball at time ``t`` (facing ``normal``, moving at
+        ``paddle_velocity``): restart the fit from the reflected pre-impact estimate."""
+        if self.fit is None:
+            return
+        before = self.fit.estimate(t)
+        position_std, velocity_std = self.fit.position_std(t), self.fit.velocity_std(t)
+        if before is None:
+            self.fit.reset(t, None)
+            return
+        after = reflect_velocity(before.velocity, normal, paddle_velocity, restitution)
+        self.fit.reset(
+            t,
+            BallState(before.position, after),
+            max(position_std, PRIOR_POSITION_STD),
+            max((1.0 + restitution) * velocity_std, PRIOR_VELOCITY_STD),
+        )

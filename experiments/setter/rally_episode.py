@@ -1,0 +1,237 @@
+"""One rally episode (issue 14): sets to a chosen apex, again and again, seen by a camera.
+
+Like :func:`~experiments.setter.episode.run_episode`, with: the paddle's restitution (the
+world's) and velocity at each impact, :class:`~experiments.setter.set_setter.SetSetter` as the
+setter, and a :class:`~experiments.setter.belief.BallBelief` between the true ball (which the
+world flies) and the setter (which plans on the estimate and revises as it improves). Each
+impact's entry has the apex predicted from the true post-impact velocity, the target apex and
+their difference; the summary adds the run of consecutive sets and the apex errors' quantiles.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from robots import DualPanda
+from wbc import Controller, PositionLimit
+
+from .ball import BallState, BallWorld, ballistic_state, step_ball
+from .belief import BallBelief
+from .contact import (
+    PaddleContact,
+    detect_paddle_contact,
+    reflect_velocity,
+    resolve_paddle_contact,
+)
+from .episode import REPLAN_PERIOD, Observer, brake
+from .episode_log import (
+    EpisodeLog,
+    allocate_arrays,
+    checker_limits,
+    impact_entry,
+    plan_entry,
+    record_diagnostics,
+    record_state,
+)
+from .scenarios import Throw
+from .sensing import CameraSettings
+from .set_plan import SetGoal, SetPlan, apex_of
+from .set_setter import SetSetter
+from .setter import PlanRecord, SetterSettings
+
+#: The apex band of a good set (MotrixLab's bounce-ball task): +-10 cm in height, 5 cm sideways.
+BAND_HEIGHT = 0.10
+BAND_XY = 0.05
+
+
+@dataclass(frozen=True)
+class RallyOptions:
+    """The set goal, the camera (None: exact ball state) and the noise's seed."""
+
+    goal: SetGoal
+    camera: CameraSettings | None = None
+    seed: int = 0
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-friendly form."""
+        camera = None if self.camera is None else self.camera.as_dict()
+        return {"goal": self.goal.as_dict(), "camera": camera, "seed": self.seed}
+
+
+@dataclass
+class RallyLog(EpisodeLog):
+    """An episode log whose summary adds the rally's keys (see :func:`rally_summary`)."""
+
+    rally: RallyOptions | None = None
+    table_top: float = 1.0
+
+    def summary(self) -> dict[str, Any]:
+        """The episode's summary and the rally's."""
+        return {**super().summary(), **rally_summary(self)}
+
+
+def consecutive_sets(log: EpisodeLog, floor: float) -> int:
+    """Paddle impacts before the ball first falls below ``floor`` after the first impact."""
+    if not log.impacts:
+        return 0
+    t, z = log.arrays["t"], log.arrays["ball_position"][:, 2]
+    below = np.nonzero((t > float(log.impacts[0]["t"])) & (z < floor))[0]
+    end = float(t[below[0]]) if below.size else math.inf
+    return sum(1 for impact in log.impacts if float(impact["t"]) < end)
+
+
+def _quantiles(values: list[float]) -> dict[str, float | None]:
+    array = np.asarray(values, dtype=float)
+    if not array.size:
+        return {"median": None, "p95": None, "max": None}
+    return {
+        "median": float(np.median(array)),
+        "p95": float(np.percentile(array, 95)),
+        "max": float(np.max(array)),
+    }
+
+
+def rally_summary(log: RallyLog) -> dict[str, Any]:
+    """``consecutive_sets``, the longest run of impacts in the apex band, the apex errors'
+    quantiles (absolute height error, x-y error; m) and the number of plan revisions."""
+    sets = [impact for impact in log.impacts if "apex_target" in impact]
+    heights = [abs(impact["apex_height_error"]) for impact in sets]
+    sideways = [impact["apex_xy_error"] for impact in sets]
+    run = longest = 0
+    for impact in log.impacts:
+        good = "apex_target" in impact and abs(impact["apex_height_error"]) <= BAND_HEIGHT
+        run = run + 1 if good and impact["apex_xy_error"] <= BAND_XY else 0
+        longest = max(longest, run)
+    return {
+        "rally": None if log.rally is None else log.rally.as_dict(),
+        "consecutive_sets": consecutive_sets(log, log.table_top),
+        "longest_in_band": longest,
+        "apex_height_error": _quantiles(heights),
+        "apex_xy_error": _quantiles(sideways),
+        "revisions": sum(1 for plan in log.plans if plan.get("revision")),
+    }
+
+
+def set_impact_entry(
+    t: float,
+    ball: BallState,
+    dt: float,
+    gravity: float,
+    contact: PaddleContact,
+    plan: PlanRecord | None,
+    restitution: float,
+) -> dict[str, object]:
+    """The impact's entry with the moving paddle's bounce and the apex against its target."""
+    entry = impact_entry(t, ball, dt, gravity, contact, plan)
+    before = ballistic_state(ball, contact.fraction * dt, gravity).velocity
+    after = reflect_velocity(before, contact.normal, contact.paddle_velocity, restitution)
+    apex = apex_of(contact.point, after, gravity)
+    entry.update(
+        velocity_after=after.tolist(),
+        xy_speed_after=float(np.linalg.norm(after[:2])),
+        paddle_velocity=contact.paddle_velocity.tolist(),
+        apex=apex.tolist(),
+    )
+    if plan is not None and isinstance(plan.plan, SetPlan):
+        error = apex - plan.plan.apex_target
+        entry.update(
+            apex_target=plan.plan.apex_target.tolist(),
+            apex_error=error.tolist(),
+            apex_height_error=float(error[2]),
+            apex_xy_error=float(np.linalg.norm(error[:2])),
+            planned_paddle_velocity=plan.plan.paddle_velocity.tolist(),
+        )
+    return entry
+
+
+def run_rally_episode(
+    robot: DualPanda,
+    throw: Throw,
+    rally: RallyOptions,
+    settings: SetterSettings | None = None,
+    world: BallWorld | None = None,
+    duration: float = 20.0,
+    observer: Observer | None = None,
+    *,
+    stop_below: float | None = None,
+    record_conditions: bool = True,
+) -> RallyLog:
+    """Throw the ball and rally for ``duration`` s, then (Panda limits, ``qp``) brake to rest.
+
+    ``stop_below=h`` ends the episode on the first tick the ball is below ``h`` (m): the rally
+    is over. ``record_conditions=False`` skips the condition numbers (NaN columns).
+    """
+    settings = settings or SetterSettings()
+    world = world or BallWorld()
+    dt, g, e = settings.dt, world.gravity, world.restitution
+    n_ticks = max(1, round(duration / dt))
+    setter = SetSetter(robot, settings, g, rally.goal, e)
+    setter.controller.reset()
+    limits = PositionLimit(robot.model)
+    ball = BallState(throw.p0, throw.v0)
+    belief = BallBelief(g, rally.camera, rally.seed)
+    arrays = allocate_arrays(n_ticks, robot.model.nq, len(setter.controller.levels))
+    log = RallyLog(settings, throw, world, arrays, robot.q_home.copy(), checker_limits(setter),
+                   rally=rally, table_top=world.table_top)  # fmt: skip
+    a = log.arrays
+    belief.observe(0.0, ball)
+    last_attempt = -math.inf
+    start = time.perf_counter()
+    ran = n_ticks
+    center_after, normal_after = setter.paddle_center(), setter.paddle_normal()
+    for k in range(n_ticks):
+        t = k * dt
+        tick_start = time.perf_counter()
+        active = setter.active_plan
+        if (active is None or t > active.impact_time + 0.1) and t - last_attempt >= REPLAN_PERIOD:
+            estimate = belief.estimate(t)
+            if estimate is not None:
+                log.plans.append(plan_entry(setter.replan(t, estimate), t))
+                last_attempt = t
+        center_before, normal_before = center_after, normal_after
+        result = setter.step(t)
+        center_after, normal_after = setter.paddle_center(), setter.paddle_normal()
+        contact = detect_paddle_contact(
+            ball, dt, g, center_before, normal_before, center_after, normal_after,
+            robot.paddle_radius,
+        )  # fmt: skip
+        if contact is not None:
+            new_ball = resolve_paddle_contact(ball, dt, g, contact, True, e)
+            log.impacts.append(set_impact_entry(t, ball, dt, g, contact, setter.active_plan, e))
+            setter.on_impact()
+            belief.on_impact(t + contact.fraction * dt, contact.normal, contact.paddle_velocity, e)
+            belief.observe(t + dt, new_ball)
+            estimate = belief.estimate(t + dt)
+            setter.active_plan = None
+            if estimate is not None:
+                log.plans.append(plan_entry(setter.replan(t + dt, estimate), t + dt))
+            last_attempt = t + dt
+        else:
+            new_ball = step_ball(ball, dt, world)
+            if belief.observe(t + dt, new_ball) and setter.active_plan is not None:
+                estimate = belief.estimate(t + dt)
+                revised = None if estimate is None else setter.revise(t + dt, estimate)
+                if revised is not None:
+                    log.plans.append({**plan_entry(revised, t + dt), "revision": True})
+        a["tick_time"][k] = time.perf_counter() - tick_start
+        record_state(a, k, t, setter, result.q_dot, ball, limits, (center_after, normal_after))
+        record_diagnostics(a, k, result, record_conditions)
+        ball = new_ball
+        for status in result.solution.statuses:
+            log.statuses[status] = log.statuses.get(status, 0) + 1
+        if observer is not None:
+            observer(t, setter, ball)
+        if stop_below is not None and float(ball.position[2]) < stop_below:
+            ran = k + 1
+            break
+    if ran < n_ticks:
+        log.arrays = {name: array[:ran] for name, array in a.items()}
+    if settings.limits == "panda" and isinstance(setter.controller, Controller):
+        brake(log, setter, ball, world, ran * dt, limits, observer)
+    log.wall_time = time.perf_counter() - start
+    return log
