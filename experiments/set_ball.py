@@ -35,7 +35,39 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--gravity", type=float, default=1.0, help="m/s^2 (report world: 1.0)")
     parser.add_argument(
-        "--seed", type=int, default=None, help="seed of --scenario random only (default: 0)"
+        "--seed", type=int, default=None,
+        help="seed of --scenario random and of the camera noise (default: 0)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--restitution", type=float, default=None, metavar="E",
+        help="ball restitution at the paddle and the table, in [0, 1] (default 1)",
+    )  # fmt: skip
+    goal = parser.add_mutually_exclusive_group()
+    goal.add_argument(
+        "--set-height",
+        type=float,
+        metavar="H",
+        help="set: send the ball to an apex H m straight above each impact",
+    )
+    goal.add_argument("--set-target", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                      help="set: send the ball to this apex point (m, world)")  # fmt: skip
+    parser.add_argument(
+        "--ball-noise",
+        type=float,
+        metavar="SIGMA",
+        help="set: camera noise per axis (m); the setter sees only the camera",
+    )
+    parser.add_argument(
+        "--camera-rate",
+        type=float,
+        metavar="HZ",
+        help="set: camera rate (default 100 Hz with a camera)",
+    )
+    parser.add_argument(
+        "--latency",
+        type=float,
+        metavar="S",
+        help="set: camera latency (default 0.01 s with a camera)",
     )
     parser.add_argument(
         "--ordering", choices=ORDERINGS, default="normal-first", help="which task comes first"
@@ -83,8 +115,26 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
             f"--dt {args.dt:g} s is {size}: the control period must be in (0, {MAX_DT:g}] s"
         )
     check_duration(parser, args.duration, args.dt)
-    if args.seed is not None and args.scenario != "random":
-        parser.error(f"--seed only applies to --scenario random (got --scenario {args.scenario})")
+    camera = any(v is not None for v in (args.ball_noise, args.camera_rate, args.latency))
+    goal = args.set_height is not None or args.set_target is not None
+    if args.seed is not None and args.scenario != "random" and not camera:
+        parser.error(
+            f"--seed only applies to --scenario random or a camera (got --scenario "
+            f"{args.scenario} and no --ball-noise/--camera-rate/--latency)"
+        )
+    if camera and not goal:
+        parser.error("--ball-noise, --camera-rate and --latency need --set-height or --set-target")
+    if args.restitution is not None and not 0.0 <= args.restitution <= 1.0:
+        parser.error(f"--restitution must lie in [0, 1], got {args.restitution}")
+    for option, value, lowest in (("--set-height", args.set_height, 0.01),
+                                  ("--ball-noise", args.ball_noise, 0.0),
+                                  ("--latency", args.latency, 0.0)):  # fmt: skip
+        if value is not None and not (np.isfinite(value) and value >= lowest):
+            parser.error(f"{option} must be a finite number >= {lowest:g}, got {value}")
+    if args.camera_rate is not None and not (
+        np.isfinite(args.camera_rate) and args.camera_rate > 0
+    ):
+        parser.error(f"--camera-rate must be a finite number > 0, got {args.camera_rate}")
     check_outputs(
         parser,
         files=[("--json", args.json), ("--log", args.log), ("--html", args.html)],
@@ -101,6 +151,25 @@ def _throw(args: argparse.Namespace) -> Throw:
         np.array(args.v0) if args.v0 is not None else throw.v0,
         "custom",
     )
+
+
+def _rally(args: argparse.Namespace) -> Any:
+    """The rally's options, or None without a set goal (today's setter)."""
+    if args.set_height is None and args.set_target is None:
+        return None
+    from experiments.setter.rally_episode import RallyOptions
+    from experiments.setter.sensing import CameraSettings
+    from experiments.setter.set_plan import SetGoal
+
+    goal = SetGoal(args.set_height, None if args.set_target is None else tuple(args.set_target))
+    camera = None
+    if any(v is not None for v in (args.ball_noise, args.camera_rate, args.latency)):
+        camera = CameraSettings(
+            args.ball_noise or 0.0,
+            100.0 if args.camera_rate is None else args.camera_rate,
+            0.01 if args.latency is None else args.latency,
+        )
+    return RallyOptions(goal, camera, 0 if args.seed is None else args.seed)
 
 
 def print_summary(summary: dict[str, Any]) -> None:
@@ -127,6 +196,17 @@ def print_summary(summary: dict[str, Any]) -> None:
         ("ticks (unsolved)", f"{summary['ticks']} ({summary['unsolved_ticks']})"),
         ("tick time median (ms)", f"{1e3 * summary['tick_time_median']:.3f}"),
     ]  # fmt: skip
+    if "consecutive_sets" in summary:
+        height, sideways = summary["apex_height_error"], summary["apex_xy_error"]
+        rows += [
+            ("consecutive sets (longest in band)",
+             f"{summary['consecutive_sets']} ({summary['longest_in_band']})"),
+            ("|apex height error| median / p95 (m)",
+             f"{_number(height['median'])} / {_number(height['p95'])}"),
+            ("apex x-y error median / p95 (m)",
+             f"{_number(sideways['median'])} / {_number(sideways['p95'])}"),
+            ("plan revisions", summary["revisions"]),
+        ]  # fmt: skip
     width = max(len(name) for name, _ in rows)
     for name, value in rows:
         print(f"{name:<{width}}  {value}")
@@ -160,6 +240,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _run(args: argparse.Namespace) -> int:
     from experiments.setter.episode import run_episode
     from experiments.setter.plots import write_episode_figures
+    from experiments.setter.rally_episode import run_rally_episode
     from experiments.setter.storage import save_json, save_log_arrays
     from robots import load_dual_panda
 
@@ -170,8 +251,10 @@ def _run(args: argparse.Namespace) -> int:
         dt=args.dt,
         limits=args.limits,
     )
-    world = BallWorld(gravity=args.gravity)
+    restitution = 1.0 if args.restitution is None else args.restitution
+    world = BallWorld(gravity=args.gravity, restitution=restitution)
     throw = _throw(args)
+    rally = _rally(args)
     robot = load_dual_panda(paddle_radius=args.paddle_radius)
     scene = None
     live = args.viewer or args.keep_open or args.wait_for_browser is not None
@@ -179,13 +262,16 @@ def _run(args: argparse.Namespace) -> int:
     if live or args.html:
         from experiments.setter.scene import SetterScene
 
-        scene = SetterScene(robot, live=live, record=args.html is not None)
+        scene = SetterScene(robot, live, args.html is not None, apexes=rally is not None)
         if live:
             print(f"meshcat viewer: {scene.url}", flush=True)
     try:
         if scene is not None and live:
             scene.wait_for_watcher(args.wait_for_browser, args.start_delay)
-        log = run_episode(robot, throw, settings, world, args.duration, observer=scene)
+        if rally is None:
+            log = run_episode(robot, throw, settings, world, args.duration, observer=scene)
+        else:
+            log = run_rally_episode(robot, throw, rally, settings, world, args.duration, scene)
         summary = log.summary()
         if args.json:
             save_json(args.json, summary)

@@ -90,9 +90,10 @@ def run_episode(
             robot.paddle_radius,
         )  # fmt: skip
         if contact is not None:
-            new_ball = resolve_paddle_contact(ball, dt, world.gravity, contact)
+            e = world.restitution  # the ball's restitution at the (static) paddle too
+            new_ball = resolve_paddle_contact(ball, dt, world.gravity, contact, restitution=e)
             log.impacts.append(
-                impact_entry(t, ball, dt, world.gravity, contact, setter.active_plan)
+                impact_entry(t, ball, dt, world.gravity, contact, setter.active_plan, e)
             )
             log.plans.append(plan_entry(setter.replan(t + dt, new_ball), t + dt))
             last_plan_attempt = t + dt

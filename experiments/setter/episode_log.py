@@ -189,10 +189,11 @@ def impact_entry(
     gravity: float,
     contact: PaddleContact,
     plan: PlanRecord | None,
+    restitution: float = 1.0,
 ) -> dict[str, object]:
-    """The log entry of one paddle impact."""
+    """The log entry of one paddle impact (static paddle, restitution ``restitution``)."""
     before = ballistic_state(ball, contact.fraction * dt, gravity).velocity
-    after = resolve_paddle_contact(ball, dt, gravity, contact)
+    after = resolve_paddle_contact(ball, dt, gravity, contact, restitution=restitution)
     # velocity just after the bounce: the end-of-tick velocity with gravity's share taken back
     velocity_after = after.velocity + np.array([0.0, 0.0, gravity * (1.0 - contact.fraction) * dt])
     entry: dict[str, object] = {

@@ -22,6 +22,8 @@ logger = logging.getLogger(__name__)
 
 BALL_RADIUS = 0.03  # display only: the ball is a point in the simulation (as in the report)
 LIVE_FPS = 30.0
+#: Markers of the achieved apexes in a rally (the oldest is reused once all are placed).
+APEX_MARKERS = 12
 # Both arms, the paddle and the ball's first approach fill most of a landscape page (m, world).
 CAMERA_POSITION = (1.15, -0.64, 2.2)
 CAMERA_TARGET = (0.05, 0.0, 1.45)
@@ -63,6 +65,7 @@ class SetterScene:
         fps: float = 30.0,
         request_timeout: float = 10.0,
         rate: float = 1.0,
+        apexes: bool = False,
     ) -> None:
         self.viewer = MeshcatViewer(
             robot.model, robot.visual_model, request_timeout=request_timeout
@@ -72,6 +75,16 @@ class SetterScene:
         self.viewer.add_sphere("ball", BALL_RADIUS, (1.0, 0.55, 0.0, 1.0))
         self.viewer.add_marker("impact", np.zeros(3), radius=0.015, rgba=(0.1, 0.8, 0.2, 0.8))
         self.viewer.add_arrow("desired_normal", 0.25, rgba=(0.1, 0.4, 1.0, 1.0))
+        self.apexes = apexes
+        self._apex_poses: dict[str, np.ndarray] = {}
+        self._last_vz = 0.0
+        if apexes:  # the target apex (blue) and the achieved ones (red), parked below the floor
+            self.viewer.add_marker("apex_target", (0, 0, -1), radius=0.02, rgba=(0.1, 0.3, 1, 0.6))
+            for index in range(APEX_MARKERS):
+                self.viewer.add_marker(f"apex_{index}", (0, 0, -1), 0.012, (0.9, 0.1, 0.1, 0.9))
+            self._apex_poses = {name: translation(np.array([0.0, 0.0, -1.0]))
+                                for name in ["apex_target", *(f"apex_{i}" for i in range(APEX_MARKERS))]}  # fmt: skip
+            self._apex_count = 0
         self.viewer.set_camera(position=CAMERA_POSITION, target=CAMERA_TARGET)
         self.viewer.display(robot.q_home)
         self.failure: str | None = None
@@ -111,11 +124,29 @@ class SetterScene:
         plan = setter.active_plan
         target = setter.position.target_position if plan is None else plan.plan.point
         normal = setter.normal.target_normal
-        return {
+        poses = {
             "ball": translation(ball.position),
             "impact": translation(target),
             "desired_normal": transform_z_to_direction(target, normal),
         }
+        if self.apexes:
+            self._update_apexes(setter, ball)
+            poses.update(self._apex_poses)
+        return poses
+
+    def _update_apexes(self, setter: BallSetter, ball: BallState) -> None:
+        """The target apex of the active plan; a marker where the true ball turned down."""
+        apex_target = (
+            getattr(setter.active_plan.plan, "apex_target", None) if setter.active_plan else None
+        )
+        if apex_target is not None:
+            self._apex_poses["apex_target"] = translation(apex_target)
+        vz = float(ball.velocity[2])
+        if self._last_vz > 0.0 >= vz:
+            name = f"apex_{self._apex_count % APEX_MARKERS}"
+            self._apex_poses[name] = translation(ball.position)
+            self._apex_count += 1
+        self._last_vz = vz
 
     def __call__(self, t: float, setter: BallSetter, ball: BallState) -> None:
         if self.failure is not None:

@@ -1,0 +1,173 @@
+"""The rally study (issue 14): ``python -m experiments.rally``.
+
+Seeded random throws (``make_throw("random", g, seed)``) set again and again to an apex
+``--height`` m above each impact, at g = 9.81, restitution 0.8, under the Panda's limits, for each
+sensing level: the exact ball state (``exact``) and a camera at ``--rate`` Hz with ``--latency`` s
+and each of ``--noise`` (mm). Episodes last ``--duration`` s at most (they end when the ball falls
+below the table top).
+
+Outputs in ``--out``: ``rows.csv`` (one row per episode, checkpointed atomically; ``--resume``
+skips its finished rows), ``summary.json``, ``summary.md`` (per level: throws kept for the whole
+episode and with >= 3 sets in the apex band, 95% Wilson intervals; consecutive sets median / 5th
+percentile; apex height and x-y error quantiles over all impacts), ``apex_error_cdf.png`` and
+``sets_vs_noise.png``. ``--dask ADDRESS`` runs the episodes on a Dask scheduler.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.setter.rally_results import markdown_table, plot_rally, summarise_rally
+from experiments.setter.rally_sweep import RallyJob, run_rally_job
+from experiments.setter.setter import LIMIT_MODES, SetterSettings
+from experiments.setter.storage import save_json, write_bytes_atomically
+from experiments.setter.sweep import open_executor, run_jobs
+from experiments.setter.sweep_results import read_rows, rows_to_csv
+
+CHECKPOINT_PERIOD = 20.0  # s
+
+
+class BudgetExceededError(Exception):
+    """The study's time budget ran out; the finished rows are kept."""
+
+
+def build_jobs(args: argparse.Namespace) -> list[RallyJob]:
+    """Seed-major jobs (an interrupted study covers every level alike)."""
+    levels: list[float | None] = ([] if args.no_exact else [None]) + [
+        1e-3 * mm for mm in args.noise
+    ]
+    return [
+        RallyJob(
+            seed,
+            noise,
+            args.gravity,
+            args.restitution,
+            args.height,
+            args.rate,
+            args.latency,
+            args.duration,
+            args.limits,
+        )
+        for seed in range(args.seed_offset, args.seed_offset + args.throws)
+        for noise in levels
+    ]
+
+
+def _key(row: dict[str, Any]) -> tuple[str, int]:
+    return str(row["level"]), int(row["seed"])
+
+
+def run_study(
+    jobs: Sequence[RallyJob], out: Path, workers: int | None, dask: str | None, resume: bool,
+    progress: bool, time_budget: float | None,
+) -> list[dict[str, Any]]:  # fmt: skip
+    """Run (or finish) the study, checkpointing ``rows.csv``; rows in the order of the jobs."""
+    csv_path = out / "rows.csv"
+    done = {_key(row): row for row in read_rows(csv_path)} if resume and csv_path.exists() else {}
+    keys = [(job.level, job.seed) for job in jobs]
+    todo = [job for job, key in zip(jobs, keys, strict=True) if key not in done]
+    last_write = started = time.monotonic()
+
+    def ordered() -> list[dict[str, Any]]:
+        return [done[key] for key in keys if key in done]
+
+    def on_row(_: int, row: dict[str, Any]) -> None:
+        nonlocal last_write
+        done[_key(row)] = row
+        if time_budget is not None and time.monotonic() - started > time_budget:
+            raise BudgetExceededError
+        if time.monotonic() - last_write > CHECKPOINT_PERIOD:
+            write_bytes_atomically(csv_path, rows_to_csv(ordered()))
+            last_write = time.monotonic()
+
+    if todo:
+        with open_executor(workers, dask) as executor:
+            try:
+                run_jobs(todo, executor, progress, on_row, f"rally -> {out}", run_rally_job)
+            except BudgetExceededError:
+                print(f"time budget of {time_budget} s reached: {len(done)} rows kept",
+                      file=sys.stderr)  # fmt: skip
+            finally:
+                write_bytes_atomically(csv_path, rows_to_csv(ordered()))
+    return ordered()
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line."""
+    parser = OneLineParser(
+        prog="python -m experiments.rally",
+        description="Rally study: random throws set again and again to a chosen apex, for each "
+        "sensing level (exact, then a noisy camera). Writes rows.csv (checkpointed; --resume), "
+        "summary.json, summary.md and the plots into --out.",
+    )
+    parser.add_argument("--throws", type=int, default=200, help="throws per sensing level")
+    parser.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 3.0, 10.0],
+                        help="camera noise levels (mm, per axis)")  # fmt: skip
+    parser.add_argument("--no-exact", action="store_true", help="skip the exact-sensing level")
+    parser.add_argument("--rate", type=float, default=100.0, help="camera rate (Hz)")
+    parser.add_argument("--latency", type=float, default=0.01, help="camera latency (s)")
+    parser.add_argument("--gravity", type=float, default=9.81, help="m/s^2")
+    parser.add_argument("--restitution", type=float, default=0.8, help="ball-paddle and table")
+    parser.add_argument("--height", type=float, default=0.6, help="apex above the impact (m)")
+    parser.add_argument("--duration", type=float, default=30.0, help="longest episode (s)")
+    parser.add_argument("--limits", choices=LIMIT_MODES, default="panda", help="joint limits")
+    parser.add_argument("--seed-offset", type=int, default=0, help="first seed")
+    parser.add_argument("--out", type=Path, default=OUT / "rally", help="output folder")
+    parser.add_argument("--workers", type=int, default=None, help="local processes")
+    parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
+    parser.add_argument("--resume", action="store_true", help="keep finished rows of rows.csv")
+    parser.add_argument("--time-budget", type=float, help="stop waiting after this many s")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--summary-only", action="store_true", help="summarise rows.csv only")
+    return parser
+
+
+def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse bad values before anything runs (one line, status 2)."""
+    if args.throws < 1 or args.gravity <= 0 or args.height <= 0 or args.rate <= 0:
+        parser.error("--throws, --gravity, --height and --rate must be > 0")
+    if not 0 <= args.restitution <= 1:
+        parser.error(f"--restitution must lie in [0, 1], got {args.restitution}")
+    if args.latency < 0 or any(mm < 0 for mm in args.noise):
+        parser.error("--latency and --noise must be >= 0")
+    check_duration(parser, args.duration, SetterSettings.dt)
+    if args.summary_only and not (args.out / "rows.csv").is_file():
+        parser.error(f"--summary-only: no rows to summarise, {args.out / 'rows.csv'} missing")
+    check_outputs(parser, folders=[("--out", args.out)])
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    check_arguments(parser, args)
+    jobs = build_jobs(args)
+    if args.summary_only:
+        rows = read_rows(args.out / "rows.csv")
+    else:
+        rows = run_study(jobs, args.out, args.workers, args.dask, args.resume,
+                         not args.no_progress, args.time_budget)  # fmt: skip
+    summary = summarise_rally(rows)
+    table = markdown_table(summary, args)
+    save_json(args.out / "summary.json", {"arguments": _arguments(args), "levels": summary})
+    write_bytes_atomically(args.out / "summary.md", table.encode())
+    plot_rally(rows, args.out)
+    print(table)
+    print(json.dumps({"rows": len(rows), "out": str(args.out)}))
+    return 0
+
+
+def _arguments(args: argparse.Namespace) -> dict[str, Any]:
+    skip = ("out", "workers", "dask", "resume", "no_progress", "summary_only", "time_budget")
+    return {k: v for k, v in vars(args).items() if k not in skip}
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,102 @@
+"""The rally study's jobs and rows (issue 14): one seeded random throw at one sensing level.
+
+A :class:`RallyJob` is plain, picklable data; :func:`run_rally_job` runs it in whichever process
+receives it (a local pool or Dask, :mod:`experiments.setter.sweep`) and returns one flat row.
+The per-impact apex errors travel in the row as space-separated numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from .sweep import TABLE_TOP, get_robot
+
+#: Sensing levels of the study: exact ball state, then a camera with this noise (m).
+EXACT = "exact"
+
+
+@dataclass(frozen=True)
+class RallyJob:
+    """One rally episode: the throw (seed), the world, the set goal and the sensing.
+
+    ``noise`` None: exact ball state (no camera); else the camera's noise (m) at ``rate`` Hz and
+    ``latency`` s. The camera's noise is seeded by ``seed`` too.
+    """
+
+    seed: int = 0
+    noise: float | None = None
+    gravity: float = 9.81
+    restitution: float = 0.8
+    height: float = 0.6
+    rate: float = 100.0
+    latency: float = 0.01
+    duration: float = 15.0
+    limits: str = "panda"
+
+    @property
+    def level(self) -> str:
+        """``exact`` or the noise in mm, e.g. ``3mm``."""
+        return EXACT if self.noise is None else f"{1e3 * self.noise:g}mm"
+
+    @property
+    def min_sets(self) -> int:
+        """Impacts that count as having kept the rally for the whole episode (one a second)."""
+        return int(self.duration)
+
+
+def _numbers(values: list[float]) -> str:
+    return " ".join(f"{value:.6g}" for value in values)
+
+
+def run_rally_job(job: RallyJob) -> dict[str, Any]:
+    """Run one job in this process and return its row."""
+    from .ball import BallWorld
+    from .rally_episode import RallyOptions, run_rally_episode
+    from .scenarios import make_throw
+    from .sensing import CameraSettings
+    from .set_plan import SetGoal
+    from .setter import SetterSettings
+
+    camera = None if job.noise is None else CameraSettings(job.noise, job.rate, job.latency)
+    log = run_rally_episode(
+        get_robot(),
+        make_throw("random", job.gravity, job.seed),
+        RallyOptions(SetGoal(height=job.height), camera, job.seed),
+        SetterSettings(limits=job.limits),
+        BallWorld(gravity=job.gravity, restitution=job.restitution),
+        job.duration,
+        stop_below=TABLE_TOP,
+        record_conditions=False,
+    )
+    summary = log.summary()
+    sets = [impact for impact in summary["impacts"] if "apex_target" in impact]
+    reachable = bool(summary["plans"]) and bool(summary["plans"][0]["reachable"])
+    return {
+        "level": job.level,
+        **asdict(job),
+        "reachable": reachable,
+        "caught": summary["caught"],
+        "impacts": summary["bounces"],
+        "consecutive_sets": summary["consecutive_sets"],
+        "kept": summary["consecutive_sets"] >= job.min_sets,
+        "longest_in_band": summary["longest_in_band"],
+        "apex_height_errors": _numbers([i["apex_height_error"] for i in sets]),
+        "apex_xy_errors": _numbers([i["apex_xy_error"] for i in sets]),
+        "revisions": summary["revisions"],
+        "executable": summary["executable"],
+        "acceleration_ratio_max": summary["acceleration_ratio_max"],
+        "jerk_ratio_max": summary["jerk_ratio_max"],
+        "closed_chain_error_max": summary["closed_chain_error_max"],
+        "sim_time": log.ticks * log.settings.dt,
+        "wall_time": log.wall_time,
+    }
+
+
+def errors_of(row: dict[str, Any], column: str) -> list[float]:
+    """The per-impact numbers of ``column`` (``apex_height_errors`` or ``apex_xy_errors``)."""
+    text = row.get(column)
+    if text is None or (isinstance(text, float) and math.isnan(text)):
+        return []
+    return [float(value) for value in str(text).split()]
