@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench bench-commit clean experiments experiments-full results results-full soak
+.PHONY: run test lint bench bench-commit clean experiments experiments-full results results-full soak rally
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -52,9 +52,20 @@ experiments-full: $(STAMP)
 # The committed results/ (REPORT.md, tables, figures, rows): rerun on purpose, then commit.
 results:
 	$(MAKE) experiments RESULTS=results
+	$(MAKE) rally RESULTS=results
 
 results-full:
 	$(MAKE) experiments-full RESULTS=results
+
+# The rally (issue 14): random throws set to an apex 0.6 m above each impact at g = 9.81, e = 0.8,
+# Panda limits, with exact sensing and a 100 Hz camera (10 ms latency) of 0, 1, 3 and 10 mm noise.
+# The issue asks 200 throws per level at 30 s; the committed results are RALLY_THROWS throws at
+# RALLY_DURATION s (~100 s of CPU per episode on 2 shared cores; resumable; DASK=tcp://host:8786).
+RALLY_THROWS ?= 4
+RALLY_DURATION ?= 15
+rally: $(STAMP)
+	$(PY) -m experiments.rally --throws $(RALLY_THROWS) --duration $(RALLY_DURATION) --out $(RESULTS)/rally --resume $(if $(DASK),--dask $(DASK))
+	$(PY) -m experiments.make_report --results $(RESULTS)
 
 # Random throws, counting crashes, NaN, joint-limit violations, closed-chain errors and
 # commands that break a Panda limit: 1000 at g = 1 and 300 at g = 9.81.

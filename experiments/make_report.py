@@ -73,7 +73,55 @@ def build(results: Path) -> str:
                 f"Rows: [`{folder}/{run.name}/rows.csv`]({folder}/{run.name}/rows.csv)\n",
                 f"![cdf]({folder}/{run.name}/cdf_xy_speed_after.png)\n",
             ]
+    parts += rally_section(results)
     return "\n".join(parts)
+
+
+#: The issue's targets: (level, what, key path in the level's summary, bound, at most?).
+RALLY_TARGETS = (
+    ("exact", "every throw kept for the whole episode", ("kept", "rate"), 1.0, False),
+    ("exact", "apex height error median <= 1 cm", ("apex_height_error", "median"), 0.01, True),
+    ("exact", "apex height error p95 <= 3 cm", ("apex_height_error", "p95"), 0.03, True),
+    ("exact", "apex x-y error median <= 1 cm", ("apex_xy_error", "median"), 0.01, True),
+    ("3mm", ">= 90% of throws kept", ("kept", "rate"), 0.9, False),
+    ("3mm", "apex height error median <= 3 cm", ("apex_height_error", "median"), 0.03, True),
+)
+
+
+def rally_section(results: Path) -> list[str]:
+    """Section 4: the rally study's table, the issue's targets met or not, and the plots."""
+    folder = results / "rally"
+    parts = [
+        "## 4. Rally: sets to a chosen apex with a noisy camera (issue 14)\n",
+        "Each impact sends the ball to an apex 0.6 m straight above it (restitution 0.8, the "
+        "paddle moving at the impact with the speed the set needs); the setter sees the ball "
+        "through a camera and a ballistic least-squares fit, re-planning as the estimate "
+        "improves. Anchors: MotrixLab's bounce-ball task accepts an apex band of +-10 cm in "
+        "height and +-5 cm sideways with >= 3 consecutive bounces; the mirror-law paddle "
+        "juggler QuadruJuggle keeps a 0.3 m apex without drops up to 10 mm of position noise "
+        "and drops half of its balls at 12 mm.\n",
+        _read(folder / "summary.md"),
+    ]
+    summary = folder / "summary.json"
+    if summary.exists():
+        levels = json.loads(summary.read_text())["levels"]
+        lines = ["Targets of the issue (on the throws above):\n"]
+        for level, what, (key, field), bound, at_most in RALLY_TARGETS:
+            value = levels.get(level, {}).get(key, {}).get(field)
+            if value is None:
+                lines.append(f"- {level}: {what}: not run")
+                continue
+            met = value <= bound if at_most else value >= bound
+            lines.append(f"- {level}: {what}: {value:.4g} ({'met' if met else 'NOT met'})")
+        execs = [f"{e['executable']}/{e['throws']}" for e in levels.values()]
+        lines.append(f"- every command stream passes the Panda checker: {', '.join(execs)}\n")
+        parts.append("\n".join(lines))
+    for name in ("apex_error_cdf", "sets_vs_noise"):
+        if (folder / f"{name}.png").exists():
+            parts.append(f"![{name}](rally/{name}.png)\n")
+    if (folder / "rows.csv").exists():
+        parts.append("Rows: [`rally/rows.csv`](rally/rows.csv)\n")
+    return parts
 
 
 def build_parser() -> argparse.ArgumentParser:

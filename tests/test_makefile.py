@@ -27,7 +27,7 @@ def _commands(target: str) -> str:
 
 
 @pytest.mark.parametrize(
-    "target", ["run", "test", "bench", "experiments", "experiments-full", "soak"]
+    "target", ["run", "test", "bench", "experiments", "experiments-full", "soak", "rally"]
 )
 def test_default_targets_write_only_untracked_files(target):
     commands = _commands(target)
@@ -41,6 +41,7 @@ def test_default_targets_write_only_untracked_files(target):
     ("target", "expected"),
     [
         ("results", "--results results"),
+        ("results", "--out results/rally"),
         ("results-full", "--out results/monte_carlo_full/g1.0"),
         ("bench-commit", "--output bench/results.md"),
     ],

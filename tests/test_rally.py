@@ -25,7 +25,7 @@ G = 9.81
 
 def test_outgoing_velocity_reaches_the_apex_with_zero_vertical_speed(rng):
     for _ in range(20):
-        point = rng.uniform(-1, 1, 3) + [0, 0, 1.5]
+        point = rng.uniform(-1, 1, 3) + np.array([0, 0, 1.5])
         apex = point + rng.uniform([-0.3, -0.3, 0.05], [0.3, 0.3, 1.0])
         v_out = outgoing_velocity(point, apex, G)
         climb = v_out[2] / G
@@ -53,7 +53,7 @@ def test_plan_set_meets_the_ball_at_the_rally_height_and_aims_at_the_apex():
     plan = plan_set(ball, [0.1, 0.0, 1.8], G, SetGoal(height=0.6), 0.8, impact_height=1.8)
     assert plan is not None
     assert plan.point[2] == pytest.approx(1.8) and plan.velocity_before[2] < 0
-    np.testing.assert_allclose(plan.apex_target, plan.point + [0, 0, 0.6])
+    np.testing.assert_allclose(plan.apex_target, plan.point + np.array([0, 0, 0.6]))
     np.testing.assert_allclose(plan.desired_normal, [0, 0, 1], atol=1e-12)
     bounced = reflect_velocity(plan.velocity_before, plan.desired_normal, plan.paddle_velocity, 0.8)
     np.testing.assert_allclose(apex_of(plan.point, bounced, G), plan.apex_target, atol=1e-12)
@@ -90,7 +90,7 @@ def test_a_spline_ends_at_the_impact_moving_and_coasts_on():
 
 
 def _flight(rng: np.random.Generator) -> BallState:
-    return BallState(rng.uniform(-1, 1, 3) + [0, 0, 2], rng.uniform(-2, 2, 3))
+    return BallState(rng.uniform(-1, 1, 3) + np.array([0, 0, 2]), rng.uniform(-2, 2, 3))
 
 
 def test_the_fit_is_exact_on_noiseless_pictures(rng):
@@ -167,4 +167,6 @@ def test_the_belief_restarts_at_an_impact_from_the_reflected_estimate():
     np.testing.assert_allclose(after.velocity, expected, atol=1e-9)
     exact = BallBelief(G)
     exact.observe(0.0, truth)
-    np.testing.assert_allclose(exact.estimate(0.1).position, ballistic_state(truth, 0.1, G).position)
+    np.testing.assert_allclose(
+        exact.estimate(0.1).position, ballistic_state(truth, 0.1, G).position
+    )

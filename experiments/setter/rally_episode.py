@@ -76,13 +76,19 @@ class RallyLog(EpisodeLog):
 
 
 def consecutive_sets(log: EpisodeLog, floor: float) -> int:
-    """Paddle impacts before the ball first falls below ``floor`` after the first impact."""
+    """Sets (impacts of a set plan) from the first impact on, before the ball first falls below
+    ``floor`` or meets the paddle without a plan (e.g. bouncing on a paddle sent home)."""
     if not log.impacts:
         return 0
     t, z = log.arrays["t"], log.arrays["ball_position"][:, 2]
     below = np.nonzero((t > float(log.impacts[0]["t"])) & (z < floor))[0]
     end = float(t[below[0]]) if below.size else math.inf
-    return sum(1 for impact in log.impacts if float(impact["t"]) < end)
+    count = 0
+    for impact in log.impacts:
+        if float(impact["t"]) >= end or "apex_target" not in impact:
+            break
+        count += 1
+    return count
 
 
 def _quantiles(values: list[float]) -> dict[str, float | None]:

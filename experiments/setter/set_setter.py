@@ -54,9 +54,10 @@ class SetSetter(BallSetter):
         self._held: list[tuple[np.ndarray, np.ndarray, tuple[bool, float, float]]] = []
 
     def on_impact(self) -> None:
-        """The first impact fixes the rally's impact height: the paddle centre's height now."""
-        if self.impact_height is None:
-            self.impact_height = float(self.paddle_center()[2])
+        """The first impact fixes the rally's impact height: the paddle centre's height now
+        (at most the home height)."""
+        if self.impact_height is None:  # no higher than home: the arms' comfortable height
+            self.impact_height = min(float(self.paddle_center()[2]), float(self.home_center[2]))
 
     def _plan(self, ball: BallState, height: float | None = None) -> SetPlan | None:
         return plan_set(
@@ -125,7 +126,9 @@ class SetSetter(BallSetter):
             position_error = max(position_error, rehearsal.position_error)
             normal_error = max(normal_error, rehearsal.normal_error)
         record = PlanRecord(t, plan, reachable and in_time, position_error, normal_error, in_time)
-        attempt = record.reachable or self.settings.attempt_unreachable
+        # a pose the arms can hold is attempted even when the rehearsal arrives late: a late
+        # set still keeps the rally going, a paddle sent home drops the ball
+        attempt = reachable or self.settings.attempt_unreachable
         self.active_plan = record if attempt else None
         if attempt:
             self.follow(t, *splines)

@@ -1,0 +1,122 @@
+"""Issue 14 end to end: rally episodes, the study's summary, the command lines' refusals."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import pytest
+
+from experiments import rally as rally_cli
+from experiments import set_ball
+from experiments.make_report import rally_section
+from experiments.setter.ball import BallWorld
+from experiments.setter.rally_episode import RallyOptions, run_rally_episode
+from experiments.setter.rally_results import markdown_table, plot_rally, summarise_rally
+from experiments.setter.scenarios import make_throw
+from experiments.setter.sensing import CameraSettings
+from experiments.setter.set_plan import SetGoal
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--ball-noise", "0.01"], "need --set-height or --set-target"),
+        (["--set-height", "0.6", "--restitution", "1.5"], "--restitution must lie in [0, 1]"),
+        (["--set-height", "-1"], "--set-height must be"),
+        (["--seed", "3", "--set-height", "0.6"], "--seed only applies"),
+        (["--set-height", "0.6", "--camera-rate", "0"], "--camera-rate must be"),
+        (["--set-height", "0.6", "--set-target", "0", "0", "2"], "not allowed with"),
+    ],
+)
+def test_set_ball_refuses_bad_rally_options_in_one_line(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        set_ball.main(argv)
+    assert exit_info.value.code == 2
+    error = capsys.readouterr().err
+    assert message in error and error.count("\n") == 1
+
+
+def test_set_ball_accepts_a_seed_with_a_camera():
+    parser = set_ball.build_parser()
+    args = parser.parse_args(["--seed", "3", "--set-height", "0.6", "--ball-noise", "0.003"])
+    set_ball.check_arguments(parser, args)  # no exit
+
+
+@pytest.mark.parametrize(
+    "argv", [["--throws", "0"], ["--restitution", "2"], ["--noise", "-1"], ["--latency", "-1"]]
+)
+def test_the_rally_study_refuses_bad_values(argv, capsys, tmp_path):
+    with pytest.raises(SystemExit) as exit_info:
+        rally_cli.main([*argv, "--out", str(tmp_path)])
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+def _row(level, noise, seed, sets, dz, dxy):
+    return {
+        "level": level, "noise": noise, "seed": seed, "duration": 15.0, "reachable": True,
+        "kept": sets >= 15, "consecutive_sets": sets, "longest_in_band": sets,
+        "apex_height_errors": " ".join(map(str, dz)), "apex_xy_errors": " ".join(map(str, dxy)),
+        "executable": True, "acceleration_ratio_max": 1.0, "jerk_ratio_max": 1.0,
+    }  # fmt: skip
+
+
+def test_the_rally_summary_table_plots_and_report_section(tmp_path):
+    rows = [
+        _row("exact", None, 0, 21, [0.001, -0.002], [0.001, 0.0]),
+        _row("exact", None, 1, 20, [0.004], [0.002]),
+        _row("3mm", 0.003, 0, 5, [0.02, -0.3], [0.01, 0.02]),
+        _row("3mm", 0.003, 1, 21, [0.01], [0.004]),
+    ]
+    summary = summarise_rally(rows)
+    assert summary["exact"]["kept"]["count"] == 2 and summary["3mm"]["kept"]["rate"] == 0.5
+    assert summary["exact"]["apex_height_error"]["median"] == pytest.approx(0.002)
+    assert summary["3mm"]["consecutive_sets"]["median"] == 13
+    args = argparse.Namespace(gravity=9.81, restitution=0.8, height=0.6, limits="panda",
+                              duration=15.0, rate=100.0, latency=0.01)  # fmt: skip
+    table = markdown_table(summary, args)
+    assert "| exact | 2 | 100% [" in table and "| 3mm | 2 | 50% [" in table
+    paths = plot_rally(rows, tmp_path / "rally")
+    assert all(path.stat().st_size > 1000 for path in paths)
+    from experiments.setter.storage import save_json, write_bytes_atomically
+
+    save_json(tmp_path / "rally" / "summary.json", {"levels": summary})
+    write_bytes_atomically(tmp_path / "rally" / "summary.md", table.encode())
+    section = "\n".join(rally_section(tmp_path))
+    assert "exact: apex height error median <= 1 cm: 0.002 (met)" in section
+    assert "3mm: >= 90% of throws kept: 0.5 (NOT met)" in section
+    assert "MotrixLab" in section and "QuadruJuggle" in section
+
+
+def _rally(dual_panda, seed, camera):
+    return run_rally_episode(
+        dual_panda, make_throw("random", 9.81, seed),
+        RallyOptions(SetGoal(height=0.6), camera, seed), world=BallWorld(9.81, 0.8),
+        duration=15.0, stop_below=1.0, record_conditions=False,
+    ).summary()  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_exact_sensing_keeps_setting_to_the_apex_for_15_s(dual_panda):
+    summary = _rally(dual_panda, 0, None)
+    assert summary["consecutive_sets"] >= 15
+    assert summary["apex_height_error"]["median"] <= 0.01
+    assert summary["apex_height_error"]["p95"] <= 0.03
+    assert summary["apex_xy_error"]["median"] <= 0.01
+    assert summary["executable"] and summary["last_command_max"] == 0.0
+    for impact in summary["impacts"]:  # the bounce obeys the moving-paddle law with e = 0.8
+        v_in, v_out = np.array(impact["velocity_before"]), np.array(impact["velocity_after"])
+        n, v_p = np.array(impact["normal"]), np.array(impact["paddle_velocity"])
+        np.testing.assert_allclose(v_out, v_in - 1.8 * ((v_in - v_p) @ n) * n, atol=1e-9)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_a_3_mm_camera_keeps_the_rally_going(dual_panda):
+    summary = _rally(dual_panda, 1, CameraSettings(0.003, 100.0, 0.01))
+    assert summary["consecutive_sets"] >= 15
+    assert summary["apex_height_error"]["median"] <= 0.03
+    assert summary["executable"]
+    assert summary["revisions"] > 0
