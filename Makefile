@@ -61,7 +61,7 @@ results-full:
 # Panda limits, with exact sensing and a 100 Hz camera (10 ms latency) of 0, 1, 3 and 10 mm noise.
 # The issue asks 200 throws per level at 30 s; the committed results are RALLY_THROWS throws at
 # RALLY_DURATION s (~100 s of CPU per episode on 2 shared cores; resumable; DASK=tcp://host:8786).
-RALLY_THROWS ?= 4
+RALLY_THROWS ?= 10
 RALLY_DURATION ?= 15
 rally: $(STAMP)
 	$(PY) -m experiments.rally --throws $(RALLY_THROWS) --duration $(RALLY_DURATION) --out $(RESULTS)/rally --resume $(if $(DASK),--dask $(DASK))
