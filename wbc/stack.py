@@ -179,8 +179,12 @@ class StackAssembly:
             outputs = shared.get(id(task)) if is_shared else None
             if outputs is None:
                 outputs = (task.compute_jacobian(config), task.compute_desired_velocity(config))
-                _check_shape(task, "compute_jacobian", outputs[0], jacobian_shape)
-                _check_shape(task, "compute_desired_velocity", outputs[1], target_shape)
+                if (
+                    getattr(outputs[0], "shape", None) != jacobian_shape
+                    or getattr(outputs[1], "shape", None) != target_shape
+                ):  # the common case checked inline; the error names the method and shapes
+                    _check_shape(task, "compute_jacobian", outputs[0], jacobian_shape)
+                    _check_shape(task, "compute_desired_velocity", outputs[1], target_shape)
                 if is_shared:
                     shared[id(task)] = outputs
             jacobian, target = outputs

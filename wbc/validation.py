@@ -26,6 +26,18 @@ def all_finite(matrix: NDArray[np.float64], vector: NDArray[np.float64]) -> bool
 
 
 @njit(cache=True)
+def upper_rows_valid(C: NDArray[np.float64], d: NDArray[np.float64]) -> bool:
+    """Whether rows ``C x <= d`` are usable: ``C`` finite, ``d`` finite or ``+inf``."""
+    for value in C.flat:
+        if not np.isfinite(value):
+            return False
+    for value in d:  # noqa: SIM110 (an explicit loop compiles)
+        if not (np.isfinite(value) or value == np.inf):
+            return False
+    return True
+
+
+@njit(cache=True)
 def ordered_without_nan(lower: NDArray[np.float64], upper: NDArray[np.float64]) -> bool:
     """Whether ``lower <= upper`` entrywise (1-D, same size), which NaN fails."""
     for i in range(lower.shape[0]):  # noqa: SIM110 (an explicit loop compiles)

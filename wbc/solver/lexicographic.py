@@ -119,8 +119,9 @@ class LexicographicSolver:
             note = ""  # why the compiled active-set method handed this level on, if it did
             if compiled:
                 slot, x, basis, held_count = self._descend(
-                    slot, x, basis, stack, kernel_box, held, held_count, outputs, reports
-                )
+                    slot, x, basis, stack, kernel_box, held, held_count, outputs, reports,
+                    n_bounded,
+                )  # fmt: skip
                 if slot == len(problem):
                     finished = True
                     break
@@ -280,6 +281,7 @@ class LexicographicSolver:
         held_count: int,
         outputs: DescentOutputs,
         reports: list[Pending],
+        n_bounded: int,
     ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None, int]:
         """Closed-form levels from ``slot`` on (compiled); returns the first level left to solve.
 
@@ -300,7 +302,7 @@ class LexicographicSolver:
         ranks = outputs.ranks.tolist()
         frees = outputs.frees.tolist()
         iterations = outputs.iterations.tolist()
-        zeros = self._workspace.zeros(int(box.bounded.sum()))
+        zeros = self._workspace.zeros(n_bounded)
         for level in range(slot, reached):
             status = KIND_STATUS[kinds[level]]
             interior = status is LevelStatus.SOLVED_INTERIOR

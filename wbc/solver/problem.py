@@ -13,7 +13,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import InvalidArgumentError
-from ..validation import all_finite, as_finite_matrix, as_finite_vector, ordered_without_nan
+from ..validation import (
+    all_finite,
+    as_finite_matrix,
+    as_finite_vector,
+    ordered_without_nan,
+    upper_rows_valid,
+)
 
 
 class LevelLayout:
@@ -55,9 +61,19 @@ class LevelLayout:
         self.row_starts.setflags(write=False)
         self.inequality_starts = np.cumsum([0, *self.inequality_counts], dtype=np.int64)
         self.inequality_starts.setflags(write=False)
+        self._empty: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
 
     def __len__(self) -> int:
         return len(self.row_counts)
+
+    def no_inequalities(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Empty ``C`` (0, n) and ``d`` (0,), read-only, shared by the problems of this layout."""
+        empty = self._empty.get(n)
+        if empty is None:
+            empty = self._empty[n] = (np.empty((0, n)), np.empty(0))
+            for array in empty:
+                array.setflags(write=False)
+        return empty
 
     def label(self, index: int) -> str:
         """``level k`` or ``level k ('name')`` for messages."""
@@ -102,15 +118,18 @@ class StackedLevels:
             raise InvalidArgumentError(f"b must have shape ({rows},), got {self.b.shape}")
         n = self.A.shape[1]
         k = self.layout.inequality_rows
-        self.C = np.ascontiguousarray(np.empty((0, n)) if C is None else C, dtype=np.float64)
-        self.d = np.ascontiguousarray(np.empty(0) if d is None else d, dtype=np.float64)
+        if C is None and d is None and k == 0:
+            self.C, self.d = self.layout.no_inequalities(n)
+        else:
+            self.C = np.ascontiguousarray(np.empty((0, n)) if C is None else C, dtype=np.float64)
+            self.d = np.ascontiguousarray(np.empty(0) if d is None else d, dtype=np.float64)
         if self.C.shape != (k, n) or self.d.shape != (k,):
             raise InvalidArgumentError(
                 f"C and d must have shapes ({k}, {n}) and ({k},) for levels of "
                 f"{list(self.layout.inequality_counts)} inequality rows, got {self.C.shape} "
                 f"and {self.d.shape}"
             )
-        if not all_finite(self.A, self.b) or not all_finite(self.C, self.d[self.d != np.inf]):
+        if not all_finite(self.A, self.b) or (k and not upper_rows_valid(self.C, self.d)):
             self._raise_non_finite()
 
     @classmethod

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,10 +38,11 @@ class LevelStatus(StrEnum):
     @property
     def solved(self) -> bool:
         """Whether the level's solution is usable."""
-        return self not in _UNSOLVED
+        return self not in UNSOLVED
 
 
-_UNSOLVED = frozenset({LevelStatus.FAILED, LevelStatus.NON_FINITE, LevelStatus.NOT_ATTEMPTED})
+#: The statuses of a level whose solution is not usable.
+UNSOLVED = frozenset({LevelStatus.FAILED, LevelStatus.NON_FINITE, LevelStatus.NOT_ATTEMPTED})
 
 
 @dataclass(frozen=True)
@@ -109,10 +111,10 @@ class LexicographicResult:
         """``||max(C_k x - d_k, 0)||`` for every level, shape ``(p,)``."""
         return np.array([level.violation for level in self.levels])
 
-    @property
+    @cached_property
     def solved(self) -> bool:
         """True when every level was solved."""
-        return all(level.solved for level in self.levels)
+        return all(level.status not in UNSOLVED for level in self.levels)
 
     @property
     def failed_level(self) -> int | None:
