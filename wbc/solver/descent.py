@@ -8,6 +8,8 @@ and its argument types live in :mod:`wbc.solver.kernels`.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
@@ -151,6 +153,29 @@ def bounded_step(
 
 @njit(cache=True)
 def descend(
+    stack: tuple[Any, ...],
+    level: int,
+    x: Vector,
+    basis: Matrix,
+    basis_is_identity: bool,
+    box: tuple[Any, ...],
+    held: tuple[Any, ...],
+    held_count: int,
+    tolerances: tuple[Any, ...],
+    out: tuple[Any, ...],
+) -> tuple[int, Vector, Matrix, bool, int]:
+    """:func:`descend_levels` called from Python: ``stack``, ``box``, ``held``, ``tolerances``
+    and ``out`` may be plain tuples of the fields of :class:`~wbc.solver.kernels.Stack`,
+    :class:`~wbc.solver.kernels.Box`, ... (numba unboxes a plain tuple several times faster
+    than a named one: ~1 us a call, against ~6 us)."""
+    return descend_levels(
+        Stack(*stack), level, x, basis, basis_is_identity, Box(*box), Held(*held), held_count,
+        Tolerances(*tolerances), DescentOutputs(*out),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def descend_levels(
     stack: Stack,
     level: int,
     x: Vector,

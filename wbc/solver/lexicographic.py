@@ -294,8 +294,8 @@ class LexicographicSolver:
         identity = basis is None
         start_basis = self._workspace.kernel_identity(n) if basis is None else basis
         reached, x, basis_array, still_identity, held_count = descend(
-            stack, slot, x, start_basis, identity, box, held, held_count, self._tolerances,
-            outputs,
+            tuple(stack), slot, x, start_basis, identity, tuple(box), tuple(held), held_count,
+            tuple(self._tolerances), tuple(outputs),
         )  # fmt: skip
         share = (time.perf_counter() - start) / max(reached - slot, 1)
         kinds = outputs.kinds.tolist()
