@@ -306,8 +306,9 @@ def main(argv: list[str] | None = None) -> int:
     }
     text = markdown(measurements, targets, EPISODE_DURATION, EPISODE_REPEATS)
     from bench.bounded import report as bounded_report
+    from bench.collision import report as collision_report
 
-    text += "\n\n" + bounded_report(args.quick) + "\n"
+    text += "\n\n" + bounded_report(args.quick) + "\n\n" + collision_report(args.quick)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     plot(level_samples, {str(nv): samples for _, nv, samples in measurements.joints},
          figure)  # fmt: skip
