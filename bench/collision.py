@@ -147,6 +147,30 @@ def make_wbc(scenario: str, model: pin.Model, geometry: pin.GeometryModel) -> Ru
     return run
 
 
+def with_pairs(geometry: pin.GeometryModel) -> pin.GeometryModel:
+    """A copy of ``geometry`` whose collision pairs are :data:`PAIRS`."""
+    pairs = geometry.copy()
+    pairs.removeAllCollisionPairs()
+    for first, second in PAIRS:
+        pairs.addCollisionPair(
+            pin.CollisionPair(pairs.getGeometryId(first), pairs.getGeometryId(second))
+        )
+    return pairs
+
+
+def tight_share(model: pin.Model, geometry: pin.GeometryModel, log: np.ndarray) -> float:
+    """Share of the configurations whose closest pair is within 2 mm of ``d_s`` (or closer)."""
+    pairs = with_pairs(geometry)
+    data, geometry_data = model.createData(), pin.GeometryData(pairs)
+    tight = 0
+    for q in log:
+        pin.updateGeometryPlacements(model, data, pairs, geometry_data, q)
+        pin.computeDistances(pairs, geometry_data)
+        distances = [result.min_distance for result in geometry_data.distanceResults]
+        tight += min(distances) < SAFETY + 0.002
+    return tight / len(log)
+
+
 def make_pink(
     scenario: str, model: pin.Model, geometry: pin.GeometryModel, safe_gain: float = 1.0
 ) -> Run:
@@ -157,12 +181,7 @@ def make_pink(
     from pink.limits import ConfigurationLimit, VelocityLimit
     from pink.tasks import FrameTask, PostureTask
 
-    pairs = geometry.copy()
-    pairs.removeAllCollisionPairs()
-    for first, second in PAIRS:
-        pairs.addCollisionPair(
-            pin.CollisionPair(pairs.getGeometryId(first), pairs.getGeometryId(second))
-        )
+    pairs = with_pairs(geometry)
     configuration = pink.Configuration(model, model.createData(), Q0, collision_model=pairs)
     rotation = configuration.get_transform_frame_to_world(HAND).rotation
     frame = FrameTask(HAND, position_cost=1.0, orientation_cost=1e-2, gain=POSITION_GAIN * DT)
@@ -270,10 +289,11 @@ def measure(ticks: int, warmup: int, block: int = 50) -> list[dict[str, Any]]:
                               key=lambda p: p.distance)  # fmt: skip
                 active = np.array(run.rows[warmup:]) if run.rows else None
                 error = tracking_error(model, scenario, run.log, warmup)
+                tight = tight_share(model, geometry, log)
                 row = {"scenario": scenario, "method": name, **figures[name],
                        "closest": closest.distance, "closest_link": closest.second if closest.first == "obstacle" else closest.first,
                        "ratio": figures[name]["median"] / figures["embodik"]["median"],
-                       "failures": run.failures, "error": error}  # fmt: skip
+                       "failures": run.failures, "error": error, "tight": tight}  # fmt: skip
                 if active is not None:
                     row["rows_mean"] = float(active.mean())
                     row["rows_share"] = float((active > 0).mean())
@@ -292,12 +312,14 @@ def report(quick: bool) -> str:
         f"Single Panda, {len(PAIRS)} pairs (sphere r 8 cm vs links 4-7 and hand), hand target on "
         f"a 10 cm circle (4 s a turn), {ticks} ticks after {warmup} of warm-up, dt {DT * 1e3:g} "
         "ms, methods alternating in blocks of 50. Closest: min_pair_distances over the method's "
-        "logged q (wbc's convex hulls). Hand error: median distance of the hand to its target. Rows: wbc's collision rows (mean; share of ticks with "
-        "any; max).",
+        "logged q (wbc's convex hulls). Tight: share of ticks with the closest pair under "
+        "d_s + 2 mm = 12 mm. Hand error: median distance of the hand to its target. Rows: wbc's "
+        "collision rows (mean; share of ticks with any; max). Differences between the methods: "
+        "see bench/collision.py's docstring.",
         "",
         "| scenario | method | median us | p95 us | p99 us | / embodik | rows | closest mm | "
-        "hand error mm |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "tight | hand error mm |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         active = (
@@ -308,7 +330,7 @@ def report(quick: bool) -> str:
         lines.append(
             f"| {r['scenario']} | {r['method']}{failed} | {r['median']:.1f} | {r['p95']:.1f} | "
             f"{r['p99']:.1f} | {r['ratio']:.2f} | {active} | {r['closest'] * 1e3:.1f} "
-            f"({r['closest_link']}) | {r['error'] * 1e3:.1f} |"
+            f"({r['closest_link']}) | {r['tight']:.0%} | {r['error'] * 1e3:.1f} |"
         )
     return "\n".join(lines) + "\n"
 
