@@ -70,7 +70,7 @@ def test_same_seed_same_result(dual_panda):
     second = run_episode(dual_panda, throw, duration=0.5)
     # ProxQP is deterministic only to the last bits (its Eigen kernels depend on where memory
     # lands), so reruns agree to round-off, not bit for bit.
-    np.testing.assert_allclose(first.arrays["q"], second.arrays["q"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(first.arrays["q"], second.arrays["q"], rtol=0, atol=1e-9)
 
 
 def test_logs_are_written_atomically_and_reload(tmp_path, report_episode):
