@@ -23,31 +23,25 @@ import argparse
 import itertools
 import json
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.setter.checkpoint import CheckpointOptions, run_checkpointed
 from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
-from experiments.setter.sweep import EpisodeJob, open_executor, run_jobs
+from experiments.setter.sweep import EpisodeJob
 from experiments.setter.sweep_results import (
     complete_seeds,
     markdown_table,
     plot_cdfs,
     read_rows,
-    rows_to_csv,
     summarise,
 )
 
 #: The target's configuration.
 HEADLINE = ("normal-first", True, "qp")
-CHECKPOINT_PERIOD = 20.0  # s
-
-
-class BudgetExceededError(Exception):
-    """The sweep's time budget ran out; the finished rows are kept."""
 
 
 def build_jobs(
@@ -91,39 +85,14 @@ def run_sweep(
 ) -> list[dict[str, Any]]:
     """Run (or finish) the sweep, checkpointing ``rows.csv`` atomically; returns every finished
     row in the order of the jobs. After ``time_budget`` seconds no further row is waited for."""
-    csv_path = out / "rows.csv"
-    done: dict[tuple[Any, ...], dict[str, Any]] = {}
-    if resume and csv_path.exists():
-        done = {_job_key(row): row for row in read_rows(csv_path)}
     keys = [
         (job.config_name, job.seed, float(job.gravity), job.max_bounces, job.limits)
         for job in jobs
     ]  # fmt: skip
-    todo = [job for job, key in zip(jobs, keys, strict=True) if key not in done]
-    last_write = started = time.monotonic()
-
-    def ordered() -> list[dict[str, Any]]:
-        return [done[key] for key in keys if key in done]
-
-    def on_row(_: int, row: dict[str, Any]) -> None:
-        nonlocal last_write
-        done[_job_key(row)] = row
-        if time_budget is not None and time.monotonic() - started > time_budget:
-            raise BudgetExceededError
-        if time.monotonic() - last_write > CHECKPOINT_PERIOD:
-            write_bytes_atomically(csv_path, rows_to_csv(ordered()))
-            last_write = time.monotonic()
-
-    if todo:
-        with open_executor(workers, dask_address) as executor:
-            try:
-                run_jobs(todo, executor, progress, on_row, description=f"sweep -> {out}")
-            except BudgetExceededError:
-                print(f"time budget of {time_budget} s reached: {len(done)} rows kept",
-                      file=sys.stderr)  # fmt: skip
-            finally:
-                write_bytes_atomically(csv_path, rows_to_csv(ordered()))
-    return ordered()
+    options = CheckpointOptions(
+        workers, dask_address, resume, progress, time_budget, f"sweep -> {out}"
+    )
+    return run_checkpointed(jobs, keys, _job_key, out / "rows.csv", options)
 
 
 def write_outputs(rows: Sequence[dict[str, Any]], out: Path, gravity: float) -> dict[str, Any]:

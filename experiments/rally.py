@@ -18,24 +18,17 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.setter.checkpoint import CheckpointOptions, run_checkpointed
 from experiments.setter.rally_results import markdown_table, plot_rally, summarise_rally
 from experiments.setter.rally_sweep import RallyJob, run_rally_job
 from experiments.setter.setter import LIMIT_MODES, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
-from experiments.setter.sweep import open_executor, run_jobs
-from experiments.setter.sweep_results import read_rows, rows_to_csv
-
-CHECKPOINT_PERIOD = 20.0  # s
-
-
-class BudgetExceededError(Exception):
-    """The study's time budget ran out; the finished rows are kept."""
+from experiments.setter.sweep_results import read_rows
 
 
 def build_jobs(args: argparse.Namespace) -> list[RallyJob]:
@@ -69,34 +62,9 @@ def run_study(
     progress: bool, time_budget: float | None,
 ) -> list[dict[str, Any]]:  # fmt: skip
     """Run (or finish) the study, checkpointing ``rows.csv``; rows in the order of the jobs."""
-    csv_path = out / "rows.csv"
-    done = {_key(row): row for row in read_rows(csv_path)} if resume and csv_path.exists() else {}
     keys = [(job.level, job.seed) for job in jobs]
-    todo = [job for job, key in zip(jobs, keys, strict=True) if key not in done]
-    last_write = started = time.monotonic()
-
-    def ordered() -> list[dict[str, Any]]:
-        return [done[key] for key in keys if key in done]
-
-    def on_row(_: int, row: dict[str, Any]) -> None:
-        nonlocal last_write
-        done[_key(row)] = row
-        if time_budget is not None and time.monotonic() - started > time_budget:
-            raise BudgetExceededError
-        if time.monotonic() - last_write > CHECKPOINT_PERIOD:
-            write_bytes_atomically(csv_path, rows_to_csv(ordered()))
-            last_write = time.monotonic()
-
-    if todo:
-        with open_executor(workers, dask) as executor:
-            try:
-                run_jobs(todo, executor, progress, on_row, f"rally -> {out}", run_rally_job)
-            except BudgetExceededError:
-                print(f"time budget of {time_budget} s reached: {len(done)} rows kept",
-                      file=sys.stderr)  # fmt: skip
-            finally:
-                write_bytes_atomically(csv_path, rows_to_csv(ordered()))
-    return ordered()
+    options = CheckpointOptions(workers, dask, resume, progress, time_budget, f"rally -> {out}")
+    return run_checkpointed(jobs, keys, _key, out / "rows.csv", options, run_rally_job)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -87,7 +87,7 @@ def nothing_runs(monkeypatch):
     """Every study's work functions fail the test if called."""
     for module in STUDIES:
         loaded = importlib.import_module(f"experiments.{module}")
-        for name in ("open_executor", "run_jobs", "run_sweep", "scan", "build_jobs"):
+        for name in ("run_checkpointed", "run_sweep", "run_study", "scan", "build_jobs"):
             if hasattr(loaded, name):
                 monkeypatch.setattr(loaded, name, _never)
     monkeypatch.setattr("experiments.make_report.build", _never)
