@@ -1,0 +1,32 @@
+"""The resumable, checkpointed runner (experiments/setter/checkpoint.py)."""
+
+from __future__ import annotations
+
+from experiments.setter.checkpoint import CheckpointOptions, run_checkpointed
+from experiments.setter.sweep_results import read_rows
+
+
+def square(job: int) -> dict[str, int]:
+    """A job: its row."""
+    return {"job": job, "square": job * job}
+
+
+def _key(row: dict[str, object]) -> int:
+    return int(row["job"])  # type: ignore[call-overload]
+
+
+def test_rows_come_back_in_job_order_and_are_checkpointed(tmp_path):
+    csv = tmp_path / "rows.csv"
+    rows = run_checkpointed([3, 1, 2], [3, 1, 2], _key, csv, CheckpointOptions(1, progress=False),
+                            square)  # fmt: skip
+    assert [row["job"] for row in rows] == [3, 1, 2]
+    assert sorted(int(row["square"]) for row in read_rows(csv)) == [1, 4, 9]
+
+
+def test_resume_keeps_the_rows_and_runs_only_the_rest(tmp_path):
+    csv = tmp_path / "rows.csv"
+    run_checkpointed([1, 2], [1, 2], _key, csv, CheckpointOptions(1, progress=False), square)
+    csv.write_text(csv.read_text().replace("4", "40"))  # a marked row: kept, not rerun
+    options = CheckpointOptions(1, resume=True, progress=False)
+    rows = run_checkpointed([1, 2, 3], [1, 2, 3], _key, csv, options, square)
+    assert [int(row["square"]) for row in rows] == [1, 40, 9]
