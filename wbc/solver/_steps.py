@@ -79,7 +79,7 @@ def guarded_solve(
     return outcome
 
 
-class MixedLevelQP(NamedTuple):
+class LevelQP(NamedTuple):
     """A level's QP in ``y = (z, w)``: ``min 1/2 y^T H y + g^T y`` s.t. ``lower <= rows y <= upper``."""
 
     hessian: NDArray[np.float64]
@@ -89,7 +89,7 @@ class MixedLevelQP(NamedTuple):
     upper: NDArray[np.float64]
 
 
-def mixed_level_qp(
+def level_qp(
     projected: NDArray[np.float64],
     target: NDArray[np.float64],
     own_C: NDArray[np.float64],
@@ -102,9 +102,9 @@ def mixed_level_qp(
     bounded_rows: NDArray[np.intp],
     damping: float,
     singular_values: NDArray[np.float64],
-) -> MixedLevelQP:
-    """The QP of a level with inequality rows, in the free coordinates ``z`` (r,) of
-    ``x + Z z`` and one slack ``w`` (q,) per own inequality row::
+) -> LevelQP:
+    """The QP of a bounded level, in the free coordinates ``z`` (r,) of ``x + Z z`` and one
+    slack ``w`` (q,) per own inequality row (none: the plain box-bounded level)::
 
         minimise    ||M z - c||^2 + ||w||^2 + rho ||x + Z z||^2
         subject to  C_k (x + Z z) - w <= d_k              (the level's own rows)
@@ -148,4 +148,4 @@ def mixed_level_qp(
     first_box = own + held_rows
     rows[first_box:, :free] = basis[bounded_rows]
     lower[first_box:], upper[first_box:] = snapped_slacks(x, low, high, bounded_rows, BOUND_SNAP)
-    return MixedLevelQP(hessian, gradient, rows, lower, upper)
+    return LevelQP(hessian, gradient, rows, lower, upper)

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..validation import as_nonnegative
-from ._steps import guarded_solve, mixed_level_qp, solve_unbounded
+from ._steps import guarded_solve, level_qp, solve_unbounded
 from ._workspace import Workspace
 from .backends import QPBackend, QPOutcome, make_backend
 from .descent import descend
@@ -42,7 +42,6 @@ from .kernels import (
     make_tolerances,
     rank_of,
     residual_norms,
-    snapped_slacks,
     start_point,
     violation_norms,
 )
@@ -50,7 +49,7 @@ from .linalg import full_svd
 from .problem import Box, StackedLevels
 from .reports import KIND_STATUS, Pending, backend_report, handed_on
 from .results import LevelReport, LevelStatus, LexicographicResult
-from .tolerances import BOUND_SNAP, RANK_ATOL, RANK_RTOL, REGULARISATION
+from .tolerances import RANK_ATOL, RANK_RTOL
 
 
 class LexicographicSolver:
@@ -135,13 +134,10 @@ class LexicographicSolver:
                 held_count = hold_rows(held, held_count, own_C, own_d, x)
                 slot += 1
                 continue
-            if own_C.shape[0] or held_count:
-                level_held = Held(held.C[:held_count], held.d[:held_count])
-                outcome, x, basis, rank = self._solve_mixed_level(
-                    slot, A, b, own_C, own_d, level_held, x, basis, box, bounded
-                )
-            else:
-                outcome, x, basis, rank = self._solve_level(slot, A, b, x, basis, box, bounded)
+            level_held = Held(held.C[:held_count], held.d[:held_count])
+            outcome, x, basis, rank = self._solve_level(
+                slot, A, b, own_C, own_d, level_held, x, basis, box, bounded
+            )
             constrained = n_bounded > 0 or held_count > 0 or own_C.shape[0] > 0
             reports.append(backend_report(outcome, constrained, free, rank, note))
             slot += 1
@@ -173,7 +169,7 @@ class LexicographicSolver:
             ),
         )
 
-    def _solve_mixed_level(
+    def _solve_level(
         self,
         slot: int,
         A: NDArray[np.float64],
@@ -186,47 +182,8 @@ class LexicographicSolver:
         box: Box,
         bounded: NDArray[np.bool_],
     ) -> tuple[QPOutcome, NDArray[np.float64], NDArray[np.float64] | None, int]:
-        """A level with inequality rows of its own or held from above, as one QP of the backend
-        in the free coordinates and the slacks of its own rows (see :func:`mixed_level_qp`)."""
-        n = x.shape[0]
-        full_basis = self._workspace.identity(n) if basis is None else basis
-        projected = A if basis is None else A @ basis
-        _, singular_values, vh = full_svd(projected)
-        largest = float(singular_values[0]) if singular_values.shape[0] else 0.0
-        rank = rank_of(singular_values, largest, RANK_RTOL, RANK_ATOL)
-        qp = mixed_level_qp(
-            projected, b - A @ x, own_C, own_d, held, x, full_basis, box.lower, box.upper,
-            np.flatnonzero(bounded), self.damping, singular_values,
-        )  # fmt: skip
-        last_x = self._last_x.get(slot)
-        guess = None
-        if last_x is not None and last_x.shape == x.shape:
-            guess = np.concatenate([full_basis.T @ (last_x - x), np.zeros(own_C.shape[0])])
-        outcome = guarded_solve(
-            self.backend, slot, qp.hessian, qp.gradient, qp.rows, qp.lower, qp.upper, guess,
-            self._last_duals.get(slot),
-        )  # fmt: skip
-        if not outcome.solved:
-            return outcome, x, basis, 0
-        z = outcome.z[: full_basis.shape[1]]
-        x = np.minimum(np.maximum(x + (z if basis is None else basis @ z), box.lower), box.upper)
-        self._last_x[slot] = x
-        if outcome.duals is not None:
-            self._last_duals[slot] = outcome.duals
-        rotated = vh.T if basis is None else basis @ vh.T
-        return outcome, x, np.ascontiguousarray(rotated[:, rank:]), rank
-
-    def _solve_level(
-        self,
-        slot: int,
-        A: NDArray[np.float64],
-        b: NDArray[np.float64],
-        x: NDArray[np.float64],
-        basis: NDArray[np.float64] | None,
-        box: Box,
-        bounded: NDArray[np.bool_],
-    ) -> tuple[QPOutcome, NDArray[np.float64], NDArray[np.float64] | None, int]:
-        """One level by the backend's QP (or by least squares when nothing is bounded).
+        """One level by the backend's QP in the free coordinates (and the slacks of the level's
+        own inequality rows, see :func:`level_qp`), or by least squares when nothing bounds it.
 
         Returns ``(outcome, x, basis, rank)``: when solved, the new solution, the null-space
         basis left for the next levels and the rank fixed; else ``x``/``basis`` unchanged and 0.
@@ -239,31 +196,26 @@ class LexicographicSolver:
         largest = float(singular_values[0]) if singular_values.shape[0] else 0.0
         rank = rank_of(singular_values, largest, RANK_RTOL, RANK_ATOL)
         bounded_rows = np.flatnonzero(bounded)
-        if bounded_rows.size:
-            regularisation = max(
-                self.damping**2, REGULARISATION * float(singular_values @ singular_values)
-            )
-            slack_low, slack_high = snapped_slacks(
-                x, box.lower, box.upper, bounded_rows, BOUND_SNAP
-            )
-            hessian = projected.T @ projected
-            hessian += regularisation * np.eye(hessian.shape[0])
-            gradient = -projected.T @ target + regularisation * (full_basis.T @ x)
+        if bounded_rows.size or own_C.shape[0] or held.C.shape[0]:
+            qp = level_qp(
+                projected, target, own_C, own_d, held, x, full_basis, box.lower, box.upper,
+                bounded_rows, self.damping, singular_values,
+            )  # fmt: skip
             last_x = self._last_x.get(slot)
-            guess = (
-                None if last_x is None or last_x.shape != x.shape else full_basis.T @ (last_x - x)
-            )
+            guess = None
+            if last_x is not None and last_x.shape == x.shape:
+                guess = np.concatenate([full_basis.T @ (last_x - x), np.zeros(own_C.shape[0])])
             outcome = guarded_solve(
-                self.backend, slot, hessian, gradient, full_basis[bounded_rows], slack_low,
-                slack_high, guess, self._last_duals.get(slot),
+                self.backend, slot, qp.hessian, qp.gradient, qp.rows, qp.lower, qp.upper,
+                guess, self._last_duals.get(slot),
             )  # fmt: skip
         else:
             scale = float(np.linalg.norm(A, 2))
             outcome = solve_unbounded(projected, target, self.damping, full_basis.T @ x, scale)
         if not outcome.solved:
             return outcome, x, basis, 0
-        step = outcome.z if basis is None else basis @ outcome.z
-        x = np.minimum(np.maximum(x + step, box.lower), box.upper)
+        z = outcome.z[: full_basis.shape[1]]
+        x = np.minimum(np.maximum(x + (z if basis is None else basis @ z), box.lower), box.upper)
         self._last_x[slot] = x
         if outcome.duals is not None:
             self._last_duals[slot] = outcome.duals
