@@ -82,6 +82,35 @@ def upper_excess(
 
 
 @njit(cache=True)
+def bracket_point(low: float, high: float, f_low: float, f_high: float, iteration: int) -> float:
+    """The next point of a bracketing search on ``[low, high]`` (``f_low < 0 < f_high``): the
+    Illinois regula falsi point, with a bisection every fourth iteration or when it falls out."""
+    x = 0.5 * (low + high)
+    if iteration % 4 != 3 and f_high > f_low:
+        x = (low * f_high - high * f_low) / (f_high - f_low)
+        if not low < x < high:
+            x = 0.5 * (low + high)
+    return x
+
+
+@njit(cache=True)
+def bracket_update(
+    low: float, high: float, f_low: float, f_high: float, side: int, x: float, f_x: float,
+    x_is_low: bool,
+) -> tuple[float, float, float, float, int]:  # fmt: skip
+    """The bracket after evaluating ``f(x) = f_x``: ``x`` replaces the end it belongs to
+    (``x_is_low``), and the other end's value is halved when the same end moved twice running
+    (the Illinois rule, which keeps regula falsi from stalling). Returns the bracket and side."""
+    if x_is_low:
+        if side == -1:
+            f_high *= 0.5
+        return x, high, f_x, f_high, -1
+    if side == 1:
+        f_low *= 0.5
+    return low, x, f_low, f_x, 1
+
+
+@njit(cache=True)
 def largest_command(
     p: float, v: float, low: float, high: float, dt: float,
     q_max: float, v_max: float, a_max: float, c: float,
@@ -101,22 +130,11 @@ def largest_command(
     for iteration in range(_MAX_ITERATIONS):
         if high - low <= 1e-13 * (1.0 + abs(low)) or f_low > -_CLOSE_ENOUGH:
             break
-        x = 0.5 * (low + high)
-        if iteration % 4 != 3 and f_high > f_low:  # Illinois regula falsi
-            x = (low * f_high - high * f_low) / (f_high - f_low)
-            if not low < x < high:
-                x = 0.5 * (low + high)
+        x = bracket_point(low, high, f_low, f_high, iteration)
         f_x = upper_excess(p, v, x, dt, q_max, v_max, a_max, c)
-        if f_x <= 0.0:
-            low, f_low = x, f_x
-            if side == -1:
-                f_high *= 0.5
-            side = -1
-        else:
-            high, f_high = x, f_x
-            if side == 1:
-                f_low *= 0.5
-            side = 1
+        low, high, f_low, f_high, side = bracket_update(
+            low, high, f_low, f_high, side, x, f_x, f_x <= 0.0
+        )
     return low
 
 
@@ -209,25 +227,14 @@ def braking_commands(
             for iteration in range(_MAX_ITERATIONS):
                 if high - low <= 1e-15 * (1.0 + abs(low)):
                     break
-                x = 0.5 * (low + high)
-                if iteration % 4 != 3:
-                    x = (low * f_high - high * f_low) / (f_high - f_low)
-                    if not low < x < high:
-                        x = 0.5 * (low + high)
+                x = bracket_point(low, high, f_low, f_high, iteration)
                 f_x = settle_velocity(x, (x - v) / dt, dt, c)
                 if f_x == 0.0:
                     low = high = x
                     break
-                if f_x < 0.0:
-                    low, f_low = x, f_x
-                    if side == -1:
-                        f_high *= 0.5
-                    side = -1
-                else:
-                    high, f_high = x, f_x
-                    if side == 1:
-                        f_low *= 0.5
-                    side = 1
+                low, high, f_low, f_high, side = bracket_update(
+                    low, high, f_low, f_high, side, x, f_x, f_x < 0.0
+                )
             command = low if -f_low <= f_high else high
         if lower[i] <= snap and upper[i] >= -snap and abs(command) <= snap:
             command = 0.0
