@@ -11,7 +11,8 @@ With ``y = D^(1/2) w`` the level's QP is a least-distance problem::
 by the primal active-set method from a feasible point (``y = 0``, or the equality-constrained
 optimum on last tick's active set when that point is feasible), with the working set kept
 linearly independent (a blocking row is never in the span of the working rows) and every
-equality-constrained step by an orthogonal (QR) projection. The answer is accepted only if it
+equality-constrained step by an orthogonal projection on a QR factorisation of the working rows
+that each added or dropped row updates (:mod:`wbc.solver.working_set`). The answer is accepted only if it
 passes the KKT conditions (primal feasibility, the multipliers' signs, stationarity) to the
 tolerances of :mod:`wbc.solver.tolerances`; otherwise the caller hands the level to ProxQP.
 """
@@ -21,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
+
+from .working_set import add_row, equality_optimum, outside_norm, remove_row, reset
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -34,49 +37,6 @@ KKT_FAILED = 3
 
 
 @njit(cache=True)
-def _equality_optimum(
-    y0: Vector, G: Matrix, rows: NDArray[np.int64], targets: Vector, count: int, rtol: float
-) -> tuple[Vector, Matrix, Matrix, bool]:
-    """``argmin ||y - y0||`` on ``G[rows[:count]] y = targets[:count]`` by the QR of the rows'
-    transpose: ``y = y0 - Q R^-T (G_W y0 - t)``. Returns ``(y, Q, R, independent)``."""
-    r = y0.shape[0]
-    if count == 0:
-        return y0.copy(), np.empty((r, 0)), np.empty((0, 0)), True
-    transpose = np.empty((r, count))
-    for j in range(count):
-        transpose[:, j] = G[rows[j]]
-    Q, R = np.linalg.qr(transpose)
-    for j in range(count):  # |R_jj| / ||row j||: the sine of row j's angle to the rows before
-        if not abs(R[j, j]) > rtol * np.sqrt(transpose[:, j] @ transpose[:, j]):
-            return y0.copy(), Q, R, False
-    gap = np.empty(count)
-    for j in range(count):
-        gap[j] = G[rows[j]] @ y0 - targets[j]
-    solved = np.empty(count)  # R^T solved = gap (forward substitution)
-    for j in range(count):
-        total = gap[j]
-        for i in range(j):
-            total -= R[i, j] * solved[i]
-        solved[j] = total / R[j, j]
-    return y0 - Q @ solved, Q, R, True
-
-
-@njit(cache=True)
-def _multipliers(y: Vector, y0: Vector, Q: Matrix, R: Matrix, count: int) -> Vector:
-    """``lambda`` of ``y - y0 + G_W^T lambda = 0`` (``G_W^T = Q R``): ``-R^-1 Q^T (y - y0)``."""
-    if count == 0:
-        return np.empty(0)
-    right = -(Q.T @ (y - y0))
-    values = np.empty(count)
-    for j in range(count - 1, -1, -1):  # back substitution
-        total = right[j]
-        for i in range(j + 1, count):
-            total -= R[j, i] * values[i]
-        values[j] = total / R[j, j]
-    return values
-
-
-@njit(cache=True)
 def _feasible(y: Vector, G: Matrix, low: Vector, high: Vector, feasibility: float) -> bool:
     """``low <= G y <= high`` to ``feasibility (1 + |G_i| |y|)`` (the round-off scale)."""
     values = G @ y
@@ -86,6 +46,74 @@ def _feasible(y: Vector, G: Matrix, low: Vector, high: Vector, feasibility: floa
         if not (values[i] >= low[i] - tolerance and values[i] <= high[i] + tolerance):
             return False
     return True
+
+
+@njit(cache=True)
+def _products(G: Matrix, y: Vector, out: Vector) -> None:
+    """``out = G y`` without a BLAS call (the matrices here are small)."""
+    m, r = G.shape
+    for i in range(m):
+        total = 0.0
+        for k in range(r):
+            total += G[i, k] * y[k]
+        out[i] = total
+
+
+@njit(cache=True)
+def _gap(
+    G: Matrix, y0: Vector, rows: NDArray[np.int64], targets: Vector, count: int, gap: Vector
+) -> Vector:
+    """``gap[:count] = G_W y0 - t``; returns ``gap``."""
+    r = y0.shape[0]
+    for j in range(count):
+        total = -targets[j]
+        for k in range(r):
+            total += G[rows[j], k] * y0[k]
+        gap[j] = total
+    return gap
+
+
+@njit(cache=True)
+def _blocking_row(
+    G: Matrix,
+    low: Vector,
+    high: Vector,
+    working: NDArray[np.bool_],
+    alongs: Vector,
+    current: Vector,
+    norms: Vector,
+    size: float,
+    basis: Matrix,
+    count: int,
+    rtol: float,
+    skipped: NDArray[np.bool_],
+) -> tuple[float, int, int]:
+    """The step length ``alpha <= 1`` along ``d`` (``alongs = G d``, ``current = G y``) and
+    the row that blocks it first, with its side (``-1`` if none blocks).
+
+    A row in the working rows' span (to the independence test's angle ``rtol``) keeps its value
+    along the step (``G_W d = 0``): it never blocks, so the working set stays independent (the
+    KKT check catches any violation left by round-off). Only the first blocking row is tested
+    for that, and the scan repeats without it when it is in the span."""
+    skipped[:] = False
+    while True:
+        alpha, block, block_side = 1.0, -1, 0
+        for i in range(G.shape[0]):
+            if working[i] or skipped[i]:
+                continue
+            along = alongs[i]
+            threshold = rtol * size * norms[i]
+            if along > threshold:
+                limit, side = (high[i] - current[i]) / along, 1
+            elif along < -threshold:
+                limit, side = (low[i] - current[i]) / along, -1
+            else:
+                continue
+            if limit < alpha:
+                alpha, block, block_side = max(limit, 0.0), i, side
+        if block < 0 or outside_norm(basis, count, G[block]) > rtol * norms[block]:
+            return alpha, block, block_side
+        skipped[block] = True
 
 
 @njit(cache=True)
@@ -111,70 +139,75 @@ def project(
     sides = np.empty(r, dtype=np.int64)
     targets = np.empty(r)
     working = np.zeros(m, dtype=np.bool_)
+    basis = np.empty((r, r))  # the working rows' QR (wbc.solver.working_set)
+    R = np.empty((r, r))
+    gap = np.empty(r)
+    values = np.empty(r)  # the working rows' multipliers
+    target = np.empty(r)
+    alongs = np.empty(m)  # G (target - y)
+    current = np.empty(m)  # G y
+    skipped = np.zeros(m, dtype=np.bool_)  # scratch of _blocking_row
+    reset(basis)
     count = 0
-    for i in range(m):
-        if states[i] != 0 and count < r:
+    for i in range(m):  # last tick's active set, if independent and its optimum is feasible
+        if states[i] != 0:
+            if not add_row(basis, R, count, G[i], independence_rtol):
+                count = -1
+                break
             rows[count] = i
             sides[count] = states[i]
             targets[count] = high[i] if states[i] > 0 else low[i]
             count += 1
     y = np.zeros(r)
     at_optimum = False
-    if count:
-        guess, Q, R, independent = _equality_optimum(y0, G, rows, targets, count, independence_rtol)
-        if independent and _feasible(guess, G, low, high, feasibility):
-            y = guess
+    if count > 0:
+        equality_optimum(y0, basis, R, count, _gap(G, y0, rows, targets, count, gap), y, values)
+        if _feasible(y, G, low, high, feasibility):
             at_optimum = True
             for j in range(count):
                 working[rows[j]] = True
         else:
-            count = 0
+            y[:] = 0.0
+            count = -1
+    if count < 0:
+        reset(basis)
+        count = 0
+    norms = np.empty(m)
+    for i in range(m):
+        norms[i] = np.sqrt(G[i] @ G[i])
     iterations = 0
     multipliers = np.zeros(m)
     while iterations < max_iter:
         iterations += 1
-        target, Q, R, independent = _equality_optimum(
-            y0, G, rows, targets, count, independence_rtol
-        )
-        if not independent:
-            return y, multipliers, iterations, DEPENDENT_ROWS
+        equality_optimum(
+            y0, basis, R, count, _gap(G, y0, rows, targets, count, gap), target, values
+        )  # fmt: skip
         if not at_optimum and count == r:  # r independent rows fix the point: no step left
-            y = target
+            y[:] = target
             at_optimum = True
         if not at_optimum:
-            direction = target - y
-            size = np.sqrt(direction @ direction)
-            alpha, block, block_side = 1.0, -1, 0
-            for i in range(m):
-                if working[i]:
-                    continue
-                # A row in the working rows' span (to the independence test's angle) keeps its
-                # value along the step (G_W d = 0): it never blocks, and the working set stays
-                # independent; the KKT check catches any violation left by round-off.
-                norm = np.sqrt(G[i] @ G[i])
-                if count:
-                    outside = G[i] - Q @ (Q.T @ G[i])
-                    if not np.sqrt(outside @ outside) > independence_rtol * norm:
-                        continue
-                along = G[i] @ direction
-                threshold = independence_rtol * size * norm
-                if along > threshold:
-                    limit, side = (high[i] - G[i] @ y) / along, 1
-                elif along < -threshold:
-                    limit, side = (low[i] - G[i] @ y) / along, -1
-                else:
-                    continue
-                if limit < alpha:
-                    alpha, block, block_side = max(limit, 0.0), i, side
-            y = y + alpha * direction
+            size = 0.0
+            for k in range(r):
+                target[k] -= y[k]  # now the direction
+                size += target[k] * target[k]
+            size = np.sqrt(size)
+            _products(G, target, alongs)
+            _products(G, y, current)
+            alpha, block, block_side = _blocking_row(
+                G, low, high, working, alongs, current, norms, size, basis, count,
+                independence_rtol, skipped,
+            )  # fmt: skip
+            for k in range(r):
+                y[k] += alpha * target[k]
             if block >= 0:
+                if not add_row(basis, R, count, G[block], independence_rtol):
+                    return y, multipliers, iterations, DEPENDENT_ROWS
                 rows[count], sides[count] = block, block_side
                 targets[count] = high[block] if block_side > 0 else low[block]
                 working[block] = True
                 count += 1
                 continue
             at_optimum = True
-        values = _multipliers(y, y0, Q, R, count)
         scale = 1.0
         for j in range(count):
             scale = max(scale, abs(values[j]))
@@ -192,6 +225,7 @@ def project(
                 multipliers[rows[j]] = values[j]
             return y, multipliers, iterations, OPTIMAL
         working[rows[worst]] = False
+        remove_row(basis, R, count, worst)
         for j in range(worst, count - 1):
             rows[j], sides[j], targets[j] = rows[j + 1], sides[j + 1], targets[j + 1]
         count -= 1
