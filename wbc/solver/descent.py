@@ -36,6 +36,7 @@ from .kernels import (
     snapped_slack,
     violation_norms,
 )
+from .small_svd import level_svd
 from .tolerances import MOVABLE_ROW_TOL
 
 
@@ -236,7 +237,7 @@ def descend_levels(
         else:
             projected = np.ascontiguousarray(A @ basis)
             target = b - A @ x
-            u, singular_values, vh = np.linalg.svd(projected, full_matrices=True)
+            u, singular_values, vh = level_svd(projected)
             count = singular_values.shape[0]
             largest = singular_values[0] if count else 0.0
             rank = rank_of(singular_values, largest, tolerances.rank_rtol, tolerances.rank_atol)

@@ -1,0 +1,73 @@
+"""The compiled SVD of small level matrices (wbc/solver/small_svd.py) against LAPACK's."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wbc.solver.small_svd import SMALL_SVD_MAX, level_svd, small_svd
+
+SHAPES = [(1, 1), (1, 7), (2, 8), (3, 6), (6, 14), (6, 6), (7, 3), (14, 5), (6, 4), (9, 9)]
+
+
+def _matrix(rng: np.random.Generator, shape: tuple[int, int], rank: int | None) -> np.ndarray:
+    m, n = shape
+    if rank is None:
+        return rng.normal(size=shape) * rng.choice([1.0, 1e-3, 1e4])
+    return rng.normal(size=(m, rank)) @ rng.normal(size=(rank, n))
+
+
+def _check(M: np.ndarray, U: np.ndarray, s: np.ndarray, Vt: np.ndarray) -> None:
+    m, n = M.shape
+    k = min(m, n)
+    assert U.shape == (m, k) and s.shape == (k,) and Vt.shape == (n, n)
+    reference = np.linalg.svd(M, compute_uv=False)
+    scale = max(reference[0], 1e-300) if k else 1.0
+    np.testing.assert_allclose(s, reference, rtol=0, atol=1e-13 * scale)
+    assert np.all(np.diff(s) <= 1e-15 * scale), "singular values must decrease"
+    np.testing.assert_allclose(Vt @ Vt.T, np.eye(n), atol=1e-13)
+    np.testing.assert_allclose(U @ np.diag(s) @ Vt[:k], M, atol=1e-13 * scale)
+    # the rows past the rank span the null space
+    rank = int(np.sum(s > 1e-10 * scale))
+    np.testing.assert_allclose(M @ Vt[rank:].T, 0.0, atol=1e-12 * scale)
+
+
+# (a matrix with one row or column is rank deficient only when zero: test_zero_matrix)
+CASES = [(shape, deficient) for shape in SHAPES for deficient in (False, True)
+         if not (deficient and min(shape) == 1)]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("shape", "deficient"),
+    CASES,
+    ids=[f"{s[0]}x{s[1]}-{'deficient' if d else 'full'}" for s, d in CASES],
+)
+@pytest.mark.parametrize("seed", range(5))
+def test_small_svd_matches_lapack(shape: tuple[int, int], deficient: bool, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    rank = int(rng.integers(1, min(shape))) if deficient else None
+    M = _matrix(rng, shape, rank)
+    _check(M, *small_svd(M))
+
+
+@pytest.mark.parametrize("shape", [(3, 5), (5, 3), (1, 4)], ids=lambda s: f"{s[0]}x{s[1]}")
+def test_zero_matrix(shape: tuple[int, int]) -> None:
+    M = np.zeros(shape)
+    U, s, Vt = small_svd(M)
+    assert np.all(s == 0.0) and np.all(U == 0.0)
+    np.testing.assert_allclose(Vt @ Vt.T, np.eye(shape[1]), atol=1e-15)
+
+
+def test_repeated_rows_and_empty() -> None:
+    row = np.arange(1.0, 8.0)
+    M = np.vstack([row, 2.0 * row, -row])
+    _check(M, *small_svd(M))
+    U, s, Vt = small_svd(np.zeros((0, 4)))
+    assert U.shape == (0, 0) and s.shape == (0,)
+    np.testing.assert_array_equal(Vt, np.eye(4))
+
+
+@pytest.mark.parametrize("k", [SMALL_SVD_MAX, SMALL_SVD_MAX + 1, 14])
+def test_level_svd_either_side_of_the_switch(k: int) -> None:
+    M = _matrix(np.random.default_rng(k), (k, 14), k - 1)
+    _check(M, *level_svd(M))
