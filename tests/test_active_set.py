@@ -5,6 +5,7 @@ ProxQP path on whole hierarchies, and its fallback to ProxQP when it gives up.""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import qpsolvers
 
 from tests.test_lexicographic import random_problem
@@ -85,6 +86,30 @@ def test_warm_start_from_the_answer_takes_one_iteration_and_a_wrong_guess_is_har
         np.testing.assert_allclose(warm[0], cold[0], atol=1e-9)
         assert wrong[3] == OPTIMAL
         np.testing.assert_allclose(wrong[0], cold[0], atol=1e-8 * (1.0 + np.abs(cold[0]).max()))
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1e-6, 1e-9], ids=lambda s: f"scale={s:g}")
+def test_a_tiny_problem_is_solved_as_its_scaled_up_copy(rng, scale):
+    """The least-distance problem scales with ``(y0, low, high)``: a level whose step is tiny
+    (bounds nearly met, as under the Panda's jerk limits) is solved like the same level at
+    scale 1, never stopped on wrong-signed multipliers that are only small in absolute terms."""
+    for _ in range(100):
+        y0, G, low, high = _least_distance(rng, degenerate=False)
+        unit = project(y0, G, low, high, np.zeros(G.shape[0], dtype=np.int8), *SETTINGS)
+        if unit[3] != OPTIMAL:
+            continue
+        small = project(
+            y0 * scale, G, low * scale, high * scale, np.zeros(G.shape[0], dtype=np.int8),
+            *SETTINGS,
+        )  # fmt: skip
+        assert small[3] == OPTIMAL
+        assert kkt_holds(
+            small[0], y0 * scale, G, low * scale, high * scale, small[1],
+            ACTIVE_SET_FEASIBILITY, ACTIVE_SET_STATIONARITY_RTOL,
+        )  # fmt: skip
+        np.testing.assert_allclose(
+            small[0] / scale, unit[0], atol=1e-7 * (1.0 + np.abs(unit[0]).max())
+        )
 
 
 def _bounded_problems(rng, count):

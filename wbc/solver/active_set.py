@@ -208,7 +208,7 @@ def project(
                 count += 1
                 continue
             at_optimum = True
-        scale = 1.0
+        scale = 0.0  # multipliers count as zero below dual_rtol times the largest one
         for j in range(count):
             scale = max(scale, abs(values[j]))
         worst, worst_value = -1, -dual_rtol * scale
@@ -222,7 +222,8 @@ def project(
             states[:] = 0
             for j in range(count):
                 states[rows[j]] = sides[j]
-                multipliers[rows[j]] = values[j]
+                if sides[j] * values[j] > 0.0 or low[rows[j]] == high[rows[j]]:
+                    multipliers[rows[j]] = values[j]  # (a negligible wrong-signed one is zero)
             return y, multipliers, iterations, OPTIMAL
         working[rows[worst]] = False
         remove_row(basis, R, count, worst)
