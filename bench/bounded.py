@@ -6,8 +6,9 @@ medians, p95 and p99 in microseconds, ratios of medians from the same run.
 2. random bounded 4-level problems (14 variables, rows 6/2/3/14) with a reused solver vs DAQP's
    prioritized mode (a speed anchor: not exactly lexicographic);
 3. the dual Panda's moving targets under the Panda's MotionLimit at 1 kHz;
-4. the g = 9.81 ball episode (the controller tick inside the episode) vs pink's tick on the
-   dual Panda's moving targets (measured right before it);
+4. the g = 9.81 ball episode vs pink's tick on the dual Panda's moving targets (measured right
+   before it): the control tick (targets, ``compute_velocity``, configuration update: what
+   pink's tick does) and the whole episode step (also the ball, contacts and replanning);
 5. one bounded level vs one warm ProxQP of the same size (the single Panda's levels).
 """
 
@@ -242,7 +243,8 @@ def episode(duration: float) -> dict[str, Stats]:
         pink_setup.advance(velocity)
     log = run_episode(load_dual_panda(), make_throw("report", 9.81), SetterSettings(),
                       BallWorld(gravity=9.81), duration=duration)  # fmt: skip
-    return {"episode_tick_g9.81": stats(list(log.arrays["tick_time"])),
+    return {"episode_control_tick_g9.81": stats(list(log.arrays["control_time"])),
+            "episode_step_g9.81": stats(list(log.arrays["tick_time"])),
             "pink_dual_panda_tick": stats(pink_times)}  # fmt: skip
 
 
@@ -274,7 +276,7 @@ def report(quick: bool) -> str:
     )
     figures = episode(3.0 if quick else 10.0)
     table(
-        "4. g = 9.81 episode (controller tick) vs pink's dual Panda tick",
+        "4. g = 9.81 episode (control tick and whole step) vs pink's dual Panda tick",
         figures,
         "",
         "pink_dual_panda_tick",

@@ -88,6 +88,7 @@ def run_episode(
         tick_start = time.perf_counter()
         center_before, normal_before = center_after, normal_after
         result = setter.step(t)
+        a["control_time"][k] = time.perf_counter() - tick_start  # targets, controller, update
         center_after, normal_after = setter.paddle_center(), setter.paddle_normal()
         contact = detect_paddle_contact(
             ball, dt, world.gravity, center_before, normal_before, center_after, normal_after,
@@ -156,6 +157,7 @@ def brake(
         tick_start = time.perf_counter()
         tick = brake.step()
         setter.config.update(setter.config.integrate(tick.q_dot, dt))
+        rows["control_time"][k] = time.perf_counter() - tick_start
         ball = step_ball(ball, dt, world)
         rows["tick_time"][k] = time.perf_counter() - tick_start
         paddle = (setter.paddle_center(), setter.paddle_normal())

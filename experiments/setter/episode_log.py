@@ -105,6 +105,8 @@ class EpisodeLog:
             "statuses": self.statuses,
             "tick_time_median": float(np.median(a["tick_time"])),
             "tick_time_p95": float(np.percentile(a["tick_time"], 95)),
+            "control_time_median": float(np.median(a["control_time"])),
+            "control_time_p95": float(np.percentile(a["control_time"], 95)),
             "real_time_factor": float(a["t"][-1] + self.settings.dt) / self.wall_time
             if self.wall_time > 0
             else None,
@@ -135,7 +137,8 @@ def allocate_arrays(n: int, nq: int, n_levels: int) -> dict[str, np.ndarray]:
         residuals=np.zeros((n, n_levels)), condition_tasks=np.full((n, len(TASK_NAMES)), np.nan),
         condition_stacked=np.zeros(n), chain_position_error=np.zeros(n),
         chain_rotation_error=np.zeros(n), joint_limit_violation=np.zeros(n),
-        solved=np.zeros(n, dtype=bool), tick_time=np.zeros(n), solve_time=np.zeros(n),
+        solved=np.zeros(n, dtype=bool), tick_time=np.zeros(n), control_time=np.zeros(n),
+        solve_time=np.zeros(n),
         target_position=np.zeros((n, 3)), target_normal=np.zeros((n, 3)),
         braking=np.zeros(n, dtype=bool),
     )  # fmt: skip

@@ -200,7 +200,9 @@ def run_rally_episode(
                 log.plans.append(plan_entry(setter.replan(t, estimate), t))
                 last_attempt = t
         center_before, normal_before = center_after, normal_after
+        control_start = time.perf_counter()
         result = setter.step(t)
+        a["control_time"][k] = time.perf_counter() - control_start
         center_after, normal_after = setter.paddle_center(), setter.paddle_normal()
         contact = detect_paddle_contact(
             ball, dt, g, center_before, normal_before, center_after, normal_after,
