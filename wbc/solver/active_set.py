@@ -37,13 +37,23 @@ KKT_FAILED = 3
 
 
 @njit(cache=True)
+def _row_value(G: Matrix, i: int, y: Vector) -> tuple[float, float]:
+    """``(G_i y, |G_i| |y|)``: row ``i``'s value and its round-off scale."""
+    value = 0.0
+    magnitude = 0.0
+    for k in range(y.shape[0]):
+        value += G[i, k] * y[k]
+        magnitude += abs(G[i, k] * y[k])
+    return value, magnitude
+
+
+@njit(cache=True)
 def _feasible(y: Vector, G: Matrix, low: Vector, high: Vector, feasibility: float) -> bool:
     """``low <= G y <= high`` to ``feasibility (1 + |G_i| |y|)`` (the round-off scale)."""
-    values = G @ y
-    magnitudes = np.abs(G) @ np.abs(y)
-    for i in range(values.shape[0]):
-        tolerance = feasibility * (1.0 + magnitudes[i])
-        if not (values[i] >= low[i] - tolerance and values[i] <= high[i] + tolerance):
+    for i in range(G.shape[0]):
+        value, magnitude = _row_value(G, i, y)
+        tolerance = feasibility * (1.0 + magnitude)
+        if not (value >= low[i] - tolerance and value <= high[i] + tolerance):
             return False
     return True
 
@@ -249,16 +259,25 @@ def kkt_holds(
     each to its round-off scale: ``low <= G y <= high`` to ``feasibility (1 + |G_i| |y|)``, a
     multiplier only on a row at its bound (same tolerance) with the right sign, and
     ``|y - y0 + G^T multipliers| <= stationarity_rtol (1 + |y0| + |G|^T |multipliers|)``."""
-    if not _feasible(y, G, low, high, feasibility):
-        return False
-    values = G @ y
-    magnitudes = np.abs(G) @ np.abs(y)
-    for i in range(values.shape[0]):
-        tolerance = feasibility * (1.0 + magnitudes[i])
-        if multipliers[i] > 0.0 and not abs(values[i] - high[i]) <= tolerance:
+    m, r = G.shape
+    residual = y - y0  # + G^T multipliers, below
+    scale = 1.0 + np.abs(y0)  # + |G|^T |multipliers|
+    for i in range(m):
+        value, magnitude = _row_value(G, i, y)
+        tolerance = feasibility * (1.0 + magnitude)
+        if not (value >= low[i] - tolerance and value <= high[i] + tolerance):
+            return False  # NaN fails
+        multiplier = multipliers[i]
+        if multiplier == 0.0:
+            continue
+        if multiplier > 0.0 and not abs(value - high[i]) <= tolerance:
             return False
-        if multipliers[i] < 0.0 and not abs(values[i] - low[i]) <= tolerance:
+        if multiplier < 0.0 and not abs(value - low[i]) <= tolerance:
             return False
-    residual = np.abs(y - y0 + G.T @ multipliers)
-    scale = 1.0 + np.abs(y0) + np.abs(G.T) @ np.abs(multipliers)
-    return bool(np.all(residual <= stationarity_rtol * scale))  # NaN fails
+        for k in range(r):
+            residual[k] += G[i, k] * multiplier
+            scale[k] += abs(G[i, k] * multiplier)
+    for k in range(r):
+        if not abs(residual[k]) <= stationarity_rtol * scale[k]:
+            return False
+    return True
