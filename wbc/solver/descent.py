@@ -105,7 +105,8 @@ def bounded_step(
     for r in range(held_count):
         along = held.C[r] @ rotated  # judged before the scaling, against the row's own size
         moving[r] = np.abs(along).max() > MOVABLE_ROW_TOL * max(1.0, np.abs(held.C[r]).max())
-        held_projected[r] = along / root
+        for j in range(free):
+            held_projected[r, j] = along[j] / root[j]
     m = rows.shape[0] + int(moving.sum()) + own
     G = np.zeros((m, free + own))
     low = np.full(m, -np.inf)
@@ -113,7 +114,8 @@ def bounded_step(
     index = np.empty(m, dtype=np.int64)  # each row's place in ``states``
     k = 0
     for i in rows:
-        G[k, :free] = rotated[i] / root
+        for j in range(free):
+            G[k, j] = rotated[i, j] / root[j]
         low[k], high[k] = snapped_slack(box.low[i], box.high[i], x[i], tolerances.snap)
         index[k] = i
         k += 1

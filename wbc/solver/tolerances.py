@@ -36,14 +36,16 @@ DUAL_ACTIVE_RTOL = 1e-7
 POLISH_FEASIBILITY_TOL = 1e-7
 #: The compiled active-set method of bounded levels (:mod:`wbc.solver.active_set`): its
 #: iteration cap (each iteration adds or drops one bound; a level has at most n bounded rows),
-#: the feasibility tolerance of its answer (units of x; looser than ProxQP's ``eps_abs``: in a
+#: the feasibility tolerance of its answer (units of x, relative to ``1 + |G_i| |y|``; the same
+#: allowance as the polish of a ProxQP answer, looser than ProxQP's ``eps_abs``: in a
 #: rank-deficient level's least-distance coordinates rows grow by 1/sqrt(REGULARISATION) and
-#: round-off with them; the step is clipped into the box afterwards), multipliers
+#: round-off with them, so a row at its bound and nearly in the working rows' span ends a few
+#: 1e-8 off it; the step is clipped into the box afterwards), multipliers
 #: below ``ACTIVE_SET_DUAL_RTOL`` (relative to the largest) count as zero, the KKT check's
 #: relative stationarity tolerance, and the relative pivot below which a working row counts as
 #: dependent on the others.
 ACTIVE_SET_MAX_ITER = 200
-ACTIVE_SET_FEASIBILITY = 1e-8
+ACTIVE_SET_FEASIBILITY = POLISH_FEASIBILITY_TOL
 ACTIVE_SET_DUAL_RTOL = 1e-10
 ACTIVE_SET_STATIONARITY_RTOL = 1e-9
 ACTIVE_SET_INDEPENDENCE_RTOL = 1e-9
