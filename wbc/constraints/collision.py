@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -31,7 +32,16 @@ from numpy.typing import NDArray
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError, ModelMismatchError
 from ..validation import as_positive
-from .geometry import GeometryPair, bounding_spheres, pair_model, resolve_pairs
+from .geometry import (
+    GeometryPair,
+    bounding_spheres,
+    joint_supports,
+    pair_model,
+    placement_copy,
+    placement_view,
+    resolve_pairs,
+)
+from .kernels import broad_phase, damper_rows, unit_normals_and_moments, witness_normals
 
 #: Below this |d| (m) the normal comes from coal rather than from the witness points.
 NORMAL_FROM_POINTS = 1e-9
@@ -56,41 +66,42 @@ class PairDistance:
 class CollisionAvoidance:
     """Velocity-damper rows keeping geometry pairs at least ``safety_distance`` apart.
 
-        Parameters
-        ----------
-        model:
-            The robot's Pinocchio model (the :class:`~wbc.Configuration`'s).
-        geometry_model:
-            Its collision geometries. Convex shapes and primitives are best (fast, smooth, signed
-            distance): see :func:`convex_geometry_model`. The constraint keeps its own copy.
-        pairs:
-            Pairs of geometries (names or indices); None: ``geometry_model``'s collision pairs.
-            Self, robot-robot and environment pairs alike; not two geometries on the same joint.
-        safety_distance:
-            ``d_s`` (m), > 0: the distance the damper converges to.
-        influence_distance:
-            ``d_i`` (m), > ``d_s``: pairs farther apart contribute no row.
-        xi:
-            Approach speed (m/s), > 0, allowed at ``d = d_i``; 0.5 m/s by default (rate
-            ``xi / (d_i - d_s)`` = 12.5 1/s with the default distances).
-        max_pairs:
-            At most this many rows: the closest pairs within ``d_i`` (ties: pair order).
-        tolerance:
-            Coal's GJK/EPA tolerance (m) for each distance.
+    Parameters
+    ----------
+    model:
+        The robot's Pinocchio model (the :class:`~wbc.Configuration`'s).
+    geometry_model:
+        Its collision geometries. Convex shapes and primitives are best (fast, smooth, signed
+        distance): see :func:`convex_geometry_model`. The constraint keeps its own copy.
+    pairs:
+        Pairs of geometries (names or indices); None: ``geometry_model``'s collision pairs.
+        Self, robot-robot and environment pairs alike; not two geometries on the same joint.
+    safety_distance:
+        ``d_s`` (m), > 0: the distance the damper converges to.
+    influence_distance:
+        ``d_i`` (m), > ``d_s``: pairs farther apart contribute no row.
+    xi:
+        Approach speed (m/s), > 0, allowed at ``d = d_i``; 0.5 m/s by default (rate
+        ``xi / (d_i - d_s)`` = 12.5 1/s with the default distances).
+    max_pairs:
+        At most this many rows: the closest pairs within ``d_i`` (ties: pair order).
+    tolerance:
+        Coal's GJK/EPA tolerance (m) for each distance.
 
-        Notes
-        -----
-        Penetration (``d < 0``, or ``d < d_s``): the bound ``rate (d - d_s)`` is negative, so the row
-        asks the pair to separate at ``rate (d_s - d)`` m/s or more, along coal's normal (for convex
-        shapes and primitives EPA gives the depth and a normal from a to b). A BVH mesh in contact
-        gives ``d = 0`` without a normal, and coal's EPA may fail for some primitive pairs deep in
+    Notes
+    -----
+    Penetration (``d < 0``, or ``d < d_s``): the bound ``rate (d - d_s)`` is negative, so the row
+    asks the pair to separate at ``rate (d_s - d)`` m/s or more, along coal's normal (for convex
+    shapes and primitives EPA gives the depth and a normal from a to b). A BVH mesh in contact
+    gives ``d = 0`` without a normal, and coal's EPA may fail for some primitive pairs deep in
     penetration (``d`` about -DBL_MAX, e.g. cylinder-box): such pairs contribute no row and are
     listed in :attr:`unresolved_pairs` until the next update. The rows of the penetrating
-        pairs may conflict with other rows: how a level resolves that is the solver's business.
+    pairs may conflict with other rows: how a level resolves that is the solver's business.
 
-        Cost per call: the geometry placements and a bounding-sphere broad phase (all pairs, one
-        NumPy pass) run once per ``config.revision``; coal runs only for the pairs whose spheres
-        are within ``d_i``, and Jacobians only for the kept pairs.
+    Cost per call (once per ``config.revision``): the geometry placements (read in place,
+    no copy) and a bounding-sphere broad phase over all pairs in one compiled call; coal only
+    for the pairs whose spheres are within ``d_i``; the rows of the kept pairs from the joint
+    Jacobians :meth:`~wbc.Configuration.update` computed, a few NumPy calls for all of them.
     """
 
     def __init__(
@@ -135,16 +146,19 @@ class CollisionAvoidance:
         names = [geometry.name for geometry in geometry_model.geometryObjects]
         self.pairs: tuple[tuple[str, str], ...] = tuple((names[a], names[b]) for a, b in indices)
         self.max_rows = min(int(max_pairs), len(indices))
-        self._first = np.array([a for a, _ in indices])
-        self._second = np.array([b for _, b in indices])
+        self._first = np.array([a for a, _ in indices], dtype=np.int64)
+        self._second = np.array([b for _, b in indices], dtype=np.int64)
         parents = [geometry.parentJoint for geometry in geometry_model.geometryObjects]
-        self._joints = [(parents[a], parents[b]) for a, b in indices]
+        self._joint_first = np.array([parents[a] for a, _ in indices], dtype=np.int64)
+        self._joint_second = np.array([parents[b] for _, b in indices], dtype=np.int64)
+        self._support = joint_supports(model)
+        self._no_normals = np.zeros((self.max_rows, 3))
         self._centres, radii = bounding_spheres(geometry_model)
         self._reach = radii[self._first] + radii[self._second] + self.influence_distance
+        #: Zero-copy view of ``geometry_data.oMg`` (None: copied after each update).
+        self._placements = placement_view(self.geometry_data)
         self._cached: tuple[Configuration, int] | None = None
-        self._rows = np.zeros((0, model.nv))
-        self._distances = np.zeros(0)
-        self._active: list[PairDistance] = []
+        self._kept = _no_rows(model.nv)
         #: Pairs within ``d_i`` at the last update that got no row (see Notes).
         self.unresolved_pairs: tuple[tuple[str, str], ...] = ()
 
@@ -156,12 +170,19 @@ class CollisionAvoidance:
         step = as_positive(dt, "dt")
         self._update(config)
         rate = min(self.xi / (self.influence_distance - self.safety_distance), 1.0 / step)
-        return self._rows, rate * (self._distances - self.safety_distance)
+        return self._kept.rows, rate * (self._kept.distances - self.safety_distance)
 
     def pair_distances(self, config: Configuration) -> list[PairDistance]:
         """The kept pairs at ``config`` (closest first): names, distances, points, normals."""
         self._update(config)
-        return list(self._active)
+        kept = self._kept
+        return [
+            PairDistance(
+                *self.pairs[k], float(kept.distances[r]), kept.points_first[r].copy(),
+                kept.points_second[r].copy(), kept.normals[r].copy(),
+            )
+            for r, k in enumerate(kept.pairs)
+        ]  # fmt: skip
 
     def _update(self, config: Configuration) -> None:
         if config.model is not self.model:
@@ -170,60 +191,101 @@ class CollisionAvoidance:
             )
         if self._cached is not None and self._cached == (config, config.revision):
             return
-        data = config.data
-        pin.updateGeometryPlacements(self.model, data, self.geometry_model, self.geometry_data)
-        placements = np.array(self.geometry_data.oMg.tolist())
-        world = np.einsum("nij,nj->ni", placements[:, :3, :3], self._centres)
-        world += placements[:, :3, 3]
-        gaps = np.linalg.norm(world[self._first] - world[self._second], axis=1)
+        pin.updateGeometryPlacements(
+            self.model, config.data, self.geometry_model, self.geometry_data
+        )
+        placements = self._placements
+        if placements is None:
+            placements = placement_copy(self.geometry_data)
+        candidates = broad_phase(placements, self._centres, self._first, self._second, self._reach)
         found: list[tuple[float, int, pin.DistanceResult]] = []
         unresolved: list[tuple[str, str]] = []
-        for k in np.flatnonzero(gaps < self._reach).tolist():
+        for k in candidates.tolist():
             result = pin.computeDistance(self.geometry_model, self.geometry_data, k)
-            gap = float(result.min_distance)
+            gap = result.min_distance
             if not gap > -FAILED_DEPTH:  # also NaN
                 unresolved.append(self.pairs[k])
             elif gap < self.influence_distance:
                 found.append((gap, k, result))
-        found.sort(key=lambda item: (item[0], item[1]))
-        rows: list[NDArray[np.float64]] = []
-        active: list[PairDistance] = []
-        for distance, k, result in found:
-            if len(rows) == self.max_rows:
-                break
-            point_a = np.array(result.getNearestPoint1())
-            point_b = np.array(result.getNearestPoint2())
-            if not np.isfinite(point_a).all() or not np.isfinite(point_b).all():
-                unresolved.append(self.pairs[k])
-                continue
-            if abs(distance) > NORMAL_FROM_POINTS:
-                normal = (point_b - point_a) / distance
-            else:
-                normal = np.array(result.normal)
-            norm = float(np.linalg.norm(normal))
-            if not np.isfinite(norm) or abs(norm - 1.0) > 1e-3:
-                unresolved.append(self.pairs[k])  # no normal (a BVH mesh in contact)
-                continue
-            normal /= norm
-            joint_a, joint_b = self._joints[k]
-            rate_row = self._normal_rate(data, joint_b, point_b, normal)
-            rate_row -= self._normal_rate(data, joint_a, point_a, normal)
-            rows.append(-rate_row)
-            names = self.pairs[k]
-            active.append(PairDistance(names[0], names[1], distance, point_a, point_b, normal))
-        self._rows = np.array(rows) if rows else np.zeros((0, self.model.nv))
-        self._rows.setflags(write=False)
-        self._distances = np.array([pair.distance for pair in active])
-        self._active = active
+        found.sort()  # by distance, then pair order (k is unique: results are never compared)
+        # (6, nv): every joint's WORLD Jacobian, from config.update; row-major, like the
+        # getJointJacobian it stands for (the layout picks the BLAS kernel, so the round-off)
+        jacobian = np.ascontiguousarray(config.data.J).reshape(6, self.model.nv)
+        parts: list[_Rows] = []
+        kept = 0
+        start = 0
+        while kept < self.max_rows and start < len(found):  # one pass unless a pair fails
+            batch = found[start : start + self.max_rows - kept]
+            start += len(batch)
+            part = self._rows_of(jacobian, batch)
+            if len(part.pairs) < len(batch):  # no witness points or no normal
+                unresolved += [self.pairs[k] for _, k, _ in batch if k not in part.pairs]
+            parts.append(part)
+            kept += len(part.pairs)
+        if len(parts) == 1:
+            self._kept = parts[0]
+        elif parts:
+            self._kept = _Rows(
+                [k for part in parts for k in part.pairs],
+                *(np.concatenate([part[i] for part in parts]) for i in range(1, 6)),
+            )
+        else:
+            self._kept = _no_rows(self.model.nv)
+        self._kept.rows.setflags(write=False)
         self.unresolved_pairs = tuple(unresolved)
         self._cached = (config, config.revision)
 
-    def _normal_rate(
-        self, data: pin.Data, joint: int, point: NDArray[np.float64], normal: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """``n^T J(p)`` (nv,): the rate of the point ``p`` on ``joint`` along ``n`` (m/s)."""
-        if joint == 0:
-            return np.zeros(self.model.nv)
-        # WORLD Jacobian: v(p) = v_O + w x p, so n^T v(p) = n^T J_lin + (p x n)^T J_ang.
-        jacobian = pin.getJointJacobian(self.model, data, joint, pin.ReferenceFrame.WORLD)
-        return np.asarray(normal @ jacobian[:3] + np.cross(point, normal) @ jacobian[3:])
+    def _rows_of(
+        self, jacobian: NDArray[np.float64], batch: list[tuple[float, int, pin.DistanceResult]]
+    ) -> _Rows:
+        """The rows of the pairs of ``batch`` (distance, pair, coal result) that have witness
+        points and a normal, in ``batch``'s order.
+
+        ``jacobian`` (6, nv): the joints' ``WORLD`` Jacobian, C-contiguous. Each pair's numbers
+        are, to the bit, those of the pair alone with ``getJointJacobian``: NumPy's batched
+        ``matmul`` runs one ``gemv`` per pair on the same layouts.
+        """
+        count = len(batch)
+        results = [result for _, _, result in batch]
+        distances = np.array([gap for gap, _, _ in batch])
+        points = np.array(
+            [result.getNearestPoint1() for result in results]
+            + [result.getNearestPoint2() for result in results]
+        ).reshape(2, count, 3)
+        coal_normals = self._no_normals[:count]
+        if any(not abs(gap) > NORMAL_FROM_POINTS for gap, _, _ in batch):  # a contact: |d| ~ 0
+            coal_normals = np.array([result.normal for result in results])
+        normals, valid = witness_normals(distances, points, coal_normals, NORMAL_FROM_POINTS)
+        norms = np.sqrt((normals[:, None, :] @ normals[:, :, None]).reshape(count))  # as norm()
+        valid &= np.isfinite(norms) & (np.abs(norms - 1.0) <= 1e-3)  # else no normal (BVH mesh)
+        pairs = [k for _, k, _ in batch]
+        if not valid.all():
+            pairs = [k for k, ok in zip(pairs, valid.tolist(), strict=True) if ok]
+            distances, points = distances[valid], np.ascontiguousarray(points[:, valid])
+            normals, norms = normals[valid], norms[valid]
+        normals, moments = unit_normals_and_moments(normals, norms, points)
+        # d_dot = n^T (v_b(p_b) - v_a(p_a)) with v(p) = v_O + w x p (WORLD Jacobian): each side
+        # is n^T J_lin + (p x n)^T J_ang on its joint's columns
+        linear = (normals[:, None, :] @ jacobian[:3]).reshape(len(pairs), -1)
+        angular = (moments[:, :, None, :] @ jacobian[3:]).reshape(2, len(pairs), -1)
+        first, second = self._joint_first[pairs], self._joint_second[pairs]
+        rows = damper_rows(linear, angular, self._support, first, second)
+        return _Rows(pairs, distances, points[0], points[1], normals, rows)
+
+
+class _Rows(NamedTuple):
+    """The kept pairs (indices, closest first) with their distances (k,) m, witness points and
+    normals (k, 3), and rows (k, nv)."""
+
+    pairs: list[int]
+    distances: NDArray[np.float64]
+    points_first: NDArray[np.float64]
+    points_second: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    rows: NDArray[np.float64]
+
+
+def _no_rows(nv: int) -> _Rows:
+    return _Rows(
+        [], np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, nv))
+    )
