@@ -21,6 +21,7 @@ keeps one explicit-Euler step from crossing ``d_s`` (first order) for any ``dt``
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -153,12 +154,13 @@ class CollisionAvoidance:
         self._joint_second = np.array([parents[b] for _, b in indices], dtype=np.int64)
         self._support = joint_supports(model)
         self._no_normals = np.zeros((self.max_rows, 3))
+        self._no_jacobian = np.zeros((2, 3, model.nv))
         self._centres, radii = bounding_spheres(geometry_model)
         self._reach = radii[self._first] + radii[self._second] + self.influence_distance
         #: Zero-copy view of ``geometry_data.oMg`` (None: copied after each update).
         self._placements = placement_view(self.geometry_data)
         self._cached: tuple[Configuration, int] | None = None
-        self._kept = _no_rows(model.nv)
+        self._no_rows = self._kept = _no_rows(model.nv)
         #: Pairs within ``d_i`` at the last update that got no row (see Notes).
         self.unresolved_pairs: tuple[tuple[str, str], ...] = ()
 
@@ -167,7 +169,7 @@ class CollisionAvoidance:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(C, d)``, shapes ``(k, nv)`` (m/s per joint velocity unit) and ``(k,)`` (m/s), one
         row per kept pair, closest first; ``k <= max_rows``. ``C`` is read-only."""
-        step = as_positive(dt, "dt")
+        step = dt if type(dt) is float and 0.0 < dt < math.inf else as_positive(dt, "dt")
         self._update(config)
         rate = min(self.xi / (self.influence_distance - self.safety_distance), 1.0 / step)
         return self._kept.rows, rate * (self._kept.distances - self.safety_distance)
@@ -179,7 +181,7 @@ class CollisionAvoidance:
         return [
             PairDistance(
                 *self.pairs[k], float(kept.distances[r]), kept.points_first[r].copy(),
-                kept.points_second[r].copy(), kept.normals[r].copy(),
+                kept.points_second[r].copy(), kept.normals[r, 0].copy(),
             )
             for r, k in enumerate(kept.pairs)
         ]  # fmt: skip
@@ -208,9 +210,12 @@ class CollisionAvoidance:
             elif gap < self.influence_distance:
                 found.append((gap, k, result))
         found.sort()  # by distance, then pair order (k is unique: results are never compared)
-        # (6, nv): every joint's WORLD Jacobian, from config.update; row-major, like the
-        # getJointJacobian it stands for (the layout picks the BLAS kernel, so the round-off)
-        jacobian = np.ascontiguousarray(config.data.J).reshape(6, self.model.nv)
+        # (2, 3, nv): every joint's WORLD Jacobian from config.update, linear then angular;
+        # row-major, as the getJointJacobian it stands for (the layout picks the BLAS kernel,
+        # so the round-off)
+        jacobian = self._no_jacobian
+        if found:
+            jacobian = np.ascontiguousarray(config.data.J).reshape(2, 3, self.model.nv)
         parts: list[_Rows] = []
         kept = 0
         start = 0
@@ -230,7 +235,7 @@ class CollisionAvoidance:
                 *(np.concatenate([part[i] for part in parts]) for i in range(1, 6)),
             )
         else:
-            self._kept = _no_rows(self.model.nv)
+            self._kept = self._no_rows
         self._kept.rows.setflags(write=False)
         self.unresolved_pairs = tuple(unresolved)
         self._cached = (config, config.revision)
@@ -255,27 +260,29 @@ class CollisionAvoidance:
         coal_normals = self._no_normals[:count]
         if any(not abs(gap) > NORMAL_FROM_POINTS for gap, _, _ in batch):  # a contact: |d| ~ 0
             coal_normals = np.array([result.normal for result in results])
-        normals, valid = witness_normals(distances, points, coal_normals, NORMAL_FROM_POINTS)
-        norms = np.sqrt((normals[:, None, :] @ normals[:, :, None]).reshape(count))  # as norm()
-        valid &= np.isfinite(norms) & (np.abs(norms - 1.0) <= 1e-3)  # else no normal (BVH mesh)
-        pairs = [k for _, k, _ in batch]
-        if not valid.all():
-            pairs = [k for k, ok in zip(pairs, valid.tolist(), strict=True) if ok]
-            distances, points = distances[valid], np.ascontiguousarray(points[:, valid])
-            normals, norms = normals[valid], norms[valid]
-        normals, moments = unit_normals_and_moments(normals, norms, points)
+        raw, raw_columns, valid = witness_normals(
+            distances, points, coal_normals, NORMAL_FROM_POINTS
+        )
+        normals, moments, all_valid = unit_normals_and_moments(
+            raw, raw @ raw_columns, valid, points
+        )
+        pairs = np.array([k for _, k, _ in batch], dtype=np.int64)
+        if not all_valid:  # no witness points, or no normal
+            pairs, distances, points = pairs[valid], distances[valid], points[:, valid]
+            normals, moments = normals[valid], np.ascontiguousarray(moments[:, valid])
         # d_dot = n^T (v_b(p_b) - v_a(p_a)) with v(p) = v_O + w x p (WORLD Jacobian): each side
         # is n^T J_lin + (p x n)^T J_ang on its joint's columns
-        linear = (normals[:, None, :] @ jacobian[:3]).reshape(len(pairs), -1)
-        angular = (moments[:, :, None, :] @ jacobian[3:]).reshape(2, len(pairs), -1)
-        first, second = self._joint_first[pairs], self._joint_second[pairs]
-        rows = damper_rows(linear, angular, self._support, first, second)
-        return _Rows(pairs, distances, points[0], points[1], normals, rows)
+        linear = normals @ jacobian[0]
+        angular = moments @ jacobian[1]
+        damper = damper_rows(
+            linear, angular, self._support, self._joint_first, self._joint_second, pairs
+        )
+        return _Rows(pairs.tolist(), distances, points[0], points[1], normals, damper)
 
 
 class _Rows(NamedTuple):
     """The kept pairs (indices, closest first) with their distances (k,) m, witness points and
-    normals (k, 3), and rows (k, nv)."""
+    normals (k, 1, 3), and rows (k, nv)."""
 
     pairs: list[int]
     distances: NDArray[np.float64]

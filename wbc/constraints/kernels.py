@@ -51,11 +51,15 @@ def broad_phase(
 @njit(cache=True)
 def witness_normals(
     distance: Vector, points: NDArray[np.float64], coal_normal: Matrix, normal_from_points: float
-) -> tuple[Matrix, NDArray[np.bool_]]:
-    """Each pair's normal before normalisation (k, 3): ``(p_b - p_a) / d``, or coal's normal
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """Each pair's normal before normalisation: ``(p_b - p_a) / d``, or coal's normal
     ``coal_normal`` (k, 3) when ``|d| <= normal_from_points`` (m); and whether both witness
     points (``points`` (2, k, 3), m: ``p_a`` then ``p_b``) are finite (k,). ``distance`` (k,) m.
-    A pair without finite points gets a zero normal."""
+
+    The normals come as two views of one buffer, rows (k, 1, 3) and columns (k, 3, 1), for
+    NumPy's ``rows @ columns`` (np.linalg.norm's ``ddot``, to the bit). A pair without finite
+    points gets a zero normal.
+    """
     count = distance.shape[0]
     normals = np.zeros((count, 3))
     valid = np.zeros(count, np.bool_)
@@ -73,47 +77,61 @@ def witness_normals(
         else:
             for i in range(3):
                 normals[r, i] = coal_normal[r, i]
-    return normals, valid
+    return normals.reshape((count, 1, 3)), normals.reshape((count, 3, 1)), valid
 
 
 @njit(cache=True)
 def unit_normals_and_moments(
-    normals: Matrix, norms: Vector, points: NDArray[np.float64]
-) -> tuple[Matrix, NDArray[np.float64]]:
-    """``n / |n|`` (k, 3) and, per side, the moment ``p x n`` (2, k, 3) of the unit normal at
-    each witness point (``points`` (2, k, 3), m), as ``np.cross`` computes it."""
+    normals: NDArray[np.float64],
+    squares: NDArray[np.float64],
+    valid: NDArray[np.bool_],
+    points: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], bool]:
+    """The unit normals ``n / |n|`` (k, 1, 3) and, per side, the moment ``p x n`` (2, k, 1, 3)
+    of the unit normal at each witness point (``points`` (2, k, 3), m), as ``np.cross``
+    computes it; ``|n|^2`` is ``squares`` (k, 1, 1). ``valid`` (k,) is updated in place: a
+    pair is kept when its norm is finite and within 1e-3 of 1 (else: no normal, e.g. a BVH
+    mesh in contact). Also returns whether every pair is valid."""
     count = normals.shape[0]
-    unit = np.empty((count, 3))
-    moments = np.empty((2, count, 3))
+    unit = np.zeros((count, 1, 3))
+    moments = np.zeros((2, count, 1, 3))
     for r in range(count):
+        norm = math.sqrt(squares[r, 0, 0])
+        if not (valid[r] and math.isfinite(norm) and abs(norm - 1.0) <= 1e-3):
+            valid[r] = False
+            continue
+        n = unit[r, 0]
         for i in range(3):
-            unit[r, i] = normals[r, i] / norms[r]
+            n[i] = normals[r, 0, i] / norm
         for side in range(2):
             p = points[side, r]
-            moments[side, r, 0] = p[1] * unit[r, 2] - p[2] * unit[r, 1]
-            moments[side, r, 1] = p[2] * unit[r, 0] - p[0] * unit[r, 2]
-            moments[side, r, 2] = p[0] * unit[r, 1] - p[1] * unit[r, 0]
-    return unit, moments
+            moments[side, r, 0, 0] = p[1] * n[2] - p[2] * n[1]
+            moments[side, r, 0, 1] = p[2] * n[0] - p[0] * n[2]
+            moments[side, r, 0, 2] = p[0] * n[1] - p[1] * n[0]
+    return unit, moments, bool(valid.all())
 
 
 @njit(cache=True)
 def damper_rows(
-    linear: Matrix,
+    linear: NDArray[np.float64],
     angular: NDArray[np.float64],
     support: NDArray[np.bool_],
     joint_first: Indices,
     joint_second: Indices,
+    pairs: Indices,
 ) -> Matrix:
-    """``-(n^T J_b(p_b) - n^T J_a(p_a))`` (k, nv) from ``linear`` = ``n^T J_lin`` (k, nv) and
-    ``angular`` = ``(p x n)^T J_ang`` (2, k, nv) (first then second side) of the full ``WORLD``
-    Jacobian: each side keeps only its joint's ``support`` (njoints, nv) columns."""
-    count, nv = linear.shape
+    """``-(n^T J_b(p_b) - n^T J_a(p_a))`` (k, nv) of the pairs ``pairs`` (k,) from ``linear`` =
+    ``n^T J_lin`` (k, 1, nv) and ``angular`` = ``(p x n)^T J_ang`` (2, k, 1, nv) (first side,
+    then second) of the full ``WORLD`` Jacobian: each side keeps only its joint's ``support``
+    (njoints, nv) columns. ``joint_first``/``joint_second``: every pair's parent joints."""
+    count = pairs.shape[0]
+    nv = linear.shape[2]
     rows = np.empty((count, nv))
     for r in range(count):
-        a = joint_first[r]
-        b = joint_second[r]
+        a = joint_first[pairs[r]]
+        b = joint_second[pairs[r]]
         for c in range(nv):
-            rate_a = linear[r, c] + angular[0, r, c] if support[a, c] else 0.0
-            rate_b = linear[r, c] + angular[1, r, c] if support[b, c] else 0.0
+            rate_a = linear[r, 0, c] + angular[0, r, 0, c] if support[a, c] else 0.0
+            rate_b = linear[r, 0, c] + angular[1, r, 0, c] if support[b, c] else 0.0
             rows[r, c] = -(rate_b - rate_a)
     return rows
