@@ -193,3 +193,39 @@ def test_min_pair_distances_gives_the_minimum_and_when(slider):
     assert minimum.distance == pytest.approx(0.0, abs=1e-9) and minimum.sample == 20
     with pytest.raises(InvalidArgumentError, match=r"shape \(T, 1\)"):
         min_pair_distances(model, geometry_model, [("wall", "ball")], np.zeros((3, 2)))
+
+
+def box_mesh(half: float) -> coal.BVHModelOBBRSS:
+    """A cube of half-side ``half`` (m) as a triangle mesh (a BVH model, not a convex)."""
+    mesh = coal.BVHModelOBBRSS()
+    corners = [[x, y, z] for x in (-half, half) for y in (-half, half) for z in (-half, half)]
+    faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
+             (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]  # fmt: skip
+    mesh.beginModel(len(faces), len(corners))
+    mesh.addVertices(np.array(corners, dtype=float))
+    mesh.addTriangles(np.array(faces))
+    mesh.endModel()
+    return mesh
+
+
+def test_contact_without_normal_is_unresolved_and_the_next_pair_takes_its_row(slider):
+    """A BVH mesh pair in contact (d = 0, no normal) gets no row: the next closest pair gets it;
+    a touching sphere pair (|d| ~ 0) gets coal's normal."""
+    model, spheres = slider
+    geometry_model = spheres.copy()
+    for name, parent, x, shape in (("mesh", 1, 0.0, box_mesh(0.05)),
+                                   ("block", 0, 0.09, box_mesh(0.05)),
+                                   ("touch", 0, -0.13, coal.Sphere(RADIUS))):  # fmt: skip
+        placement = pin.SE3(np.eye(3), np.array([x, 0.0, 0.0]))
+        geometry_model.addGeometryObject(pin.GeometryObject(name, parent, 0, placement, shape))
+    pairs = [("mesh", "block"), ("ball", "wall"), ("ball", "touch")]
+    constraint = CollisionAvoidance(model, geometry_model, pairs, max_pairs=2)
+    config = Configuration(model, [0.07])  # ball at 0.07: 3 cm off the wall, touching "touch"
+    rows, bounds = constraint.compute_inequalities(config, 0.01)
+    assert constraint.unresolved_pairs == (("mesh", "block"),)
+    kept = constraint.pair_distances(config)
+    assert [(p.first, p.second) for p in kept] == [("ball", "touch"), ("ball", "wall")]
+    np.testing.assert_allclose([p.distance for p in kept], [0.0, 0.03], atol=1e-9)
+    np.testing.assert_allclose(kept[0].normal, [-1.0, 0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(rows, [[-1.0], [1.0]], atol=1e-9)
+    np.testing.assert_allclose(bounds, 12.5 * (np.array([0.0, 0.03]) - 0.01), atol=1e-8)

@@ -111,7 +111,8 @@ def bounding_spheres(
         radius = float(shape.aabb_radius)
         if np.isfinite(radius) and radius >= 0.0:
             centres[index] = shape.aabb_center
-            radii[index] = radius + float(shape.getSweptSphereRadius())
+            swept = getattr(shape, "getSweptSphereRadius", None)  # not on coal 3.0's BVH meshes
+            radii[index] = radius + (0.0 if swept is None else float(swept()))
     return centres, radii
 
 
