@@ -154,7 +154,8 @@ class CollisionAvoidance:
         self._joint_second = np.array([parents[b] for _, b in indices], dtype=np.int64)
         self._support = joint_supports(model)
         self._no_normals = np.zeros((self.max_rows, 3))
-        self._no_jacobian = np.zeros((2, 3, model.nv))
+        self._no_jacobian = np.zeros((3, 1, 3, model.nv))
+        self._stacked_rows = np.array([0, 1, 2, 3, 4, 5, 3, 4, 5])
         self._centres, radii = bounding_spheres(geometry_model)
         self._reach = radii[self._first] + radii[self._second] + self.influence_distance
         #: Zero-copy view of ``geometry_data.oMg`` (None: copied after each update).
@@ -210,12 +211,12 @@ class CollisionAvoidance:
             elif gap < self.influence_distance:
                 found.append((gap, k, result))
         found.sort()  # by distance, then pair order (k is unique: results are never compared)
-        # (2, 3, nv): every joint's WORLD Jacobian from config.update, linear then angular;
-        # row-major, as the getJointJacobian it stands for (the layout picks the BLAS kernel,
-        # so the round-off)
+        # (3, 1, 3, nv): every joint's WORLD Jacobian from config.update, its linear rows, then
+        # its angular rows twice (one per side); row-major, as the getJointJacobian it stands
+        # for (the layout picks the BLAS kernel, so the round-off)
         jacobian = self._no_jacobian
         if found:
-            jacobian = np.ascontiguousarray(config.data.J).reshape(2, 3, self.model.nv)
+            jacobian = config.data.J.reshape(6, -1)[self._stacked_rows].reshape(3, 1, 3, -1)
         parts: list[_Rows] = []
         kept = 0
         start = 0
@@ -246,9 +247,10 @@ class CollisionAvoidance:
         """The rows of the pairs of ``batch`` (distance, pair, coal result) that have witness
         points and a normal, in ``batch``'s order.
 
-        ``jacobian`` (6, nv): the joints' ``WORLD`` Jacobian, C-contiguous. Each pair's numbers
-        are, to the bit, those of the pair alone with ``getJointJacobian``: NumPy's batched
-        ``matmul`` runs one ``gemv`` per pair on the same layouts.
+        ``jacobian`` (3, 1, 3, nv): the joints' ``WORLD`` Jacobian, linear rows then angular
+        rows twice, C-contiguous. Each pair's numbers are, to the bit, those of the pair alone
+        with ``getJointJacobian``: NumPy's batched ``matmul`` runs one ``gemv`` per pair and
+        side on the same layouts.
         """
         count = len(batch)
         results = [result for _, _, result in batch]
@@ -263,21 +265,16 @@ class CollisionAvoidance:
         raw, raw_columns, valid = witness_normals(
             distances, points, coal_normals, NORMAL_FROM_POINTS
         )
-        normals, moments, all_valid = unit_normals_and_moments(
-            raw, raw @ raw_columns, valid, points
-        )
+        weights, all_valid = unit_normals_and_moments(raw, raw @ raw_columns, valid, points)
         pairs = np.array([k for _, k, _ in batch], dtype=np.int64)
         if not all_valid:  # no witness points, or no normal
             pairs, distances, points = pairs[valid], distances[valid], points[:, valid]
-            normals, moments = normals[valid], np.ascontiguousarray(moments[:, valid])
+            weights = np.ascontiguousarray(weights[:, valid])
         # d_dot = n^T (v_b(p_b) - v_a(p_a)) with v(p) = v_O + w x p (WORLD Jacobian): each side
         # is n^T J_lin + (p x n)^T J_ang on its joint's columns
-        linear = normals @ jacobian[0]
-        angular = moments @ jacobian[1]
-        damper = damper_rows(
-            linear, angular, self._support, self._joint_first, self._joint_second, pairs
-        )
-        return _Rows(pairs.tolist(), distances, points[0], points[1], normals, damper)
+        rates = weights @ jacobian
+        damper = damper_rows(rates, self._support, self._joint_first, self._joint_second, pairs)
+        return _Rows(pairs.tolist(), distances, points[0], points[1], weights[0], damper)
 
 
 class _Rows(NamedTuple):

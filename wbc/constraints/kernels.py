@@ -86,52 +86,51 @@ def unit_normals_and_moments(
     squares: NDArray[np.float64],
     valid: NDArray[np.bool_],
     points: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64], bool]:
-    """The unit normals ``n / |n|`` (k, 1, 3) and, per side, the moment ``p x n`` (2, k, 1, 3)
-    of the unit normal at each witness point (``points`` (2, k, 3), m), as ``np.cross``
-    computes it; ``|n|^2`` is ``squares`` (k, 1, 1). ``valid`` (k,) is updated in place: a
-    pair is kept when its norm is finite and within 1e-3 of 1 (else: no normal, e.g. a BVH
-    mesh in contact). Also returns whether every pair is valid."""
+) -> tuple[NDArray[np.float64], bool]:
+    """The unit normals ``n / |n|`` and, per side, the moment ``p x n`` of the unit normal at
+    each witness point (``points`` (2, k, 3), m), as ``np.cross`` computes it, stacked (3, k,
+    1, 3): ``n``, ``p_a x n``, ``p_b x n``. ``|n|^2`` is ``squares`` (k, 1, 1). ``valid`` (k,)
+    is updated in place: a pair is kept when its norm is finite and within 1e-3 of 1 (else: no
+    normal, e.g. a BVH mesh in contact). Also returns whether every pair is valid."""
     count = normals.shape[0]
-    unit = np.zeros((count, 1, 3))
-    moments = np.zeros((2, count, 1, 3))
+    weights = np.zeros((3, count, 1, 3))
     for r in range(count):
         norm = math.sqrt(squares[r, 0, 0])
         if not (valid[r] and math.isfinite(norm) and abs(norm - 1.0) <= 1e-3):
             valid[r] = False
             continue
-        n = unit[r, 0]
+        n = weights[0, r, 0]
         for i in range(3):
             n[i] = normals[r, 0, i] / norm
         for side in range(2):
             p = points[side, r]
-            moments[side, r, 0, 0] = p[1] * n[2] - p[2] * n[1]
-            moments[side, r, 0, 1] = p[2] * n[0] - p[0] * n[2]
-            moments[side, r, 0, 2] = p[0] * n[1] - p[1] * n[0]
-    return unit, moments, bool(valid.all())
+            moment = weights[1 + side, r, 0]
+            moment[0] = p[1] * n[2] - p[2] * n[1]
+            moment[1] = p[2] * n[0] - p[0] * n[2]
+            moment[2] = p[0] * n[1] - p[1] * n[0]
+    return weights, bool(valid.all())
 
 
 @njit(cache=True)
 def damper_rows(
-    linear: NDArray[np.float64],
-    angular: NDArray[np.float64],
+    rates: NDArray[np.float64],
     support: NDArray[np.bool_],
     joint_first: Indices,
     joint_second: Indices,
     pairs: Indices,
 ) -> Matrix:
-    """``-(n^T J_b(p_b) - n^T J_a(p_a))`` (k, nv) of the pairs ``pairs`` (k,) from ``linear`` =
-    ``n^T J_lin`` (k, 1, nv) and ``angular`` = ``(p x n)^T J_ang`` (2, k, 1, nv) (first side,
-    then second) of the full ``WORLD`` Jacobian: each side keeps only its joint's ``support``
-    (njoints, nv) columns. ``joint_first``/``joint_second``: every pair's parent joints."""
+    """``-(n^T J_b(p_b) - n^T J_a(p_a))`` (k, nv) of the pairs ``pairs`` (k,) from ``rates``
+    (3, k, 1, nv): ``n^T J_lin``, ``(p_a x n)^T J_ang``, ``(p_b x n)^T J_ang`` with the full
+    ``WORLD`` Jacobian; each side keeps only its joint's ``support`` (njoints, nv) columns.
+    ``joint_first``/``joint_second``: every pair's parent joints."""
     count = pairs.shape[0]
-    nv = linear.shape[2]
+    nv = rates.shape[3]
     rows = np.empty((count, nv))
     for r in range(count):
         a = joint_first[pairs[r]]
         b = joint_second[pairs[r]]
         for c in range(nv):
-            rate_a = linear[r, 0, c] + angular[0, r, 0, c] if support[a, c] else 0.0
-            rate_b = linear[r, 0, c] + angular[1, r, 0, c] if support[b, c] else 0.0
+            rate_a = rates[0, r, 0, c] + rates[1, r, 0, c] if support[a, c] else 0.0
+            rate_b = rates[0, r, 0, c] + rates[2, r, 0, c] if support[b, c] else 0.0
             rows[r, c] = -(rate_b - rate_a)
     return rows
