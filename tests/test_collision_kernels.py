@@ -9,7 +9,7 @@ import pytest
 
 from robots.collision import setter_collision_model
 from tests.helpers import random_configuration
-from wbc.constraints import bounding_spheres
+from wbc.constraints import CollisionAvoidance, bounding_spheres
 from wbc.constraints.geometry import joint_supports, placement_copy, placement_view
 from wbc.constraints.kernels import broad_phase
 
@@ -76,3 +76,12 @@ def test_broad_phase_keeps_the_pairs_whose_spheres_are_within_reach(dual_panda, 
         np.testing.assert_array_equal(
             np.isin(np.arange(len(first)), kept)[clear], (gaps < reach)[clear]
         )
+
+
+def test_the_viewed_geometry_data_cannot_be_replaced(dual_panda, setter_model):
+    """The constraint reads its placements through a view of its own GeometryData's storage:
+    the data is a read-only property, so the view never outlives it."""
+    constraint = CollisionAvoidance(dual_panda.model, setter_model)
+    assert len(constraint.geometry_model.collisionPairs) == len(constraint.pairs)
+    with pytest.raises(AttributeError):
+        constraint.geometry_data = pin.GeometryData(setter_model)  # type: ignore[misc]

@@ -139,9 +139,9 @@ class CollisionAvoidance:
         self.name = name
         self.model = model
         indices = resolve_pairs(model, geometry_model, pairs)
-        self.geometry_model = pair_model(geometry_model, indices)
-        self.geometry_data = pin.GeometryData(self.geometry_model)
-        for request in self.geometry_data.distanceRequests:
+        self._geometry_model = pair_model(geometry_model, indices)
+        self._geometry_data = pin.GeometryData(self._geometry_model)
+        for request in self._geometry_data.distanceRequests:
             request.gjk_tolerance = tolerance
             request.epa_tolerance = tolerance
         names = [geometry.name for geometry in geometry_model.geometryObjects]
@@ -158,12 +158,25 @@ class CollisionAvoidance:
         self._stacked_rows = np.array([0, 1, 2, 3, 4, 5, 3, 4, 5])
         self._centres, radii = bounding_spheres(geometry_model)
         self._reach = radii[self._first] + radii[self._second] + self.influence_distance
-        #: Zero-copy view of ``geometry_data.oMg`` (None: copied after each update).
-        self._placements = placement_view(self.geometry_data)
+        #: Zero-copy view of ``_geometry_data.oMg`` (None: copied after each update).
+        self._placements = placement_view(self._geometry_data)
         self._cached: tuple[Configuration, int] | None = None
-        self._no_rows = self._kept = _no_rows(model.nv)
+        empty = np.zeros((0, 3))
+        self._no_rows = self._kept = _Rows(
+            [], np.zeros(0), empty, empty, np.zeros((0, 1, 3)), np.zeros((0, model.nv))
+        )
         #: Pairs within ``d_i`` at the last update that got no row (see Notes).
         self.unresolved_pairs: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def geometry_model(self) -> pin.GeometryModel:
+        """The constraint's own copy of the geometry model: its collision pairs are ``pairs``."""
+        return self._geometry_model
+
+    @property
+    def geometry_data(self) -> pin.GeometryData:
+        """Its data: the placements and coal results of the last update (read them only)."""
+        return self._geometry_data
 
     def compute_inequalities(
         self, config: Configuration, dt: float
@@ -194,32 +207,29 @@ class CollisionAvoidance:
             )
         if self._cached is not None and self._cached == (config, config.revision):
             return
-        pin.updateGeometryPlacements(
-            self.model, config.data, self.geometry_model, self.geometry_data
-        )
+        model, data = self._geometry_model, self._geometry_data
+        pin.updateGeometryPlacements(self.model, config.data, model, data)
         placements = self._placements
         if placements is None:
-            placements = placement_copy(self.geometry_data)
+            placements = placement_copy(data)
         candidates = broad_phase(placements, self._centres, self._first, self._second, self._reach)
         found: list[tuple[float, int, pin.DistanceResult]] = []
         unresolved: list[tuple[str, str]] = []
         for k in candidates.tolist():
-            result = pin.computeDistance(self.geometry_model, self.geometry_data, k)
+            result = pin.computeDistance(model, data, k)
             gap = result.min_distance
             if not gap > -FAILED_DEPTH:  # also NaN
                 unresolved.append(self.pairs[k])
             elif gap < self.influence_distance:
                 found.append((gap, k, result))
         found.sort()  # by distance, then pair order (k is unique: results are never compared)
-        # (3, 1, 3, nv): every joint's WORLD Jacobian from config.update, its linear rows, then
-        # its angular rows twice (one per side); row-major, as the getJointJacobian it stands
-        # for (the layout picks the BLAS kernel, so the round-off)
+        # (3, 1, 3, nv): the joints' WORLD Jacobian (config.update's), linear then angular rows
+        # twice; row-major as getJointJacobian's (the layout picks the BLAS kernel: round-off)
         jacobian = self._no_jacobian
         if found:
             jacobian = config.data.J.reshape(6, -1)[self._stacked_rows].reshape(3, 1, 3, -1)
         parts: list[_Rows] = []
-        kept = 0
-        start = 0
+        kept = start = 0
         while kept < self.max_rows and start < len(found):  # one pass unless a pair fails
             batch = found[start : start + self.max_rows - kept]
             start += len(batch)
@@ -287,9 +297,3 @@ class _Rows(NamedTuple):
     points_second: NDArray[np.float64]
     normals: NDArray[np.float64]
     rows: NDArray[np.float64]
-
-
-def _no_rows(nv: int) -> _Rows:
-    return _Rows(
-        [], np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, nv))
-    )
