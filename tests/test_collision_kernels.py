@@ -9,6 +9,7 @@ import pytest
 
 from robots.collision import setter_collision_model
 from tests.helpers import random_configuration
+from wbc import Configuration
 from wbc.constraints import CollisionAvoidance, bounding_spheres
 from wbc.constraints.geometry import joint_supports, placement_copy, placement_view
 from wbc.constraints.kernels import broad_phase
@@ -85,3 +86,19 @@ def test_the_viewed_geometry_data_cannot_be_replaced(dual_panda, setter_model):
     assert len(constraint.geometry_model.collisionPairs) == len(constraint.pairs)
     with pytest.raises(AttributeError):
         constraint.geometry_data = pin.GeometryData(setter_model)  # type: ignore[misc]
+
+
+def test_copied_placements_give_the_same_rows(dual_panda, setter_model, monkeypatch):
+    """Another Pinocchio layout (no view): the placements are copied after each update."""
+    viewed = CollisionAvoidance(dual_panda.model, setter_model, influence_distance=0.3)
+    monkeypatch.setattr("wbc.constraints.collision.placement_view", lambda data: None)
+    copied = CollisionAvoidance(dual_panda.model, setter_model, influence_distance=0.3)
+    config = Configuration(dual_panda.model)
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        config.update(random_configuration(dual_panda, rng))
+        rows, bounds = viewed.compute_inequalities(config, 0.01)
+        assert len(rows) > 0
+        copied_rows, copied_bounds = copied.compute_inequalities(config, 0.01)
+        np.testing.assert_array_equal(rows, copied_rows)
+        np.testing.assert_array_equal(bounds, copied_bounds)
