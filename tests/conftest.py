@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from robots import DualPanda, load_dual_panda
@@ -12,6 +13,13 @@ from robots import DualPanda, load_dual_panda
 def dual_panda() -> DualPanda:
     """The default robot (paddle radius 0.15 m)."""
     return load_dual_panda()
+
+
+@pytest.fixture(autouse=True)
+def seeded_pinocchio() -> None:
+    """Pinocchio's own generator (``pin.SE3.Random``, ``pin.randomConfiguration``) seeded afresh
+    for every test, so its draws are the same on every run."""
+    pin.seed(20261217)
 
 
 @pytest.fixture

@@ -19,7 +19,12 @@ def test_jacobian_matches_finite_differences_anywhere(dual_panda, rng):
     task = RelativePoseTask(config, dual_panda.left_hand_frame, dual_panda.paddle_frame)
     for _ in range(5):
         config.update(random_configuration(dual_panda, rng))
-        task.set_target(pin.SE3.Random())  # Jlog3 makes the Jacobian exact away from the target
+        # a seeded target (not pin.SE3.Random: Pinocchio's unseeded global generator) whose
+        # relative rotation stays below pi, where log3 and a finite difference are well defined
+        axis = rng.normal(size=3)
+        rotation = pin.exp3(rng.uniform(0.2, 2.5) * axis / np.linalg.norm(axis))
+        offset = pin.SE3(rotation, rng.normal(size=3) * 0.1)
+        task.set_target(task.compute_relative_transform(config) * offset)
         numeric = finite_difference_jacobian(task, config)
         np.testing.assert_allclose(task.compute_jacobian(config), numeric, atol=1e-5)
 
