@@ -15,9 +15,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from enum import StrEnum
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,8 +53,7 @@ class Fallback(StrEnum):
         return self is not Fallback.NONE
 
 
-@dataclass(frozen=True)
-class TickTimings:
+class TickTimings(NamedTuple):
     """Wall time of the phases of one tick (s); ``solve_per_level`` has one entry per level."""
 
     assembly: float
@@ -63,9 +61,8 @@ class TickTimings:
     solve_per_level: tuple[float, ...]
 
 
-@dataclass(frozen=True)
-class TickResult:
-    """One tick's command and diagnostics.
+class TickResult(NamedTuple):
+    """One tick's command and diagnostics (an immutable named tuple: one is built per tick).
 
     Attributes
     ----------
@@ -209,19 +206,12 @@ class Controller:
         solved = time.perf_counter()
         q_dot, fallback = self._command(solution, bounds)
         self.history.record(q_dot, dt)
-        return TickResult(
-            q_dot=q_dot,
-            solution=solution,
-            level_names=self._assembly.names,
-            problem=problem,
-            bounds=bounds,
-            fallback=fallback,
-            timings=TickTimings(
-                assembly=assembled - start,
-                solve=solved - assembled,
-                solve_per_level=tuple(level.solve_time for level in solution.levels),
-            ),
-        )
+        timings = TickTimings(
+            assembled - start,
+            solved - assembled,
+            tuple([level.solve_time for level in solution.levels]),
+        )  # positional: cheaper than keywords, in the order of the fields
+        return TickResult(q_dot, solution, self._assembly.names, problem, bounds, fallback, timings)
 
     def bounds(self, config: Configuration, dt: float) -> VelocityBounds:
         """The intersection of the limits' boxes for a step of ``dt`` s from ``config``."""
@@ -236,10 +226,11 @@ class Controller:
         self, solution: LexicographicResult, bounds: VelocityBounds | None
     ) -> tuple[NDArray[np.float64], Fallback]:
         """The command to apply: the solution (inside the box), or a safe one."""
-        if not solution.solved and self.strict:
+        solved = solution.solved
+        if not solved and self.strict:
             raise SolverError(f"the tick was not solved: {solution.status}")
         q_dot = solution.x
-        fallback = Fallback.NONE if solution.solved else Fallback.HIGHER_LEVELS
+        fallback = Fallback.NONE if solved else Fallback.HIGHER_LEVELS
         if not finite_vector(q_dot):
             if self.strict:
                 raise SolverError("the solution is not finite")

@@ -195,14 +195,14 @@ class StackAssembly:
                 jacobian_stack[first:end] = jacobian[rows]
                 target_stack[first:end] = target[rows]
         if not self.has_constraints:
-            return StackedLevels(jacobian_stack, target_stack, self.layout)
+            return StackedLevels.assembled(jacobian_stack, target_stack, self.layout)
         C, d, counts = self._inequalities(config, dt)
         layout = self._layouts.get(counts)
         if layout is None:
             layout = self._layouts[counts] = LevelLayout(
                 self.layout.row_counts, self.layout.names, counts
             )
-        return StackedLevels(jacobian_stack, target_stack, layout, C, d)
+        return StackedLevels.assembled(jacobian_stack, target_stack, layout, C, d)
 
     def _inequalities(
         self, config: Configuration, dt: float
@@ -235,7 +235,11 @@ class StackAssembly:
             counts.append(count)
         if not matrices:
             return np.zeros((0, self.nv)), np.zeros(0), tuple(counts)
-        return np.concatenate(matrices), np.concatenate(bounds), tuple(counts)
+        return (
+            np.concatenate(matrices, dtype=np.float64),
+            np.concatenate(bounds, dtype=np.float64),
+            tuple(counts),
+        )
 
 
 def _check_shape(task: Task, method: str, value: object, shape: tuple[int, ...]) -> None:

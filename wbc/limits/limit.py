@@ -57,7 +57,9 @@ class CommandHistory:
 
     def record(self, q_dot: NDArray[np.float64], dt: float) -> None:
         """Remember the command ``q_dot`` (nv,) just issued for a step of ``dt`` seconds."""
-        self.acceleration = (q_dot - self.velocity) / dt
+        acceleration = q_dot - self.velocity  # new arrays: a caller may hold the old ones
+        acceleration /= dt
+        self.acceleration = acceleration
         self.velocity = q_dot.copy()
         self.ticks += 1
 

@@ -33,7 +33,6 @@ from ._steps import guarded_solve, level_qp, solve_unbounded
 from ._workspace import Workspace
 from .backends import QPBackend, QPOutcome, make_backend
 from .descent import descend
-from .kernels import Box as KernelBox
 from .kernels import (
     DescentOutputs,
     Held,
@@ -47,7 +46,7 @@ from .kernels import (
 )
 from .linalg import full_svd
 from .problem import Box, StackedLevels
-from .reports import KIND_STATUS, Pending, backend_report, handed_on
+from .reports import KIND_STATUS, Pending, PendingFields, backend_report, handed_on
 from .results import LevelReport, LevelStatus, LexicographicResult
 from .tolerances import RANK_ATOL, RANK_RTOL
 
@@ -100,17 +99,19 @@ class LexicographicSolver:
         """
         n = problem.n
         x, bounded, n_bounded = start_point(box.lower, box.upper)
-        kernel_box = KernelBox(box.lower, box.upper, bounded)
         layout = problem.layout
-        stack = Stack(
+        # The compiled descent's arguments as plain tuples of the fields of kernels.Stack and
+        # kernels.Box (see descend); the named tuples are built only where a kernel needs them.
+        stack = (
             problem.A, problem.b, layout.row_starts, problem.C, problem.d,
             layout.inequality_starts,
         )  # fmt: skip
+        kernel_box = (box.lower, box.upper, bounded)
         held = self._workspace.held(layout.inequality_rows, n)
         held_count = 0
         outputs = self._workspace.outputs(layout.row_counts, n, layout.inequality_rows)
         basis: NDArray[np.float64] | None = None  # None while it is the identity (level 0)
-        reports: list[Pending] = []
+        reports: list[PendingFields] = []
         finished = False  # the compiled descent solved the last level (and wrote the norms)
         compiled = self._closed_form and (n_bounded > 0 or problem.has_inequalities)
         slot = 0
@@ -150,22 +151,18 @@ class LexicographicSolver:
         if finished:
             residuals, violations = outputs.norms.tolist(), outputs.violations.tolist()
         else:
-            residuals = residual_norms(stack, x).tolist()
-            violations = violation_norms(stack, x).tolist()
+            residuals = residual_norms(Stack(*stack), x).tolist()
+            violations = violation_norms(Stack(*stack), x).tolist()
+        # A Pending holds a LevelReport's fields after the residual and the violation, in order.
         return LexicographicResult(
             x,
             tuple(
-                LevelReport(
-                    residual=residual,
-                    violation=violation,
-                    status=report.status,
-                    detail=report.detail,
-                    iterations=report.iterations,
-                    solve_time=report.solve_time,
-                    free_dimension=report.free_dimension,
-                    rank=report.rank,
-                )
-                for residual, violation, report in zip(residuals, violations, reports, strict=True)
+                [
+                    LevelReport(residual, violation, *report)
+                    for residual, violation, report in zip(
+                        residuals, violations, reports, strict=True
+                    )
+                ]
             ),
         )
 
@@ -227,12 +224,12 @@ class LexicographicSolver:
         slot: int,
         x: NDArray[np.float64],
         basis: NDArray[np.float64] | None,
-        stack: Stack,
-        box: KernelBox,
+        stack: tuple[NDArray[np.float64] | NDArray[np.int64], ...],
+        box: tuple[NDArray[np.float64] | NDArray[np.bool_], ...],
         held: Held,
         held_count: int,
         outputs: DescentOutputs,
-        reports: list[Pending],
+        reports: list[PendingFields],
         n_bounded: int,
     ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None, int]:
         """Closed-form levels from ``slot`` on (compiled); returns the first level left to solve.
@@ -246,7 +243,7 @@ class LexicographicSolver:
         identity = basis is None
         start_basis = self._workspace.kernel_identity(n) if basis is None else basis
         reached, x, basis_array, still_identity, held_count = descend(
-            tuple(stack), slot, x, start_basis, identity, tuple(box), tuple(held), held_count,
+            stack, slot, x, start_basis, identity, box, tuple(held), held_count,
             tuple(self._tolerances), tuple(outputs),
         )  # fmt: skip
         share = (time.perf_counter() - start) / max(reached - slot, 1)
@@ -259,16 +256,12 @@ class LexicographicSolver:
             status = KIND_STATUS[kinds[level]]
             interior = status is LevelStatus.SOLVED_INTERIOR
             solved = interior or status is LevelStatus.SOLVED_ACTIVE_SET
-            reports.append(
-                Pending(
-                    status,
-                    "",
-                    iterations[level] if solved else 0,
-                    share if solved else 0.0,
-                    frees[level],
-                    ranks[level] if solved else 0,
-                )
-            )
+            if solved:
+                reports.append(
+                    (status, "", iterations[level], share, frees[level], ranks[level])
+                )  # a Pending's fields (a plain tuple is cheaper to build)
+            else:
+                reports.append((status, "", 0, 0.0, frees[level], 0))
             if solved:  # the backend's warm start, should it get this level next tick
                 self._last_x[level] = outputs.xs[level]
                 if interior:

@@ -133,6 +133,35 @@ class StackedLevels:
             self._raise_non_finite()
 
     @classmethod
+    def assembled(
+        cls,
+        A: NDArray[np.float64],
+        b: NDArray[np.float64],
+        layout: LevelLayout,
+        C: NDArray[np.float64] | None = None,
+        d: NDArray[np.float64] | None = None,
+    ) -> StackedLevels:
+        """Levels whose arrays the library allocated itself (the controller's assembly, once a
+        tick): C-contiguous float64 ``A`` (m, n), ``b`` (m,), ``C`` (k, n), ``d`` (k,) of the
+        shapes ``layout`` gives (these are not checked again; ``C``, ``d`` omitted: no
+        inequality rows). Their *values* are checked as by the constructor (the tasks and the
+        constraints computed them): a non-finite entry raises :class:`InvalidArgumentError`.
+        """
+        problem = cls.__new__(cls)
+        problem.A = A
+        problem.b = b
+        problem.layout = layout
+        if C is None or d is None:
+            problem.C, problem.d = layout.no_inequalities(A.shape[1])
+        else:
+            problem.C, problem.d = C, d
+        if not all_finite(A, b) or (
+            layout.inequality_rows and not upper_rows_valid(problem.C, problem.d)
+        ):
+            problem._raise_non_finite()
+        return problem
+
+    @classmethod
     def from_pairs(
         cls, levels: Sequence[tuple[ArrayLike, ArrayLike]], n: int | None = None
     ) -> StackedLevels:

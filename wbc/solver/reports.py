@@ -21,6 +21,9 @@ class Pending(NamedTuple):
     rank: int
 
 
+#: A :class:`Pending`'s fields as a plain tuple (what the hot path builds: it is cheaper).
+PendingFields = tuple[LevelStatus, str, int, float, int, int]
+
 GAVE_UP_REASONS = {
     ITERATION_CAP: "iteration cap",
     DEPENDENT_ROWS: "dependent working rows",

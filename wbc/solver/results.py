@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,9 +46,9 @@ class LevelStatus(StrEnum):
 UNSOLVED = frozenset({LevelStatus.FAILED, LevelStatus.NON_FINITE, LevelStatus.NOT_ATTEMPTED})
 
 
-@dataclass(frozen=True)
-class LevelReport:
-    """Diagnostics of one level of a lexicographic solve.
+class LevelReport(NamedTuple):
+    """Diagnostics of one level of a lexicographic solve (an immutable named tuple: one is
+    built per level and tick, so it must be cheap).
 
     Attributes
     ----------
