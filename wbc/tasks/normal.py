@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
+from .kernels import project_rows
 from .task import Task
 
 
@@ -58,6 +59,9 @@ class NormalTask(Task):
         self.selection = np.vstack([first, np.cross(self.axis, first)])
         # R^T (n x n_d) = axis x (R^T n_d), as n = R axis: the error is a fixed map of R^T n_d.
         self._error_map = self.selection @ pin.skew(self.axis)
+        self._rotation_cache: tuple[Configuration | None, int, NDArray[np.float64]] = (
+            None, -1, np.eye(3),
+        )  # fmt: skip
         self._target_normal = self.compute_normal(config)
         self._feedforward_angular_velocity = np.zeros(3)
 
@@ -84,20 +88,27 @@ class NormalTask(Task):
 
     def compute_normal(self, config: Configuration) -> NDArray[np.float64]:
         """The frame's axis in the world, shape ``(3,)``."""
-        return np.asarray(config.data.oMf[self.frame_id].rotation @ self.axis)
+        return np.asarray(self._rotation(config) @ self.axis)
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T (n x n_d)``, shape ``(2,)`` (rad, as sin of the misalignment)."""
-        rotation = config.data.oMf[self.frame_id].rotation
-        return np.asarray(self._error_map @ (self._target_normal @ rotation))
+        return np.asarray(self._error_map @ (self._target_normal @ self._rotation(config)))
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T J_w``, shape ``(2, nv)``."""
-        rotation = config.data.oMf[self.frame_id].rotation
         angular = config.get_frame_jacobian(self.frame_id)[3:]
-        return np.asarray((self.selection @ rotation.T) @ angular)
+        return project_rows(self.selection, self._rotation(config), angular)
 
     def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T w_d``, shape ``(2,)`` (rad/s)."""
-        rotation = config.data.oMf[self.frame_id].rotation
+        rotation = self._rotation(config)
         return np.asarray(self.selection @ (self._feedforward_angular_velocity @ rotation))
+
+    def _rotation(self, config: Configuration) -> NDArray[np.float64]:
+        """The frame's rotation ``R`` (3, 3) in the world, read once per configuration update."""
+        cached_config, revision, rotation = self._rotation_cache
+        if cached_config is config and revision == config.revision:
+            return rotation
+        rotation = np.array(config.data.oMf[self.frame_id].rotation)
+        self._rotation_cache = (config, config.revision, rotation)
+        return rotation

@@ -10,15 +10,17 @@ from numpy.typing import NDArray
 
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
+from .kernels import relative_jacobian, relative_placement
 from .task import Task
 
 
 class _Relative(NamedTuple):
     """Quantities of the two placements shared by the error and the Jacobian."""
 
-    rotation_2_t: NDArray[np.float64]  # R_2^T (3, 3)
+    rotation_2: NDArray[np.float64]  # R_2 (3, 3), a copy
     offset: NDArray[np.float64]  # p_1 - p_2 in the world (3,)
-    rotation_12: NDArray[np.float64]  # R_12 = R_2^T R_1 (3, 3)
+    position_error: NDArray[np.float64]  # p_d12 - R_2^T (p_1 - p_2) (3,)
+    mismatch: NDArray[np.float64]  # R_d12 R_12^T (3, 3)
 
 
 class RelativePoseTask(Task):
@@ -81,6 +83,7 @@ class RelativePoseTask(Task):
             raise InvalidArgumentError(f"target must be finite, got\n{target}")
         self._target_rotation = np.array(target.rotation)
         self._target_translation = np.array(target.translation)
+        self._cache = (None, -1, None)  # the cached errors depend on the target
 
     @property
     def target(self) -> pin.SE3:
@@ -97,26 +100,21 @@ class RelativePoseTask(Task):
         """``[p_d12 - p_12; log3(R_d12 R_12^T)]``, shape ``(6,)`` (m, rad)."""
         relative = self._relative(config)
         error = np.empty(6)
-        np.subtract(
-            self._target_translation, relative.rotation_2_t @ relative.offset, out=error[:3]
-        )
-        error[3:] = pin.log3(self._target_rotation @ relative.rotation_12.T)
+        error[:3] = relative.position_error
+        error[3:] = pin.log3(relative.mismatch)
         return error
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """Shape ``(6, nv)``; see the class docstring."""
         relative = self._relative(config)
-        jacobian_2 = config.get_frame_jacobian(self.reference_frame_id)
-        difference = config.get_frame_jacobian(self.frame_id) - jacobian_2  # [Jv1-Jv2; Jw1-Jw2]
-        difference[:3] += pin.skew(relative.offset) @ jacobian_2[3:]
         # M = R_d R_12^T moves as M exp(-[w_12] dt), so d/dt log3(M) = -Jlog3(M) w_12.
-        rotation_error = self._target_rotation @ relative.rotation_12.T
-        jacobian = np.empty_like(difference)
-        np.matmul(relative.rotation_2_t, difference[:3], out=jacobian[:3])
-        np.matmul(
-            pin.Jlog3(rotation_error) @ relative.rotation_2_t, difference[3:], out=jacobian[3:]
+        return relative_jacobian(
+            relative.rotation_2,
+            relative.offset,
+            pin.Jlog3(relative.mismatch),
+            config.get_frame_jacobian(self.frame_id),
+            config.get_frame_jacobian(self.reference_frame_id),
         )
-        return jacobian
 
     def _relative(self, config: Configuration) -> _Relative:
         """The placements' shared quantities, computed once per configuration update."""
@@ -125,11 +123,11 @@ class RelativePoseTask(Task):
             return relative
         placement_1 = config.data.oMf[self.frame_id]
         placement_2 = config.data.oMf[self.reference_frame_id]
-        rotation_2_t = placement_2.rotation.T
-        relative = _Relative(
-            rotation_2_t,
-            placement_1.translation - placement_2.translation,
-            rotation_2_t @ placement_1.rotation,
-        )
+        rotation_2 = np.array(placement_2.rotation)
+        offset, position_error, mismatch = relative_placement(
+            placement_1.rotation, placement_1.translation, rotation_2,
+            placement_2.translation, self._target_rotation, self._target_translation,
+        )  # fmt: skip
+        relative = _Relative(rotation_2, offset, position_error, mismatch)
         self._cache = (config, config.revision, relative)
         return relative

@@ -62,9 +62,15 @@ class Task(ABC):
         return np.zeros(self.dimension)
 
     def compute_desired_velocity(self, config: Configuration) -> NDArray[np.float64]:
-        """Desired task velocity ``feedforward + gain * error``, shape ``(dimension,)``."""
+        """Desired task velocity ``feedforward + gain * error``, shape ``(dimension,)``.
+
+        The feed-forward is added only when :meth:`compute_feedforward` is overridden (by the
+        task's class or on the instance; the default is zero).
+        """
         desired = self.compute_error(config) * self.gain
-        desired += self.compute_feedforward(config)
+        feedforward = self.compute_feedforward  # overridden by the class or on the instance?
+        if getattr(feedforward, "__func__", None) is not Task.compute_feedforward:
+            desired += feedforward(config)
         return desired
 
     def __repr__(self) -> str:

@@ -1,0 +1,124 @@
+"""Compiled helpers of the tasks (numba): small products that numpy's per-call overhead makes
+slow (a ``(3, 3) @ (3, nv)`` product costs more to dispatch than to compute).
+
+Each is the plain formula written out; the task's docstring states what it computes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+
+@njit(cache=True)
+def relative_placement(
+    rotation_1: Matrix,
+    translation_1: Vector,
+    rotation_2: Matrix,
+    translation_2: Vector,
+    target_rotation: Matrix,
+    target_translation: Vector,
+) -> tuple[Vector, Vector, Matrix]:
+    """Frame 1's placement in frame 2 against its target ``(R_d12, p_d12)``.
+
+    From the world placements ``(R_1, p_1)``, ``(R_2, p_2)`` ((3, 3) and (3,) each): the offset
+    ``p_1 - p_2`` (3,, world, m), the position error ``p_d12 - R_2^T (p_1 - p_2)`` (3,, frame
+    2's axes, m) and the rotation mismatch ``R_d12 R_12^T`` (3, 3) with ``R_12 = R_2^T R_1``.
+    """
+    offset = np.empty(3)
+    for i in range(3):
+        offset[i] = translation_1[i] - translation_2[i]
+    position_error = np.empty(3)
+    relative = np.empty((3, 3))  # R_12 = R_2^T R_1
+    for i in range(3):
+        position = 0.0
+        for k in range(3):
+            position += rotation_2[k, i] * offset[k]
+        position_error[i] = target_translation[i] - position
+        for j in range(3):
+            value = 0.0
+            for k in range(3):
+                value += rotation_2[k, i] * rotation_1[k, j]
+            relative[i, j] = value
+    mismatch = np.empty((3, 3))  # R_d12 R_12^T
+    for i in range(3):
+        for j in range(3):
+            value = 0.0
+            for k in range(3):
+                value += target_rotation[i, k] * relative[j, k]
+            mismatch[i, j] = value
+    return offset, position_error, mismatch
+
+
+@njit(cache=True)
+def relative_jacobian(
+    rotation_2: Matrix,
+    offset: Vector,
+    log_jacobian: Matrix,
+    jacobian_1: Matrix,
+    jacobian_2: Matrix,
+) -> Matrix:
+    """``[R_2^T (J_v1 - J_v2 + [o]_x J_w2) ; Jlog R_2^T (J_w1 - J_w2)]``, shape ``(6, nv)``.
+
+    ``rotation_2`` is ``R_2`` (3, 3), ``offset`` ``o = p_1 - p_2`` (3,, world), ``log_jacobian``
+    ``Jlog3`` of the rotation mismatch (3, 3), ``jacobian_1``/``jacobian_2`` the frames'
+    world-aligned Jacobians ``[J_v; J_w]`` (6, nv).
+    """
+    log_rotated = np.empty((3, 3))  # Jlog R_2^T
+    for i in range(3):
+        for j in range(3):
+            value = 0.0
+            for k in range(3):
+                value += log_jacobian[i, k] * rotation_2[j, k]
+            log_rotated[i, j] = value
+    nv = jacobian_1.shape[1]
+    out = np.empty((6, nv))
+    linear = np.empty(3)
+    angular = np.empty(3)
+    for c in range(nv):
+        w0, w1, w2 = jacobian_2[3, c], jacobian_2[4, c], jacobian_2[5, c]
+        linear[0] = jacobian_1[0, c] - jacobian_2[0, c] + (offset[1] * w2 - offset[2] * w1)
+        linear[1] = jacobian_1[1, c] - jacobian_2[1, c] + (offset[2] * w0 - offset[0] * w2)
+        linear[2] = jacobian_1[2, c] - jacobian_2[2, c] + (offset[0] * w1 - offset[1] * w0)
+        angular[0] = jacobian_1[3, c] - w0
+        angular[1] = jacobian_1[4, c] - w1
+        angular[2] = jacobian_1[5, c] - w2
+        for i in range(3):
+            out[i, c] = (
+                rotation_2[0, i] * linear[0]
+                + rotation_2[1, i] * linear[1]
+                + rotation_2[2, i] * linear[2]
+            )
+            out[3 + i, c] = (
+                log_rotated[i, 0] * angular[0]
+                + log_rotated[i, 1] * angular[1]
+                + log_rotated[i, 2] * angular[2]
+            )
+    return out
+
+
+@njit(cache=True)
+def project_rows(selection: Matrix, rotation: Matrix, rows: Matrix) -> Matrix:
+    """``(S R^T) rows``: ``selection`` S (k, 3), ``rotation`` R (3, 3), ``rows`` (3, nv); the
+    result (k, nv) (e.g. a frame's world angular Jacobian turned into selected local axes)."""
+    k = selection.shape[0]
+    local = np.empty((k, 3))  # S R^T
+    for i in range(k):
+        for j in range(3):
+            local[i, j] = (
+                selection[i, 0] * rotation[j, 0]
+                + selection[i, 1] * rotation[j, 1]
+                + selection[i, 2] * rotation[j, 2]
+            )
+    nv = rows.shape[1]
+    out = np.empty((k, nv))
+    for c in range(nv):
+        for i in range(k):
+            out[i, c] = (
+                local[i, 0] * rows[0, c] + local[i, 1] * rows[1, c] + local[i, 2] * rows[2, c]
+            )
+    return out
