@@ -13,7 +13,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InvalidArgumentError, UnknownNameError
-from .validation import as_finite_vector
+from .validation import as_finite_vector, finite_vector
 
 
 class Configuration:
@@ -68,7 +68,9 @@ class Configuration:
 
     def update(self, q: ArrayLike) -> None:
         """Move to configuration ``q`` (shape ``(nq,)``) and run the kinematics once."""
-        q_checked = as_finite_vector(q, self.nq, "q").copy()
+        q_checked = np.array(q, dtype=np.float64)  # a copy, made read-only below
+        if q_checked.shape != (self.nq,) or not finite_vector(q_checked):
+            as_finite_vector(q_checked, self.nq, "q")  # raises, naming the problem
         q_checked.setflags(write=False)
         self._q = q_checked
         pin.computeJointJacobians(self.model, self.data, q_checked)

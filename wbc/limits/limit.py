@@ -9,8 +9,7 @@ can bound the change of the command).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,9 +19,9 @@ from ..exceptions import InvalidArgumentError
 from .kernels import intersect_boxes
 
 
-@dataclass(frozen=True)
-class VelocityBounds:
-    """Box ``lower <= q_dot <= upper`` on the joint velocity, shape ``(nv,)`` each.
+class VelocityBounds(NamedTuple):
+    """Box ``lower <= q_dot <= upper`` on the joint velocity, shape ``(nv,)`` each (an immutable
+    named tuple: every limit builds one per tick).
 
     ``lower <= upper`` everywhere; infinite entries mean no bound.
     """

@@ -10,6 +10,12 @@ from numpy.typing import NDArray
 
 from .kernels import DescentOutputs, Held
 
+#: The descent's outputs but its solutions: ranks, frees, kinds, norms, iterations, states and
+#: violations (see :class:`~wbc.solver.kernels.DescentOutputs`).
+_Reused = tuple[
+    NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
+    NDArray[np.int64], NDArray[np.int8], NDArray[np.float64],
+]  # fmt: skip
 Key = TypeVar("Key")
 Value = TypeVar("Value")
 
@@ -21,8 +27,7 @@ class Workspace:
         self._identities: dict[int, NDArray[np.float64]] = {}
         self._kernel_identities: dict[int, NDArray[np.float64]] = {}
         self._zeros: dict[int, NDArray[np.float64]] = {}
-        self._counts: dict[int, tuple[NDArray[np.int64], ...]] = {}
-        self._states: dict[tuple[int, int], NDArray[np.int8]] = {}
+        self._reused: dict[tuple[int, int], _Reused] = {}
         self._held: dict[tuple[int, int], Held] = {}
 
     def identity(self, n: int) -> NDArray[np.float64]:
@@ -43,22 +48,24 @@ class Workspace:
 
     def outputs(self, rows: tuple[int, ...], n: int, inequalities: int = 0) -> DescentOutputs:
         """Output arrays of the compiled descent for levels with these row counts and ``n``
-        variables: the per-level counts and norms are reused (read right after each call), the
-        solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts), the
+        variables: the per-level counts, norms and violations are reused (read right after each
+        call), the solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts), the
         active sets ``states`` (p, n + inequalities) persist from call to call (the next call's
         warm start)."""
         levels = len(rows)
-        ranks, frees, kinds, iterations = _cached(
-            self._counts, levels, lambda: tuple(np.zeros(levels, dtype=np.int64) for _ in range(4))
-        )
         width = n + inequalities
-        states = _cached(
-            self._states, (levels, width), lambda: np.zeros((levels, width), dtype=np.int8)
-        )
-        return DescentOutputs(
-            np.empty((levels, n)), ranks, frees, kinds, np.zeros(levels), iterations, states,
-            np.zeros(levels),
-        )  # fmt: skip
+        reused = self._reused.get((levels, width))
+        if reused is None:
+            reused = self._reused[levels, width] = (
+                np.zeros(levels, dtype=np.int64),  # ranks
+                np.zeros(levels, dtype=np.int64),  # frees
+                np.zeros(levels, dtype=np.int64),  # kinds
+                np.zeros(levels),  # norms
+                np.zeros(levels, dtype=np.int64),  # iterations
+                np.zeros((levels, width), dtype=np.int8),  # states
+                np.zeros(levels),  # violations
+            )
+        return DescentOutputs(np.empty((levels, n)), *reused)
 
 
 def _cached(cache: dict[Key, Value], key: Key, make: Callable[[], Value]) -> Value:

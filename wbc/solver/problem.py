@@ -260,13 +260,13 @@ class Box:
     def __init__(self, lower: ArrayLike | None, upper: ArrayLike | None, n: int) -> None:
         low = np.full(n, -np.inf) if lower is None else np.asarray(lower, dtype=np.float64)
         high = np.full(n, np.inf) if upper is None else np.asarray(upper, dtype=np.float64)
-        for name, bound in (("lower", low), ("upper", high)):
-            if bound.shape != (n,):
-                raise InvalidArgumentError(f"{name} must have shape ({n},), got {bound.shape}")
-        if ordered_without_nan(low, high):
+        if low.shape == high.shape == (n,) and ordered_without_nan(low, high):  # the common case
             self.lower = low
             self.upper = high
             return
+        for name, bound in (("lower", low), ("upper", high)):
+            if bound.shape != (n,):
+                raise InvalidArgumentError(f"{name} must have shape ({n},), got {bound.shape}")
         for name, bound in (("lower", low), ("upper", high)):
             if np.isnan(bound).any():
                 raise InvalidArgumentError(f"{name} must not contain NaN")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
-from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -112,10 +111,10 @@ class LexicographicResult:
         """``||max(C_k x - d_k, 0)||`` for every level, shape ``(p,)``."""
         return np.array([level.violation for level in self.levels])
 
-    @cached_property
+    @property
     def solved(self) -> bool:
         """True when every level was solved."""
-        return all(level.status not in UNSOLVED for level in self.levels)
+        return UNSOLVED.isdisjoint([level.status for level in self.levels])
 
     @property
     def failed_level(self) -> int | None:

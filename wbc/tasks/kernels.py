@@ -122,3 +122,19 @@ def project_rows(selection: Matrix, rotation: Matrix, rows: Matrix) -> Matrix:
                 local[i, 0] * rows[0, c] + local[i, 1] * rows[1, c] + local[i, 2] * rows[2, c]
             )
     return out
+
+
+@njit(cache=True)
+def map_rotated(matrix: Matrix, rotation: Matrix, vector: Vector) -> Vector:
+    """``M (R^T v)``: ``matrix`` M (k, 3), ``rotation`` R (3, 3), ``vector`` v (3,) in the
+    world; the result (k,) (e.g. a world vector's components along selected local axes)."""
+    local = np.empty(3)  # R^T v
+    for j in range(3):
+        local[j] = (
+            rotation[0, j] * vector[0] + rotation[1, j] * vector[1] + rotation[2, j] * vector[2]
+        )
+    k = matrix.shape[0]
+    out = np.empty(k)
+    for i in range(k):
+        out[i] = matrix[i, 0] * local[0] + matrix[i, 1] * local[1] + matrix[i, 2] * local[2]
+    return out

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
-from .kernels import project_rows
+from .kernels import map_rotated, project_rows
 from .task import Task
 
 
@@ -92,7 +92,7 @@ class NormalTask(Task):
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T (n x n_d)``, shape ``(2,)`` (rad, as sin of the misalignment)."""
-        return np.asarray(self._error_map @ (self._target_normal @ self._rotation(config)))
+        return map_rotated(self._error_map, self._rotation(config), self._target_normal)
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T J_w``, shape ``(2, nv)``."""
@@ -101,8 +101,9 @@ class NormalTask(Task):
 
     def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
         """``A R^T w_d``, shape ``(2,)`` (rad/s)."""
-        rotation = self._rotation(config)
-        return np.asarray(self.selection @ (self._feedforward_angular_velocity @ rotation))
+        return map_rotated(
+            self.selection, self._rotation(config), self._feedforward_angular_velocity
+        )
 
     def _rotation(self, config: Configuration) -> NDArray[np.float64]:
         """The frame's rotation ``R`` (3, 3) in the world, read once per configuration update."""
