@@ -110,14 +110,12 @@ def check_task(task: Task, config: Configuration) -> None:
 
 
 class _Slot(NamedTuple):
-    """One stack item in the assembly: the task evaluated, which of its rows are kept (None:
-    all), whether its outputs are shared with other slots, and where its rows go."""
+    """One stack item in the assembly, in the order of the stacked rows: the task evaluated,
+    which of its rows are kept (None: all), whether its outputs are shared with other slots."""
 
     task: Task
     rows: NDArray[np.intp] | None
     shared: bool
-    first: int
-    end: int
     jacobian_shape: tuple[int, int]
     target_shape: tuple[int]
 
@@ -156,26 +154,24 @@ class StackAssembly:
         self._layouts: dict[tuple[int, ...], LevelLayout] = {}
         uses = Counter(id(source(item)) for items in task_items for item in items)
         self._slots = []
-        first = 0
         for items in task_items:
             for item in items:
                 task = source(item)
                 rows = item.rows if isinstance(item, TaskRows) else None
                 self._slots.append(
                     _Slot(
-                        task, rows, uses[id(task)] > 1, first, first + item.dimension,
-                        (task.dimension, self.nv), (task.dimension,),
+                        task, rows, uses[id(task)] > 1, (task.dimension, self.nv),
+                        (task.dimension,),
                     )
                 )  # fmt: skip
-                first += item.dimension
 
     def assemble(self, config: Configuration, dt: float) -> StackedLevels:
         """Every task's Jacobian and desired velocity and every constraint's rows at ``config``
         for a step of ``dt`` seconds, stacked and validated."""
-        jacobian_stack = np.empty((self.rows, self.nv))
-        target_stack = np.empty(self.rows)
+        jacobians: list[NDArray[np.float64]] = []
+        targets: list[NDArray[np.float64]] = []
         shared: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-        for task, rows, is_shared, first, end, jacobian_shape, target_shape in self._slots:
+        for task, rows, is_shared, jacobian_shape, target_shape in self._slots:
             outputs = shared.get(id(task)) if is_shared else None
             if outputs is None:
                 outputs = (task.compute_jacobian(config), task.compute_desired_velocity(config))
@@ -189,11 +185,17 @@ class StackAssembly:
                     shared[id(task)] = outputs
             jacobian, target = outputs
             if rows is None:
-                jacobian_stack[first:end] = jacobian
-                target_stack[first:end] = target
+                jacobians.append(jacobian)
+                targets.append(target)
             else:
-                jacobian_stack[first:end] = jacobian[rows]
-                target_stack[first:end] = target[rows]
+                jacobians.append(jacobian[rows])
+                targets.append(target[rows])
+        # One copy per stack (into C-ordered float64 arrays, whatever the tasks' layouts).
+        jacobian_stack = np.empty((self.rows, self.nv))
+        target_stack = np.empty(self.rows)
+        if jacobians:
+            np.concatenate(jacobians, out=jacobian_stack)
+            np.concatenate(targets, out=target_stack)
         if not self.has_constraints:
             return StackedLevels.assembled(jacobian_stack, target_stack, self.layout)
         C, d, counts = self._inequalities(config, dt)
