@@ -34,17 +34,26 @@ class Workspace:
         """``np.eye(n)``, read-only."""
         return _cached(self._identities, n, lambda: _read_only(np.eye(n)))
 
+    # The per-tick ones look the cache up first (no closure to build when the value is there).
+
     def kernel_identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)`` for the compiled descent (writable, as numba expects; never written)."""
-        return _cached(self._kernel_identities, n, lambda: np.eye(n))
+        identity = self._kernel_identities.get(n)
+        return (
+            _cached(self._kernel_identities, n, lambda: np.eye(n)) if identity is None else identity
+        )
 
     def zeros(self, n: int) -> NDArray[np.float64]:
         """``np.zeros(n)``, read-only: the multipliers of an interior optimum."""
-        return _cached(self._zeros, n, lambda: _read_only(np.zeros(n)))
+        zeros = self._zeros.get(n)
+        return _cached(self._zeros, n, lambda: _read_only(np.zeros(n))) if zeros is None else zeros
 
     def held(self, rows: int, n: int) -> Held:
         """Room for ``rows`` held inequality rows of ``n`` variables (reused between calls)."""
-        return _cached(self._held, (rows, n), lambda: Held(np.zeros((rows, n)), np.zeros(rows)))
+        held = self._held.get((rows, n))
+        if held is None:
+            held = self._held[rows, n] = Held(np.zeros((rows, n)), np.zeros(rows))
+        return held
 
     def outputs(self, rows: tuple[int, ...], n: int, inequalities: int = 0) -> DescentOutputs:
         """Output arrays of the compiled descent for levels with these row counts and ``n``

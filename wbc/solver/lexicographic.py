@@ -34,6 +34,8 @@ from ._workspace import Workspace
 from .backends import QPBackend, QPOutcome, make_backend
 from .descent import descend
 from .kernels import (
+    ACTIVE_SET,
+    SOLVED,
     DescentOutputs,
     Held,
     Stack,
@@ -113,16 +115,17 @@ class LexicographicSolver:
         basis: NDArray[np.float64] | None = None  # None while it is the identity (level 0)
         reports: list[PendingFields] = []
         finished = False  # the compiled descent solved the last level (and wrote the norms)
-        compiled = self._closed_form and (n_bounded > 0 or problem.has_inequalities)
+        compiled = self._closed_form and (n_bounded > 0 or layout.inequality_rows > 0)
+        levels = len(layout.row_counts)
         slot = 0
-        while slot < len(problem):
+        while slot < levels:
             note = ""  # why the compiled active-set method handed this level on, if it did
             if compiled:
                 slot, x, basis, held_count = self._descend(
                     slot, x, basis, stack, kernel_box, held, held_count, outputs, reports,
                     n_bounded,
                 )  # fmt: skip
-                if slot == len(problem):
+                if slot == levels:
                     finished = True
                     break
                 note = handed_on(int(outputs.kinds[slot]), int(outputs.iterations[slot]))
@@ -143,7 +146,7 @@ class LexicographicSolver:
             reports.append(backend_report(outcome, constrained, free, rank, note))
             slot += 1
             if not outcome.solved:
-                for _ in range(slot, len(problem)):
+                for _ in range(slot, levels):
                     free_later = n if basis is None else basis.shape[1]
                     reports.append(Pending(LevelStatus.NOT_ATTEMPTED, "", 0, 0.0, free_later, 0))
                 break
@@ -252,22 +255,20 @@ class LexicographicSolver:
         frees = outputs.frees.tolist()
         iterations = outputs.iterations.tolist()
         zeros = self._workspace.zeros(n_bounded)
+        xs = outputs.xs
         for level in range(slot, reached):
-            status = KIND_STATUS[kinds[level]]
-            interior = status is LevelStatus.SOLVED_INTERIOR
-            solved = interior or status is LevelStatus.SOLVED_ACTIVE_SET
-            if solved:
+            kind = kinds[level]
+            if kind in (SOLVED, ACTIVE_SET):
                 reports.append(
-                    (status, "", iterations[level], share, frees[level], ranks[level])
+                    (KIND_STATUS[kind], "", iterations[level], share, frees[level], ranks[level])
                 )  # a Pending's fields (a plain tuple is cheaper to build)
-            else:
-                reports.append((status, "", 0, 0.0, frees[level], 0))
-            if solved:  # the backend's warm start, should it get this level next tick
-                self._last_x[level] = outputs.xs[level]
-                if interior:
+                self._last_x[level] = xs[level]  # the backend's warm start, should it need it
+                if kind == SOLVED:
                     self._last_duals[level] = zeros
                 else:
                     self._last_duals.pop(level, None)
+            else:
+                reports.append((KIND_STATUS[kind], "", 0, 0.0, frees[level], 0))
         return reached, x, None if still_identity else basis_array, held_count
 
 
