@@ -68,3 +68,19 @@ def test_every_override_reaches_the_controller(dual_panda, rng, cls):
     np.testing.assert_allclose(
         tick.desired_velocities[0], task.compute_desired_velocity(config), atol=1e-14
     )
+
+
+class FeedforwardConstantTask(ConstantTask):
+    def compute_feedforward(self, config):
+        return np.array([0.5, 0.25])
+
+
+def test_a_feedforward_overridden_by_a_subclass_or_on_an_instance_is_added(dual_panda):
+    config = Configuration(dual_panda.model)
+    subclassed = FeedforwardConstantTask(gain=3.0, name="subclassed")
+    np.testing.assert_array_equal(subclassed.compute_desired_velocity(config), [3.5, -5.75])
+    patched = ConstantTask(gain=3.0, name="patched")
+    patched.compute_feedforward = lambda config: np.array([1.0, 1.0])  # type: ignore[method-assign]
+    np.testing.assert_array_equal(patched.compute_desired_velocity(config), [4.0, -5.0])
+    tick = Controller(config, [patched]).compute_velocity(config, 0.002)
+    np.testing.assert_array_equal(tick.desired_velocities[0], [4.0, -5.0])
