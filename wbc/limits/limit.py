@@ -9,8 +9,7 @@ can bound the change of the command).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,9 +19,9 @@ from ..exceptions import InvalidArgumentError
 from .kernels import intersect_boxes
 
 
-@dataclass(frozen=True)
-class VelocityBounds:
-    """Box ``lower <= q_dot <= upper`` on the joint velocity, shape ``(nv,)`` each.
+class VelocityBounds(NamedTuple):
+    """Box ``lower <= q_dot <= upper`` on the joint velocity, shape ``(nv,)`` each (an immutable
+    named tuple: every limit builds one per tick).
 
     ``lower <= upper`` everywhere; infinite entries mean no bound.
     """
@@ -57,7 +56,9 @@ class CommandHistory:
 
     def record(self, q_dot: NDArray[np.float64], dt: float) -> None:
         """Remember the command ``q_dot`` (nv,) just issued for a step of ``dt`` seconds."""
-        self.acceleration = (q_dot - self.velocity) / dt
+        acceleration = q_dot - self.velocity  # new arrays: a caller may hold the old ones
+        acceleration /= dt
+        self.acceleration = acceleration
         self.velocity = q_dot.copy()
         self.ticks += 1
 

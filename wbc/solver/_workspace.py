@@ -10,6 +10,12 @@ from numpy.typing import NDArray
 
 from .kernels import DescentOutputs, Held
 
+#: The descent's outputs but its solutions: ranks, frees, kinds, norms, iterations, states and
+#: violations (see :class:`~wbc.solver.kernels.DescentOutputs`).
+_Reused = tuple[
+    NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
+    NDArray[np.int64], NDArray[np.int8], NDArray[np.float64],
+]  # fmt: skip
 Key = TypeVar("Key")
 Value = TypeVar("Value")
 
@@ -21,44 +27,54 @@ class Workspace:
         self._identities: dict[int, NDArray[np.float64]] = {}
         self._kernel_identities: dict[int, NDArray[np.float64]] = {}
         self._zeros: dict[int, NDArray[np.float64]] = {}
-        self._counts: dict[int, tuple[NDArray[np.int64], ...]] = {}
-        self._states: dict[tuple[int, int], NDArray[np.int8]] = {}
+        self._reused: dict[tuple[int, int], _Reused] = {}
         self._held: dict[tuple[int, int], Held] = {}
 
     def identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)``, read-only."""
         return _cached(self._identities, n, lambda: _read_only(np.eye(n)))
 
+    # The per-tick ones look the cache up first (no closure to build when the value is there).
+
     def kernel_identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)`` for the compiled descent (writable, as numba expects; never written)."""
-        return _cached(self._kernel_identities, n, lambda: np.eye(n))
+        identity = self._kernel_identities.get(n)
+        return (
+            _cached(self._kernel_identities, n, lambda: np.eye(n)) if identity is None else identity
+        )
 
     def zeros(self, n: int) -> NDArray[np.float64]:
         """``np.zeros(n)``, read-only: the multipliers of an interior optimum."""
-        return _cached(self._zeros, n, lambda: _read_only(np.zeros(n)))
+        zeros = self._zeros.get(n)
+        return _cached(self._zeros, n, lambda: _read_only(np.zeros(n))) if zeros is None else zeros
 
     def held(self, rows: int, n: int) -> Held:
         """Room for ``rows`` held inequality rows of ``n`` variables (reused between calls)."""
-        return _cached(self._held, (rows, n), lambda: Held(np.zeros((rows, n)), np.zeros(rows)))
+        held = self._held.get((rows, n))
+        if held is None:
+            held = self._held[rows, n] = Held(np.zeros((rows, n)), np.zeros(rows))
+        return held
 
     def outputs(self, rows: tuple[int, ...], n: int, inequalities: int = 0) -> DescentOutputs:
         """Output arrays of the compiled descent for levels with these row counts and ``n``
-        variables: the per-level counts and norms are reused (read right after each call), the
-        solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts), the
+        variables: the per-level counts, norms and violations are reused (read right after each
+        call), the solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts), the
         active sets ``states`` (p, n + inequalities) persist from call to call (the next call's
         warm start)."""
         levels = len(rows)
-        ranks, frees, kinds, iterations = _cached(
-            self._counts, levels, lambda: tuple(np.zeros(levels, dtype=np.int64) for _ in range(4))
-        )
         width = n + inequalities
-        states = _cached(
-            self._states, (levels, width), lambda: np.zeros((levels, width), dtype=np.int8)
-        )
-        return DescentOutputs(
-            np.empty((levels, n)), ranks, frees, kinds, np.zeros(levels), iterations, states,
-            np.zeros(levels),
-        )  # fmt: skip
+        reused = self._reused.get((levels, width))
+        if reused is None:
+            reused = self._reused[levels, width] = (
+                np.zeros(levels, dtype=np.int64),  # ranks
+                np.zeros(levels, dtype=np.int64),  # frees
+                np.zeros(levels, dtype=np.int64),  # kinds
+                np.zeros(levels),  # norms
+                np.zeros(levels, dtype=np.int64),  # iterations
+                np.zeros((levels, width), dtype=np.int8),  # states
+                np.zeros(levels),  # violations
+            )
+        return DescentOutputs(np.empty((levels, n)), *reused)
 
 
 def _cached(cache: dict[Key, Value], key: Key, make: Callable[[], Value]) -> Value:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
-from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,9 +45,9 @@ class LevelStatus(StrEnum):
 UNSOLVED = frozenset({LevelStatus.FAILED, LevelStatus.NON_FINITE, LevelStatus.NOT_ATTEMPTED})
 
 
-@dataclass(frozen=True)
-class LevelReport:
-    """Diagnostics of one level of a lexicographic solve.
+class LevelReport(NamedTuple):
+    """Diagnostics of one level of a lexicographic solve (an immutable named tuple: one is
+    built per level and tick, so it must be cheap).
 
     Attributes
     ----------
@@ -111,10 +111,10 @@ class LexicographicResult:
         """``||max(C_k x - d_k, 0)||`` for every level, shape ``(p,)``."""
         return np.array([level.violation for level in self.levels])
 
-    @cached_property
+    @property
     def solved(self) -> bool:
         """True when every level was solved."""
-        return all(level.status not in UNSOLVED for level in self.levels)
+        return UNSOLVED.isdisjoint([level.status for level in self.levels])
 
     @property
     def failed_level(self) -> int | None:
