@@ -277,7 +277,7 @@ def kkt_holds(
         for k in range(r):
             residual[k] += G[i, k] * multiplier
             scale[k] += abs(G[i, k] * multiplier)
-    for k in range(r):
+    for k in range(r):  # noqa: SIM110 (an explicit loop compiles)
         if not abs(residual[k]) <= stationarity_rtol * scale[k]:
             return False
     return True
