@@ -47,7 +47,7 @@ from .kernels import (
     violation_norms,
 )
 from .linalg import full_svd
-from .problem import Box, StackedLevels
+from .problem import Box, LevelLayout, StackedLevels
 from .reports import KIND_STATUS, Pending, PendingFields, backend_report, handed_on
 from .results import LevelReport, LevelStatus, LexicographicResult
 from .tolerances import RANK_ATOL, RANK_RTOL
@@ -79,6 +79,7 @@ class LexicographicSolver:
         self._last_x: dict[int, NDArray[np.float64]] = {}
         self._last_duals: dict[int, NDArray[np.float64]] = {}
         self._workspace = Workspace()
+        self._layouts: dict[tuple[tuple[int, ...], tuple[int, ...]], LevelLayout] = {}
 
     def solve(
         self,
@@ -89,7 +90,7 @@ class LexicographicSolver:
         """Solve the levels ``(A_k (m_k, n), b_k (m_k,))`` in priority order under
         ``lower <= x <= upper`` ((n,) each; ``None`` or infinite entries: unbounded)."""
         n_hint = None if lower is None else np.asarray(lower).shape[0]
-        problem = StackedLevels.from_pairs(levels, n_hint)
+        problem = StackedLevels.from_pairs(levels, n_hint, self._layouts)
         return self.solve_stacked(problem, Box(lower, upper, problem.n))
 
     def solve_stacked(self, problem: StackedLevels, box: Box) -> LexicographicResult:

@@ -15,8 +15,6 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import InvalidArgumentError
 from ..validation import (
     all_finite,
-    as_finite_matrix,
-    as_finite_vector,
     ordered_without_nan,
     upper_rows_valid,
 )
@@ -163,47 +161,68 @@ class StackedLevels:
 
     @classmethod
     def from_pairs(
-        cls, levels: Sequence[tuple[ArrayLike, ArrayLike]], n: int | None = None
+        cls,
+        levels: Sequence[tuple[ArrayLike, ArrayLike]],
+        n: int | None = None,
+        layouts: dict[tuple[tuple[int, ...], tuple[int, ...]], LevelLayout] | None = None,
     ) -> StackedLevels:
         """From ``(A_k, b_k)`` or ``(A_k, b_k, C_k, d_k)`` per level, each checked (the
         message names the level); ``d_k`` may hold ``inf``.
 
-        ``n`` is the number of columns when known (needed when there are no levels).
+        ``n`` is the number of columns when known (needed when there are no levels);
+        ``layouts``: a cache of the layouts already built, by row counts (a reused solver
+        keeps one, so a problem of known shape builds none).
         """
-        checked = []
+        As: list[NDArray[np.float64]] = []
+        bs: list[NDArray[np.float64]] = []
+        Cs: list[NDArray[np.float64] | None] = []  # None: the level has no inequality rows
+        ds: list[NDArray[np.float64] | None] = []
         for index, level in enumerate(levels):
             if len(level) not in (2, 4):
                 raise InvalidArgumentError(
                     f"level {index} must be (A, b) or (A, b, C, d), got {len(level)} items"
                 )
-            A = as_finite_matrix(level[0], n, f"A of level {index}")
+            A = _as_matrix(level[0], n, f"A of level {index}")
             n = A.shape[1]
-            b = as_finite_vector(level[1], A.shape[0], f"b of level {index}")
+            b = np.asarray(level[1], dtype=float)
+            if b.shape != (A.shape[0],):
+                raise InvalidArgumentError(
+                    f"b of level {index} must have shape ({A.shape[0]},), got {b.shape}"
+                )
+            As.append(A)
+            bs.append(b)
             if len(level) == 4:
-                C = as_finite_matrix(level[2], n, f"C of level {index}")
+                C = _as_matrix(level[2], n, f"C of level {index}")
                 d = np.asarray(level[3], dtype=float)
-                if d.shape != (C.shape[0],) or np.isnan(d).any() or (d == -np.inf).any():
+                if d.shape != (C.shape[0],):
                     raise InvalidArgumentError(
                         f"d of level {index} must have shape ({C.shape[0]},) without NaN or "
                         f"-inf, got shape {d.shape}"
                     )
+                Cs.append(C)
+                ds.append(d)
             else:
-                C, d = np.empty((0, n)), np.empty(0)
-            checked.append((A, b, C, d))
+                Cs.append(None)
+                ds.append(None)
         if n is None:
             raise InvalidArgumentError(
                 "the problem size is unknown: give at least one level or bounds"
             )
-        return cls(
-            np.concatenate([A for A, _, _, _ in checked]) if checked else np.empty((0, n)),
-            np.concatenate([b for _, b, _, _ in checked]) if checked else np.empty(0),
-            LevelLayout(
-                [A.shape[0] for A, _, _, _ in checked],
-                inequality_counts=[C.shape[0] for _, _, C, _ in checked],
-            ),
-            np.concatenate([C for _, _, C, _ in checked]) if checked else np.empty((0, n)),
-            np.concatenate([d for _, _, _, d in checked]) if checked else np.empty(0),
-        )
+        counts = tuple(A.shape[0] for A in As)
+        inequality_counts = tuple(0 if C is None else C.shape[0] for C in Cs)
+        key = (counts, inequality_counts)
+        layout = None if layouts is None else layouts.get(key)
+        if layout is None:
+            layout = LevelLayout(counts, inequality_counts=inequality_counts)
+            if layouts is not None:
+                layouts[key] = layout
+        A_all = np.concatenate(As) if As else np.empty((0, n))
+        b_all = np.concatenate(bs) if bs else np.empty(0)
+        if layout.inequality_rows:
+            C_all = np.concatenate([np.empty((0, n)) if C is None else C for C in Cs])
+            d_all = np.concatenate([np.empty(0) if d is None else d for d in ds])
+            return cls.assembled(A_all, b_all, layout, C_all, d_all)
+        return cls.assembled(A_all, b_all, layout)
 
     @property
     def n(self) -> int:
@@ -275,3 +294,13 @@ class Box:
             raise InvalidArgumentError(f"lower > upper at indices {bad.tolist()}: the box is empty")
         self.lower = low
         self.upper = high
+
+
+def _as_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[np.float64]:
+    """``value`` as a 2-D float array with ``cols`` columns (any when None); its values are
+    checked once the levels are stacked."""
+    array = np.asarray(value, dtype=float)
+    if array.ndim != 2 or (cols is not None and array.shape[1] != cols):
+        expected = f"(m, {cols})" if cols is not None else "a 2-D matrix"
+        raise InvalidArgumentError(f"{name} must have shape {expected}, got {array.shape}")
+    return array
