@@ -182,6 +182,7 @@ def project(
     if count < 0:
         reset(basis)
         count = 0
+    _products(G, y, current)  # kept equal to G y: updated with each step
     norms = np.empty(m)
     for i in range(m):
         norms[i] = np.sqrt(G[i] @ G[i])
@@ -194,6 +195,7 @@ def project(
         )  # fmt: skip
         if not at_optimum and count == r:  # r independent rows fix the point: no step left
             y[:] = target
+            _products(G, y, current)
             at_optimum = True
         if not at_optimum:
             size = 0.0
@@ -202,13 +204,14 @@ def project(
                 size += target[k] * target[k]
             size = np.sqrt(size)
             _products(G, target, alongs)
-            _products(G, y, current)
             alpha, block, block_side = _blocking_row(
                 G, low, high, working, alongs, current, norms, size, basis, count,
                 independence_rtol, skipped,
             )  # fmt: skip
             for k in range(r):
                 y[k] += alpha * target[k]
+            for i in range(m):
+                current[i] += alpha * alongs[i]
             if block >= 0:
                 if not add_row(basis, R, count, G[block], independence_rtol):
                     return y, multipliers, iterations, DEPENDENT_ROWS
