@@ -230,22 +230,32 @@ def episode(duration: float) -> dict[str, Stats]:
     from robots.dual_panda import load_dual_panda
 
     pink_setup = make_pink(dual_panda_case())
-    pink_times = []
-    for k in range(1500):
-        pink_setup.set_targets()
-        start = time.perf_counter()
-        pink_setup.configuration.update(pink_setup.q)
-        velocity = pink_setup.solve(
-            pink_setup.configuration, pink_setup.tasks, 0.002, solver="proxqp"
-        )
-        if k >= 200:
-            pink_times.append(time.perf_counter() - start)
-        pink_setup.advance(velocity)
+    pink_times: list[float] = []
+
+    def pink_ticks(count: int) -> None:
+        for k in range(count):
+            pink_setup.set_targets()
+            start = time.perf_counter()
+            pink_setup.configuration.update(pink_setup.q)
+            velocity = pink_setup.solve(
+                pink_setup.configuration, pink_setup.tasks, 0.002, solver="proxqp"
+            )
+            if k >= 200:
+                pink_times.append(time.perf_counter() - start)
+            pink_setup.advance(velocity)
+
+    # pink before and after the episode (they cannot alternate tick by tick): a host that
+    # slows down in between moves both halves, and the table shows the spread
+    pink_ticks(1000)
     log = run_episode(load_dual_panda(), make_throw("report", 9.81), SetterSettings(),
                       BallWorld(gravity=9.81), duration=duration)  # fmt: skip
+    before = len(pink_times)
+    pink_ticks(1000)
+    halves = (stats(pink_times[:before]), stats(pink_times[before:]))
     return {"episode_control_tick_g9.81": stats(list(log.arrays["control_time"])),
             "episode_step_g9.81": stats(list(log.arrays["tick_time"])),
-            "pink_dual_panda_tick": stats(pink_times)}  # fmt: skip
+            "pink_dual_panda_tick": stats(pink_times),
+            "pink_before_episode": halves[0], "pink_after_episode": halves[1]}  # fmt: skip
 
 
 def report(quick: bool) -> str:
