@@ -15,16 +15,55 @@ Matrix = NDArray[np.float64]
 
 
 @njit(cache=True)
+def relative_placement(
+    placement_1: Matrix,
+    placement_2: Matrix,
+    target_rotation: Matrix,
+    target_translation: Vector,
+) -> Matrix:
+    """Frame 1's placement in frame 2 against its target ``(R_d12, p_d12)``, packed in one
+    (5, 3) array (one array to return is cheaper than three).
+
+    From the world placements ``[R_1 p_1; 0 1]`` and ``[R_2 p_2; 0 1]`` (4, 4): row 0 is the
+    offset ``p_1 - p_2`` (world, m), row 1 the position error ``p_d12 - R_2^T (p_1 - p_2)``
+    (frame 2's axes, m), rows 2:5 the rotation mismatch ``R_d12 R_12^T`` with
+    ``R_12 = R_2^T R_1``.
+    """
+    out = np.empty((5, 3))
+    for i in range(3):
+        out[0, i] = placement_1[i, 3] - placement_2[i, 3]
+    relative = np.empty((3, 3))  # R_12 = R_2^T R_1
+    for i in range(3):
+        position = 0.0
+        for k in range(3):
+            position += placement_2[k, i] * out[0, k]
+        out[1, i] = target_translation[i] - position
+        for j in range(3):
+            value = 0.0
+            for k in range(3):
+                value += placement_2[k, i] * placement_1[k, j]
+            relative[i, j] = value
+    for i in range(3):
+        for j in range(3):
+            value = 0.0
+            for k in range(3):
+                value += target_rotation[i, k] * relative[j, k]
+            out[2 + i, j] = value
+    return out
+
+
+@njit(cache=True)
 def relative_jacobian(
-    rotation_2: Matrix,
-    offset: Vector,
+    placement_2: Matrix,
+    relative: Matrix,
     log_jacobian: Matrix,
     jacobian_1: Matrix,
     jacobian_2: Matrix,
 ) -> Matrix:
     """``[R_2^T (J_v1 - J_v2 + [o]_x J_w2) ; Jlog R_2^T (J_w1 - J_w2)]``, shape ``(6, nv)``.
 
-    ``rotation_2`` is ``R_2`` (3, 3), ``offset`` ``o = p_1 - p_2`` (3,, world), ``log_jacobian``
+    ``placement_2`` is frame 2's ``[R_2 p_2; 0 1]`` (4, 4), ``relative`` the output of
+    :func:`relative_placement` (its row 0 is ``o = p_1 - p_2``, world), ``log_jacobian``
     ``Jlog3`` of the rotation mismatch (3, 3), ``jacobian_1``/``jacobian_2`` the frames'
     world-aligned Jacobians ``[J_v; J_w]`` (6, nv).
     """
@@ -33,25 +72,26 @@ def relative_jacobian(
         for j in range(3):
             value = 0.0
             for k in range(3):
-                value += log_jacobian[i, k] * rotation_2[j, k]
+                value += log_jacobian[i, k] * placement_2[j, k]
             log_rotated[i, j] = value
+    o0, o1, o2 = relative[0, 0], relative[0, 1], relative[0, 2]
     nv = jacobian_1.shape[1]
     out = np.empty((6, nv))
     linear = np.empty(3)
     angular = np.empty(3)
     for c in range(nv):
         w0, w1, w2 = jacobian_2[3, c], jacobian_2[4, c], jacobian_2[5, c]
-        linear[0] = jacobian_1[0, c] - jacobian_2[0, c] + (offset[1] * w2 - offset[2] * w1)
-        linear[1] = jacobian_1[1, c] - jacobian_2[1, c] + (offset[2] * w0 - offset[0] * w2)
-        linear[2] = jacobian_1[2, c] - jacobian_2[2, c] + (offset[0] * w1 - offset[1] * w0)
+        linear[0] = jacobian_1[0, c] - jacobian_2[0, c] + (o1 * w2 - o2 * w1)
+        linear[1] = jacobian_1[1, c] - jacobian_2[1, c] + (o2 * w0 - o0 * w2)
+        linear[2] = jacobian_1[2, c] - jacobian_2[2, c] + (o0 * w1 - o1 * w0)
         angular[0] = jacobian_1[3, c] - w0
         angular[1] = jacobian_1[4, c] - w1
         angular[2] = jacobian_1[5, c] - w2
         for i in range(3):
             out[i, c] = (
-                rotation_2[0, i] * linear[0]
-                + rotation_2[1, i] * linear[1]
-                + rotation_2[2, i] * linear[2]
+                placement_2[0, i] * linear[0]
+                + placement_2[1, i] * linear[1]
+                + placement_2[2, i] * linear[2]
             )
             out[3 + i, c] = (
                 log_rotated[i, 0] * angular[0]

@@ -2,25 +2,14 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
-from .kernels import relative_jacobian
+from .kernels import relative_jacobian, relative_placement
 from .task import Task
-
-
-class _Relative(NamedTuple):
-    """Quantities of the two placements shared by the error and the Jacobian."""
-
-    rotation_2: NDArray[np.float64]  # R_2 (3, 3)
-    offset: NDArray[np.float64]  # p_1 - p_2 in the world (3,)
-    rotation_2_t: NDArray[np.float64]  # R_2^T (3, 3)
-    mismatch: NDArray[np.float64]  # R_d12 R_12^T (3, 3), R_12 = R_2^T R_1
 
 
 class RelativePoseTask(Task):
@@ -69,7 +58,9 @@ class RelativePoseTask(Task):
         self.reference_frame = reference_frame
         self._target_rotation = np.eye(3)
         self._target_translation = np.zeros(3)
-        self._cache: tuple[Configuration | None, int, _Relative | None] = (None, -1, None)
+        # (config, revision, placement_2 (4, 4), relative_placement's (5, 3) output)
+        self._cache: tuple[Configuration | None, int, NDArray[np.float64], NDArray[np.float64]]
+        self._cache = (None, -1, np.eye(4), np.empty((5, 3)))
         if target is not None:
             self.set_target(target)
 
@@ -83,7 +74,7 @@ class RelativePoseTask(Task):
             raise InvalidArgumentError(f"target must be finite, got\n{target}")
         self._target_rotation = np.array(target.rotation)
         self._target_translation = np.array(target.translation)
-        self._cache = (None, -1, None)  # the cached mismatch depends on the target
+        self._cache = (None, -1, np.eye(4), np.empty((5, 3)))  # the errors depend on the target
 
     @property
     def target(self) -> pin.SE3:
@@ -98,38 +89,34 @@ class RelativePoseTask(Task):
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``[p_d12 - p_12; log3(R_d12 R_12^T)]``, shape ``(6,)`` (m, rad)."""
-        _, offset, rotation_2_t, mismatch = self._relative(config)
+        relative = self._relative(config)[1]
         error = np.empty(6)
-        np.subtract(self._target_translation, rotation_2_t @ offset, out=error[:3])
-        error[3:] = pin.log3(mismatch)
+        error[:3] = relative[1]
+        error[3:] = pin.log3(relative[2:])
         return error
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """Shape ``(6, nv)``; see the class docstring."""
-        rotation_2, offset, _, mismatch = self._relative(config)
+        placement_2, relative = self._relative(config)
         # M = R_d R_12^T moves as M exp(-[w_12] dt), so d/dt log3(M) = -Jlog3(M) w_12.
         return relative_jacobian(
-            rotation_2,
-            offset,
-            pin.Jlog3(mismatch),
+            placement_2,
+            relative,
+            pin.Jlog3(relative[2:]),
             config.get_frame_jacobian(self.frame_id),
             config.get_frame_jacobian(self.reference_frame_id),
         )
 
-    def _relative(self, config: Configuration) -> _Relative:
-        """The placements' shared quantities, computed once per configuration update."""
-        cached_config, revision, relative = self._cache
-        if relative is not None and cached_config is config and revision == config.revision:
-            return relative
-        placement_1 = config.data.oMf[self.frame_id]
-        placement_2 = config.data.oMf[self.reference_frame_id]
-        rotation_2 = placement_2.rotation
-        rotation_2_t = rotation_2.T
-        relative = _Relative(
-            rotation_2,
-            placement_1.translation - placement_2.translation,
-            rotation_2_t,
-            self._target_rotation @ (rotation_2_t @ placement_1.rotation).T,
-        )
-        self._cache = (config, config.revision, relative)
-        return relative
+    def _relative(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Frame 2's placement (4, 4) and :func:`~wbc.tasks.kernels.relative_placement`'s
+        (5, 3) output (offset, position error, rotation mismatch), once per update."""
+        cached_config, revision, placement_2, relative = self._cache
+        if cached_config is config and revision == config.revision:
+            return placement_2, relative
+        placement_2 = config.data.oMf[self.reference_frame_id].homogeneous
+        relative = relative_placement(
+            config.data.oMf[self.frame_id].homogeneous, placement_2, self._target_rotation,
+            self._target_translation,
+        )  # fmt: skip
+        self._cache = (config, config.revision, placement_2, relative)
+        return placement_2, relative
