@@ -55,23 +55,37 @@ def finite_vector(vector: NDArray[np.float64]) -> bool:
     return True
 
 
-def as_finite_vector(value: ArrayLike, size: int | None, name: str) -> NDArray[np.float64]:
-    """Return ``value`` as a finite float vector of ``size`` entries (any size when None)."""
+def as_vector(value: ArrayLike, size: int | None, name: str) -> NDArray[np.float64]:
+    """Return ``value`` as a float vector of ``size`` entries (any size when None); its values
+    are not checked."""
     array = np.asarray(value, dtype=float)
     if array.ndim != 1 or (size is not None and array.shape[0] != size):
         expected = f"({size},)" if size is not None else "a 1-D vector"
         raise InvalidArgumentError(f"{name} must have shape {expected}, got {array.shape}")
+    return array
+
+
+def as_finite_vector(value: ArrayLike, size: int | None, name: str) -> NDArray[np.float64]:
+    """Return ``value`` as a finite float vector of ``size`` entries (any size when None)."""
+    array = as_vector(value, size, name)
     if not finite_vector(array):
         raise InvalidArgumentError(f"{name} must be finite, got {array}")
     return array
 
 
-def as_finite_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[np.float64]:
-    """Return ``value`` as a finite 2-D float matrix with ``cols`` columns (any when None)."""
+def as_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[np.float64]:
+    """Return ``value`` as a 2-D float matrix with ``cols`` columns (any when None); its values
+    are not checked."""
     array = np.asarray(value, dtype=float)
     if array.ndim != 2 or (cols is not None and array.shape[1] != cols):
         expected = f"(m, {cols})" if cols is not None else "a 2-D matrix"
         raise InvalidArgumentError(f"{name} must have shape {expected}, got {array.shape}")
+    return array
+
+
+def as_finite_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[np.float64]:
+    """Return ``value`` as a finite 2-D float matrix with ``cols`` columns (any when None)."""
+    array = as_matrix(value, cols, name)
     if not np.isfinite(array).all():
         raise InvalidArgumentError(f"{name} must be finite")
     return array

@@ -15,6 +15,8 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import InvalidArgumentError
 from ..validation import (
     all_finite,
+    as_matrix,
+    as_vector,
     ordered_without_nan,
     upper_rows_valid,
 )
@@ -182,17 +184,13 @@ class StackedLevels:
                 raise InvalidArgumentError(
                     f"level {index} must be (A, b) or (A, b, C, d), got {len(level)} items"
                 )
-            A = _as_matrix(level[0], n, f"A of level {index}")
+            A = as_matrix(level[0], n, f"A of level {index}")
             n = A.shape[1]
-            b = np.asarray(level[1], dtype=float)
-            if b.shape != (A.shape[0],):
-                raise InvalidArgumentError(
-                    f"b of level {index} must have shape ({A.shape[0]},), got {b.shape}"
-                )
+            b = as_vector(level[1], A.shape[0], f"b of level {index}")
             As.append(A)
             bs.append(b)
             if len(level) == 4:
-                C = _as_matrix(level[2], n, f"C of level {index}")
+                C = as_matrix(level[2], n, f"C of level {index}")
                 d = np.asarray(level[3], dtype=float)
                 if d.shape != (C.shape[0],):
                     raise InvalidArgumentError(
@@ -294,13 +292,3 @@ class Box:
             raise InvalidArgumentError(f"lower > upper at indices {bad.tolist()}: the box is empty")
         self.lower = low
         self.upper = high
-
-
-def _as_matrix(value: ArrayLike, cols: int | None, name: str) -> NDArray[np.float64]:
-    """``value`` as a 2-D float array with ``cols`` columns (any when None); its values are
-    checked once the levels are stacked."""
-    array = np.asarray(value, dtype=float)
-    if array.ndim != 2 or (cols is not None and array.shape[1] != cols):
-        expected = f"(m, {cols})" if cols is not None else "a 2-D matrix"
-        raise InvalidArgumentError(f"{name} must have shape {expected}, got {array.shape}")
-    return array
