@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TypeVar
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -16,8 +13,6 @@ _Reused = tuple[
     NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
     NDArray[np.int64], NDArray[np.int8], NDArray[np.float64],
 ]  # fmt: skip
-Key = TypeVar("Key")
-Value = TypeVar("Value")
 
 
 class Workspace:
@@ -32,21 +27,24 @@ class Workspace:
 
     def identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)``, read-only."""
-        return _cached(self._identities, n, lambda: _read_only(np.eye(n)))
-
-    # The per-tick ones look the cache up first (no closure to build when the value is there).
+        identity = self._identities.get(n)
+        if identity is None:
+            identity = self._identities[n] = _read_only(np.eye(n))
+        return identity
 
     def kernel_identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)`` for the compiled descent (writable, as numba expects; never written)."""
         identity = self._kernel_identities.get(n)
-        return (
-            _cached(self._kernel_identities, n, lambda: np.eye(n)) if identity is None else identity
-        )
+        if identity is None:
+            identity = self._kernel_identities[n] = np.eye(n)
+        return identity
 
     def zeros(self, n: int) -> NDArray[np.float64]:
         """``np.zeros(n)``, read-only: the multipliers of an interior optimum."""
         zeros = self._zeros.get(n)
-        return _cached(self._zeros, n, lambda: _read_only(np.zeros(n))) if zeros is None else zeros
+        if zeros is None:
+            zeros = self._zeros[n] = _read_only(np.zeros(n))
+        return zeros
 
     def held(self, rows: int, n: int) -> Held:
         """Room for ``rows`` held inequality rows of ``n`` variables (reused between calls)."""
@@ -75,13 +73,6 @@ class Workspace:
                 np.zeros(levels),  # violations
             )
         return DescentOutputs(np.empty((levels, n)), *reused)
-
-
-def _cached(cache: dict[Key, Value], key: Key, make: Callable[[], Value]) -> Value:
-    value = cache.get(key)
-    if value is None:
-        value = cache[key] = make()
-    return value
 
 
 def _read_only(array: NDArray[np.float64]) -> NDArray[np.float64]:
