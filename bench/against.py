@@ -1,0 +1,172 @@
+"""The 4-level tick of another commit, this working tree and pink, side by side in one process.
+
+``python bench/against.py REF [--blocks N] [--motion]``
+
+On a shared, noisy host the same code reads up to +-30% apart from one process to the next, so
+a speed change can only be judged within one process. This script extracts ``wbc``, ``robots``
+and ``bench`` at git ``REF`` into ``out/against/<sha>/`` as the packages ``wbc_ref``,
+``robots_ref`` and ``bench_ref`` (their absolute imports rewritten; numba compiles that copy once
+and caches it there), builds the bench's dual-Panda 4-level tick from both copies and pink's
+tick on the same targets, and lets the three take turns in blocks of 50 ticks. ``--motion``
+gives both wbc controllers the Panda's acceleration and jerk limits at 1 kHz instead (bounds
+binding on most ticks); pink keeps its own limits then, as a yardstick of the host.
+
+It prints the medians (us), the ratios and the ratio of the two wbc ticks in each fifth of the
+run. Both copies must have ``bench/scenario.py`` with ``dual_panda_case`` and ``make_wbc``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import io
+import re
+import subprocess
+import sys
+import tarfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:  # ``python bench/against.py`` from the project root
+    sys.path.insert(0, str(ROOT))
+
+PACKAGES = ("wbc", "robots", "bench")
+IMPORT = re.compile(r"^(\s*)(from|import)\s+(wbc|robots|bench)\b", re.MULTILINE)
+BLOCK = 50
+
+
+def rename_imports(source: str) -> str:
+    """``source`` with its absolute imports of ``wbc``, ``robots`` and ``bench`` renamed
+    ``*_ref`` (relative imports and other names untouched)."""
+    return IMPORT.sub(lambda m: f"{m[1]}{m[2]} {m[3]}_ref", source)
+
+
+def extract(ref: str) -> Path:
+    """``out/against/<sha>/`` holding ``REF``'s packages renamed ``<name>_ref``."""
+    sha = subprocess.run(
+        ["git", "rev-parse", "--verify", f"{ref}^{{commit}}"], cwd=ROOT, check=True,
+        capture_output=True, text=True,
+    ).stdout.strip()  # fmt: skip
+    folder = ROOT / "out" / "against" / sha
+    if (folder / "wbc_ref" / "__init__.py").exists():
+        return folder
+    archive = subprocess.run(
+        ["git", "archive", "--format=tar", sha, *PACKAGES], cwd=ROOT, check=True,
+        capture_output=True,
+    ).stdout  # fmt: skip
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        for member in tar.getmembers():
+            if not member.isfile():
+                continue
+            package, _, rest = member.name.partition("/")
+            target = folder / f"{package}_ref" / rest
+            target.parent.mkdir(parents=True, exist_ok=True)
+            data = tar.extractfile(member)
+            if data is None:
+                continue
+            content = data.read()
+            if member.name.endswith(".py"):
+                content = rename_imports(content.decode()).encode()
+            target.write_bytes(content)
+    return folder
+
+
+def wbc_step(setup: Any, dt: float) -> Callable[[], float]:
+    def step() -> float:
+        setup.set_targets()
+        start = time.perf_counter()
+        setup.config.update(setup.q)
+        result = setup.controller.compute_velocity(setup.config, dt)
+        elapsed = time.perf_counter() - start
+        setup.q = setup.config.integrate(result.q_dot, dt)
+        setup.t += dt
+        return elapsed
+
+    return step
+
+
+def pink_step(setup: Any, dt: float) -> Callable[[], float]:
+    def step() -> float:
+        setup.set_targets()
+        start = time.perf_counter()
+        setup.configuration.update(setup.q)
+        velocity = setup.solve(setup.configuration, setup.tasks, dt, solver="proxqp")
+        elapsed = time.perf_counter() - start
+        setup.advance(velocity)
+        return elapsed
+
+    return step
+
+
+def wbc_setup(prefix: str, motion: bool) -> tuple[Any, float]:
+    """The bench's 4-level dual-Panda setup from the copy named ``prefix`` ("" or "_ref")."""
+    scenario = importlib.import_module(f"bench{prefix}.scenario")
+    setup = scenario.make_wbc(scenario.dual_panda_case(), "qp")
+    if not motion:
+        return setup, scenario.DT
+    limits = importlib.import_module(f"robots{prefix}.panda_limits")
+    controller = importlib.import_module(f"wbc{prefix}").Controller
+    setup.controller = controller(
+        setup.config, setup.tasks.stack(4), limits=[limits.panda_motion_limit(setup.config.model)]
+    )
+    return setup, 0.001
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python bench/against.py", description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )  # fmt: skip
+    parser.add_argument("ref", help="the git commit (or branch, tag) to compare with")
+    parser.add_argument("--blocks", type=int, default=60, help="blocks of 50 ticks per method")
+    parser.add_argument("--motion", action="store_true", help="Panda motion limits at 1 kHz")
+    args = parser.parse_args(argv)
+    if args.blocks < 5:
+        parser.error(f"--blocks must be at least 5 (the first 4 are warm-up), got {args.blocks}")
+    try:
+        folder = extract(args.ref)
+    except subprocess.CalledProcessError as error:
+        parser.error(f"cannot read {args.ref!r} from git: {error.stderr.strip()}")
+    sys.path.insert(0, str(folder))
+    ref, ref_dt = wbc_setup("_ref", args.motion)
+    current, dt = wbc_setup("", args.motion)
+    from bench.scenario import dual_panda_case, make_pink
+
+    steps = {
+        "ref": wbc_step(ref, ref_dt),
+        "current": wbc_step(current, dt),
+        "pink": pink_step(make_pink(dual_panda_case()), 0.002),
+    }
+    times: dict[str, list[float]] = {name: [] for name in steps}
+    for block in range(args.blocks):
+        for name, step in steps.items():
+            for _ in range(BLOCK):
+                elapsed = step()
+                if block >= 4:  # warm-up (and numba's first compilation of the copy)
+                    times[name].append(elapsed)
+    medians = {name: float(np.median(values)) * 1e6 for name, values in times.items()}
+    print(f"{args.ref} ({folder.name[:10]}) against the working tree"
+          + (", Panda motion limits at 1 kHz" if args.motion else ""))  # fmt: skip
+    for name, value in medians.items():
+        p95 = float(np.percentile(times[name], 95)) * 1e6
+        print(f"  {name:8s} median {value:8.1f} us   p95 {p95:8.1f} us")
+    print(f"  ref / pink {medians['ref'] / medians['pink']:.3f}   current / pink "
+          f"{medians['current'] / medians['pink']:.3f}   current / ref "
+          f"{medians['current'] / medians['ref']:.3f}")  # fmt: skip
+    fifths = [
+        float(np.median(c) / np.median(r))
+        for c, r in zip(
+            np.array_split(times["current"], 5), np.array_split(times["ref"], 5), strict=True
+        )
+    ]
+    print("  current / ref in each fifth: " + ", ".join(f"{f:.3f}" for f in fifths))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
