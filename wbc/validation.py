@@ -38,15 +38,6 @@ def upper_rows_valid(C: NDArray[np.float64], d: NDArray[np.float64]) -> bool:
 
 
 @njit(cache=True)
-def ordered_without_nan(lower: NDArray[np.float64], upper: NDArray[np.float64]) -> bool:
-    """Whether ``lower <= upper`` entrywise (1-D, same size), which NaN fails."""
-    for i in range(lower.shape[0]):  # noqa: SIM110 (an explicit loop compiles)
-        if not lower[i] <= upper[i]:
-            return False
-    return True
-
-
-@njit(cache=True)
 def finite_vector(vector: NDArray[np.float64]) -> bool:
     """Whether every entry of the 1-D ``vector`` is finite (``np.isfinite(v).all()``, faster)."""
     for value in vector:  # noqa: SIM110 (an explicit loop compiles; all(generator) does not)

@@ -155,17 +155,21 @@ def snapped_slacks(
 
 
 @njit(cache=True)
-def start_point(low: Vector, high: Vector) -> tuple[Vector, Mask, int]:
-    """The descent's start: ``clip(0, low, high)`` (n,), which rows are bounded (n,), how many."""
+def start_point(low: Vector, high: Vector) -> tuple[bool, Vector, Mask, int]:
+    """Whether ``low <= high`` entrywise (NaN fails) and the descent's start: ``clip(0, low,
+    high)`` (n,), which rows are bounded (n,), how many (meaningful only when ordered)."""
     n = low.shape[0]
     x = np.zeros(n)
     bounded = np.empty(n, dtype=np.bool_)
     count = 0
+    ordered = True
     for i in range(n):
+        if not low[i] <= high[i]:
+            ordered = False
         x[i] = min(max(0.0, low[i]), high[i])
         bounded[i] = np.isfinite(low[i]) or np.isfinite(high[i])
         count += bounded[i]
-    return x, bounded, count
+    return ordered, x, bounded, count
 
 
 @njit(cache=True)

@@ -43,7 +43,6 @@ from .kernels import (
     make_tolerances,
     rank_of,
     residual_norms,
-    start_point,
     violation_norms,
 )
 from .linalg import full_svd
@@ -101,7 +100,7 @@ class LexicographicSolver:
         :attr:`~LevelStatus.NOT_ATTEMPTED`.
         """
         n = problem.n
-        x, bounded, n_bounded = start_point(box.lower, box.upper)
+        x, bounded, n_bounded = box.start, box.bounded, box.bounded_count
         layout = problem.layout
         # The compiled descent's arguments as plain tuples of the fields of kernels.Stack and
         # kernels.Box (see descend); the named tuples are built only where a kernel needs them.

@@ -17,9 +17,9 @@ from ..validation import (
     all_finite,
     as_matrix,
     as_vector,
-    ordered_without_nan,
     upper_rows_valid,
 )
+from .kernels import start_point
 
 
 class LevelLayout:
@@ -271,24 +271,25 @@ class StackedLevels:
 class Box:
     """Bounds ``lower <= x <= upper``, shape ``(n,)`` each, validated.
 
-    Infinite entries mean unbounded; NaN and ``lower > upper`` are refused.
+    Infinite entries mean unbounded; NaN and ``lower > upper`` are refused. ``start`` (n,) is
+    the point of the box nearest to 0, ``bounded`` (n,) which entries have a finite bound and
+    ``bounded_count`` how many (the solver's start).
     """
 
     def __init__(self, lower: ArrayLike | None, upper: ArrayLike | None, n: int) -> None:
         low = np.full(n, -np.inf) if lower is None else np.asarray(lower, dtype=np.float64)
         high = np.full(n, np.inf) if upper is None else np.asarray(upper, dtype=np.float64)
-        if low.shape == high.shape == (n,) and ordered_without_nan(low, high):  # the common case
-            self.lower = low
-            self.upper = high
-            return
+        if low.shape == high.shape == (n,):
+            ordered, self.start, self.bounded, self.bounded_count = start_point(low, high)
+            if ordered:  # the common case
+                self.lower = low
+                self.upper = high
+                return
         for name, bound in (("lower", low), ("upper", high)):
             if bound.shape != (n,):
                 raise InvalidArgumentError(f"{name} must have shape ({n},), got {bound.shape}")
         for name, bound in (("lower", low), ("upper", high)):
             if np.isnan(bound).any():
                 raise InvalidArgumentError(f"{name} must not contain NaN")
-        if (low > high).any():
-            bad = np.flatnonzero(low > high)
-            raise InvalidArgumentError(f"lower > upper at indices {bad.tolist()}: the box is empty")
-        self.lower = low
-        self.upper = high
+        bad = np.flatnonzero(low > high)
+        raise InvalidArgumentError(f"lower > upper at indices {bad.tolist()}: the box is empty")
