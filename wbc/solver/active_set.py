@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from .working_set import add_row, equality_optimum, outside_norm, remove_row, reset
+from .working_set import add_row, equality_optimum, remove_row, reset
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -32,7 +32,6 @@ States = NDArray[np.int8]
 #: ``project`` statuses.
 OPTIMAL = 0
 ITERATION_CAP = 1
-DEPENDENT_ROWS = 2
 KKT_FAILED = 3
 
 
@@ -94,17 +93,20 @@ def _blocking_row(
     norms: Vector,
     size: float,
     basis: Matrix,
+    R: Matrix,
     count: int,
     rtol: float,
     skipped: NDArray[np.bool_],
 ) -> tuple[float, int, int]:
     """The step length ``alpha <= 1`` along ``d`` (``alongs = G d``, ``current = G y``) and
-    the row that blocks it first, with its side (``-1`` if none blocks).
+    the row that blocks it first, with its side (``-1`` if none blocks); the blocking row is
+    appended to the working rows' QR (``basis``, ``R``, ``count`` rows before it).
 
     A row in the working rows' span (to the independence test's angle ``rtol``) keeps its value
     along the step (``G_W d = 0``): it never blocks, so the working set stays independent (the
     KKT check catches any violation left by round-off). Only the first blocking row is tested
-    for that, and the scan repeats without it when it is in the span."""
+    for that (by :func:`~wbc.solver.working_set.add_row` itself, which leaves the range
+    unchanged when it refuses a row), and the scan repeats without it when it is in the span."""
     skipped[:] = False
     while True:
         alpha, block, block_side = 1.0, -1, 0
@@ -121,7 +123,7 @@ def _blocking_row(
                 continue
             if limit < alpha:
                 alpha, block, block_side = max(limit, 0.0), i, side
-        if block < 0 or outside_norm(basis, count, G[block]) > rtol * norms[block]:
+        if block < 0 or add_row(basis, R, count, G[block], rtol):
             return alpha, block, block_side
         skipped[block] = True
 
@@ -205,16 +207,14 @@ def project(
             size = np.sqrt(size)
             _products(G, target, alongs)
             alpha, block, block_side = _blocking_row(
-                G, low, high, working, alongs, current, norms, size, basis, count,
+                G, low, high, working, alongs, current, norms, size, basis, R, count,
                 independence_rtol, skipped,
             )  # fmt: skip
             for k in range(r):
                 y[k] += alpha * target[k]
             for i in range(m):
                 current[i] += alpha * alongs[i]
-            if block >= 0:
-                if not add_row(basis, R, count, G[block], independence_rtol):
-                    return y, multipliers, iterations, DEPENDENT_ROWS
+            if block >= 0:  # already appended to the QR by _blocking_row
                 rows[count], sides[count] = block, block_side
                 targets[count] = high[block] if block_side > 0 else low[block]
                 working[block] = True

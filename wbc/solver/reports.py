@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from .active_set import DEPENDENT_ROWS, ITERATION_CAP, KKT_FAILED
+from .active_set import ITERATION_CAP, KKT_FAILED
 from .backends import QPOutcome
 from .kernels import ACTIVE_SET, EMPTY, GAVE_UP, NO_FREE_DIRECTION, SOLVED
 from .results import LevelStatus
@@ -26,7 +26,6 @@ PendingFields = tuple[LevelStatus, str, int, float, int, int]
 
 GAVE_UP_REASONS = {
     ITERATION_CAP: "iteration cap",
-    DEPENDENT_ROWS: "dependent working rows",
     KKT_FAILED: "KKT check failed",
 }
 
