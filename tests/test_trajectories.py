@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from experiments.setter.errors import ScenarioError
-from experiments.setter.trajectories import NormalSpline, PositionSpline, rotate_about_axis
+from experiments.setter.trajectories import (
+    NormalSpline,
+    PositionSpline,
+    QuinticMotion,
+    cross3,
+    rotate_about_axis,
+)
 
 
 def unit(vector: np.ndarray) -> np.ndarray:
@@ -169,3 +175,33 @@ def test_splines_from_motion_start_at_the_current_velocity_and_end_at_rest():
     rest = PositionSpline(p0, pf, duration)
     assert np.array_equal(PositionSpline(p0, pf, duration, np.zeros(3)).evaluate(t)[0],
                           rest.evaluate(t)[0])  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "ends", ["rest-to-rest", "moving-start", "moving-end", "with-acceleration"]
+)
+def test_quintic_motion_meets_its_boundary_conditions(ends, rng):
+    delta, v0, vf, a0 = (rng.normal(size=3) for _ in range(4))
+    duration = 0.7
+    velocity = np.zeros(3) if ends == "rest-to-rest" else v0
+    end = vf if ends == "moving-end" else None
+    acceleration = a0 if ends == "with-acceleration" else None
+    motion = QuinticMotion(duration, delta, velocity, end, acceleration)
+    start_offset, start_rate = motion.evaluate(0.0)
+    end_offset, end_rate = motion.evaluate(duration)
+    np.testing.assert_allclose(start_offset, 0.0, atol=1e-15)
+    np.testing.assert_allclose(start_rate, velocity, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(end_offset, delta, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(end_rate, np.zeros(3) if end is None else end, atol=1e-12)
+    step = 1e-6  # the velocity is the derivative of the displacement
+    ahead, behind = motion.evaluate(0.3 + step)[0], motion.evaluate(0.3 - step)[0]
+    np.testing.assert_allclose((ahead - behind) / (2 * step), motion.evaluate(0.3)[1], atol=1e-7)
+    if acceleration is not None:  # the start acceleration, by a one-sided difference
+        rate = motion.evaluate(step)[1]
+        np.testing.assert_allclose((rate - start_rate) / step, acceleration, atol=1e-4)
+
+
+def test_cross3_is_numpys_cross_to_the_bit(rng):
+    for _ in range(200):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        np.testing.assert_array_equal(cross3(a, b), np.cross(a, b))

@@ -40,6 +40,44 @@ def quintic_profile(t: float, duration: float) -> tuple[float, float]:
     return progress, rate
 
 
+class QuinticMotion:
+    """The quintic from velocity ``velocity`` and ``acceleration`` (default 0) to
+    ``end_velocity`` (default rest; acceleration 0) after displacement ``delta`` (each (3,)) in
+    ``duration`` s, its coefficients computed once (a spline evaluates it every tick)."""
+
+    def __init__(
+        self,
+        duration: float,
+        delta: np.ndarray,
+        velocity: np.ndarray,
+        end_velocity: np.ndarray | None = None,
+        acceleration: np.ndarray | None = None,
+    ) -> None:
+        self.duration = duration
+        v = velocity * duration
+        c2 = np.zeros_like(v) if acceleration is None else 0.5 * acceleration * duration**2
+        a = delta - v - c2  # what the start velocity and acceleration alone do not cover
+        b = (-v if end_velocity is None else end_velocity * duration - v) - 2.0 * c2
+        c = -2.0 * c2
+        c3, c4 = 10.0 * a - 4.0 * b + 0.5 * c, 7.0 * b - 15.0 * a - c
+        c5 = 6.0 * a - 3.0 * b + 0.5 * c
+        # per axis (v, c2, c3, c4, c5) as floats: 3 axes of scalar Horner steps cost less than
+        # the same steps on (3,) arrays, with the same operations in the same order
+        self._axes = tuple(zip(*(x.tolist() for x in (v, c2, c3, c4, c5)), strict=True))
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Displacement from the start (3,) and velocity (3,) at ``t`` (clipped to the span)."""
+        duration = self.duration
+        tau = min(max(float(t) / duration, 0.0), 1.0)
+        positions = []
+        rates = []
+        for v, c2, c3, c4, c5 in self._axes:
+            positions.append(tau * (v + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5)))))
+            rate = v + tau * (2.0 * c2 + tau * (3.0 * c3 + tau * (4.0 * c4 + tau * 5.0 * c5)))
+            rates.append(rate / duration)
+        return np.array(positions), np.array(rates)
+
+
 def quintic_from_motion(
     t: float,
     duration: float,
@@ -50,18 +88,16 @@ def quintic_from_motion(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Displacement (from the start) and velocity at ``t`` of the quintic from velocity
     ``velocity`` and ``acceleration`` (default 0) to ``end_velocity`` (default rest;
-    acceleration 0) after displacement ``delta``, in ``duration`` s."""
-    tau = min(max(float(t) / duration, 0.0), 1.0)
-    v = velocity * duration
-    c2 = np.zeros_like(v) if acceleration is None else 0.5 * acceleration * duration**2
-    a = delta - v - c2  # what the start velocity and acceleration alone do not cover
-    b = (-v if end_velocity is None else end_velocity * duration - v) - 2.0 * c2
-    c = -2.0 * c2
-    c3, c4 = 10.0 * a - 4.0 * b + 0.5 * c, 7.0 * b - 15.0 * a - c
-    c5 = 6.0 * a - 3.0 * b + 0.5 * c
-    position = tau * (v + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
-    rate = v + tau * (2.0 * c2 + tau * (3.0 * c3 + tau * (4.0 * c4 + tau * 5.0 * c5)))
-    return position, rate / duration
+    acceleration 0) after displacement ``delta``, in ``duration`` s (see :class:`QuinticMotion`)."""
+    return QuinticMotion(duration, delta, velocity, end_velocity, acceleration).evaluate(t)
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` of two (3,) vectors (the same products and differences) without its
+    general-shape overhead."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def _check_time(t: float) -> float:
@@ -104,6 +140,12 @@ class PositionSpline:
         self.start_velocity = np.zeros(3) if v0 is None else as_vector3(v0, "v0")
         self.end_velocity = np.zeros(3) if vf is None else as_vector3(vf, "vf")
         self.start_acceleration = np.zeros(3) if a0 is None else as_vector3(a0, "a0")
+        moving = (self.start_velocity, self.end_velocity, self.start_acceleration)
+        self._motion = (
+            QuinticMotion(self.duration, self.end - self.start, *moving)
+            if any(np.any(vector) for vector in moving)
+            else None
+        )  # None: rest to rest along the straight line
 
     def acceleration(self, t: float, step: float = 1e-5) -> np.ndarray:
         """Acceleration (3,) in m/s^2 at ``t`` (s), by a central difference of the velocity."""
@@ -119,11 +161,8 @@ class PositionSpline:
             moving = coast < COAST_TIME
             velocity = self.end_velocity.copy() if moving else np.zeros(3)
             return self.end + coast * self.end_velocity, velocity
-        start, end, acceleration = self.start_velocity, self.end_velocity, self.start_acceleration
-        if np.any(start) or np.any(end) or np.any(acceleration):
-            offset, velocity = quintic_from_motion(
-                time, self.duration, displacement, start, end, acceleration
-            )
+        if self._motion is not None:
+            offset, velocity = self._motion.evaluate(time)
             return self.start + offset, velocity
         progress, rate = quintic_profile(time, self.duration)
         return self.start + progress * displacement, rate * displacement
@@ -175,6 +214,11 @@ class NormalSpline:
         rate = np.zeros(3) if omega0 is None else np.cross(as_vector3(omega0, "omega0"), self.start)
         turn = math.acos(min(1.0, max(-1.0, float(self.start @ self.end))))
         self.start_rate = rate if turn < MAX_MOVING_TURN else np.zeros(3)
+        self._motion = (
+            QuinticMotion(self.duration, self.end - self.start, self.start_rate)
+            if np.any(self.start_rate)
+            else None
+        )  # None: a turn about a fixed axis
         cross = np.cross(self.start, self.end)
         sine = float(np.linalg.norm(cross))
         cosine = float(self.start @ self.end)
@@ -200,15 +244,13 @@ class NormalSpline:
         time = _check_time(t)
         if time >= self.duration:
             return self.end.copy(), np.zeros(3)
-        if np.any(self.start_rate):
-            offset, rate_vector = quintic_from_motion(
-                time, self.duration, self.end - self.start, self.start_rate
-            )
+        if self._motion is not None:
+            offset, rate_vector = self._motion.evaluate(time)
             vector = self.start + offset
             length = float(np.linalg.norm(vector))
             unit = vector / length
             unit_rate = (rate_vector - unit * float(unit @ rate_vector)) / length
-            return unit, np.cross(unit, unit_rate)
+            return unit, cross3(unit, unit_rate)
         progress, rate = quintic_profile(time, self.duration)
         angle = self.angle * progress
         cosine, sine = math.cos(angle), math.sin(angle)
