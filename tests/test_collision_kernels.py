@@ -3,6 +3,7 @@ joint's Jacobian columns, and the compiled broad phase against NumPy."""
 
 from __future__ import annotations
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -10,7 +11,7 @@ import pytest
 from robots.collision import setter_collision_model
 from tests.helpers import random_configuration
 from wbc import Configuration
-from wbc.constraints import CollisionAvoidance, bounding_spheres
+from wbc.constraints import CollisionAvoidance, bounding_boxes, bounding_spheres
 from wbc.constraints.geometry import joint_supports, placement_copy, placement_view
 from wbc.constraints.kernels import broad_phase
 
@@ -57,26 +58,89 @@ def test_joint_supports_are_the_nonzero_columns_of_each_joint_jacobian(dual_pand
             )
 
 
-def test_broad_phase_keeps_the_pairs_whose_spheres_are_within_reach(dual_panda, setter_model):
+def _box_gaps(homogeneous, box_centres, half_extents, boxes, points):
+    """NumPy: distance from each world point (k, 3) to geometry ``boxes[k]``'s placed box."""
+    rotation, translation = homogeneous[boxes, :3, :3], homogeneous[boxes, :3, 3]
+    local = np.einsum("kij,ki->kj", rotation, points - translation) - box_centres[boxes]
+    return np.linalg.norm(np.maximum(np.abs(local) - half_extents[boxes], 0.0), axis=1)
+
+
+def test_broad_phase_keeps_the_pairs_within_reach_of_both_bounds(dual_panda, setter_model):
     data, geometry_data = dual_panda.model.createData(), pin.GeometryData(setter_model)
     centres, radii = bounding_spheres(setter_model)
+    box_centres, half_extents, swept = bounding_boxes(setter_model)
     first = np.array([pair.first for pair in setter_model.collisionPairs], dtype=np.int64)
     second = np.array([pair.second for pair in setter_model.collisionPairs], dtype=np.int64)
-    reach = radii[first] + radii[second] + 0.05
+    reach = np.stack(
+        [radii[first] + radii[second] + 0.05, radii[first] + swept[second] + 0.05,
+         radii[second] + swept[first] + 0.05], axis=1,
+    )  # fmt: skip
     rng = np.random.default_rng(1)
     for _ in range(3):
         q = random_configuration(dual_panda, rng)
         pin.updateGeometryPlacements(dual_panda.model, data, setter_model, geometry_data, q)
         homogeneous = np.array([m.homogeneous for m in geometry_data.oMg])
         world = np.einsum("nij,nj->ni", homogeneous[:, :3, :3], centres) + homogeneous[:, :3, 3]
-        gaps = np.linalg.norm(world[first] - world[second], axis=1)
-        kept = broad_phase(placement_copy(geometry_data), centres, first, second, reach)
+        gaps = np.stack(
+            [np.linalg.norm(world[first] - world[second], axis=1),
+             _box_gaps(homogeneous, box_centres, half_extents, second, world[first]),
+             _box_gaps(homogeneous, box_centres, half_extents, first, world[second])], axis=1,
+        )  # fmt: skip
+        kept = broad_phase(
+            placement_copy(geometry_data), centres, box_centres, half_extents, first, second,
+            reach,
+        )  # fmt: skip
         assert kept.dtype == np.int64 and 0 < len(kept) < len(first)
-        # NumPy's norm and the kernel's may differ in the last bit: only at the boundary
-        clear = np.abs(gaps - reach) > 1e-12
+        # NumPy's sums and the kernel's may differ in the last bit: only at the boundary
+        clear = (np.abs(gaps - reach) > 1e-12).all(axis=1)
         np.testing.assert_array_equal(
-            np.isin(np.arange(len(first)), kept)[clear], (gaps < reach)[clear]
+            np.isin(np.arange(len(first)), kept)[clear], (gaps < reach).all(axis=1)[clear]
         )
+        spheres_only = (gaps[:, 0] < reach[:, 0]).sum()
+        assert len(kept) < spheres_only  # the boxes drop pairs (the table's) the spheres keep
+
+
+def test_no_pair_within_the_influence_distance_is_dropped(dual_panda, setter_model):
+    """The kept pairs are exactly those coal finds within the influence distance (every pair
+    computed by coal here, none skipped): the broad phase's bounds drop only farther ones."""
+    influence = 0.05
+    count = len(setter_model.collisionPairs)
+    constraint = CollisionAvoidance(
+        dual_panda.model, setter_model, influence_distance=influence, max_pairs=count
+    )
+    reference = pin.GeometryData(setter_model)
+    names = [geometry.name for geometry in setter_model.geometryObjects]
+    config = Configuration(dual_panda.model)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        config.update(random_configuration(dual_panda, rng))
+        pin.updateGeometryPlacements(dual_panda.model, config.data, setter_model, reference)
+        pin.computeDistances(setter_model, reference)
+        pairs = zip(setter_model.collisionPairs, reference.distanceResults, strict=True)
+        expected = {
+            frozenset((names[pair.first], names[pair.second]))
+            for pair, result in pairs
+            if result.min_distance < influence
+        }
+        kept = {frozenset((pair.first, pair.second)) for pair in constraint.pair_distances(config)}
+        assert kept == expected
+
+
+def test_bounding_boxes_contain_the_shapes_and_flag_unbounded_ones(setter_model):
+    centres, half_extents, swept = bounding_boxes(setter_model)
+    assert centres.shape == half_extents.shape == (len(setter_model.geometryObjects), 3)
+    assert swept.shape == (len(setter_model.geometryObjects),) and (swept >= 0).all()
+    for index, geometry in enumerate(setter_model.geometryObjects):
+        shape = geometry.geometry
+        if hasattr(shape, "points"):  # a convex hull: every vertex inside its box
+            points = np.array(shape.points())
+            assert (np.abs(points - centres[index]) <= half_extents[index] + 1e-12).all()
+    plane = pin.GeometryModel()
+    plane.addGeometryObject(
+        pin.GeometryObject("floor", 0, pin.SE3.Identity(), coal.Halfspace(np.array([0, 0, 1.0]), 0))
+    )
+    _, plane_extents, _ = bounding_boxes(plane)
+    assert np.isinf(plane_extents).all()
 
 
 def test_the_viewed_geometry_data_cannot_be_replaced(dual_panda, setter_model):

@@ -10,6 +10,7 @@ from .constraint import InequalityConstraint, no_inequalities
 from .geometry import (
     GeometryPair,
     PairMinimum,
+    bounding_boxes,
     bounding_spheres,
     convex_geometry_model,
     convex_hull,
@@ -23,6 +24,7 @@ __all__ = [
     "InequalityConstraint",
     "PairDistance",
     "PairMinimum",
+    "bounding_boxes",
     "bounding_spheres",
     "convex_geometry_model",
     "convex_hull",

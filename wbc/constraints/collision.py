@@ -35,6 +35,7 @@ from ..exceptions import InvalidArgumentError, ModelMismatchError
 from ..validation import as_positive
 from .geometry import (
     GeometryPair,
+    bounding_boxes,
     bounding_spheres,
     joint_supports,
     pair_model,
@@ -48,6 +49,9 @@ from .kernels import broad_phase, damper_rows, unit_normals_and_moments, witness
 NORMAL_FROM_POINTS = 1e-9
 #: Coal reports a failed penetration depth (EPA) as about -DBL_MAX: deeper than this (m).
 FAILED_DEPTH = 1e3
+#: The broad phase's box test keeps pairs up to this much (m) beyond the influence distance,
+#: so that its round-off never drops a pair that coal finds within it.
+BOX_MARGIN = 1e-9
 
 
 @dataclass(frozen=True)
@@ -157,7 +161,16 @@ class CollisionAvoidance:
         self._no_jacobian = np.zeros((3, 1, 3, model.nv))
         self._stacked_rows = np.array([0, 1, 2, 3, 4, 5, 3, 4, 5])
         self._centres, radii = bounding_spheres(geometry_model)
-        self._reach = radii[self._first] + radii[self._second] + self.influence_distance
+        self._box_centres, self._half_extents, swept = bounding_boxes(geometry_model)
+        influence = self.influence_distance + BOX_MARGIN
+        self._reach = np.stack(
+            [
+                radii[self._first] + radii[self._second] + self.influence_distance,
+                radii[self._first] + swept[self._second] + influence,
+                radii[self._second] + swept[self._first] + influence,
+            ],
+            axis=1,
+        )  # (P, 3): see wbc.constraints.kernels.broad_phase
         #: Zero-copy view of ``_geometry_data.oMg`` (None: copied after each update).
         self._placements = placement_view(self._geometry_data)
         self._cached: tuple[Configuration, int] | None = None
@@ -212,7 +225,15 @@ class CollisionAvoidance:
         placements = self._placements
         if placements is None:
             placements = placement_copy(data)
-        candidates = broad_phase(placements, self._centres, self._first, self._second, self._reach)
+        candidates = broad_phase(
+            placements,
+            self._centres,
+            self._box_centres,
+            self._half_extents,
+            self._first,
+            self._second,
+            self._reach,
+        )
         found: list[tuple[float, int, pin.DistanceResult]] = []
         unresolved: list[tuple[str, str]] = []
         for k in candidates.tolist():

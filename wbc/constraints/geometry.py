@@ -116,6 +116,33 @@ def bounding_spheres(
     return centres, radii
 
 
+def bounding_boxes(
+    geometry_model: pin.GeometryModel,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Each geometry's bounding box in its own frame (its local axis-aligned box): centres
+    (n, 3) m, half extents (n, 3) m and swept-sphere radii (n,) m (the shape is the box's
+    content inflated by that radius).
+
+    Unbounded shapes (planes, half-spaces) get infinite half extents.
+    """
+    count = len(geometry_model.geometryObjects)
+    centres = np.zeros((count, 3))
+    half_extents = np.full((count, 3), np.inf)
+    swept_radii = np.zeros(count)
+    for index, geometry in enumerate(geometry_model.geometryObjects):
+        shape = geometry.geometry
+        if isinstance(shape, (coal.Plane, coal.Halfspace)):
+            continue
+        shape.computeLocalAABB()
+        low, high = np.array(shape.aabb_local.min_), np.array(shape.aabb_local.max_)
+        if np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(high >= low):
+            centres[index] = 0.5 * (low + high)
+            half_extents[index] = 0.5 * (high - low)
+            swept = getattr(shape, "getSweptSphereRadius", None)  # not on coal 3.0's BVH meshes
+            swept_radii[index] = 0.0 if swept is None else float(swept())
+    return centres, half_extents, swept_radii
+
+
 def joint_supports(model: pin.Model) -> NDArray[np.bool_]:
     """``(njoints, nv)``: the velocity columns of each joint's Jacobian (its supporting joints';
     none for the universe), i.e. where ``getJointJacobian`` may be nonzero."""

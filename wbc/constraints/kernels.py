@@ -1,5 +1,5 @@
 """Compiled helpers of :class:`~wbc.constraints.CollisionAvoidance` (numba): the broad phase
-over every pair in one call.
+over every pair in one call (bounding spheres and boxes).
 
 Placements are rows of 12 numbers (see :func:`~wbc.constraints.geometry.placement_rows`): the
 rotation ``R`` column-major (``R[i, j]`` at ``3 j + i``), then the translation (m).
@@ -19,32 +19,67 @@ Indices = NDArray[np.int64]
 
 
 @njit(cache=True)
-def broad_phase(
-    placements: Matrix, centres: Matrix, first: Indices, second: Indices, reach: Vector
-) -> Indices:
-    """The pairs ``k`` whose bounding-sphere centres (``centres`` (n, 3), m, in each geometry's
-    frame, placed by ``placements`` (n, 12)) are closer than ``reach[k]`` (m), in pair order.
+def _box_gap(placements: Matrix, box: int, centre: Vector, half: Vector, point: Vector) -> float:
+    """Distance (m) from the world ``point`` (3,) to the oriented box of geometry ``box``: its
+    local box (``centre`` (3,), half extents ``half`` (3,), in its frame) placed by
+    ``placements[box]``; 0 inside (or for infinite extents)."""
+    square = 0.0
+    for j in range(3):
+        local = 0.0  # (R^T (point - t))_j - centre_j
+        for i in range(3):
+            local += placements[box, 3 * j + i] * (point[i] - placements[box, 9 + i])
+        excess = abs(local - centre[j]) - half[j]
+        if excess > 0.0:
+            square += excess * excess
+    return math.sqrt(square)
 
-    ``first``/``second`` (P,): each pair's geometry indices; ``reach`` (P,): the sum of the two
-    radii plus the influence distance (``inf`` for unbounded shapes).
+
+@njit(cache=True)
+def broad_phase(
+    placements: Matrix,
+    centres: Matrix,
+    box_centres: Matrix,
+    half_extents: Matrix,
+    first: Indices,
+    second: Indices,
+    reach: Matrix,
+) -> Indices:
+    """The pairs ``k`` that may come within the influence distance, in pair order.
+
+    Each geometry is bounded by a sphere (centre ``centres`` (n, 3), m, in its own frame) and
+    by a box (centre ``box_centres`` (n, 3) and half extents ``half_extents`` (n, 3), m, in its
+    own frame), placed by ``placements`` (n, 12). ``first``/``second`` (P,): each pair's geometry indices. A pair is
+    kept when its sphere centres are closer than ``reach[k, 0]`` (the two radii plus the
+    influence distance) and each sphere centre is closer to the other geometry's box than
+    ``reach[k, 1]`` (first's centre to second's box) and ``reach[k, 2]`` (second's centre to
+    first's box): its radius, the box's swept-sphere radius and the influence distance. Each
+    test bounds the pair's distance from below, so no pair within reach is dropped; the box
+    test drops the pairs with a large flat shape (a table) that the sphere test keeps.
     """
     count = first.shape[0]
     kept = np.empty(count, np.int64)
+    world_a = np.empty(3)
+    world_b = np.empty(3)
     found = 0
     for k in range(count):
         a = first[k]
         b = second[k]
         square = 0.0
         for i in range(3):
-            world_a = placements[a, 9 + i]
-            world_b = placements[b, 9 + i]
+            world_a[i] = placements[a, 9 + i]
+            world_b[i] = placements[b, 9 + i]
             for j in range(3):
-                world_a += placements[a, 3 * j + i] * centres[a, j]
-                world_b += placements[b, 3 * j + i] * centres[b, j]
-            square += (world_a - world_b) ** 2
-        if math.sqrt(square) < reach[k]:
-            kept[found] = k
-            found += 1
+                world_a[i] += placements[a, 3 * j + i] * centres[a, j]
+                world_b[i] += placements[b, 3 * j + i] * centres[b, j]
+            square += (world_a[i] - world_b[i]) ** 2
+        if not math.sqrt(square) < reach[k, 0]:
+            continue
+        if not _box_gap(placements, b, box_centres[b], half_extents[b], world_a) < reach[k, 1]:
+            continue
+        if not _box_gap(placements, a, box_centres[a], half_extents[a], world_b) < reach[k, 2]:
+            continue
+        kept[found] = k
+        found += 1
     return kept[:found]
 
 
