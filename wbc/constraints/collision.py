@@ -35,9 +35,8 @@ from ..exceptions import InvalidArgumentError, ModelMismatchError
 from ..validation import as_positive
 from .geometry import (
     GeometryPair,
-    bounding_boxes,
-    bounding_spheres,
     joint_supports,
+    pair_bounds,
     pair_model,
     placement_copy,
     placement_view,
@@ -160,17 +159,9 @@ class CollisionAvoidance:
         self._no_normals = np.zeros((self.max_rows, 3))
         self._no_jacobian = np.zeros((3, 1, 3, model.nv))
         self._stacked_rows = np.array([0, 1, 2, 3, 4, 5, 3, 4, 5])
-        self._centres, radii = bounding_spheres(geometry_model)
-        self._box_centres, self._half_extents, swept = bounding_boxes(geometry_model)
-        influence = self.influence_distance + BOX_MARGIN
-        self._reach = np.stack(
-            [
-                radii[self._first] + radii[self._second] + self.influence_distance,
-                radii[self._first] + swept[self._second] + influence,
-                radii[self._second] + swept[self._first] + influence,
-            ],
-            axis=1,
-        )  # (P, 3): see wbc.constraints.kernels.broad_phase
+        self._bounds = pair_bounds(
+            geometry_model, self._first, self._second, self.influence_distance, BOX_MARGIN
+        )
         #: Zero-copy view of ``_geometry_data.oMg`` (None: copied after each update).
         self._placements = placement_view(self._geometry_data)
         self._cached: tuple[Configuration, int] | None = None
@@ -225,15 +216,7 @@ class CollisionAvoidance:
         placements = self._placements
         if placements is None:
             placements = placement_copy(data)
-        candidates = broad_phase(
-            placements,
-            self._centres,
-            self._box_centres,
-            self._half_extents,
-            self._first,
-            self._second,
-            self._reach,
-        )
+        candidates = broad_phase(placements, *self._bounds)
         found: list[tuple[float, int, pin.DistanceResult]] = []
         unresolved: list[tuple[str, str]] = []
         for k in candidates.tolist():

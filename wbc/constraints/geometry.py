@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import coal
 import numpy as np
@@ -141,6 +142,45 @@ def bounding_boxes(
             swept = getattr(shape, "getSweptSphereRadius", None)  # not on coal 3.0's BVH meshes
             swept_radii[index] = 0.0 if swept is None else float(swept())
     return centres, half_extents, swept_radii
+
+
+class PairBounds(NamedTuple):
+    """The broad phase's arguments after the placements (see
+    :func:`~wbc.constraints.kernels.broad_phase`): the geometries' sphere centres (n, 3), box
+    centres (n, 3) and half extents (n, 3), the pairs' geometries (P,) twice, their reaches
+    (P, 3) (m)."""
+
+    centres: NDArray[np.float64]
+    box_centres: NDArray[np.float64]
+    half_extents: NDArray[np.float64]
+    first: NDArray[np.int64]
+    second: NDArray[np.int64]
+    reach: NDArray[np.float64]
+
+
+def pair_bounds(
+    geometry_model: pin.GeometryModel,
+    first: NDArray[np.int64],
+    second: NDArray[np.int64],
+    influence_distance: float,
+    box_margin: float,
+) -> PairBounds:
+    """The broad phase's bounds of the pairs ``(first[k], second[k])`` of ``geometry_model``'s
+    geometries: reach ``[r_a + r_b + d_i, r_a + s_b + d_i + margin, r_b + s_a + d_i + margin]``
+    per pair (``r`` the sphere radii, ``s`` the swept-sphere radii, ``d_i`` the influence
+    distance, ``margin`` for the box tests' round-off)."""
+    centres, radii = bounding_spheres(geometry_model)
+    box_centres, half_extents, swept = bounding_boxes(geometry_model)
+    boxed = influence_distance + box_margin
+    reach = np.stack(
+        [
+            radii[first] + radii[second] + influence_distance,
+            radii[first] + swept[second] + boxed,
+            radii[second] + swept[first] + boxed,
+        ],
+        axis=1,
+    )
+    return PairBounds(centres, box_centres, half_extents, first, second, reach)
 
 
 def joint_supports(model: pin.Model) -> NDArray[np.bool_]:
