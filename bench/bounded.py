@@ -6,8 +6,8 @@ medians, p95 and p99 in microseconds, ratios of medians from the same run.
 2. random bounded 4-level problems (14 variables, rows 6/2/3/14) with a reused solver vs DAQP's
    prioritized mode (a speed anchor: not exactly lexicographic);
 3. the dual Panda's moving targets under the Panda's MotionLimit at 1 kHz;
-4. the g = 9.81 ball episode vs pink's tick on the dual Panda's moving targets (measured right
-   before it): the control tick (targets, ``compute_velocity``, configuration update: what
+4. the g = 9.81 ball episode vs pink's tick on the dual Panda's moving targets (in blocks of
+   50 ticks between the episode's, through its observer): the control tick (targets, ``compute_velocity``, configuration update: what
    pink's tick does) and the whole episode step (also the ball, contacts and replanning);
 5. one bounded level vs one warm ProxQP of the same size (the single Panda's levels).
 """
@@ -38,6 +38,8 @@ from bench.bounded_cases import (  # noqa: E402
 from wbc import LevelStatus, LexicographicSolver  # noqa: E402
 
 Stats = dict[str, float]
+#: Ticks each method runs before the next takes over (scenario 4: episode and pink).
+BLOCK = 50
 
 
 def stats(values: list[float]) -> Stats:
@@ -232,30 +234,34 @@ def episode(duration: float) -> dict[str, Stats]:
     pink_setup = make_pink(dual_panda_case())
     pink_times: list[float] = []
 
-    def pink_ticks(count: int) -> None:
-        for k in range(count):
+    def pink_ticks(count: int, record: bool = True) -> None:
+        for _ in range(count):
             pink_setup.set_targets()
             start = time.perf_counter()
             pink_setup.configuration.update(pink_setup.q)
             velocity = pink_setup.solve(
                 pink_setup.configuration, pink_setup.tasks, 0.002, solver="proxqp"
             )
-            if k >= 200:
+            if record:
                 pink_times.append(time.perf_counter() - start)
             pink_setup.advance(velocity)
 
-    # pink before and after the episode (they cannot alternate tick by tick): a host that
-    # slows down in between moves both halves, and the table shows the spread
-    pink_ticks(1000)
+    ticks = [0]
+
+    def alternate_with_pink(t: float, setter: Any, ball: Any) -> None:
+        """The episode's observer: after every ``BLOCK`` episode ticks, ``BLOCK`` pink ticks
+        (the episode times its own ticks without the observer)."""
+        ticks[0] += 1
+        if ticks[0] % BLOCK == 0:
+            pink_ticks(BLOCK)
+
+    pink_ticks(200, record=False)  # warm-up
     log = run_episode(load_dual_panda(), make_throw("report", 9.81), SetterSettings(),
-                      BallWorld(gravity=9.81), duration=duration)  # fmt: skip
-    before = len(pink_times)
-    pink_ticks(1000)
-    halves = (stats(pink_times[:before]), stats(pink_times[before:]))
+                      BallWorld(gravity=9.81), duration=duration,
+                      observer=alternate_with_pink)  # fmt: skip
     return {"episode_control_tick_g9.81": stats(list(log.arrays["control_time"])),
             "episode_step_g9.81": stats(list(log.arrays["tick_time"])),
-            "pink_dual_panda_tick": stats(pink_times),
-            "pink_before_episode": halves[0], "pink_after_episode": halves[1]}  # fmt: skip
+            "pink_dual_panda_tick": stats(pink_times)}  # fmt: skip
 
 
 def report(quick: bool) -> str:
@@ -276,7 +282,7 @@ def report(quick: bool) -> str:
             )
         lines.append("")
 
-    figures, note = single_panda(ticks, warmup, 50)
+    figures, note = single_panda(ticks, warmup, BLOCK)
     table("1. single Panda, target out of reach (dt 2 ms)", figures, note, "embodik")
     figures, note = random_problems(100 if quick else 300, 3 if quick else 10)
     table("2. random bounded 4-level problems, reused solver", figures, note, "daqp_prioritized")
