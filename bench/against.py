@@ -24,7 +24,6 @@ import re
 import subprocess
 import sys
 import tarfile
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -76,33 +75,6 @@ def extract(ref: str) -> Path:
     return folder
 
 
-def wbc_step(setup: Any, dt: float) -> Callable[[], float]:
-    def step() -> float:
-        setup.set_targets()
-        start = time.perf_counter()
-        setup.config.update(setup.q)
-        result = setup.controller.compute_velocity(setup.config, dt)
-        elapsed = time.perf_counter() - start
-        setup.q = setup.config.integrate(result.q_dot, dt)
-        setup.t += dt
-        return elapsed
-
-    return step
-
-
-def pink_step(setup: Any, dt: float) -> Callable[[], float]:
-    def step() -> float:
-        setup.set_targets()
-        start = time.perf_counter()
-        setup.configuration.update(setup.q)
-        velocity = setup.solve(setup.configuration, setup.tasks, dt, solver="proxqp")
-        elapsed = time.perf_counter() - start
-        setup.advance(velocity)
-        return elapsed
-
-    return step
-
-
 def wbc_setup(prefix: str, motion: bool) -> tuple[Any, float]:
     """The bench's 4-level dual-Panda setup from the copy named ``prefix`` ("" or "_ref")."""
     scenario = importlib.import_module(f"bench{prefix}.scenario")
@@ -135,12 +107,13 @@ def main(argv: list[str] | None = None) -> int:
     sys.path.insert(0, str(folder))
     ref, ref_dt = wbc_setup("_ref", args.motion)
     current, dt = wbc_setup("", args.motion)
-    from bench.scenario import dual_panda_case, make_pink
+    from bench.scenario import dual_panda_case, make_pink, timed_pink_tick, timed_wbc_tick
 
-    steps = {
-        "ref": wbc_step(ref, ref_dt),
-        "current": wbc_step(current, dt),
-        "pink": pink_step(make_pink(dual_panda_case()), 0.002),
+    pink = make_pink(dual_panda_case())
+    steps: dict[str, Callable[[], float]] = {
+        "ref": lambda: timed_wbc_tick(ref, ref_dt)[0],
+        "current": lambda: timed_wbc_tick(current, dt)[0],
+        "pink": lambda: timed_pink_tick(pink),
     }
     times: dict[str, list[float]] = {name: [] for name in steps}
     for block in range(args.blocks):

@@ -198,7 +198,7 @@ def random_problems(count: int, repeats: int) -> tuple[dict[str, Stats], str]:
 
 
 def motion_limits(ticks: int, warmup: int) -> tuple[dict[str, Stats], str]:
-    from bench.scenario import dual_panda_case, make_wbc
+    from bench.scenario import dual_panda_case, make_wbc, timed_wbc_tick
     from robots.panda_limits import panda_motion_limit
     from wbc import Controller
 
@@ -210,21 +210,15 @@ def motion_limits(ticks: int, warmup: int) -> tuple[dict[str, Stats], str]:
     count = LevelCount()
 
     def step() -> float:
-        setup.set_targets()
-        start = time.perf_counter()
-        setup.config.update(setup.q)
-        result = setup.controller.compute_velocity(setup.config, dt)
-        elapsed = time.perf_counter() - start
+        elapsed, _, result = timed_wbc_tick(setup, dt)
         count.add(result.solution.levels)
-        setup.q = setup.config.integrate(result.q_dot, dt)
-        setup.t += dt
         return elapsed
 
     return alternate({"wbc_motion_1khz": step}, ticks, warmup, ticks), count.line()
 
 
 def episode(duration: float) -> dict[str, Stats]:
-    from bench.scenario import dual_panda_case, make_pink
+    from bench.scenario import dual_panda_case, make_pink, timed_pink_tick
     from experiments.setter.ball import BallWorld
     from experiments.setter.episode import run_episode
     from experiments.setter.scenarios import make_throw
@@ -236,15 +230,9 @@ def episode(duration: float) -> dict[str, Stats]:
 
     def pink_ticks(count: int, record: bool = True) -> None:
         for _ in range(count):
-            pink_setup.set_targets()
-            start = time.perf_counter()
-            pink_setup.configuration.update(pink_setup.q)
-            velocity = pink_setup.solve(
-                pink_setup.configuration, pink_setup.tasks, 0.002, solver="proxqp"
-            )
+            elapsed = timed_pink_tick(pink_setup)
             if record:
-                pink_times.append(time.perf_counter() - start)
-            pink_setup.advance(velocity)
+                pink_times.append(elapsed)
 
     ticks = [0]
 

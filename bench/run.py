@@ -45,6 +45,8 @@ from bench.scenario import (  # noqa: E402
     make_pink,
     make_wbc,
     talos_case,
+    timed_pink_tick,
+    timed_wbc_tick,
 )
 from experiments.cli import OneLineParser, check_outputs  # noqa: E402
 
@@ -66,16 +68,10 @@ Sample = dict[str, Any]
 
 def wbc_step(setup: WbcSetup) -> Sample:
     """Targets (untimed), then the timed tick: kinematics and compute_velocity."""
-    setup.set_targets()
-    start = time.perf_counter()
-    setup.config.update(setup.q)
-    updated = time.perf_counter()
-    result = setup.controller.compute_velocity(setup.config, DT)
-    done = time.perf_counter()
-    setup.advance(result.q_dot)
+    tick, kinematics, result = timed_wbc_tick(setup)
     return {
-        "tick": done - start,
-        "kinematics": updated - start,
+        "tick": tick,
+        "kinematics": kinematics,
         "assembly": result.timings.assembly,
         "solve": result.timings.solve,
         "levels": result.timings.solve_per_level,
@@ -86,13 +82,7 @@ def wbc_step(setup: WbcSetup) -> Sample:
 
 def pink_step(setup: PinkSetup) -> Sample:
     """Targets (untimed), then the timed ``Configuration.update`` + ``solve_ik``."""
-    setup.set_targets()
-    start = time.perf_counter()
-    setup.configuration.update(setup.q)
-    velocity = setup.solve(setup.configuration, setup.tasks, DT, solver="proxqp")
-    done = time.perf_counter()
-    setup.advance(velocity)
-    return {"tick": done - start}
+    return {"tick": timed_pink_tick(setup)}
 
 
 class SmallQP:

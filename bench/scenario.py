@@ -13,6 +13,7 @@ as in a control loop at 500 Hz.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -183,9 +184,37 @@ class WbcSetup:
         self.tasks.position.set_target(position, velocity)
         self.tasks.normal.set_target(normal, angular_velocity)
 
-    def advance(self, q_dot: NDArray[np.float64]) -> None:
-        self.q = self.config.integrate(q_dot, DT)
-        self.t += DT
+    def advance(self, q_dot: NDArray[np.float64], dt: float = DT) -> None:
+        self.q = self.config.integrate(q_dot, dt)
+        self.t += dt
+
+
+def timed_wbc_tick(setup: Any, dt: float = DT) -> tuple[float, float, Any]:
+    """Targets (untimed), then the timed tick, kinematics and ``compute_velocity``; the setup
+    moves on by ``dt``. Returns ``(tick s, kinematics s, TickResult)``. ``setup``: a
+    :class:`WbcSetup`, or any object with its attributes (another commit's, see
+    ``bench/against.py``)."""
+    setup.set_targets()
+    start = time.perf_counter()
+    setup.config.update(setup.q)
+    updated = time.perf_counter()
+    result = setup.controller.compute_velocity(setup.config, dt)
+    done = time.perf_counter()
+    setup.q = setup.config.integrate(result.q_dot, dt)
+    setup.t += dt
+    return done - start, updated - start, result
+
+
+def timed_pink_tick(setup: Any) -> float:
+    """Targets (untimed), then the timed ``Configuration.update`` + ``solve_ik`` (s) of a
+    :class:`PinkSetup`; it moves on by :data:`DT`."""
+    setup.set_targets()
+    start = time.perf_counter()
+    setup.configuration.update(setup.q)
+    velocity = setup.solve(setup.configuration, setup.tasks, DT, solver="proxqp")
+    done = time.perf_counter()
+    setup.advance(velocity)
+    return done - start
 
 
 def make_wbc(case: Case, solver: str = "qp", levels: int = 4) -> WbcSetup:
