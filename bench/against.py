@@ -105,7 +105,10 @@ def main(argv: list[str] | None = None) -> int:
     except subprocess.CalledProcessError as error:
         parser.error(f"cannot read {args.ref!r} from git: {error.stderr.strip()}")
     sys.path.insert(0, str(folder))
-    ref, ref_dt = wbc_setup("_ref", args.motion)
+    try:
+        ref, ref_dt = wbc_setup("_ref", args.motion)
+    except (ImportError, AttributeError) as error:
+        parser.error(f"{args.ref} has no bench scenario this script can run: {error}")
     current, dt = wbc_setup("", args.motion)
     from bench.scenario import dual_panda_case, make_pink, timed_pink_tick, timed_wbc_tick
 

@@ -111,3 +111,17 @@ def test_missing_bounds_are_infinite():
     box = Box(None, [1.0, np.inf], 2)
     np.testing.assert_array_equal(box.lower, [-np.inf, -np.inf])
     np.testing.assert_array_equal(box.upper, [1.0, np.inf])
+
+
+def test_a_box_knows_its_start_and_its_bounded_entries():
+    lower = np.array([-1.0, 0.5, -np.inf, -np.inf, -2.0])
+    upper = np.array([1.0, 2.0, np.inf, -0.25, -1.0])
+    box = Box(lower, upper, 5)
+    np.testing.assert_array_equal(box.start, np.clip(0.0, lower, upper))  # nearest to 0
+    np.testing.assert_array_equal(box.bounded, [True, True, False, True, True])
+    assert box.bounded_count == 4
+
+
+def test_a_nan_upper_bound_is_refused_too():
+    with pytest.raises(InvalidArgumentError, match="upper must not contain NaN"):
+        Box(np.zeros(2), np.array([1.0, np.nan]), 2)
