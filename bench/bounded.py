@@ -7,8 +7,9 @@ medians, p95 and p99 in microseconds, ratios of medians from the same run.
    prioritized mode (a speed anchor: not exactly lexicographic);
 3. the dual Panda's moving targets under the Panda's MotionLimit at 1 kHz;
 4. the g = 9.81 ball episode vs pink's tick on the dual Panda's moving targets (in blocks of
-   50 ticks between the episode's, through its observer): the control tick (targets, ``compute_velocity``, configuration update: what
-   pink's tick does) and the whole episode step (also the ball, contacts and replanning);
+   50 ticks between the episode's, through its observer): the control tick (targets,
+   ``compute_velocity``, configuration update: what pink's tick does) and the whole episode
+   step (also the ball, contacts and replanning);
 5. one bounded level vs one warm ProxQP of the same size (the single Panda's levels).
 """
 

@@ -48,13 +48,14 @@ def broad_phase(
 
     Each geometry is bounded by a sphere (centre ``centres`` (n, 3), m, in its own frame) and
     by a box (centre ``box_centres`` (n, 3) and half extents ``half_extents`` (n, 3), m, in its
-    own frame), placed by ``placements`` (n, 12). ``first``/``second`` (P,): each pair's geometry indices. A pair is
-    kept when its sphere centres are closer than ``reach[k, 0]`` (the two radii plus the
-    influence distance) and each sphere centre is closer to the other geometry's box than
-    ``reach[k, 1]`` (first's centre to second's box) and ``reach[k, 2]`` (second's centre to
-    first's box): its radius, the box's swept-sphere radius and the influence distance. Each
-    test bounds the pair's distance from below, so no pair within reach is dropped; the box
-    test drops the pairs with a large flat shape (a table) that the sphere test keeps.
+    own frame), placed by ``placements`` (n, 12). ``first``/``second`` (P,): each pair's
+    geometry indices. A pair is kept when its sphere centres are closer than ``reach[k, 0]``
+    (the two radii plus the influence distance) and each sphere centre is closer to the other
+    geometry's box than ``reach[k, 1]`` (first's centre to second's box) and ``reach[k, 2]``
+    (second's centre to first's box): its radius, the box's swept-sphere radius and the
+    influence distance. Each test bounds the pair's distance from below, so no pair within
+    reach is dropped; the box test drops the pairs with a large flat shape (a table) that the
+    sphere test keeps.
     """
     count = first.shape[0]
     kept = np.empty(count, np.int64)
