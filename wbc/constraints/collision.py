@@ -103,8 +103,9 @@ class CollisionAvoidance:
     pairs may conflict with other rows: how a level resolves that is the solver's business.
 
     Cost per call (once per ``config.revision``): the geometry placements (read in place,
-    no copy) and a bounding-sphere broad phase over all pairs in one compiled call; coal only
-    for the pairs whose spheres are within ``d_i``; the rows of the kept pairs from the joint
+    no copy) and a broad phase over all pairs in one compiled call (bounding spheres, and each
+    sphere centre against the other geometry's placed bounding box); coal only for the pairs
+    both bounds leave within ``d_i``; the rows of the kept pairs from the joint
     Jacobians :meth:`~wbc.Configuration.update` computed, a few NumPy calls for all of them.
     """
 
