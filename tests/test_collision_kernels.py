@@ -11,7 +11,7 @@ import pytest
 from robots.collision import setter_collision_model
 from tests.helpers import random_configuration
 from wbc import Configuration
-from wbc.constraints import CollisionAvoidance, bounding_boxes, bounding_spheres
+from wbc.constraints import CollisionAvoidance, bounding_spheres, bounding_volumes
 from wbc.constraints.geometry import joint_supports, placement_copy, placement_view
 from wbc.constraints.kernels import broad_phase
 
@@ -58,17 +58,16 @@ def test_joint_supports_are_the_nonzero_columns_of_each_joint_jacobian(dual_pand
             )
 
 
-def _box_gaps(homogeneous, box_centres, half_extents, boxes, points):
+def _box_gaps(homogeneous, centres, half_extents, boxes, points):
     """NumPy: distance from each world point (k, 3) to geometry ``boxes[k]``'s placed box."""
     rotation, translation = homogeneous[boxes, :3, :3], homogeneous[boxes, :3, 3]
-    local = np.einsum("kij,ki->kj", rotation, points - translation) - box_centres[boxes]
+    local = np.einsum("kij,ki->kj", rotation, points - translation) - centres[boxes]
     return np.linalg.norm(np.maximum(np.abs(local) - half_extents[boxes], 0.0), axis=1)
 
 
 def test_broad_phase_keeps_the_pairs_within_reach_of_both_bounds(dual_panda, setter_model):
     data, geometry_data = dual_panda.model.createData(), pin.GeometryData(setter_model)
-    centres, radii = bounding_spheres(setter_model)
-    box_centres, half_extents, swept = bounding_boxes(setter_model)
+    centres, radii, half_extents, swept = bounding_volumes(setter_model)
     first = np.array([pair.first for pair in setter_model.collisionPairs], dtype=np.int64)
     second = np.array([pair.second for pair in setter_model.collisionPairs], dtype=np.int64)
     reach = np.stack(
@@ -83,12 +82,11 @@ def test_broad_phase_keeps_the_pairs_within_reach_of_both_bounds(dual_panda, set
         world = np.einsum("nij,nj->ni", homogeneous[:, :3, :3], centres) + homogeneous[:, :3, 3]
         gaps = np.stack(
             [np.linalg.norm(world[first] - world[second], axis=1),
-             _box_gaps(homogeneous, box_centres, half_extents, second, world[first]),
-             _box_gaps(homogeneous, box_centres, half_extents, first, world[second])], axis=1,
+             _box_gaps(homogeneous, centres, half_extents, second, world[first]),
+             _box_gaps(homogeneous, centres, half_extents, first, world[second])], axis=1,
         )  # fmt: skip
         kept = broad_phase(
-            placement_copy(geometry_data), centres, box_centres, half_extents, first, second,
-            reach,
+            placement_copy(geometry_data), centres, half_extents, first, second, reach,
         )  # fmt: skip
         assert kept.dtype == np.int64 and 0 < len(kept) < len(first)
         # NumPy's sums and the kernel's may differ in the last bit: only at the boundary
@@ -126,8 +124,11 @@ def test_no_pair_within_the_influence_distance_is_dropped(dual_panda, setter_mod
         assert kept == expected
 
 
-def test_bounding_boxes_contain_the_shapes_and_flag_unbounded_ones(setter_model):
-    centres, half_extents, swept = bounding_boxes(setter_model)
+def test_bounding_volumes_contain_the_shapes_and_flag_unbounded_ones(setter_model):
+    centres, radii, half_extents, swept = bounding_volumes(setter_model)
+    sphere_centres, sphere_radii = bounding_spheres(setter_model)
+    np.testing.assert_array_equal(sphere_centres, centres)
+    np.testing.assert_array_equal(sphere_radii, radii)
     assert centres.shape == half_extents.shape == (len(setter_model.geometryObjects), 3)
     assert swept.shape == (len(setter_model.geometryObjects),) and (swept >= 0).all()
     for index, geometry in enumerate(setter_model.geometryObjects):
@@ -139,8 +140,8 @@ def test_bounding_boxes_contain_the_shapes_and_flag_unbounded_ones(setter_model)
     plane.addGeometryObject(
         pin.GeometryObject("floor", 0, pin.SE3.Identity(), coal.Halfspace(np.array([0, 0, 1.0]), 0))
     )
-    _, plane_extents, _ = bounding_boxes(plane)
-    assert np.isinf(plane_extents).all()
+    _, plane_radii, plane_extents, _ = bounding_volumes(plane)
+    assert np.isinf(plane_extents).all() and np.isinf(plane_radii).all()
 
 
 def test_the_viewed_geometry_data_cannot_be_replaced(dual_panda, setter_model):

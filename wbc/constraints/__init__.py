@@ -8,10 +8,11 @@ through Pinocchio). :func:`min_pair_distances` checks a logged motion offline.
 from .collision import CollisionAvoidance, PairDistance
 from .constraint import InequalityConstraint, no_inequalities
 from .geometry import (
+    BoundingVolumes,
     GeometryPair,
     PairMinimum,
-    bounding_boxes,
     bounding_spheres,
+    bounding_volumes,
     convex_geometry_model,
     convex_hull,
     min_pair_distances,
@@ -19,13 +20,14 @@ from .geometry import (
 )
 
 __all__ = [
+    "BoundingVolumes",
     "CollisionAvoidance",
     "GeometryPair",
     "InequalityConstraint",
     "PairDistance",
     "PairMinimum",
-    "bounding_boxes",
     "bounding_spheres",
+    "bounding_volumes",
     "convex_geometry_model",
     "convex_hull",
     "min_pair_distances",

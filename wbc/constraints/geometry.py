@@ -94,40 +94,25 @@ def pair_model(
     return copy
 
 
-def bounding_spheres(
-    geometry_model: pin.GeometryModel,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Each geometry's bounding sphere in its own frame: centres (n, 3) m and radii (n,) m.
+class BoundingVolumes(NamedTuple):
+    """Each geometry's bounding sphere and box in its own frame, both centred at ``centres``
+    (n, 3) m: the sphere's radii (n,) m (its swept-sphere radius included), the box's half
+    extents (n, 3) m and the swept-sphere radii (n,) m (the shape is the box's content inflated
+    by that radius). Unbounded shapes (planes, half-spaces) get an infinite radius and infinite
+    half extents: always candidates."""
 
-    Unbounded shapes (planes, half-spaces) get an infinite radius: always candidates.
-    """
+    centres: NDArray[np.float64]
+    radii: NDArray[np.float64]
+    half_extents: NDArray[np.float64]
+    swept_radii: NDArray[np.float64]
+
+
+def bounding_volumes(geometry_model: pin.GeometryModel) -> BoundingVolumes:
+    """The :class:`BoundingVolumes` of ``geometry_model``'s geometries (coal's local bounding
+    box and sphere of each shape)."""
     count = len(geometry_model.geometryObjects)
     centres = np.zeros((count, 3))
     radii = np.full(count, np.inf)
-    for index, geometry in enumerate(geometry_model.geometryObjects):
-        shape = geometry.geometry
-        if isinstance(shape, (coal.Plane, coal.Halfspace)):
-            continue
-        shape.computeLocalAABB()
-        radius = float(shape.aabb_radius)
-        if np.isfinite(radius) and radius >= 0.0:
-            centres[index] = shape.aabb_center
-            swept = getattr(shape, "getSweptSphereRadius", None)  # not on coal 3.0's BVH meshes
-            radii[index] = radius + (0.0 if swept is None else float(swept()))
-    return centres, radii
-
-
-def bounding_boxes(
-    geometry_model: pin.GeometryModel,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Each geometry's bounding box in its own frame (its local axis-aligned box): centres
-    (n, 3) m, half extents (n, 3) m and swept-sphere radii (n,) m (the shape is the box's
-    content inflated by that radius).
-
-    Unbounded shapes (planes, half-spaces) get infinite half extents.
-    """
-    count = len(geometry_model.geometryObjects)
-    centres = np.zeros((count, 3))
     half_extents = np.full((count, 3), np.inf)
     swept_radii = np.zeros(count)
     for index, geometry in enumerate(geometry_model.geometryObjects):
@@ -135,23 +120,35 @@ def bounding_boxes(
         if isinstance(shape, (coal.Plane, coal.Halfspace)):
             continue
         shape.computeLocalAABB()
+        swept = getattr(shape, "getSweptSphereRadius", None)  # not on coal 3.0's BVH meshes
+        swept_radii[index] = 0.0 if swept is None else float(swept())
+        radius = float(shape.aabb_radius)
+        if np.isfinite(radius) and radius >= 0.0:
+            centres[index] = shape.aabb_center
+            radii[index] = radius + swept_radii[index]
         low, high = np.array(shape.aabb_local.min_), np.array(shape.aabb_local.max_)
         if np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(high >= low):
-            centres[index] = 0.5 * (low + high)
-            half_extents[index] = 0.5 * (high - low)
-            swept = getattr(shape, "getSweptSphereRadius", None)  # not on coal 3.0's BVH meshes
-            swept_radii[index] = 0.0 if swept is None else float(swept())
-    return centres, half_extents, swept_radii
+            # about the sphere's centre (coal's is the box's own centre: then this is exact)
+            half_extents[index] = np.maximum(high - centres[index], centres[index] - low)
+    return BoundingVolumes(centres, radii, half_extents, swept_radii)
+
+
+def bounding_spheres(
+    geometry_model: pin.GeometryModel,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Each geometry's bounding sphere in its own frame: centres (n, 3) m and radii (n,) m
+    (see :func:`bounding_volumes`)."""
+    volumes = bounding_volumes(geometry_model)
+    return volumes.centres, volumes.radii
 
 
 class PairBounds(NamedTuple):
     """The broad phase's arguments after the placements (see
-    :func:`~wbc.constraints.kernels.broad_phase`): the geometries' sphere centres (n, 3), box
-    centres (n, 3) and half extents (n, 3), the pairs' geometries (P,) twice, their reaches
-    (P, 3) (m)."""
+    :func:`~wbc.constraints.kernels.broad_phase`): the geometries' bounding-volume centres
+    (n, 3) and box half extents (n, 3), the pairs' geometries (P,) twice, their reaches (P, 3)
+    (m)."""
 
     centres: NDArray[np.float64]
-    box_centres: NDArray[np.float64]
     half_extents: NDArray[np.float64]
     first: NDArray[np.int64]
     second: NDArray[np.int64]
@@ -169,8 +166,7 @@ def pair_bounds(
     geometries: reach ``[r_a + r_b + d_i, r_a + s_b + d_i + margin, r_b + s_a + d_i + margin]``
     per pair (``r`` the sphere radii, ``s`` the swept-sphere radii, ``d_i`` the influence
     distance, ``margin`` for the box tests' round-off)."""
-    centres, radii = bounding_spheres(geometry_model)
-    box_centres, half_extents, swept = bounding_boxes(geometry_model)
+    centres, radii, half_extents, swept = bounding_volumes(geometry_model)
     boxed = influence_distance + box_margin
     reach = np.stack(
         [
@@ -180,7 +176,7 @@ def pair_bounds(
         ],
         axis=1,
     )
-    return PairBounds(centres, box_centres, half_extents, first, second, reach)
+    return PairBounds(centres, half_extents, first, second, reach)
 
 
 def joint_supports(model: pin.Model) -> NDArray[np.bool_]:

@@ -1,7 +1,7 @@
 """Compiled helpers of :class:`~wbc.constraints.CollisionAvoidance` (numba): the broad phase
 over every pair in one call (bounding spheres and boxes).
 
-Placements are rows of 12 numbers (see :func:`~wbc.constraints.geometry.placement_rows`): the
+Placements are rows of 12 numbers (see :func:`~wbc.constraints.geometry.placement_view`): the
 rotation ``R`` column-major (``R[i, j]`` at ``3 j + i``), then the translation (m).
 """
 
@@ -38,7 +38,6 @@ def _box_gap(placements: Matrix, box: int, centre: Vector, half: Vector, point: 
 def broad_phase(
     placements: Matrix,
     centres: Matrix,
-    box_centres: Matrix,
     half_extents: Matrix,
     first: Indices,
     second: Indices,
@@ -46,9 +45,9 @@ def broad_phase(
 ) -> Indices:
     """The pairs ``k`` that may come within the influence distance, in pair order.
 
-    Each geometry is bounded by a sphere (centre ``centres`` (n, 3), m, in its own frame) and
-    by a box (centre ``box_centres`` (n, 3) and half extents ``half_extents`` (n, 3), m, in its
-    own frame), placed by ``placements`` (n, 12). ``first``/``second`` (P,): each pair's
+    Each geometry is bounded by a sphere and a box, both centred at ``centres`` (n, 3) (m, in
+    its own frame; the box's half extents ``half_extents`` (n, 3) m), placed by ``placements``
+    (n, 12). ``first``/``second`` (P,): each pair's
     geometry indices. A pair is kept when its sphere centres are closer than ``reach[k, 0]``
     (the two radii plus the influence distance) and each sphere centre is closer to the other
     geometry's box than ``reach[k, 1]`` (first's centre to second's box) and ``reach[k, 2]``
@@ -75,9 +74,9 @@ def broad_phase(
             square += (world_a[i] - world_b[i]) ** 2
         if not math.sqrt(square) < reach[k, 0]:
             continue
-        if not _box_gap(placements, b, box_centres[b], half_extents[b], world_a) < reach[k, 1]:
+        if not _box_gap(placements, b, centres[b], half_extents[b], world_a) < reach[k, 1]:
             continue
-        if not _box_gap(placements, a, box_centres[a], half_extents[a], world_b) < reach[k, 2]:
+        if not _box_gap(placements, a, centres[a], half_extents[a], world_b) < reach[k, 2]:
             continue
         kept[found] = k
         found += 1
