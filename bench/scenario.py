@@ -184,10 +184,6 @@ class WbcSetup:
         self.tasks.position.set_target(position, velocity)
         self.tasks.normal.set_target(normal, angular_velocity)
 
-    def advance(self, q_dot: NDArray[np.float64], dt: float = DT) -> None:
-        self.q = self.config.integrate(q_dot, dt)
-        self.t += dt
-
 
 def timed_wbc_tick(setup: Any, dt: float = DT) -> tuple[float, float, Any]:
     """Targets (untimed), then the timed tick, kinematics and ``compute_velocity``; the setup

@@ -78,20 +78,6 @@ class QuinticMotion:
         return np.array(positions), np.array(rates)
 
 
-def quintic_from_motion(
-    t: float,
-    duration: float,
-    delta: np.ndarray,
-    velocity: np.ndarray,
-    end_velocity: np.ndarray | None = None,
-    acceleration: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Displacement (from the start) and velocity at ``t`` of the quintic from velocity
-    ``velocity`` and ``acceleration`` (default 0) to ``end_velocity`` (default rest;
-    acceleration 0) after displacement ``delta``, in ``duration`` s (see :class:`QuinticMotion`)."""
-    return QuinticMotion(duration, delta, velocity, end_velocity, acceleration).evaluate(t)
-
-
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``np.cross(a, b)`` of two (3,) vectors (the same products and differences) without its
     general-shape overhead."""
