@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbc.solver.working_set import add_row, equality_optimum, outside_norm, remove_row, reset
+from wbc.solver.working_set import add_row, equality_optimum, remove_row, reset
 
 
 def _check(basis: np.ndarray, R: np.ndarray, rows: np.ndarray) -> None:
@@ -33,8 +33,9 @@ def test_updates_keep_the_factorisation(seed: int) -> None:
         else:
             row = rng.normal(size=r) * rng.choice([1.0, 1e-3, 1e3])
             expected = np.linalg.norm(row - basis[: len(rows)].T @ (basis[: len(rows)] @ row))
-            assert outside_norm(basis, len(rows), row) == pytest.approx(expected, rel=1e-10)
             assert add_row(basis, R, len(rows), row, 1e-9)
+            # the new pivot is the row's component outside the span of the rows before it
+            assert abs(R[len(rows), len(rows)]) == pytest.approx(expected, rel=1e-10)
             rows.append(row)
         _check(basis, R, np.array(rows).reshape(len(rows), r))
         if rows:

@@ -47,19 +47,6 @@ def reset(basis: Matrix) -> None:
 
 
 @njit(cache=True)
-def outside_norm(basis: Matrix, count: int, row: Vector) -> float:
-    """The norm of ``row``'s component in the working rows' null space (``|Q_2^T row|``)."""
-    r = basis.shape[0]
-    total = 0.0
-    for k in range(count, r):
-        along = 0.0
-        for i in range(r):
-            along += basis[k, i] * row[i]
-        total += along * along
-    return np.sqrt(total)
-
-
-@njit(cache=True)
 def add_row(basis: Matrix, R: Matrix, count: int, row: Vector, rtol: float) -> bool:
     """Append ``row`` (r,) to the ``count`` working rows; False (nothing changed in the range)
     when its component outside their span is below ``rtol |row|`` (dependent)."""
