@@ -1,15 +1,18 @@
 """The 4-level tick of another commit, this working tree and pink, side by side in one process.
 
-``python bench/against.py REF [--blocks N] [--motion]``
+``python bench/against.py REF [--blocks N] [--motion | --collision]``
 
 On a shared, noisy host the same code reads up to +-30% apart from one process to the next, so
-a speed change can only be judged within one process. This script extracts ``wbc``, ``robots``
-and ``bench`` at git ``REF`` into ``out/against/<sha>/`` as the packages ``wbc_ref``,
-``robots_ref`` and ``bench_ref`` (their absolute imports rewritten; numba compiles that copy once
+a speed change can only be judged within one process. This script extracts ``wbc``, ``robots``,
+``bench`` and ``examples`` at git ``REF`` into ``out/against/<sha>/`` as the packages ``wbc_ref``,
+``robots_ref``, ``bench_ref`` and ``examples_ref`` (their absolute imports rewritten; numba compiles that copy once
 and caches it there), builds the bench's dual-Panda 4-level tick from both copies and pink's
 tick on the same targets, and lets the three take turns in blocks of 50 ticks. ``--motion``
 gives both wbc controllers the Panda's acceleration and jerk limits at 1 kHz instead (bounds
 binding on most ticks); pink keeps its own limits then, as a yardstick of the host.
+``--collision`` runs the collision bench's single Panda with a binding collision row instead
+(``bench/collision.py``'s ``b_binding``), with embodik's tick on the same scene as the
+yardstick (the ``bench`` extra).
 
 It prints the medians (us), the ratios and the ratio of the two wbc ticks in each fifth of the
 run. Both copies must have ``bench/scenario.py`` with ``dual_panda_case`` and ``make_wbc``.
@@ -34,15 +37,26 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:  # ``python bench/against.py`` from the project root
     sys.path.insert(0, str(ROOT))
 
-PACKAGES = ("wbc", "robots", "bench")
-IMPORT = re.compile(r"^(\s*)(from|import)\s+(wbc|robots|bench)\b", re.MULTILINE)
+PACKAGES = ("wbc", "robots", "bench", "examples")
+IMPORT = re.compile(
+    r"^(\s*)(from|import)\s+(wbc|robots|bench|examples)\b(?!\.)(\s+as\b)?", re.MULTILINE
+)
+DOTTED = re.compile(r"^(\s*)(from)\s+(wbc|robots|bench|examples)\.", re.MULTILINE)
 BLOCK = 50
 
 
 def rename_imports(source: str) -> str:
-    """``source`` with its absolute imports of ``wbc``, ``robots`` and ``bench`` renamed
-    ``*_ref`` (relative imports and other names untouched)."""
-    return IMPORT.sub(lambda m: f"{m[1]}{m[2]} {m[3]}_ref", source)
+    """``source`` with its absolute imports of ``wbc``, ``robots``, ``bench`` and ``examples``
+    renamed ``*_ref`` (relative imports and other names untouched); a plain ``import wbc``
+    becomes ``import wbc_ref as wbc``, so the code's ``wbc.`` names still resolve."""
+
+    def renamed(match: re.Match[str]) -> str:
+        indent, keyword, package, alias = match[1], match[2], match[3], match[4]
+        if keyword == "import" and alias is None:
+            return f"{indent}import {package}_ref as {package}"
+        return f"{indent}{keyword} {package}_ref{alias or ''}"
+
+    return DOTTED.sub(r"\1\2 \3_ref.", IMPORT.sub(renamed, source))
 
 
 def extract(ref: str) -> Path:
@@ -52,7 +66,7 @@ def extract(ref: str) -> Path:
         capture_output=True, text=True,
     ).stdout.strip()  # fmt: skip
     folder = ROOT / "out" / "against" / sha
-    if (folder / "wbc_ref" / "__init__.py").exists():
+    if (folder / "wbc_ref" / "__init__.py").exists() and (folder / "examples_ref").exists():
         return folder
     archive = subprocess.run(
         ["git", "archive", "--format=tar", sha, *PACKAGES], cwd=ROOT, check=True,
@@ -89,6 +103,43 @@ def wbc_setup(prefix: str, motion: bool) -> tuple[Any, float]:
     return setup, 0.001
 
 
+def tick_steps(motion: bool) -> dict[str, Callable[[], float]]:
+    """The 4-level tick of both copies and pink's, each a timed step."""
+    ref, ref_dt = wbc_setup("_ref", motion)
+    current, dt = wbc_setup("", motion)
+    from bench.scenario import dual_panda_case, make_pink, timed_pink_tick, timed_wbc_tick
+
+    pink = make_pink(dual_panda_case())
+    return {
+        "ref": lambda: timed_wbc_tick(ref, ref_dt)[0],
+        "current": lambda: timed_wbc_tick(current, dt)[0],
+        "pink": lambda: timed_pink_tick(pink),
+    }
+
+
+def collision_steps(folder: Path) -> dict[str, Callable[[], float]]:
+    """The collision bench's binding tick of both copies and embodik's."""
+    return {
+        "ref": collision_step("_ref"),
+        "current": collision_step(""),
+        "embodik": embodik_step(folder),
+    }
+
+
+def collision_step(prefix: str) -> Callable[[], float]:
+    """One timed tick of the collision bench's binding scenario from the copy ``prefix``."""
+    collision = importlib.import_module(f"bench{prefix}.collision")
+    model, geometry, _ = importlib.import_module(f"examples{prefix}.panda_avoid").build()
+    return collision.make_wbc("b_binding", model, geometry).step
+
+
+def embodik_step(folder: Path) -> Callable[[], float]:
+    """One timed tick of embodik on the collision bench's binding scenario."""
+    from bench.collision import embodik_urdf, make_embodik
+
+    return make_embodik("b_binding", embodik_urdf(folder)).step
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python bench/against.py", description=__doc__.split("\n\n")[0],
@@ -96,7 +147,11 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     parser.add_argument("ref", help="the git commit (or branch, tag) to compare with")
     parser.add_argument("--blocks", type=int, default=60, help="blocks of 50 ticks per method")
-    parser.add_argument("--motion", action="store_true", help="Panda motion limits at 1 kHz")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--motion", action="store_true", help="Panda motion limits at 1 kHz")
+    mode.add_argument(
+        "--collision", action="store_true", help="the single Panda with a binding collision row"
+    )
     args = parser.parse_args(argv)
     if args.blocks < 5:
         parser.error(f"--blocks must be at least 5 (the first 4 are warm-up), got {args.blocks}")
@@ -106,18 +161,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"cannot read {args.ref!r} from git: {error.stderr.strip()}")
     sys.path.insert(0, str(folder))
     try:
-        ref, ref_dt = wbc_setup("_ref", args.motion)
+        steps = collision_steps(folder) if args.collision else tick_steps(args.motion)
     except (ImportError, AttributeError) as error:
         parser.error(f"{args.ref} has no bench scenario this script can run: {error}")
-    current, dt = wbc_setup("", args.motion)
-    from bench.scenario import dual_panda_case, make_pink, timed_pink_tick, timed_wbc_tick
-
-    pink = make_pink(dual_panda_case())
-    steps: dict[str, Callable[[], float]] = {
-        "ref": lambda: timed_wbc_tick(ref, ref_dt)[0],
-        "current": lambda: timed_wbc_tick(current, dt)[0],
-        "pink": lambda: timed_pink_tick(pink),
-    }
+    yardstick = "embodik" if args.collision else "pink"
     times: dict[str, list[float]] = {name: [] for name in steps}
     for block in range(args.blocks):
         for name, step in steps.items():
@@ -126,13 +173,14 @@ def main(argv: list[str] | None = None) -> int:
                 if block >= 4:  # warm-up (and numba's first compilation of the copy)
                     times[name].append(elapsed)
     medians = {name: float(np.median(values)) * 1e6 for name, values in times.items()}
-    print(f"{args.ref} ({folder.name[:10]}) against the working tree"
-          + (", Panda motion limits at 1 kHz" if args.motion else ""))  # fmt: skip
+    scene = ", Panda motion limits at 1 kHz" if args.motion else ""
+    scene = ", collision row binding" if args.collision else scene
+    print(f"{args.ref} ({folder.name[:10]}) against the working tree{scene}")
     for name, value in medians.items():
         p95 = float(np.percentile(times[name], 95)) * 1e6
         print(f"  {name:8s} median {value:8.1f} us   p95 {p95:8.1f} us")
-    print(f"  ref / pink {medians['ref'] / medians['pink']:.3f}   current / pink "
-          f"{medians['current'] / medians['pink']:.3f}   current / ref "
+    print(f"  ref / {yardstick} {medians['ref'] / medians[yardstick]:.3f}   current / "
+          f"{yardstick} {medians['current'] / medians[yardstick]:.3f}   current / ref "
           f"{medians['current'] / medians['ref']:.3f}")  # fmt: skip
     fifths = [
         float(np.median(c) / np.median(r))

@@ -11,14 +11,29 @@ from bench.against import extract, main, rename_imports
     ("source", "expected"),
     [
         ("from wbc import Task\n", "from wbc_ref import Task\n"),
-        ("import wbc\n", "import wbc_ref\n"),
+        ("import wbc\n", "import wbc_ref as wbc\n"),
+        ("    import wbc as w\n", "    import wbc_ref as w\n"),
+        (
+            "from examples.panda_avoid import build\n",
+            "from examples_ref.panda_avoid import build\n",
+        ),
         ("    from robots.dual_panda import x\n", "    from robots_ref.dual_panda import x\n"),
         ("from bench.scenario import DT\n", "from bench_ref.scenario import DT\n"),
         ("from .tasks import Task\n", "from .tasks import Task\n"),
         ("import wbcx\n", "import wbcx\n"),
         ("x = 'from wbc import y'\n", "x = 'from wbc import y'\n"),
     ],
-    ids=["from", "import", "indented", "bench", "relative", "other-name", "in-a-string"],
+    ids=[
+        "from",
+        "import",
+        "import-as",
+        "examples",
+        "indented",
+        "bench",
+        "relative",
+        "other-name",
+        "in-a-string",
+    ],
 )
 def test_absolute_imports_are_renamed(source, expected):
     assert rename_imports(source) == expected

@@ -13,7 +13,7 @@ from tests.helpers import random_configuration
 from wbc import Configuration
 from wbc.constraints import CollisionAvoidance, bounding_spheres, bounding_volumes
 from wbc.constraints.geometry import joint_supports, placement_copy, placement_view
-from wbc.constraints.kernels import broad_phase
+from wbc.constraints.kernels import broad_phase, damper_rows
 
 
 @pytest.fixture(scope="module")
@@ -167,3 +167,44 @@ def test_copied_placements_give_the_same_rows(dual_panda, setter_model, monkeypa
         copied_rows, copied_bounds = copied.compute_inequalities(config, 0.01)
         np.testing.assert_array_equal(rows, copied_rows)
         np.testing.assert_array_equal(bounds, copied_bounds)
+
+
+def test_damper_rows_are_the_point_jacobians_along_the_normal(dual_panda, setter_model):
+    """Each row is ``-n^T (J_b(p_b) - J_a(p_a))`` with each point's Jacobian from Pinocchio
+    (the parent joint's WORLD Jacobian shifted to the point); a pair with a non-finite point or
+    a degenerate normal gets no row; in contact (``|d|`` tiny) the normal is coal's."""
+    model = dual_panda.model
+    data = model.createData()
+    q = random_configuration(dual_panda, np.random.default_rng(3))
+    pin.computeJointJacobians(model, data, q)
+    parents = [geometry.parentJoint for geometry in setter_model.geometryObjects]
+    pairs = np.array([0, 1, 2, 3], dtype=np.int64)
+    joint_first = np.array([parents[p.first] for p in setter_model.collisionPairs], np.int64)
+    joint_second = np.array([parents[p.second] for p in setter_model.collisionPairs], np.int64)
+    rng = np.random.default_rng(4)
+    results = np.zeros((4, 10))
+    results[:, 1:7] = rng.uniform(-1.0, 1.0, (4, 6))
+    results[:, 0] = np.linalg.norm(results[:, 4:7] - results[:, 1:4], axis=1)
+    results[1, 0] = -results[1, 0]  # penetration: the normal still points from p_a to p_b / d
+    results[2, 0] = 0.0  # contact: coal's normal
+    results[2, 7:] = [0.0, 0.6, 0.8]
+    results[3, 4] = np.nan
+    rows, normals, valid = damper_rows(
+        results, data.J, joint_supports(model), joint_first, joint_second, pairs, 1e-9
+    )
+    assert valid.tolist() == [True, True, True, False]
+    assert not rows[3].any() and all(np.abs(rows[r]).max() > 0.1 for r in range(3))
+    for r in range(3):
+        normal = results[r, 7:] if r == 2 else (results[r, 4:7] - results[r, 1:4]) / results[r, 0]
+        np.testing.assert_allclose(normals[r], normal, rtol=0, atol=1e-15)
+
+        def point_jacobian(joint: int, point: np.ndarray) -> np.ndarray:
+            jacobian = pin.getJointJacobian(model, data, joint, pin.ReferenceFrame.WORLD)
+            return jacobian[:3] - pin.skew(point) @ jacobian[3:]  # v(p) = v_O + w x p
+
+        pair = int(pairs[r])
+        expected = -normal @ (
+            point_jacobian(int(joint_second[pair]), results[r, 4:7])
+            - point_jacobian(int(joint_first[pair]), results[r, 1:4])
+        )
+        np.testing.assert_allclose(rows[r], expected, rtol=0, atol=1e-14, err_msg=f"pair {r}")

@@ -42,7 +42,7 @@ from .geometry import (
     placement_view,
     resolve_pairs,
 )
-from .kernels import broad_phase, damper_rows, unit_normals_and_moments, witness_normals
+from .kernels import broad_phase, damper_rows
 
 #: Below this |d| (m) the normal comes from coal rather than from the witness points.
 NORMAL_FROM_POINTS = 1e-9
@@ -106,7 +106,7 @@ class CollisionAvoidance:
     no copy) and a broad phase over all pairs in one compiled call (bounding spheres, and each
     sphere centre against the other geometry's placed bounding box); coal only for the pairs
     both bounds leave within ``d_i``; the rows of the kept pairs from the joint
-    Jacobians :meth:`~wbc.Configuration.update` computed, a few NumPy calls for all of them.
+    Jacobians :meth:`~wbc.Configuration.update` computed, in one compiled call for all of them.
     """
 
     def __init__(
@@ -157,9 +157,6 @@ class CollisionAvoidance:
         self._joint_first = np.array([parents[a] for a, _ in indices], dtype=np.int64)
         self._joint_second = np.array([parents[b] for _, b in indices], dtype=np.int64)
         self._support = joint_supports(model)
-        self._no_normals = np.zeros((self.max_rows, 3))
-        self._no_jacobian = np.zeros((3, 1, 3, model.nv))
-        self._stacked_rows = np.array([0, 1, 2, 3, 4, 5, 3, 4, 5])
         self._bounds = pair_bounds(
             geometry_model, self._first, self._second, self.influence_distance, BOX_MARGIN
         )
@@ -168,7 +165,7 @@ class CollisionAvoidance:
         self._cached: tuple[Configuration, int] | None = None
         empty = np.zeros((0, 3))
         self._no_rows = self._kept = _Rows(
-            [], np.zeros(0), empty, empty, np.zeros((0, 1, 3)), np.zeros((0, model.nv))
+            [], np.zeros(0), empty, empty, empty, np.zeros((0, model.nv))
         )
         #: Pairs within ``d_i`` at the last update that got no row (see Notes).
         self.unresolved_pairs: tuple[tuple[str, str], ...] = ()
@@ -200,7 +197,7 @@ class CollisionAvoidance:
         return [
             PairDistance(
                 *self.pairs[k], float(kept.distances[r]), kept.points_first[r].copy(),
-                kept.points_second[r].copy(), kept.normals[r, 0].copy(),
+                kept.points_second[r].copy(), kept.normals[r].copy(),
             )
             for r, k in enumerate(kept.pairs)
         ]  # fmt: skip
@@ -228,11 +225,8 @@ class CollisionAvoidance:
             elif gap < self.influence_distance:
                 found.append((gap, k, result))
         found.sort()  # by distance, then pair order (k is unique: results are never compared)
-        # (3, 1, 3, nv): the joints' WORLD Jacobian (config.update's), linear then angular rows
-        # twice; row-major as getJointJacobian's (the layout picks the BLAS kernel: round-off)
-        jacobian = self._no_jacobian
-        if found:
-            jacobian = config.data.J.reshape(6, -1)[self._stacked_rows].reshape(3, 1, 3, -1)
+        # (6, nv): the joints' WORLD Jacobian, config.update's (Pinocchio gives (6,) for nv = 1)
+        jacobian = config.data.J.reshape(6, -1)
         parts: list[_Rows] = []
         kept = start = 0
         while kept < self.max_rows and start < len(found):  # one pass unless a pair fails
@@ -260,41 +254,29 @@ class CollisionAvoidance:
         self, jacobian: NDArray[np.float64], batch: list[tuple[float, int, pin.DistanceResult]]
     ) -> _Rows:
         """The rows of the pairs of ``batch`` (distance, pair, coal result) that have witness
-        points and a normal, in ``batch``'s order.
-
-        ``jacobian`` (3, 1, 3, nv): the joints' ``WORLD`` Jacobian, linear rows then angular
-        rows twice, C-contiguous. Each pair's numbers are, to the bit, those of the pair alone
-        with ``getJointJacobian``: NumPy's batched ``matmul`` runs one ``gemv`` per pair and
-        side on the same layouts.
-        """
-        count = len(batch)
-        results = [result for _, _, result in batch]
-        distances = np.array([gap for gap, _, _ in batch])
-        points = np.array(
-            [result.getNearestPoint1() for result in results]
-            + [result.getNearestPoint2() for result in results]
-        ).reshape(2, count, 3)
-        coal_normals = self._no_normals[:count]
-        if any(not abs(gap) > NORMAL_FROM_POINTS for gap, _, _ in batch):  # a contact: |d| ~ 0
-            coal_normals = np.array([result.normal for result in results])
-        raw, raw_columns, valid = witness_normals(
-            distances, points, coal_normals, NORMAL_FROM_POINTS
-        )
-        weights, all_valid = unit_normals_and_moments(raw, raw @ raw_columns, valid, points)
+        points and a normal, in ``batch``'s order; ``jacobian`` (6, nv): the joints' ``WORLD``
+        Jacobian."""
+        results = np.empty((len(batch), 10))
+        for r, (gap, _, result) in enumerate(batch):
+            results[r, 0] = gap
+            results[r, 1:4] = result.getNearestPoint1()
+            results[r, 4:7] = result.getNearestPoint2()
+            if not abs(gap) > NORMAL_FROM_POINTS:  # a contact: the normal is coal's
+                results[r, 7:] = result.normal
         pairs = np.array([k for _, k, _ in batch], dtype=np.int64)
-        if not all_valid:  # no witness points, or no normal
-            pairs, distances, points = pairs[valid], distances[valid], points[:, valid]
-            weights = np.ascontiguousarray(weights[:, valid])
-        # d_dot = n^T (v_b(p_b) - v_a(p_a)) with v(p) = v_O + w x p (WORLD Jacobian): each side
-        # is n^T J_lin + (p x n)^T J_ang on its joint's columns
-        rates = weights @ jacobian
-        damper = damper_rows(rates, self._support, self._joint_first, self._joint_second, pairs)
-        return _Rows(pairs.tolist(), distances, points[0], points[1], weights[0], damper)
+        rows, normals, valid = damper_rows(
+            results, jacobian, self._support, self._joint_first, self._joint_second, pairs,
+            NORMAL_FROM_POINTS,
+        )  # fmt: skip
+        if not valid.all():  # no witness points, or no normal
+            results, pairs = results[valid], pairs[valid]
+            rows, normals = rows[valid], normals[valid]
+        return _Rows(pairs.tolist(), results[:, 0], results[:, 1:4], results[:, 4:7], normals, rows)
 
 
 class _Rows(NamedTuple):
-    """The kept pairs (indices, closest first) with their distances (k,) m, witness points and
-    normals (k, 1, 3), and rows (k, nv)."""
+    """The kept pairs (indices, closest first) with their distances (k,) m, witness points
+    (k, 3) m, unit normals (k, 3) and rows (k, nv)."""
 
     pairs: list[int]
     distances: NDArray[np.float64]

@@ -1,5 +1,5 @@
 """Compiled helpers of :class:`~wbc.constraints.CollisionAvoidance` (numba): the broad phase
-over every pair in one call (bounding spheres and boxes).
+over every pair in one call (bounding spheres and boxes), and the kept pairs' rows in one call.
 
 Placements are rows of 12 numbers (see :func:`~wbc.constraints.geometry.placement_view`): the
 rotation ``R`` column-major (``R[i, j]`` at ``3 j + i``), then the translation (m).
@@ -84,88 +84,71 @@ def broad_phase(
 
 
 @njit(cache=True)
-def witness_normals(
-    distance: Vector, points: NDArray[np.float64], coal_normal: Matrix, normal_from_points: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
-    """Each pair's normal before normalisation: ``(p_b - p_a) / d``, or coal's normal
-    ``coal_normal`` (k, 3) when ``|d| <= normal_from_points`` (m); and whether both witness
-    points (``points`` (2, k, 3), m: ``p_a`` then ``p_b``) are finite (k,). ``distance`` (k,) m.
-
-    The normals come as two views of one buffer, rows (k, 1, 3) and columns (k, 3, 1), for
-    NumPy's ``rows @ columns`` (np.linalg.norm's ``ddot``, to the bit). A pair without finite
-    points gets a zero normal.
-    """
-    count = distance.shape[0]
-    normals = np.zeros((count, 3))
-    valid = np.zeros(count, np.bool_)
-    for r in range(count):
-        finite = True
-        for side in range(2):
-            for i in range(3):
-                finite = finite and math.isfinite(points[side, r, i])
-        if not finite:
-            continue
-        valid[r] = True
-        if abs(distance[r]) > normal_from_points:
-            for i in range(3):
-                normals[r, i] = (points[1, r, i] - points[0, r, i]) / distance[r]
-        else:
-            for i in range(3):
-                normals[r, i] = coal_normal[r, i]
-    return normals.reshape((count, 1, 3)), normals.reshape((count, 3, 1)), valid
-
-
-@njit(cache=True)
-def unit_normals_and_moments(
-    normals: NDArray[np.float64],
-    squares: NDArray[np.float64],
-    valid: NDArray[np.bool_],
-    points: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], bool]:
-    """The unit normals ``n / |n|`` and, per side, the moment ``p x n`` of the unit normal at
-    each witness point (``points`` (2, k, 3), m), as ``np.cross`` computes it, stacked (3, k,
-    1, 3): ``n``, ``p_a x n``, ``p_b x n``. ``|n|^2`` is ``squares`` (k, 1, 1). ``valid`` (k,)
-    is updated in place: a pair is kept when its norm is finite and within 1e-3 of 1 (else: no
-    normal, e.g. a BVH mesh in contact). Also returns whether every pair is valid."""
-    count = normals.shape[0]
-    weights = np.zeros((3, count, 1, 3))
-    for r in range(count):
-        norm = math.sqrt(squares[r, 0, 0])
-        if not (valid[r] and math.isfinite(norm) and abs(norm - 1.0) <= 1e-3):
-            valid[r] = False
-            continue
-        n = weights[0, r, 0]
-        for i in range(3):
-            n[i] = normals[r, 0, i] / norm
-        for side in range(2):
-            p = points[side, r]
-            moment = weights[1 + side, r, 0]
-            moment[0] = p[1] * n[2] - p[2] * n[1]
-            moment[1] = p[2] * n[0] - p[0] * n[2]
-            moment[2] = p[0] * n[1] - p[1] * n[0]
-    return weights, bool(valid.all())
-
-
-@njit(cache=True)
 def damper_rows(
-    rates: NDArray[np.float64],
+    results: Matrix,
+    jacobian: Matrix,
     support: NDArray[np.bool_],
     joint_first: Indices,
     joint_second: Indices,
     pairs: Indices,
-) -> Matrix:
-    """``-(n^T J_b(p_b) - n^T J_a(p_a))`` (k, nv) of the pairs ``pairs`` (k,) from ``rates``
-    (3, k, 1, nv): ``n^T J_lin``, ``(p_a x n)^T J_ang``, ``(p_b x n)^T J_ang`` with the full
-    ``WORLD`` Jacobian; each side keeps only its joint's ``support`` (njoints, nv) columns.
-    ``joint_first``/``joint_second``: every pair's parent joints."""
+    normal_from_points: float,
+) -> tuple[Matrix, Matrix, NDArray[np.bool_]]:
+    """The damper rows ``-n^T (J_b(p_b) - J_a(p_a))`` (k, nv) of the pairs ``pairs`` (k,),
+    their unit normals ``n`` (k, 3) from a to b, and which pairs have both (k,).
+
+    ``results`` (k, 10), one row per pair from coal: the signed distance ``d`` (m), the witness
+    points ``p_a`` and ``p_b`` (world, m), coal's normal. The normal is ``(p_b - p_a) / d``, or
+    coal's when ``|d| <= normal_from_points`` (m); a pair is valid when its points are finite
+    and its normal's norm is within 1e-3 of 1 (else, e.g. a BVH mesh in contact, its row is
+    zero). ``jacobian`` (6, nv): the joints' ``WORLD`` Jacobian (linear rows, then angular), in
+    which the velocity of a point ``p`` of a joint is ``J_lin q_dot + (J_ang q_dot) x p``, so
+    ``n^T J(p) = n^T J_lin + (p x n)^T J_ang`` on the joint's ``support`` (njoints, nv) columns.
+    ``joint_first``/``joint_second``: every pair's parent joints.
+    """
     count = pairs.shape[0]
-    nv = rates.shape[3]
-    rows = np.empty((count, nv))
+    nv = jacobian.shape[1]
+    rows = np.zeros((count, nv))
+    normals = np.zeros((count, 3))
+    valid = np.zeros(count, np.bool_)
+    normal = np.empty(3)
+    moments = np.empty((2, 3))
     for r in range(count):
+        distance = results[r, 0]
+        finite = True
+        for i in range(1, 7):
+            finite = finite and math.isfinite(results[r, i])
+        if not finite:
+            continue
+        square = 0.0
+        for i in range(3):
+            if abs(distance) > normal_from_points:
+                normal[i] = (results[r, 4 + i] - results[r, 1 + i]) / distance
+            else:
+                normal[i] = results[r, 7 + i]
+            square += normal[i] * normal[i]
+        norm = math.sqrt(square)
+        if not (math.isfinite(norm) and abs(norm - 1.0) <= 1e-3):
+            continue
+        valid[r] = True
+        for i in range(3):
+            normal[i] /= norm
+            normals[r, i] = normal[i]
+        for side in range(2):
+            p = results[r, 1 + 3 * side : 4 + 3 * side]
+            moments[side, 0] = p[1] * normal[2] - p[2] * normal[1]
+            moments[side, 1] = p[2] * normal[0] - p[0] * normal[2]
+            moments[side, 2] = p[0] * normal[1] - p[1] * normal[0]
         a = joint_first[pairs[r]]
         b = joint_second[pairs[r]]
         for c in range(nv):
-            rate_a = rates[0, r, 0, c] + rates[1, r, 0, c] if support[a, c] else 0.0
-            rate_b = rates[0, r, 0, c] + rates[2, r, 0, c] if support[b, c] else 0.0
-            rows[r, c] = -(rate_b - rate_a)
-    return rows
+            linear = 0.0
+            angular_a = 0.0
+            angular_b = 0.0
+            for i in range(3):
+                linear += normal[i] * jacobian[i, c]
+                angular_a += moments[0, i] * jacobian[3 + i, c]
+                angular_b += moments[1, i] * jacobian[3 + i, c]
+            rate_a = linear + angular_a if support[a, c] else 0.0
+            rate_b = linear + angular_b if support[b, c] else 0.0
+            rows[r, c] = rate_a - rate_b
+    return rows, normals, valid
