@@ -12,29 +12,14 @@ from robots.collision import setter_collision_model
 from tests.helpers import random_configuration
 from wbc import Configuration
 from wbc.constraints import CollisionAvoidance, bounding_spheres, bounding_volumes
-from wbc.constraints.geometry import joint_supports, placement_copy, placement_view
+from wbc.constraints.geometry import joint_supports
 from wbc.constraints.kernels import broad_phase, damper_rows
+from wbc.placements import placement_copy
 
 
 @pytest.fixture(scope="module")
 def setter_model(dual_panda):
     return setter_collision_model(dual_panda)
-
-
-def test_placement_view_follows_every_update(dual_panda, setter_model):
-    data, geometry_data = dual_panda.model.createData(), pin.GeometryData(setter_model)
-    view = placement_view(geometry_data)
-    assert view is not None and view.shape == (len(setter_model.geometryObjects), 12)
-    assert not view.flags.writeable
-    rng = np.random.default_rng(0)
-    for _ in range(3):
-        q = random_configuration(dual_panda, rng)
-        pin.updateGeometryPlacements(dual_panda.model, data, setter_model, geometry_data, q)
-        expected = [
-            np.concatenate([m.rotation.ravel("F"), m.translation]) for m in geometry_data.oMg
-        ]
-        np.testing.assert_array_equal(view, expected)
-        np.testing.assert_array_equal(placement_copy(geometry_data), expected)
 
 
 def test_joint_supports_are_the_nonzero_columns_of_each_joint_jacobian(dual_panda):
@@ -86,7 +71,7 @@ def test_broad_phase_keeps_the_pairs_within_reach_of_both_bounds(dual_panda, set
              _box_gaps(homogeneous, centres, half_extents, first, world[second])], axis=1,
         )  # fmt: skip
         kept = broad_phase(
-            placement_copy(geometry_data), centres, half_extents, first, second, reach,
+            placement_copy(geometry_data.oMg), centres, half_extents, first, second, reach,
         )  # fmt: skip
         assert kept.dtype == np.int64 and 0 < len(kept) < len(first)
         # NumPy's sums and the kernel's may differ in the last bit: only at the boundary

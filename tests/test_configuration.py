@@ -66,3 +66,32 @@ def test_integrate_matches_pinocchio(dual_panda, rng):
         config.integrate(velocity, 0.01),
         pin.integrate(dual_panda.model, dual_panda.q_home, 0.01 * velocity),
     )
+
+
+@pytest.mark.parametrize("viewed", [True, False], ids=["view", "copy"])
+def test_frame_placements_follow_every_update(dual_panda, rng, monkeypatch, viewed):
+    """The frame rows, positions and rotations equal Pinocchio's oMf after each update, whether
+    they view Pinocchio's storage or (another layout) are copied once per update; read-only."""
+    if not viewed:
+        monkeypatch.setattr("wbc.configuration.placement_view", lambda placements: None)
+    config = Configuration(dual_panda.model)
+    frame = config.get_frame_id(dual_panda.paddle_frame)
+    for _ in range(3):
+        config.update(random_configuration(dual_panda, rng))
+        rows = config.frame_placements
+        assert rows.shape == (dual_panda.model.nframes, 12) and not rows.flags.writeable
+        placement = config.data.oMf[frame]
+        np.testing.assert_array_equal(rows[frame, 9:], placement.translation)
+        np.testing.assert_array_equal(config.get_frame_position(frame), placement.translation)
+        np.testing.assert_array_equal(
+            config.get_frame_rotation(dual_panda.paddle_frame), placement.rotation
+        )
+        with pytest.raises(ValueError):
+            config.get_frame_position(frame)[0] = 0.0
+
+
+def test_data_cannot_be_replaced(dual_panda):
+    """The frame rows view the configuration's own data: it is a read-only property."""
+    config = Configuration(dual_panda.model)
+    with pytest.raises(AttributeError):
+        config.data = dual_panda.model.createData()  # type: ignore[misc]

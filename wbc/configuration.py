@@ -13,6 +13,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InvalidArgumentError, UnknownNameError
+from .placements import placement_copy, placement_view, rotation_of
 from .validation import as_finite_vector, finite_vector
 
 
@@ -38,12 +39,43 @@ class Configuration:
                 f"model must be a pinocchio.Model, got {type(model).__name__}"
             )
         self.model = model
-        self.data = model.createData()
+        self._data = model.createData()
+        #: Zero-copy view of ``data.oMf`` (None: copied after each update instead).
+        self._view = placement_view(self._data.oMf)
+        self._frame_rows = self._view
         self._frame_ids = {frame.name: index for index, frame in enumerate(model.frames)}
         self._jacobians: dict[int, NDArray[np.float64]] = {}
         self._q = np.zeros(model.nq)
         self._revision = 0
         self.update(pin.neutral(model) if q is None else q)
+
+    @property
+    def data(self) -> pin.Data:
+        """The Pinocchio data of the current configuration (read it; :meth:`update` writes it)."""
+        return self._data
+
+    @property
+    def frame_placements(self) -> NDArray[np.float64]:
+        """Every frame's placement in the world, shape ``(nframes, 12)``, read-only and shared:
+        the rotation column-major (``R[i, j]`` at ``3 j + i``), then the translation (m); see
+        :mod:`wbc.placements`. Valid until the next :meth:`update` (do not keep it longer)."""
+        rows = self._frame_rows
+        if rows is None:  # Pinocchio's storage could not be viewed: copied once per update
+            rows = self._frame_rows = placement_copy(self._data.oMf)
+            rows.setflags(write=False)
+        return rows
+
+    def get_frame_position(self, frame: str | int) -> NDArray[np.float64]:
+        """Origin of ``frame`` in the world, shape ``(3,)`` (m): a read-only view, valid until
+        the next :meth:`update`."""
+        frame_id = frame if isinstance(frame, int) else self.get_frame_id(frame)
+        return self.frame_placements[frame_id, 9:]
+
+    def get_frame_rotation(self, frame: str | int) -> NDArray[np.float64]:
+        """Rotation of ``frame`` in the world, shape ``(3, 3)``: a read-only view, valid until
+        the next :meth:`update`."""
+        frame_id = frame if isinstance(frame, int) else self.get_frame_id(frame)
+        return rotation_of(self.frame_placements[frame_id])
 
     @property
     def nq(self) -> int:
@@ -73,9 +105,10 @@ class Configuration:
             as_finite_vector(q_checked, self.nq, "q")  # raises, naming the problem
         q_checked.setflags(write=False)
         self._q = q_checked
-        pin.computeJointJacobians(self.model, self.data, q_checked)
-        pin.updateFramePlacements(self.model, self.data)
+        pin.computeJointJacobians(self.model, self._data, q_checked)
+        pin.updateFramePlacements(self.model, self._data)
         self._jacobians.clear()
+        self._frame_rows = self._view
         self._revision += 1
 
     def get_frame_id(self, frame_name: str) -> int:
@@ -92,7 +125,7 @@ class Configuration:
     def get_transform_frame_to_world(self, frame: str | int) -> pin.SE3:
         """Placement of ``frame`` in the world (a copy): ``p_world = T @ p_frame``."""
         frame_id = frame if isinstance(frame, int) else self.get_frame_id(frame)
-        return pin.SE3(self.data.oMf[frame_id])
+        return pin.SE3(self._data.oMf[frame_id])
 
     def get_frame_jacobian(self, frame: str | int) -> NDArray[np.float64]:
         """Frame Jacobian, shape ``(6, nv)``: rows ``[linear; angular]``, world-aligned axes.
@@ -103,7 +136,7 @@ class Configuration:
         jacobian = self._jacobians.get(frame_id)
         if jacobian is None:
             jacobian = pin.getFrameJacobian(
-                self.model, self.data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+                self.model, self._data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             )
             jacobian.setflags(write=False)
             self._jacobians[frame_id] = jacobian

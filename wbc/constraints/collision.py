@@ -32,14 +32,13 @@ from numpy.typing import NDArray
 
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError, ModelMismatchError
+from ..placements import placement_copy, placement_view
 from ..validation import as_positive
 from .geometry import (
     GeometryPair,
     joint_supports,
     pair_bounds,
     pair_model,
-    placement_copy,
-    placement_view,
     resolve_pairs,
 )
 from .kernels import broad_phase, damper_rows
@@ -161,7 +160,7 @@ class CollisionAvoidance:
             geometry_model, self._first, self._second, self.influence_distance, BOX_MARGIN
         )
         #: Zero-copy view of ``_geometry_data.oMg`` (None: copied after each update).
-        self._placements = placement_view(self._geometry_data)
+        self._placements = placement_view(self._geometry_data.oMg)
         self._cached: tuple[Configuration, int] | None = None
         empty = np.zeros((0, 3))
         self._no_rows = self._kept = _Rows(
@@ -213,7 +212,7 @@ class CollisionAvoidance:
         pin.updateGeometryPlacements(self.model, config.data, model, data)
         placements = self._placements
         if placements is None:
-            placements = placement_copy(data)
+            placements = placement_copy(data.oMg)
         candidates = broad_phase(placements, *self._bounds)
         found: list[tuple[float, int, pin.DistanceResult]] = []
         unresolved: list[tuple[str, str]] = []

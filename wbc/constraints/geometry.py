@@ -191,45 +191,6 @@ def joint_supports(model: pin.Model) -> NDArray[np.bool_]:
     return support
 
 
-#: Bytes of one ``pinocchio.SE3`` in a ``std::vector``: a column-major 3x3 rotation, then the
-#: translation (12 doubles).
-SE3_BYTES = 96
-
-
-def placement_view(geometry_data: pin.GeometryData) -> NDArray[np.float64] | None:
-    """``geometry_data.oMg`` as a read-only (n, 12) view of Pinocchio's own storage: each
-    geometry's world rotation column-major (``R[i, j]`` at column ``3 j + i``), then its
-    translation (m). It follows every ``updateGeometryPlacements`` at no cost; keep
-    ``geometry_data`` alive as long as the view.
-
-    None when the storage is not the expected contiguous ``std::vector<SE3>`` (checked element
-    by element): then use :func:`placement_copy` after each update.
-    """
-    placements = geometry_data.oMg
-    count = len(placements)
-    if count == 0:
-        return None
-    rotation = placements[0].rotation
-    start = rotation.ctypes.data
-    contiguous = rotation.strides == (8, 24) and all(
-        placements[i].rotation.ctypes.data == start + i * SE3_BYTES
-        and placements[i].translation.ctypes.data == start + i * SE3_BYTES + 72
-        for i in range(count)
-    )
-    if not contiguous:
-        return None
-    view: NDArray[np.float64] = np.lib.stride_tricks.as_strided(
-        rotation, shape=(count, 12), strides=(SE3_BYTES, 8), writeable=False
-    )
-    return view
-
-
-def placement_copy(geometry_data: pin.GeometryData) -> NDArray[np.float64]:
-    """The current ``geometry_data.oMg`` as an (n, 12) array laid out as :func:`placement_view`."""
-    rows = [np.concatenate([m.rotation.ravel("F"), m.translation]) for m in geometry_data.oMg]
-    return np.array(rows).reshape(-1, 12)
-
-
 def convex_geometry_model(geometry_model: pin.GeometryModel) -> pin.GeometryModel:
     """A copy of ``geometry_model`` with every BVH mesh replaced by its convex hull.
 

@@ -1,7 +1,7 @@
 """Compiled helpers of :class:`~wbc.constraints.CollisionAvoidance` (numba): the broad phase
 over every pair in one call (bounding spheres and boxes), and the kept pairs' rows in one call.
 
-Placements are rows of 12 numbers (see :func:`~wbc.constraints.geometry.placement_view`): the
+Placements are rows of 12 numbers (see :mod:`wbc.placements`): the
 rotation ``R`` column-major (``R[i, j]`` at ``3 j + i``), then the translation (m).
 """
 

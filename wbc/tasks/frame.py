@@ -112,7 +112,7 @@ class FrameTask(Task):
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``[p_d - p; log3(R_d R^T)]``, shape ``(6,)`` (m, rad; world axes)."""
         error = np.empty(6)
-        np.subtract(self._target.translation, config.data.oMf[self.frame_id].translation, error[:3])
+        np.subtract(self._target.translation, config.get_frame_position(self.frame_id), error[:3])
         error[3:] = self._rotation(config).error
         return error
 
@@ -138,6 +138,6 @@ class FrameTask(Task):
         cached_config, revision, cached = self._cache
         if cached is not None and cached_config is config and revision == config.revision:
             return cached
-        computed = rotation_error(config.data.oMf[self.frame_id].rotation, self._target.rotation)
+        computed = rotation_error(config.get_frame_rotation(self.frame_id), self._target.rotation)
         self._cache = (config, config.revision, computed)
         return computed

@@ -16,32 +16,32 @@ Matrix = NDArray[np.float64]
 
 @njit(cache=True)
 def relative_placement(
-    placement_1: Matrix,
-    placement_2: Matrix,
+    placement_1: Vector,
+    placement_2: Vector,
     target_rotation: Matrix,
     target_translation: Vector,
 ) -> Matrix:
     """Frame 1's placement in frame 2 against its target ``(R_d12, p_d12)``, packed in one
     (5, 3) array (one array to return is cheaper than three).
 
-    From the world placements ``[R_1 p_1; 0 1]`` and ``[R_2 p_2; 0 1]`` (4, 4): row 0 is the
-    offset ``p_1 - p_2`` (world, m), row 1 the position error ``p_d12 - R_2^T (p_1 - p_2)``
-    (frame 2's axes, m), rows 2:5 the rotation mismatch ``R_d12 R_12^T`` with
-    ``R_12 = R_2^T R_1``.
+    From the world placements of frames 1 and 2 as rows (12,) of :mod:`wbc.placements`
+    (``R[i, j]`` at ``3 j + i``, then ``p``): row 0 is the offset ``p_1 - p_2`` (world, m),
+    row 1 the position error ``p_d12 - R_2^T (p_1 - p_2)`` (frame 2's axes, m), rows 2:5 the
+    rotation mismatch ``R_d12 R_12^T`` with ``R_12 = R_2^T R_1``.
     """
     out = np.empty((5, 3))
     for i in range(3):
-        out[0, i] = placement_1[i, 3] - placement_2[i, 3]
+        out[0, i] = placement_1[9 + i] - placement_2[9 + i]
     relative = np.empty((3, 3))  # R_12 = R_2^T R_1
     for i in range(3):
         position = 0.0
         for k in range(3):
-            position += placement_2[k, i] * out[0, k]
+            position += placement_2[3 * i + k] * out[0, k]
         out[1, i] = target_translation[i] - position
         for j in range(3):
             value = 0.0
             for k in range(3):
-                value += placement_2[k, i] * placement_1[k, j]
+                value += placement_2[3 * i + k] * placement_1[3 * j + k]
             relative[i, j] = value
     for i in range(3):
         for j in range(3):
@@ -54,7 +54,7 @@ def relative_placement(
 
 @njit(cache=True)
 def relative_jacobian(
-    placement_2: Matrix,
+    placement_2: Vector,
     relative: Matrix,
     log_jacobian: Matrix,
     jacobian_1: Matrix,
@@ -62,9 +62,9 @@ def relative_jacobian(
 ) -> Matrix:
     """``[R_2^T (J_v1 - J_v2 + [o]_x J_w2) ; Jlog R_2^T (J_w1 - J_w2)]``, shape ``(6, nv)``.
 
-    ``placement_2`` is frame 2's ``[R_2 p_2; 0 1]`` (4, 4), ``relative`` the output of
-    :func:`relative_placement` (its row 0 is ``o = p_1 - p_2``, world), ``log_jacobian``
-    ``Jlog3`` of the rotation mismatch (3, 3), ``jacobian_1``/``jacobian_2`` the frames'
+    ``placement_2`` is frame 2's placement row (12,) (``R_2[i, j]`` at ``3 j + i``),
+    ``relative`` the output of :func:`relative_placement` (its row 0 is ``o = p_1 - p_2``,
+    world), ``log_jacobian`` ``Jlog3`` of the rotation mismatch (3, 3), ``jacobian_1``/``jacobian_2`` the frames'
     world-aligned Jacobians ``[J_v; J_w]`` (6, nv).
     """
     log_rotated = np.empty((3, 3))  # Jlog R_2^T
@@ -72,7 +72,7 @@ def relative_jacobian(
         for j in range(3):
             value = 0.0
             for k in range(3):
-                value += log_jacobian[i, k] * placement_2[j, k]
+                value += log_jacobian[i, k] * placement_2[3 * k + j]
             log_rotated[i, j] = value
     o0, o1, o2 = relative[0, 0], relative[0, 1], relative[0, 2]
     nv = jacobian_1.shape[1]
@@ -89,9 +89,9 @@ def relative_jacobian(
         angular[2] = jacobian_1[5, c] - w2
         for i in range(3):
             out[i, c] = (
-                placement_2[0, i] * linear[0]
-                + placement_2[1, i] * linear[1]
-                + placement_2[2, i] * linear[2]
+                placement_2[3 * i] * linear[0]
+                + placement_2[3 * i + 1] * linear[1]
+                + placement_2[3 * i + 2] * linear[2]
             )
             out[3 + i, c] = (
                 log_rotated[i, 0] * angular[0]

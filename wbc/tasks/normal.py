@@ -110,6 +110,6 @@ class NormalTask(Task):
         cached_config, revision, rotation = self._rotation_cache
         if cached_config is config and revision == config.revision:
             return rotation
-        rotation = np.array(config.data.oMf[self.frame_id].rotation)
+        rotation = config.get_frame_rotation(self.frame_id)
         self._rotation_cache = (config, config.revision, rotation)
         return rotation

@@ -91,7 +91,7 @@ class OrientationTask(Task):
 
     def compute_rotation(self, config: Configuration) -> NDArray[np.float64]:
         """The frame's rotation in the world, shape ``(3, 3)`` (a copy)."""
-        return np.array(config.data.oMf[self.frame_id].rotation)
+        return config.get_frame_rotation(self.frame_id).copy()
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``log3(R_d R^T)``, shape ``(3,)`` (rad, world axes)."""
@@ -116,6 +116,6 @@ class OrientationTask(Task):
         cached_config, revision, cached = self._cache
         if cached is not None and cached_config is config and revision == config.revision:
             return cached
-        computed = rotation_error(config.data.oMf[self.frame_id].rotation, self._target)
+        computed = rotation_error(config.get_frame_rotation(self.frame_id), self._target)
         self._cache = (config, config.revision, computed)
         return computed

@@ -37,7 +37,7 @@ class PositionTask(Task):
 
     def compute_position(self, config: Configuration) -> NDArray[np.float64]:
         """The frame's origin in the world, shape ``(3,)`` (m)."""
-        return np.array(config.data.oMf[self.frame_id].translation)
+        return config.get_frame_position(self.frame_id).copy()
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``p_d - p``, shape ``(3,)`` (m)."""

@@ -58,9 +58,9 @@ class RelativePoseTask(Task):
         self.reference_frame = reference_frame
         self._target_rotation = np.eye(3)
         self._target_translation = np.zeros(3)
-        # (config, revision, placement_2 (4, 4), relative_placement's (5, 3) output)
+        # (config, revision, placement_2 (12,), relative_placement's (5, 3) output)
         self._cache: tuple[Configuration | None, int, NDArray[np.float64], NDArray[np.float64]]
-        self._cache = (None, -1, np.eye(4), np.empty((5, 3)))
+        self._cache = (None, -1, np.zeros(12), np.empty((5, 3)))
         if target is not None:
             self.set_target(target)
 
@@ -74,7 +74,7 @@ class RelativePoseTask(Task):
             raise InvalidArgumentError(f"target must be finite, got\n{target}")
         self._target_rotation = np.array(target.rotation)
         self._target_translation = np.array(target.translation)
-        self._cache = (None, -1, np.eye(4), np.empty((5, 3)))  # the errors depend on the target
+        self._cache = (None, -1, np.zeros(12), np.empty((5, 3)))  # the errors depend on the target
 
     @property
     def target(self) -> pin.SE3:
@@ -108,14 +108,17 @@ class RelativePoseTask(Task):
         )
 
     def _relative(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Frame 2's placement (4, 4) and :func:`~wbc.tasks.kernels.relative_placement`'s
-        (5, 3) output (offset, position error, rotation mismatch), once per update."""
+        """Frame 2's placement row (12,) (:attr:`Configuration.frame_placements
+        <wbc.configuration.Configuration.frame_placements>`) and
+        :func:`~wbc.tasks.kernels.relative_placement`'s (5, 3) output (offset, position error,
+        rotation mismatch), once per update."""
         cached_config, revision, placement_2, relative = self._cache
         if cached_config is config and revision == config.revision:
             return placement_2, relative
-        placement_2 = config.data.oMf[self.reference_frame_id].homogeneous
+        placements = config.frame_placements
+        placement_2 = placements[self.reference_frame_id]
         relative = relative_placement(
-            config.data.oMf[self.frame_id].homogeneous, placement_2, self._target_rotation,
+            placements[self.frame_id], placement_2, self._target_rotation,
             self._target_translation,
         )  # fmt: skip
         self._cache = (config, config.revision, placement_2, relative)
