@@ -237,13 +237,14 @@ def descend_levels(
             curvature = np.full(free, 1.0 + regularisation)
             rank = free
         else:
-            projected = np.ascontiguousarray(A @ basis)
+            # M = A Z, and the free directions along M's V: Z V (A and V themselves while Z = I)
+            projected = np.ascontiguousarray(A) if basis_is_identity else A @ basis
             target = b - A @ x
             u, singular_values, vh = level_svd(projected)
             count = singular_values.shape[0]
             largest = singular_values[0] if count else 0.0
             rank = rank_of(singular_values, largest, tolerances.rank_rtol, tolerances.rank_atol)
-            rotated = np.ascontiguousarray(basis @ vh.T)  # free directions along M's V
+            rotated = np.ascontiguousarray(vh.T if basis_is_identity else basis @ vh.T)
             squares = singular_values * singular_values
             regularisation = level_regularisation(
                 tolerances.damping_squared, tolerances.regularisation, squares.sum() + own_size
