@@ -209,7 +209,7 @@ class Controller:
         timings = TickTimings(
             assembled - start,
             solved - assembled,
-            tuple([level.solve_time for level in solution.levels]),
+            solution.solve_times,
         )  # positional: cheaper than keywords, in the order of the fields
         return TickResult(q_dot, solution, self._assembly.names, problem, bounds, fallback, timings)
 

@@ -48,7 +48,7 @@ from .kernels import (
 from .linalg import full_svd
 from .problem import Box, LevelLayout, StackedLevels
 from .reports import KIND_STATUS, Pending, PendingFields, backend_report, handed_on
-from .results import LevelReport, LevelStatus, LexicographicResult
+from .results import LevelStatus, LexicographicResult
 from .tolerances import RANK_ATOL, RANK_RTOL
 
 
@@ -157,17 +157,7 @@ class LexicographicSolver:
             residuals = residual_norms(Stack(*stack), x).tolist()
             violations = violation_norms(Stack(*stack), x).tolist()
         # A Pending holds a LevelReport's fields after the residual and the violation, in order.
-        return LexicographicResult(
-            x,
-            tuple(
-                [
-                    LevelReport(residual, violation, *report)
-                    for residual, violation, report in zip(
-                        residuals, violations, reports, strict=True
-                    )
-                ]
-            ),
-        )
+        return LexicographicResult.deferred(x, reports, residuals, violations)
 
     def _solve_level(
         self,

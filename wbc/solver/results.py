@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
 from enum import StrEnum
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -86,7 +86,6 @@ class LevelReport(NamedTuple):
         return self.status.solved
 
 
-@dataclass(frozen=True)
 class LexicographicResult:
     """Result of a lexicographic (or null-space) solve.
 
@@ -95,32 +94,92 @@ class LexicographicResult:
     x:
         The solution, shape ``(n,)``: the last successfully solved level's optimum.
     levels:
-        One :class:`LevelReport` per level, in priority order.
+        One :class:`LevelReport` per level, in priority order (built on first access when the
+        solver gave its fields, :meth:`deferred`: a control loop that reads only ``x``, the
+        statuses or the residuals never builds them).
     """
 
-    x: NDArray[np.float64]
-    levels: tuple[LevelReport, ...]
+    __slots__ = ("_fields", "_levels", "_residuals", "_violations", "_x")
+
+    def __init__(self, x: NDArray[np.float64], levels: Sequence[LevelReport]) -> None:
+        self._x = x
+        self._levels: tuple[LevelReport, ...] | None = tuple(levels)
+        self._fields: Sequence[Sequence[Any]] = ()
+        self._residuals: list[float] = [level.residual for level in self._levels]
+        self._violations: list[float] = [level.violation for level in self._levels]
+
+    @classmethod
+    def deferred(
+        cls,
+        x: NDArray[np.float64],
+        fields: Sequence[Sequence[Any]],
+        residuals: list[float],
+        violations: list[float],
+    ) -> LexicographicResult:
+        """A result whose reports are built when first read: per level, the fields of a
+        :class:`LevelReport` after its residual and violation (status first), its residual
+        and its violation."""
+        result = cls.__new__(cls)
+        result._x = x
+        result._levels = None
+        result._fields = fields
+        result._residuals = residuals
+        result._violations = violations
+        return result
+
+    @property
+    def x(self) -> NDArray[np.float64]:
+        """The solution, shape ``(n,)``."""
+        return self._x
+
+    @property
+    def levels(self) -> tuple[LevelReport, ...]:
+        """One :class:`LevelReport` per level, in priority order."""
+        if self._levels is None:
+            self._levels = tuple(
+                [
+                    LevelReport(residual, violation, *fields)
+                    for residual, violation, fields in zip(
+                        self._residuals, self._violations, self._fields, strict=True
+                    )
+                ]
+            )
+        return self._levels
 
     @property
     def residuals(self) -> NDArray[np.float64]:
         """``||A_k x - b_k||`` for every level, shape ``(p,)``."""
-        return np.array([level.residual for level in self.levels])
+        return np.array(self._residuals, dtype=np.float64)
 
     @property
     def violations(self) -> NDArray[np.float64]:
         """``||max(C_k x - d_k, 0)||`` for every level, shape ``(p,)``."""
-        return np.array([level.violation for level in self.levels])
+        return np.array(self._violations, dtype=np.float64)
+
+    @property
+    def statuses(self) -> tuple[LevelStatus, ...]:
+        """The status of every level."""
+        if self._levels is None:
+            return tuple([fields[0] for fields in self._fields])
+        return tuple([level.status for level in self._levels])
+
+    @property
+    def solve_times(self) -> tuple[float, ...]:
+        """Every level's wall time (s), as in its report."""
+        if self._levels is None:
+            return tuple([fields[3] for fields in self._fields])
+        return tuple([level.solve_time for level in self._levels])
 
     @property
     def solved(self) -> bool:
         """True when every level was solved."""
-        return UNSOLVED.isdisjoint([level.status for level in self.levels])
+        return UNSOLVED.isdisjoint(self.statuses)
 
     @property
     def failed_level(self) -> int | None:
         """Index of the first level not solved (counted from 0), or None."""
-        for index, level in enumerate(self.levels):
-            if not level.solved:
+        for index, status in enumerate(self.statuses):
+            if not status.solved:
                 return index
         return None
 
@@ -134,7 +193,5 @@ class LexicographicResult:
         detail = f" ({level.detail})" if level.detail else ""
         return f"failed at level {index}: {level.status}{detail}"
 
-    @property
-    def statuses(self) -> tuple[LevelStatus, ...]:
-        """The status of every level."""
-        return tuple(level.status for level in self.levels)
+    def __repr__(self) -> str:
+        return f"LexicographicResult(x={self.x!r}, levels={self.levels!r})"
