@@ -18,3 +18,22 @@ def test_embodik_sees_wbc_distances(tmp_path):
         theirs = [distances[("obstacle_0", link)] for link in LINKS]
         ours = [pair.distance for pair in min_pair_distances(model, geometry, PAIRS, q[None])]
         np.testing.assert_allclose(theirs, ours, atol=1e-5)
+
+
+def test_collision_phases_add_up_and_take_turns_with_the_other_method():
+    """Each measured tick's phases sum to its total; the other method runs in blocks between
+    wbc's, and only its measured ticks are kept."""
+    from bench.collision_phases import BLOCK, PHASES, phases
+
+    calls = []
+
+    def beside() -> float:
+        calls.append(1)
+        return 1e-4
+
+    ticks, warmup = 3 * BLOCK, BLOCK
+    times = phases("b_binding", ticks, warmup, beside)
+    assert len(calls) == ticks + warmup  # one block before every block of wbc's ticks
+    np.testing.assert_array_equal(times["beside"], np.full(ticks, 1e-4))
+    np.testing.assert_allclose(times["total"], sum(times[name] for name in PHASES))
+    assert all(times[name].shape == (ticks,) and (times[name] >= 0).all() for name in PHASES[:3])
