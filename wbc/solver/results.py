@@ -104,7 +104,7 @@ class LexicographicResult:
     def __init__(self, x: NDArray[np.float64], levels: Sequence[LevelReport]) -> None:
         self._x = x
         self._levels: tuple[LevelReport, ...] | None = tuple(levels)
-        self._fields: Sequence[Sequence[Any]] = ()
+        self._fields: Sequence[Sequence[Any]] = [level[2:] for level in self._levels]
         self._residuals: list[float] = [level.residual for level in self._levels]
         self._violations: list[float] = [level.violation for level in self._levels]
 
@@ -159,16 +159,12 @@ class LexicographicResult:
     @property
     def statuses(self) -> tuple[LevelStatus, ...]:
         """The status of every level."""
-        if self._levels is None:
-            return tuple([fields[0] for fields in self._fields])
-        return tuple([level.status for level in self._levels])
+        return tuple([fields[0] for fields in self._fields])
 
     @property
     def solve_times(self) -> tuple[float, ...]:
         """Every level's wall time (s), as in its report."""
-        if self._levels is None:
-            return tuple([fields[3] for fields in self._fields])
-        return tuple([level.solve_time for level in self._levels])
+        return tuple([fields[3] for fields in self._fields])
 
     @property
     def solved(self) -> bool:
