@@ -83,6 +83,42 @@ def test_wrong_shapes_are_refused_at_construction(
         Controller(config, [ShapedTask(error_shape, jacobian_shape)])
 
 
+class RowsTask(ShapedTask):
+    """A user task that overrides ``compute_rows``; ``rows`` says what it returns."""
+
+    def __init__(self, rows):
+        super().__init__((2,))
+        self.rows = rows
+
+    def compute_rows(self, config):
+        return self.rows(config)
+
+
+@pytest.mark.parametrize(
+    ("rows", "message"),
+    [
+        (lambda config: np.zeros(2), r"compute_rows must return a tuple .*got ndarray"),
+        (lambda config: (np.zeros((2, 3)), np.zeros(2)), r"compute_rows .*\(2, 14\).*\(2, 3\)"),
+        (lambda config: (np.zeros((2, 14)), np.zeros(3)), r"compute_rows .*\(2,\).*\(3,\)"),
+    ],
+    ids=["not-a-pair", "jacobian-columns", "desired-long"],
+)
+def test_malformed_rows_are_refused_naming_compute_rows(dual_panda, rows, message):
+    config = Configuration(dual_panda.model)
+    with pytest.raises(TaskShapeError, match=rf"task 'shaped': {message}"):
+        Controller(config, [RowsTask(rows)])
+
+
+def test_rows_that_turn_malformed_during_the_run_are_refused(dual_panda):
+    config = Configuration(dual_panda.model)
+    task = RowsTask(lambda config: (np.zeros((2, config.nv)), np.zeros(2)))
+    controller = Controller(config, [task])
+    controller.compute_velocity(config, 0.002)
+    task.rows = lambda config: [np.zeros((2, config.nv)), np.zeros(2)]
+    with pytest.raises(TaskShapeError, match=r"compute_rows must return a tuple .*got list"):
+        controller.compute_velocity(config, 0.002)
+
+
 def test_a_task_that_forgot_super_init_gets_a_clear_error(dual_panda):
     config = Configuration(dual_panda.model)
     with pytest.raises(InvalidArgumentError, match=r"ForgetfulTask.*super\(\).__init__"):

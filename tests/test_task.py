@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tests.helpers import random_configuration
-from wbc import Configuration, Controller, PositionTask, Task
+from wbc import Configuration, Controller, NormalTask, PositionTask, PostureTask, Task
 
 
 class ConstantTask(Task):
@@ -84,3 +84,76 @@ def test_a_feedforward_overridden_by_a_subclass_or_on_an_instance_is_added(dual_
     np.testing.assert_array_equal(patched.compute_desired_velocity(config), [4.0, -5.0])
     tick = Controller(config, [patched]).compute_velocity(config, 0.002)
     np.testing.assert_array_equal(tick.desired_velocities[0], [4.0, -5.0])
+
+
+def _built_in_task(kind, robot, config, rng):
+    """A built-in task with fused rows, with random targets."""
+    if kind == "relative_pose":
+        return robot.make_closed_chain_task(config)
+    if kind == "normal":
+        task = NormalTask(config, robot.paddle_frame, axis=rng.normal(size=3), gain=7.0)
+        task.set_target(rng.normal(size=3), rng.normal(size=3))
+        return task
+    if kind == "position":
+        task = PositionTask(config, robot.paddle_frame, gain=3.0)
+        task.set_target(rng.normal(size=3), rng.normal(size=3))
+        return task
+    task = PostureTask(config, gain=2.0)
+    task.set_target(random_configuration(robot, rng))
+    return task
+
+
+@pytest.mark.parametrize("kind", ["relative_pose", "normal", "position", "posture"])
+def test_a_built_in_tasks_fused_rows_are_its_two_methods_exactly(dual_panda, rng, kind):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    task = _built_in_task(kind, dual_panda, config, rng)
+    assert type(task).fused
+    for _ in range(20):
+        config.update(random_configuration(dual_panda, rng))
+        jacobian, desired = task.compute_rows(config)
+        np.testing.assert_array_equal(jacobian, task.compute_jacobian(config))
+        np.testing.assert_array_equal(desired, task.compute_desired_velocity(config))
+
+
+@pytest.mark.parametrize(
+    "cls",
+    [OffsetPositionTask, ShiftedPositionTask, ScaledJacobianPositionTask, ConstantTask],
+    ids=lambda c: c.__name__,
+)
+def test_an_overriding_subclass_or_a_task_without_fused_rows_gets_its_methods(dual_panda, rng, cls):
+    config = Configuration(dual_panda.model, random_configuration(dual_panda, rng))
+    if cls is ConstantTask:
+        task: Task = ConstantTask(gain=3.0, name="constant")
+    else:
+        task = cls(config, dual_panda.paddle_frame, gain=5.0)
+        task.set_target(rng.normal(size=3), velocity=rng.normal(size=3))
+    assert not cls.fused
+    jacobian, desired = task.compute_rows(config)
+    np.testing.assert_array_equal(jacobian, task.compute_jacobian(config))
+    np.testing.assert_array_equal(desired, task.compute_desired_velocity(config))
+
+
+def test_a_method_overridden_on_an_instance_turns_the_fused_rows_off(dual_panda, rng):
+    config = Configuration(dual_panda.model, random_configuration(dual_panda, rng))
+    task = PositionTask(config, dual_panda.paddle_frame, gain=2.0)
+    task.compute_error = lambda config: np.array([1.0, 2.0, 3.0])  # type: ignore[method-assign]
+    np.testing.assert_array_equal(task.compute_rows(config)[1], [2.0, 4.0, 6.0])
+    tick = Controller(config, [task]).compute_velocity(config, 0.002)
+    np.testing.assert_array_equal(tick.desired_velocities[0], [2.0, 4.0, 6.0])
+
+
+class OwnFusedRowsTask(PositionTask):
+    """A subclass that overrides a method and brings its own fused rows."""
+
+    def compute_feedforward(self, config):
+        return np.ones(3)
+
+    def fused_rows(self, config):
+        return self.compute_jacobian(config), np.full(3, 9.0)
+
+
+def test_a_subclass_with_its_own_fused_rows_uses_them(dual_panda):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    task = OwnFusedRowsTask(config, dual_panda.paddle_frame)
+    assert OwnFusedRowsTask.fused
+    np.testing.assert_array_equal(task.compute_rows(config)[1], np.full(3, 9.0))

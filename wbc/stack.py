@@ -107,6 +107,9 @@ def check_task(task: Task, config: Configuration) -> None:
                 f"(dimension = {task.dimension}, nv = {config.nv}), got "
                 f"{type(value).__name__} of shape {actual}"
             )
+    _check_rows(
+        task, task.compute_rows(config), expected["compute_jacobian"], expected["compute_error"]
+    )
 
 
 class _Slot(NamedTuple):
@@ -174,13 +177,14 @@ class StackAssembly:
         for task, rows, is_shared, jacobian_shape, target_shape in self._slots:
             outputs = shared.get(id(task)) if is_shared else None
             if outputs is None:
-                outputs = (task.compute_jacobian(config), task.compute_desired_velocity(config))
+                outputs = task.compute_rows(config)
                 if (
-                    getattr(outputs[0], "shape", None) != jacobian_shape
+                    type(outputs) is not tuple
+                    or len(outputs) != 2
+                    or getattr(outputs[0], "shape", None) != jacobian_shape
                     or getattr(outputs[1], "shape", None) != target_shape
                 ):  # the common case checked inline; the error names the method and shapes
-                    _check_shape(task, "compute_jacobian", outputs[0], jacobian_shape)
-                    _check_shape(task, "compute_desired_velocity", outputs[1], target_shape)
+                    _check_rows(task, outputs, jacobian_shape, target_shape)
                 if is_shared:
                     shared[id(task)] = outputs
             jacobian, target = outputs
@@ -244,10 +248,26 @@ class StackAssembly:
         )
 
 
-def _check_shape(task: Task, method: str, value: object, shape: tuple[int, ...]) -> None:
-    actual = getattr(value, "shape", None)
-    if actual != shape:
+def _check_rows(
+    task: Task, outputs: object, jacobian_shape: tuple[int, int], target_shape: tuple[int]
+) -> None:
+    """Refuse ``compute_rows`` outputs that are not a Jacobian and a desired velocity; the
+    message names the method that returned them."""
+    if type(task).compute_rows is not Task.compute_rows:
+        methods = ("compute_rows", "compute_rows")
+    elif task.fused and not (task.fused_methods & task.__dict__.keys()):
+        methods = ("fused_rows", "fused_rows")
+    else:
+        methods = ("compute_jacobian", "compute_desired_velocity")
+    if not (isinstance(outputs, tuple) and len(outputs) == 2):
         raise TaskShapeError(
-            f"task {task.name!r}: {method} must return an array of shape {shape}, got "
-            f"{type(value).__name__} of shape {actual}"
+            f"task {task.name!r}: {methods[0]} must return a tuple (Jacobian, desired "
+            f"velocity), got {type(outputs).__name__}"
         )
+    for method, value, shape in zip(methods, outputs, (jacobian_shape, target_shape), strict=True):
+        actual = getattr(value, "shape", None)
+        if actual != shape:
+            raise TaskShapeError(
+                f"task {task.name!r}: {method} must return an array of shape {shape}, got "
+                f"{type(value).__name__} of shape {actual}"
+            )

@@ -10,6 +10,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .rotations import log3, log3_jacobian
+
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 
@@ -137,4 +139,65 @@ def map_rotated(matrix: Matrix, rotation: Matrix, vector: Vector) -> Vector:
     out = np.empty(k)
     for i in range(k):
         out[i] = matrix[i, 0] * local[0] + matrix[i, 1] * local[1] + matrix[i, 2] * local[2]
+    return out
+
+
+@njit(cache=True)
+def relative_pose_rows(
+    placement_1: Vector,
+    placement_2: Vector,
+    target_rotation: Matrix,
+    target_translation: Vector,
+    jacobian_1: Matrix,
+    jacobian_2: Matrix,
+    gain: float,
+) -> tuple[Matrix, Vector]:
+    """The relative-pose task's Jacobian (6, nv) and desired velocity ``gain * e`` (6,) in one
+    call: :func:`relative_placement`, then ``e = [p_d12 - p_12; log3(M)]`` and
+    :func:`relative_jacobian` with ``Jlog3(M)`` (arguments as theirs; ``gain`` in 1/s)."""
+    relative = relative_placement(placement_1, placement_2, target_rotation, target_translation)
+    rotation_error = log3(relative[2:])
+    jacobian = relative_jacobian(
+        placement_2, relative, log3_jacobian(rotation_error), jacobian_1, jacobian_2
+    )
+    desired = np.empty(6)
+    for i in range(3):
+        desired[i] = gain * relative[1, i]
+        desired[3 + i] = gain * rotation_error[i]
+    return jacobian, desired
+
+
+@njit(cache=True)
+def normal_rows(
+    selection: Matrix,
+    error_map: Matrix,
+    placement: Vector,
+    angular_jacobian: Matrix,
+    target_normal: Vector,
+    angular_velocity: Vector,
+    gain: float,
+) -> tuple[Matrix, Vector]:
+    """The normal task's Jacobian ``S R^T J_w`` (k, nv) and desired velocity
+    ``gain * E R^T n_d + S R^T w_d`` (k,) in one call: ``selection`` S and ``error_map`` E
+    (k, 3), the frame's placement row (12,) (``R[i, j]`` at ``3 j + i``), its world angular
+    Jacobian (3, nv), the target normal ``n_d`` and its angular velocity ``w_d`` (3,) (world)."""
+    rotation = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            rotation[i, j] = placement[3 * j + i]
+    jacobian = project_rows(selection, rotation, angular_jacobian)
+    error = map_rotated(error_map, rotation, target_normal)
+    feedforward = map_rotated(selection, rotation, angular_velocity)
+    desired = np.empty(selection.shape[0])
+    for i in range(selection.shape[0]):
+        desired[i] = gain * error[i] + feedforward[i]
+    return jacobian, desired
+
+
+@njit(cache=True)
+def gained_error(target: Vector, current: Vector, feedforward: Vector, gain: float) -> Vector:
+    """``feedforward + gain * (target - current)``, each (m,)."""
+    out = np.empty(target.shape[0])
+    for i in range(target.shape[0]):
+        out[i] = feedforward[i] + gain * (target[i] - current[i])
     return out

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
-from .kernels import map_rotated, project_rows
+from .kernels import map_rotated, normal_rows, project_rows
 from .task import Task
 
 
@@ -104,6 +104,14 @@ class NormalTask(Task):
         return map_rotated(
             self.selection, self._rotation(config), self._feedforward_angular_velocity
         )
+
+    def fused_rows(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``compute_jacobian`` and ``compute_desired_velocity`` in one compiled call."""
+        return normal_rows(
+            self.selection, self._error_map, config.frame_placements[self.frame_id],
+            config.get_frame_jacobian(self.frame_id)[3:], self._target_normal,
+            self._feedforward_angular_velocity, self.gain,
+        )  # fmt: skip
 
     def _rotation(self, config: Configuration) -> NDArray[np.float64]:
         """The frame's rotation ``R`` (3, 3) in the world, read once per configuration update."""

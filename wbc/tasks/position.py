@@ -7,6 +7,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..configuration import Configuration
 from ..validation import as_finite_vector
+from .kernels import gained_error
 from .task import Task
 
 
@@ -50,3 +51,10 @@ class PositionTask(Task):
     def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
         """``v_d``, shape ``(3,)`` (m/s)."""
         return self.feedforward_velocity
+
+    def fused_rows(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``compute_jacobian`` and ``compute_desired_velocity`` together (one compiled call)."""
+        return config.get_frame_jacobian(self.frame_id)[:3], gained_error(
+            self.target_position, config.get_frame_position(self.frame_id),
+            self.feedforward_velocity, self.gain,
+        )  # fmt: skip

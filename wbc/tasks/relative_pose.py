@@ -8,7 +8,8 @@ from numpy.typing import NDArray
 
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
-from .kernels import relative_jacobian, relative_placement
+from .kernels import relative_jacobian, relative_placement, relative_pose_rows
+from .rotations import log3, log3_jacobian
 from .task import Task
 
 
@@ -92,7 +93,7 @@ class RelativePoseTask(Task):
         relative = self._relative(config)[1]
         error = np.empty(6)
         error[:3] = relative[1]
-        error[3:] = pin.log3(relative[2:])
+        error[3:] = log3(relative[2:])
         return error
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
@@ -102,10 +103,20 @@ class RelativePoseTask(Task):
         return relative_jacobian(
             placement_2,
             relative,
-            pin.Jlog3(relative[2:]),
+            log3_jacobian(log3(relative[2:])),
             config.get_frame_jacobian(self.frame_id),
             config.get_frame_jacobian(self.reference_frame_id),
         )
+
+    def fused_rows(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``compute_jacobian`` and ``compute_desired_velocity`` in one compiled call."""
+        placements = config.frame_placements
+        return relative_pose_rows(
+            placements[self.frame_id], placements[self.reference_frame_id],
+            self._target_rotation, self._target_translation,
+            config.get_frame_jacobian(self.frame_id),
+            config.get_frame_jacobian(self.reference_frame_id), self.gain,
+        )  # fmt: skip
 
     def _relative(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Frame 2's placement row (12,) (:attr:`Configuration.frame_placements
