@@ -107,9 +107,7 @@ def check_task(task: Task, config: Configuration) -> None:
                 f"(dimension = {task.dimension}, nv = {config.nv}), got "
                 f"{type(value).__name__} of shape {actual}"
             )
-    _check_rows(
-        task, task.compute_rows(config), expected["compute_jacobian"], expected["compute_error"]
-    )
+    _check_rows(task, task.compute_rows(config), (task.dimension, config.nv), (task.dimension,))
 
 
 class _Slot(NamedTuple):
