@@ -40,7 +40,8 @@ def _run(levels, low, high, start=0, x=None, damping=0.0, active_set=False):
         x0, np.eye(n), True, Box(low, high, np.isfinite(low) | np.isfinite(high)),
         Held(np.zeros((0, n)), np.zeros(0)), 0, make_tolerances(damping, active_set),
         DescentOutputs(
-            xs, ranks, frees, kinds, norms, iterations, np.zeros((p, n), np.int8), np.zeros(p)
+            xs, ranks, frees, kinds, norms, iterations, np.zeros((p, n), np.int8), np.zeros(p),
+            np.zeros((p, 8, 8)), np.zeros(p, np.int64),
         ),
     )  # fmt: skip
     assert held == 0

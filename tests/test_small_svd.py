@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbc.solver.small_svd import SMALL_SVD_MAX, level_svd, small_svd
+from wbc.solver.small_svd import SMALL_SVD_MAX, level_svd, small_svd, small_svd_started
 
 SHAPES = [(1, 1), (1, 7), (2, 8), (3, 6), (6, 14), (6, 6), (7, 3), (14, 5), (6, 4), (9, 9)]
 
@@ -70,4 +70,52 @@ def test_repeated_rows_and_empty() -> None:
 @pytest.mark.parametrize("k", [SMALL_SVD_MAX, SMALL_SVD_MAX + 1, 14])
 def test_level_svd_either_side_of_the_switch(k: int) -> None:
     M = _matrix(np.random.default_rng(k), (k, 14), k - 1)
-    _check(M, *level_svd(M))
+    _check(M, *level_svd(M, np.zeros((0, 0)), np.zeros(1, np.int64)))
+
+
+def _orthogonal(rng: np.random.Generator, k: int) -> np.ndarray:
+    return np.linalg.qr(rng.normal(size=(k, k)))[0]
+
+
+@pytest.mark.parametrize(
+    ("shape", "deficient"),
+    CASES,
+    ids=[f"{s[0]}x{s[1]}-{'deficient' if d else 'full'}" for s, d in CASES],
+)
+def test_any_start_gives_the_svd(shape: tuple[int, int], deficient: bool) -> None:
+    """From a random orthogonal start, a slightly non-orthogonal one, the exact answer's or a
+    rank-deficient one: the same SVD (the start only changes the number of sweeps)."""
+    rng = np.random.default_rng(sum(shape))
+    rank = int(rng.integers(1, min(shape))) if deficient else None
+    M = _matrix(rng, shape, rank)
+    k = min(shape)
+    converged = small_svd_started(M, np.zeros((0, 0)))[3]
+    singular = np.zeros((k, k))
+    singular[:, 0] = 1.0  # not of full rank: a cold start
+    starts = [_orthogonal(rng, k), _orthogonal(rng, k) + 1e-6 * rng.normal(size=(k, k)),
+              converged, singular]  # fmt: skip
+    for start in starts:
+        U, s, Vt, rotations = small_svd_started(M, start)
+        _check(M, U, s, Vt)
+        np.testing.assert_allclose(rotations @ rotations.T, np.eye(k), atol=1e-13)
+
+
+def test_level_svd_starts_from_its_memory_and_keeps_the_rotations() -> None:
+    rng = np.random.default_rng(3)
+    memory, sizes = np.zeros((SMALL_SVD_MAX, SMALL_SVD_MAX)), np.zeros(1, np.int64)
+    M = rng.normal(size=(6, 14))
+    _check(M, *level_svd(M, memory, sizes))
+    assert sizes[0] == 6
+    kept = memory[:6, :6].copy()
+    np.testing.assert_allclose(kept @ kept.T, np.eye(6), atol=1e-13)
+    moved = M + 1e-3 * rng.normal(size=M.shape)  # the next tick's matrix
+    _check(moved, *level_svd(moved, memory, sizes))
+    np.testing.assert_array_equal(
+        small_svd_started(moved, kept)[3], memory[:6, :6]
+    )  # started from the kept rotations
+    other = rng.normal(size=(3, 5))  # another size: a cold start, its rotations kept
+    _check(other, *level_svd(other, memory, sizes))
+    assert sizes[0] == 3
+    large = rng.normal(size=(9, 14))
+    _check(large, *level_svd(large, memory, sizes))
+    assert sizes[0] == 0  # LAPACK: nothing kept

@@ -6,12 +6,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .kernels import DescentOutputs, Held
+from .small_svd import SMALL_SVD_MAX
 
-#: The descent's outputs but its solutions: ranks, frees, kinds, norms, iterations, states and
-#: violations (see :class:`~wbc.solver.kernels.DescentOutputs`).
+#: The descent's outputs but its solutions: ranks, frees, kinds, norms, iterations, states,
+#: violations, rotations and their sizes (see :class:`~wbc.solver.kernels.DescentOutputs`).
 _Reused = tuple[
     NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
-    NDArray[np.int64], NDArray[np.int8], NDArray[np.float64],
+    NDArray[np.int64], NDArray[np.int8], NDArray[np.float64], NDArray[np.float64],
+    NDArray[np.int64],
 ]  # fmt: skip
 
 
@@ -57,8 +59,8 @@ class Workspace:
         """Output arrays of the compiled descent for levels with these row counts and ``n``
         variables: the per-level counts, norms and violations are reused (read right after each
         call), the solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts), the
-        active sets ``states`` (p, n + inequalities) persist from call to call (the next call's
-        warm start)."""
+        active sets ``states`` (p, n + inequalities) and the small SVDs' rotations persist from
+        call to call (the next call's warm starts)."""
         levels = len(rows)
         width = n + inequalities
         reused = self._reused.get((levels, width))
@@ -71,6 +73,8 @@ class Workspace:
                 np.zeros(levels, dtype=np.int64),  # iterations
                 np.zeros((levels, width), dtype=np.int8),  # states
                 np.zeros(levels),  # violations
+                np.zeros((levels, SMALL_SVD_MAX, SMALL_SVD_MAX)),  # rotations
+                np.zeros(levels, dtype=np.int64),  # rotation_sizes (none yet)
             )
         return DescentOutputs(np.empty((levels, n)), *reused)
 

@@ -240,7 +240,9 @@ def descend_levels(
             # M = A Z, and the free directions along M's V: Z V (A and V themselves while Z = I)
             projected = np.ascontiguousarray(A) if basis_is_identity else A @ basis
             target = b - A @ x
-            u, singular_values, vh = level_svd(projected)
+            u, singular_values, vh = level_svd(
+                projected, out.rotations[level], out.rotation_sizes[level : level + 1]
+            )
             count = singular_values.shape[0]
             largest = singular_values[0] if count else 0.0
             rank = rank_of(singular_values, largest, tolerances.rank_rtol, tolerances.rank_atol)

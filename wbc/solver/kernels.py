@@ -103,7 +103,9 @@ class DescentOutputs(NamedTuple):
     ``norms`` and ``violations`` (p,): when every level is done, each level's residual and
     inequality violation at the final ``x``. ``states`` (p, n + k) int8 is read and written:
     each level's active rows (+1 upper, -1 lower; the box's n rows, then the inequality rows),
-    last tick's on entry (the active-set method's warm start)."""
+    last tick's on entry (the active-set method's warm start). ``rotations`` (p, K, K) and
+    ``rotation_sizes`` (p,) are read and written too: each level's Jacobi rotations of its last
+    small SVD (:func:`~wbc.solver.small_svd.level_svd`'s memory; ``K = 0``: none kept)."""
 
     xs: Matrix
     ranks: Counts
@@ -113,6 +115,8 @@ class DescentOutputs(NamedTuple):
     iterations: Counts
     states: NDArray[np.int8]
     violations: Vector
+    rotations: NDArray[np.float64]
+    rotation_sizes: Counts
 
 
 @njit(cache=True)

@@ -7,6 +7,10 @@ of its time on set-up; this module reduces ``M`` to a square triangle by a House
 Jacobi rotations (Hestenes; Demmel and Veselic 1992), which also gives the singular values to
 high relative accuracy. The right factor is always a product of orthogonal transformations,
 so the null-space columns are orthonormal whatever the rank.
+
+The sweeps may start from a guess of the triangle's right rotations, e.g. last tick's for the
+same level (:func:`level_svd`'s ``memory``): from a near-diagonalising start they converge in
+about half the sweeps of a cold start (the result is the same to round-off).
 """
 
 from __future__ import annotations
@@ -72,12 +76,13 @@ def _householder_qr(X: Matrix) -> tuple[Matrix, Matrix]:
 
 
 @njit(cache=True)
-def _jacobi(B: Matrix) -> tuple[Matrix, Vector, Matrix]:
+def _jacobi(B: Matrix, J: Matrix) -> tuple[Matrix, Vector, Matrix]:
     """``B = U diag(s) J^T`` for ``B`` (k, k) by one-sided Jacobi rotations of its columns:
     returns ``U`` (k, k) (the normalised rotated columns; a zero column stays zero), ``s`` (k,)
-    in decreasing order and ``J`` (k, k) orthogonal. ``B`` is overwritten."""
+    in decreasing order and ``J`` (k, k) orthogonal. ``B`` is overwritten. ``J`` (k, k)
+    orthogonal is the start, overwritten too: on entry ``B`` must already be multiplied by it
+    (the identity for a cold start)."""
     k = B.shape[0]
-    J = np.eye(k)
     total = 0.0
     for i in range(k):
         for j in range(k):
@@ -135,18 +140,61 @@ def _jacobi(B: Matrix) -> tuple[Matrix, Vector, Matrix]:
 
 
 @njit(cache=True)
+def _started(B: Matrix, start: Matrix) -> tuple[Matrix, Matrix]:
+    """``(B J0, J0)`` as :func:`_jacobi`'s arguments (fresh arrays), ``J0`` the columns of
+    ``start`` (k, k) orthonormalised (modified Gram-Schmidt: round-off does not build up when
+    each call starts from the last one's rotations); the identity when ``start`` is not (k, k)
+    or not of full rank."""
+    k = B.shape[0]
+    if start.shape[0] != k or start.shape[1] != k:
+        return np.ascontiguousarray(B), np.eye(k)
+    J = start.copy()
+    for j in range(k):
+        for p in range(j):
+            dot = 0.0
+            for i in range(k):
+                dot += J[i, p] * J[i, j]
+            for i in range(k):
+                J[i, j] -= dot * J[i, p]
+        norm = 0.0
+        for i in range(k):
+            norm += J[i, j] * J[i, j]
+        norm = np.sqrt(norm)
+        if not norm > 0.5:  # a start far from orthogonal (or NaN): start cold
+            return np.ascontiguousarray(B), np.eye(k)
+        for i in range(k):
+            J[i, j] /= norm
+    out = np.empty((k, k))
+    for i in range(k):
+        for j in range(k):
+            total = 0.0
+            for r in range(k):
+                total += B[i, r] * J[r, j]
+            out[i, j] = total
+    return out, J
+
+
+@njit(cache=True)
 def small_svd(M: Matrix) -> tuple[Matrix, Vector, Matrix]:
     """``M = U diag(s) V_k^T`` for ``M`` (m, n), ``k = min(m, n)``: returns ``U`` (m, k) (a
     column whose singular value is exactly zero is zero), ``s`` (k,) decreasing and ``Vt`` (n, n)
     orthogonal whose first ``k`` rows are the right singular vectors and the rest a basis of the
     null space (as ``np.linalg.svd(M, full_matrices=True)`` gives ``Vt``)."""
+    return small_svd_started(M, np.zeros((0, 0)))[:3]
+
+
+@njit(cache=True)
+def small_svd_started(M: Matrix, start: Matrix) -> tuple[Matrix, Vector, Matrix, Matrix]:
+    """:func:`small_svd` from the start ``start`` (k, k) of the triangle's rotations (another
+    shape: the identity), also returning the rotations reached (k, k): the next start."""
     m, n = M.shape
     if m == 0 or n == 0:
-        return np.zeros((m, 0)), np.zeros(0), np.eye(n)
+        return np.zeros((m, 0)), np.zeros(0), np.eye(n), np.zeros((0, 0))
     if m <= n:
         # M^T = Q [T; 0]  =>  M = T^T Q_1^T;  T^T = U s J^T  =>  V = [Q_1 J, Q_2]
         Q, T = _householder_qr(np.ascontiguousarray(M.T))
-        U, s, J = _jacobi(np.ascontiguousarray(T.T))
+        B, J = _started(T.T, start)
+        U, s, J = _jacobi(B, J)
         Vt = np.empty((n, n))
         for row in range(m):
             for col in range(n):
@@ -157,11 +205,12 @@ def small_svd(M: Matrix) -> tuple[Matrix, Vector, Matrix]:
         for row in range(m, n):
             for col in range(n):
                 Vt[row, col] = Q[col, row]
-        return U, s, Vt
+        return U, s, Vt, J
     # M = Q [T; 0];  T = U_T s J^T  =>  U = Q_1 U_T, V = J
     Q, T = _householder_qr(M.copy())
-    U_T, s, J = _jacobi(T)
-    return np.ascontiguousarray(Q[:, :n]) @ U_T, s, np.ascontiguousarray(J.T)
+    B, J = _started(T, start)
+    U_T, s, J = _jacobi(B, J)
+    return np.ascontiguousarray(Q[:, :n]) @ U_T, s, np.ascontiguousarray(J.T), J
 
 
 #: Up to this ``min(m, n)`` :func:`level_svd` uses :func:`small_svd`; above it LAPACK (the
@@ -170,10 +219,24 @@ SMALL_SVD_MAX = 8
 
 
 @njit(cache=True)
-def level_svd(M: Matrix) -> tuple[Matrix, Vector, Matrix]:
+def level_svd(M: Matrix, memory: Matrix, sizes: NDArray[np.int64]) -> tuple[Matrix, Vector, Matrix]:
     """``(U (m, k), s (k,), Vt (n, n))`` of ``M`` (m, n) as :func:`small_svd` returns them, by
-    :func:`small_svd` for small ``k = min(m, n)`` and by LAPACK otherwise."""
-    if min(M.shape[0], M.shape[1]) <= SMALL_SVD_MAX:
-        return small_svd(M)
+    :func:`small_svd` for small ``k = min(m, n)`` and by LAPACK otherwise.
+
+    ``memory`` (K, K) with ``K >= SMALL_SVD_MAX`` and ``sizes[0]``: the rotations the last call
+    with this memory reached (its top-left ``sizes[0]`` square), read as the start when ``k``
+    is the same, and written (``sizes[0] = 0`` after LAPACK); a smaller ``memory`` (e.g.
+    ``(0, 0)``): a cold start, nothing kept."""
+    k = min(M.shape[0], M.shape[1])
+    if k <= SMALL_SVD_MAX:
+        if memory.shape[0] < k:
+            return small_svd(M)
+        start = memory[:k, :k] if sizes[0] == k else memory[:0, :0]
+        U, s, Vt, J = small_svd_started(M, start)
+        if J.shape[0] == k:
+            memory[:k, :k] = J
+            sizes[0] = k
+        return U, s, Vt
+    sizes[0] = 0
     u, s, vt = np.linalg.svd(M, full_matrices=True)
     return np.ascontiguousarray(u[:, : s.shape[0]]), s, vt
