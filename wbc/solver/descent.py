@@ -36,6 +36,7 @@ from .kernels import (
     snapped_slack,
     violation_norms,
 )
+from .products import apply, apply_transposed, times, times_transposed
 from .small_svd import level_svd
 from .tolerances import MOVABLE_ROW_TOL
 
@@ -151,7 +152,7 @@ def bounded_step(
         return np.zeros(n), iterations, status
     for k in range(m):
         states[index[k]] = guess[k]
-    return rotated @ (y[:free] / root), iterations, status
+    return apply(rotated, y[:free] / root), iterations, status
 
 
 @njit(cache=True)
@@ -225,7 +226,7 @@ def descend_levels(
                 tolerances.damping_squared, tolerances.regularisation, own_size
             )
             rotated = basis
-            weights = -(basis.T @ x)
+            weights = -apply_transposed(basis, x)
             curvature = np.full(free, regularisation)
             rank = 0
         elif not basis_is_identity and _is_identity(A) and own_C.shape[0] == 0:
@@ -233,20 +234,22 @@ def descend_levels(
             # whole freedom; the general step below with s = 1: z = Z^T (c - rho x) / (1 + rho).
             regularisation = max(tolerances.damping_squared, tolerances.regularisation * free)
             rotated = basis
-            weights = (basis.T @ (b - x - regularisation * x)) / (1.0 + regularisation)
+            weights = apply_transposed(basis, b - x - regularisation * x) / (1.0 + regularisation)
             curvature = np.full(free, 1.0 + regularisation)
             rank = free
         else:
             # M = A Z, and the free directions along M's V: Z V (A and V themselves while Z = I)
-            projected = np.ascontiguousarray(A) if basis_is_identity else A @ basis
-            target = b - A @ x
+            projected = np.ascontiguousarray(A) if basis_is_identity else times(A, basis)
+            target = b - apply(A, x)
             u, singular_values, vh = level_svd(
                 projected, out.rotations[level], out.rotation_sizes[level : level + 1]
             )
             count = singular_values.shape[0]
             largest = singular_values[0] if count else 0.0
             rank = rank_of(singular_values, largest, tolerances.rank_rtol, tolerances.rank_atol)
-            rotated = np.ascontiguousarray(vh.T if basis_is_identity else basis @ vh.T)
+            rotated = (
+                np.ascontiguousarray(vh.T) if basis_is_identity else times_transposed(basis, vh)
+            )
             squares = singular_values * singular_values
             regularisation = level_regularisation(
                 tolerances.damping_squared, tolerances.regularisation, squares.sum() + own_size
@@ -254,12 +257,15 @@ def descend_levels(
             # z = V w with w_i = (s_i (U^T c)_i - rho (W^T x)_i) / (s_i^2 + rho) along M's
             # singular directions and w_i = -(W^T x)_i past them (W = Z V): the QP's H z = -g,
             # H = diag(curvature) in these coordinates.
-            weights = -(rotated.T @ x)
-            head = singular_values * (u.T @ target)[:count] + regularisation * weights[:count]
+            weights = -apply_transposed(rotated, x)
+            head = (
+                singular_values * apply_transposed(u, target)[:count]
+                + regularisation * weights[:count]
+            )
             curvature = np.full(free, regularisation)
             curvature[:count] += squares
             weights[:count] = head / curvature[:count]
-        step = rotated @ weights
+        step = apply(rotated, weights)
         kind = SOLVED
         out.iterations[level] = 0
         if not _inside(step, x, box, held, held_count, own_C, own_d, tolerances.snap):
