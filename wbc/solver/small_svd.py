@@ -19,6 +19,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .products import times, times_transposed
+
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 
@@ -164,14 +166,7 @@ def _started(B: Matrix, start: Matrix) -> tuple[Matrix, Matrix]:
             return np.ascontiguousarray(B), np.eye(k)
         for i in range(k):
             J[i, j] /= norm
-    out = np.empty((k, k))
-    for i in range(k):
-        for j in range(k):
-            total = 0.0
-            for r in range(k):
-                total += B[i, r] * J[r, j]
-            out[i, j] = total
-    return out, J
+    return times(B, J), J
 
 
 @njit(cache=True)
@@ -196,12 +191,7 @@ def small_svd_started(M: Matrix, start: Matrix) -> tuple[Matrix, Vector, Matrix,
         B, J = _started(T.T, start)
         U, s, J = _jacobi(B, J)
         Vt = np.empty((n, n))
-        for row in range(m):
-            for col in range(n):
-                total = 0.0
-                for i in range(m):
-                    total += Q[col, i] * J[i, row]
-                Vt[row, col] = total
+        Vt[:m] = times_transposed(J.T, Q[:, :m])
         for row in range(m, n):
             for col in range(n):
                 Vt[row, col] = Q[col, row]
