@@ -3,10 +3,19 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from tests.helpers import random_configuration
-from wbc import Configuration, Controller, NormalTask, PositionTask, PostureTask, Task
+from wbc import (
+    Configuration,
+    Controller,
+    NormalTask,
+    OrientationTask,
+    PositionTask,
+    PostureTask,
+    Task,
+)
 
 
 class ConstantTask(Task):
@@ -94,6 +103,10 @@ def _built_in_task(kind, robot, config, rng):
         task = NormalTask(config, robot.paddle_frame, axis=rng.normal(size=3), gain=7.0)
         task.set_target(rng.normal(size=3), rng.normal(size=3))
         return task
+    if kind == "orientation":
+        task = OrientationTask(config, robot.paddle_frame, gain=4.0)
+        task.set_target(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        return task
     if kind == "position":
         task = PositionTask(config, robot.paddle_frame, gain=3.0)
         task.set_target(rng.normal(size=3), rng.normal(size=3))
@@ -103,16 +116,21 @@ def _built_in_task(kind, robot, config, rng):
     return task
 
 
-@pytest.mark.parametrize("kind", ["relative_pose", "normal", "position", "posture"])
-def test_a_built_in_tasks_fused_rows_are_its_two_methods_exactly(dual_panda, rng, kind):
+@pytest.mark.parametrize("kind", ["relative_pose", "normal", "orientation", "position", "posture"])
+def test_a_built_in_tasks_fused_rows_are_its_two_methods(dual_panda, rng, kind):
+    """Exactly, but for the orientation task's products (NumPy's 3 x 3 products there), to
+    round-off."""
     config = Configuration(dual_panda.model, dual_panda.q_home)
     task = _built_in_task(kind, dual_panda, config, rng)
     assert type(task).fused
+    atol = 1e-14 if kind == "orientation" else 0.0
     for _ in range(20):
         config.update(random_configuration(dual_panda, rng))
         jacobian, desired = task.compute_rows(config)
-        np.testing.assert_array_equal(jacobian, task.compute_jacobian(config))
-        np.testing.assert_array_equal(desired, task.compute_desired_velocity(config))
+        np.testing.assert_allclose(jacobian, task.compute_jacobian(config), rtol=0, atol=atol)
+        np.testing.assert_allclose(
+            desired, task.compute_desired_velocity(config), rtol=0, atol=atol
+        )
 
 
 @pytest.mark.parametrize(

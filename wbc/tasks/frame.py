@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
+from .rotations import log3, log3_jacobian
 from .task import Task
 
 
@@ -36,7 +37,8 @@ class RotationError(NamedTuple):
 def rotation_error(rotation: NDArray[np.float64], target: NDArray[np.float64]) -> RotationError:
     """``log3(R_d R^T)`` and its log Jacobian, for rotations ``R`` and ``R_d`` (3, 3)."""
     mismatch = target @ rotation.T
-    return RotationError(np.asarray(pin.log3(mismatch)), np.asarray(pin.Jlog3(mismatch)), mismatch)
+    error = log3(mismatch)
+    return RotationError(error, log3_jacobian(error), mismatch)
 
 
 class FrameTask(Task):

@@ -201,3 +201,48 @@ def gained_error(target: Vector, current: Vector, feedforward: Vector, gain: flo
     for i in range(target.shape[0]):
         out[i] = feedforward[i] + gain * (target[i] - current[i])
     return out
+
+
+@njit(cache=True)
+def orientation_rows(
+    placement: Vector,
+    angular_jacobian: Matrix,
+    target: Matrix,
+    angular_velocity: Vector,
+    gain: float,
+) -> tuple[Matrix, Vector]:
+    """The orientation task's Jacobian ``Jlog3(M) J_w`` (3, nv) and desired velocity
+    ``gain * log3(M) + Jlog3(M) M^T w_d`` (3,) with ``M = R_d R^T``, in one call: the frame's
+    placement row (12,) (``R[i, j]`` at ``3 j + i``), its world angular Jacobian (3, nv), the
+    target rotation ``R_d`` (3, 3) and its angular velocity ``w_d`` (3,) (world)."""
+    mismatch = np.empty((3, 3))  # R_d R^T
+    for i in range(3):
+        for j in range(3):
+            mismatch[i, j] = (
+                target[i, 0] * placement[j] + target[i, 1] * placement[3 + j]
+                + target[i, 2] * placement[6 + j]
+            )  # fmt: skip
+    error = log3(mismatch)
+    log_jacobian = log3_jacobian(error)
+    nv = angular_jacobian.shape[1]
+    jacobian = np.empty((3, nv))
+    for c in range(nv):
+        for i in range(3):
+            jacobian[i, c] = (
+                log_jacobian[i, 0] * angular_jacobian[0, c]
+                + log_jacobian[i, 1] * angular_jacobian[1, c]
+                + log_jacobian[i, 2] * angular_jacobian[2, c]
+            )
+    local = np.empty(3)  # M^T w_d
+    for j in range(3):
+        local[j] = (
+            mismatch[0, j] * angular_velocity[0] + mismatch[1, j] * angular_velocity[1]
+            + mismatch[2, j] * angular_velocity[2]
+        )  # fmt: skip
+    desired = np.empty(3)
+    for i in range(3):
+        desired[i] = gain * error[i] + (
+            log_jacobian[i, 0] * local[0] + log_jacobian[i, 1] * local[1]
+            + log_jacobian[i, 2] * local[2]
+        )  # fmt: skip
+    return jacobian, desired

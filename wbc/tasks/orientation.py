@@ -10,6 +10,7 @@ from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
 from .frame import RotationError, rotation_error
+from .kernels import orientation_rows
 from .task import Task
 
 
@@ -110,6 +111,14 @@ class OrientationTask(Task):
         return np.asarray(
             rotation.jacobian_log @ (rotation.rotation_error.T @ self._angular_velocity)
         )
+
+    def fused_rows(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``compute_jacobian`` and ``compute_desired_velocity`` in one compiled call (equal to
+        them to round-off)."""
+        return orientation_rows(
+            config.frame_placements[self.frame_id], config.get_frame_jacobian(self.frame_id)[3:],
+            self._target, self._angular_velocity, self.gain,
+        )  # fmt: skip
 
     def _rotation(self, config: Configuration) -> RotationError:
         """The rotation error and its log Jacobian, computed once per configuration update."""
