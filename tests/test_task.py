@@ -13,7 +13,6 @@ from wbc import (
     NormalTask,
     OrientationTask,
     PositionTask,
-    PostureTask,
     Task,
 )
 
@@ -107,16 +106,12 @@ def _built_in_task(kind, robot, config, rng):
         task = OrientationTask(config, robot.paddle_frame, gain=4.0)
         task.set_target(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
         return task
-    if kind == "position":
-        task = PositionTask(config, robot.paddle_frame, gain=3.0)
-        task.set_target(rng.normal(size=3), rng.normal(size=3))
-        return task
-    task = PostureTask(config, gain=2.0)
-    task.set_target(random_configuration(robot, rng))
+    task = PositionTask(config, robot.paddle_frame, gain=3.0)
+    task.set_target(rng.normal(size=3), rng.normal(size=3))
     return task
 
 
-@pytest.mark.parametrize("kind", ["relative_pose", "normal", "orientation", "position", "posture"])
+@pytest.mark.parametrize("kind", ["relative_pose", "normal", "orientation", "position"])
 def test_a_built_in_tasks_fused_rows_are_its_two_methods(dual_panda, rng, kind):
     """Exactly, but for the orientation task's products (NumPy's 3 x 3 products there), to
     round-off."""

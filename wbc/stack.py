@@ -253,7 +253,7 @@ def _check_rows(
     message names the method that returned them."""
     if type(task).compute_rows is not Task.compute_rows:
         methods = ("compute_rows", "compute_rows")
-    elif task.fused and not (task.fused_methods & task.__dict__.keys()):
+    elif task.uses_fused_rows():
         methods = ("fused_rows", "fused_rows")
     else:
         methods = ("compute_jacobian", "compute_desired_velocity")

@@ -223,9 +223,8 @@ def level_svd(M: Matrix, memory: Matrix, sizes: NDArray[np.int64]) -> tuple[Matr
             return small_svd(M)
         start = memory[:k, :k] if sizes[0] == k else memory[:0, :0]
         U, s, Vt, J = small_svd_started(M, start)
-        if J.shape[0] == k:
-            memory[:k, :k] = J
-            sizes[0] = k
+        memory[:k, :k] = J
+        sizes[0] = k
         return U, s, Vt
     sizes[0] = 0
     u, s, vt = np.linalg.svd(M, full_matrices=True)

@@ -104,26 +104,35 @@ def relative_jacobian(
 
 
 @njit(cache=True)
-def project_rows(selection: Matrix, rotation: Matrix, rows: Matrix) -> Matrix:
-    """``(S R^T) rows``: ``selection`` S (k, 3), ``rotation`` R (3, 3), ``rows`` (3, nv); the
-    result (k, nv) (e.g. a frame's world angular Jacobian turned into selected local axes)."""
-    k = selection.shape[0]
-    local = np.empty((k, 3))  # S R^T
-    for i in range(k):
+def rotation_of_placement(placement: Vector) -> Matrix:
+    """The rotation ``R`` (3, 3) of a placement row (12,) (``R[i, j]`` at ``3 j + i``): a copy,
+    in compiled code, of what :func:`wbc.placements.rotation_of` views."""
+    rotation = np.empty((3, 3))
+    for i in range(3):
         for j in range(3):
-            local[i, j] = (
-                selection[i, 0] * rotation[j, 0]
-                + selection[i, 1] * rotation[j, 1]
-                + selection[i, 2] * rotation[j, 2]
-            )
+            rotation[i, j] = placement[3 * j + i]
+    return rotation
+
+
+@njit(cache=True)
+def combine_rows(matrix: Matrix, rows: Matrix) -> Matrix:
+    """``M rows``: ``matrix`` M (k, 3), ``rows`` (3, nv); the result (k, nv)."""
+    k = matrix.shape[0]
     nv = rows.shape[1]
     out = np.empty((k, nv))
     for c in range(nv):
         for i in range(k):
             out[i, c] = (
-                local[i, 0] * rows[0, c] + local[i, 1] * rows[1, c] + local[i, 2] * rows[2, c]
+                matrix[i, 0] * rows[0, c] + matrix[i, 1] * rows[1, c] + matrix[i, 2] * rows[2, c]
             )
     return out
+
+
+@njit(cache=True)
+def project_rows(selection: Matrix, rotation: Matrix, rows: Matrix) -> Matrix:
+    """``(S R^T) rows``: ``selection`` S (k, 3), ``rotation`` R (3, 3), ``rows`` (3, nv); the
+    result (k, nv) (e.g. a frame's world angular Jacobian turned into selected local axes)."""
+    return combine_rows(combine_rows(selection, rotation.T), rows)
 
 
 @njit(cache=True)
@@ -181,10 +190,7 @@ def normal_rows(
     ``gain * E R^T n_d + S R^T w_d`` (k,) in one call: ``selection`` S and ``error_map`` E
     (k, 3), the frame's placement row (12,) (``R[i, j]`` at ``3 j + i``), its world angular
     Jacobian (3, nv), the target normal ``n_d`` and its angular velocity ``w_d`` (3,) (world)."""
-    rotation = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            rotation[i, j] = placement[3 * j + i]
+    rotation = rotation_of_placement(placement)
     jacobian = project_rows(selection, rotation, angular_jacobian)
     error = map_rotated(error_map, rotation, target_normal)
     feedforward = map_rotated(selection, rotation, angular_velocity)
@@ -215,34 +221,11 @@ def orientation_rows(
     ``gain * log3(M) + Jlog3(M) M^T w_d`` (3,) with ``M = R_d R^T``, in one call: the frame's
     placement row (12,) (``R[i, j]`` at ``3 j + i``), its world angular Jacobian (3, nv), the
     target rotation ``R_d`` (3, 3) and its angular velocity ``w_d`` (3,) (world)."""
-    mismatch = np.empty((3, 3))  # R_d R^T
-    for i in range(3):
-        for j in range(3):
-            mismatch[i, j] = (
-                target[i, 0] * placement[j] + target[i, 1] * placement[3 + j]
-                + target[i, 2] * placement[6 + j]
-            )  # fmt: skip
+    mismatch = combine_rows(target, rotation_of_placement(placement).T)  # R_d R^T
     error = log3(mismatch)
     log_jacobian = log3_jacobian(error)
-    nv = angular_jacobian.shape[1]
-    jacobian = np.empty((3, nv))
-    for c in range(nv):
-        for i in range(3):
-            jacobian[i, c] = (
-                log_jacobian[i, 0] * angular_jacobian[0, c]
-                + log_jacobian[i, 1] * angular_jacobian[1, c]
-                + log_jacobian[i, 2] * angular_jacobian[2, c]
-            )
-    local = np.empty(3)  # M^T w_d
-    for j in range(3):
-        local[j] = (
-            mismatch[0, j] * angular_velocity[0] + mismatch[1, j] * angular_velocity[1]
-            + mismatch[2, j] * angular_velocity[2]
-        )  # fmt: skip
+    feedforward = map_rotated(log_jacobian, mismatch, angular_velocity)
     desired = np.empty(3)
     for i in range(3):
-        desired[i] = gain * error[i] + (
-            log_jacobian[i, 0] * local[0] + log_jacobian[i, 1] * local[1]
-            + log_jacobian[i, 2] * local[2]
-        )  # fmt: skip
-    return jacobian, desired
+        desired[i] = gain * error[i] + feedforward[i]
+    return combine_rows(log_jacobian, angular_jacobian), desired

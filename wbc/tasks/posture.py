@@ -37,7 +37,3 @@ class PostureTask(Task):
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """The identity, shape ``(nv, nv)`` (shared, read-only)."""
         return self._identity
-
-    def fused_rows(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``compute_jacobian`` and ``compute_desired_velocity`` together."""
-        return self._identity, pin.difference(config.model, config.q, self.target_q) * self.gain

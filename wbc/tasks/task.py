@@ -13,7 +13,7 @@ decays as ``exp(-gain t)``. Sign convention: near the target, ``d(error)/dt = fe
 The controller calls one method per task and tick, :meth:`Task.compute_rows`: the Jacobian and
 the desired velocity together. By default it calls ``compute_jacobian`` and
 ``compute_desired_velocity``; a task class may also define ``fused_rows``, which computes the
-same two arrays in one step (the built-in tasks do it in one compiled call). ``compute_rows``
+same two arrays in one step (several built-in tasks do it in one compiled call). ``compute_rows``
 uses ``fused_rows`` only while no ``compute_*`` method of the class that defines it is overridden,
 by a subclass or on the instance, so overriding any public method is honoured. A task that
 shares work between its error and its Jacobian keeps it in a per-configuration cache
@@ -101,9 +101,14 @@ class Task(ABC):
         :meth:`fused_rows` when the task's class may use it and no ``compute_*`` method is
         overridden on the instance; else ``compute_jacobian`` and ``compute_desired_velocity``.
         """
-        if self.fused and not (self.fused_methods & self.__dict__.keys()):
+        if self.uses_fused_rows():
             return self.fused_rows(config)
         return self.compute_jacobian(config), self.compute_desired_velocity(config)
+
+    def uses_fused_rows(self) -> bool:
+        """Whether :meth:`compute_rows` calls :meth:`fused_rows`: the class may, and no
+        ``compute_*`` method is overridden on this instance."""
+        return self.fused and not (self.fused_methods & self.__dict__.keys())
 
     def fused_rows(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``compute_jacobian`` and ``compute_desired_velocity`` computed together; a task class
