@@ -3,6 +3,8 @@ the influence distance, the N closest pairs, penetration, validation; the offlin
 
 from __future__ import annotations
 
+import itertools
+
 import coal
 import numpy as np
 import pinocchio as pin
@@ -229,3 +231,49 @@ def test_contact_without_normal_is_unresolved_and_the_next_pair_takes_its_row(sl
     np.testing.assert_allclose(kept[0].normal, [-1.0, 0.0, 0.0], atol=1e-9)
     np.testing.assert_allclose(rows, [[-1.0], [1.0]], atol=1e-9)
     np.testing.assert_allclose(bounds, 12.5 * (np.array([0.0, 0.03]) - 0.01), atol=1e-8)
+
+
+@pytest.mark.parametrize("influence", [0.05, 0.2], ids=["di5cm", "di20cm"])
+def test_coherence_gives_the_same_rows_along_a_motion(
+    dual_panda, setter_model, influence, monkeypatch
+):
+    """Temporal coherence skips pairs, never rows: along a motion that brings pairs within the
+    influence distance and out again, the rows with it equal the rows without it, bit for bit."""
+    rng = np.random.default_rng(7)
+    options = {"influence_distance": influence, "max_pairs": 20}
+    coherent = CollisionAvoidance(dual_panda.model, setter_model, **options)
+    every = CollisionAvoidance(dual_panda.model, setter_model, coherence=False, **options)
+    assert coherent.coherence and not every.coherence
+    measured = {"count": 0}
+    distance = pin.computeDistance
+
+    def counted(*args):
+        measured["count"] += 1
+        return distance(*args)
+
+    monkeypatch.setattr(pin, "computeDistance", counted)
+    config = Configuration(dual_panda.model)
+    waypoints = [random_configuration(dual_panda, rng) for _ in range(4)]
+    rows_seen = 0
+    coal_calls = [0, 0]
+    for start, end in itertools.pairwise(waypoints):
+        for s in np.linspace(0.0, 1.0, 150):
+            config.update(start + s * (end - start))
+            before = measured["count"]
+            rows, bounds = coherent.compute_inequalities(config, 0.002)
+            middle = measured["count"]
+            expected_rows, expected_bounds = every.compute_inequalities(config, 0.002)
+            coal_calls[0] += middle - before
+            coal_calls[1] += measured["count"] - middle
+            np.testing.assert_array_equal(rows, expected_rows)
+            np.testing.assert_array_equal(bounds, expected_bounds)
+            assert coherent.unresolved_pairs == every.unresolved_pairs
+            rows_seen += len(rows)
+    assert rows_seen > 0  # the motion did bring pairs near
+    assert coal_calls[0] < coal_calls[1]  # and coherence measured fewer pairs
+
+
+def test_coherence_must_be_a_bool(slider):
+    model, geometry_model = slider
+    with pytest.raises(InvalidArgumentError, match="coherence must be True or False"):
+        CollisionAvoidance(model, geometry_model, [("ball", "wall")], coherence="yes")

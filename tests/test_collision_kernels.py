@@ -70,8 +70,10 @@ def test_broad_phase_keeps_the_pairs_within_reach_of_both_bounds(dual_panda, set
              _box_gaps(homogeneous, centres, half_extents, second, world[first]),
              _box_gaps(homogeneous, centres, half_extents, first, world[second])], axis=1,
         )  # fmt: skip
+        slack = np.empty(len(first))
         kept = broad_phase(
             placement_copy(geometry_data.oMg), centres, half_extents, first, second, reach,
+            np.arange(len(first)), slack,
         )  # fmt: skip
         assert kept.dtype == np.int64 and 0 < len(kept) < len(first)
         # NumPy's sums and the kernel's may differ in the last bit: only at the boundary

@@ -42,13 +42,15 @@ def closest_pair(
     second = np.array([b for _, b in indices], dtype=np.int64)
     bounds = pair_bounds(geometry_model, first, second, 0.0, BOX_MARGIN)
     view = placement_view(geometry_data.oMg)
+    every_pair = np.arange(len(indices), dtype=np.int64)
+    slack = np.empty(len(indices))
     best, best_sample, best_pair = np.inf, 0, 0
     for sample, q in enumerate(log):
         pin.updateGeometryPlacements(model, data, checked, geometry_data, q)
         placements = view if view is not None else placement_copy(geometry_data.oMg)
         reach = bounds.reach + (best if np.isfinite(best) else _UNBOUNDED)
         candidates = broad_phase(
-            placements, bounds.centres, bounds.half_extents, first, second, reach
+            placements, bounds.centres, bounds.half_extents, first, second, reach, every_pair, slack
         )
         for k in candidates.tolist():
             distance = pin.computeDistance(checked, geometry_data, k).min_distance

@@ -41,7 +41,8 @@ from .geometry import (
     pair_model,
     resolve_pairs,
 )
-from .kernels import broad_phase, damper_rows
+from .kernels import broad_phase, damper_rows, moved_pairs
+from .levers import has_lever_bounds, pair_levers
 
 #: Below this |d| (m) the normal comes from coal rather than from the witness points.
 NORMAL_FROM_POINTS = 1e-9
@@ -50,6 +51,9 @@ FAILED_DEPTH = 1e3
 #: The broad phase's box test keeps pairs up to this much (m) beyond the influence distance,
 #: so that its round-off never drops a pair that coal finds within it.
 BOX_MARGIN = 1e-9
+#: Temporal coherence measures a pair again once its bound leaves less than this (m) between
+#: it and the influence distance: more than coal's distance error and the bounds' round-off.
+COHERENCE_MARGIN = 1e-4
 
 
 @dataclass(frozen=True)
@@ -90,6 +94,12 @@ class CollisionAvoidance:
         At most this many rows: the closest pairs within ``d_i`` (ties: pair order).
     tolerance:
         Coal's GJK/EPA tolerance (m) for each distance.
+    coherence:
+        Temporal coherence (on by default): a pair is measured again only once it may have
+        come within the influence distance since it was last measured (its distance then,
+        less how far its geometries can have moved: :mod:`wbc.constraints.levers`). The rows
+        are the same as without it. Models with other joints than 1-DoF revolute and
+        prismatic ones (a free flyer, a spherical joint) measure every pair every update.
 
     Notes
     -----
@@ -101,8 +111,10 @@ class CollisionAvoidance:
     listed in :attr:`unresolved_pairs` until the next update. The rows of the penetrating
     pairs may conflict with other rows: how a level resolves that is the solver's business.
 
-    Cost per call (once per ``config.revision``): the geometry placements (read in place,
-    no copy) and a broad phase over all pairs in one compiled call (bounding spheres, and each
+    Cost per call (once per ``config.revision``): with :attr:`coherence`, one compiled call
+    that finds the pairs that may have come near since they were last measured (none: no
+    rows, nothing else to do); then the geometry placements (read in place,
+    no copy) and a broad phase over those pairs in one compiled call (bounding spheres, and each
     sphere centre against the other geometry's placed bounding box); coal only for the pairs
     both bounds leave within ``d_i``; the rows of the kept pairs from the joint
     Jacobians :meth:`~wbc.Configuration.update` computed, in one compiled call for all of them.
@@ -119,6 +131,7 @@ class CollisionAvoidance:
         max_pairs: int = 10,
         tolerance: float = 1e-6,
         name: str = "collision",
+        coherence: bool = True,
     ) -> None:
         if not isinstance(model, pin.Model):
             raise InvalidArgumentError(f"model must be a pinocchio.Model, got {type(model)}")
@@ -159,6 +172,20 @@ class CollisionAvoidance:
         self._bounds = pair_bounds(
             geometry_model, self._first, self._second, self.influence_distance, BOX_MARGIN
         )
+        if not isinstance(coherence, (bool, np.bool_)):
+            raise InvalidArgumentError(f"coherence must be True or False, got {coherence!r}")
+        #: Whether an update skips the pairs still provably beyond the influence distance.
+        self.coherence = bool(coherence) and has_lever_bounds(model)
+        self._levers = (
+            pair_levers(model, geometry_model, self._first, self._second)
+            if self.coherence
+            else np.zeros((len(indices), model.nq))
+        )
+        self._all_pairs = np.arange(len(indices), dtype=np.int64)
+        #: Per pair: a lower bound (m) of its distance less d_i, at the configuration
+        #: ``_measured_at`` it was last measured (-inf: never measured).
+        self._slack = np.full(len(indices), -np.inf)
+        self._measured_at = np.zeros((len(indices), model.nq))
         #: Zero-copy view of ``_geometry_data.oMg`` (None: copied after each update).
         self._placements = placement_view(self._geometry_data.oMg)
         self._cached: tuple[Configuration, int] | None = None
@@ -176,7 +203,8 @@ class CollisionAvoidance:
 
     @property
     def geometry_data(self) -> pin.GeometryData:
-        """Its data: the placements and coal results of the last update (read them only)."""
+        """Its data: the placements and coal results of the last update that measured a pair
+        (read them only; with :attr:`coherence` an update may measure none)."""
         return self._geometry_data
 
     def compute_inequalities(
@@ -208,12 +236,22 @@ class CollisionAvoidance:
             )
         if self._cached is not None and self._cached == (config, config.revision):
             return
+        self._cached = (config, config.revision)
+        live = self._all_pairs
+        if self.coherence:
+            live = moved_pairs(
+                config.q, self._measured_at, self._levers, self._slack, COHERENCE_MARGIN
+            )
+            if live.size == 0:  # every pair still beyond the influence distance
+                self._kept, self.unresolved_pairs = self._no_rows, ()
+                return
+            self._measured_at[live] = config.q
         model, data = self._geometry_model, self._geometry_data
         pin.updateGeometryPlacements(self.model, config.data, model, data)
         placements = self._placements
         if placements is None:
             placements = placement_copy(data.oMg)
-        candidates = broad_phase(placements, *self._bounds)
+        candidates = broad_phase(placements, *self._bounds, live, self._slack)
         found: list[tuple[float, int, pin.DistanceResult]] = []
         unresolved: list[tuple[str, str]] = []
         for k in candidates.tolist():
@@ -221,7 +259,10 @@ class CollisionAvoidance:
             gap = result.min_distance
             if not gap > -FAILED_DEPTH:  # also NaN
                 unresolved.append(self.pairs[k])
-            elif gap < self.influence_distance:
+                self._slack[k] = -np.inf
+                continue
+            self._slack[k] = gap - self.influence_distance
+            if gap < self.influence_distance:
                 found.append((gap, k, result))
         found.sort()  # by distance, then pair order (k is unique: results are never compared)
         # (6, nv): the joints' WORLD Jacobian, config.update's (Pinocchio gives (6,) for nv = 1)
@@ -247,7 +288,6 @@ class CollisionAvoidance:
             self._kept = self._no_rows
         self._kept.rows.setflags(write=False)
         self.unresolved_pairs = tuple(unresolved)
-        self._cached = (config, config.revision)
 
     def _rows_of(
         self, jacobian: NDArray[np.float64], batch: list[tuple[float, int, pin.DistanceResult]]

@@ -1,5 +1,6 @@
-"""Compiled helpers of :class:`~wbc.constraints.CollisionAvoidance` (numba): the broad phase
-over every pair in one call (bounding spheres and boxes), and the kept pairs' rows in one call.
+"""Compiled helpers of :class:`~wbc.constraints.CollisionAvoidance` (numba): which pairs may
+have come near since they were last measured, the broad phase over them in one call (bounding
+spheres and boxes), and the kept pairs' rows in one call.
 
 Placements are rows of 12 numbers (see :mod:`wbc.placements`): the
 rotation ``R`` column-major (``R[i, j]`` at ``3 j + i``), then the translation (m).
@@ -42,8 +43,10 @@ def broad_phase(
     first: Indices,
     second: Indices,
     reach: Matrix,
+    live: Indices,
+    slack: Vector,
 ) -> Indices:
-    """The pairs ``k`` that may come within the influence distance, in pair order.
+    """The pairs ``k`` of ``live`` (in its order) that may come within the influence distance.
 
     Each geometry is bounded by a sphere and a box, both centred at ``centres`` (n, 3) (m, in
     its own frame; the box's half extents ``half_extents`` (n, 3) m), placed by ``placements``
@@ -55,13 +58,16 @@ def broad_phase(
     influence distance. Each test bounds the pair's distance from below, so no pair within
     reach is dropped; the box test drops the pairs with a large flat shape (a table) that the
     sphere test keeps.
+
+    ``slack`` (P,) receives, for each pair of ``live``, the largest of the three tests'
+    ``measure - reach`` (m): a lower bound of the pair's distance less the influence distance
+    (negative for a kept pair; ``-inf`` when a measure is not a number).
     """
-    count = first.shape[0]
-    kept = np.empty(count, np.int64)
+    kept = np.empty(live.shape[0], np.int64)
     world_a = np.empty(3)
     world_b = np.empty(3)
     found = 0
-    for k in range(count):
+    for k in live:
         a = first[k]
         b = second[k]
         square = 0.0
@@ -72,15 +78,43 @@ def broad_phase(
                 world_a[i] += placements[a, 3 * j + i] * centres[a, j]
                 world_b[i] += placements[b, 3 * j + i] * centres[b, j]
             square += (world_a[i] - world_b[i]) ** 2
-        if not math.sqrt(square) < reach[k, 0]:
-            continue
-        if not _box_gap(placements, b, centres[b], half_extents[b], world_a) < reach[k, 1]:
-            continue
-        if not _box_gap(placements, a, centres[a], half_extents[a], world_b) < reach[k, 2]:
-            continue
-        kept[found] = k
-        found += 1
+        spheres = math.sqrt(square) - reach[k, 0]
+        to_second = _box_gap(placements, b, centres[b], half_extents[b], world_a) - reach[k, 1]
+        to_first = _box_gap(placements, a, centres[a], half_extents[a], world_b) - reach[k, 2]
+        largest = max(spheres, max(to_second, to_first))
+        finite = math.isfinite(spheres) and math.isfinite(to_second) and math.isfinite(to_first)
+        slack[k] = largest if finite else -math.inf
+        if spheres < 0.0 and to_second < 0.0 and to_first < 0.0:
+            kept[found] = k
+            found += 1
     return kept[:found]
+
+
+@njit(cache=True)
+def moved_pairs(
+    q: Vector, reference: Matrix, levers: Matrix, slack: Vector, margin: float
+) -> Indices:
+    """The pairs ``k`` whose distance at ``q`` (nq,) may be within ``margin`` (m) of the
+    influence distance, in pair order.
+
+    ``slack[k]`` (P,) bounds pair ``k``'s distance less the influence distance (m) from below
+    at the configuration ``reference[k]`` (P, nq); ``levers[k, j]`` (P, nq) bounds how far (m)
+    any point of either geometry moves per unit of ``q_j`` (rad or m). Along the straight line
+    from ``reference[k]`` to ``q`` the distance shrinks by at most
+    ``sum_j levers[k, j] |q_j - reference[k, j]|``: a pair whose slack exceeds that by more
+    than ``margin`` is still beyond the influence distance.
+    """
+    count = slack.shape[0]
+    moved = np.empty(count, np.int64)
+    found = 0
+    for k in range(count):
+        shrink = 0.0
+        for j in range(q.shape[0]):
+            shrink += levers[k, j] * abs(q[j] - reference[k, j])
+        if not slack[k] - margin - shrink > 0.0:
+            moved[found] = k
+            found += 1
+    return moved[:found]
 
 
 @njit(cache=True)
