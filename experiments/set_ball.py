@@ -11,7 +11,13 @@ from typing import Any
 import numpy as np
 
 from experiments.cli import OneLineParser, check_duration, check_outputs
-from experiments.mujoco.signals import SIMS, signal_rows, sim_refusal
+from experiments.mujoco.signals import (
+    SIMS,
+    add_sim_arguments,
+    signal_rows,
+    sim_options,
+    sim_refusal,
+)
 from experiments.setter.ball import BallWorld
 from experiments.setter.errors import ScenarioError
 from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
@@ -72,6 +78,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="set: camera latency (default 0.01 s with a camera)",
     )
     parser.add_argument(
+        "--camera-drop", type=float, metavar="P",
+        help="set: the share of camera pictures lost, in [0, 1) (seeded)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--no-restitution-estimate", action="store_true",
+        help="set: keep the model's --restitution (no online estimate from the camera)",
+    )  # fmt: skip
+    parser.add_argument(
         "--ordering", choices=ORDERINGS, default="normal-first", help="which task comes first"
     )
     parser.add_argument("--no-posture", action="store_true", help="drop the posture level")
@@ -93,6 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the world: kinematic (q follows the command, the ball bounces by the contact "
         "rule) or mujoco (Panda dynamics and joint servo, welded paddle, MuJoCo's bounce)",
     )  # fmt: skip
+    add_sim_arguments(parser)
     parser.add_argument(
         "--dt", type=float, default=0.002, help=f"control period (s), at most {MAX_DT:g}"
     )
@@ -127,7 +142,9 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
             f"--dt {args.dt:g} s is {size}: the control period must be in (0, {MAX_DT:g}] s"
         )
     check_duration(parser, args.duration, args.dt)
-    camera = any(v is not None for v in (args.ball_noise, args.camera_rate, args.latency))
+    camera = any(
+        v is not None for v in (args.ball_noise, args.camera_rate, args.latency, args.camera_drop)
+    )
     goal = args.set_height is not None or args.set_target is not None
     if args.seed is not None and args.scenario != "random" and not camera:
         parser.error(
@@ -135,7 +152,10 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
             f"{args.scenario} and no --ball-noise/--camera-rate/--latency)"
         )
     if camera and not goal:
-        parser.error("--ball-noise, --camera-rate and --latency need --set-height or --set-target")
+        parser.error(
+            "--ball-noise, --camera-rate, --latency and --camera-drop need --set-height or "
+            "--set-target"
+        )
     if args.restitution is not None and not 0.0 <= args.restitution <= 1.0:
         parser.error(f"--restitution must lie in [0, 1], got {args.restitution}")
     for option, value, lowest in (("--set-height", args.set_height, 0.01),
@@ -149,9 +169,10 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
         parser.error(f"--camera-rate must be a finite number > 0, got {args.camera_rate}")
     try:
         world = _world(args)
+        options = sim_options(args)
+        e_world = world.restitution if options.restitution is None else options.restitution
         refusal = sim_refusal(
-            args.sim, args.dt, args.scenario, args.solver, args.limits, world.restitution,
-            world.gravity,
+            args.sim, args.dt, args.scenario, args.solver, args.limits, e_world, world.gravity,
         )  # fmt: skip
         if refusal is not None:
             parser.error(refusal)
@@ -195,13 +216,16 @@ def _rally(args: argparse.Namespace) -> Any:
 
     goal = SetGoal(args.set_height, None if args.set_target is None else tuple(args.set_target))
     camera = None
-    if any(v is not None for v in (args.ball_noise, args.camera_rate, args.latency)):
+    if any(v is not None for v in (args.ball_noise, args.camera_rate, args.latency,
+                                   args.camera_drop)):  # fmt: skip
         camera = CameraSettings(
             args.ball_noise or 0.0,
             100.0 if args.camera_rate is None else args.camera_rate,
             0.01 if args.latency is None else args.latency,
+            args.camera_drop or 0.0,
         )
-    return RallyOptions(goal, camera, 0 if args.seed is None else args.seed)
+    seed = 0 if args.seed is None else args.seed
+    return RallyOptions(goal, camera, seed, not args.no_restitution_estimate)
 
 
 def _goal(args: argparse.Namespace) -> str:
@@ -311,6 +335,7 @@ def _run(args: argparse.Namespace) -> int:
         dt=args.dt,
         limits=args.limits,
         collision_avoidance=not args.no_collision_avoidance,
+        feedback=args.feedback,
     )
     world = _world(args)
     throw = _throw(args)
@@ -322,7 +347,8 @@ def _run(args: argparse.Namespace) -> int:
         )
         if problem is not None:
             raise ScenarioError(problem)
-    simulator = make_simulator(args.sim, robot, world, args.dt)
+    options = sim_options(args)
+    simulator = make_simulator(args.sim, robot, world, args.dt, options)
     collision_model = (
         pole_collision_model(robot, visual=True) if args.scenario == "collision" else None
     )
@@ -348,7 +374,8 @@ def _run(args: argparse.Namespace) -> int:
                 robot, throw, rally, settings, world, args.duration, scene,
                 record_conditions=True, simulator=simulator,
             )  # fmt: skip
-        summary = {**log.summary(), "sim": args.sim, **signal_summary(log.arrays)}
+        summary = {**log.summary(), "sim": args.sim, "world_options": options.as_dict(),
+                   **signal_summary(log.arrays)}  # fmt: skip
         closest = closest_approach(robot, log.arrays["q"], collision_model)
         summary["collision_distance_min"] = {
             "distance": closest.distance, "pair": [closest.first, closest.second],

@@ -31,6 +31,9 @@ class RecordingWorld:
     def joint_positions(self) -> np.ndarray:
         return self.inner.joint_positions()
 
+    def desired_positions(self) -> np.ndarray:
+        return self.inner.desired_positions()
+
     def ball(self) -> BallState:
         return self.inner.ball()
 

@@ -32,6 +32,7 @@ from robots import DualPanda
 from robots.dual_panda import LEFT_BASE, PADDLE_THICKNESS, RIGHT_BASE, TABLE_CENTER, TABLE_SIZE
 
 from .contact import BALL_MASS, BALL_RADIUS, ContactParameters
+from .options import JointDynamics
 
 #: The collision disk's depth (m) behind its front face: deeper than the ball ever sinks into
 #: the soft contact (a thin disk would let the ball's centre pass its mid-plane and flip the
@@ -85,10 +86,12 @@ def _add_site(body: mujoco.MjsBody, name: str, placement: pin.SE3) -> None:
     body.add_site(name=name, pos=pos, quat=quat, size=[0.005, 0.005, 0.005])
 
 
-def _arm_spec(prefix: str, robot: DualPanda, tau_max: NDArray[np.float64]) -> mujoco.MjSpec:
+def _arm_spec(
+    prefix: str, robot: DualPanda, tau_max: NDArray[np.float64], joints: JointDynamics
+) -> mujoco.MjSpec:
     """One Panda: fingers locked, collision geoms hit only by the ball, a site at the hand, a
     torque motor on each joint whose total torque (its command plus the gravity compensation,
-    as the robot's own) is clamped to ``tau_max`` (7,) N.m."""
+    as the robot's own) is clamped to ``tau_max`` (7,) N.m, the joints' ``joints`` dynamics."""
     spec = mujoco.MjSpec.from_string(panda_urdf_text())
     for joint in list(spec.joints):
         if "finger" in joint.name:
@@ -100,6 +103,8 @@ def _arm_spec(prefix: str, robot: DualPanda, tau_max: NDArray[np.float64]) -> mu
     for name, limit in zip(ARM_JOINTS, tau_max, strict=True):
         joint = spec.joint(name)
         joint.actgravcomp = True
+        joint.armature = joints.armature
+        joint.damping = [joints.damping, 0.0, 0.0]  # linear damping only
         joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
         joint.actfrcrange = [-float(limit), float(limit)]
         motor = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
@@ -142,10 +147,13 @@ def build_scene(
     contact: ContactParameters,
     tau_max: NDArray[np.float64],
     physics_step: float = PHYSICS_STEP,
+    joints: JointDynamics | None = None,
 ) -> tuple[mujoco.MjModel, SceneIndex]:
     """Compile the scene for ``robot`` at gravity ``gravity`` (m/s^2 along -z), the ball's
     contacts with ``contact`` (solref/solimp, frictionless), the joints' torque limits
-    ``tau_max`` (7,) N.m and the step ``physics_step`` (s)."""
+    ``tau_max`` (7,) N.m, the step ``physics_step`` (s) and the arm joints' armature and
+    damping ``joints`` (default :class:`JointDynamics`)."""
+    joints = joints or JointDynamics()
     spec = mujoco.MjSpec()
     spec.compiler.degree = False
     spec.option.timestep = physics_step
@@ -162,7 +170,7 @@ def build_scene(
     )  # fmt: skip
     for prefix, base in zip(PREFIXES, (LEFT_BASE, RIGHT_BASE), strict=True):
         frame = world.add_frame(pos=list(base))
-        arm = _arm_spec(prefix, robot, tau_max)
+        arm = _arm_spec(prefix, robot, tau_max, joints)
         frame.attach_body(arm.body("panda_link0"), prefix, "")
     _add_paddle(spec.body("right_panda_link7"), robot)
     ball = world.add_body(name="ball", pos=[0.0, 0.0, 3.0])

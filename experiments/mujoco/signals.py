@@ -7,6 +7,8 @@ turns the MuJoCo signals of an episode's log into the summary's statistics.
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import math
 from typing import Any
 
@@ -14,9 +16,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from experiments.setter.ball import BallWorld
+from experiments.setter.settings import FEEDBACKS
 from experiments.setter.sweep import quantiles
 from experiments.setter.world import World
 from robots import DualPanda
+
+from .options import (
+    MENAGERIE_ARMATURE,
+    MENAGERIE_DAMPING,
+    CollisionThresholds,
+    JointDynamics,
+    SimOptions,
+)
+from .squeeze import internal_force_summary
 
 #: The simulators a command line can choose.
 SIMS = ("kinematic", "mujoco")
@@ -56,13 +68,69 @@ def sim_refusal(
     return None if problem is None else f"--sim mujoco --restitution: {problem}"
 
 
-def make_simulator(sim: str, robot: DualPanda, ball_world: BallWorld, dt: float) -> World | None:
-    """The world of ``sim`` (None for ``kinematic``: the episode's default world)."""
+def add_sim_arguments(parser: argparse.ArgumentParser) -> None:
+    """The world's own values and the setter's read-back (:func:`sim_options`)."""
+    parser.add_argument(
+        "--feedback", choices=FEEDBACKS, default="setpoint",
+        help="what the setter reads back each tick: the servos' setpoints q_d (default: the "
+        "closed chain closed on them, a bounded squeeze) or the measured q",
+    )  # fmt: skip
+    parser.add_argument(
+        "--world-restitution", type=float, metavar="E",
+        help="the world's restitution, apart from the setter's model --restitution",
+    )  # fmt: skip
+    parser.add_argument(
+        "--servo-stiffness-scale", type=float, default=1.0, metavar="S",
+        help="mujoco: the servos' joint stiffness times S, unknown to the setter",
+    )  # fmt: skip
+    parser.add_argument(
+        "--joint-armature", type=float, default=MENAGERIE_ARMATURE, metavar="KG_M2",
+        help="mujoco: every arm joint's armature, unknown to the setter (Menagerie's Panda)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--joint-damping", type=float, default=MENAGERIE_DAMPING, metavar="NMS",
+        help="mujoco: every arm joint's viscous damping (N.m.s/rad; Menagerie's Panda)",
+    )  # fmt: skip
+    reflex = parser.add_mutually_exclusive_group()
+    reflex.add_argument(
+        "--collision-thresholds", type=float, nargs=13, metavar="T",
+        help="mujoco: the collision reflex's thresholds, 7 joint torques (N.m) then fx fy fz (N) "
+        "tx ty tz (N.m) at the hand (default: libfranka's examples')",
+    )  # fmt: skip
+    reflex.add_argument("--no-reflex", action="store_true", help="mujoco: no collision reflex")
+
+
+def sim_options(args: argparse.Namespace) -> SimOptions:
+    """The :func:`add_sim_arguments` values (ScenarioError: one is out of range)."""
+    thresholds = (
+        None if args.no_reflex else
+        CollisionThresholds() if args.collision_thresholds is None
+        else CollisionThresholds.of(args.collision_thresholds)
+    )  # fmt: skip
+    return SimOptions(
+        args.world_restitution, args.servo_stiffness_scale,
+        JointDynamics(args.joint_armature, args.joint_damping), thresholds,
+    )  # fmt: skip
+
+
+def make_simulator(
+    sim: str, robot: DualPanda, ball_world: BallWorld, dt: float, options: SimOptions | None = None
+) -> World | None:
+    """The world of ``sim`` for the setter's ``ball_world``, with the world's own ``options``
+    (its restitution, if given, replaces the setter's model in the world). None: the episode's
+    default world (``kinematic`` with the setter's restitution)."""
+    options = options or SimOptions()
+    if options.restitution is not None:
+        ball_world = dataclasses.replace(ball_world, restitution=options.restitution)
     if sim == "kinematic":
-        return None
+        if options.restitution is None:
+            return None
+        from experiments.setter.world import KinematicWorld
+
+        return KinematicWorld(robot, ball_world, dt)
     from .world import MujocoWorld
 
-    return MujocoWorld(robot, ball_world, dt)
+    return MujocoWorld(robot, ball_world, dt, options=options)
 
 
 def _quantiles(values: NDArray[np.float64]) -> dict[str, float | None]:
@@ -80,7 +148,10 @@ def signal_summary(arrays: dict[str, NDArray[Any]]) -> dict[str, Any]:
     ``torque_saturated_ticks``, the ticks where it did; ``tracking_error`` (rad, the largest
     joint's |setpoint - q| per tick), ``weld_force`` (N) and ``weld_torque`` (N.m) norms per
     tick: median, p95, max; ``paddle_contact_steps`` / ``other_contact_steps``: physics steps
-    with the ball on the paddle / on anything else.
+    with the ball on the paddle / on anything else; ``internal_force``: the weld force's level
+    and growth (:func:`~experiments.mujoco.squeeze.internal_force_summary`);
+    ``reflex_ratio_max``: the largest external torque or hand wrench component over its
+    collision threshold on any physics step (None without a reflex monitor).
     """
     if "torque_ratio" not in arrays:
         return {}
@@ -94,7 +165,18 @@ def signal_summary(arrays: dict[str, NDArray[Any]]) -> dict[str, Any]:
         "weld_torque": _quantiles(np.linalg.norm(arrays["weld_torque"], axis=1)),
         "paddle_contact_steps": int(np.nansum(arrays["paddle_contact"])),
         "other_contact_steps": int(np.nansum(arrays["other_contact"])),
+        "internal_force": internal_force_summary(
+            arrays["t"], np.linalg.norm(arrays["weld_force"], axis=1)
+        ),
+        "reflex_ratio_max": _largest(arrays.get("reflex_ratio")),
     }
+
+
+def _largest(values: NDArray[np.float64] | None) -> float | None:
+    """The largest finite value (None: none)."""
+    if values is None or not np.any(np.isfinite(values)):
+        return None
+    return float(np.nanmax(values))
 
 
 def signal_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
@@ -108,6 +190,7 @@ def signal_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
             return "n/a"
         return " / ".join(f"{scale * q[key]:.4g}" for key in ("median", "p95", "max"))
 
+    force = summary["internal_force"]
     return [
         ("max |torque| / tau_max (before clamp)",
          f"{summary['torque_ratio_max']:.4g} ({summary['torque_demand_ratio_max']:.4g}, "
@@ -117,4 +200,21 @@ def signal_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
         ("weld torque median / p95 / max (N.m)", spread("weld_torque")),
         ("ball contact steps: paddle, other",
          f"{summary['paddle_contact_steps']}, {summary['other_contact_steps']}"),
+        ("internal force p50 / p99 (N); p95 slope per 10 s window (N/min)",
+         f"{_text(force['p50'])} / {_text(force['p99'])}; {_text(force['slope_10s'])}"),
+        ("largest |external torque, wrench| / threshold", _text(summary["reflex_ratio_max"])),
+        ("reflex", _reflex(summary.get("reflex"))),
     ]  # fmt: skip
+
+
+def _text(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.4g}"
+
+
+def _reflex(reflex: dict[str, Any] | None) -> str:
+    if reflex is None:
+        return "none"
+    return (
+        f"{reflex['arm']} {reflex['component']} at t = {reflex['time']:.4g} s: "
+        f"{reflex['value']:.4g} (threshold {reflex['threshold']:.4g})"
+    )

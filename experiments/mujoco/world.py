@@ -11,6 +11,7 @@ the velocity before the first touch, the paddle's normal and its centre's veloci
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
@@ -23,13 +24,15 @@ from experiments.setter.world import Impact, WorldStep
 from robots import DualPanda
 
 from .contact import ContactParameters, calibrate_contact
+from .options import SimOptions
+from .reflex import ReflexMonitor
 from .scene import PHYSICS_STEP, build_scene
 from .servo import JointImpedanceServo, ServoSettings
 
 #: The per-tick signals a step returns (see :meth:`MujocoWorld.step`).
 SIGNALS = (
     "joint_torque", "torque_ratio", "torque_demand_ratio", "tracking_error", "weld_force",
-    "weld_torque", "paddle_contact", "other_contact",
+    "weld_torque", "paddle_contact", "other_contact", "reflex_ratio",
 )  # fmt: skip
 
 
@@ -38,7 +41,11 @@ class MujocoWorld:
     in physics steps of ``physics_step`` (s; ``dt`` must be a whole number of them).
 
     ``ball_world`` gives gravity and the restitution (of the paddle, the table and the floor,
-    calibrated at construction: :func:`~experiments.mujoco.contact.calibrate_contact`).
+    calibrated at construction: :func:`~experiments.mujoco.contact.calibrate_contact`): the
+    world's own, which the setter may model otherwise. ``servo``: the joint servo's settings
+    (its stiffness times ``options.stiffness_scale``); ``options``: the arms' joint armature
+    and damping, which the setter does not know, and the collision reflex's thresholds
+    (:mod:`~experiments.mujoco.reflex`; None: no reflex).
     """
 
     def __init__(
@@ -48,6 +55,7 @@ class MujocoWorld:
         dt: float,
         servo: ServoSettings | None = None,
         physics_step: float = PHYSICS_STEP,
+        options: SimOptions | None = None,
     ) -> None:
         substeps = round(dt / physics_step)
         if substeps < 1 or not math.isclose(substeps * physics_step, dt, rel_tol=1e-9):
@@ -60,15 +68,22 @@ class MujocoWorld:
         self.substeps = substeps
         self.robot = robot
         self.ball_world = ball_world
-        self.servo_settings = servo or ServoSettings()
+        self.options = options = options or SimOptions()
+        servo = servo or ServoSettings()
+        scaled = tuple(options.stiffness_scale * k for k in servo.stiffness)
+        self.servo_settings = dataclasses.replace(servo, stiffness=scaled)
         self.contact: ContactParameters = calibrate_contact(
             ball_world.restitution, physics_step, ball_world.gravity
         )
         self.model, self.index = build_scene(
             robot, ball_world.gravity, self.contact,
-            np.asarray(self.servo_settings.tau_max), physics_step,
+            np.asarray(self.servo_settings.tau_max), physics_step, options.joints,
         )  # fmt: skip
         self.data = mujoco.MjData(self.model)
+        thresholds = options.thresholds
+        self.reflex_monitor = (
+            None if thresholds is None else ReflexMonitor(self.model, self.index, thresholds)
+        )
         self.tau_max = self.servo_settings.both_arms(self.servo_settings.tau_max)
         self.servo = JointImpedanceServo(
             self.servo_settings, self._inertia(robot.q_home), physics_step
@@ -121,6 +136,10 @@ class MujocoWorld:
     def joint_positions(self) -> NDArray[np.float64]:
         """The measured joint positions (14,) rad, in the Pinocchio model's order."""
         return np.array(self.data.qpos[self.index.qpos])
+
+    def desired_positions(self) -> NDArray[np.float64]:
+        """The servo's joint setpoints ``q_d`` (14,) rad (a Panda's ``RobotState.q_d``)."""
+        return np.array(self.servo.setpoint)
 
     def joint_velocities(self) -> NDArray[np.float64]:
         """The measured joint velocities (14,) rad/s."""
@@ -178,7 +197,9 @@ class MujocoWorld:
         |torque before the tau_max clamp| / tau_max; ``tracking_error`` (14,) rad, the servo's
         setpoint minus the measured q; ``weld_force`` (3,) N and ``weld_torque`` (3,) N.m;
         ``paddle_contact`` and ``other_contact`` (1,), the physics steps in which the ball
-        touched the paddle, and anything else.
+        touched the paddle, and anything else; ``reflex_ratio`` (1,), the period's largest
+        |external joint torque or hand wrench component| / its collision threshold (NaN
+        without a reflex). A reflex ends the period at once (the step's ``reflex``).
         """
         m, d, servo = self.model, self.data, self.servo
         q, dq, actuator, gravity, ball_v, ctrl = self._views
@@ -188,6 +209,9 @@ class MujocoWorld:
         scratch = np.empty(14)
         touches = np.zeros(2)
         impacts: list[Impact] = []
+        monitor, reflex, reflex_ratio = self.reflex_monitor, None, np.zeros(1)
+        if monitor is not None:
+            monitor.update_jacobians(d)
         for step in range(self.substeps):
             torque = servo.step(q, dq)
             ctrl[:] = torque
@@ -202,6 +226,10 @@ class MujocoWorld:
             impact = self._track_impact(on_paddle, before)
             if impact is not None:
                 impacts.append(impact)
+            if monitor is not None:
+                reflex = monitor.check(d, self.time, reflex_ratio)
+                if reflex is not None:
+                    break
         applied /= self.tau_max
         asked /= self.tau_max
         force, moment = self.weld_wrench()
@@ -214,8 +242,9 @@ class MujocoWorld:
             "weld_torque": moment,
             "paddle_contact": touches[:1],
             "other_contact": touches[1:],
+            "reflex_ratio": reflex_ratio if monitor is not None else np.full(1, np.nan),
         }
-        return WorldStep(tuple(impacts), signals)
+        return WorldStep(tuple(impacts), signals, reflex)
 
     def _track_impact(self, on_paddle: bool, velocity_before: NDArray[np.float64]) -> Impact | None:
         """Follow the ball-paddle contact; the impact when the ball has just separated."""

@@ -4,7 +4,9 @@ With a camera (:mod:`~experiments.setter.sensing`) the estimate is the ballistic
 fit of the pictures since the last impact (:class:`~experiments.setter.estimator.BallisticFit`).
 At an impact, which the setter feels (the time, and its own paddle's normal and velocity there),
 the fit restarts from a prior: the estimate just before the impact, reflected at the paddle.
-Pictures taken before the impact that arrive after it are dropped.
+Pictures taken before the impact that arrive after it are dropped. Given the setter's model
+``restitution``, a camera belief also estimates the restitution online from the bounces it sees
+(:class:`~experiments.setter.restitution.RestitutionEstimator`) and reflects with its estimate.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import numpy as np
 from .ball import BallState, ballistic_state
 from .contact import reflect_velocity
 from .estimator import BallisticFit
+from .restitution import RestitutionEstimator
 from .sensing import Camera, CameraSettings
 
 #: Floor of the prior's position standard deviation after an impact (m).
@@ -26,13 +29,25 @@ PLAN_VELOCITY_STD = 0.1
 
 
 class BallBelief:
-    """The setter's view of the ball; ``camera`` None: the true state, at once."""
+    """The setter's view of the ball; ``camera`` None: the true state, at once. With a camera
+    and the model's ``restitution``, the restitution is estimated online (:attr:`restitution`)."""
 
-    def __init__(self, gravity: float, camera: CameraSettings | None = None, seed: int = 0):
+    def __init__(
+        self,
+        gravity: float,
+        camera: CameraSettings | None = None,
+        seed: int = 0,
+        restitution: float | None = None,
+    ):
         self.gravity = float(gravity)
         self.settings = camera
         self.camera = None if camera is None else Camera(camera, seed)
         self.fit = None if camera is None else BallisticFit(gravity, camera.noise)
+        self.estimator = (
+            None
+            if camera is None or restitution is None
+            else RestitutionEstimator(restitution, gravity, camera.noise)
+        )
         self._truth: BallState | None = None
         self._truth_t = 0.0
 
@@ -45,7 +60,14 @@ class BallBelief:
         arrived = [m for m in self.camera.deliver(t) if m.t >= self.fit.t_ref]
         for measurement in arrived:
             self.fit.add(measurement.t, measurement.position)
+            if self.estimator is not None:
+                self.estimator.add_picture(measurement.t, measurement.position)
         return bool(arrived)
+
+    @property
+    def restitution(self) -> float | None:
+        """The online estimate of the restitution (None: not estimated)."""
+        return None if self.estimator is None else self.estimator.value
 
     def estimate(self, t: float) -> BallState | None:
         """The ball at time ``t`` as the setter believes it; None before it knows anything or
@@ -59,12 +81,23 @@ class BallBelief:
         return self.fit.estimate(t)
 
     def on_impact(
-        self, t: float, normal: np.ndarray, paddle_velocity: np.ndarray, restitution: float
+        self,
+        t: float,
+        normal: np.ndarray,
+        paddle_velocity: np.ndarray,
+        restitution: float,
+        point: np.ndarray | None = None,
     ) -> None:
         """The paddle hit the ball at time ``t`` (facing ``normal``, moving at
-        ``paddle_velocity``): restart the fit from the reflected pre-impact estimate."""
+        ``paddle_velocity``): restart the fit from the pre-impact estimate reflected with
+        ``restitution`` (the online estimate instead, if there is one, which learns from the
+        release ``point``, m (3,), when given)."""
         if self.fit is None:
             return
+        if self.estimator is not None:
+            if point is not None:
+                self.estimator.on_impact(t, normal, paddle_velocity, point)
+            restitution = self.estimator.value
         before = self.fit.estimate(t)
         position_std, velocity_std = self.fit.position_std(t), self.fit.velocity_std(t)
         if before is None:

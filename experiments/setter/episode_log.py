@@ -48,6 +48,8 @@ class EpisodeLog:
     wall_time: float = 0.0
     #: Whether each tick records the tasks' condition numbers (SVDs; else NaN columns).
     record_conditions: bool = False
+    #: The world's reflex that ended the episode (:meth:`Reflex.as_dict`), else None.
+    reflex: dict[str, Any] | None = None
     _check: CommandCheck | None = field(default=None, repr=False)
 
     def record_impact(self, impact: Impact, plan: PlanRecord | None) -> None:
@@ -106,6 +108,7 @@ class EpisodeLog:
             "bounces": len(self.impacts),
             "xy_speed_after_first_impact": None if first is None else first["xy_speed_after"],
             "plans": self.plans,
+            "reflex": self.reflex,
             "closed_chain_error_max": float(np.max(chain)),
             "closed_chain_position_error_max": float(np.max(a["chain_position_error"])),
             "closed_chain_rotation_error_max": float(np.max(a["chain_rotation_error"])),

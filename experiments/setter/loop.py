@@ -6,13 +6,14 @@ Each control tick at time ``t``:
    none was tried for :data:`REPLAN_PERIOD`, it plans on the belief's estimate of the ball;
 2. the setter commands a joint velocity from the measured configuration
    (:meth:`BallSetter.command`);
-3. the world runs the command for one period (:meth:`World.step`) and the setter reads the
-   measured joint positions (:meth:`BallSetter.measure`);
+3. the world runs the command for one period (:meth:`World.step`) and the setter reads back
+   the servo's setpoints or the measured joint positions (:meth:`BallSetter.read_back`);
 4. each impact the world reports is logged, then the setter and the belief learn of it; the
    belief observes the ball at ``t + dt``;
 5. after an impact the setter plans the next one at once; otherwise, when the belief has news,
    it may revise its plan (:meth:`BallSetter.revise`);
-6. the row of the tick is logged.
+6. the row of the tick is logged; a reflex of the world (the robot stopped itself) ends the
+   episode there, without braking.
 
 With the Panda's limits, braking ticks follow the last control tick
 (:class:`~experiments.setter.braking.ChainAwareBrake`), through the world too, until the arms
@@ -89,13 +90,17 @@ def run_loop(
         control_time = time.perf_counter() - control_start
         step = world.step(t, result.q_dot)
         measure_start = time.perf_counter()
-        setter.measure(world.joint_positions())
+        setter.read_back(world)
         a["control_time"][k] = control_time + time.perf_counter() - measure_start
         new_ball = world.ball()
         for impact in step.impacts:
             log.record_impact(impact, setter.active_plan)
             setter.on_impact(impact)
-            belief.on_impact(impact.t, impact.normal, impact.paddle_velocity, restitution)
+            belief.on_impact(
+                impact.t, impact.normal, impact.paddle_velocity, restitution, impact.point
+            )
+            if belief.restitution is not None:
+                setter.learn_restitution(belief.restitution)
         observed = belief.observe(t + dt, new_ball)
         if step.impacts:
             estimate = belief.estimate(t + dt)
@@ -117,14 +122,16 @@ def run_loop(
             log.statuses[status] = log.statuses.get(status, 0) + 1
         if observer is not None:
             observer(t, setter, ball)
-        if stop is not None and stop(log, ball):
+        if step.reflex is not None:  # the robot stopped itself: the episode is over
+            log.reflex = step.reflex.as_dict()
+        if log.reflex is not None or (stop is not None and stop(log, ball)):
             ran = k + 1
             break
     if conditions is not None:
         conditions.flush()
     if ran < n_ticks:
         log.arrays = {name: array[:ran] for name, array in a.items()}
-    if setter.settings.limits == "panda":
+    if setter.settings.limits == "panda" and log.reflex is None:
         brake(setter, world, log, ran * dt, observer)
     log.arrays["joint_limit_violation"] = limits.violations(log.arrays["q"])
     log.wall_time = time.perf_counter() - start
@@ -168,7 +175,7 @@ def brake(
         tick_start = time.perf_counter()
         tick = brake.step()
         step = world.step(t + k * dt, tick.q_dot)
-        setter.measure(world.joint_positions())
+        setter.read_back(world)
         rows["control_time"][k] = time.perf_counter() - tick_start
         for impact in step.impacts:
             log.record_impact(impact, None)  # while braking no plan is pursued: not a set

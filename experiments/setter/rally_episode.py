@@ -10,7 +10,7 @@ their difference; the summary adds the run of consecutive sets and the apex erro
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -40,16 +40,19 @@ APEX_STATISTICS = ("median", "p95", "max")
 
 @dataclass(frozen=True)
 class RallyOptions:
-    """The set goal, the camera (None: exact ball state) and the noise's seed."""
+    """The set goal, the camera (None: exact ball state), the noise's seed, and whether the
+    setter estimates the restitution online from the camera's bounces (from its model's)."""
 
     goal: SetGoal
     camera: CameraSettings | None = None
     seed: int = 0
+    estimate_restitution: bool = True
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-friendly form."""
         camera = None if self.camera is None else self.camera.as_dict()
-        return {"goal": self.goal.as_dict(), "camera": camera, "seed": self.seed}
+        return {"goal": self.goal.as_dict(), "camera": camera, "seed": self.seed,
+                "estimate_restitution": self.estimate_restitution}  # fmt: skip
 
 
 @dataclass
@@ -58,6 +61,10 @@ class RallyLog(EpisodeLog):
 
     rally: RallyOptions | None = None
     table_top: float = 1.0
+    #: The online restitution estimate after each bounce it learnt from (empty: none).
+    restitution_estimates: list[float] = field(default_factory=list)
+    #: The camera's pictures taken and dropped (None: exact sensing).
+    camera_pictures: dict[str, int] | None = None
 
     def record_impact(self, impact: Impact, plan: PlanRecord | None) -> None:
         """Log an impact with the apex the ball flies to (:func:`set_impact_entry`)."""
@@ -92,6 +99,9 @@ def rally_summary(log: RallyLog) -> dict[str, Any]:
         "apex_height_error": quantiles(heights, APEX_STATISTICS, None),
         "apex_xy_error": quantiles(sideways, APEX_STATISTICS, None),
         "revisions": sum(1 for plan in log.plans if plan.get("revision")),
+        "restitution_model": log.world.restitution,
+        "restitution_estimates": log.restitution_estimates,
+        "camera_pictures": log.camera_pictures,
     }
 
 
@@ -146,6 +156,10 @@ def run_rally_episode(
                    rally=rally, table_top=world.table_top)  # fmt: skip
     log.record_conditions = record_conditions
     plant = start_world(robot, throw, world, settings.dt, simulator)
-    belief = BallBelief(g, rally.camera, rally.seed)
+    belief = BallBelief(g, rally.camera, rally.seed, e if rally.estimate_restitution else None)
     run_loop(setter, belief, plant, log, n_ticks, e, observer, stop_rule(None, stop_below))
+    if belief.estimator is not None:
+        log.restitution_estimates = list(belief.estimator.history)
+    if belief.camera is not None:
+        log.camera_pictures = {"taken": belief.camera.taken, "dropped": belief.camera.dropped}
     return log

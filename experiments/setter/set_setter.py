@@ -68,6 +68,10 @@ class SetSetter(BallSetter):
         if self.impact_height is None:  # no higher than home: the arms' comfortable height
             self.impact_height = min(float(self.paddle_center()[2]), float(self.home_center[2]))
 
+    def learn_restitution(self, restitution: float) -> None:
+        """Plan the next sets with this estimate of the restitution."""
+        self.restitution = float(restitution)
+
     def plan_for(self, ball: BallState, height: float | None = None) -> SetPlan | None:
         """The next set from the ball (at the rally's impact height, or ``height`` m)."""
         return plan_set(

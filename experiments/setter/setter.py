@@ -43,7 +43,7 @@ from .settings import (
     build_priority_stack,
 )
 from .trajectories import NormalSpline, PositionSpline
-from .world import Impact
+from .world import Impact, World
 
 __all__ = [
     "ARM_SPLIT_SOLVER",
@@ -199,6 +199,9 @@ class BallSetter:
         """The ball met the paddle: the active plan is done (the next one is made at once)."""
         self.active_plan = None
 
+    def learn_restitution(self, restitution: float) -> None:
+        """A new estimate of the ball-paddle restitution (the base setter does not use one)."""
+
     def plan_for(self, ball: BallState) -> ImpactPlan | None:
         """The next impact from the ball's state (None: no impact ahead)."""
         return plan_impact(
@@ -313,5 +316,13 @@ class BallSetter:
         return self.controller.compute_velocity(self.config, self.settings.dt)
 
     def measure(self, q: np.ndarray) -> None:
-        """The measured joint positions ``q`` (nq,): the kinematics of the next tick."""
+        """The joint positions ``q`` (nq,) read back: the kinematics of the next tick."""
         self.config.update(q)
+
+    def read_back(self, world: World) -> None:
+        """After a tick, read the world as the settings' ``feedback`` says: the servo's setpoints
+        (``q_d``) or the measured joint positions (``q``)."""
+        if self.settings.feedback == "setpoint":
+            self.measure(world.desired_positions())
+        else:
+            self.measure(world.joint_positions())

@@ -28,6 +28,11 @@ SETTER_SOLVERS = (*SOLVERS, ARM_SPLIT_SOLVER)
 #: acceleration and jerk limits, :class:`~wbc.MotionLimit`: commands a real Panda accepts) or
 #: ``ideal`` (the model's position and velocity limits only: the report's idealised arms).
 LIMIT_MODES = ("panda", "ideal")
+#: What the setter reads back each tick as its configuration: ``setpoint`` (the servo's joint
+#: setpoints, a Panda's ``RobotState.q_d``: the closed chain is closed on what the servos are
+#: told, so the two arms' setpoints stay consistent; docs/squeeze.md) or ``measured`` (the
+#: measured joint positions, ``RobotState.q``). The two agree in the kinematic world.
+FEEDBACKS = ("setpoint", "measured")
 
 
 @dataclass(frozen=True)
@@ -48,6 +53,7 @@ class SetterSettings:
     ``collision_avoidance`` puts velocity dampers on the setter's collision pairs (arm vs arm,
     table, paddle, obstacles; :func:`robots.setter_collision_avoidance`) into the top level,
     beside the closed chain (``qp`` only: the null-space solvers have no inequality rows).
+    ``feedback`` is what the setter reads back after each tick (:data:`FEEDBACKS`).
     """
 
     ordering: str = "normal-first"
@@ -63,8 +69,13 @@ class SetterSettings:
     attempt_unreachable: bool = False
     limits: str = "panda"
     collision_avoidance: bool = True
+    feedback: str = "setpoint"
 
     def __post_init__(self) -> None:
+        if self.feedback not in FEEDBACKS:
+            raise ScenarioError(
+                f"unknown feedback {self.feedback!r}; valid feedbacks are: {', '.join(FEEDBACKS)}"
+            )
         if self.ordering not in ORDERINGS:
             raise ScenarioError(
                 f"unknown ordering {self.ordering!r}; valid orderings are: {', '.join(ORDERINGS)}"

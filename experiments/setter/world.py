@@ -58,16 +58,39 @@ class Impact:
 
 
 @dataclass(frozen=True)
+class Reflex:
+    """The robot stopped itself: a collision threshold was reached.
+
+    ``t`` (s), the ``arm`` (``left`` / ``right``), the component (``joint1``-``joint7``: an
+    external joint torque, N.m; ``fx fy fz`` N / ``tx ty tz`` N.m: the hand's external wrench),
+    its signed ``value`` and the ``threshold`` its magnitude reached.
+    """
+
+    t: float
+    arm: str
+    component: str
+    value: float
+    threshold: float
+
+    def as_dict(self) -> dict[str, float | str]:
+        """JSON-friendly form."""
+        return {"time": self.t, "arm": self.arm, "component": self.component,
+                "value": self.value, "threshold": self.threshold}  # fmt: skip
+
+
+@dataclass(frozen=True)
 class WorldStep:
     """What happened during one control period.
 
     ``impacts``: the ball-paddle impacts, in time order; ``signals``: per-tick extra columns a
     world measures (e.g. joint torques ``(nq,)``, tracking error), recorded by the log under
-    their names (empty for :class:`KinematicWorld`).
+    their names (empty for :class:`KinematicWorld`); ``reflex``: the robot stopped itself in
+    this period (the episode ends), else None.
     """
 
     impacts: tuple[Impact, ...] = ()
     signals: Mapping[str, NDArray[np.float64]] = field(default_factory=dict)
+    reflex: Reflex | None = None
 
 
 #: The step of a period without an impact or a signal (shared: a world step is read-only).
@@ -88,6 +111,11 @@ class World(Protocol):
 
     def joint_positions(self) -> NDArray[np.float64]:
         """The measured joint positions now, ``(nq,)`` (rad)."""
+        ...
+
+    def desired_positions(self) -> NDArray[np.float64]:
+        """The joint setpoints the robot's servo tracks now, ``(nq,)`` (rad): a Panda's
+        ``RobotState.q_d`` (the measured positions for a world that follows commands exactly)."""
         ...
 
     def ball(self) -> BallState:
@@ -134,6 +162,10 @@ class KinematicWorld:
 
     def joint_positions(self) -> NDArray[np.float64]:
         """The joint positions now, ``(nq,)`` (read-only)."""
+        return self.config.q
+
+    def desired_positions(self) -> NDArray[np.float64]:
+        """The setpoints: the joint positions, which follow the command exactly."""
         return self.config.q
 
     def ball(self) -> BallState:
