@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test wheel-test lint docs bench bench-commit clean experiments experiments-full results results-full soak rally mujoco
+.PHONY: run test wheel-test lint docs bench bench-commit clean experiments experiments-full results results-full soak rally mujoco endurance
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -100,6 +100,21 @@ MUJOCO_THROWS ?= 40
 MUJOCO_DURATION ?= 30
 mujoco: $(STAMP)
 	$(PY) -m experiments.mujoco_study --throws $(MUJOCO_THROWS) --duration $(MUJOCO_DURATION) --out $(RESULTS)/mujoco --resume --no-progress
+	$(PY) -m experiments.make_report --results $(RESULTS)
+
+# Endurance in MuJoCo (issue 29): ENDURANCE_SEEDS x ENDURANCE_DURATION s in the nominal world
+# (g = 9.81, e = 0.8, apex 0.6 m, 3 mm / 100 Hz / 10 ms camera) and ENDURANCE_MISMATCH_SEEDS x
+# ENDURANCE_MISMATCH_DURATION s in a world the setter does not know exactly (e 0.75 against 0.8,
+# 20 ms latency, 5% of the pictures dropped, stiffness x0.8), the collision reflex on. Resumable;
+# one process (about 2 s of wall time per simulated second on 2 shared cores: the full size is
+# 140 simulated minutes, about 5 h; ENDURANCE_WORKERS=2 halves it on an idle machine).
+ENDURANCE_SEEDS ?= 20
+ENDURANCE_DURATION ?= 300
+ENDURANCE_MISMATCH_SEEDS ?= 20
+ENDURANCE_MISMATCH_DURATION ?= 120
+ENDURANCE_WORKERS ?= 1
+endurance: $(STAMP)
+	$(PY) -m experiments.endurance --seeds $(ENDURANCE_SEEDS) --duration $(ENDURANCE_DURATION) --mismatch-seeds $(ENDURANCE_MISMATCH_SEEDS) --mismatch-duration $(ENDURANCE_MISMATCH_DURATION) --workers $(ENDURANCE_WORKERS) --out $(RESULTS)/endurance --resume --no-progress
 	$(PY) -m experiments.make_report --results $(RESULTS)
 
 # Random throws, counting crashes, NaN, joint-limit violations, closed-chain errors, commands

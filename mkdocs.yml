@@ -33,6 +33,7 @@ nav:
       - wbc.viz: api/viz.md
       - robots: api/robots.md
   - Panda limits: panda-limits.md
+  - Two Pandas, one paddle (MuJoCo): squeeze.md
   - Where we deviate from the report: report.md
 
 markdown_extensions:

@@ -144,6 +144,7 @@ def build(results: Path) -> str:
             ]
     parts += rally_section(results)
     parts += mujoco_section(results)
+    parts += endurance_section(results)
     return "\n".join(parts)
 
 
@@ -231,6 +232,29 @@ def mujoco_section(results: Path) -> list[str]:
         parts.append(_read(folder / "notes.md"))
     if (folder / "rows.csv").exists():
         parts.append("Rows: [`mujoco/rows.csv`](mujoco/rows.csv)\n")
+    return parts
+
+
+def endurance_section(results: Path) -> list[str]:
+    """Section 6: the endurance study in MuJoCo (``endurance/summary.md`` and its figure)."""
+    folder = results / "endurance"
+    parts = [
+        "## 6. Minutes, not seconds: endurance in MuJoCo (issue 29)\n",
+        "Rallies of minutes in MuJoCo with the Panda's collision reflex on (libfranka's example "
+        "thresholds, per physics step on the weld's and the contacts' forces), the setter "
+        "closing the chain on the servos' setpoints q_d (docs/squeeze.md), the joints with "
+        "Menagerie's armature and damping; nominal (g = 9.81, e = 0.8, apex 0.6 m, 3 mm / 100 Hz "
+        "/ 10 ms camera) and a world the setter does not know exactly (restitution 0.75 against "
+        "its model of 0.8, estimated online; 20 ms latency, 5% of pictures dropped, servo "
+        "stiffness x0.8). Kept: the whole episode, no reflex. Regenerate: `make endurance` or "
+        "`python -m experiments.endurance --help`.\n",
+        _read(folder / "summary.md"),
+    ]
+    if (folder / "internal_force.png").exists():
+        parts.append("![internal force](endurance/internal_force.png)\n")
+    if (folder / "rows.csv").exists():
+        parts.append(wall_time_line(read_rows(folder / "rows.csv")))
+        parts.append("Rows: [`endurance/rows.csv`](endurance/rows.csv)\n")
     return parts
 
 

@@ -71,9 +71,10 @@ def sim_refusal(
 def add_sim_arguments(parser: argparse.ArgumentParser) -> None:
     """The world's own values and the setter's read-back (:func:`sim_options`)."""
     parser.add_argument(
-        "--feedback", choices=FEEDBACKS, default="setpoint",
-        help="what the setter reads back each tick: the servos' setpoints q_d (default: the "
-        "closed chain closed on them, a bounded squeeze) or the measured q",
+        "--feedback", choices=FEEDBACKS, default="chain-setpoint",
+        help="what the setter reads back each tick: chain-setpoint (default: the measured q, the "
+        "closed chain closed on the servos' setpoints q_d: a bounded squeeze), setpoint (q_d "
+        "only) or measured (q only)",
     )  # fmt: skip
     parser.add_argument(
         "--world-restitution", type=float, metavar="E",

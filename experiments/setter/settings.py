@@ -28,11 +28,12 @@ SETTER_SOLVERS = (*SOLVERS, ARM_SPLIT_SOLVER)
 #: acceleration and jerk limits, :class:`~wbc.MotionLimit`: commands a real Panda accepts) or
 #: ``ideal`` (the model's position and velocity limits only: the report's idealised arms).
 LIMIT_MODES = ("panda", "ideal")
-#: What the setter reads back each tick as its configuration: ``setpoint`` (the servo's joint
-#: setpoints, a Panda's ``RobotState.q_d``: the closed chain is closed on what the servos are
-#: told, so the two arms' setpoints stay consistent; docs/squeeze.md) or ``measured`` (the
-#: measured joint positions, ``RobotState.q``). The two agree in the kinematic world.
-FEEDBACKS = ("setpoint", "measured")
+#: What the setter reads back each tick (docs/squeeze.md): ``chain-setpoint`` (the default: the
+#: paddle's tasks on the measured joint positions ``RobotState.q``, the closed chain closed on
+#: the servos' setpoints ``RobotState.q_d``, so the two arms' setpoints stay consistent with the
+#: rigid paddle), ``setpoint`` (everything on ``q_d``) or ``measured`` (everything on ``q``).
+#: The three agree in the kinematic world.
+FEEDBACKS = ("chain-setpoint", "setpoint", "measured")
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,7 @@ class SetterSettings:
     attempt_unreachable: bool = False
     limits: str = "panda"
     collision_avoidance: bool = True
-    feedback: str = "setpoint"
+    feedback: str = "chain-setpoint"
 
     def __post_init__(self) -> None:
         if self.feedback not in FEEDBACKS:
