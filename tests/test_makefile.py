@@ -28,7 +28,17 @@ def _commands(target: str) -> str:
 
 @pytest.mark.parametrize(
     "target",
-    ["run", "test", "bench", "experiments", "experiments-full", "soak", "rally", "mujoco", "endurance"],
+    [
+        "run",
+        "test",
+        "bench",
+        "experiments",
+        "experiments-full",
+        "soak",
+        "rally",
+        "mujoco",
+        "endurance",
+    ],
 )
 def test_default_targets_write_only_untracked_files(target):
     commands = _commands(target)

@@ -174,7 +174,7 @@ def plot_internal_force(rows: Sequence[dict[str, Any]], path: Path) -> Path:
                      label="reflex: hand force threshold (20 N)")  # fmt: skip
         axis.axhline(FORCE_P99, color="black", ls=":", label="bar: p99 <= 10 N")
         axis.set(title=name, xlabel="time (s)")
-        axis.legend(loc="upper left", fontsize=8)
+        axis.legend(loc="center right", fontsize=8)
     axes[0][0].set_ylabel("weld (internal) force, p95 per 10 s (N)")
     figure.tight_layout()
     figure.savefig(path, dpi=110)

@@ -18,11 +18,13 @@ WINDOWS = {"minute": 60.0, "10s": 10.0}
 
 
 def window_p95(t: NDArray[np.float64], force: NDArray[np.float64], window: float) -> list[float]:
-    """The 95th percentile of ``force`` (N, (n,)) in each full ``window`` (s) of the times ``t``
-    (s, (n,), increasing); non-finite samples left out."""
+    """The 95th percentile of ``force`` (N, (n,)) in each full ``window`` (s) of the ticks
+    starting at ``t`` (s, (n,), evenly spaced: the last tick lasts as long as the others);
+    non-finite samples left out (NaN for a window without any)."""
     if t.size == 0:
         return []
-    count = int(np.floor((t[-1] - t[0] + 1e-9) / window))
+    tick = float(t[1] - t[0]) if t.size > 1 else 0.0
+    count = int(np.floor((t[-1] - t[0] + tick + 1e-9) / window))
     values = []
     for k in range(count):
         inside = (t >= t[0] + k * window) & (t < t[0] + (k + 1) * window) & np.isfinite(force)
