@@ -1,8 +1,8 @@
 """The kinematic-against-MuJoCo study's results: statistics per world and sensing level, the
 issue's bars measured, and the markdown report (:mod:`experiments.mujoco_study`).
 
-Per world and level: throws kept (>= ``min_sets`` consecutive sets, 95% Wilson interval), the
-consecutive sets (median, min), the apex height error |dz| over every impact of every throw
+Per world and level: throws kept (>= ``min_sets`` consecutive sets and no collision reflex; 95%
+Wilson interval), the reflexes, the consecutive sets (median, min), the apex height error |dz| over every impact of every throw
 (median, p95), the throws whose commands pass the Panda checker, and for MuJoCo the largest
 |joint torque| / tau_max over every physics step (before the tau_max clamp: > 1 means a joint
 asked for more than it has), the servo's largest tracking error, the weld's force (per-episode
@@ -36,7 +36,8 @@ def summarise_group(rows: Sequence[dict[str, Any]], min_sets: int) -> dict[str, 
     """One world and sensing level's statistics (see the module's docstring)."""
     sets = np.array([row["consecutive_sets"] for row in rows], dtype=float)
     heights = np.array([abs(v) for row in rows for v in errors_of(row, "apex_height_errors")])
-    kept = int(np.sum(sets >= min_sets))
+    reflexes = np.array([str(row.get("reflex")) == "True" for row in rows], dtype=bool)
+    kept = int(np.sum((sets >= min_sets) & ~reflexes))
     weld_p95 = _finite(rows, "weld_force_p95")
     return {
         "throws": len(rows),
@@ -45,6 +46,7 @@ def summarise_group(rows: Sequence[dict[str, Any]], min_sets: int) -> dict[str, 
             "rate": kept / len(rows),
             "ci95": list(wilson_interval(kept, len(rows))),
         },
+        "reflexes": int(np.sum(reflexes)),
         "consecutive_sets": {"median": float(np.median(sets)), "min": float(np.min(sets))},
         "impacts_measured": int(heights.size),
         "apex_height_error": {
