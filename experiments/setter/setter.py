@@ -335,13 +335,16 @@ class BallSetter:
         """Make the closed chain's error at the current configuration the error of the chain at
         ``setpoints`` (nq,): its target is shifted by the measured minus the setpoints' relative
         placement, so the command drives the setpoints' chain to the grip."""
+        grip = self.robot.grip_transform_paddle_to_left_hand
+        if np.array_equal(setpoints, self.config.q):  # a world that follows commands exactly
+            self.chain.set_target(grip)
+            return
         if self._setpoints is None:
             self._setpoints = Configuration(self.robot.model, setpoints)
         else:
             self._setpoints.update(setpoints)
         measured = self.chain.compute_relative_transform(self.config)
         commanded = self.chain.compute_relative_transform(self._setpoints)
-        grip = self.robot.grip_transform_paddle_to_left_hand
         self.chain.set_target(pin.SE3(
             grip.rotation @ commanded.rotation.T @ measured.rotation,
             measured.translation + grip.translation - commanded.translation,
