@@ -106,8 +106,9 @@ mujoco: $(STAMP)
 # (g = 9.81, e = 0.8, apex 0.6 m, 3 mm / 100 Hz / 10 ms camera) and ENDURANCE_MISMATCH_SEEDS x
 # ENDURANCE_MISMATCH_DURATION s in a world the setter does not know exactly (e 0.75 against 0.8,
 # 20 ms latency, 5% of the pictures dropped, stiffness x0.8), the collision reflex on. Resumable;
-# one process (about 2 s of wall time per simulated second on 2 shared cores: the full size is
-# 140 simulated minutes, about 5 h; ENDURANCE_WORKERS=2 halves it on an idle machine).
+# one process by default: 1.0-2.4 s of wall time per simulated second measured on 2 shared
+# cores (the full size is 140 simulated minutes: about 2.5-5.5 h; ENDURANCE_WORKERS=2 on an idle
+# machine about halves it).
 ENDURANCE_SEEDS ?= 20
 ENDURANCE_DURATION ?= 300
 ENDURANCE_MISMATCH_SEEDS ?= 20
