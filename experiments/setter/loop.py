@@ -7,7 +7,7 @@ Each control tick at time ``t``:
 2. the setter commands a joint velocity from the measured configuration
    (:meth:`BallSetter.command`);
 3. the world runs the command for one period (:meth:`World.step`) and the setter reads back
-   the servo's setpoints or the measured joint positions (:meth:`BallSetter.read_back`);
+   the servo's setpoints or the measured joint positions (:class:`~experiments.setter.feedback.ReadBack`);
 4. each impact the world reports is logged, then the setter and the belief learn of it; the
    belief observes the ball at ``t + dt``;
 5. after an impact the setter plans the next one at once; otherwise, when the belief has news,
@@ -40,6 +40,7 @@ from .episode_log import (
     record_diagnostics,
     record_state,
 )
+from .feedback import ReadBack
 from .setter import BallSetter
 from .world import World, WorldStep
 
@@ -75,6 +76,7 @@ def run_loop(
     belief.observe(0.0, ball)
     last_attempt = -math.inf
     conditions = ConditionRecorder(a) if log.record_conditions else None
+    read_back = ReadBack(setter)
     start = time.perf_counter()
     ran = n_ticks
     for k in range(n_ticks):
@@ -90,7 +92,7 @@ def run_loop(
         control_time = time.perf_counter() - control_start
         step = world.step(t, result.q_dot)
         measure_start = time.perf_counter()
-        setter.read_back(world)
+        read_back(world)
         a["control_time"][k] = control_time + time.perf_counter() - measure_start
         new_ball = world.ball()
         for impact in step.impacts:
@@ -171,11 +173,12 @@ def brake(
         rows[name] = np.full((MAX_BRAKING_TICKS, *column.shape[1:]), np.nan)
     k = 0
     ball = world.ball()
+    read_back = ReadBack(setter)
     while not brake.at_rest and k < MAX_BRAKING_TICKS:
         tick_start = time.perf_counter()
         tick = brake.step()
         step = world.step(t + k * dt, tick.q_dot)
-        setter.read_back(world)
+        read_back(world)
         rows["control_time"][k] = time.perf_counter() - tick_start
         for impact in step.impacts:
             log.record_impact(impact, None)  # while braking no plan is pursued: not a set

@@ -43,7 +43,7 @@ from .settings import (
     build_priority_stack,
 )
 from .trajectories import NormalSpline, PositionSpline
-from .world import Impact, World
+from .world import Impact
 
 __all__ = [
     "ARM_SPLIT_SOLVER",
@@ -124,7 +124,6 @@ class BallSetter:
         self._normal_spline: NormalSpline | None = None
         self._spline_start = 0.0
         self._probe: ReachProbe | None = None
-        self._setpoints: Configuration | None = None
 
     def _build(
         self, config: Configuration, settings: SetterSettings
@@ -319,33 +318,3 @@ class BallSetter:
     def measure(self, q: np.ndarray) -> None:
         """The joint positions ``q`` (nq,) read back: the kinematics of the next tick."""
         self.config.update(q)
-
-    def read_back(self, world: World) -> None:
-        """After a tick, read the world as the settings' ``feedback`` says: the servo's setpoints
-        (``q_d``), the measured joint positions (``q``), or ``q`` with the closed chain closed on
-        ``q_d`` (:meth:`close_chain_on`)."""
-        feedback = self.settings.feedback
-        self.measure(
-            world.desired_positions() if feedback == "setpoint" else world.joint_positions()
-        )
-        if feedback == "chain-setpoint":
-            self.close_chain_on(world.desired_positions())
-
-    def close_chain_on(self, setpoints: np.ndarray) -> None:
-        """Make the closed chain's error at the current configuration the error of the chain at
-        ``setpoints`` (nq,): its target is shifted by the measured minus the setpoints' relative
-        placement, so the command drives the setpoints' chain to the grip."""
-        grip = self.robot.grip_transform_paddle_to_left_hand
-        if np.array_equal(setpoints, self.config.q):  # a world that follows commands exactly
-            self.chain.set_target(grip)
-            return
-        if self._setpoints is None:
-            self._setpoints = Configuration(self.robot.model, setpoints)
-        else:
-            self._setpoints.update(setpoints)
-        measured = self.chain.compute_relative_transform(self.config)
-        commanded = self.chain.compute_relative_transform(self._setpoints)
-        self.chain.set_target(pin.SE3(
-            grip.rotation @ commanded.rotation.T @ measured.rotation,
-            measured.translation + grip.translation - commanded.translation,
-        ))  # fmt: skip
