@@ -224,7 +224,9 @@ def mujoco_section(results: Path) -> list[str]:
         "filter, 1000 N.m/s torque rate, tau_max {87 x4, 12 x3} N.m, gravity compensated), the "
         "paddle fixed to one hand and welded to the other, and a 40 mm 2.7 g ball bouncing by "
         "MuJoCo's soft contact, its damping calibrated to the restitution. Physics 1 ms, control "
-        "2 ms; the setter reads the measured q. Regenerate: `make mujoco` (the untracked "
+        "2 ms; the setter reads the measured q and, since issue 29, closes the chain on the "
+        "servos' setpoints q_d, with the collision reflex on (rows from before it: the measured "
+        "q only, no reflex). Regenerate: `make mujoco` (the untracked "
         "`out/results/mujoco`) or `make results`; `python -m experiments.mujoco_study --help`.\n",
         _read(folder / "summary.md"),
     ]
