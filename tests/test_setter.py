@@ -75,3 +75,8 @@ def test_command_leaves_q_to_the_world(dual_panda):
     assert np.any(result.q_dot)
     setter.measure(q_before + result.q_dot * 0.002)
     np.testing.assert_allclose(setter.config.q, q_before + result.q_dot * 0.002, atol=1e-12)
+
+
+def test_unknown_feedback_is_refused_with_the_valid_ones():
+    with pytest.raises(ScenarioError, match="chain-setpoint, setpoint, measured"):
+        SetterSettings(feedback="guess")
