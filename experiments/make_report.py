@@ -144,6 +144,7 @@ def build(results: Path) -> str:
             ]
     parts += rally_section(results)
     parts += mujoco_section(results)
+    parts += endurance_section(results)
     return "\n".join(parts)
 
 
@@ -223,7 +224,9 @@ def mujoco_section(results: Path) -> list[str]:
         "filter, 1000 N.m/s torque rate, tau_max {87 x4, 12 x3} N.m, gravity compensated), the "
         "paddle fixed to one hand and welded to the other, and a 40 mm 2.7 g ball bouncing by "
         "MuJoCo's soft contact, its damping calibrated to the restitution. Physics 1 ms, control "
-        "2 ms; the setter reads the measured q. Regenerate: `make mujoco` (the untracked "
+        "2 ms; the setter reads the measured q and, since issue 29, closes the chain on the "
+        "servos' setpoints q_d, with the collision reflex on (rows from before it: the measured "
+        "q only, no reflex). Regenerate: `make mujoco` (the untracked "
         "`out/results/mujoco`) or `make results`; `python -m experiments.mujoco_study --help`.\n",
         _read(folder / "summary.md"),
     ]
@@ -231,6 +234,29 @@ def mujoco_section(results: Path) -> list[str]:
         parts.append(_read(folder / "notes.md"))
     if (folder / "rows.csv").exists():
         parts.append("Rows: [`mujoco/rows.csv`](mujoco/rows.csv)\n")
+    return parts
+
+
+def endurance_section(results: Path) -> list[str]:
+    """Section 6: the endurance study in MuJoCo (``endurance/summary.md`` and its figure)."""
+    folder = results / "endurance"
+    parts = [
+        "## 6. Minutes, not seconds: endurance in MuJoCo (issue 29)\n",
+        "Rallies of minutes in MuJoCo with the Panda's collision reflex on (libfranka's example "
+        "thresholds, per physics step on the weld's and the contacts' forces), the setter "
+        "closing the chain on the servos' setpoints q_d (docs/squeeze.md), the joints with "
+        "Menagerie's armature and damping; nominal (g = 9.81, e = 0.8, apex 0.6 m, 3 mm / 100 Hz "
+        "/ 10 ms camera) and a world the setter does not know exactly (restitution 0.75 against "
+        "its model of 0.8, estimated online; 20 ms latency, 5% of pictures dropped, servo "
+        "stiffness x0.8). Kept: the whole episode, no reflex. Regenerate: `make endurance` or "
+        "`python -m experiments.endurance --help`.\n",
+        _read(folder / "summary.md"),
+    ]
+    if (folder / "internal_force.png").exists():
+        parts.append("![internal force](endurance/internal_force.png)\n")
+    if (folder / "rows.csv").exists():
+        parts.append(wall_time_line(read_rows(folder / "rows.csv")))
+        parts.append("Rows: [`endurance/rows.csv`](endurance/rows.csv)\n")
     return parts
 
 
