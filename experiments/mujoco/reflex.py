@@ -42,12 +42,18 @@ class ReflexMonitor:
         self.thresholds = thresholds
         self._dofs = np.asarray(index.qvel)
         self._hands = index.hand_sites
-        self._limits = np.array([*thresholds.joint, *thresholds.cartesian])
+        #: Per arm: its 13 thresholds (7 joint N.m, then fx fy fz N, tx ty tz N.m).
+        self._limits = np.tile([*thresholds.joint, *thresholds.cartesian], (2, 1))
         self._forces = np.zeros(model.nv)
         self._rows = np.zeros(0)
         #: Per arm, the (6, 7) map from its external joint torques to its hand's wrench.
         self._wrench_maps = np.zeros((2, 6, 7))
         self._jacobian = np.zeros((6, model.nv))
+
+    def set_arm_thresholds(self, arm: int, thresholds: CollisionThresholds) -> None:
+        """Arm ``arm``'s (0: left, 1: right) thresholds, as libfranka's
+        ``setCollisionBehavior`` sets them."""
+        self._limits[arm] = [*thresholds.joint, *thresholds.cartesian]
 
     def update_jacobians(self, data: mujoco.MjData) -> None:
         """The hands' wrench maps ``pinv(J_hand^T)`` at the state of ``data`` (once per period)."""
@@ -87,4 +93,5 @@ class ReflexMonitor:
         if not reached.any():
             return None
         arm, i = np.argwhere(reached)[0]
-        return Reflex(t, ARMS[arm], COMPONENTS[i], float(values[arm, i]), float(self._limits[i]))
+        limit = float(self._limits[arm, i])
+        return Reflex(t, ARMS[arm], COMPONENTS[i], float(values[arm, i]), limit)

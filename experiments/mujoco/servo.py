@@ -101,6 +101,15 @@ class JointImpedanceServo:
             self.alpha = gain / (gain + 1.0)
         self.reset(np.zeros(self.inertia.shape))
 
+    def set_arm_stiffness(self, arm: int, stiffness: NDArray[np.float64]) -> None:
+        """Arm ``arm``'s (0: left, 1: right) joint stiffness (7,) N.m/rad, as libfranka's
+        ``setJointImpedance`` sets it; its damping follows (critically damped as at
+        construction)."""
+        joints = slice(7 * arm, 7 * arm + 7)
+        self.stiffness[joints] = stiffness
+        ratio = self.settings.damping_ratio
+        self.damping[joints] = 2.0 * ratio * np.sqrt(self.stiffness[joints] * self.inertia[joints])
+
     def reset(self, q: NDArray[np.float64]) -> None:
         """At rest at ``q`` (14,) rad: the setpoint there, no command, no torque."""
         self.setpoint = np.array(q, dtype=float)

@@ -1,7 +1,9 @@
 """Choosing the episode's simulator on a command line, and summarising what MuJoCo measured.
 
 ``--sim kinematic`` (the default) is :class:`~experiments.setter.world.KinematicWorld`;
-``--sim mujoco`` is :class:`~experiments.mujoco.world.MujocoWorld`. :func:`signal_summary`
+``--sim mujoco`` is :class:`~experiments.mujoco.world.MujocoWorld`; ``--sim franka`` is the same
+MuJoCo arms behind libfranka's calls, driven by the Franka driver
+(:class:`~experiments.franka.driver_world.DriverWorld`). :func:`signal_summary`
 turns the MuJoCo signals of an episode's log into the summary's statistics.
 """
 
@@ -31,7 +33,7 @@ from .options import (
 from .squeeze import internal_force_summary
 
 #: The simulators a command line can choose.
-SIMS = ("kinematic", "mujoco")
+SIMS = ("kinematic", "mujoco", "franka")
 
 
 def sim_refusal(
@@ -45,11 +47,13 @@ def sim_refusal(
     only the ``qp`` hierarchy with the ``panda`` limits guarantees (the others' commands make it
     saturate and run away: the report throw with ``nullspace`` drifts 8 rad from its setpoint).
     """
-    if sim != "mujoco":
+    if sim == "kinematic":
         return None
+    if sim == "franka" and not math.isclose(dt, 0.001, rel_tol=1e-9):
+        return f"--sim franka runs at a Panda's 1 kHz cycle: it needs --dt 0.001, got {dt:g} s"
     if solver != "qp" or limits != "panda":
         return (
-            f"--sim mujoco runs a Panda's servo, which takes only commands within the Panda's "
+            f"--sim {sim} runs a Panda's servo, which takes only commands within the Panda's "
             f"limits: it needs --solver qp --limits panda (got --solver {solver} --limits {limits})"
         )
     from .scene import PHYSICS_STEP
@@ -129,9 +133,21 @@ def make_simulator(
         from experiments.setter.world import KinematicWorld
 
         return KinematicWorld(robot, ball_world, dt)
+    from .servo import ServoSettings
     from .world import MujocoWorld
 
-    return MujocoWorld(robot, ball_world, dt, options=options)
+    if sim == "mujoco":
+        return MujocoWorld(robot, ball_world, dt, options=options)
+    from experiments.franka.driver import FrankaPair
+    from experiments.franka.driver_world import DriverWorld
+    from experiments.franka.sim_arms import SimulatedPair
+
+    if options.thresholds is None:  # a Panda always has a reflex: the driver sets it
+        options = dataclasses.replace(options, thresholds=CollisionThresholds())
+    unfiltered = ServoSettings(cutoff=None)  # the driver applies libfranka's low-pass
+    arms = SimulatedPair(MujocoWorld(robot, ball_world, dt, unfiltered, options=options))
+    driver = FrankaPair.connect(("left", "right"), arms.bindings)
+    return DriverWorld(driver, arms)
 
 
 def _quantiles(values: NDArray[np.float64]) -> dict[str, float | None]:

@@ -145,6 +145,26 @@ class MujocoWorld:
         """The measured joint velocities (14,) rad/s."""
         return np.array(self.data.qvel[self.index.qvel])
 
+    def desired_velocities(self) -> NDArray[np.float64]:
+        """The servo's setpoint velocities ``dq_d`` (14,) rad/s (a Panda's ``RobotState.dq_d``)."""
+        return np.array(self.servo.velocity)
+
+    def joint_torques(self) -> NDArray[np.float64]:
+        """The joints' torques (14,) N.m: the servo's and the gravity compensation, as applied
+        (a Panda's ``RobotState.tau_J``)."""
+        return np.array(self._views[2])
+
+    def external_estimates(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The external joint torques (14,) N.m and the hands' external wrenches (2, 6) N, N.m
+        now (a Panda's ``tau_ext_hat_filtered`` and ``O_F_ext_hat_K``; see
+        :mod:`~experiments.mujoco.reflex`)."""
+        monitor = self.reflex_monitor
+        if monitor is None:
+            raise ScenarioError("this world has no reflex monitor: build it with thresholds")
+        monitor.update_jacobians(self.data)
+        torques = monitor.external_torques(self.data)
+        return torques, monitor.wrenches(torques)
+
     def ball(self) -> BallState:
         """The ball's centre (m) and velocity (m/s) now."""
         i, v = self.index.ball_qpos, self.index.ball_qvel
