@@ -34,6 +34,7 @@ nav:
       - robots: api/robots.md
   - Panda limits: panda-limits.md
   - Two Pandas, one paddle (MuJoCo): squeeze.md
+  - On a real pair of Pandas: real-robot.md
   - Where we deviate from the report: report.md
 
 markdown_extensions:

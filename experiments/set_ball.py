@@ -109,6 +109,15 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     add_sim_arguments(parser)
     parser.add_argument(
+        "--robot-ip", nargs=2, metavar=("LEFT", "RIGHT"),
+        help="run on two real Pandas at these addresses through libfranka (the dry run: no "
+        "ball; docs/real-robot.md); needs --i-have-cleared-the-workspace",
+    )  # fmt: skip
+    parser.add_argument(
+        "--i-have-cleared-the-workspace", action="store_true",
+        help="confirm that the checks of docs/real-robot.md are done (with --robot-ip)",
+    )  # fmt: skip
+    parser.add_argument(
         "--dt", type=float, default=0.002, help=f"control period (s), at most {MAX_DT:g}"
     )
     parser.add_argument("--json", type=Path, help="write the summary here")
@@ -133,6 +142,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_robot_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Real robots only with the workspace confirmed, at 1 kHz, with the Panda's limits and no
+    simulator: refused before any connection is attempted."""
+    if args.robot_ip is None:
+        if args.i_have_cleared_the_workspace:
+            parser.error("--i-have-cleared-the-workspace confirms a run on --robot-ip LEFT RIGHT")
+        return
+    if not args.i_have_cleared_the_workspace:
+        parser.error(
+            "--robot-ip moves two real Pandas: read docs/real-robot.md, do its checks, then add "
+            "--i-have-cleared-the-workspace"
+        )
+    if args.sim != "kinematic":
+        parser.error(f"--robot-ip drives real arms: it takes no --sim (got --sim {args.sim})")
+    if args.dt != 0.001 or args.solver != "qp" or args.limits != "panda":
+        parser.error("--robot-ip needs --dt 0.001 --solver qp --limits panda (a Panda's 1 kHz)")
+
+
 def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Refuse, before anything is built or simulated, what would fail later (``parser.error``:
     one line on stderr, status 2)."""
@@ -142,6 +169,7 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
             f"--dt {args.dt:g} s is {size}: the control period must be in (0, {MAX_DT:g}] s"
         )
     check_duration(parser, args.duration, args.dt)
+    check_robot_arguments(parser, args)
     camera = any(
         v is not None for v in (args.ball_noise, args.camera_rate, args.latency, args.camera_drop)
     )
@@ -348,7 +376,7 @@ def _run(args: argparse.Namespace) -> int:
         if problem is not None:
             raise ScenarioError(problem)
     options = sim_options(args)
-    simulator = make_simulator(args.sim, robot, world, args.dt, options)
+    simulator = make_simulator(args.sim, robot, world, args.dt, options, args.robot_ip)
     collision_model = (
         pole_collision_model(robot, visual=True) if args.scenario == "collision" else None
     )
@@ -374,6 +402,9 @@ def _run(args: argparse.Namespace) -> int:
                 robot, throw, rally, settings, world, args.duration, scene,
                 record_conditions=True, simulator=simulator,
             )  # fmt: skip
+        finish = getattr(simulator, "finish", None)
+        if finish is not None:  # the driver's last command: motion finished, at rest
+            finish()
         summary = {**log.summary(), "sim": args.sim, "world_options": options.as_dict(),
                    **signal_summary(log.arrays)}  # fmt: skip
         closest = closest_approach(robot, log.arrays["q"], collision_model)

@@ -200,3 +200,32 @@ def test_ideal_limits_are_an_option_and_the_checker_still_reports(tmp_path, caps
     for key in ("velocity_ratio_max", "acceleration_ratio_max", "jerk_ratio_max"):
         assert summary[key] >= 0.0
     assert "executable on a Panda" in capsys.readouterr().out
+
+
+def test_real_robots_are_refused_without_the_confirmation_before_any_connection(monkeypatch):
+    from experiments.franka.driver import FrankaPair
+
+    def never(*args, **kwargs):
+        raise AssertionError("a connection was attempted")
+
+    monkeypatch.setattr(FrankaPair, "connect", never)
+    result = run_cli("--robot-ip", "192.0.2.1", "192.0.2.2")  # the documentation range
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--i-have-cleared-the-workspace" in lines[0]
+    assert "docs/real-robot.md" in lines[0]
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--i-have-cleared-the-workspace"], "confirms a run on --robot-ip"),
+        (["--robot-ip", "a", "b", "--i-have-cleared-the-workspace", "--sim", "mujoco"],
+         "takes no --sim"),
+        (["--robot-ip", "a", "b", "--i-have-cleared-the-workspace"], "--dt 0.001"),
+        (["--sim", "franka"], "--sim franka runs at a Panda's 1 kHz cycle"),
+    ],
+    ids=["confirm_alone", "with_sim", "dt", "franka_dt"],
+)  # fmt: skip
+def test_robot_flags_are_checked_before_anything_runs(argv, needle, capsys, no_episode):
+    assert needle in _refused(argv, capsys)

@@ -16,13 +16,26 @@ ARMS = ("left", "right")
 class RobotStateLike(Protocol):
     """The fields of libfranka's ``RobotState`` the driver reads (sequences of floats)."""
 
-    q: Any
-    dq: Any
-    q_d: Any
-    dq_d: Any
-    tau_J: Any  # noqa: N815 (libfranka's name)
-    tau_ext_hat_filtered: Any
-    O_F_ext_hat_K: Any
+    @property
+    def q(self) -> Any: ...
+
+    @property
+    def dq(self) -> Any: ...
+
+    @property
+    def q_d(self) -> Any: ...
+
+    @property
+    def dq_d(self) -> Any: ...
+
+    @property
+    def tau_J(self) -> Any: ...  # noqa: N802 (libfranka's name)
+
+    @property
+    def tau_ext_hat_filtered(self) -> Any: ...
+
+    @property
+    def O_F_ext_hat_K(self) -> Any: ...  # noqa: N802 (libfranka's name)
 
 
 @dataclass(frozen=True)

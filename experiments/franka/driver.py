@@ -71,10 +71,17 @@ class FrankaBindings(Protocol):
     """What the driver takes from ``pylibfranka``: its ``Robot`` (made from an address),
     ``JointVelocities``, ``ControllerMode`` and ``ControlException``."""
 
-    Robot: Callable[[str], RobotLike]
-    JointVelocities: Callable[[Sequence[float]], Any]
-    ControllerMode: Any
-    ControlException: type[Exception]
+    @property
+    def Robot(self) -> Callable[[str], RobotLike]: ...  # noqa: N802 (pylibfranka's name)
+
+    @property
+    def JointVelocities(self) -> Callable[[Sequence[float]], Any]: ...  # noqa: N802
+
+    @property
+    def ControllerMode(self) -> Any: ...  # noqa: N802
+
+    @property
+    def ControlException(self) -> type[Exception]: ...  # noqa: N802
 
 
 def _numbers(values: Sequence[float], size: int, name: str) -> tuple[float, ...]:

@@ -48,7 +48,7 @@ try:  # the driver's own classes when pylibfranka is installed
     from pylibfranka import ControlException, ControllerMode, JointVelocities
 except ImportError:  # pragma: no cover - exercised only without the franka extra
 
-    class ControlException(RuntimeError):  # type: ignore[no-redef]
+    class ControlException(RuntimeError):  # type: ignore[no-redef]  # noqa: N818 (its name)
         """Stands for ``pylibfranka.ControlException``."""
 
     class ControllerMode:  # type: ignore[no-redef]
@@ -97,7 +97,7 @@ class SimulatedState:
     dq_d: list[float]
     tau_J: list[float]  # noqa: N815 (libfranka's name)
     tau_ext_hat_filtered: list[float]
-    O_F_ext_hat_K: list[float]  # noqa: N815 (libfranka's name)
+    O_F_ext_hat_K: list[float]
     time: float
     control_command_success_rate: float
 
@@ -240,8 +240,12 @@ class SimulatedPair:
         return monitor
 
     def reset(self, q: NDArray[np.float64], ball: BallState) -> None:
-        """Before the motion starts: the arms at rest at ``q`` (14,) and the ball ``ball``."""
+        """Before the motion starts: the arms at rest at ``q`` (14,), without errors, and the
+        ball ``ball`` (a new simulation)."""
         self.world.reset(q, ball)
+        for arm in self.arms:
+            arm.error, arm.started = None, False
+        self._lose = self._lost_in_a_row = 0
         self.time = 0.0
         self._pending = [None, None]
         self._estimates = self.world.external_estimates()

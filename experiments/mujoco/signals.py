@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -119,12 +120,25 @@ def sim_options(args: argparse.Namespace) -> SimOptions:
 
 
 def make_simulator(
-    sim: str, robot: DualPanda, ball_world: BallWorld, dt: float, options: SimOptions | None = None
+    sim: str,
+    robot: DualPanda,
+    ball_world: BallWorld,
+    dt: float,
+    options: SimOptions | None = None,
+    robot_addresses: Sequence[str] | None = None,
 ) -> World | None:
     """The world of ``sim`` for the setter's ``ball_world``, with the world's own ``options``
     (its restitution, if given, replaces the setter's model in the world). None: the episode's
-    default world (``kinematic`` with the setter's restitution)."""
+    default world (``kinematic`` with the setter's restitution). ``robot_addresses`` (left,
+    right): two real Pandas through libfranka instead of any simulator."""
     options = options or SimOptions()
+    if robot_addresses is not None:
+        from experiments.franka.driver import DriverSettings, FrankaPair
+        from experiments.franka.driver_world import DriverWorld
+
+        thresholds = options.thresholds or CollisionThresholds()
+        settings = DriverSettings(thresholds.joint, thresholds.cartesian)
+        return DriverWorld(FrankaPair.connect(tuple(robot_addresses), None, settings))
     if options.restitution is not None:
         ball_world = dataclasses.replace(ball_world, restitution=options.restitution)
     if sim == "kinematic":
@@ -138,7 +152,7 @@ def make_simulator(
 
     if sim == "mujoco":
         return MujocoWorld(robot, ball_world, dt, options=options)
-    from experiments.franka.driver import FrankaPair
+    from experiments.franka.driver import DriverSettings, FrankaPair
     from experiments.franka.driver_world import DriverWorld
     from experiments.franka.sim_arms import SimulatedPair
 
@@ -146,7 +160,9 @@ def make_simulator(
         options = dataclasses.replace(options, thresholds=CollisionThresholds())
     unfiltered = ServoSettings(cutoff=None)  # the driver applies libfranka's low-pass
     arms = SimulatedPair(MujocoWorld(robot, ball_world, dt, unfiltered, options=options))
-    driver = FrankaPair.connect(("left", "right"), arms.bindings)
+    thresholds = options.thresholds or CollisionThresholds()
+    settings = DriverSettings(thresholds.joint, thresholds.cartesian)
+    driver = FrankaPair.connect(("left", "right"), arms.bindings, settings)
     return DriverWorld(driver, arms)
 
 
@@ -168,7 +184,9 @@ def signal_summary(arrays: dict[str, NDArray[Any]]) -> dict[str, Any]:
     with the ball on the paddle / on anything else; ``internal_force``: the weld force's level
     and growth (:func:`~experiments.mujoco.squeeze.internal_force_summary`);
     ``reflex_ratio_max``: the largest external torque or hand wrench component over its
-    collision threshold on any physics step (None without a reflex monitor).
+    collision threshold on any physics step (None without a reflex monitor). Through the
+    Franka driver (``cycle_period`` logged): ``late_cycles``, the cycles whose ``Duration``
+    exceeded one 1 ms cycle (a lost cycle), and ``cycle_period_max`` (s).
     """
     if "torque_ratio" not in arrays:
         return {}
@@ -186,6 +204,18 @@ def signal_summary(arrays: dict[str, NDArray[Any]]) -> dict[str, Any]:
             arrays["t"], np.linalg.norm(arrays["weld_force"], axis=1)
         ),
         "reflex_ratio_max": _largest(arrays.get("reflex_ratio")),
+        **_cycle_summary(arrays.get("cycle_period")),
+    }
+
+
+def _cycle_summary(periods: NDArray[np.float64] | None) -> dict[str, Any]:
+    """``late_cycles`` and ``cycle_period_max`` of the logged cycle periods (s), if any."""
+    if periods is None:
+        return {}
+    finite = periods[np.isfinite(periods)]
+    return {
+        "late_cycles": int(np.sum(finite > 1.5e-3)),
+        "cycle_period_max": float(finite.max()) if finite.size else None,
     }
 
 
