@@ -115,5 +115,5 @@ def test_refusals(arms, dual_panda):
     with pytest.raises(ScenarioError, match="'left' and 'right'"):
         arms.bindings.Robot("192.0.2.1")
     world = MujocoWorld(dual_panda, BallWorld(), 0.002, ServoSettings(cutoff=None))
-    with pytest.raises(ScenarioError, match="1 kHz|0.001 s cycles"):
+    with pytest.raises(ScenarioError, match=r"0\.001 s cycles"):
         SimulatedPair(world)
