@@ -42,9 +42,6 @@ markdown_extensions:
       permalink: true
   - pymdownx.highlight
   - pymdownx.superfences
-  - pymdownx.snippets:
-      base_path: [.]
-      check_paths: true
 
 plugins:
   - search

@@ -49,7 +49,7 @@ class SubclassPositionTask(PositionTask):
     """A subclass of the built-in task: ``Task.compute_rows``, its Python methods."""
 
 
-# --8<-- [start:limit]
+# [start:limit]
 class UserVelocityLimit:
     """A user's limit in Python: ``|q_dot| <= limit``."""
 
@@ -60,8 +60,8 @@ class UserVelocityLimit:
         return Box(-self.limit, self.limit.copy())
 
 
-# --8<-- [end:limit]
-# --8<-- [start:constraint]
+# [end:limit]
+# [start:constraint]
 
 
 class SpeedCap:
@@ -78,7 +78,7 @@ class SpeedCap:
         return C, np.array([0.5])
 
 
-# --8<-- [end:constraint]
+# [end:constraint]
 
 
 def per_call(methods: dict[str, Callable[[], object]], blocks: int) -> dict[str, float]:

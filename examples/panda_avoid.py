@@ -18,8 +18,8 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
-from robots import panda_joint_limits
 from wbc.constraints import CollisionAvoidance, convex_geometry_model, min_pair_distances
+from wbc.limits import PANDA
 
 DT = 0.002  # s, 500 Hz
 LINKS = [f"panda_link{k}_0" for k in (4, 5, 6, 7)] + ["panda_hand_0"]
@@ -50,7 +50,7 @@ def reach(
     stack: list[wbc.Task | CollisionAvoidance] = [position, posture]
     if avoid:  # the hard constraint: a level of inequality rows above every task
         stack.insert(0, CollisionAvoidance(model, geometry, [("obstacle", link) for link in LINKS]))
-    motion = wbc.MotionLimit.from_limits(model, panda_joint_limits(model))
+    motion = wbc.MotionLimit.from_limits(model, PANDA.limits(model))
     controller = wbc.Controller(config, stack, limits=[motion])
     log = [np.array(config.q)]
     for _ in range(round(duration / DT)):

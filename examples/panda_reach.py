@@ -1,5 +1,5 @@
 """A single Panda reaches a target pose: position > orientation > posture, under the Panda's
-published position, velocity, acceleration and jerk limits (``robots.panda_limits``).
+published position, velocity, acceleration and jerk limits (``wbc.limits.PANDA``).
 
     python -m examples.panda_reach [--duration 2.0]
 
@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
-from robots import panda_joint_limits
+from wbc.limits import PANDA
 
 DT = 0.002  # s, 500 Hz
 
@@ -40,7 +40,7 @@ def main() -> None:
     orientation.set_target(pin.exp3(np.array([0.0, 0.0, np.pi / 6])) @ orientation.target)
 
     # The Panda's published limits as one viable box per tick (it replaces the model's limits).
-    limits = panda_joint_limits(model)
+    limits = PANDA.limits(model)
     motion = wbc.MotionLimit.from_limits(model, limits)
     controller = wbc.Controller(config, [position, orientation, posture], limits=[motion])
 

@@ -1,9 +1,9 @@
-"""Franka Emika Panda joint limits, as published by Franka.
+"""The Panda's published joint limits on the dual-arm model, from the library's table.
 
-Source: "Limits for Panda", Franka Control Interface (FCI) documentation
-(https://frankaemika.github.io/docs/control_parameters.html). Positions in rad, velocity rad/s,
-acceleration rad/s^2, jerk rad/s^3, joint space, per joint 1-7. example-robot-data's Panda URDF
-carries the same position and velocity limits but no acceleration or jerk limits.
+The table is :data:`wbc.limits.PANDA` (Franka's FCI documentation, "Limits for Panda": positions
+rad, velocity rad/s, acceleration rad/s^2, jerk rad/s^3, joints 1-7). example-robot-data's Panda
+URDF carries the same position and velocity limits but no acceleration or jerk limits. This
+module adds the demo's defaults: the two arms' name prefixes and a 5% rate margin.
 """
 
 from __future__ import annotations
@@ -11,18 +11,10 @@ from __future__ import annotations
 import pinocchio as pin
 
 from wbc import KinematicLimits, MotionLimit
-from wbc.limits import JointLimit, published_limits
+from wbc.limits import PANDA, JointLimit
 
-#: The Panda's seven arm joints (FCI docs, "Limits for Panda").
-PANDA_JOINT_LIMITS: tuple[JointLimit, ...] = (
-    JointLimit("panda_joint1", -2.8973, 2.8973, 2.175, 15.0, 7500.0),
-    JointLimit("panda_joint2", -1.7628, 1.7628, 2.175, 7.5, 3750.0),
-    JointLimit("panda_joint3", -2.8973, 2.8973, 2.175, 10.0, 5000.0),
-    JointLimit("panda_joint4", -3.0718, -0.0698, 2.175, 12.5, 6250.0),
-    JointLimit("panda_joint5", -2.8973, 2.8973, 2.61, 15.0, 7500.0),
-    JointLimit("panda_joint6", -0.0175, 3.7525, 2.61, 20.0, 10000.0),
-    JointLimit("panda_joint7", -2.8973, 2.8973, 2.61, 20.0, 10000.0),
-)
+#: The Panda's seven arm joints (:data:`wbc.limits.PANDA`'s rows).
+PANDA_JOINT_LIMITS: tuple[JointLimit, ...] = PANDA.joints
 
 #: The fraction of the published velocity, acceleration and jerk limits that
 #: :func:`panda_motion_limit` keeps clear of by default: commands stay at or below 95% of them,
@@ -42,7 +34,7 @@ def panda_joint_limits(
     (the dual-arm model: ``left_panda_joint1`` ... ``right_panda_joint7``, velocity coordinates
     0-13; its fingers are locked, so not in the model).
     """
-    return published_limits(model, PANDA_JOINT_LIMITS, prefixes, robot="Panda")
+    return PANDA.limits(model, prefixes)
 
 
 def panda_motion_limit(
@@ -52,6 +44,6 @@ def panda_motion_limit(
     velocity, acceleration and jerk by the fraction ``rate_margin`` (in [0, 0.5); 5% by default,
     :data:`PANDA_RATE_MARGIN`), positions by ``position_margin`` (rad). Its ``check`` still
     judges commands against the published limits."""
-    return MotionLimit.from_limits(
-        model, panda_joint_limits(model), rate_margin=rate_margin, position_margin=position_margin
+    return PANDA.motion_limit(
+        model, DUAL_PANDA_PREFIXES, rate_margin=rate_margin, position_margin=position_margin
     )

@@ -1,8 +1,10 @@
-"""Every script of ``examples/`` runs (shortened) as a subprocess, exits 0 and prints what it
-achieved."""
+"""Every script of ``examples/`` runs (shortened) as a subprocess, both as a file
+(``python examples/x.py``) and as a module (``python -m examples.x``) from the repository root,
+exits 0 and prints what it achieved; and imports nothing of the demo."""
 
 from __future__ import annotations
 
+import ast
 import os
 import re
 import subprocess
@@ -59,12 +61,40 @@ def test_every_example_is_tested():
     assert scripts == set(EXAMPLES)
 
 
+#: The top-level packages an example may import besides the standard library: the wheel's
+#: dependencies (numpy, pinocchio and its coal) and example-robot-data, never the demo's.
+ALLOWED = {"wbc", "example_robot_data", "numpy", "pinocchio", "coal"}
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "examples").glob("*.py")), ids=lambda p: p.stem)
+def test_examples_import_only_the_library(path):
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    names = {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import)
+             for alias in node.names}  # fmt: skip
+    names |= {node.module for node in ast.walk(tree)
+              if isinstance(node, ast.ImportFrom) and node.module and not node.level}  # fmt: skip
+    tops = {name.split(".")[0] for name in names}
+    assert tops - ALLOWED <= set(sys.stdlib_module_names), tops - ALLOWED
+
+
+@pytest.fixture(scope="module")
+def library_only(tmp_path_factory) -> Path:
+    """A folder holding only this checkout's ``wbc`` (a link), as an installed wheel gives it."""
+    folder = tmp_path_factory.mktemp("library_only")
+    (folder / "wbc").symlink_to(ROOT / "wbc", target_is_directory=True)
+    return folder
+
+
+@pytest.mark.parametrize("how", ["file", "module"])
 @pytest.mark.parametrize("name", sorted(EXAMPLES))
-def test_example_runs_and_reports(name):
+def test_example_runs_and_reports(name, how, library_only):
     arguments, patterns = EXAMPLES[name]
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    # As a file, the script's folder is first on the path and the root is not: the demo's
+    # packages (robots/, experiments/) cannot be imported, only the library.
+    command = ["-m", f"examples.{name}"] if how == "module" else [f"examples/{name}.py"]
+    env = {**os.environ, "PYTHONPATH": str(library_only)}
     result = subprocess.run(
-        [sys.executable, "-m", f"examples.{name}", *arguments],
+        [sys.executable, *command, *arguments],
         cwd=ROOT, env=env, capture_output=True, text=True, timeout=240,
     )  # fmt: skip
     assert result.returncode == 0, result.stdout + result.stderr

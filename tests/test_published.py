@@ -64,11 +64,11 @@ def test_unknown_joint_names_the_table(ur5):
     ("row", "message"),
     [
         (("j", -1.0, 1.0, 0.0, 1.0, 1.0), "finite and > 0"),
-        (("j", -1.0, 1.0, 1.0, math.inf, 1.0), "finite and > 0"),
+        (("j", -1.0, 1.0, math.inf, 1.0, 1.0), "finite and > 0"),
         (("j", 1.0, -1.0, 1.0, 1.0, 1.0), "q_min < q_max"),
         (("j", math.nan, 1.0, 1.0, 1.0, 1.0), "q_min < q_max"),
     ],
-    ids=["zero-velocity", "infinite-acceleration", "reversed-range", "nan-position"],
+    ids=["zero-velocity", "infinite-velocity", "reversed-range", "nan-position"],
 )
 def test_bad_rows_are_refused(row, message):
     with pytest.raises(InvalidArgumentError, match=message):

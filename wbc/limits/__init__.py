@@ -6,13 +6,15 @@ default: a joint outside its position range comes back at most at its velocity l
 :class:`MotionLimit` (position, velocity, acceleration and jerk with braking: replaces both for
 a robot with acceleration and jerk limits, such as a Panda). :func:`check_commands` says whether
 a command stream respects given :class:`KinematicLimits`; :func:`published_limits` builds them
-from a table of a robot's published :class:`JointLimit` by joint name.
+from a table of a robot's published :class:`JointLimit` by joint name; :data:`PANDA`,
+:data:`FR3` and :data:`UR5E` are the makers' tables (:class:`PublishedTable`, with their source).
 """
 
 import pinocchio as pin
 
 from .check import CommandCheck, KinematicLimits, Violation, check_commands
 from .limit import Box, CommandHistory, Limit, VelocityBounds, intersect
+from .makers import FR3, PANDA, UR5E, PublishedTable
 from .motion import MotionLimit
 from .position import PositionLimit
 from .published import JointLimit, published_limits, published_motion_limit
@@ -25,6 +27,9 @@ def default_limits(model: pin.Model) -> list[Limit]:
 
 
 __all__ = [
+    "FR3",
+    "PANDA",
+    "UR5E",
     "Box",
     "CommandCheck",
     "CommandHistory",
@@ -33,6 +38,7 @@ __all__ = [
     "Limit",
     "MotionLimit",
     "PositionLimit",
+    "PublishedTable",
     "VelocityBounds",
     "VelocityLimit",
     "Violation",

@@ -18,8 +18,9 @@ from .motion import MotionLimit
 
 @dataclass(frozen=True)
 class JointLimit:
-    """One joint's published limits: position range (rad) and the largest speed (rad/s),
-    acceleration (rad/s^2) and jerk (rad/s^3), each symmetric, finite and > 0."""
+    """One joint's published limits: position range (rad) and the largest speed (rad/s, finite),
+    acceleration (rad/s^2) and jerk (rad/s^3), each symmetric and > 0; ``inf`` for an
+    acceleration or jerk the maker does not publish (a :class:`~wbc.MotionLimit` needs them)."""
 
     name: str
     q_min: float
@@ -30,10 +31,12 @@ class JointLimit:
 
     def __post_init__(self) -> None:
         rates = (self.velocity, self.acceleration, self.jerk)
-        if not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0 for v in rates):
+        if not all(isinstance(v, (int, float)) and v > 0.0 for v in rates) or not math.isfinite(
+            self.velocity
+        ):
             raise InvalidArgumentError(
-                f"joint {self.name!r}: velocity, acceleration and jerk must be finite and > 0, "
-                f"got {rates}"
+                f"joint {self.name!r}: velocity must be finite and > 0, acceleration and jerk "
+                f"> 0 (inf: not published), got {rates}"
             )
         if not (self.q_min < self.q_max) or math.isnan(self.q_min) or math.isnan(self.q_max):
             raise InvalidArgumentError(
