@@ -127,6 +127,23 @@ def test_closed_chain_task_holds_the_grip(dual, rng):
     )
 
 
+def test_close_at_takes_the_grip_from_the_hands(arms, rng):
+    q = rng.uniform(-np.pi, np.pi, 12)
+    closed = compose_dual_arm(*arms, bar(), close_at=q)
+    # the independent reference: the hand-built model's placements at q
+    model = hand_built(arms)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    expected = data.oMf[model.getFrameId("bar")].actInv(data.oMf[model.getFrameId("r_tool0")])
+    np.testing.assert_allclose(closed.held_object.grip.homogeneous, expected.homogeneous,
+                               atol=1e-12)  # fmt: skip
+    config = Configuration(closed.model, q)
+    assert np.abs(closed.closed_chain_task(config).compute_error(config)).max() < 1e-12
+    config.update(q + 0.1)  # elsewhere the chain is open
+    assert np.abs(closed.closed_chain_task(config).compute_error(config)).max() > 1e-3
+    assert closed.held_object.shapes == bar().shapes  # only the grip is replaced
+
+
 def names(pairs):
     return {frozenset(pair) for pair in pairs}
 
@@ -212,8 +229,9 @@ def test_inputs_are_not_changed(arms, dual):
         (lambda a, b, h: (a, b, h, {"pair_kinds": "self"}), InvalidArgumentError, r"e.g. \('self',\)"),
         (lambda a, b, h: (a, b, h, {"pair_kinds": (), "keep": "base"}), InvalidArgumentError, "keep must be a function"),
         (lambda a, b, h: (a, "arm", h, {}), InvalidArgumentError, "Arm instances"),
+        (lambda a, b, h: (a, b, h, {"close_at": np.zeros(6)}), InvalidArgumentError, "close_at"),
     ],
-    ids=["same-prefix", "one-visual", "unknown-frame", "same-arm", "frame-name", "shape-name", "pair-kind", "pair-kinds-str", "keep", "not-an-arm"],
+    ids=["same-prefix", "one-visual", "unknown-frame", "same-arm", "frame-name", "shape-name", "pair-kind", "pair-kinds-str", "keep", "not-an-arm", "close-at-shape"],
 )  # fmt: skip
 def test_bad_compositions_say_what_is_valid(arms, change, error, message):
     first, second, held, options = change(*arms, bar())

@@ -7,7 +7,7 @@ See :func:`compose_dual_arm` for the composition and its collision pairs.
 from __future__ import annotations
 
 from collections.abc import Collection, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -150,6 +150,7 @@ def compose_dual_arm(
     held_object: HeldObject,
     pair_kinds: Collection[str] = PAIR_KINDS,
     keep: PairFilter | None = None,
+    close_at: ArrayLike | None = None,
 ) -> DualArm:
     """Compose ``first`` and ``second`` holding ``held_object`` into one :class:`DualArm`.
 
@@ -163,6 +164,11 @@ def compose_dual_arm(
         Which kinds of collision pairs to register, from :data:`PAIR_KINDS`.
     keep:
         Filter ``(first, second) -> bool`` on geometry names; None keeps every pair.
+    close_at:
+        A composed configuration (nq,), e.g. ``DualArm.configuration(q_first, q_second)`` of
+        the start: the grip is taken from the hands' placements there (``held_by`` in the
+        object frame at ``close_at``), replacing ``held_object.grip``, so the chain is closed
+        at that configuration. None keeps ``held_object.grip``.
 
     Notes
     -----
@@ -233,7 +239,18 @@ def compose_dual_arm(
     chosen = {kind: tuple(filtered(candidates[kind], keep)) for kind in PAIR_KINDS
               if kind in pair_kinds}  # fmt: skip
     register_pairs(collision, [pair for kind in PAIR_KINDS for pair in chosen.get(kind, ())])
+    if close_at is not None:
+        held_object = replace(held_object, grip=grip_at(model, held_object, close_at))
     return DualArm(model, collision, visual, arms, held_object, chosen)
+
+
+def grip_at(model: pin.Model, held_object: HeldObject, q: ArrayLike) -> pin.SE3:
+    """The placement of ``held_object.held_by`` in the object frame at the composed
+    configuration ``q`` (nq,): the grip that closes the chain there."""
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, as_finite_vector(q, model.nq, "close_at"))
+    placement = data.oMf[model.getFrameId(held_object.name)]
+    return placement.actInv(data.oMf[model.getFrameId(held_object.held_by)])
 
 
 def _add_object(
