@@ -45,11 +45,12 @@ def test_jacobian_cache_is_refreshed_by_update(dual_panda, rng):
     assert not np.allclose(before, config.get_frame_jacobian("paddle"))
 
 
-def test_unknown_frame_lists_valid_frames(dual_panda):
+def test_unknown_frame_names_the_close_matches(dual_panda):
     config = Configuration(dual_panda.model)
     with pytest.raises(UnknownNameError) as error:
         config.get_frame_id("paddel")
-    assert "paddle" in str(error.value) and "left_panda_hand_tcp" in str(error.value)
+    assert "closest are: paddle" in str(error.value)
+    assert "left_panda_hand_tcp" in error.value.valid
     assert isinstance(error.value, WbcError)
 
 

@@ -52,7 +52,7 @@ def cases(dual_panda, config):
         ("negative gain", lambda: PositionTask(config, dual_panda.paddle_frame, gain=-1), InvalidArgumentError, "gain"),
         ("NaN gain", lambda: PostureTask(config, gain=np.nan), InvalidArgumentError, "gain"),
         ("unknown frame", lambda: PositionTask(config, "padle"), UnknownNameError, "paddle"),
-        ("unknown reference frame", lambda: RelativePoseTask(config, "paddle", "nope"), UnknownNameError, "left_panda_hand_tcp"),
+        ("unknown reference frame", lambda: RelativePoseTask(config, "paddle", "left_panda_hand_tc"), UnknownNameError, "closest are: left_panda_hand_tcp"),
         ("dt = 0", lambda: Controller(config, [position]).compute_velocity(config, 0.0), InvalidArgumentError, "dt"),
         ("dt < 0", lambda: Controller(config, [position]).compute_velocity(config, -0.1), InvalidArgumentError, "dt"),
         ("negative damping", lambda: Controller(config, [position], damping=-0.1), InvalidArgumentError, "damping"),

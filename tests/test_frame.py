@@ -117,6 +117,16 @@ def test_an_unknown_frame_on_a_large_model_suggests_the_closest_names(talos):
         config.get_frame_id("qwertzuiop")
 
 
-def test_an_unknown_frame_on_a_small_model_lists_every_frame(dual_panda):
-    with pytest.raises(UnknownNameError, match=r"valid frames are: .*left_panda_hand_tcp"):
-        Configuration(dual_panda.model).get_frame_id("nope")
+def test_an_unknown_frame_gives_the_close_matches_not_every_frame(dual_panda):
+    # docs/your-robot.md: "an unknown name raises wbc.UnknownNameError listing the close matches"
+    with pytest.raises(UnknownNameError) as caught:
+        Configuration(dual_panda.model).get_frame_id("left_panda_hand_tc")
+    message = str(caught.value)
+    assert "the closest are: left_panda_hand_tcp" in message, message
+    assert "right_panda_link0" not in message and len(message) < 300, message
+    assert len(caught.value.valid) == len(dual_panda.model.frames)
+
+
+def test_a_short_list_of_names_is_given_in_full():
+    with pytest.raises(UnknownNameError, match=r"valid solvers are: a, b, c$"):
+        raise UnknownNameError("solver", "d", ["c", "b", "a"])

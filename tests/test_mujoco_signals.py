@@ -60,8 +60,8 @@ def test_a_kinematic_log_has_no_physics_statistics(dual_panda):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--solver", "nullspace"], "needs --solver qp --limits panda"),
-        (["--limits", "ideal"], "needs --solver qp --limits panda"),
+        (["--solver", "nullspace"], "needs --solver qp (got --solver nullspace)"),
+        (["--limits", "ideal"], "needs --limits panda (got --limits ideal)"),
         (["--dt", "0.0025"], "whole number of its 0.001 s physics steps"),
         (["--scenario", "collision"], "no obstacles"),
         (["--restitution", "0.05"], "the MuJoCo contact reaches restitutions from 0.1"),
@@ -83,6 +83,16 @@ def test_the_rally_refuses_a_restitution_the_contact_cannot_reach(capsys, tmp_pa
     error = capsys.readouterr().err
     assert "reaches restitutions from" in error and error.count("\n") == 1
     assert not (tmp_path / "r").exists()  # refused before anything ran
+
+
+def test_the_rally_is_told_only_the_flags_it_has(capsys, tmp_path):
+    # the rally has --limits but no --solver: its refusal must not suggest one
+    with pytest.raises(SystemExit) as exit_info:
+        rally.main(["--sim", "mujoco", "--limits", "ideal", "--out", str(tmp_path / "r")])
+    assert exit_info.value.code == 2
+    error = capsys.readouterr().err
+    assert "needs --limits panda (got --limits ideal)" in error and "--solver" not in error
+    assert "--solver" not in rally.build_parser().format_help()
 
 
 def test_kinematic_runs_anything():

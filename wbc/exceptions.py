@@ -33,12 +33,12 @@ class UnknownNameError(WbcError, KeyError):
     """A name (frame, joint, solver, ordering...) is not one of the valid names.
 
     The message lists the valid names, or, when there are more than :attr:`MAX_LISTED` of them
-    (a humanoid's frames), the closest few (``difflib``, and names containing the one given)
+    (a model's frames), the closest few (``difflib``, and names containing the one given)
     and their count; :attr:`valid` always holds them all, sorted.
     """
 
-    #: Longer lists of valid names are summarised by their closest matches.
-    MAX_LISTED = 64
+    #: Longer lists of valid names (a model's frames) are summarised by their closest matches.
+    MAX_LISTED = 12
     #: How many close matches a summarised message gives at most.
     MATCHES = 5
 

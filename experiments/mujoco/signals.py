@@ -35,10 +35,14 @@ def sim_refusal(
     """
     if sim != "mujoco":
         return None
-    if solver != "qp" or limits != "panda":
+    needed = {"solver": ("qp", solver), "limits": ("panda", limits)}
+    wrong = {flag: pair for flag, pair in needed.items() if pair[0] != pair[1]}
+    if wrong:  # only the flags that are wrong: a script without --solver is never told to pass it
+        needs = " ".join(f"--{flag} {need}" for flag, (need, _) in wrong.items())
+        got = " ".join(f"--{flag} {value}" for flag, (_, value) in wrong.items())
         return (
             f"--sim mujoco runs a Panda's servo, which takes only commands within the Panda's "
-            f"limits: it needs --solver qp --limits panda (got --solver {solver} --limits {limits})"
+            f"limits: it needs {needs} (got {got})"
         )
     from .scene import PHYSICS_STEP
 

@@ -19,13 +19,12 @@ from typing import Any
 
 import numpy as np
 
-from experiments.setter.rally_sweep import errors_of
+from experiments.setter.rally_sweep import errors_of, finite_column, physics_statistics
 from experiments.setter.sweep import wilson_interval
 
 
 def _finite(rows: Sequence[dict[str, Any]], column: str) -> list[float]:
-    values = [float(row[column]) for row in rows if row.get(column) is not None]
-    return [value for value in values if math.isfinite(value)]
+    return finite_column(rows, column)
 
 
 def _top(values: list[float], fn: Any = np.max) -> float | None:
@@ -37,7 +36,6 @@ def summarise_group(rows: Sequence[dict[str, Any]], min_sets: int) -> dict[str, 
     sets = np.array([row["consecutive_sets"] for row in rows], dtype=float)
     heights = np.array([abs(v) for row in rows for v in errors_of(row, "apex_height_errors")])
     kept = int(np.sum(sets >= min_sets))
-    weld_p95 = _finite(rows, "weld_force_p95")
     return {
         "throws": len(rows),
         "kept": {
@@ -52,12 +50,7 @@ def summarise_group(rows: Sequence[dict[str, Any]], min_sets: int) -> dict[str, 
             "p95": float(np.percentile(heights, 95)) if heights.size else None,
         },
         "executable": sum(1 for row in rows if row["executable"]),
-        "torque_ratio_max": _top(_finite(rows, "torque_ratio_max")),
-        "torque_demand_ratio_max": _top(_finite(rows, "torque_demand_ratio_max")),
-        "tracking_error_max": _top(_finite(rows, "tracking_error_max")),
-        "weld_force_p95": {"median": _top(weld_p95, np.median), "max": _top(weld_p95)},
-        "weld_force_max": _top(_finite(rows, "weld_force_max")),
-        "weld_torque_p95_max": _top(_finite(rows, "weld_torque_p95")),
+        **physics_statistics(rows),
         "real_time_factor": sum(_finite(rows, "sim_time")) / sum(_finite(rows, "wall_time")),
     }
 

@@ -8,7 +8,7 @@ with, so the ``panda`` and ``ideal`` modes can be compared.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -44,7 +44,8 @@ class EpisodeLog:
     limits: KinematicLimits
     impacts: list[dict[str, Any]] = field(default_factory=list)
     plans: list[dict[str, Any]] = field(default_factory=list)
-    statuses: dict[str, int] = field(default_factory=dict)
+    #: Per level of the stack (0: the top), the number of ticks that ended in each status.
+    level_statuses: list[dict[str, int]] = field(default_factory=list)
     wall_time: float = 0.0
     #: Whether each tick records the tasks' condition numbers (SVDs; else NaN columns).
     record_conditions: bool = False
@@ -53,6 +54,13 @@ class EpisodeLog:
     def record_impact(self, impact: Impact, plan: PlanRecord | None) -> None:
         """Log an impact the world reported, with the plan active then."""
         self.impacts.append(impact_entry(impact, plan))
+
+    def count_statuses(self, statuses: Sequence[str]) -> None:
+        """Count one tick's status of each level (``statuses[i]``: level ``i``'s)."""
+        while len(self.level_statuses) < len(statuses):
+            self.level_statuses.append({})
+        for counts, status in zip(self.level_statuses, statuses, strict=False):
+            counts[status] = counts.get(status, 0) + 1
 
     def record_plan(self, record: PlanRecord | None, t: float, revision: bool = False) -> None:
         """Log a plan made at ``t`` (None: no impact ahead; ``revision``: a revised plan)."""
@@ -87,7 +95,7 @@ class EpisodeLog:
         return self._check
 
     def summary(self) -> dict[str, Any]:
-        """JSON-friendly summary (see the README for each key)."""
+        """JSON-friendly summary (docs/outputs.md gives each key and its unit)."""
         a = self.arrays
         stacked = a["condition_stacked"]
         finite = stacked[np.isfinite(stacked)]
@@ -125,7 +133,7 @@ class EpisodeLog:
             },
             "ticks": self.ticks,
             "unsolved_ticks": int(np.sum(~a["solved"])),
-            "statuses": self.statuses,
+            "level_statuses": self.level_statuses,
             "tick_time_median": float(np.median(a["tick_time"])),
             "tick_time_p95": float(np.percentile(a["tick_time"], 95)),
             "control_time_median": float(np.median(a["control_time"])),

@@ -113,8 +113,7 @@ def run_loop(
         record_diagnostics(a, k, result, conditions)
         record_signals(log, k, n_ticks, step)
         ball = new_ball
-        for status in result.solution.statuses:
-            log.statuses[status] = log.statuses.get(status, 0) + 1
+        log.count_statuses(result.solution.statuses)
         if observer is not None:
             observer(t, setter, ball)
         if stop is not None and stop(log, ball):

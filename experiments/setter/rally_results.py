@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from .rally_episode import BAND_HEIGHT, BAND_XY
-from .rally_sweep import errors_of
+from .rally_sweep import errors_of, physics_statistics
 from .storage import write_bytes_atomically
 from .sweep import groups, quantiles, rate, table
 
@@ -49,12 +49,17 @@ def summarise_rally(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]
             "executable": sum(1 for row in group if row["executable"]),
             "acceleration_ratio_max": max(float(row["acceleration_ratio_max"]) for row in group),
             "jerk_ratio_max": max(float(row["jerk_ratio_max"]) for row in group),
+            **physics_statistics(group),  # None in a kinematic run
         }
     return out
 
 
 def _cm(value: float) -> str:
     return "n/a" if not math.isfinite(value) else f"{100 * value:.2f}"
+
+
+def _number(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.3g}"
 
 
 def _pct(entry: dict[str, Any]) -> str:
@@ -81,6 +86,10 @@ def markdown_table(summary: dict[str, dict[str, Any]], args: argparse.Namespace)
               ("apex height error (cm) median / p95", left),
               ("apex x-y error (cm) median / p95", left), ("executable", right),
               ("accel. / jerk ratio max", left)]  # fmt: skip
+    physics = any(e["torque_demand_ratio_max"] is not None for e in summary.values())
+    if physics:
+        header += [("torque / tau_max (demand)", right), ("weld force p95 (N) median / max", left),
+                   ("weld torque p95 max (N.m)", right)]  # fmt: skip
     lines = []
     for level, e in summary.items():
         sets, height, sideways = e["consecutive_sets"], e["apex_height_error"], e["apex_xy_error"]
@@ -92,6 +101,11 @@ def markdown_table(summary: dict[str, dict[str, Any]], args: argparse.Namespace)
             f"{e['executable']} / {e['throws']}",
             f"{e['acceleration_ratio_max']:.3g} / {e['jerk_ratio_max']:.3g}",
         ])  # fmt: skip
+        if physics:
+            weld = e["weld_force_p95"]
+            lines[-1] += [_number(e["torque_demand_ratio_max"]),
+                          f"{_number(weld['median'])} / {_number(weld['max'])}",
+                          _number(e["weld_torque_p95_max"])]  # fmt: skip
     return table(caption, header, lines)
 
 

@@ -9,8 +9,11 @@ The per-impact apex errors travel in the row as space-separated numbers.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
+
+import numpy as np
 
 from .sweep import TABLE_TOP, SetterModels
 
@@ -139,6 +142,32 @@ PHYSICS_COLUMNS = (
     "torque_ratio_max", "torque_demand_ratio_max", "tracking_error_max", "weld_force_p95",
     "weld_force_max", "weld_torque_p95",
 )  # fmt: skip
+
+
+def finite_column(rows: Sequence[dict[str, Any]], column: str) -> list[float]:
+    """The finite numbers of ``column`` over ``rows`` (a kinematic row's NaN left out)."""
+    values = [float(row[column]) for row in rows if row.get(column) is not None]
+    return [value for value in values if math.isfinite(value)]
+
+
+def physics_statistics(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """The MuJoCo columns over ``rows``: the largest torque ratios (|tau| / tau_max, after and
+    before the clamp), servo tracking error (rad), weld force (N, the per-episode p95's median
+    and max, the largest) and weld torque (N.m, the largest per-episode p95); None without a
+    MuJoCo row (a kinematic run)."""
+
+    def top(values: list[float], fn: Any = np.max) -> float | None:
+        return float(fn(values)) if values else None
+
+    weld_p95 = finite_column(rows, "weld_force_p95")
+    return {
+        "torque_ratio_max": top(finite_column(rows, "torque_ratio_max")),
+        "torque_demand_ratio_max": top(finite_column(rows, "torque_demand_ratio_max")),
+        "tracking_error_max": top(finite_column(rows, "tracking_error_max")),
+        "weld_force_p95": {"median": top(weld_p95, np.median), "max": top(weld_p95)},
+        "weld_force_max": top(finite_column(rows, "weld_force_max")),
+        "weld_torque_p95_max": top(finite_column(rows, "weld_torque_p95")),
+    }
 
 
 def errors_of(row: dict[str, Any], column: str) -> list[float]:
