@@ -23,6 +23,7 @@ nav:
   - Extending wbc: extending.md
   - Examples: examples.md
   - Your robot: your-robot.md
+  - Outputs: outputs.md
   - API reference:
       - wbc: api/wbc.md
       - wbc.tasks: api/tasks.md
