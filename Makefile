@@ -6,12 +6,17 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test wheel-test lint docs bench bench-commit clean experiments experiments-full results results-full soak rally mujoco
 
+# pip's and setuptools' output (the editable-install banner) goes to $(INSTALL_LOG), shown only
+# when the install fails: `make run` prints what the project says.
+INSTALL_LOG := $(VENV)/install.log
 $(STAMP): pyproject.toml
-	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip uninstall --quiet --yes wbc-ball-setter 2>/dev/null || true  # the former name
-	$(PY) -m pip install --quiet -e ".[dev,sim]"
-	touch $(STAMP)
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	@echo "installing wbc into $(VENV) (pip's log: $(INSTALL_LOG))"
+	@{ $(PY) -m pip install --upgrade pip \
+	  && { $(PY) -m pip uninstall --yes wbc-ball-setter || true; } \
+	  && $(PY) -m pip install -e ".[dev,sim]"; } > $(INSTALL_LOG) 2>&1 \
+	  || { cat $(INSTALL_LOG); echo "the install failed (log above: $(INSTALL_LOG))"; exit 1; }
+	@touch $(STAMP)
 
 run: $(STAMP)
 	$(PY) -m experiments.set_ball --scenario report --json out/summary.json --log out/episode.npz --html out/replay.html --plots out

@@ -10,7 +10,9 @@ Outputs in ``--out``: ``rows.csv`` (one row per episode, checkpointed atomically
 skips its finished rows), ``summary.json``, ``summary.md`` (per level: throws kept for the whole
 episode and with >= 3 sets in the apex band, 95% Wilson intervals; consecutive sets median / 5th
 percentile; apex height and x-y error quantiles over all impacts), ``apex_error_cdf.png`` and
-``sets_vs_noise.png``. ``--dask ADDRESS`` runs the episodes on a Dask scheduler.
+``sets_vs_noise.png``. ``--dask ADDRESS`` runs the episodes on a Dask scheduler. ``--html PATH``
+writes an offline replay page of the first episode (the first seed at the first sensing level,
+run once more in this process: the same seed gives the same episode).
 """
 
 from __future__ import annotations
@@ -117,6 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--time-budget", type=float, help="stop waiting after this many s")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--summary-only", action="store_true", help="summarise rows.csv only")
+    parser.add_argument("--html", type=Path, help="write the first episode's replay page here")
     return parser
 
 
@@ -129,7 +132,7 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
     check_world_arguments(parser, args, args.sim, args.limits)
     if args.summary_only and not (args.out / "rows.csv").is_file():
         parser.error(f"--summary-only: no rows to summarise, {args.out / 'rows.csv'} missing")
-    check_outputs(parser, folders=[("--out", args.out)])
+    check_outputs(parser, files=[("--html", args.html)], folders=[("--out", args.out)])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -149,12 +152,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     write_bytes_atomically(args.out / "summary.md", table.encode())
     plot_rally(rows, args.out)
     print(table)
+    if args.html:
+        write_replay(jobs[0], args.html)
+        print(f"wrote {args.html}")
     print(json.dumps({"rows": len(rows), "out": str(args.out)}))
     return 0
 
 
+def write_replay(job: RallyJob, path: Path) -> None:
+    """The offline replay page of ``job``'s episode at ``path``."""
+    from experiments.setter.rally_sweep import run_rally_job
+    from experiments.setter.scene import SetterScene
+    from experiments.setter.sweep import setter_models
+
+    models = setter_models()
+    scene = SetterScene(models.robot, live=False, record=True, apexes=True)
+    try:
+        run_rally_job(job, models, observer=scene)
+        scene.save_replay(str(path))
+    finally:
+        scene.close()
+
+
 def _arguments(args: argparse.Namespace) -> dict[str, Any]:
-    skip = ("out", "workers", "dask", "resume", "no_progress", "summary_only", "time_budget")
+    skip = ("out", "workers", "dask", "resume", "no_progress", "summary_only", "time_budget",
+            "html")  # fmt: skip
     return {k: v for k, v in vars(args).items() if k not in skip}
 
 

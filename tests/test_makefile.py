@@ -59,3 +59,24 @@ def test_makefile_and_readme_agree_on_run_times():
         assert re.search(rf"make {target} +#[^\n]*{time}", readme), target
         block = makefile.split(f"\n{target}:", 1)[0].rsplit("\n\n", 1)[-1]
         assert time in block, target
+
+
+@pytest.mark.parametrize("fails", [False, True], ids=["install-ok", "install-fails"])
+def test_the_install_step_shows_pip_only_when_it_fails(tmp_path, fails):
+    # a stand-in interpreter that talks like pip (and setuptools' editable banner)
+    python = tmp_path / "venv" / "bin" / "python"
+    python.parent.mkdir(parents=True)
+    python.write_text(f"#!/bin/sh\necho 'Successfully installed pip'\necho 'editable banner' >&2\n"
+                      f"{'exit 1' if fails else 'exit 0'}\n")  # fmt: skip
+    python.chmod(0o755)
+    venv = tmp_path / "venv"
+    result = subprocess.run(
+        ["make", "-s", "-C", str(ROOT), str(venv / ".installed"), f"VENV={venv}", f"PY={python}",
+         f"STAMP={venv / '.installed'}"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    printed = result.stdout + result.stderr
+    assert (result.returncode != 0) == fails, printed
+    assert ("editable banner" in printed) == fails, printed
+    assert "installing wbc into" in printed
+    assert (venv / ".installed").exists() != fails

@@ -89,6 +89,34 @@ def test_the_rally_summary_table_plots_and_report_section(tmp_path):
     assert "MotrixLab" in section and "QuadruJuggle" in section
 
 
+def test_a_mujoco_rally_summary_carries_the_torque_and_weld_figures():
+    physics = {"torque_ratio_max": 0.4, "torque_demand_ratio_max": 0.9, "tracking_error_max": 0.01,
+               "weld_force_p95": 12.0, "weld_force_max": 30.0, "weld_torque_p95": 1.5}  # fmt: skip
+    rows = [{**_row("3mm", 0.003, seed, 20, [0.01], [0.01]), **physics,
+             "weld_force_p95": 10.0 + seed} for seed in range(3)]  # fmt: skip
+    entry = summarise_rally(rows)["3mm"]
+    assert entry["torque_demand_ratio_max"] == 0.9 and entry["weld_force_max"] == 30.0
+    assert entry["weld_force_p95"] == {"median": 11.0, "max": 12.0}
+    args = argparse.Namespace(gravity=9.81, restitution=0.8, height=0.6, limits="panda",
+                              duration=15.0, rate=100.0, latency=0.01)  # fmt: skip
+    table = markdown_table(summarise_rally(rows), args)
+    assert "torque / tau_max (demand)" in table and "| 0.9 | 11 / 12 | 1.5 |" in table
+    # a kinematic run (NaN physics columns, as rows.csv holds them): null figures, no columns
+    kinematic = summarise_rally([{**row, **dict.fromkeys(physics, float("nan"))} for row in rows])
+    assert kinematic["3mm"]["torque_demand_ratio_max"] is None
+    assert "torque" not in markdown_table(kinematic, args)
+
+
+@pytest.mark.viewer
+def test_the_rally_writes_the_first_episodes_replay(tmp_path, capsys):
+    html = tmp_path / "rally.html"
+    argv = ["--throws", "1", "--duration", "0.5", "--no-exact", "--noise", "3", "--no-progress",
+            "--out", str(tmp_path / "rally"), "--html", str(html)]  # fmt: skip
+    assert rally_cli.main(argv) == 0
+    assert "MeshCat.Viewer" in html.read_text(encoding="utf-8")
+    assert f"wrote {html}" in capsys.readouterr().out
+
+
 def _rally(dual_panda, seed, camera):
     return run_rally_episode(
         dual_panda, make_throw("random", 9.81, seed),

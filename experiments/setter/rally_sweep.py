@@ -70,8 +70,9 @@ def _numbers(values: list[float]) -> str:
     return " ".join(f"{value:.6g}" for value in values)
 
 
-def run_rally_job(job: RallyJob, models: SetterModels) -> dict[str, Any]:
-    """Run one job in this process with ``models`` and return its row."""
+def run_rally_job(job: RallyJob, models: SetterModels, observer: Any = None) -> dict[str, Any]:
+    """Run one job in this process with ``models`` and return its row (``observer``: called
+    every tick, e.g. the replay's scene)."""
     from experiments.mujoco.signals import make_simulator, signal_summary
 
     from .ball import BallWorld
@@ -92,6 +93,7 @@ def run_rally_job(job: RallyJob, models: SetterModels) -> dict[str, Any]:
         settings,
         ball_world,
         job.duration,
+        observer,
         stop_below=TABLE_TOP,
         record_conditions=False,
         simulator=make_simulator(job.sim, robot, ball_world, settings.dt),
