@@ -104,8 +104,9 @@ def test_the_wheel_holds_the_library_and_requires_its_core_only(tmp_path):
     assert _names(core) == _names(PYPROJECT["project"]["dependencies"])
 
 
-#: Run from a folder outside the checkout: a Panda FrameTask loop (the model from its URDF, so
-#: without example-robot-data), with the site folder ``argv[3]`` if one is given.
+#: Run from a folder outside the checkout: a Panda FrameTask loop under the Panda's published
+#: limits (``wbc.limits.PANDA``; the model from its URDF, so without example-robot-data), with
+#: the site folder ``argv[3]`` if one is given.
 PANDA_LOOP = """
 import importlib.util, json, site, sys, time
 absent = sys.argv[2].split(",")
@@ -126,7 +127,8 @@ hand = wbc.FrameTask(config, "panda_hand", gain=20.0)
 target = config.get_transform_frame_to_world("panda_hand").copy()
 target.translation += np.array([0.05, 0.0, -0.05])
 hand.set_target(target)
-controller = wbc.Controller(config, [hand, wbc.PostureTask(config, gain=1.0)])
+limit = wbc.limits.PANDA.motion_limit(model, rate_margin=0.05)
+controller = wbc.Controller(config, [hand, wbc.PostureTask(config, gain=1.0)], limits=[limit])
 start = time.perf_counter()
 tick = controller.compute_velocity(config, 0.002)
 first = time.perf_counter() - start
@@ -220,3 +222,15 @@ def test_the_wheel_in_a_fresh_venv_with_its_core_from_pypi(tmp_path):
     assert Path(report["wbc"]).is_relative_to(site)
     print(f"pip install {installed:.0f} s, import {report['import_s']:.1f} s, "
           f"first tick {report['first_tick_s']:.1f} s (cold cache)")  # fmt: skip
+    # With example-robot-data added (the experiments extra's requirement): the README's
+    # snippet, a Panda FrameTask loop under wbc.limits.PANDA, from a folder outside the checkout.
+    (robots,) = [r for r in PYPROJECT["project"]["optional-dependencies"]["experiments"]
+                 if r.startswith("example-robot-data")]  # fmt: skip
+    subprocess.run([str(python), "-m", "pip", "install", "-q", robots], check=True, timeout=900)
+    readme = (ROOT / "README.md").read_text(encoding="utf-8").split("## The library in 15 lines")
+    snippet = readme[1].split("```python\n", 1)[1].split("```", 1)[0]
+    (tmp_path / "snippet.py").write_text(snippet, encoding="utf-8")
+    result = subprocess.run([str(python), "snippet.py"], cwd=tmp_path, capture_output=True,
+                            text=True, timeout=900)  # fmt: skip
+    assert result.returncode == 0 and "solved" in result.stdout, result.stderr[-3000:]
+    print(f"README snippet in the fresh venv: {result.stdout.strip()}")
