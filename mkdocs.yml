@@ -23,6 +23,7 @@ nav:
   - Extending wbc: extending.md
   - Examples: examples.md
   - Your robot: your-robot.md
+  - Outputs: outputs.md
   - API reference:
       - wbc: api/wbc.md
       - wbc.tasks: api/tasks.md
@@ -44,9 +45,6 @@ markdown_extensions:
       permalink: true
   - pymdownx.highlight
   - pymdownx.superfences
-  - pymdownx.snippets:
-      base_path: [.]
-      check_paths: true
 
 plugins:
   - search

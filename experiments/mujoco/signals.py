@@ -52,10 +52,14 @@ def sim_refusal(
         return None
     if sim == "franka" and not math.isclose(dt, 0.001, rel_tol=1e-9):
         return f"--sim franka runs at a Panda's 1 kHz cycle: it needs --dt 0.001, got {dt:g} s"
-    if solver != "qp" or limits != "panda":
+    needed = {"solver": ("qp", solver), "limits": ("panda", limits)}
+    wrong = {flag: pair for flag, pair in needed.items() if pair[0] != pair[1]}
+    if wrong:  # only the flags that are wrong: a script without --solver is never told to pass it
+        needs = " ".join(f"--{flag} {need}" for flag, (need, _) in wrong.items())
+        got = " ".join(f"--{flag} {value}" for flag, (_, value) in wrong.items())
         return (
             f"--sim {sim} runs a Panda's servo, which takes only commands within the Panda's "
-            f"limits: it needs --solver qp --limits panda (got --solver {solver} --limits {limits})"
+            f"limits: it needs {needs} (got {got})"
         )
     from .scene import PHYSICS_STEP
 
