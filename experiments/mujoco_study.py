@@ -27,13 +27,15 @@ from pathlib import Path
 from typing import Any
 
 from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
-from experiments.mujoco.signals import SIMS
 from experiments.mujoco.study_results import markdown_report, summarise_study
 from experiments.rally import add_world_arguments, check_world_arguments, rally_job
 from experiments.setter.rally_sweep import RallyJob
 from experiments.setter.setter import SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import CheckpointOptions, read_rows, run_checkpointed
+
+#: The two worlds the study compares, on the same seeds.
+WORLDS = ("kinematic", "mujoco")
 
 
 def build_jobs(args: argparse.Namespace) -> list[RallyJob]:
@@ -43,7 +45,7 @@ def build_jobs(args: argparse.Namespace) -> list[RallyJob]:
         rally_job(args, seed, noise, sim, "panda")
         for seed in range(args.seed_offset, args.seed_offset + args.throws)
         for noise in levels
-        for sim in SIMS
+        for sim in WORLDS
     ]
 
 
@@ -104,7 +106,7 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
         parser.error("--noise must be >= 0")
     check_world_arguments(parser, args, "mujoco", "panda")
     check_duration(parser, args.report_duration, SetterSettings.dt)
-    needed = [args.out / "rows.csv"] + [args.out / f"report_{sim}.json" for sim in SIMS]
+    needed = [args.out / "rows.csv"] + [args.out / f"report_{sim}.json" for sim in WORLDS]
     if args.summary_only and not all(path.is_file() for path in needed):
         parser.error(f"--summary-only needs {', '.join(str(path) for path in needed)}")
     check_outputs(parser, folders=[("--out", args.out)])
@@ -118,7 +120,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     if args.summary_only:
         rows = read_rows(args.out / "rows.csv")
-        reports = {sim: json.loads((args.out / f"report_{sim}.json").read_text()) for sim in SIMS}
+        reports = {sim: json.loads((args.out / f"report_{sim}.json").read_text()) for sim in WORLDS}
     else:
         jobs = build_jobs(args)
         keys = [(job.sim, job.level, job.seed) for job in jobs]
@@ -133,7 +135,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         rows = run_checkpointed(jobs, keys, _key, args.out / "rows.csv", options)
         reports = {
             sim: run_report_throw(sim, args.report_duration, args.out / f"report_{sim}.json")
-            for sim in SIMS
+            for sim in WORLDS
         }
     summary = summarise_study(rows, reports, args.min_sets)
     save_json(args.out / "summary.json", {"arguments": _arguments(args), **summary})
