@@ -243,6 +243,7 @@ def print_summary(summary: dict[str, Any]) -> None:
              f"{summary['consecutive_sets']} ({summary['longest_in_band']})"),
             ("|apex height error| median / p95 (m)",
              f"{_number(height['median'])} / {_number(height['p95'])}"),
+            ("measured apex - plan: |median| / p95, bias (m)", _measured(summary)),
             ("apex x-y error median / p95 (m)",
              f"{_number(sideways['median'])} / {_number(sideways['p95'])}"),
             ("plan revisions", summary["revisions"]),
@@ -251,6 +252,15 @@ def print_summary(summary: dict[str, Any]) -> None:
     width = max(len(name) for name, _ in rows)
     for name, value in rows:
         print(f"{name:<{width}}  {value}")
+
+
+def _measured(summary: dict[str, Any]) -> str:
+    """The measured apexes against the plan: |error| median / p95, and the signed median."""
+    error = summary["measured_apex_height_error"]
+    return (
+        f"{_number(error['median'])} / {_number(error['p95'])}, "
+        f"{_number(summary['measured_apex_height_bias'])}"
+    )
 
 
 def _reachable(summary: dict[str, Any]) -> str:
@@ -348,7 +358,7 @@ def _run(args: argparse.Namespace) -> int:
                 robot, throw, rally, settings, world, args.duration, scene,
                 record_conditions=True, simulator=simulator,
             )  # fmt: skip
-        summary = {**log.summary(), "sim": args.sim, **signal_summary(log.arrays)}
+        summary = {**log.summary(), "sim": args.sim, **signal_summary(log.arrays, log.impacts)}
         closest = closest_approach(robot, log.arrays["q"], collision_model)
         summary["collision_distance_min"] = {
             "distance": closest.distance, "pair": [closest.first, closest.second],

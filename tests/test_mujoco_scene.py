@@ -8,14 +8,14 @@ import pinocchio as pin
 import pytest
 
 from experiments.mujoco.contact import BALL_MASS, BALL_RADIUS, calibrate_contact
-from experiments.mujoco.scene import PHYSICS_STEP, build_scene, panda_urdf_text
+from experiments.mujoco.scene import build_scene, panda_urdf_text
 from experiments.mujoco.servo import TAU_MAX
 from tests.helpers import random_configuration
 
 
 @pytest.fixture(scope="module")
 def scene(dual_panda):
-    contact = calibrate_contact(0.8, PHYSICS_STEP)
+    contact = calibrate_contact(0.8)
     return build_scene(dual_panda, 9.81, contact, np.array(TAU_MAX))
 
 

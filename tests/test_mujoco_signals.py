@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from experiments import rally, set_ball
+from experiments.mujoco.contact import CONTACT_STEP
 from experiments.mujoco.signals import make_simulator, signal_rows, signal_summary, sim_refusal
 from experiments.mujoco.world import MujocoWorld
 from experiments.setter.ball import BallWorld
@@ -41,14 +42,27 @@ def test_the_signals_are_logged_and_summarised(rally_log):
     rows = len(arrays["t"])
     assert arrays["joint_torque"].shape == (rows, 14)
     assert arrays["weld_force"].shape == (rows, 3)
-    physics = signal_summary(arrays)
+    physics = signal_summary(arrays, rally_log.impacts)
     assert 0.0 < physics["torque_ratio_max"] <= 1.0
     assert physics["torque_saturated_ticks"] == 0
     assert 0.0 < physics["tracking_error"]["max"] < 0.01  # rad
     assert 0.0 < physics["weld_force"]["p95"] <= physics["weld_force"]["max"] < 100.0
-    assert physics["paddle_contact_steps"] > 5  # a soft contact of several physics steps
+    duration = physics["contact_duration"]["max"]
+    assert 0.0 < duration <= 3e-3 and 0.0 < physics["contact_depth"]["max"] <= 3e-3
+    assert physics["paddle_contact_steps"] == round(duration / CONTACT_STEP)  # one impact
+    assert physics["coarse_contact_steps"] == 0
+    assert physics["physics_steps"] == 2 * rows + physics["extra_physics_steps"]
+    assert 0 < physics["extra_physics_steps_per_impact"] <= 5 * 99  # a few fine 1 ms periods
     lines = dict(signal_rows(physics))
     assert "weld force median / p95 / max (N)" in lines
+    assert "paddle contact median / p95 / max (ms)" in lines
+
+
+def test_the_measured_apex_is_near_the_plan(rally_log):
+    summary = rally_log.summary()
+    (error,) = summary["measured_apex_height_errors"]
+    assert error is not None and abs(error) < 0.01
+    assert summary["measured_apex_height_bias"] == error
 
 
 def test_a_kinematic_log_has_no_physics_statistics(dual_panda):

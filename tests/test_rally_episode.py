@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -11,7 +12,11 @@ from experiments import rally as rally_cli
 from experiments import set_ball
 from experiments.make_report import rally_section
 from experiments.setter.ball import BallWorld
-from experiments.setter.rally_episode import RallyOptions, run_rally_episode
+from experiments.setter.rally_episode import (
+    RallyOptions,
+    measured_apex_errors,
+    run_rally_episode,
+)
 from experiments.setter.rally_results import markdown_table, plot_rally, summarise_rally
 from experiments.setter.scenarios import make_throw
 from experiments.setter.sensing import CameraSettings
@@ -97,6 +102,30 @@ def _rally(dual_panda, seed, camera):
     ).summary()  # fmt: skip
 
 
+def test_the_measured_apex_is_the_flights_against_the_plan():
+    """A flight sampled every 2 ms between two set impacts: the apex between the samples, the
+    second flight cut off by the log's end before its apex."""
+    g, dt = 9.81, 0.002
+    t = np.arange(0.0, 0.95, dt)
+    first, second = 0.1011, 0.8003  # between the samples
+    z = np.where(t < first, 2.0, 1.2 + 3.0 * (t - first) - 0.5 * g * (t - first) ** 2)
+    z = np.where(t < second, z, 1.1 + 3.0 * (t - second))
+    apex = 1.2 + 3.0**2 / (2 * g)
+    impacts = [
+        {"t": first, "apex_target": [0.0, 0.0, apex + 0.004]},
+        {"t": 0.5},  # not a set (no plan): skipped, but it ends the first flight's window
+        {"t": second, "apex_target": [0.0, 0.0, 1.7]},
+    ]
+    position = np.zeros((len(t), 3))
+    position[:, 2] = z
+    log = SimpleNamespace(arrays={"t": t, "ball_position": position}, impacts=impacts)
+    errors = measured_apex_errors(log)  # type: ignore[arg-type]
+    assert errors[0] == pytest.approx(-0.004, abs=1e-9)
+    assert errors[1] is None
+    impacts[1]["t"] = 0.3  # before the first flight's apex (0.407 s)
+    assert measured_apex_errors(log) == [None, None]  # type: ignore[arg-type]
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_exact_sensing_keeps_setting_to_the_apex_for_15_s(dual_panda):
@@ -105,6 +134,10 @@ def test_exact_sensing_keeps_setting_to_the_apex_for_15_s(dual_panda):
     assert summary["apex_height_error"]["median"] <= 0.01
     assert summary["apex_height_error"]["p95"] <= 0.03
     assert summary["apex_xy_error"]["median"] <= 0.01
+    # the exact flight reaches the apex predicted from the release: measured = predicted
+    reached = [v for v in summary["measured_apex_height_errors"] if v is not None]
+    assert len(reached) >= summary["consecutive_sets"] - 1
+    assert summary["measured_apex_height_error"]["median"] <= 0.01
     assert summary["executable"] and summary["last_command_max"] == 0.0
     for impact in summary["impacts"]:  # the bounce obeys the moving-paddle law with e = 0.8
         v_in, v_out = np.array(impact["velocity_before"]), np.array(impact["velocity_after"])

@@ -1,12 +1,19 @@
 """The ball's contact in MuJoCo, its restitution calibrated by simulation.
 
 MuJoCo's contact is a soft constraint: in the direct form ``solref = (-k, -b)`` the penetration
-``r`` follows the reference acceleration ``-b v - k r``, blended by the impedance ``solimp`` (a
-spring-damper per unit mass). MuJoCo gives no formula for the coefficient of restitution
-(the spring-damper's ``exp(-zeta pi / sqrt(1 - zeta^2))`` ignores the constraint's unilateral
-release and the time step), so :func:`calibrate_contact` finds the damping ``b`` by bisection on
-simulated bounces: the ball thrown down onto a fixed disk, ``e = -v_z(after) / v_z(before)``
-measured from the free flight just before the contact and just after the release.
+``r`` follows the reference acceleration ``-b v - k r``, blended with the free motion by the
+impedance ``d`` of ``solimp``: a spring-damper of stiffness ``d k`` and damping ``d b`` per unit
+mass. The stiffness is set so that the contact lasts :data:`CONTACT_DURATION` (a table-tennis
+ball's millisecond); the impedance is constant, so the spring is linear and the restitution does
+not depend on the impact speed. MuJoCo gives no formula for the restitution (the spring-damper's
+``exp(-zeta pi / sqrt(1 - zeta^2))`` ignores the constraint's unilateral release and the time
+step), so :func:`calibrate_contact` finds the damping ``b`` by bisection on simulated bounces: the
+ball thrown down onto a fixed disk, ``e = -v_z(after) / v_z(before)`` measured from the free
+flight just before the contact and just after the release, averaged over where in a physics step
+the ball first touches (:data:`ENTRY_PHASES`).
+
+Such a contact needs a physics step far below its duration: :data:`CONTACT_STEP` (the world
+steps this finely only around the ball's contacts, :mod:`experiments.mujoco.world`).
 """
 
 from __future__ import annotations
@@ -27,15 +34,22 @@ BALL_MASS = 0.0027
 #: Where in a physics step the calibration's ball first touches (fractions of ``v h``): the
 #: restitution is their mean.
 ENTRY_PHASES = (0.125, 0.375, 0.625, 0.875)
-#: Physics steps per contact: the stiffness per unit mass is k = (pi / (CONTACT_STEPS h))^2, a
-#: contact of ~pi / sqrt(k) (16 ms at h = 1 ms).
-CONTACT_STEPS = 16
-#: The impedance rises linearly from 0.01 to 0.99 over the first 2 cm of penetration: the force
-#: starts from ~0, so where in a physics step the ball first touches hardly matters. With a
-#: constant impedance the ball enters the spring up to ``v h`` deep with energy it never paid
-#: (e from 0.790 to 0.814 with the entry phase at 0.8); with this ramp e stays within 0.799-0.801
-#: at 1.5 and 3.4 m/s (0.786-0.796 at 6 m/s), entry phases 0-7/8.
-SOLIMP = (0.01, 0.99, 0.02, 0.5, 1.0)
+#: The ball-paddle contact's duration (s): the stiffness per unit mass is ``d k = (pi / T)^2``.
+CONTACT_DURATION = 1e-3
+#: The physics step (s) the contact is resolved with: 100 steps per contact. The ball first
+#: touches up to ``v h`` deep with no force yet, energy it never paid for, so the restitution
+#: depends on where in a step the ball enters, in proportion to ``h / T``: from the first to the
+#: last entry phase it spans 0.0036 at this step (0.018 at 50 us, 0.036 at 0.1 ms, 0.13 at
+#: 0.25 ms; a 1 ms step cannot hold the contact). A set's apex moves by about 1.3 m per unit of
+#: restitution, so the span is +-2.5 mm of apex height here.
+CONTACT_STEP = 1e-5
+#: The physics step (s) while the ball rests or rolls on something: the stiff contact is stable
+#: at it (``pi h / T`` = 0.31; at 1 ms, 3.1, a resting ball jumps off), its slow bounces'
+#: restitution only roughly the calibrated one.
+REST_STEP = 1e-4
+#: Constant impedance 0.95 (MuJoCo's default ``dmax``; ``dmin = dmax``, so the width, midpoint
+#: and power do not matter): a linear contact.
+SOLIMP = (0.95, 0.95, 0.001, 0.5, 2.0)
 #: The calibration's impact speed (m/s): a ball falling 0.6 m at g = 9.81.
 CALIBRATION_SPEED = 3.4
 #: Bisection stops when the restitution is within this of its target.
@@ -59,6 +73,17 @@ class ContactParameters:
     restitution: float
 
 
+@dataclass(frozen=True)
+class Bounce:
+    """One simulated bounce: the restitution (the ratio of the normal speeds after and before),
+    the contact's duration (s: the physics steps that start in contact) and its largest depth
+    (m: the ball's penetration at the start of a physics step)."""
+
+    restitution: float
+    duration: float
+    depth: float
+
+
 def _bounce_model(
     physics_step: float, solref: tuple[float, float], gravity: float
 ) -> mujoco.MjModel:
@@ -79,56 +104,73 @@ def _bounce_model(
     return spec.compile()
 
 
+def simulate_bounces(
+    solref: tuple[float, float],
+    physics_step: float,
+    speed: float = CALIBRATION_SPEED,
+    gravity: float = 0.0,
+) -> list[Bounce]:
+    """Bounces at ``speed`` (m/s) onto a fixed disk at ``gravity`` (m/s^2), stepped at
+    ``physics_step`` (s), the ball first touching at each of :data:`ENTRY_PHASES` of a step."""
+    model = _bounce_model(physics_step, solref, gravity)
+    data = mujoco.MjData(model)
+    bounces = []
+    for phase in ENTRY_PHASES:
+        mujoco.mj_resetData(model, data)
+        data.qpos[2] = BALL_RADIUS + (1.0 - phase) * speed * physics_step
+        data.qvel[2] = -speed
+        bounces.append(_bounce(model, data))
+    return bounces
+
+
 def bounce_restitution(
     solref: tuple[float, float],
     physics_step: float,
     speed: float = CALIBRATION_SPEED,
     gravity: float = 0.0,
 ) -> float:
-    """The mean restitution of bounces at ``speed`` (m/s) onto a fixed disk at ``gravity``
-    (m/s^2), the ball first touching at each of :data:`ENTRY_PHASES` of a physics step: the
-    ratio of its speeds in the physics steps just after and just before the contact."""
-    model = _bounce_model(physics_step, solref, gravity)
-    data = mujoco.MjData(model)
-    results = []
-    for phase in ENTRY_PHASES:
-        mujoco.mj_resetData(model, data)
-        data.qpos[2] = BALL_RADIUS + (1.0 - phase) * speed * physics_step
-        data.qvel[2] = -speed
-        results.append(_bounce(model, data))
-    return float(np.mean(results))
+    """The mean restitution of :func:`simulate_bounces`."""
+    bounces = simulate_bounces(solref, physics_step, speed, gravity)
+    return float(np.mean([bounce.restitution for bounce in bounces]))
 
 
-def _bounce(model: mujoco.MjModel, data: mujoco.MjData) -> float:
-    touched = False
+def _bounce(model: mujoco.MjModel, data: mujoco.MjData) -> Bounce:
+    steps, depth = 0, 0.0
     before = float(data.qvel[2])
     for _ in range(max(100, round(0.1 / model.opt.timestep))):
-        if not touched:
+        if steps == 0:
             before = float(data.qvel[2])
-        mujoco.mj_step(model, data)
+        mujoco.mj_step(model, data)  # its contacts are those of the state it started from
         if data.ncon > 0:
-            touched = True
-        elif touched:
-            return -float(data.qvel[2]) / before
-    return 0.0  # the ball stayed on the disk
+            steps += 1
+            depth = max(depth, -float(data.contact.dist[0]))
+        elif steps > 0:
+            return Bounce(-float(data.qvel[2]) / before, steps * model.opt.timestep, depth)
+    return Bounce(0.0, math.inf, depth)  # the ball stayed on the disk
 
 
-def contact_stiffness(physics_step: float) -> float:
-    """The contact's stiffness per unit mass (1/s^2) at ``physics_step`` (s)."""
-    return (math.pi / (CONTACT_STEPS * physics_step)) ** 2
+def contact_stiffness(duration: float = CONTACT_DURATION) -> float:
+    """The ``solref`` stiffness (1/s^2) of a contact lasting ``duration`` (s): the impedance
+    ``d`` of :data:`SOLIMP` scales it to the spring's ``d k = (pi / duration)^2``."""
+    return (math.pi / duration) ** 2 / SOLIMP[1]
+
+
+def _critical_damping(stiffness: float) -> float:
+    """The ``solref`` damping (1/s) that damps the spring critically: ``d b = 2 sqrt(d k)``."""
+    return 2.0 * math.sqrt(stiffness / SOLIMP[1])
 
 
 def reachable_restitutions(physics_step: float, gravity: float = 0.0) -> tuple[float, float]:
-    """The lowest (critical damping, the most the time step takes) and highest (no damping)
-    restitution the contact reaches at ``physics_step`` (s) and ``gravity`` (m/s^2)."""
-    stiffness = contact_stiffness(physics_step)
-    damped = bounce_restitution((-stiffness, -2.0 * math.sqrt(stiffness)), physics_step,
+    """The lowest (critical damping) and highest (no damping) restitution the contact reaches
+    at ``physics_step`` (s) and ``gravity`` (m/s^2)."""
+    stiffness = contact_stiffness()
+    damped = bounce_restitution((-stiffness, -_critical_damping(stiffness)), physics_step,
                                 gravity=gravity)  # fmt: skip
     return damped, bounce_restitution((-stiffness, 0.0), physics_step, gravity=gravity)
 
 
 def restitution_problem(
-    restitution: float, physics_step: float, gravity: float = 0.0
+    restitution: float, physics_step: float = CONTACT_STEP, gravity: float = 0.0
 ) -> str | None:
     """Why the contact cannot bounce with ``restitution`` (one line), or None if it can (within
     :data:`REACH_SLACK` of :func:`reachable_restitutions`)."""
@@ -144,10 +186,10 @@ def restitution_problem(
 
 
 def calibrate_contact(
-    restitution: float, physics_step: float, gravity: float = 0.0
+    restitution: float, physics_step: float = CONTACT_STEP, gravity: float = 0.0
 ) -> ContactParameters:
-    """Contact parameters whose bounce has the ``restitution`` (in [0, 1]) at ``physics_step``
-    (s) and ``gravity`` (m/s^2: a long soft contact loses some speed to it).
+    """Contact parameters whose bounce has the ``restitution`` (in [0, 1]) when resolved at
+    ``physics_step`` (s) under ``gravity`` (m/s^2).
 
     Raises :class:`UnreachableRestitutionError` when ``restitution`` lies outside what the
     contact reaches (:func:`restitution_problem`).
@@ -155,8 +197,8 @@ def calibrate_contact(
     problem = restitution_problem(restitution, physics_step, gravity)
     if problem is not None:
         raise UnreachableRestitutionError(problem)
-    stiffness = contact_stiffness(physics_step)
-    low, high = 0.0, 2.0 * math.sqrt(stiffness)
+    stiffness = contact_stiffness()
+    low, high = 0.0, _critical_damping(stiffness)
     damped, undamped = reachable_restitutions(physics_step, gravity)
     if restitution >= undamped:
         return ContactParameters((-stiffness, -low), SOLIMP, undamped)

@@ -13,7 +13,9 @@ front face sits one ball radius behind that plane. This is the setter's point-ba
 (the kinematic world's): the planner puts the ball's centre at the paddle centre at the impact.
 
 Collisions: the ball against the paddle, the table, the floor and both arms; nothing else (the
-setter keeps the arms apart, and Pinocchio checks the clearance on the log).
+setter keeps the arms apart, and Pinocchio checks the clearance on the log). The ball's geom has a
+contact ``gap``: MuJoCo reports what comes within it without a force
+(:mod:`~experiments.mujoco.ball_contacts`).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from numpy.typing import NDArray
 from robots import DualPanda
 from robots.dual_panda import LEFT_BASE, PADDLE_THICKNESS, RIGHT_BASE, TABLE_CENTER, TABLE_SIZE
 
+from .ball_contacts import LOOKAHEAD_GAP
 from .contact import BALL_MASS, BALL_RADIUS, ContactParameters
 
 #: The collision disk's depth (m) behind its front face: deeper than the ball ever sinks into
@@ -39,7 +42,8 @@ from .contact import BALL_MASS, BALL_RADIUS, ContactParameters
 PADDLE_COLLISION_DEPTH = 0.1
 #: The paddle disk's mass (kg), part of the right hand's load (gravity-compensated with it).
 PADDLE_MASS = 0.5
-#: Physics step (s): the servo's torques are computed at this rate (the Panda's 1 kHz).
+#: The normal physics step (s) and the servo's period (the Panda's 1 kHz); near the ball's
+#: contacts the world steps at :data:`~experiments.mujoco.contact.CONTACT_STEP`.
 PHYSICS_STEP = 0.001
 PREFIXES = ("left_", "right_")
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -169,7 +173,7 @@ def build_scene(
     ball.add_freejoint(name="ball")
     ball.add_geom(
         name="ball", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BALL_RADIUS, 0, 0], mass=BALL_MASS,
-        contype=_BALL_BITS, conaffinity=_WORLD_BITS, condim=1, priority=1,
+        contype=_BALL_BITS, conaffinity=_WORLD_BITS, condim=1, priority=1, gap=LOOKAHEAD_GAP,
         solref=list(contact.solref), solimp=list(contact.solimp), rgba=[1.0, 0.55, 0.0, 1.0],
     )  # fmt: skip
     weld = spec.add_equality(

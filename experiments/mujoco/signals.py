@@ -8,6 +8,7 @@ turns the MuJoCo signals of an episode's log into the summary's statistics.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -52,7 +53,7 @@ def sim_refusal(
         return "--sim mujoco has no obstacles in its scene: --scenario collision is kinematic only"
     from .contact import restitution_problem
 
-    problem = restitution_problem(restitution, PHYSICS_STEP, gravity)
+    problem = restitution_problem(restitution, gravity=gravity)
     return None if problem is None else f"--sim mujoco --restitution: {problem}"
 
 
@@ -70,9 +71,11 @@ def _quantiles(values: NDArray[np.float64]) -> dict[str, float | None]:
     return quantiles(values[np.isfinite(values)], ("median", "p95", "max"), None)
 
 
-def signal_summary(arrays: dict[str, NDArray[Any]]) -> dict[str, Any]:
-    """The MuJoCo signals' statistics over the episode's ticks (braking included); empty when
-    the log has none (a kinematic run).
+def signal_summary(
+    arrays: dict[str, NDArray[Any]], impacts: Sequence[Mapping[str, Any]] = ()
+) -> dict[str, Any]:
+    """The MuJoCo signals' statistics over the episode's ticks (braking included) and its
+    paddle ``impacts`` (the log's entries); empty when the log has none (a kinematic run).
 
     ``torque_ratio_max``: the largest |applied joint torque| / tau_max on any physics step
     (<= 1 means every torque within tau_max); ``torque_demand_ratio_max``: the same before the
@@ -80,7 +83,12 @@ def signal_summary(arrays: dict[str, NDArray[Any]]) -> dict[str, Any]:
     ``torque_saturated_ticks``, the ticks where it did; ``tracking_error`` (rad, the largest
     joint's |setpoint - q| per tick), ``weld_force`` (N) and ``weld_torque`` (N.m) norms per
     tick: median, p95, max; ``paddle_contact_steps`` / ``other_contact_steps``: physics steps
-    with the ball on the paddle / on anything else.
+    with the ball on the paddle / on anything else; ``contact_duration`` (s) and
+    ``contact_depth`` (m, the ball's penetration) of the paddle impacts: median, p95, max;
+    ``physics_steps``, the physics steps taken, ``extra_physics_steps`` those beyond one per
+    servo period (the finer steps around the ball's contacts) and
+    ``extra_physics_steps_per_impact``; ``coarse_contact_steps``, normal-size physics steps
+    with the ball touching something (0: every contact was resolved finely).
     """
     if "torque_ratio" not in arrays:
         return {}
@@ -94,7 +102,27 @@ def signal_summary(arrays: dict[str, NDArray[Any]]) -> dict[str, Any]:
         "weld_torque": _quantiles(np.linalg.norm(arrays["weld_torque"], axis=1)),
         "paddle_contact_steps": int(np.nansum(arrays["paddle_contact"])),
         "other_contact_steps": int(np.nansum(arrays["other_contact"])),
+        **_contact_statistics(arrays, impacts),
     }
+
+
+def _contact_statistics(
+    arrays: dict[str, NDArray[Any]], impacts: Sequence[Mapping[str, Any]]
+) -> dict[str, Any]:
+    """The impacts' contact durations and depths, and what the finer steps cost."""
+    extra = int(np.nansum(arrays["extra_physics_steps"]))
+    return {
+        "contact_duration": _quantiles(_values(impacts, "contact_duration")),
+        "contact_depth": _quantiles(_values(impacts, "contact_depth")),
+        "physics_steps": int(np.nansum(arrays["physics_steps"])),
+        "extra_physics_steps": extra,
+        "extra_physics_steps_per_impact": extra / len(impacts) if impacts else None,
+        "coarse_contact_steps": int(np.nansum(arrays["coarse_contact"])),
+    }
+
+
+def _values(impacts: Sequence[Mapping[str, Any]], key: str) -> NDArray[np.float64]:
+    return np.array([float(impact[key]) for impact in impacts if key in impact])
 
 
 def signal_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
@@ -117,4 +145,14 @@ def signal_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
         ("weld torque median / p95 / max (N.m)", spread("weld_torque")),
         ("ball contact steps: paddle, other",
          f"{summary['paddle_contact_steps']}, {summary['other_contact_steps']}"),
+        ("paddle contact median / p95 / max (ms)", spread("contact_duration", 1e3)),
+        ("paddle contact depth median / p95 / max (mm)", spread("contact_depth", 1e3)),
+        ("physics steps (extra; per impact)",
+         f"{summary['physics_steps']} ({summary['extra_physics_steps']}; "
+         f"{_per_impact(summary['extra_physics_steps_per_impact'])})"),
+        ("normal-size steps in contact", summary["coarse_contact_steps"]),
     ]  # fmt: skip
+
+
+def _per_impact(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.1f}"

@@ -2,16 +2,29 @@
 
 :class:`MujocoWorld` implements :class:`~experiments.setter.world.World`: each control period
 the velocity command goes to the joint servo (:mod:`~experiments.mujoco.servo`), which computes
-the joint torques at every physics step; MuJoCo integrates the arms, the weld and the ball, whose
-contacts (:mod:`~experiments.mujoco.contact`) bounce it. The measured joint positions are
-MuJoCo's. An :class:`~experiments.setter.world.Impact` is reported when the ball separates from
-the paddle: its time, the ball's position and velocity then (where the free flight resumes),
-the velocity before the first touch, the paddle's normal and its centre's velocity at that touch.
+the joint torques once per servo period (the normal physics step, 1 ms); MuJoCo integrates the
+arms, the weld and the ball, whose contacts (:mod:`~experiments.mujoco.contact`) bounce it.
+
+The ball's contact lasts a millisecond, so it is resolved in physics steps of
+:data:`~experiments.mujoco.contact.CONTACT_STEP`: a servo period in which the ball may meet
+something (:meth:`~experiments.mujoco.ball_contacts.BallContacts.phase`, from the ball's
+velocity and its distance to every geom nearby) is integrated in that many finer steps, one in
+which it rests or rolls on something in steps of :data:`~experiments.mujoco.contact.REST_STEP`
+(the stiff contact is not stable at 1 ms). The servo's torque is held over the finer steps, as
+the Panda's 1 kHz controller holds it: the servo stays at its own rate, its filter, setpoint
+integration and torque rate limit those of the real 1 kHz loop, and the finer steps only resolve
+the contact. The measured joint positions are MuJoCo's.
+
+An :class:`~experiments.setter.world.Impact` is reported when the ball separates from the
+paddle: its time, the ball's position and velocity then (where the free flight resumes), the
+velocity before the first touch, the paddle's normal and its centre's velocity at that touch, the
+contact's duration and its largest depth (the ball's penetration, at physics-step resolution).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -22,23 +35,40 @@ from experiments.setter.errors import ScenarioError
 from experiments.setter.world import Impact, WorldStep
 from robots import DualPanda
 
-from .contact import ContactParameters, calibrate_contact
+from .ball_contacts import BallContacts, ContactPhase, Touches
+from .contact import CONTACT_STEP, REST_STEP, ContactParameters, calibrate_contact
 from .scene import PHYSICS_STEP, build_scene
 from .servo import JointImpedanceServo, ServoSettings
 
 #: The per-tick signals a step returns (see :meth:`MujocoWorld.step`).
 SIGNALS = (
     "joint_torque", "torque_ratio", "torque_demand_ratio", "tracking_error", "weld_force",
-    "weld_torque", "paddle_contact", "other_contact",
+    "weld_torque", "paddle_contact", "other_contact", "physics_steps", "extra_physics_steps",
+    "coarse_contact",
 )  # fmt: skip
+
+
+@dataclass
+class _Touch:
+    """The ball on the paddle: its velocity before, the paddle's normal and velocity at the
+    first touch, the contact's duration so far (s) and its largest depth (m)."""
+
+    velocity_before: NDArray[np.float64]
+    normal: NDArray[np.float64]
+    paddle_velocity: NDArray[np.float64]
+    duration: float = 0.0
+    depth: float = 0.0
 
 
 class MujocoWorld:
     """The dual Panda and the ball in MuJoCo, advanced one control period ``dt`` (s) at a time
-    in physics steps of ``physics_step`` (s; ``dt`` must be a whole number of them).
+    in servo periods of ``physics_step`` (s; ``dt`` must be a whole number of them), each one
+    physics step, or whole steps of ``contact_step`` (s) when the ball may meet something and
+    of ``rest_step`` (s) when it rests on something.
 
     ``ball_world`` gives gravity and the restitution (of the paddle, the table and the floor,
-    calibrated at construction: :func:`~experiments.mujoco.contact.calibrate_contact`).
+    calibrated at ``contact_step`` at construction:
+    :func:`~experiments.mujoco.contact.calibrate_contact`).
     """
 
     def __init__(
@@ -48,21 +78,26 @@ class MujocoWorld:
         dt: float,
         servo: ServoSettings | None = None,
         physics_step: float = PHYSICS_STEP,
+        contact_step: float = CONTACT_STEP,
+        rest_step: float = REST_STEP,
     ) -> None:
-        substeps = round(dt / physics_step)
-        if substeps < 1 or not math.isclose(substeps * physics_step, dt, rel_tol=1e-9):
-            raise ScenarioError(
-                f"the control period dt = {dt:g} s must be a whole number of physics steps of "
-                f"{physics_step:g} s"
-            )
+        self.substeps = _whole(dt, physics_step, "the control period dt", "physics steps")
+        #: The physics step (s) and steps per servo period for each contact phase.
+        self.steps = {
+            ContactPhase.FREE: (float(physics_step), 1),
+            ContactPhase.RESTING: (float(rest_step), _whole(physics_step, rest_step,
+                                   "the physics step", "rest steps")),
+            ContactPhase.IMPACT: (float(contact_step), _whole(physics_step, contact_step,
+                                  "the physics step", "contact steps")),
+        }  # fmt: skip
         self.dt = float(dt)
         self.physics_step = float(physics_step)
-        self.substeps = substeps
+        self.contact_step = float(contact_step)
         self.robot = robot
         self.ball_world = ball_world
         self.servo_settings = servo or ServoSettings()
         self.contact: ContactParameters = calibrate_contact(
-            ball_world.restitution, physics_step, ball_world.gravity
+            ball_world.restitution, contact_step, ball_world.gravity
         )
         self.model, self.index = build_scene(
             robot, ball_world.gravity, self.contact,
@@ -74,8 +109,12 @@ class MujocoWorld:
             self.servo_settings, self._inertia(robot.q_home), physics_step
         )
         self.time = 0.0
-        #: While the ball touches the paddle: its velocity before, the normal, the paddle's.
-        self._touch_state: tuple[NDArray[np.float64], ...] | None = None
+        self.contacts = BallContacts(self.model, self.index.ball_geom, self.index.paddle_geom,
+                                     self.index.ball_qvel)  # fmt: skip
+        #: While the ball touches the paddle: the touch so far.
+        self._touch: _Touch | None = None
+        #: The length of the last physics step (s): how old ``data.contact`` is.
+        self._last_step = self.physics_step
         self._weld_rows = slice(0, 6)
         qpos, qvel = self.index.qpos, self.index.qvel
         if not (_contiguous(qpos) and _contiguous(qvel)):
@@ -116,7 +155,8 @@ class MujocoWorld:
         self._weld_rows = self._find_weld_rows()
         self.servo.reset(np.asarray(q, dtype=float))
         self.time = 0.0
-        self._touch_state = None
+        self._touch = None
+        self._last_step = self.physics_step
 
     def joint_positions(self) -> NDArray[np.float64]:
         """The measured joint positions (14,) rad, in the Pinocchio model's order."""
@@ -143,16 +183,6 @@ class MujocoWorld:
         )
         return twist[3:]
 
-    def _ball_contacts(self) -> tuple[bool, bool]:
-        """Whether the ball touches the paddle, and anything else, now."""
-        n = self.data.ncon
-        if n == 0:
-            return False, False
-        geoms = self.data.contact.geom[:n]
-        ball = np.any(geoms == self.index.ball_geom, axis=1)
-        paddle = np.any(geoms == self.index.paddle_geom, axis=1)
-        return bool(np.any(ball & paddle)), bool(np.any(ball & ~paddle))
-
     def weld_wrench(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The weld's constraint force (N) and torque (N.m) now (``efc_force`` rows), (3,) each."""
         force = self.data.efc_force[self._weld_rows]
@@ -178,7 +208,11 @@ class MujocoWorld:
         |torque before the tau_max clamp| / tau_max; ``tracking_error`` (14,) rad, the servo's
         setpoint minus the measured q; ``weld_force`` (3,) N and ``weld_torque`` (3,) N.m;
         ``paddle_contact`` and ``other_contact`` (1,), the physics steps in which the ball
-        touched the paddle, and anything else.
+        touched the paddle, and anything else; ``physics_steps`` (1,), the physics steps taken,
+        and ``extra_physics_steps`` (1,), those beyond one per servo period;
+        ``coarse_contact`` (1,), those in which the ball touched something after a
+        normal-size step or in one (0 unless
+        :meth:`~experiments.mujoco.ball_contacts.BallContacts.phase` missed a contact).
         """
         m, d, servo = self.model, self.data, self.servo
         q, dq, actuator, gravity, ball_v, ctrl = self._views
@@ -186,22 +220,28 @@ class MujocoWorld:
         applied = np.zeros(14)  # the period's largest |torque| (N.m), applied and asked for
         asked = np.zeros(14)
         scratch = np.empty(14)
-        touches = np.zeros(2)
+        counts = np.zeros(4)  # paddle, other contact steps; physics steps; coarse contacts
         impacts: list[Impact] = []
-        for step in range(self.substeps):
-            torque = servo.step(q, dq)
-            ctrl[:] = torque
-            before = ball_v.copy()
-            mujoco.mj_step(m, d)
-            self.time = t + (step + 1) * self.physics_step
-            np.maximum(applied, np.abs(actuator, out=scratch), out=applied)
-            np.add(torque, gravity, out=scratch)
-            np.maximum(asked, np.abs(scratch, out=scratch), out=asked)
-            on_paddle, elsewhere = (False, False) if d.ncon == 0 else self._ball_contacts()
-            touches += (on_paddle, elsewhere)
-            impact = self._track_impact(on_paddle, before)
-            if impact is not None:
-                impacts.append(impact)
+        for period in range(self.substeps):
+            ctrl[:] = servo.step(q, dq)  # held over the period's physics steps
+            phase = self.contacts.phase(m, d, self._last_step + self.physics_step)
+            h, steps = self.steps[phase]
+            previous, m.opt.timestep, self._last_step = self._last_step, h, h
+            for step in range(steps):
+                before = ball_v.copy()
+                mujoco.mj_step(m, d)
+                self.time = t + period * self.physics_step + (step + 1) * h
+                np.maximum(applied, np.abs(actuator, out=scratch), out=applied)
+                np.add(ctrl, gravity, out=scratch)
+                np.maximum(asked, np.abs(scratch, out=scratch), out=asked)
+                touches = self.contacts.touches(d)
+                touched = (touches.paddle_depth is not None, touches.elsewhere)
+                coarse = max(h, previous) >= self.physics_step  # this step or the entry
+                counts += (*touched, 1, coarse and any(touched))
+                previous = h
+                impact = self._track_impact(touches, before, h)
+                if impact is not None:
+                    impacts.append(impact)
         applied /= self.tau_max
         asked /= self.tau_max
         force, moment = self.weld_wrench()
@@ -212,29 +252,47 @@ class MujocoWorld:
             "tracking_error": servo.tracking_error(q),
             "weld_force": force,
             "weld_torque": moment,
-            "paddle_contact": touches[:1],
-            "other_contact": touches[1:],
+            "paddle_contact": counts[0:1],
+            "other_contact": counts[1:2],
+            "physics_steps": counts[2:3],
+            "extra_physics_steps": counts[2:3] - self.substeps,
+            "coarse_contact": counts[3:4],
         }
         return WorldStep(tuple(impacts), signals)
 
-    def _track_impact(self, on_paddle: bool, velocity_before: NDArray[np.float64]) -> Impact | None:
-        """Follow the ball-paddle contact; the impact when the ball has just separated."""
-        if on_paddle and self._touch_state is None:
-            _, normal = self.paddle_pose()
-            self._touch_state = (velocity_before, normal, self._paddle_velocity())
+    def _track_impact(
+        self, touches: Touches, velocity_before: NDArray[np.float64], step: float
+    ) -> Impact | None:
+        """Follow the ball-paddle contact over a physics step of ``step`` (s) whose start state
+        had ``touches``; the impact when the ball has just separated."""
+        depth, touch = touches.paddle_depth, self._touch
+        if depth is not None:
+            if touch is None:
+                _, normal = self.paddle_pose()
+                touch = self._touch = _Touch(velocity_before, normal, self._paddle_velocity())
+            touch.duration += step
+            touch.depth = max(touch.depth, depth)
             return None
-        if on_paddle or self._touch_state is None:
+        if touch is None:
             return None
-        velocity_before, normal, paddle_velocity = self._touch_state
-        self._touch_state = None
+        self._touch = None
         ball = self.ball()
         center, _ = self.paddle_pose()
         relative = ball.position - center
+        normal = touch.normal
         offset = float(np.linalg.norm(relative - (relative @ normal) * normal))
         return Impact(
-            self.time, ball.position, normal, paddle_velocity, velocity_before, ball.velocity,
-            offset,
+            self.time, ball.position, normal, touch.paddle_velocity, touch.velocity_before,
+            ball.velocity, offset, touch.duration, touch.depth,
         )  # fmt: skip
+
+
+def _whole(long: float, short: float, what: str, unit: str) -> int:
+    """How many ``short`` (s) make ``long`` (s); a ScenarioError unless a whole number >= 1."""
+    count = round(long / short)
+    if count < 1 or not math.isclose(count * short, long, rel_tol=1e-9):
+        raise ScenarioError(f"{what} = {long:g} s must be a whole number of {unit} of {short:g} s")
+    return count
 
 
 def _contiguous(addresses: NDArray[np.intp]) -> bool:

@@ -276,6 +276,10 @@ def impact_entry(impact: Impact, plan: PlanRecord | None) -> dict[str, object]:
         "normal": impact.normal.tolist(),
         "paddle_velocity": impact.paddle_velocity.tolist(),
     }
+    if impact.contact_duration is not None:
+        entry["contact_duration"] = float(impact.contact_duration)
+    if impact.contact_depth is not None:
+        entry["contact_depth"] = float(impact.contact_depth)
     if plan is not None:
         entry["planned_point"] = plan.plan.point.tolist()
         entry["desired_normal"] = plan.plan.desired_normal.tolist()

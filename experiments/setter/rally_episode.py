@@ -5,11 +5,13 @@ world's) and velocity at each impact, :class:`~experiments.setter.set_setter.Set
 setter, and a :class:`~experiments.setter.belief.BallBelief` between the true ball (which the
 world flies) and the setter (which plans on the estimate and revises as it improves). Each
 impact's entry has the apex predicted from the true post-impact velocity, the target apex and
-their difference; the summary adds the run of consecutive sets and the apex errors' quantiles.
+their difference; the summary adds the run of consecutive sets, the apex errors' quantiles and
+the apexes the ball reached in the log against the plan (:func:`measured_apex_errors`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -85,14 +87,46 @@ def rally_summary(log: RallyLog) -> dict[str, Any]:
         good = "apex_target" in impact and abs(impact["apex_height_error"]) <= BAND_HEIGHT
         run = run + 1 if good and impact["apex_xy_error"] <= BAND_XY else 0
         longest = max(longest, run)
+    measured = measured_apex_errors(log)
+    reached = [value for value in measured if value is not None]
     return {
         "rally": None if log.rally is None else log.rally.as_dict(),
         "consecutive_sets": consecutive_sets(log, log.table_top),
         "longest_in_band": longest,
         "apex_height_error": quantiles(heights, APEX_STATISTICS, None),
         "apex_xy_error": quantiles(sideways, APEX_STATISTICS, None),
+        "measured_apex_height_errors": measured,
+        "measured_apex_height_error": quantiles(np.abs(reached), APEX_STATISTICS, None),
+        "measured_apex_height_bias": float(np.median(reached)) if reached else None,
         "revisions": sum(1 for plan in log.plans if plan.get("revision")),
     }
+
+
+def measured_apex_errors(log: EpisodeLog) -> list[float | None]:
+    """For each set impact: the height of the apex the ball reached after it, minus the planned
+    apex's (the planned impact point's height plus the set height), in m; None when the ball
+    met the paddle again, or the log ended, before it turned over.
+
+    The apex is the highest logged ball position between the impact and the next one, refined
+    by the parabola through it and its two neighbours (exact for a ballistic flight sampled at
+    a constant period).
+    """
+    t, height = log.arrays["t"], log.arrays["ball_position"][:, 2]
+    times = [float(impact["t"]) for impact in log.impacts] + [math.inf]
+    errors: list[float | None] = []
+    for impact, end in zip(log.impacts, times[1:], strict=True):
+        if "apex_target" not in impact:
+            continue
+        window = height[(t > impact["t"]) & (t < end)]
+        top = int(np.argmax(window)) if len(window) else 0
+        if not 0 < top < len(window) - 1:
+            errors.append(None)
+            continue
+        before, peak, after = window[top - 1 : top + 2]
+        curvature = before - 2.0 * peak + after
+        apex = peak - (after - before) ** 2 / (8.0 * curvature) if curvature < 0 else peak
+        errors.append(float(apex) - float(impact["apex_target"][2]))
+    return errors
 
 
 def set_impact_entry(impact: Impact, plan: PlanRecord | None, gravity: float) -> dict[str, object]:

@@ -95,7 +95,7 @@ def run_rally_job(job: RallyJob, models: SetterModels) -> dict[str, Any]:
         collision_model=models.collision_model,
     )
     summary = log.summary()
-    physics = signal_summary(log.arrays)
+    physics = signal_summary(log.arrays, log.impacts)
     sets = [impact for impact in summary["impacts"] if "apex_target" in impact]
     reachable = bool(summary["plans"]) and bool(summary["plans"][0]["reachable"])
     return {
@@ -109,6 +109,9 @@ def run_rally_job(job: RallyJob, models: SetterModels) -> dict[str, Any]:
         "longest_in_band": summary["longest_in_band"],
         "apex_height_errors": _numbers([i["apex_height_error"] for i in sets]),
         "apex_xy_errors": _numbers([i["apex_xy_error"] for i in sets]),
+        "measured_apex_height_errors": _numbers(
+            [math.nan if v is None else v for v in summary["measured_apex_height_errors"]]
+        ),
         "revisions": summary["revisions"],
         "executable": summary["executable"],
         "acceleration_ratio_max": summary["acceleration_ratio_max"],
@@ -131,13 +134,18 @@ def _physics_columns(physics: dict[str, Any]) -> dict[str, Any]:
         "weld_force_p95": physics["weld_force"]["p95"],
         "weld_force_max": physics["weld_force"]["max"],
         "weld_torque_p95": physics["weld_torque"]["p95"],
+        "contact_duration_max": physics["contact_duration"]["max"],
+        "contact_depth_max": physics["contact_depth"]["max"],
+        "extra_physics_steps": physics["extra_physics_steps"],
+        "coarse_contact_steps": physics["coarse_contact_steps"],
     }
 
 
 #: The MuJoCo columns of a row.
 PHYSICS_COLUMNS = (
     "torque_ratio_max", "torque_demand_ratio_max", "tracking_error_max", "weld_force_p95",
-    "weld_force_max", "weld_torque_p95",
+    "weld_force_max", "weld_torque_p95", "contact_duration_max", "contact_depth_max",
+    "extra_physics_steps", "coarse_contact_steps",
 )  # fmt: skip
 
 

@@ -46,6 +46,9 @@ class Impact:
         The ball's velocity just before and just after the impact (m/s, world), ``(3,)`` each.
     offset:
         Distance from the impact point to the paddle centre (m).
+    contact_duration, contact_depth:
+        How long the ball touched the paddle (s) and how deep it sank into it (m), for a world
+        whose contact takes time (None: an instantaneous bounce).
     """
 
     t: float
@@ -55,6 +58,8 @@ class Impact:
     velocity_before: NDArray[np.float64]
     velocity_after: NDArray[np.float64]
     offset: float = 0.0
+    contact_duration: float | None = None
+    contact_depth: float | None = None
 
 
 @dataclass(frozen=True)
