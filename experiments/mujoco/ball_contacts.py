@@ -75,17 +75,25 @@ class BallContacts:
         self._twist = np.zeros(6)
 
     def touches(self, data: mujoco.MjData) -> Touches:
-        """The active contacts of the last step's start state."""
-        n = data.ncon
-        if n == 0:
+        """The active contacts of the last step's start state (read every physics step: plain
+        Python over the few contacts, cheaper than NumPy on such short arrays)."""
+        if data.ncon == 0:
             return NO_TOUCH
-        contact = data.contact
-        active = contact.exclude[:n] == 0
-        if not np.any(active):
+        contact = data.contact  # ``ncon`` long
+        exclude = contact.exclude.tolist()
+        if 0 not in exclude:
             return NO_TOUCH
-        on_paddle = active & np.any(contact.geom[:n] == self.paddle_geom, axis=1)
-        depth = float(-np.min(contact.dist[:n][on_paddle])) if np.any(on_paddle) else None
-        return Touches(depth, bool(np.any(active & ~on_paddle)))
+        depth, elsewhere = None, False
+        for excluded, pair, dist in zip(
+            exclude, contact.geom.tolist(), contact.dist.tolist(), strict=True
+        ):
+            if excluded:
+                continue
+            if self.paddle_geom in pair:
+                depth = -dist if depth is None else max(depth, -dist)
+            else:
+                elsewhere = True
+        return Touches(depth, elsewhere)
 
     def phase(self, model: mujoco.MjModel, data: mujoco.MjData, horizon: float) -> ContactPhase:
         """What the ball's contacts in the last step's start state need over the next
@@ -122,4 +130,5 @@ class BallContacts:
             return np.zeros(3)
         twist = self._twist  # (angular, linear) at the geom's centre, world axes
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_GEOM, geom, twist, 0)
-        return twist[3:] + np.cross(twist[:3], point - data.geom_xpos[geom])
+        (wx, wy, wz), (rx, ry, rz) = twist[:3], point - data.geom_xpos[geom]
+        return twist[3:] + np.array((wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx))

@@ -205,7 +205,7 @@ class MujocoWorld:
 
         Signals (per tick): ``joint_torque`` (14,) N.m at the period's end; ``torque_ratio``
         and ``torque_demand_ratio`` (14,), the period's largest |applied torque| / tau_max and
-        |torque before the tau_max clamp| / tau_max; ``tracking_error`` (14,) rad, the servo's
+        |torque before the tau_max clamp| / tau_max (once per servo period); ``tracking_error`` (14,) rad, the servo's
         setpoint minus the measured q; ``weld_force`` (3,) N and ``weld_torque`` (3,) N.m;
         ``paddle_contact`` and ``other_contact`` (1,), the physics steps in which the ball
         touched the paddle, and anything else; ``physics_steps`` (1,), the physics steps taken,
@@ -220,7 +220,7 @@ class MujocoWorld:
         applied = np.zeros(14)  # the period's largest |torque| (N.m), applied and asked for
         asked = np.zeros(14)
         scratch = np.empty(14)
-        counts = np.zeros(4)  # paddle, other contact steps; physics steps; coarse contacts
+        paddle_steps = other_steps = physics_steps = coarse_steps = 0
         impacts: list[Impact] = []
         for period in range(self.substeps):
             ctrl[:] = servo.step(q, dq)  # held over the period's physics steps
@@ -231,17 +231,21 @@ class MujocoWorld:
                 before = ball_v.copy()
                 mujoco.mj_step(m, d)
                 self.time = t + period * self.physics_step + (step + 1) * h
-                np.maximum(applied, np.abs(actuator, out=scratch), out=applied)
-                np.add(ctrl, gravity, out=scratch)
-                np.maximum(asked, np.abs(scratch, out=scratch), out=asked)
+                if step == 0:  # the torques, once per servo period (the same over it)
+                    np.maximum(applied, np.abs(actuator, out=scratch), out=applied)
+                    np.add(ctrl, gravity, out=scratch)
+                    np.maximum(asked, np.abs(scratch, out=scratch), out=asked)
                 touches = self.contacts.touches(d)
-                touched = (touches.paddle_depth is not None, touches.elsewhere)
-                coarse = max(h, previous) >= self.physics_step  # this step or the entry
-                counts += (*touched, 1, coarse and any(touched))
+                on_paddle = touches.paddle_depth is not None
+                if on_paddle or touches.elsewhere:
+                    paddle_steps += on_paddle
+                    other_steps += touches.elsewhere
+                    coarse_steps += max(h, previous) >= self.physics_step  # this step or the entry
                 previous = h
                 impact = self._track_impact(touches, before, h)
                 if impact is not None:
                     impacts.append(impact)
+            physics_steps += steps
         applied /= self.tau_max
         asked /= self.tau_max
         force, moment = self.weld_wrench()
@@ -252,11 +256,11 @@ class MujocoWorld:
             "tracking_error": servo.tracking_error(q),
             "weld_force": force,
             "weld_torque": moment,
-            "paddle_contact": counts[0:1],
-            "other_contact": counts[1:2],
-            "physics_steps": counts[2:3],
-            "extra_physics_steps": counts[2:3] - self.substeps,
-            "coarse_contact": counts[3:4],
+            "paddle_contact": np.array([paddle_steps], dtype=float),
+            "other_contact": np.array([other_steps], dtype=float),
+            "physics_steps": np.array([physics_steps], dtype=float),
+            "extra_physics_steps": np.array([physics_steps - self.substeps], dtype=float),
+            "coarse_contact": np.array([coarse_steps], dtype=float),
         }
         return WorldStep(tuple(impacts), signals)
 
