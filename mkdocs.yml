@@ -33,6 +33,7 @@ nav:
       - wbc.viz: api/viz.md
       - robots: api/robots.md
   - Panda limits: panda-limits.md
+  - The ball's contact in MuJoCo: mujoco-contact.md
   - Where we deviate from the report: report.md
 
 markdown_extensions:

@@ -69,7 +69,7 @@ def test_the_damping_is_the_unilateral_spring_dampers(restitution):
     stiffness, damping = -contact.solref[0], -contact.solref[1]
     assert stiffness == pytest.approx(contact_stiffness())
     zeta = impedance * damping / (2.0 * math.sqrt(impedance * stiffness))
-    assert _unilateral_restitution(zeta) == pytest.approx(restitution, abs=0.025)
+    assert _unilateral_restitution(zeta) == pytest.approx(restitution, abs=0.015)
 
 
 def test_more_damping_bounces_lower():

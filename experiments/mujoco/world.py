@@ -92,7 +92,6 @@ class MujocoWorld:
         }  # fmt: skip
         self.dt = float(dt)
         self.physics_step = float(physics_step)
-        self.contact_step = float(contact_step)
         self.robot = robot
         self.ball_world = ball_world
         self.servo_settings = servo or ServoSettings()
@@ -217,9 +216,8 @@ class MujocoWorld:
         m, d, servo = self.model, self.data, self.servo
         q, dq, actuator, gravity, ball_v, ctrl = self._views
         servo.set_command(q_dot)
-        applied = np.zeros(14)  # the period's largest |torque| (N.m), applied and asked for
-        asked = np.zeros(14)
-        scratch = np.empty(14)
+        # the period's largest |torque| (N.m), applied and asked for
+        applied, asked, scratch = np.zeros(14), np.zeros(14), np.empty(14)
         paddle_steps = other_steps = physics_steps = coarse_steps = 0
         impacts: list[Impact] = []
         for period in range(self.substeps):
