@@ -92,9 +92,10 @@ def run_endurance_job(job: EnduranceJob, models: SetterModels) -> dict[str, Any]
         collision_model=models.collision_model,
     )  # fmt: skip
     summary = log.summary()
-    physics = signal_summary(log.arrays)
-    sets = [impact for impact in summary["impacts"] if "apex_target" in impact]
-    heights = [float(impact["apex_height_error"]) for impact in sets]
+    physics = signal_summary(log.arrays, log.impacts)
+    # the apex against the plan: the logged ball's highest point after each set, minus the
+    # planned impact point's height, minus H (None: the ball met the paddle or the log ended)
+    heights = [float(h) for h in summary["measured_apex_height_errors"] if h is not None]
     force = physics["internal_force"]
     reflex = summary["reflex"] or {}
     estimates = summary["restitution_estimates"]

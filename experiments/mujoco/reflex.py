@@ -12,7 +12,12 @@ and per physics step:
   hand site) is the least-squares solution of ``J_hand^T F = tau_ext``, as the Panda's own
   estimate; the hand Jacobian is taken once per control period.
 
-The first component whose magnitude reaches its threshold is the reflex (:class:`Reflex`).
+A Panda's reflex reads filtered estimates (``tau_ext_hat_filtered``): the external torques here
+pass a first-order low-pass of time constant :data:`ESTIMATE_FILTER_TIME`, advanced with each
+physics step, and the hand wrench is computed from the filtered torques. Franka does not publish
+its filter; without one, the ball's 1 ms impact (about 27 N at its peak, an impulse of about
+0.02 N.s) would read as a collision on every set, which a real Panda does not do. The first
+component whose filtered magnitude reaches its threshold is the reflex (:class:`Reflex`).
 Defaults: libfranka's examples (``setDefaultBehavior``): joints {20, 20, 18, 18, 16, 14, 12} N.m,
 Cartesian {20, 20, 20, 25, 25, 25} N, N.m.
 """
@@ -30,6 +35,8 @@ from .scene import SceneIndex
 
 #: The arms, in the model's joint order.
 ARMS = ("left", "right")
+#: The time constant (s) of the external torque estimate's low-pass (module docstring).
+ESTIMATE_FILTER_TIME = 0.005
 
 
 class ReflexMonitor:
@@ -49,6 +56,12 @@ class ReflexMonitor:
         #: Per arm, the (6, 7) map from its external joint torques to its hand's wrench.
         self._wrench_maps = np.zeros((2, 6, 7))
         self._jacobian = np.zeros((6, model.nv))
+        #: The filtered external joint torques (14,) N.m.
+        self.filtered = np.zeros(len(self._dofs))
+
+    def reset(self) -> None:
+        """At rest, no external force: the filter restarts from zero."""
+        self.filtered[:] = 0.0
 
     def set_arm_thresholds(self, arm: int, thresholds: CollisionThresholds) -> None:
         """Arm ``arm``'s (0: left, 1: right) thresholds, as libfranka's
@@ -80,11 +93,18 @@ class ReflexMonitor:
         return np.einsum("aij,aj->ai", self._wrench_maps, torques.reshape(2, 7))
 
     def check(
-        self, data: mujoco.MjData, t: float, largest: NDArray[np.float64] | None = None
+        self,
+        data: mujoco.MjData,
+        t: float,
+        step: float,
+        largest: NDArray[np.float64] | None = None,
     ) -> Reflex | None:
-        """The first threshold reached now (left arm first; joints 1-7, then fx ... tz), or
-        None. ``largest`` (1,), if given, is raised to the largest |component| / threshold."""
-        torques = self.external_torques(data)
+        """After a physics step of ``step`` s: advance the filter, then the first threshold the
+        filtered estimates reach (left arm first; joints 1-7, then fx ... tz), or None.
+        ``largest`` (1,), if given, is raised to the largest |component| / threshold."""
+        gain = step / (step + ESTIMATE_FILTER_TIME)
+        self.filtered += gain * (self.external_torques(data) - self.filtered)
+        torques = self.filtered
         values = np.hstack([torques.reshape(2, 7), self.wrenches(torques)])
         ratios = np.abs(values) / self._limits
         if largest is not None:

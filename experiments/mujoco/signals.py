@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -73,7 +73,7 @@ def sim_refusal(
         return "--sim mujoco has no obstacles in its scene: --scenario collision is kinematic only"
     from .contact import restitution_problem
 
-    problem = restitution_problem(restitution, PHYSICS_STEP, gravity)
+    problem = restitution_problem(restitution, gravity=gravity)
     return None if problem is None else f"--sim mujoco --restitution: {problem}"
 
 
@@ -175,9 +175,11 @@ def _quantiles(values: NDArray[np.float64]) -> dict[str, float | None]:
     return quantiles(values[np.isfinite(values)], ("median", "p95", "max"), None)
 
 
-def signal_summary(arrays: dict[str, NDArray[Any]]) -> dict[str, Any]:
-    """The MuJoCo signals' statistics over the episode's ticks (braking included); empty when
-    the log has none (a kinematic run).
+def signal_summary(
+    arrays: dict[str, NDArray[Any]], impacts: Sequence[Mapping[str, Any]] = ()
+) -> dict[str, Any]:
+    """The MuJoCo signals' statistics over the episode's ticks (braking included) and its
+    paddle ``impacts`` (the log's entries); empty when the log has none (a kinematic run).
 
     ``torque_ratio_max``: the largest |applied joint torque| / tau_max on any physics step
     (<= 1 means every torque within tau_max); ``torque_demand_ratio_max``: the same before the
@@ -190,7 +192,12 @@ def signal_summary(arrays: dict[str, NDArray[Any]]) -> dict[str, Any]:
     ``reflex_ratio_max``: the largest external torque or hand wrench component over its
     collision threshold on any physics step (None without a reflex monitor). Through the
     Franka driver (``cycle_period`` logged): ``late_cycles``, the cycles whose ``Duration``
-    exceeded one 1 ms cycle (a lost cycle), and ``cycle_period_max`` (s).
+    exceeded one 1 ms cycle (a lost cycle), and ``cycle_period_max`` (s); ``contact_duration`` (s) and
+    ``contact_depth`` (m, the ball's penetration) of the paddle impacts: median, p95, max;
+    ``physics_steps``, the physics steps taken, ``extra_physics_steps`` those beyond one per
+    servo period (the finer steps around the ball's contacts) and
+    ``extra_physics_steps_per_impact``; ``coarse_contact_steps``, normal-size physics steps
+    with the ball touching something (0: every contact was resolved finely).
     """
     if "torque_ratio" not in arrays:
         return {}
@@ -209,6 +216,7 @@ def signal_summary(arrays: dict[str, NDArray[Any]]) -> dict[str, Any]:
         ),
         "reflex_ratio_max": _largest(arrays.get("reflex_ratio")),
         **_cycle_summary(arrays.get("cycle_period")),
+        **_contact_statistics(arrays, impacts),
     }
 
 
@@ -228,6 +236,25 @@ def _largest(values: NDArray[np.float64] | None) -> float | None:
     if values is None or not np.any(np.isfinite(values)):
         return None
     return float(np.nanmax(values))
+
+
+def _contact_statistics(
+    arrays: dict[str, NDArray[Any]], impacts: Sequence[Mapping[str, Any]]
+) -> dict[str, Any]:
+    """The impacts' contact durations and depths, and what the finer steps cost."""
+    extra = int(np.nansum(arrays["extra_physics_steps"]))
+    return {
+        "contact_duration": _quantiles(_values(impacts, "contact_duration")),
+        "contact_depth": _quantiles(_values(impacts, "contact_depth")),
+        "physics_steps": int(np.nansum(arrays["physics_steps"])),
+        "extra_physics_steps": extra,
+        "extra_physics_steps_per_impact": extra / len(impacts) if impacts else None,
+        "coarse_contact_steps": int(np.nansum(arrays["coarse_contact"])),
+    }
+
+
+def _values(impacts: Sequence[Mapping[str, Any]], key: str) -> NDArray[np.float64]:
+    return np.array([float(impact[key]) for impact in impacts if key in impact])
 
 
 def signal_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
@@ -255,6 +282,12 @@ def signal_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
          f"{_text(force['p50'])} / {_text(force['p99'])}; {_text(force['slope_10s'])}"),
         ("largest |external torque, wrench| / threshold", _text(summary["reflex_ratio_max"])),
         ("reflex", _reflex(summary.get("reflex"))),
+        ("paddle contact median / p95 / max (ms)", spread("contact_duration", 1e3)),
+        ("paddle contact depth median / p95 / max (mm)", spread("contact_depth", 1e3)),
+        ("physics steps (extra; per impact)",
+         f"{summary['physics_steps']} ({summary['extra_physics_steps']}; "
+         f"{_per_impact(summary['extra_physics_steps_per_impact'])})"),
+        ("normal-size steps in contact", summary["coarse_contact_steps"]),
     ]  # fmt: skip
 
 
@@ -269,3 +302,7 @@ def _reflex(reflex: dict[str, Any] | None) -> str:
         f"{reflex['arm']} {reflex['component']} at t = {reflex['time']:.4g} s: "
         f"{reflex['value']:.4g} (threshold {reflex['threshold']:.4g})"
     )
+
+
+def _per_impact(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.1f}"
