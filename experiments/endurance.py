@@ -38,14 +38,16 @@ from experiments.setter.sweep import CheckpointOptions, read_rows, run_checkpoin
 
 
 def build_jobs(args: argparse.Namespace) -> list[EnduranceJob]:
-    """The nominal seeds, then the mismatch seeds (each from ``--seed-offset``)."""
+    """Seed-major, from ``--seed-offset``: each seed's nominal episode, then its mismatch one,
+    so that a study cut short (``--time-budget``) still has both conditions."""
     first = args.seed_offset
-    return [
-        EnduranceJob("nominal", seed, args.duration) for seed in range(first, first + args.seeds)
-    ] + [
-        EnduranceJob("mismatch", seed, args.mismatch_duration)
-        for seed in range(first, first + args.mismatch_seeds)
-    ]
+    jobs = []
+    for seed in range(first, first + max(args.seeds, args.mismatch_seeds)):
+        if seed < first + args.seeds:
+            jobs.append(EnduranceJob("nominal", seed, args.duration))
+        if seed < first + args.mismatch_seeds:
+            jobs.append(EnduranceJob("mismatch", seed, args.mismatch_duration))
+    return jobs
 
 
 def build_parser() -> argparse.ArgumentParser:

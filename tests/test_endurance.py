@@ -11,12 +11,12 @@ from experiments.endurance import build_jobs, build_parser, main
 from experiments.mujoco.endurance_results import summarise_condition
 
 
-def test_the_jobs_are_the_nominal_seeds_then_the_mismatch_seeds():
+def test_the_jobs_are_seed_major_both_conditions_per_seed():
     args = build_parser().parse_args(["--seeds", "2", "--mismatch-seeds", "3"])
     jobs = build_jobs(args)
     assert [(j.condition, j.seed, j.duration) for j in jobs] == [
-        ("nominal", 0, 300.0), ("nominal", 1, 300.0),
-        ("mismatch", 0, 120.0), ("mismatch", 1, 120.0), ("mismatch", 2, 120.0),
+        ("nominal", 0, 300.0), ("mismatch", 0, 120.0), ("nominal", 1, 300.0),
+        ("mismatch", 1, 120.0), ("mismatch", 2, 120.0),
     ]  # fmt: skip
 
 
