@@ -72,10 +72,11 @@ class SinglePanda:
 
 
 def make_single_panda(
-    dt: float, limits: list[Limit] | None = None, singularity_band: float = 0.0
+    dt: float, limits: list[Limit] | None = None, singularity_band: float | None = None
 ) -> SinglePanda:
     """position > orientation > posture toward :data:`FAR_TARGET` (``limits``: the model's
-    velocity and position limits when None; ``singularity_band``: the controller's)."""
+    velocity and position limits when None; ``singularity_band``: the controller's, its
+    default when None)."""
     model, q0, _ = single_panda_model()
     config = Configuration(model, q0)
     position = PositionTask(config, HAND, gain=POSITION_GAIN)

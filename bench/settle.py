@@ -45,7 +45,7 @@ def motion_figures(commands: NDArray[np.float64], last: int) -> dict[str, float]
 
 
 def wbc_stepper(
-    band: float = 0.0,
+    band: float | None = None,
 ) -> tuple[Callable[[], float], list[NDArray[np.float64]], list[int]]:
     wbc = make_single_panda(DT, singularity_band=band)
     commands: list[NDArray[np.float64]] = []
@@ -84,7 +84,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated time")
     parser.add_argument("--no-embodik", action="store_true", help="wbc alone (no tick ratio)")
     parser.add_argument(
-        "--band", type=float, default=0.0, help="wbc's singularity_band (0: exact levels)"
+        "--band",
+        type=float,
+        default=None,
+        help="wbc's singularity_band (default: the controller's; 0: exact levels)",
     )
     args = parser.parse_args(argv)
     ticks = round(args.seconds / DT)

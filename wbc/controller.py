@@ -21,6 +21,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from .band_gate import BandGate
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, SolverError, UnknownNameError
 from .limits import CommandHistory, Limit, default_limits, intersect
@@ -37,6 +38,8 @@ from .validation import as_nonnegative, as_positive, finite_vector
 
 #: Names accepted by :class:`Controller` for ``solver``.
 SOLVERS = ("qp", "nullspace")
+#: The controller's singularity band (``singularity_band``), opened on stalled levels only.
+DEFAULT_SINGULARITY_BAND = 0.1
 
 
 class Fallback(StrEnum):
@@ -153,9 +156,11 @@ class Controller:
         Raise :class:`~wbc.exceptions.SolverError` when a level is not solved, instead of
         applying the higher levels' solution.
     singularity_band:
-        ``"qp"`` only, in ``[0, 1)``: the singularity-robust rule of
-        :class:`~wbc.solver.LexicographicSolver` (0 by default: every level exact; e.g. 0.1
-        lets an arm stretched toward an unreachable target settle, docs/hierarchy.md).
+        ``"qp"`` only, in ``[0, 1)`` (:data:`DEFAULT_SINGULARITY_BAND` by default): the widest
+        singularity band of :class:`~wbc.solver.LexicographicSolver`, opened on a level only
+        while that level stalls (:class:`~wbc.band_gate.BandGate`): an arm stretched toward an
+        unreachable target settles, one that converges is solved exactly. 0: the exact
+        hierarchy on every tick (docs/hierarchy.md).
     """
 
     def __init__(
@@ -167,7 +172,7 @@ class Controller:
         damping: float | None = None,
         backend: str | QPBackend = "proxqp",
         strict: bool = False,
-        singularity_band: float = 0.0,
+        singularity_band: float | None = None,
     ) -> None:
         if solver not in SOLVERS:
             raise UnknownNameError("solver", solver, SOLVERS)
@@ -197,11 +202,15 @@ class Controller:
                 "singularity_band is a rule of the 'qp' hierarchy: use solver='qp' with it, or "
                 "omit it with solver='nullspace'"
             )
+        band = DEFAULT_SINGULARITY_BAND if singularity_band is None else singularity_band
         self._qp = (
-            LexicographicSolver(backend, self.damping, singularity_band=singularity_band)
+            LexicographicSolver(backend, self.damping, singularity_band=band)
             if solver == "qp"
             else None
         )
+        self._gate = BandGate(self._qp.singularity_band) if self._qp is not None else None
+        if self._gate is not None and self._gate.band == 0.0:
+            self._gate = None  # the exact hierarchy: no band to open
         self._assembly = StackAssembly(self.levels, config)
         if solver == "nullspace" and self._assembly.has_constraints:
             raise InvalidArgumentError(
@@ -211,8 +220,11 @@ class Controller:
         self.history = CommandHistory(config.nv)
 
     def reset(self) -> None:
-        """The robot is at rest: forget the previous commands (see :class:`CommandHistory`)."""
+        """The robot is at rest: forget the previous commands (see :class:`CommandHistory`)
+        and the levels' progress (every singularity band closed)."""
         self.history.reset()
+        if self._gate is not None:
+            self._gate.reset()
 
     def compute_velocity(self, config: Configuration, dt: float) -> TickResult:
         """Joint velocity for one step of ``dt`` seconds (s) from ``config`` (already updated).
@@ -228,7 +240,7 @@ class Controller:
         problem = self._assembly.assemble(config, dt)
         assembled = time.perf_counter()
         bounds = self.bounds(config, dt) if self._qp is not None else None
-        solution = self._solve(problem, bounds)
+        solution = self._solve(problem, bounds, dt)
         solved = time.perf_counter()
         q_dot, fallback = self._command(solution, bounds)
         self.history.record(q_dot, dt)
@@ -243,10 +255,13 @@ class Controller:
         """The intersection of the limits' boxes for a step of ``dt`` s from ``config``."""
         return intersect([limit.bounds(config, dt, self.history) for limit in self.limits], self.nv)
 
-    def _solve(self, problem: StackedLevels, bounds: Box | None) -> LexicographicResult:
+    def _solve(self, problem: StackedLevels, bounds: Box | None, dt: float) -> LexicographicResult:
         if self._qp is None or bounds is None:
             return solve_nullspace_stacked(problem, self.damping)
-        return self._qp.solve_stacked(problem, bounds)
+        if self._gate is None:
+            return self._qp.solve_stacked(problem, bounds)
+        bands = self._gate.bands(problem.b, problem.layout.row_starts, dt)
+        return self._qp.solve_stacked(problem, bounds, bands)
 
     def _command(
         self, solution: LexicographicResult, bounds: Box | None

@@ -80,6 +80,15 @@ class TaskShapeError(InvalidArgumentError):
     """
 
 
+class NonFiniteTaskError(InvalidArgumentError):
+    """A task's desired velocity or Jacobian turned NaN or infinite during a run.
+
+    Raised by :meth:`~wbc.Controller.compute_velocity` before any solve; the message names the
+    task, its level and the quantity. No command is returned that tick: the caller's loop
+    decides what the robot does (e.g. hold, or zero velocity).
+    """
+
+
 class ModelMismatchError(InvalidArgumentError):
     """A task was built for another robot model than the controller's (its frame indices would
     point at other frames)."""

@@ -15,6 +15,7 @@ from .configuration import Configuration
 from .constraints import InequalityConstraint
 from .exceptions import InvalidArgumentError, ModelMismatchError, TaskShapeError
 from .solver import LevelLayout, StackedLevels
+from .stack_checks import check_rows, name_non_finite
 from .tasks.rows import TaskRows
 from .tasks.task import Task, as_weight
 
@@ -113,7 +114,7 @@ def check_task(task: Task, config: Configuration) -> None:
             )
     as_weight(task.weight, task.dimension, f"task {task.name!r}: weight")
     rows = task.compute_rows(config)
-    _check_rows(task, rows, config, (task.dimension, config.nv), (task.dimension,))
+    check_rows(task, rows, config, (task.dimension, config.nv), (task.dimension,))
     methods = (task.compute_jacobian(config), task.compute_desired_velocity(config))
     for method, value, reference in zip(
         ("Jacobian", "desired velocity"), rows, methods, strict=True
@@ -202,7 +203,7 @@ class StackAssembly:
                     or getattr(outputs[0], "shape", None) != jacobian_shape
                     or getattr(outputs[1], "shape", None) != target_shape
                 ):  # the common case checked inline; the error names the method and shapes
-                    _check_rows(task, outputs, config, jacobian_shape, target_shape)
+                    check_rows(task, outputs, config, jacobian_shape, target_shape)
                 if is_shared:
                     shared[id(task)] = outputs
             jacobian, target = outputs
@@ -232,15 +233,21 @@ class StackAssembly:
             scale = weight if rows is None else weight[rows]
             target_stack[start:end] *= scale
             jacobian_stack[start:end] *= scale[:, None]
-        if not self.has_constraints:
-            return StackedLevels.assembled(jacobian_stack, target_stack, self.layout)
-        C, d, counts = self._inequalities(config, dt)
-        layout = self._layouts.get(counts)
-        if layout is None:
-            layout = self._layouts[counts] = LevelLayout(
-                self.layout.row_counts, self.layout.names, counts
-            )
-        return StackedLevels.assembled(jacobian_stack, target_stack, layout, C, d)
+        try:
+            if not self.has_constraints:
+                return StackedLevels.assembled(jacobian_stack, target_stack, self.layout)
+            C, d, counts = self._inequalities(config, dt)
+            layout = self._layouts.get(counts)
+            if layout is None:
+                layout = self._layouts[counts] = LevelLayout(
+                    self.layout.row_counts, self.layout.names, counts
+                )
+            return StackedLevels.assembled(jacobian_stack, target_stack, layout, C, d)
+        except InvalidArgumentError:  # a non-finite value: say which task or constraint
+            slots = [(slot.task.name, slot.target_shape[0] if slot.rows is None
+                      else slot.rows.shape[0]) for slot in self._slots]  # fmt: skip
+            name_non_finite(slots, self.layout, jacobian_stack, target_stack)
+            raise
 
     def _inequalities(
         self, config: Configuration, dt: float
@@ -278,30 +285,3 @@ class StackAssembly:
             np.concatenate(bounds, dtype=np.float64),
             tuple(counts),
         )
-
-
-def _check_rows(
-    task: Task,
-    outputs: object,
-    config: Configuration,
-    jacobian_shape: tuple[int, int],
-    target_shape: tuple[int],
-) -> None:
-    """Refuse ``compute_rows`` outputs that are not a Jacobian and a desired velocity; the
-    message names ``compute_jacobian`` or ``compute_desired_velocity`` when that method gives
-    the wrong shape too (``compute_rows`` calls it), else ``compute_rows``."""
-    if not (isinstance(outputs, tuple) and len(outputs) == 2):
-        raise TaskShapeError(
-            f"task {task.name!r}: compute_rows must return a tuple (Jacobian, desired "
-            f"velocity), got {type(outputs).__name__}"
-        )
-    methods = ("compute_jacobian", "compute_desired_velocity")
-    for method, value, shape in zip(methods, outputs, (jacobian_shape, target_shape), strict=True):
-        actual = getattr(value, "shape", None)
-        if actual != shape:
-            called = getattr(getattr(task, method)(config), "shape", None)
-            name = method if called != shape else "compute_rows"
-            raise TaskShapeError(
-                f"task {task.name!r}: {name} must return an array of shape {shape}, got "
-                f"{type(value).__name__} of shape {actual}"
-            )

@@ -236,14 +236,13 @@ def descend_levels(
             own_rows = projected[: last - first]  # the level's own size, not what it was handed
             own_scale = np.sqrt(np.sum(own_rows * own_rows))
             last_level = level + 1 == levels
-            strong = band_rank(
-                singular_values, rank, tolerances.singularity_band, own_scale, last_level
-            )
+            band = tolerances.singularity_bands[level]
+            strong = band_rank(singular_values, rank, band, own_scale, last_level)
             if strong < rank:  # the near-singular directions go to the next level, weighted
                 pending = np.empty((rank - strong, x.shape[0] + 1))
                 hand_down(
                     u, singular_values, rotated, target, x, strong, rank,
-                    tolerances.singularity_band, own_scale, tolerances.damping_squared, pending,
+                    band, own_scale, tolerances.damping_squared, pending,
                 )  # fmt: skip
                 count = strong
                 rank = strong

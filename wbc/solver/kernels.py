@@ -72,21 +72,22 @@ class Tolerances(NamedTuple):
     #: The KKT check's allowance for the working rows' conditioning (units of round-off times
     #: their condition number, see :func:`~wbc.solver.active_set.kkt_holds`).
     conditioning_factor: float
-    #: The singularity band (0: off), relative to each level's largest singular value.
-    singularity_band: float
+    #: Each level's singularity band (p,) (0: off), relative to the level's own size.
+    singularity_bands: Vector
 
 
 def make_tolerances(
-    damping: float, active_set: bool = True, singularity_band: float = 0.0
+    damping: float, active_set: bool = True, singularity_bands: Vector | None = None
 ) -> Tolerances:
     """The solver's :class:`Tolerances` (:mod:`wbc.solver.tolerances`) for ``damping``;
-    ``active_set=False``: bounded levels are left to the QP backend; ``singularity_band``: see
-    :func:`hand_down`."""
+    ``active_set=False``: bounded levels are left to the QP backend; ``singularity_bands``: each
+    level's band (p,), see :func:`hand_down` (None: none, every level exact)."""
+    bands = np.zeros(0) if singularity_bands is None else singularity_bands
     return Tolerances(
         damping**2, tol.REGULARISATION, tol.RANK_RTOL, tol.RANK_ATOL, tol.BOUND_SNAP,
         tol.ACTIVE_SET_MAX_ITER if active_set else 0, tol.ACTIVE_SET_FEASIBILITY,
         tol.ACTIVE_SET_DUAL_RTOL, tol.ACTIVE_SET_STATIONARITY_RTOL,
-        tol.ACTIVE_SET_INDEPENDENCE_RTOL, tol.ACTIVE_SET_CONDITIONING_FACTOR, singularity_band,
+        tol.ACTIVE_SET_INDEPENDENCE_RTOL, tol.ACTIVE_SET_CONDITIONING_FACTOR, bands,
     )  # fmt: skip
 
 

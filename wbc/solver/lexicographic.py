@@ -97,7 +97,8 @@ class LexicographicSolver:
         if band >= 1.0:
             raise InvalidArgumentError(f"singularity_band must be in [0, 1), got {band}")
         self.singularity_band = band
-        self._tolerances = make_tolerances(self.damping, active_set, band)
+        self._tolerances = make_tolerances(self.damping, active_set)[:-1]  # bands: per call
+        self._bands: dict[int, NDArray[np.float64]] = {}
         self._closed_form = bool(getattr(self.backend, "accepts_closed_form", False))
         self._last_x: dict[int, NDArray[np.float64]] = {}
         self._last_duals: dict[int, NDArray[np.float64]] = {}
@@ -116,9 +117,18 @@ class LexicographicSolver:
         problem = StackedLevels.from_pairs(levels, n_hint, self._layouts)
         return self.solve_stacked(problem, Box.of(lower, upper, problem.n))
 
-    def solve_stacked(self, problem: StackedLevels, box: Box) -> LexicographicResult:
+    def solve_stacked(
+        self,
+        problem: StackedLevels,
+        box: Box,
+        singularity_bands: NDArray[np.float64] | None = None,
+    ) -> LexicographicResult:
         """Solve validated levels in ``box`` (:class:`~wbc.solver.kernels.Box`, checked here:
         shape ``(n,)``, no NaN, ``lower <= upper``; else :class:`~wbc.exceptions.InvalidArgumentError`).
+
+        ``singularity_bands`` (p,), each in ``[0, 1)``: this call's band of every level in
+        place of the solver's ``singularity_band`` (the controller narrows it on levels that
+        still make progress, :class:`~wbc.band_gate.BandGate`).
 
         A level whose QP fails stops the descent: ``x`` is then the higher levels' solution and
         the failed level reports :attr:`~LevelStatus.FAILED`, the later ones
@@ -127,6 +137,8 @@ class LexicographicSolver:
         n = problem.n
         box, x, bounded, n_bounded = box_start(box, n)
         layout = problem.layout
+        bands = self._level_bands(len(layout.row_counts), singularity_bands)
+        tolerances = (*self._tolerances, bands)
         # The compiled descent's arguments as plain tuples of the fields of kernels.Stack and
         # Box (see descend); the named tuples are built only where a kernel needs them.
         stack = (
@@ -148,7 +160,7 @@ class LexicographicSolver:
             if compiled:
                 slot, x, basis, held_count = self._descend(
                     slot, x, basis, stack, kernel_box, held, held_count, outputs, reports,
-                    n_bounded,
+                    n_bounded, tolerances,
                 )  # fmt: skip
                 if slot == levels:
                     finished = True
@@ -172,7 +184,7 @@ class LexicographicSolver:
             level_held = Held(held.C[:held_count], held.d[:held_count])
             outcome, x, basis, rank = self._solve_level(
                 slot, A, b, own_C, own_d, level_held, x, basis, box, bounded, own_rows,
-                outputs if slot + 1 < levels else None,
+                outputs if slot + 1 < levels else None, float(bands[slot]),
             )  # fmt: skip
             constrained = n_bounded > 0 or held_count > 0 or own_C.shape[0] > 0
             reports.append(backend_report(outcome, constrained, free, rank, note))
@@ -205,12 +217,13 @@ class LexicographicSolver:
         bounded: NDArray[np.bool_],
         own_rows: int,
         outputs: DescentOutputs | None,
+        band: float,
     ) -> tuple[QPOutcome, NDArray[np.float64], NDArray[np.float64] | None, int]:
         """One level by the backend's QP in the free coordinates (and the slacks of the level's
         own inequality rows, see :func:`level_qp`), or by least squares when nothing bounds it.
         ``own_rows``: how many of ``A``'s rows are the level's own (the rest were handed down);
         ``outputs``: where the singularity band's rows for the next level go (None: the last
-        level, which keeps its whole rank).
+        level, which keeps its whole rank); ``band``: the level's singularity band.
 
         Returns ``(outcome, x, basis, rank)``: when solved, the new solution, the null-space
         basis left for the next levels and the rank fixed; else ``x``/``basis`` unchanged and 0.
@@ -225,14 +238,14 @@ class LexicographicSolver:
         )
         rotated = vh.T if basis is None else basis @ vh.T  # free directions along M's V
         own_scale = float(np.linalg.norm(projected[:own_rows]))
-        strong = band_rank(singular_values, rank, self.singularity_band, own_scale, outputs is None)
+        strong = band_rank(singular_values, rank, band, own_scale, outputs is None)
         pending = np.empty((rank - strong, n + 1))
         kept = singular_values  # the singular values the level keeps
         level_target = target
         if strong < rank:  # the near-singular directions go to the next level, weighted
             hand_down(
                 u, singular_values, np.ascontiguousarray(rotated), target, x, strong, rank,
-                self.singularity_band, own_scale, self.damping**2, pending,
+                band, own_scale, self.damping**2, pending,
             )  # fmt: skip
             projected = singular_values[:strong, None] * vh[:strong]  # the level keeps the rest
             level_target = u[:, :strong].T @ target
@@ -278,6 +291,7 @@ class LexicographicSolver:
         outputs: DescentOutputs,
         reports: list[PendingFields],
         n_bounded: int,
+        tolerances: tuple[object, ...],
     ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None, int]:
         """Closed-form levels from ``slot`` on (compiled); returns the first level left to solve.
 
@@ -291,7 +305,7 @@ class LexicographicSolver:
         start_basis = self._workspace.kernel_identity(n) if basis is None else basis
         reached, x, basis_array, still_identity, held_count = descend(
             stack, slot, x, start_basis, identity, box, tuple(held), held_count,
-            tuple(self._tolerances), tuple(outputs),
+            tolerances, tuple(outputs),
         )  # fmt: skip
         share = (time.perf_counter() - start) / max(reached - slot, 1)
         kinds = outputs.kinds.tolist()
@@ -314,6 +328,24 @@ class LexicographicSolver:
             else:
                 reports.append((KIND_STATUS[kind], "", 0, 0.0, frees[level], 0))
         return reached, x, None if still_identity else basis_array, held_count
+
+    def _level_bands(
+        self, levels: int, override: NDArray[np.float64] | None
+    ) -> NDArray[np.float64]:
+        """Every level's singularity band (p,): ``override`` when given (checked), else the
+        solver's ``singularity_band`` for each."""
+        if override is None:
+            bands = self._bands.get(levels)
+            if bands is None:
+                bands = self._bands[levels] = np.full(levels, self.singularity_band)
+            return bands
+        bands = np.asarray(override, dtype=np.float64)
+        if bands.shape != (levels,) or not bool(np.all((bands >= 0.0) & (bands < 1.0))):
+            raise InvalidArgumentError(
+                f"singularity_bands must be {levels} values in [0, 1) (one per level), got "
+                f"{bands!r}"
+            )
+        return bands
 
 
 def _level_scale(
