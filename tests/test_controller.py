@@ -374,15 +374,15 @@ class BrokenTask(PositionTask):
 @pytest.mark.parametrize(
     ("fault", "message"),
     [
-        ("nan jacobian", r"A of level 2 \('position'\) must be finite"),
-        ("inf target", r"b of level 2 \('position'\) must be finite"),
+        ("nan jacobian", r"task 'position' \(level 2 \('position'\)\): its Jacobian"),
+        ("inf target", r"task 'position' \(level 2 \('position'\)\): its desired velocity"),
         (
             "flat jacobian",
             r"task 'position': compute_jacobian must return an array of shape \(3, 14\)",
         ),
     ],
 )
-def test_a_misbehaving_task_raises_the_solvers_error(dual_panda, solver, fault, message):
+def test_a_misbehaving_task_raises_an_error_that_names_it(dual_panda, solver, fault, message):
     config = Configuration(dual_panda.model, dual_panda.q_home)
     chain, normal, _, posture = make_stack(dual_panda, config)
     broken = BrokenTask(config, dual_panda.paddle_frame)
@@ -391,6 +391,24 @@ def test_a_misbehaving_task_raises_the_solvers_error(dual_panda, solver, fault, 
     broken.fault = fault
     with pytest.raises(InvalidArgumentError, match=message):
         controller.compute_velocity(config, DT)
+
+
+def test_a_task_that_turns_nan_mid_run_raises_before_any_command(dual_panda):
+    """A task whose desired velocity turns NaN after healthy ticks (a user task fed by a filter
+    that diverged): NonFiniteTaskError (an InvalidArgumentError) names the task, its level and
+    the quantity; no command is returned, and the history keeps the last one applied."""
+    from wbc import NonFiniteTaskError
+
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    task = BrokenTask(config, dual_panda.paddle_frame, name="nan_later")
+    controller = Controller(config, [task, PostureTask(config)])
+    for _ in range(3):
+        last = controller.compute_velocity(config, DT).q_dot
+        config.update(config.integrate(last, DT))
+    task.fault = "inf target"
+    with pytest.raises(NonFiniteTaskError, match=r"task 'nan_later' \(level 0.*desired velocity"):
+        controller.compute_velocity(config, DT)
+    np.testing.assert_array_equal(controller.history.velocity, last)
 
 
 def test_the_controllers_solve_equals_the_public_solver(dual_panda, rng):

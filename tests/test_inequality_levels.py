@@ -222,3 +222,69 @@ def test_malformed_inequality_levels_are_refused(level, message):
 
     with pytest.raises(InvalidArgumentError, match=message.replace("(", r"\(").replace(")", r"\)")):
         solve_lexicographic([level], -np.ones(2), np.ones(2))
+
+
+def _null_space(E, n):
+    if E.shape[0] == 0:
+        return np.eye(n)
+    _, s, vh = np.linalg.svd(E)
+    return vh[int(np.sum(s > 1e-12 * s[0])) :].T
+
+
+def _least_squares_on(A, b, E, e, n):
+    """A minimiser of ``||A x - b||`` on ``E x = e`` (numpy's least squares, no QP) and the
+    directions it may still move along without changing ``A x``."""
+    x0 = np.linalg.lstsq(E, e, rcond=None)[0] if E.shape[0] else np.zeros(n)
+    Z = _null_space(E, n)
+    x = x0 + Z @ np.linalg.lstsq(A @ Z, b - A @ x0, rcond=None)[0]
+    return x, Z @ _null_space(A @ Z, Z.shape[1])
+
+
+def slab_reference(levels, c, low, high):
+    """Each equality level's optimum on the slab ``low <= c x <= high`` (no box), by its KKT
+    cases: the slab's rows inactive (the minimisers, moved into the slab along the directions
+    that keep ``A x``, when they reach it) or one of them active (an equality-constrained least
+    squares); the best case is the level's optimum, and its ``A x`` is kept below."""
+    n = c.shape[0]
+    E, e, optima = np.zeros((0, n)), np.zeros(0), []
+    for A, b in levels:
+        x, free = _least_squares_on(A, b, E, e, n)
+        along, value = c @ free, c @ x
+        cases = [_least_squares_on(A, b, np.vstack([E, c]), np.append(e, side), n)[0]
+                 for side in (low, high)]  # fmt: skip
+        if low <= value <= high or np.linalg.norm(along) > 1e-9:
+            shift = min(max(value, low), high) - value
+            cases.append(x if shift == 0.0 else x + free @ (along * shift / (along @ along)))
+        objectives = [float(np.sum((A @ case - b) ** 2)) for case in cases]
+        best = cases[int(np.argmin(objectives))]
+        optima.append(min(objectives))
+        E, e = np.vstack([E, A]), np.append(e, A @ best)
+    return optima
+
+
+@pytest.mark.parametrize("seed", range(40), ids=lambda seed: f"seed-{seed}")
+def test_a_sliver_of_a_feasible_set_is_kept_and_the_lower_levels_are_optimal_on_it(seed):
+    """Level 0: two inequality rows leaving a slab 1e-8 thick away from x = 0; three equality
+    levels below (3 + 3 rows, then a posture: 1 free direction left along the slab). wbc stays
+    inside the slab to a fraction of its thickness, and at the first level whose objective
+    differs from the KKT reference's (on the slab widened to where wbc ends) by more than 1e-6
+    (relative), wbc is the better one: lexicographically optimal to 1e-6."""
+    rng = np.random.default_rng(seed)
+    c = rng.normal(size=N)
+    c /= np.linalg.norm(c)
+    high = rng.uniform(0.5, 1.5) * rng.choice([-1.0, 1.0])
+    low = high - 1e-8
+    lower_levels = [(rng.normal(size=(3, N)), 3.0 * rng.normal(size=3)),
+                    (rng.normal(size=(3, N)), 3.0 * rng.normal(size=3)),
+                    (np.eye(N), rng.normal(size=N))]  # fmt: skip
+    top = (np.zeros((0, N)), np.zeros(0), np.vstack([c, -c]), np.array([high, -low]))
+    result = solve_lexicographic([top, *lower_levels], -1e4 * np.ones(N), 1e4 * np.ones(N))
+    assert result.solved
+    along = float(c @ result.x)
+    assert low - 5e-9 <= along <= high + 5e-9  # measured: at most 3.0e-9 outside
+    optima = slab_reference(lower_levels, c, min(low, along), max(high, along))
+    for (A, b), optimum in zip(lower_levels, optima, strict=True):
+        difference = (float(np.sum((A @ result.x - b) ** 2)) - optimum) / (1.0 + optimum)
+        if abs(difference) > 1e-6:
+            assert difference < 0.0, (optima, difference)
+            break

@@ -21,9 +21,9 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from .band_gate import BandGate
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, SolverError, UnknownNameError
+from .gates import BandGate, ChatterGate
 from .limits import CommandHistory, Limit, default_limits, intersect
 from .solver import (
     Box,
@@ -158,7 +158,7 @@ class Controller:
     singularity_band:
         ``"qp"`` only, in ``[0, 1)`` (:data:`DEFAULT_SINGULARITY_BAND` by default): the widest
         singularity band of :class:`~wbc.solver.LexicographicSolver`, opened on a level only
-        while that level stalls (:class:`~wbc.band_gate.BandGate`): an arm stretched toward an
+        while that level stalls (:class:`~wbc.gates.BandGate`): an arm stretched toward an
         unreachable target settles, one that converges is solved exactly. 0: the exact
         hierarchy on every tick (docs/hierarchy.md).
     """
@@ -209,8 +209,9 @@ class Controller:
             else None
         )
         self._gate = BandGate(self._qp.singularity_band) if self._qp is not None else None
+        self._chatter = ChatterGate(self.damping) if self._gate is not None else None
         if self._gate is not None and self._gate.band == 0.0:
-            self._gate = None  # the exact hierarchy: no band to open
+            self._gate = self._chatter = None  # the exact hierarchy: no band, no added damping
         self._assembly = StackAssembly(self.levels, config)
         if solver == "nullspace" and self._assembly.has_constraints:
             raise InvalidArgumentError(
@@ -223,8 +224,9 @@ class Controller:
         """The robot is at rest: forget the previous commands (see :class:`CommandHistory`)
         and the levels' progress (every singularity band closed)."""
         self.history.reset()
-        if self._gate is not None:
+        if self._gate is not None and self._chatter is not None:
             self._gate.reset()
+            self._chatter.reset()
 
     def compute_velocity(self, config: Configuration, dt: float) -> TickResult:
         """Joint velocity for one step of ``dt`` seconds (s) from ``config`` (already updated).
@@ -258,10 +260,11 @@ class Controller:
     def _solve(self, problem: StackedLevels, bounds: Box | None, dt: float) -> LexicographicResult:
         if self._qp is None or bounds is None:
             return solve_nullspace_stacked(problem, self.damping)
-        if self._gate is None:
+        if self._gate is None or self._chatter is None:
             return self._qp.solve_stacked(problem, bounds)
         bands = self._gate.bands(problem.b, problem.layout.row_starts, dt)
-        return self._qp.solve_stacked(problem, bounds, bands)
+        damping = self._chatter.tick_damping(self.history.acceleration * dt, dt)
+        return self._qp.solve_stacked(problem, bounds, bands, damping)
 
     def _command(
         self, solution: LexicographicResult, bounds: Box | None
