@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, SolverError, UnknownNameError
-from .gates import BandGate, ChatterGate
+from .gates import BandGate
 from .limits import CommandHistory, Limit, default_limits, intersect
 from .solver import (
     Box,
@@ -209,9 +209,8 @@ class Controller:
             else None
         )
         self._gate = BandGate(self._qp.singularity_band) if self._qp is not None else None
-        self._chatter = ChatterGate(self.damping) if self._gate is not None else None
         if self._gate is not None and self._gate.band == 0.0:
-            self._gate = self._chatter = None  # the exact hierarchy: no band, no added damping
+            self._gate = None  # the exact hierarchy: no band to open
         self._assembly = StackAssembly(self.levels, config)
         if solver == "nullspace" and self._assembly.has_constraints:
             raise InvalidArgumentError(
@@ -224,9 +223,8 @@ class Controller:
         """The robot is at rest: forget the previous commands (see :class:`CommandHistory`)
         and the levels' progress (every singularity band closed)."""
         self.history.reset()
-        if self._gate is not None and self._chatter is not None:
+        if self._gate is not None:
             self._gate.reset()
-            self._chatter.reset()
 
     def compute_velocity(self, config: Configuration, dt: float) -> TickResult:
         """Joint velocity for one step of ``dt`` seconds (s) from ``config`` (already updated).
@@ -260,11 +258,10 @@ class Controller:
     def _solve(self, problem: StackedLevels, bounds: Box | None, dt: float) -> LexicographicResult:
         if self._qp is None or bounds is None:
             return solve_nullspace_stacked(problem, self.damping)
-        if self._gate is None or self._chatter is None:
+        if self._gate is None:
             return self._qp.solve_stacked(problem, bounds)
         bands = self._gate.bands(problem.b, problem.layout.row_starts, dt)
-        damping = self._chatter.tick_damping(self.history.acceleration * dt, dt)
-        return self._qp.solve_stacked(problem, bounds, bands, damping)
+        return self._qp.solve_stacked(problem, bounds, bands)
 
     def _command(
         self, solution: LexicographicResult, bounds: Box | None

@@ -1,5 +1,5 @@
-"""When the controller's robust rules act: the singularity band on levels that have stopped
-making progress (:class:`BandGate`), damping while the command chatters (:class:`ChatterGate`).
+"""When the controller's singularity band acts: only on levels that have stopped making
+progress (:class:`BandGate`).
 
 The singularity band (:class:`~wbc.solver.LexicographicSolver`, docs/hierarchy.md) lets an arm
 stretched toward an unreachable target settle, at the price of exactness near a singular
@@ -20,15 +20,6 @@ feedback task, its gain times its error):
 
 A level that converges keeps its band closed (exact); one that stalls gets the full band within
 ``GATE_OPEN_TIME``. The band widens continuously, so the command stays continuous in time.
-
-Under box rows and inequality rows that conflict with the tasks (arms pulled into each other
-against collision rows), an exact hierarchy can also chatter with period two between two active
-sets at the velocity bounds, with no singular level; Tikhonov damping removes it. The
-:class:`ChatterGate` counts a tick as chattering when some joint's command changed by more than
-:data:`CHATTER_JUMP` (rad/s) on this tick and the previous one, in opposite directions; its
-opening rises by ``dt / CHATTER_OPEN_TIME`` on such a tick and falls by
-``dt / CHATTER_CLOSE_TIME`` otherwise, and the tick's damping of every level is the larger of
-the controller's own and the opening times :data:`CHATTER_DAMPING`.
 """
 
 from __future__ import annotations
@@ -43,12 +34,6 @@ GATE_PROGRESS_RATE = 0.2
 #: Time for a stalled level's band to open fully (s), and for a progressing one's to close.
 GATE_OPEN_TIME = 0.2
 GATE_CLOSE_TIME = 0.05
-#: A command change (rad/s, one joint, one tick) this large, reversed on the next tick, is chatter.
-CHATTER_JUMP = 0.1
-#: The damping applied while the command chatters, and how fast it comes and goes (s).
-CHATTER_DAMPING = 0.05
-CHATTER_OPEN_TIME = 0.02
-CHATTER_CLOSE_TIME = 1.0
 
 
 class BandGate:
@@ -89,36 +74,3 @@ class BandGate:
         self._opening = np.clip(self._opening + step, 0.0, 1.0)
         self._filtered = filtered
         return self.band * self._opening
-
-
-class ChatterGate:
-    """The tick's damping: ``damping`` (the controller's), or more while the command chatters.
-
-    State: the last command change and the opening, cleared by :meth:`reset`.
-    """
-
-    def __init__(self, damping: float) -> None:
-        self.damping = float(damping)
-        self._change = np.zeros(0)
-        self._opening = 0.0
-
-    def reset(self) -> None:
-        """Forget the commands' history: no chatter, the controller's own damping."""
-        self._change = np.zeros(0)
-        self._opening = 0.0
-
-    def tick_damping(self, change: NDArray[np.float64], dt: float) -> float:
-        """This tick's damping from ``change`` (nv,), the last command minus the one before
-        (rad/s), and the step ``dt`` (s)."""
-        previous = self._change
-        chatter = previous.shape == change.shape and bool(
-            np.any(
-                (change * previous < 0.0)
-                & (np.abs(change) > CHATTER_JUMP)
-                & (np.abs(previous) > CHATTER_JUMP)
-            )
-        )
-        self._change = change.copy()
-        step = dt / CHATTER_OPEN_TIME if chatter else -dt / CHATTER_CLOSE_TIME
-        self._opening = min(max(self._opening + step, 0.0), 1.0)
-        return max(self.damping, self._opening * CHATTER_DAMPING)

@@ -30,6 +30,7 @@ from .kernels import (
     hold_rows,
     is_bounded,
     level_regularisation,
+    per_level,
     rank_of,
     residual_norms,
     snapped_slack,
@@ -236,7 +237,7 @@ def descend_levels(
             own_rows = projected[: last - first]  # the level's own size, not what it was handed
             own_scale = np.sqrt(np.sum(own_rows * own_rows))
             last_level = level + 1 == levels
-            band = tolerances.singularity_bands[level]
+            band = per_level(tolerances.singularity_bands, level, 0.0)
             strong = band_rank(singular_values, rank, band, own_scale, last_level)
             if strong < rank:  # the near-singular directions go to the next level, weighted
                 pending = np.empty((rank - strong, x.shape[0] + 1))

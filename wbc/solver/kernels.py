@@ -72,7 +72,8 @@ class Tolerances(NamedTuple):
     #: The KKT check's allowance for the working rows' conditioning (units of round-off times
     #: their condition number, see :func:`~wbc.solver.active_set.kkt_holds`).
     conditioning_factor: float
-    #: Each level's singularity band (p,) (0: off), relative to the level's own size.
+    #: Each level's singularity band (p,) (0: off), relative to the level's own size; empty:
+    #: no level has one (see :func:`per_level`).
     singularity_bands: Vector
 
 
@@ -159,6 +160,12 @@ class DescentOutputs(NamedTuple):
     #: (:func:`hand_down`), ``carried_count[0]`` of them; read and cleared by that level.
     carried: Matrix
     carried_count: Counts
+
+
+@njit(cache=True)
+def per_level(values: Vector, level: int, default: float) -> float:
+    """``values[level]``, or ``default`` when ``values`` has no entry for ``level``."""
+    return values[level] if level < values.shape[0] else default
 
 
 @njit(cache=True)

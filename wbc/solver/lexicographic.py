@@ -97,7 +97,7 @@ class LexicographicSolver:
         if band >= 1.0:
             raise InvalidArgumentError(f"singularity_band must be in [0, 1), got {band}")
         self.singularity_band = band
-        self._tolerances = make_tolerances(self.damping, active_set)[:-1]  # bands: per call
+        self._tolerances = make_tolerances(self.damping, active_set)  # bands, damping: per call
         self._bands: dict[int, NDArray[np.float64]] = {}
         self._closed_form = bool(getattr(self.backend, "accepts_closed_form", False))
         self._last_x: dict[int, NDArray[np.float64]] = {}
@@ -122,16 +122,13 @@ class LexicographicSolver:
         problem: StackedLevels,
         box: Box,
         singularity_bands: NDArray[np.float64] | None = None,
-        damping: float | None = None,
     ) -> LexicographicResult:
         """Solve validated levels in ``box`` (:class:`~wbc.solver.kernels.Box`, checked here:
         shape ``(n,)``, no NaN, ``lower <= upper``; else :class:`~wbc.exceptions.InvalidArgumentError`).
 
         ``singularity_bands`` (p,), each in ``[0, 1)``: this call's band of every level in
         place of the solver's ``singularity_band`` (the controller narrows it on levels that
-        still make progress, :class:`~wbc.gates.BandGate`); ``damping`` (>= 0, not checked):
-        this call's damping in place of the solver's (the controller's
-        :class:`~wbc.gates.ChatterGate`).
+        still make progress, :class:`~wbc.gates.BandGate`).
 
         A level whose QP fails stops the descent: ``x`` is then the higher levels' solution and
         the failed level reports :attr:`~LevelStatus.FAILED`, the later ones
@@ -141,8 +138,7 @@ class LexicographicSolver:
         box, x, bounded, n_bounded = box_start(box, n)
         layout = problem.layout
         bands = self._level_bands(len(layout.row_counts), singularity_bands)
-        damping = self.damping if damping is None else damping
-        tolerances = (damping * damping, *self._tolerances[1:], bands)
+        tolerances = (*self._tolerances[:-1], bands)
         # The compiled descent's arguments as plain tuples of the fields of kernels.Stack and
         # Box (see descend); the named tuples are built only where a kernel needs them.
         stack = (
@@ -188,7 +184,7 @@ class LexicographicSolver:
             level_held = Held(held.C[:held_count], held.d[:held_count])
             outcome, x, basis, rank = self._solve_level(
                 slot, A, b, own_C, own_d, level_held, x, basis, box, bounded, own_rows,
-                outputs if slot + 1 < levels else None, float(bands[slot]), damping,
+                outputs if slot + 1 < levels else None, float(bands[slot]),
             )  # fmt: skip
             constrained = n_bounded > 0 or held_count > 0 or own_C.shape[0] > 0
             reports.append(backend_report(outcome, constrained, free, rank, note))
@@ -222,14 +218,12 @@ class LexicographicSolver:
         own_rows: int,
         outputs: DescentOutputs | None,
         band: float,
-        damping: float,
     ) -> tuple[QPOutcome, NDArray[np.float64], NDArray[np.float64] | None, int]:
         """One level by the backend's QP in the free coordinates (and the slacks of the level's
         own inequality rows, see :func:`level_qp`), or by least squares when nothing bounds it.
         ``own_rows``: how many of ``A``'s rows are the level's own (the rest were handed down);
         ``outputs``: where the singularity band's rows for the next level go (None: the last
-        level, which keeps its whole rank); ``band``: the level's singularity band; ``damping``: the
-        call's damping.
+        level, which keeps its whole rank); ``band``: the level's singularity band.
 
         Returns ``(outcome, x, basis, rank)``: when solved, the new solution, the null-space
         basis left for the next levels and the rank fixed; else ``x``/``basis`` unchanged and 0.
@@ -251,7 +245,7 @@ class LexicographicSolver:
         if strong < rank:  # the near-singular directions go to the next level, weighted
             hand_down(
                 u, singular_values, np.ascontiguousarray(rotated), target, x, strong, rank,
-                band, own_scale, damping**2, pending,
+                band, own_scale, self.damping**2, pending,
             )  # fmt: skip
             projected = singular_values[:strong, None] * vh[:strong]  # the level keeps the rest
             level_target = u[:, :strong].T @ target
@@ -260,7 +254,7 @@ class LexicographicSolver:
         if bounded.any() or own_C.shape[0] or held.C.shape[0]:
             qp = level_qp(
                 projected, level_target, own_C, own_d, held, x, full_basis, box.lower, box.upper,
-                damping,
+                self.damping,
                 singular_values if own_rows == A.shape[0] else np.array([own_scale]),
             )  # fmt: skip
             last_x = self._last_x.get(slot)
@@ -272,7 +266,7 @@ class LexicographicSolver:
                 guess, self._last_duals.get(slot),
             )  # fmt: skip
         else:
-            outcome = solve_unbounded((u, kept, vh), rank, target, damping, full_basis.T @ x)
+            outcome = solve_unbounded((u, kept, vh), rank, target, self.damping, full_basis.T @ x)
         if not outcome.solved:
             return outcome, x, basis, 0
         z = outcome.z[: full_basis.shape[1]]
