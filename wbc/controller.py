@@ -261,7 +261,9 @@ class Controller:
         if self._gate is None:
             return self._qp.solve_stacked(problem, bounds)
         bands = self._gate.bands(problem.b, problem.layout.row_starts, dt)
-        return self._qp.solve_stacked(problem, bounds, bands)
+        solution = self._qp.solve_stacked(problem, bounds, bands)
+        self._gate.record(solution.residuals)
+        return solution
 
     def _command(
         self, solution: LexicographicResult, bounds: Box | None

@@ -14,12 +14,16 @@ feedback task, its gain times its error):
 * the level's progress ``(m_k - n_k) / (GATE_FILTER_TIME m_k)`` (1/s): the rate at which its
   demand shrinks relative to its recent average (0 when it is constant, as it is where a target
   is out of reach; ``1 / GATE_FILTER_TIME`` when the demand has vanished);
+* the level's shortfall ``||A_k x - b_k|| / n_k`` at the previous tick's solution (what of its
+  demand it could not meet; :meth:`BandGate.record`);
 * the opening ``o_k`` in ``[0, 1]`` rises by ``dt / GATE_OPEN_TIME`` on a tick whose progress
-  is below :data:`GATE_PROGRESS_RATE` and falls by ``dt / GATE_CLOSE_TIME`` otherwise;
+  is below :data:`GATE_PROGRESS_RATE` while its shortfall is above :data:`GATE_SHORTFALL`, and
+  falls by ``dt / GATE_CLOSE_TIME`` otherwise;
 * the level's band is ``o_k`` times the controller's ``singularity_band``.
 
-A level that converges keeps its band closed (exact); one that stalls gets the full band within
-``GATE_OPEN_TIME``. The band widens continuously, so the command stays continuous in time.
+A level that converges keeps its band closed (exact), and so does one that meets its demand
+(a closed kinematic chain holding a small constant error, a tracked target); one that stalls
+short of its demand (a target out of reach) gets the full band within ``GATE_OPEN_TIME``. The band widens continuously, so the command stays continuous in time.
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ GATE_FILTER_TIME = 0.2
 GATE_PROGRESS_RATE = 0.2
 #: Time for a stalled level's band to open fully (s), and for a progressing one's to close.
 GATE_OPEN_TIME = 0.2
+#: A level that met all but this fraction of its demand at the last tick is not stalled.
+GATE_SHORTFALL = 0.1
 GATE_CLOSE_TIME = 0.05
 
 
@@ -47,11 +53,23 @@ class BandGate:
         self.band = float(band)
         self._filtered = np.zeros(0)
         self._opening = np.zeros(0)
+        self._demand = np.zeros(0)
+        self._shortfall = np.zeros(0)
 
     def reset(self) -> None:
         """Forget the levels' history: every band closed, the filters restarted."""
         self._filtered = np.zeros(0)
         self._opening = np.zeros(0)
+        self._demand = np.zeros(0)
+        self._shortfall = np.zeros(0)
+
+    def record(self, residuals: NDArray[np.float64]) -> None:
+        """The levels' residuals ``||A_k x - b_k||`` (p,) at this tick's solution (the next
+        tick's shortfall)."""
+        if residuals.shape != self._demand.shape:
+            return
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self._shortfall = np.where(self._demand > 0.0, residuals / self._demand, 0.0)
 
     def bands(
         self, b: NDArray[np.float64], row_starts: NDArray[np.int64], dt: float
@@ -64,12 +82,14 @@ class BandGate:
         if self._filtered.shape != demand.shape:
             self._filtered = demand.copy()
             self._opening = np.zeros(demand.shape[0])
+            self._shortfall = np.zeros(demand.shape[0])
+        self._demand = demand
         filtered = self._filtered + min(dt / GATE_FILTER_TIME, 1.0) * (demand - self._filtered)
         with np.errstate(divide="ignore", invalid="ignore"):
             progress = np.where(
                 filtered > 0.0, (filtered - demand) / (GATE_FILTER_TIME * filtered), np.inf
             )
-        stalled = progress < GATE_PROGRESS_RATE
+        stalled = (progress < GATE_PROGRESS_RATE) & (self._shortfall > GATE_SHORTFALL)
         step = np.where(stalled, dt / GATE_OPEN_TIME, -dt / GATE_CLOSE_TIME)
         self._opening = np.clip(self._opening + step, 0.0, 1.0)
         self._filtered = filtered
