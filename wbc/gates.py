@@ -29,6 +29,7 @@ short of its demand (a target out of reach) gets the full band within ``GATE_OPE
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 #: Time constant of the filter of each level's demand (s).
@@ -45,31 +46,24 @@ GATE_CLOSE_TIME = 0.05
 class BandGate:
     """Each level's singularity band, ``band`` (in ``[0, 1)``) times the level's opening.
 
-    State: the filtered demand and the opening of every level, both cleared by :meth:`reset`
-    (and when the number of levels changes).
+    State: the filtered demand, the opening, the last demand and the last residuals of every
+    level, cleared by :meth:`reset` (and when the number of levels changes); one compiled call
+    a tick (:func:`gate_step`).
     """
 
     def __init__(self, band: float) -> None:
         self.band = float(band)
-        self._filtered = np.zeros(0)
-        self._opening = np.zeros(0)
-        self._demand = np.zeros(0)
-        self._shortfall = np.zeros(0)
+        self.reset()
 
     def reset(self) -> None:
         """Forget the levels' history: every band closed, the filters restarted."""
-        self._filtered = np.zeros(0)
-        self._opening = np.zeros(0)
-        self._demand = np.zeros(0)
-        self._shortfall = np.zeros(0)
+        self._state = np.zeros((0, 0))
 
     def record(self, residuals: NDArray[np.float64]) -> None:
         """The levels' residuals ``||A_k x - b_k||`` (p,) at this tick's solution (the next
         tick's shortfall)."""
-        if residuals.shape != self._demand.shape:
-            return
-        with np.errstate(divide="ignore", invalid="ignore"):
-            self._shortfall = np.where(self._demand > 0.0, residuals / self._demand, 0.0)
+        if residuals.shape[0] == self._state.shape[1]:
+            self._state[3] = residuals
 
     def bands(
         self, b: NDArray[np.float64], row_starts: NDArray[np.int64], dt: float
@@ -77,20 +71,37 @@ class BandGate:
         """This tick's band of every level (p,), from the stacked desired velocities ``b``
         (m,) whose level ``k`` is ``b[row_starts[k]:row_starts[k + 1]]`` and the step ``dt``
         (s)."""
-        squares = np.concatenate(([0.0], np.cumsum(b * b)))
-        demand = np.sqrt(np.maximum(np.diff(squares[row_starts]), 0.0))
-        if self._filtered.shape != demand.shape:
-            self._filtered = demand.copy()
-            self._opening = np.zeros(demand.shape[0])
-            self._shortfall = np.zeros(demand.shape[0])
-        self._demand = demand
-        filtered = self._filtered + min(dt / GATE_FILTER_TIME, 1.0) * (demand - self._filtered)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            progress = np.where(
-                filtered > 0.0, (filtered - demand) / (GATE_FILTER_TIME * filtered), np.inf
-            )
-        stalled = (progress < GATE_PROGRESS_RATE) & (self._shortfall > GATE_SHORTFALL)
-        step = np.where(stalled, dt / GATE_OPEN_TIME, -dt / GATE_CLOSE_TIME)
-        self._opening = np.clip(self._opening + step, 0.0, 1.0)
-        self._filtered = filtered
-        return self.band * self._opening
+        levels = row_starts.shape[0] - 1
+        if self._state.shape[1] != levels:
+            self._state = np.zeros((4, levels))
+            self._state[0] = -1.0  # no filtered demand yet
+        bands = np.empty(levels)
+        gate_step(b, row_starts, dt, self._state, self.band, bands)
+        return bands
+
+
+@njit(cache=True)
+def gate_step(
+    b: NDArray[np.float64], row_starts: NDArray[np.int64], dt: float,
+    state: NDArray[np.float64], band: float, bands: NDArray[np.float64],
+) -> None:  # fmt: skip
+    """One tick of the gate (module docstring) for every level: ``state`` (4, p) holds the
+    filtered demands (-1: none yet), the openings, the last demands and the last residuals,
+    and is updated; ``bands`` (p,) receives the bands."""
+    gain = min(dt / GATE_FILTER_TIME, 1.0)
+    for k in range(bands.shape[0]):
+        demand = 0.0
+        for row in range(row_starts[k], row_starts[k + 1]):
+            demand += b[row] * b[row]
+        demand = np.sqrt(demand)
+        last = state[2, k]
+        shortfall = state[3, k] / last if last > 0.0 else 0.0
+        filtered = demand if state[0, k] < 0.0 else state[0, k] + gain * (demand - state[0, k])
+        state[0, k] = filtered
+        state[2, k] = demand
+        progress = (filtered - demand) / (GATE_FILTER_TIME * filtered) if filtered > 0.0 else np.inf
+        if progress < GATE_PROGRESS_RATE and shortfall > GATE_SHORTFALL:
+            state[1, k] = min(state[1, k] + dt / GATE_OPEN_TIME, 1.0)
+        else:
+            state[1, k] = max(state[1, k] - dt / GATE_CLOSE_TIME, 0.0)
+        bands[k] = band * state[1, k]

@@ -340,7 +340,7 @@ class LexicographicSolver:
                 bands = self._bands[levels] = np.full(levels, self.singularity_band)
             return bands
         bands = np.asarray(override, dtype=np.float64)
-        if bands.shape != (levels,) or not bool(np.all((bands >= 0.0) & (bands < 1.0))):
+        if bands.shape != (levels,) or not all(0.0 <= band < 1.0 for band in bands.tolist()):
             raise InvalidArgumentError(
                 f"singularity_bands must be {levels} values in [0, 1) (one per level), got "
                 f"{bands!r}"
