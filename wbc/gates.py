@@ -1,0 +1,107 @@
+"""When the controller's singularity band acts: only on levels that have stopped making
+progress (:class:`BandGate`).
+
+The singularity band (:class:`~wbc.solver.LexicographicSolver`, docs/hierarchy.md) lets an arm
+stretched toward an unreachable target settle, at the price of exactness near a singular
+configuration; applied always, it also slows an arm that starts stretched toward a target it
+*can* reach (the demoted direction is traded against the lower levels, which may hold the arm
+at the stretch). The :class:`BandGate` opens each level's band only while that level stalls.
+
+Per level ``k``, with ``n_k = ||b_k||`` the norm of its desired task velocity this tick (for a
+feedback task, its gain times its error):
+
+* ``m_k``, a first-order filter of ``n_k`` with time constant :data:`GATE_FILTER_TIME` (s);
+* the level's progress ``(m_k - n_k) / (GATE_FILTER_TIME m_k)`` (1/s): the rate at which its
+  demand shrinks relative to its recent average (0 when it is constant, as it is where a target
+  is out of reach; ``1 / GATE_FILTER_TIME`` when the demand has vanished);
+* the level's shortfall ``||A_k x - b_k|| / n_k`` at the previous tick's solution (what of its
+  demand it could not meet; :meth:`BandGate.record`);
+* the opening ``o_k`` in ``[0, 1]`` rises by ``dt / GATE_OPEN_TIME`` on a tick whose progress
+  is below :data:`GATE_PROGRESS_RATE` while its shortfall is above :data:`GATE_SHORTFALL`, and
+  falls by ``dt / GATE_CLOSE_TIME`` otherwise;
+* the level's band is ``o_k`` times the controller's ``singularity_band``.
+
+A level that converges keeps its band closed (exact), and so does one that meets its demand
+(a closed kinematic chain holding a small constant error, a tracked target); one that stalls
+short of its demand (a target out of reach) gets the full band within ``GATE_OPEN_TIME``. The band widens continuously, so the command stays continuous in time.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+#: Time constant of the filter of each level's demand (s).
+GATE_FILTER_TIME = 0.2
+#: A level whose demand shrinks by less than this fraction per second has stalled (1/s).
+GATE_PROGRESS_RATE = 0.2
+#: Time for a stalled level's band to open fully (s), and for a progressing one's to close.
+GATE_OPEN_TIME = 0.2
+#: A level that met all but this fraction of its demand at the last tick is not stalled.
+GATE_SHORTFALL = 0.1
+GATE_CLOSE_TIME = 0.05
+
+
+class BandGate:
+    """Each level's singularity band, ``band`` (in ``[0, 1)``) times the level's opening.
+
+    State: the filtered demand, the opening, the last demand and the last residuals of every
+    level, cleared by :meth:`reset` (and when the number of levels changes); one compiled call
+    a tick (:func:`gate_step`).
+    """
+
+    def __init__(self, band: float) -> None:
+        self.band = float(band)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the levels' history: every band closed, the filters restarted."""
+        self._state = np.zeros((0, 0))
+
+    def record(self, residuals: NDArray[np.float64]) -> None:
+        """The levels' residuals ``||A_k x - b_k||`` (p,) at this tick's solution (the next
+        tick's shortfall)."""
+        if residuals.shape[0] == self._state.shape[1]:
+            self._state[3] = residuals
+
+    def bands(
+        self, b: NDArray[np.float64], row_starts: NDArray[np.int64], dt: float
+    ) -> NDArray[np.float64]:
+        """This tick's band of every level (p,), from the stacked desired velocities ``b``
+        (m,) whose level ``k`` is ``b[row_starts[k]:row_starts[k + 1]]`` and the step ``dt``
+        (s)."""
+        levels = row_starts.shape[0] - 1
+        if self._state.shape[1] != levels:
+            self._state = np.zeros((4, levels))
+            self._state[0] = -1.0  # no filtered demand yet
+        bands = np.empty(levels)
+        gate_step(b, row_starts, dt, self._state, self.band, bands)
+        return bands
+
+
+@njit(cache=True)
+def gate_step(
+    b: NDArray[np.float64], row_starts: NDArray[np.int64], dt: float,
+    state: NDArray[np.float64], band: float, bands: NDArray[np.float64],
+) -> None:  # fmt: skip
+    """One tick of the gate (module docstring) for every level: ``state`` (4, p) holds the
+    filtered demands (-1: none yet), the openings, the last demands and the last residuals,
+    and is updated; ``bands`` (p,) receives the bands."""
+    gain = min(dt / GATE_FILTER_TIME, 1.0)
+    for k in range(bands.shape[0]):
+        demand = 0.0
+        for row in range(row_starts[k], row_starts[k + 1]):
+            demand += b[row] * b[row]
+        demand = np.sqrt(demand)
+        last = state[2, k]
+        shortfall = state[3, k] / last if last > 0.0 else 0.0
+        filtered = demand if state[0, k] < 0.0 else state[0, k] + gain * (demand - state[0, k])
+        state[0, k] = filtered
+        state[2, k] = demand
+        progress = (filtered - demand) / (GATE_FILTER_TIME * filtered) if filtered > 0.0 else np.inf
+        if progress < GATE_PROGRESS_RATE and shortfall > GATE_SHORTFALL:
+            state[1, k] = min(state[1, k] + dt / GATE_OPEN_TIME, 1.0)
+        else:
+            state[1, k] = max(state[1, k] - dt / GATE_CLOSE_TIME, 0.0)
+        bands[k] = band * state[1, k]
