@@ -243,7 +243,8 @@ def endurance_section(results: Path) -> list[str]:
     parts = [
         "## 6. Minutes, not seconds: endurance in MuJoCo (issue 29)\n",
         "Rallies of minutes in MuJoCo with the Panda's collision reflex on (libfranka's example "
-        "thresholds, per physics step on the weld's and the contacts' forces), the setter "
+        "thresholds, per physics step on the weld's and the contacts' forces, low-passed at 5 ms as a "
+        "Panda's tau_ext_hat_filtered), the 1 ms bounce (docs/mujoco-contact.md), the setter "
         "closing the chain on the servos' setpoints q_d (docs/squeeze.md), the joints with "
         "Menagerie's armature and damping; nominal (g = 9.81, e = 0.8, apex 0.6 m, 3 mm / 100 Hz "
         "/ 10 ms camera) and a world the setter does not know exactly (restitution 0.75 against "
