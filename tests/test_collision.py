@@ -265,6 +265,7 @@ def test_coherence_gives_the_same_rows_along_a_motion(
             expected_rows, expected_bounds = every.compute_inequalities(config, 0.002)
             coal_calls[0] += middle - before
             coal_calls[1] += measured["count"] - middle
+            assert every.pairs_examined == len(every.pairs) >= coherent.pairs_examined
             np.testing.assert_array_equal(rows, expected_rows)
             np.testing.assert_array_equal(bounds, expected_bounds)
             assert coherent.unresolved_pairs == every.unresolved_pairs

@@ -195,6 +195,8 @@ class CollisionAvoidance:
         )
         #: Pairs within ``d_i`` at the last update that got no row (see Notes).
         self.unresolved_pairs: tuple[tuple[str, str], ...] = ()
+        #: Pairs the last update looked at again (all of them without :attr:`coherence`).
+        self.pairs_examined = 0
 
     @property
     def geometry_model(self) -> pin.GeometryModel:
@@ -238,10 +240,12 @@ class CollisionAvoidance:
             return
         self._cached = (config, config.revision)
         live = self._all_pairs
+        self.pairs_examined = int(live.size)
         if self.coherence:
             live = moved_pairs(
                 config.q, self._measured_at, self._levers, self._slack, COHERENCE_MARGIN
             )
+            self.pairs_examined = int(live.size)
             if live.size == 0:  # every pair still beyond the influence distance
                 self._kept, self.unresolved_pairs = self._no_rows, ()
                 return
