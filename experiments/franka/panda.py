@@ -35,4 +35,5 @@ def lowpass_gain(sample_time: float, cutoff: float | None) -> float:
     (None: no filter, gain 1)."""
     if cutoff is None:
         return 1.0
-    return sample_time / (sample_time + 1.0 / (2.0 * math.pi * cutoff))
+    gain = 2.0 * math.pi * sample_time * cutoff  # = T / (T + 1 / (2 pi fc))
+    return gain / (gain + 1.0)

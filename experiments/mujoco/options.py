@@ -15,18 +15,17 @@ from typing import Any
 
 import numpy as np
 
+from experiments.franka.arm_state import ARMS
+from experiments.franka.panda import CARTESIAN_THRESHOLDS, JOINT_THRESHOLDS
 from experiments.setter.errors import ScenarioError
 
-#: libfranka examples' joint torque collision thresholds (N.m), joints 1-7.
-JOINT_THRESHOLDS = (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)
-#: libfranka examples' Cartesian collision thresholds: force x, y, z (N), torque x, y, z (N.m).
-CARTESIAN_THRESHOLDS = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)
+__all__ = ["ARMS", "AXES", "CARTESIAN_THRESHOLDS", "COMPONENTS", "JOINT_THRESHOLDS",
+           "CollisionThresholds", "JointDynamics", "SimOptions"]  # fmt: skip
+
 #: The Cartesian components' names, in order.
 AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
 #: A reflex's components: the joints' external torques, then the hand's wrench.
 COMPONENTS = (*(f"joint{i}" for i in range(1, 8)), *AXES)
-#: The arms, in the model's joint order.
-ARMS = ("left", "right")
 
 
 @dataclass(frozen=True)

@@ -30,11 +30,9 @@ from numpy.typing import NDArray
 
 from experiments.setter.world import Reflex
 
-from .options import COMPONENTS, CollisionThresholds
+from .options import ARMS, COMPONENTS, CollisionThresholds
 from .scene import SceneIndex
 
-#: The arms, in the model's joint order.
-ARMS = ("left", "right")
 #: The time constant (s) of the external torque estimate's low-pass (module docstring).
 ESTIMATE_FILTER_TIME = 0.005
 

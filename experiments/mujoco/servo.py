@@ -29,16 +29,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from experiments.franka.panda import CUTOFF, FRANKA_STIFFNESS, TAU_MAX, TORQUE_RATE, lowpass_gain
 from experiments.setter.errors import ScenarioError
 
-#: libfranka examples' joint stiffness (N.m/rad), joints 1-7.
-FRANKA_STIFFNESS = (3000.0, 3000.0, 3000.0, 2500.0, 2500.0, 2000.0, 2000.0)
-#: Franka's joint torque limits (N.m), joints 1-7.
-TAU_MAX = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
-#: Franka's torque rate limit (N.m/s).
-TORQUE_RATE = 1000.0
-#: libfranka's default low-pass cutoff on the command (Hz).
-CUTOFF = 100.0
+__all__ = [
+    "CUTOFF",
+    "FRANKA_STIFFNESS",
+    "TAU_MAX",
+    "TORQUE_RATE",
+    "JointImpedanceServo",
+    "ServoSettings",
+]
 
 
 def _seven(values: tuple[float, ...], name: str) -> tuple[float, ...]:
@@ -94,11 +95,7 @@ class JointImpedanceServo:
         self.damping = 2.0 * s.damping_ratio * np.sqrt(self.stiffness * self.inertia)
         self.tau_max = s.both_arms(s.tau_max)
         self.max_change = s.torque_rate * self.physics_step
-        if s.cutoff is None:
-            self.alpha = 1.0
-        else:
-            gain = 2.0 * math.pi * self.physics_step * s.cutoff
-            self.alpha = gain / (gain + 1.0)
+        self.alpha = lowpass_gain(self.physics_step, s.cutoff)
         self.reset(np.zeros(self.inertia.shape))
 
     def set_arm_stiffness(self, arm: int, stiffness: NDArray[np.float64]) -> None:
