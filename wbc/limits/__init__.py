@@ -4,7 +4,8 @@ The controller intersects the boxes (:class:`Box`) of its limits in priority ord
 built-in limits are :class:`VelocityLimit` and :class:`PositionLimit` (in that order by
 default: a joint outside its position range comes back at most at its velocity limit), and
 :class:`MotionLimit` (position, velocity, acceleration and jerk with braking: replaces both for
-a robot with acceleration and jerk limits, such as a Panda). :func:`check_commands` says whether
+a robot with acceleration and jerk limits, such as a Panda; optionally under a position-based
+:class:`VelocityEnvelope`, an FR3's). :func:`check_commands` says whether
 a command stream respects given :class:`KinematicLimits`; :func:`published_limits` builds them
 from a table of a robot's published :class:`JointLimit` by joint name; :data:`PANDA`,
 :data:`FR3` and :data:`UR5E` are the makers' tables (:class:`PublishedTable`, with their source).
@@ -13,6 +14,7 @@ from a table of a robot's published :class:`JointLimit` by joint name; :data:`PA
 import pinocchio as pin
 
 from .check import CommandCheck, KinematicLimits, Violation, check_commands
+from .envelope import EnvelopeJoint, VelocityEnvelope, published_envelope
 from .limit import Box, CommandHistory, Limit, VelocityBounds, intersect
 from .makers import FR3, PANDA, UR5E, PublishedTable
 from .motion import MotionLimit
@@ -33,6 +35,7 @@ __all__ = [
     "Box",
     "CommandCheck",
     "CommandHistory",
+    "EnvelopeJoint",
     "JointLimit",
     "KinematicLimits",
     "Limit",
@@ -40,11 +43,13 @@ __all__ = [
     "PositionLimit",
     "PublishedTable",
     "VelocityBounds",
+    "VelocityEnvelope",
     "VelocityLimit",
     "Violation",
     "check_commands",
     "default_limits",
     "intersect",
+    "published_envelope",
     "published_limits",
     "published_motion_limit",
 ]

@@ -27,6 +27,7 @@ from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector, as_nonnegative, as_positive
 from .check import CommandCheck, KinematicLimits, check_commands
+from .envelope import VelocityEnvelope
 from .limit import Box, CommandHistory
 from .motion_kernels import braking_commands, motion_box, state_excess
 from .position import scalar_joint_indices
@@ -94,6 +95,10 @@ class MotionLimit:
     rate_margin:
         Shrink the velocity, acceleration and jerk limits by this fraction (in [0, 0.5)), so
         that round-off never reaches the robot's limits.
+    envelope:
+        A position-based velocity envelope (:class:`~wbc.limits.VelocityEnvelope`, (nv,), an
+        FR3's), shrunk by the same margins; every command then stays under it at the position
+        it leads to, for ever (``docs/panda-limits.md``). None: no envelope.
     """
 
     name = "motion"
@@ -108,6 +113,7 @@ class MotionLimit:
         position_upper: ArrayLike | None = None,
         position_margin: float = 1e-6,
         rate_margin: float = 1e-6,
+        envelope: VelocityEnvelope | None = None,
     ) -> None:
         nv = model.nv
         self._q_index, scalar = scalar_joint_indices(model)
@@ -132,16 +138,27 @@ class MotionLimit:
         self._v_max = self.limits.velocity * (1.0 - rate)
         self._a_max = self.limits.acceleration * (1.0 - rate)
         self._j_max = self.limits.jerk * (1.0 - rate)
+        if envelope is not None and envelope.size != nv:
+            raise InvalidArgumentError(f"envelope must have {nv} coordinates, got {envelope.size}")
+        #: The envelope as given (None: none).
+        self.envelope = envelope
+        shrunk = VelocityEnvelope.none(nv) if envelope is None else envelope.shrunk(rate, margin)
+        self._envelope = shrunk.as_rows()
         self._validate()
 
     @classmethod
     def from_limits(
-        cls, model: pin.Model, limits: KinematicLimits, **margins: float
+        cls,
+        model: pin.Model,
+        limits: KinematicLimits,
+        envelope: VelocityEnvelope | None = None,
+        **margins: float,
     ) -> MotionLimit:
-        """The limit for ``limits`` given per velocity coordinate (nv,) (e.g. a robot's data)."""
+        """The limit for ``limits`` given per velocity coordinate (nv,) (e.g. a robot's data),
+        with an optional velocity ``envelope``."""
         return cls(
             model, limits.acceleration, limits.jerk, limits.velocity, limits.q_min, limits.q_max,
-            **margins,
+            envelope=envelope, **margins,
         )  # fmt: skip
 
     def _validate(self) -> None:
@@ -173,12 +190,20 @@ class MotionLimit:
         """The limits the admitted set is built on: ``limits`` shrunk by the margins (nv,)."""
         return KinematicLimits.of(self._q_min, self._q_max, self._v_max, self._a_max, self._j_max)
 
+    @property
+    def admitted_envelope(self) -> VelocityEnvelope | None:
+        """The envelope the admitted set is built on: ``envelope`` shrunk by the margins."""
+        if self.envelope is None:
+            return None
+        rows = self._envelope
+        return VelocityEnvelope.of(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3])
+
     def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> Box:
         """The viable box (nv,) for a step of ``dt`` s from ``config`` after ``history``."""
         return Box(
             *motion_box(
                 config.q, self._q_index, history.velocity, history.acceleration, dt,
-                self._q_min, self._q_max, self._v_max, self._a_max, self._j_max,
+                self._q_min, self._q_max, self._v_max, self._a_max, self._j_max, self._envelope,
             )
         )  # fmt: skip
 
@@ -204,7 +229,7 @@ class MotionLimit:
             as_finite_vector(q, None, "q"), self._q_index,
             as_finite_vector(velocity, nv, "velocity"),
             as_finite_vector(acceleration, nv, "acceleration"), as_positive(dt, "dt"),
-            self._q_min, self._q_max, self._v_max, self._a_max, self._j_max,
+            self._q_min, self._q_max, self._v_max, self._a_max, self._j_max, self._envelope,
         )  # fmt: skip
 
     def admits(

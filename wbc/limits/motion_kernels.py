@@ -14,6 +14,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .envelope_kernels import envelope_excess_up
+
 Vector = NDArray[np.float64]
 
 #: Iterations of the bracketing search (Illinois steps, every fourth one a bisection).
@@ -67,17 +69,26 @@ def excursion_up(v: float, a: float, dt: float, a_max: float, c: float) -> float
 
 @njit(cache=True)
 def upper_excess(
-    p: float, v: float, u: float, dt: float, q_max: float, v_max: float, a_max: float, c: float
-) -> float:
+    p: float, v: float, u: float, dt: float, q_max: float, v_max: float, a_max: float, c: float,
+    envelope: Vector,
+) -> float:  # fmt: skip
     """How far the state after command ``u`` is beyond the upper-side conditions (> 0: out).
 
-    ``max(u + dt ramp_sum(a) - v_max, p + u dt + excursion_up - q_max)`` with ``a = (u - v) / dt``
-    (the velocity's peak, the position's peak), nondecreasing in ``u``.
+    ``max(u + dt ramp_sum(a) - v_max, p + u dt + excursion_up - q_max, envelope excess)`` with
+    ``a = (u - v) / dt`` (the velocity's peak, the position's peak, the hardest braking above
+    the position-based velocity envelope ``envelope = (q_ref, offset, deceleration)``; ``q_ref =
+    inf``: none), nondecreasing in ``u`` (the envelope's in sign).
     """
     a = (u - v) / dt
     excess = u + dt * ramp_sum(a, c) - v_max  # the velocity's peak
     if q_max < math.inf:
         excess = max(excess, p + u * dt + excursion_up(u, a, dt, a_max, c) - q_max)
+    if envelope[0] < math.inf:
+        excess = max(
+            excess,
+            envelope_excess_up(p + u * dt, u, a, dt, a_max, c, envelope[0], envelope[1],
+                               envelope[2]),
+        )  # fmt: skip
     return excess
 
 
@@ -113,17 +124,17 @@ def bracket_update(
 @njit(cache=True)
 def largest_command(
     p: float, v: float, low: float, high: float, dt: float,
-    q_max: float, v_max: float, a_max: float, c: float,
+    q_max: float, v_max: float, a_max: float, c: float, envelope: Vector,
 ) -> float:  # fmt: skip
     """The largest ``u`` in ``[low, high]`` with ``upper_excess(u) <= 0`` (``low`` if none).
 
     The excess is nondecreasing in ``u``, so every command in ``[low, result]`` passes too. The
     returned value is always one that was evaluated and passed (or ``low``): a certified point.
     """
-    f_high = upper_excess(p, v, high, dt, q_max, v_max, a_max, c)
+    f_high = upper_excess(p, v, high, dt, q_max, v_max, a_max, c, envelope)
     if f_high <= 0.0:
         return high
-    f_low = upper_excess(p, v, low, dt, q_max, v_max, a_max, c)
+    f_low = upper_excess(p, v, low, dt, q_max, v_max, a_max, c, envelope)
     if f_low > 0.0:
         return low
     side = 0
@@ -131,7 +142,7 @@ def largest_command(
         if high - low <= 1e-13 * (1.0 + abs(low)) or f_low > -_CLOSE_ENOUGH:
             break
         x = bracket_point(low, high, f_low, f_high, iteration)
-        f_x = upper_excess(p, v, x, dt, q_max, v_max, a_max, c)
+        f_x = upper_excess(p, v, x, dt, q_max, v_max, a_max, c, envelope)
         low, high, f_low, f_high, side = bracket_update(
             low, high, f_low, f_high, side, x, f_x, f_x <= 0.0
         )
@@ -142,17 +153,25 @@ def largest_command(
 def motion_box(
     q: Vector, q_index: NDArray[np.int64], velocity: Vector, acceleration: Vector, dt: float,
     q_min: Vector, q_max: Vector, v_max: Vector, a_max: Vector, j_max: Vector,
+    envelope: NDArray[np.float64],
 ) -> tuple[Vector, Vector]:  # fmt: skip
     """The box ``lower <= u <= upper`` (nv,) of commands leading to admitted states.
 
     Per joint: the acceleration/jerk interval ``[b_lo, b_hi]``, cut above by the upper-side
     conditions and below by their mirror image. From an admitted state ``lower <= upper`` (see
     the docs); from any other state the box is still a point or an interval (best effort).
+    ``envelope`` (nv, 4): per joint the position-based velocity envelope's lower and upper
+    reference positions, offset and deceleration (references -inf / inf: none).
     """
     n = q_index.shape[0]
     lower = np.empty(n)
     upper = np.empty(n)
+    up_side = np.empty(3)
+    down_side = np.empty(3)
     for i in range(n):
+        up_side[0], down_side[0] = envelope[i, 1], -envelope[i, 0]
+        up_side[1] = down_side[1] = envelope[i, 2]
+        up_side[2] = down_side[2] = envelope[i, 3]
         p = q[q_index[i]]
         v = velocity[i]
         a = acceleration[i]
@@ -161,8 +180,10 @@ def motion_box(
         b_hi = v + dt * min(a + c, a_max[i])
         if b_lo > b_hi:  # |a| > a_max + c: only outside the admitted set
             b_lo = b_hi = (v + dt * a_max[i]) if a > 0.0 else (v - dt * a_max[i])
-        high = largest_command(p, v, b_lo, b_hi, dt, q_max[i], v_max[i], a_max[i], c)
-        low = -largest_command(-p, -v, -b_hi, -b_lo, dt, -q_min[i], v_max[i], a_max[i], c)
+        high = largest_command(p, v, b_lo, b_hi, dt, q_max[i], v_max[i], a_max[i], c, up_side)
+        low = -largest_command(
+            -p, -v, -b_hi, -b_lo, dt, -q_min[i], v_max[i], a_max[i], c, down_side
+        )
         if low <= high:
             lower[i] = low
             upper[i] = high
@@ -175,9 +196,10 @@ def motion_box(
 def state_excess(
     q: Vector, q_index: NDArray[np.int64], velocity: Vector, acceleration: Vector, dt: float,
     q_min: Vector, q_max: Vector, v_max: Vector, a_max: Vector, j_max: Vector,
+    envelope: NDArray[np.float64],
 ) -> Vector:  # fmt: skip
     """Per joint (nv,): the largest excess over the admitted set's conditions, each divided by
-    ``1 + |limit|`` (<= 0: admitted)."""
+    ``1 + |limit|`` (<= 0: admitted); ``envelope`` (nv, 4) as for :func:`motion_box`."""
     n = q_index.shape[0]
     out = np.empty(n)
     for i in range(n):
@@ -196,6 +218,16 @@ def state_excess(
         if q_min[i] > -math.inf:
             bottom = p - excursion_up(-v, -a, dt, a_max[i], c)
             excess = max(excess, (q_min[i] - bottom) / (1.0 + abs(q_min[i])))
+        if envelope[i, 1] < math.inf:
+            over = envelope_excess_up(
+                p, v, a, dt, a_max[i], c, envelope[i, 1], envelope[i, 2], envelope[i, 3]
+            )
+            excess = max(excess, over / (1.0 + v_max[i]))
+        if envelope[i, 0] > -math.inf:
+            under = envelope_excess_up(
+                -p, -v, -a, dt, a_max[i], c, -envelope[i, 0], envelope[i, 2], envelope[i, 3]
+            )
+            excess = max(excess, under / (1.0 + v_max[i]))
         out[i] = excess
     return out
 

@@ -13,6 +13,7 @@ import pinocchio as pin
 
 from ..exceptions import InvalidArgumentError, UnknownNameError
 from .check import KinematicLimits
+from .joint_names import table_rows
 from .motion import MotionLimit
 
 
@@ -51,27 +52,13 @@ def published_limits(
     prefixes: Sequence[str] = (),
     robot: str = "robot",
 ) -> KinematicLimits:
-    """The limits of ``table`` per velocity coordinate of ``model`` (nv,), found by joint name.
-
-    Every joint of ``model`` must have one velocity coordinate and be in ``table``, after the
-    ``prefixes`` are removed from its name (each in turn, e.g. ``("left_", "right_")`` for a
-    composed two-arm model). ``robot`` names the table in the error for an unknown joint.
-    """
-    rows = {joint.name: joint for joint in table}
-    if len(rows) != len(table):
-        raise InvalidArgumentError(f"the {robot} table names a joint twice")
-    values = np.zeros((5, model.nv))
-    for joint_id in range(1, model.njoints):
-        full_name = name = model.names[joint_id]
-        for prefix in prefixes:
-            name = name.removeprefix(prefix)
-        joint = model.joints[joint_id]
-        if name not in rows or joint.nv != 1:
-            raise UnknownNameError(f"{robot} joint", full_name, list(rows))
-        limit = rows[name]
-        values[:, joint.idx_v] = (
-            limit.q_min, limit.q_max, limit.velocity, limit.acceleration, limit.jerk,
-        )  # fmt: skip
+    """The limits of ``table`` per velocity coordinate of ``model`` (nv,), found by joint name
+    (:func:`table_rows`)."""
+    rows = table_rows(model, [joint.name for joint in table], prefixes, robot)
+    values = np.array(
+        [[table[k].q_min, table[k].q_max, table[k].velocity, table[k].acceleration,
+          table[k].jerk] for k in rows]
+    ).reshape(model.nv, 5).T  # fmt: skip
     return KinematicLimits.of(*values)
 
 
