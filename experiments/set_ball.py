@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from experiments.cli import OneLineParser, check_duration, check_outputs
+from experiments.franka.backend import RobotModel
 from experiments.mujoco.signals import (
     SIMS,
     add_sim_arguments,
@@ -91,9 +92,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-posture", action="store_true", help="drop the posture level")
     parser.add_argument("--solver", choices=SETTER_SOLVERS, default="qp", help="the hierarchy")
     parser.add_argument(
-        "--limits", choices=LIMIT_MODES, default="panda",
-        help="qp joint limits: panda (position, velocity, acceleration, jerk; commands a real "
-        "Panda accepts, braking to rest at the end) or ideal (position and velocity only)",
+        "--robot-model", choices=ROBOT_MODELS, default="panda",
+        help="the Franka generation: panda (FER) or fr3; the qp's published limits follow it",
+    )  # fmt: skip
+    parser.add_argument(
+        "--limits", choices=LIMIT_MODES,
+        help="qp joint limits: the --robot-model's published ones by default (panda or fr3: "
+        "position, velocity, acceleration, jerk, the FR3's velocity envelope; commands that "
+        "robot accepts, braking to rest at the end) or ideal (position and velocity only)",
     )  # fmt: skip
     parser.add_argument(
         "--no-collision-avoidance", action="store_true",
@@ -156,8 +162,35 @@ def check_robot_arguments(parser: argparse.ArgumentParser, args: argparse.Namesp
         )
     if args.sim != "kinematic":
         parser.error(f"--robot-ip drives real arms: it takes no --sim (got --sim {args.sim})")
-    if args.dt != 0.001 or args.solver != "qp" or args.limits != "panda":
-        parser.error("--robot-ip needs --dt 0.001 --solver qp --limits panda (a Panda's 1 kHz)")
+    if args.dt != 0.001 or args.solver != "qp" or args.limits != args.robot_model:
+        parser.error(
+            f"--robot-ip needs --dt 0.001 --solver qp --limits {args.robot_model} (the "
+            f"{args.robot_model}'s published limits at 1 kHz)"
+        )
+
+
+#: ``--robot-model``'s choices (:class:`~experiments.franka.backend.RobotModel`).
+ROBOT_MODELS = tuple(model.value for model in RobotModel)
+
+
+def check_limits_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """``--limits`` follows ``--robot-model`` (its published limits) unless given; a published
+    table of the other generation, or ``ideal`` on an FR3 (checked against the Panda's), is
+    refused."""
+    if args.robot_model != "panda" and args.sim != "kinematic":
+        parser.error(
+            f"--sim {args.sim} simulates Pandas (their dynamics, servo and limits): "
+            f"--robot-model {args.robot_model} runs on --sim kinematic or --robot-ip"
+        )
+    if args.limits is None:
+        args.limits = args.robot_model
+    elif args.limits == "ideal" and args.robot_model != "panda":
+        parser.error("--limits ideal checks the commands against a Panda's: use --robot-model panda")
+    elif args.limits != "ideal" and args.limits != args.robot_model:
+        parser.error(
+            f"--limits {args.limits} are another robot's than --robot-model {args.robot_model}: "
+            f"drop --limits (it follows --robot-model) or give --limits {args.robot_model}"
+        )
 
 
 def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
@@ -169,6 +202,7 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
             f"--dt {args.dt:g} s is {size}: the control period must be in (0, {MAX_DT:g}] s"
         )
     check_duration(parser, args.duration, args.dt)
+    check_limits_arguments(parser, args)
     check_robot_arguments(parser, args)
     camera = any(
         v is not None for v in (args.ball_noise, args.camera_rate, args.latency, args.camera_drop)

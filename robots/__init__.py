@@ -4,15 +4,18 @@ the Panda's limits, and RobCo's published drive limits."""
 from .collision import add_obstacle, setter_collision_avoidance, setter_collision_model
 from .dual_panda import DualPanda, converge_home, load_dual_panda
 from .panda_limits import (
+    FRANKA_TABLES,
     PANDA_JOINT_LIMITS,
     PANDA_RATE_MARGIN,
     JointLimit,
+    franka_motion_limit,
     panda_joint_limits,
     panda_motion_limit,
 )
 from .robco_limits import robco_joint_table, robco_motion_limit
 
 __all__ = [
+    "FRANKA_TABLES",
     "PANDA_JOINT_LIMITS",
     "PANDA_RATE_MARGIN",
     "DualPanda",
@@ -20,6 +23,7 @@ __all__ = [
     "add_obstacle",
     "converge_home",
     "load_dual_panda",
+    "franka_motion_limit",
     "panda_joint_limits",
     "panda_motion_limit",
     "robco_joint_table",

@@ -18,6 +18,9 @@ TAU_MAX = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 TORQUE_RATE = 1000.0
 #: libfranka's default low-pass cutoff on a command (Hz).
 CUTOFF = 100.0
+#: libfranka's ``kMaxCutoffFrequency`` (Hz): a motion started with this cutoff is not filtered
+#: (``control_loop.cpp`` filters only below it; libfranka 0.9.2 and 0.21 alike).
+MAX_CUTOFF = 1000.0
 #: The examples' joint torque collision thresholds (N.m), joints 1-7.
 JOINT_THRESHOLDS = (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)
 #: The examples' Cartesian collision thresholds: force x, y, z (N), torque x, y, z (N.m).

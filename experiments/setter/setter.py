@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from robots import DualPanda, panda_motion_limit, setter_collision_avoidance
+from robots import DualPanda, franka_motion_limit, setter_collision_avoidance
 from wbc import (
     CollisionAvoidance,
     Configuration,
@@ -107,8 +107,9 @@ class BallSetter:
         self.settings = settings
         self.gravity = float(gravity)
         self.config = Configuration(robot.model, robot.q_home)
-        #: The Panda's limits (also the reference of the command checker in every mode).
-        self.motion_limit: MotionLimit = panda_motion_limit(robot.model)
+        #: The arms' published limits (``settings.robot_model``'s: the Panda's unless ``fr3``),
+        #: also the reference of the command checker in every mode.
+        self.motion_limit: MotionLimit = franka_motion_limit(robot.model, settings.robot_model)
         #: Collision avoidance of the ``qp`` hierarchy (None when off): velocity dampers on the
         #: setter's pairs of ``collision_model`` (default :func:`robots.setter_collision_model`).
         self.avoidance: CollisionAvoidance | None = None
@@ -140,7 +141,7 @@ class BallSetter:
         )  # fmt: skip
         controller: VelocityController
         limits: list[Limit] | None = None
-        if settings.limits == "panda" and settings.solver == "qp":
+        if settings.published_limits and settings.solver == "qp":
             limits = [self.motion_limit]
         if settings.solver == ARM_SPLIT_SOLVER:
             from .report_nullspace import ArmSplitNullspaceController
@@ -221,7 +222,7 @@ class BallSetter:
         :data:`~experiments.setter.probe.RETRY_APPROACH_FRACTIONS`."""
         tti = plan.time_to_impact
         approach = max(MIN_APPROACH_TIME, self.settings.approach_fraction * tti)
-        if self.settings.limits != "panda":
+        if not self.settings.published_limits:
             return [self._splines(plan.point, plan.desired_normal, approach)]
         fractions = (self.settings.approach_fraction, *RETRY_APPROACH_FRACTIONS)
         durations = [max(MIN_APPROACH_TIME, f * tti) for f in fractions]
@@ -245,7 +246,7 @@ class BallSetter:
             self.go_home(t)
             return None
         candidates = self.approaches(plan)
-        if self.settings.limits == "panda":
+        if self.settings.published_limits:
             # with the Panda's limits, can the arms also get there by the impact? (a longer
             # approach, if the first one is too fast for them)
             choice = choose_approach(
@@ -282,7 +283,7 @@ class BallSetter:
         """The paddle's linear (m/s) and angular (rad/s) velocity under the last command (3,)
         each, world axes; None in the ``ideal`` mode (its splines start from rest, as the
         report's)."""
-        if self.settings.limits != "panda":
+        if not self.settings.published_limits:
             return None
         jacobian = self.config.get_frame_jacobian(self.robot.paddle_frame)
         twist = jacobian @ self.controller.history.velocity

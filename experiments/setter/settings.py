@@ -25,9 +25,12 @@ ARM_SPLIT_SOLVER = "nullspace-arm-split"
 #: Solver names accepted by :class:`SetterSettings`: wbc's and the report's arm-split variant.
 SETTER_SOLVERS = (*SOLVERS, ARM_SPLIT_SOLVER)
 #: Joint limits of the ``qp`` hierarchy: ``panda`` (the Panda's published position, velocity,
-#: acceleration and jerk limits, :class:`~wbc.MotionLimit`: commands a real Panda accepts) or
-#: ``ideal`` (the model's position and velocity limits only: the report's idealised arms).
-LIMIT_MODES = ("panda", "ideal")
+#: acceleration and jerk limits, :class:`~wbc.MotionLimit`: commands a real Panda accepts),
+#: ``fr3`` (the FR3's, with its position-based velocity envelope: commands a real FR3 accepts)
+#: or ``ideal`` (the model's position and velocity limits only: the report's idealised arms).
+LIMIT_MODES = ("panda", "fr3", "ideal")
+#: The limit modes that are a Franka generation's published limits (the rest: ``ideal``).
+PUBLISHED_LIMITS = ("panda", "fr3")
 #: What the setter reads back each tick (docs/squeeze.md): ``chain-setpoint`` (the default: the
 #: paddle's tasks on the measured joint positions ``RobotState.q``, the closed chain closed on
 #: the servos' setpoints ``RobotState.q_d``, so the two arms' setpoints stay consistent with the
@@ -50,7 +53,8 @@ class SetterSettings:
     probe says the arms cannot meet it (the hierarchy then sacrifices its lower levels); by
     default such a throw is not attempted. ``limits`` is ``"panda"`` (:data:`LIMIT_MODES`):
     the ``qp`` hierarchy's box is the Panda's :class:`~wbc.MotionLimit`, so every command is one
-    a real Panda accepts (the null-space solvers have no box: their commands are only checked).
+    a real Panda accepts (the null-space solvers have no box: their commands are only checked);
+    ``"fr3"`` the same with the FR3's published limits and velocity envelope.
     ``collision_avoidance`` puts velocity dampers on the setter's collision pairs (arm vs arm,
     table, paddle, obstacles; :func:`robots.setter_collision_avoidance`) into the top level,
     beside the closed chain (``qp`` only: the null-space solvers have no inequality rows).
@@ -71,6 +75,17 @@ class SetterSettings:
     limits: str = "panda"
     collision_avoidance: bool = True
     feedback: str = "chain-setpoint"
+
+    @property
+    def published_limits(self) -> bool:
+        """Whether ``limits`` is a Franka generation's published limits (not ``ideal``)."""
+        return self.limits in PUBLISHED_LIMITS
+
+    @property
+    def robot_model(self) -> str:
+        """The Franka generation whose limits bound and check the commands: ``limits`` when it
+        is one (``panda`` / ``fr3``), the Panda for ``ideal`` (the report's arms)."""
+        return self.limits if self.published_limits else "panda"
 
     def __post_init__(self) -> None:
         if self.feedback not in FEEDBACKS:

@@ -1,0 +1,150 @@
+"""The FR3's position-based velocity envelope (wbc.limits.envelope): the curve against libfranka's
+own formula, and a MotionLimit under it whose commands stay under it, at the position they are
+issued from (libfranka's rate limiter) and at the one they lead to."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wbc import CommandHistory, InvalidArgumentError
+from wbc.limits import FR3, MotionLimit, VelocityEnvelope
+
+#: libfranka ``rate_limiting.h`` (``computeUpperLimitsJointVelocity`` /
+#: ``computeLowerLimitsJointVelocity``), written out as it is there, without its 1e-3 tolerance:
+#: (flat limit, offset, 2 x deceleration, c_up, c_low) per joint: upper ``sqrt(2D (c_up - q))``,
+#: lower ``sqrt(2D (c_low + q))``.
+LIBFRANKA_ROWS = (
+    (2.62, 0.30, 12.0, 2.75010, 2.750100),
+    (2.62, 0.20, 5.17, 1.79180, 1.791800),
+    (2.62, 0.20, 7.00, 2.90650, 2.906500),
+    (2.62, 0.30, 8.00, -0.1458, 3.048100),
+    (5.26, 0.35, 34.0, 2.81010, 2.810100),
+    (4.18, 0.35, 11.0, 4.52050, -0.54092),
+    (5.26, 0.35, 34.0, 3.01960, 3.019600),
+)
+
+
+def libfranka_bounds(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """libfranka's lower and upper joint velocity limits at ``q`` (7,), flat limit included."""
+    upper, lower = np.empty(7), np.empty(7)
+    for i, (v_max, offset, twice_d, q_up, q_low) in enumerate(LIBFRANKA_ROWS):
+        upper[i] = min(v_max, max(0.0, -offset + np.sqrt(max(0.0, twice_d * (q_up - q[i])))))
+        lower[i] = max(-v_max, min(0.0, offset - np.sqrt(max(0.0, twice_d * (q_low + q[i])))))
+    return lower, upper
+
+
+class State:
+    """Stands in for a Configuration: the box only reads ``q``."""
+
+    def __init__(self, q: np.ndarray) -> None:
+        self.q = q
+
+
+@pytest.fixture(scope="module")
+def fr3_model():
+    from tests.test_makers import revolute_chain
+
+    return revolute_chain([f"fr3_joint{k}" for k in range(1, 8)])
+
+
+@pytest.fixture(scope="module")
+def envelope(fr3_model) -> VelocityEnvelope:
+    found = FR3.velocity_envelope(fr3_model)
+    assert found is not None
+    return found
+
+
+def test_the_envelope_is_libfrankas_at_sampled_positions(envelope, rng):
+    v_max = np.array([row[0] for row in LIBFRANKA_ROWS])
+    low_ref = -np.array([row[4] for row in LIBFRANKA_ROWS])
+    high_ref = np.array([row[3] for row in LIBFRANKA_ROWS])
+    for _ in range(2000):
+        q = rng.uniform(low_ref - 0.05, high_ref + 0.05)
+        lower, upper = envelope.bounds(q)
+        expected_lower, expected_upper = libfranka_bounds(q)
+        np.testing.assert_allclose(np.minimum(upper, v_max), expected_upper, atol=1e-12)
+        np.testing.assert_allclose(np.maximum(lower, -v_max), expected_lower, atol=1e-12)
+
+
+def test_the_envelope_closes_where_libfranka_says(envelope):
+    # zero velocity towards an end from q_ref - offset^2 / (2 deceleration) on: joint 1 at 2.7426
+    zero_up = envelope.q_upper - envelope.offset**2 / (2 * envelope.deceleration)
+    _, upper = envelope.bounds(zero_up + 1e-9)
+    assert np.all(upper == 0.0)
+    _, upper = envelope.bounds(zero_up - 1e-3)
+    assert np.all(upper > 0.0)
+    assert zero_up[0] == pytest.approx(2.7501 - 0.09 / 12.0)
+
+
+@pytest.fixture(scope="module")
+def fr3_limit(fr3_model) -> MotionLimit:
+    return FR3.motion_limit(fr3_model, rate_margin=0.05)
+
+
+@pytest.mark.parametrize("dt", [0.001, 0.002])
+def test_commands_in_the_box_obey_the_envelope(fr3_limit, rng, dt):
+    # random walks pushed for long stretches to one end of the box, so that every joint drives
+    # into both ends of its range at speed: every command obeys libfranka's envelope at the
+    # position it is issued from and at the one it leads to, and the box is never empty
+    lim = fr3_limit.limits
+    q = 0.5 * (lim.q_min + lim.q_max)
+    history = CommandHistory(7)
+    push = np.ones(7)
+    closest = np.full(7, np.inf)
+    envelope_ratio = 0.0
+    for k in range(40_000):
+        if k % 600 == 0:
+            push = rng.choice([-1.0, 1.0], size=7)
+        bounds = fr3_limit.bounds(State(q), dt, history)
+        assert np.all(bounds.lower <= bounds.upper), k
+        u = np.where(push > 0, bounds.upper, bounds.lower)
+        for position in (q, q + u * dt):
+            lower, upper = libfranka_bounds(position)
+            assert np.all(u <= upper) and np.all(u >= lower), (k, position, u, lower, upper)
+        lower, upper = libfranka_bounds(q)
+        moving = np.abs(u) > 1e-3
+        ratio = np.where(u > 0, u / np.maximum(upper, 1e-9), u / np.minimum(lower, -1e-9))
+        envelope_ratio = max(envelope_ratio, float(np.max(ratio[moving], initial=0.0)))
+        closest = np.minimum(closest, np.minimum(q - lim.q_min, lim.q_max - q))
+        history.record(u, dt)
+        q = q + u * dt
+    assert np.all(closest < 0.05)  # every joint went near an end
+    assert envelope_ratio > 0.9  # and the walk used the envelope
+
+
+def test_the_panda_has_no_envelope(dual_panda):
+    from robots import panda_motion_limit
+
+    assert panda_motion_limit(dual_panda.model).envelope is None
+
+
+def test_bad_envelopes_are_rejected():
+    with pytest.raises(InvalidArgumentError, match="q_lower < q_upper"):
+        VelocityEnvelope.of([1.0], [0.0], [0.1], [1.0])
+    with pytest.raises(InvalidArgumentError, match="decelerations"):
+        VelocityEnvelope.of([0.0], [1.0], [0.1], [0.0])
+    with pytest.raises(InvalidArgumentError, match="one shape"):
+        VelocityEnvelope.of([0.0, 0.0], [1.0], [0.1], [1.0])
+
+
+def test_from_admitted_states_near_the_ends_the_box_leads_to_admitted_states(fr3_limit, rng):
+    lim = fr3_limit.admitted_limits
+    dt = 0.001
+    checked = 0
+    for _ in range(6000):
+        # near an end, moving towards it, at any acceleration
+        q = np.where(rng.uniform(size=7) < 0.5, lim.q_min, lim.q_max)
+        q = q + np.sign(0.5 * (lim.q_min + lim.q_max) - q) * rng.uniform(0.0, 0.4, 7)
+        v = rng.uniform(-1.0, 1.0, 7) * lim.velocity
+        a = rng.uniform(-1.0, 1.0, 7) * lim.acceleration
+        if not fr3_limit.admits(q, v, a, dt):
+            continue
+        checked += 1
+        history = CommandHistory(7)
+        history.velocity, history.acceleration = v, a
+        bounds = fr3_limit.bounds(State(q), dt, history)
+        assert np.all(bounds.lower <= bounds.upper), (q, v, a)
+        for u in (bounds.lower, bounds.upper):
+            assert fr3_limit.admits(q + u * dt, u, (u - v) / dt, dt, tolerance=1e-9)
+    assert checked > 300
