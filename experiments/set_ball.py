@@ -185,7 +185,9 @@ def check_limits_arguments(parser: argparse.ArgumentParser, args: argparse.Names
     if args.limits is None:
         args.limits = args.robot_model
     elif args.limits == "ideal" and args.robot_model != "panda":
-        parser.error("--limits ideal checks the commands against a Panda's: use --robot-model panda")
+        parser.error(
+            "--limits ideal checks the commands against a Panda's: use --robot-model panda"
+        )
     elif args.limits != "ideal" and args.limits != args.robot_model:
         parser.error(
             f"--limits {args.limits} are another robot's than --robot-model {args.robot_model}: "

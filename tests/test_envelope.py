@@ -148,3 +148,42 @@ def test_from_admitted_states_near_the_ends_the_box_leads_to_admitted_states(fr3
         for u in (bounds.lower, bounds.upper):
             assert fr3_limit.admits(q + u * dt, u, (u - v) / dt, dt, tolerance=1e-9)
     assert checked > 300
+
+
+def brute_force_excess(p, v, a, dt, a_max, c, q_ref, offset, deceleration):
+    """The hardest braking walked tick by tick to rest: the largest v_k - envelope(p_k) over its
+    ticks with v_k > 0 (the state itself first), with libfranka's curve written out."""
+
+    def curve(x):
+        return max(0.0, -offset + np.sqrt(max(0.0, 2.0 * deceleration * (q_ref - x))))
+
+    worst, position, velocity, acceleration = v - curve(p), p, v, a
+    for _ in range(100_000):
+        if velocity <= 0.0 and acceleration <= -a_max:
+            break
+        acceleration = max(acceleration - c, -a_max)
+        velocity += acceleration * dt
+        position += velocity * dt
+        if velocity > 0.0:
+            worst = max(worst, velocity - curve(position))
+    return worst
+
+
+@pytest.mark.parametrize("joint", range(7))
+def test_the_braking_excess_has_the_sign_of_a_tick_by_tick_walk(joint, rng):
+    # the closed form over the constant deceleration (a quadratic in the tick) against walking
+    # every tick, for the FR3's joints (decelerations below and above the 10 rad/s^2 braking)
+    from wbc.limits.envelope_kernels import envelope_excess_up
+
+    row = FR3.envelope[joint]
+    a_max, dt = 10.0, 0.001
+    c = 5000.0 * dt
+    for _ in range(400):
+        p = rng.uniform(row.q_upper - 1.5, row.q_upper + 0.01)
+        v = rng.uniform(-0.5, 1.0) * FR3.joints[joint].velocity
+        a = rng.uniform(-a_max, a_max)
+        args = (p, v, a, dt, a_max, c, row.q_upper, row.velocity_offset, row.deceleration)
+        ours, walked = envelope_excess_up(*args), brute_force_excess(*args)
+        if abs(walked) > 1e-9:  # the sign, away from the boundary
+            assert (ours > 0) == (walked > 0), (args, ours, walked)
+        assert ours <= walked + 1e-12  # never above the true worst tick (it is one of them)

@@ -142,9 +142,10 @@ def test_it_is_an_arm_backend_for_a_panda(backend):
     checked: ArmBackend = backend  # mypy checks the protocol; here the methods' parameters
     for name in ("configure", "read_once", "run_velocity_motion", "recover", "stop"):
         ours, protocol = getattr(type(checked), name), getattr(ArmBackend, name)
-        assert inspect.signature(ours).parameters.keys() == inspect.signature(
-            protocol
-        ).parameters.keys(), name
+        assert (
+            inspect.signature(ours).parameters.keys()
+            == inspect.signature(protocol).parameters.keys()
+        ), name
     assert backend.model is RobotModel.PANDA
 
 

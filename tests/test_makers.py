@@ -71,3 +71,36 @@ def test_prefixes_map_a_two_arm_model():
     model = revolute_chain([f"{side}fr3_joint{k}" for side in ("l_", "r_") for k in range(1, 8)])
     limits = FR3.limits(model, prefixes=("l_", "r_"))
     np.testing.assert_array_equal(limits.velocity, FR3_PUBLISHED["velocity"] * 2)
+
+
+#: The FR3's robot URDF as libfranka 0.21 ships it for its tests (test/fr3.urdf): per joint
+#: <limit lower upper> and <position_based_velocity_limits velocity_offset deceleration_limit>.
+FR3_URDF_ENVELOPE = (
+    (-2.750100, 2.75010, 0.30, 6.0),
+    (-1.791800, 1.79180, 0.20, 2.585),
+    (-2.906500, 2.90650, 0.20, 3.50),
+    (-3.048100, -0.1458, 0.30, 4.00),
+    (-2.810100, 2.81010, 0.35, 17.0),
+    (0.54092, 4.52050, 0.35, 5.5),
+    (-3.019600, 3.01960, 0.35, 17.0),
+)
+
+
+def test_the_fr3_envelope_is_the_robot_urdf_s():
+    rows = tuple((j.q_lower, j.q_upper, j.velocity_offset, j.deceleration) for j in FR3.envelope)
+    assert rows == FR3_URDF_ENVELOPE
+    assert [j.name for j in FR3.envelope] == [j.name for j in FR3.joints]
+    assert "joint_velocity_limits.h" in FR3.envelope_source
+    assert (
+        PANDA.envelope == () and PANDA.velocity_envelope(revolute_chain(["panda_joint1"])) is None
+    )
+
+
+def test_renamed_moves_a_table_onto_other_joint_names():
+    table = FR3.renamed("fr3_", "panda_")
+    model = revolute_chain([f"panda_joint{k}" for k in range(1, 8)])
+    np.testing.assert_array_equal(table.limits(model).q_max, FR3_PUBLISHED["q_max"])
+    envelope = table.velocity_envelope(model)
+    assert envelope is not None and envelope.q_upper[3] == -0.1458
+    with pytest.raises(InvalidArgumentError, match="does not start with 'ur_'"):
+        FR3.renamed("ur_", "x_")

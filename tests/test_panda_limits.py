@@ -1,4 +1,5 @@
-"""The Panda's published limits as data, mapped onto the dual-arm model's 14 joints."""
+"""Each Franka generation's published limits as data, mapped onto the dual-arm model's 14
+joints (the Panda's by default, the FR3's with its envelope)."""
 
 from __future__ import annotations
 
@@ -6,8 +7,16 @@ import example_robot_data
 import numpy as np
 import pytest
 
-from robots import PANDA_JOINT_LIMITS, PANDA_RATE_MARGIN, panda_joint_limits, panda_motion_limit
-from wbc import UnknownNameError
+from robots import (
+    PANDA_JOINT_LIMITS,
+    PANDA_RATE_MARGIN,
+    franka_motion_limit,
+    panda_joint_limits,
+    panda_motion_limit,
+)
+from tests.test_makers import revolute_chain
+from wbc import InvalidArgumentError, UnknownNameError
+from wbc.limits import FR3
 
 # Franka Control Interface docs, "Limits for Panda" (joint space), joints 1-7
 TABLE = {
@@ -82,3 +91,23 @@ def test_a_model_with_other_joints_is_rejected():
     urdf = example_robot_data.load("panda").model  # with its finger joints
     with pytest.raises(UnknownNameError, match="panda_finger_joint1"):
         panda_joint_limits(urdf)
+
+
+def test_the_fr3_s_limits_go_onto_the_same_joints(dual_panda):
+    """franka_motion_limit(model, "fr3"): the FR3's table and envelope on the dual-arm model's
+    Panda-named joints, both arms, in velocity order; the home pose is inside them."""
+    limit = franka_motion_limit(dual_panda.model, "fr3")
+    fr3 = FR3.limits(revolute_chain([f"fr3_joint{k}" for k in range(1, 8)]))
+    for name in ("q_min", "q_max", "velocity", "acceleration", "jerk"):
+        np.testing.assert_array_equal(getattr(limit.limits, name), np.tile(getattr(fr3, name), 2))
+    assert limit.envelope is not None
+    np.testing.assert_array_equal(limit.envelope.q_upper[:7], limit.envelope.q_upper[7:])
+    assert limit.envelope.q_upper[0] == 2.7501 and limit.envelope.deceleration[1] == 2.585
+    zero = np.zeros(14)
+    assert limit.admits(dual_panda.q_home, zero, zero, 0.001)
+    assert panda_motion_limit(dual_panda.model).envelope is None
+
+
+def test_an_unknown_robot_model_is_refused(dual_panda):
+    with pytest.raises(InvalidArgumentError, match="valid models are: panda, fr3"):
+        franka_motion_limit(dual_panda.model, "kuka")

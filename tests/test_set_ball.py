@@ -229,3 +229,25 @@ def test_real_robots_are_refused_without_the_confirmation_before_any_connection(
 )  # fmt: skip
 def test_robot_flags_are_checked_before_anything_runs(argv, needle, capsys, no_episode):
     assert needle in _refused(argv, capsys)
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--robot-model", "fr3", "--limits", "panda"], "--limits panda are another robot's"),
+        (["--robot-model", "panda", "--limits", "fr3"], "--limits fr3 are another robot's"),
+        (["--robot-model", "fr3", "--limits", "ideal"], "use --robot-model panda"),
+        (["--robot-model", "fr3", "--sim", "mujoco"], "--sim mujoco simulates Pandas"),
+        (["--robot-model", "kuka"], "--robot-model"),
+    ],
+)
+def test_the_robot_model_and_its_limits_must_agree(argv, needle, capsys, no_episode):
+    assert needle in _refused([*argv, "--duration", "0.01"], capsys)
+
+
+@pytest.mark.parametrize(("argv", "limits"), [([], "panda"), (["--robot-model", "fr3"], "fr3")])
+def test_the_limits_follow_the_robot_model(argv, limits, monkeypatch):
+    seen = []
+    monkeypatch.setattr(set_ball, "_run", lambda args: seen.append(args.limits))
+    main([*argv, "--duration", "0.01"])
+    assert seen == [limits]

@@ -69,7 +69,9 @@ class VelocityEnvelope:
     ) -> VelocityEnvelope:
         """Checked arrays: one shape ``(n,)``, ``q_lower < q_upper``, ``offset >= 0`` finite,
         ``deceleration > 0`` finite."""
-        arrays = [np.array(value, dtype=float) for value in (q_lower, q_upper, offset, deceleration)]
+        arrays = [
+            np.array(value, dtype=float) for value in (q_lower, q_upper, offset, deceleration)
+        ]
         if len({array.shape for array in arrays}) != 1 or arrays[0].ndim != 1:
             raise InvalidArgumentError(
                 f"the envelope's arrays must share one shape (n,), got "

@@ -74,7 +74,8 @@ def envelope_excess_up(
             worst = max(worst, velocity - envelope_upper(position, q_ref, offset, deceleration))
     if velocity <= 0.0:
         return worst
-    step = a_max * dt  # then v_j = velocity - j step, p_j = position + dt (j velocity - step j(j+1)/2)
+    # then v_j = velocity - j step, p_j = position + dt (j velocity - step j (j + 1) / 2)
+    step = a_max * dt
     last = math.ceil(velocity / step) - 1.0  # the ticks j >= 1 with v_j > 0
     if last < 1.0:
         return worst

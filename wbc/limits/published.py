@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import InvalidArgumentError, UnknownNameError
+from ..exceptions import InvalidArgumentError
 from .check import KinematicLimits
 from .joint_names import table_rows
 from .motion import MotionLimit
@@ -72,5 +72,5 @@ def published_motion_limit(
     """A :class:`~wbc.MotionLimit` with :func:`published_limits` (``margins``: its
     ``position_margin`` and ``rate_margin``)."""
     return MotionLimit.from_limits(
-        model, published_limits(model, table, prefixes, robot), **margins
+        model, published_limits(model, table, prefixes, robot), None, **margins
     )
