@@ -36,6 +36,7 @@ nav:
   - Panda limits: panda-limits.md
   - Two Pandas, one paddle (MuJoCo): squeeze.md
   - On a real pair of Pandas: real-robot.md
+  - The two Franka generations: franka-generations.md
   - The ball's contact in MuJoCo: mujoco-contact.md
   - Where we deviate from the report: report.md
 
