@@ -187,3 +187,21 @@ def test_the_braking_excess_has_the_sign_of_a_tick_by_tick_walk(joint, rng):
         if abs(walked) > 1e-9:  # the sign, away from the boundary
             assert (ours > 0) == (walked > 0), (args, ours, walked)
         assert ours <= walked + 1e-12  # never above the true worst tick (it is one of them)
+
+
+def test_the_checker_finds_commands_above_the_envelope(fr3_limit, envelope):
+    # joint 1 issued at 2.70 rad (the curve allows 0.46 rad/s there): 0.45 passes, 0.5 does not
+    q0 = 0.5 * (fr3_limit.limits.q_min + fr3_limit.limits.q_max)
+    q0[0] = 2.70
+    allowed = float(envelope.bounds(q0)[1][0])
+    assert 0.45 < allowed < 0.5
+    for speed, broken in ((0.45, False), (0.5, True)):
+        commands = np.zeros((3, 7))
+        commands[0, 0] = speed
+        positions = np.vstack([q0, q0, q0])  # each command issued from 2.70 rad
+        report = fr3_limit.check(commands, 1.0, positions)
+        found = [v for v in report.violations if v.limit == "envelope"]
+        assert bool(found) == broken, report.violations
+        if broken:
+            assert (found[0].tick, found[0].joint, found[0].value) == (0, 0, 0.5)
+            assert found[0].bound == pytest.approx(allowed)

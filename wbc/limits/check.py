@@ -7,7 +7,8 @@ The rules (libfranka's joint-velocity interface, one command per tick of ``dt`` 
   acceleration]``, and that one's backward difference within ``[-jerk, jerk]``, from rest:
   ``q_dot_{-1} = 0`` and the acceleration before the first command 0;
 * the motion ends at rest: the last command exactly zero;
-* the positions inside ``[q_min, q_max]``.
+* the positions inside ``[q_min, q_max]``;
+* with an envelope (an FR3's), each command within it at the position it is issued from.
 
 A value counts as a violation only beyond ``limit * (1 + tolerance)`` (positions: beyond the
 bound by ``tolerance * (1 + |bound|)`` rad), so floating-point round-off of an exact command
@@ -24,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_matrix, as_finite_vector, as_positive
+from .envelope import VelocityEnvelope
 
 
 @dataclass(frozen=True)
@@ -80,7 +82,8 @@ class KinematicLimits:
 @dataclass(frozen=True)
 class Violation:
     """One limit broken: at ``tick`` (``time = tick * dt`` s), coordinate ``joint``, ``limit``
-    one of ``"position"``, ``"velocity"``, ``"acceleration"``, ``"jerk"``, ``"rest"``; ``value``
+    one of ``"position"``, ``"velocity"``, ``"acceleration"``, ``"jerk"``, ``"rest"``,
+    ``"envelope"``; ``value``
     and the ``bound`` it broke (same unit; for ``"rest"``: the last command and 0)."""
 
     tick: int
@@ -130,6 +133,7 @@ def check_commands(
     max_violations: int = 100,
     initial_velocity: ArrayLike | None = None,
     initial_acceleration: ArrayLike | None = None,
+    envelope: VelocityEnvelope | None = None,
 ) -> CommandCheck:
     """Check a command stream against ``limits`` (see the module docstring for the rules).
 
@@ -146,6 +150,9 @@ def check_commands(
     initial_velocity, initial_acceleration:
         ``q_dot_{-1}`` and the acceleration before the first command (n,); zero (from rest) by
         default. Give them to check a window of a longer stream.
+    envelope:
+        A position-based velocity envelope (n,) (an FR3's): with ``positions``, every command
+        must be within it at the position it is issued from (violations ``"envelope"``).
     """
     dt = as_positive(dt, "dt")
     commands = as_finite_matrix(q_dot, limits.size, "q_dot")
@@ -172,7 +179,10 @@ def check_commands(
         ratios.append(ratio)
         violations += found
     if positions is not None:
-        violations += _position_violations(positions, commands, dt, limits, tolerance)
+        path = _path(positions, commands, dt, n)
+        violations += _position_violations(path, dt, limits, tolerance)
+        if envelope is not None and commands.shape[0]:
+            violations += _envelope_violations(path, commands, dt, envelope, tolerance)
     ends_at_rest = commands.shape[0] > 0 and not np.any(commands[-1])
     if not ends_at_rest:
         last = commands.shape[0] - 1
@@ -190,27 +200,27 @@ def check_commands(
     )
 
 
-def _position_violations(
-    positions: ArrayLike,
-    commands: NDArray[np.float64],
-    dt: float,
-    limits: KinematicLimits,
-    tolerance: float,
-) -> list[Violation]:
-    """Positions ``(T + 1, n)`` (before every command and after the last) outside the limits."""
+def _path(
+    positions: ArrayLike, commands: NDArray[np.float64], dt: float, n: int
+) -> NDArray[np.float64]:
+    """Positions ``(T + 1, n)``: before every command and after the last."""
     array = np.asarray(positions, dtype=float)
     if array.ndim == 1:
-        start = as_finite_vector(array, limits.size, "positions")
-        steps = np.vstack([np.zeros((1, limits.size)), commands * dt])
-        path = start + np.cumsum(steps, axis=0)
-    else:
-        issued = as_finite_matrix(array, limits.size, "positions")
-        if issued.shape[0] != commands.shape[0]:
-            raise InvalidArgumentError(
-                f"positions must have one row per command ({commands.shape[0]}), got "
-                f"{issued.shape[0]}"
-            )
-        path = np.vstack([issued, issued[-1:] + commands[-1:] * dt]) if len(issued) else issued
+        start = as_finite_vector(array, n, "positions")
+        steps = np.vstack([np.zeros((1, n)), commands * dt])
+        return start + np.cumsum(steps, axis=0)
+    issued = as_finite_matrix(array, n, "positions")
+    if issued.shape[0] != commands.shape[0]:
+        raise InvalidArgumentError(
+            f"positions must have one row per command ({commands.shape[0]}), got {issued.shape[0]}"
+        )
+    return np.vstack([issued, issued[-1:] + commands[-1:] * dt]) if len(issued) else issued
+
+
+def _position_violations(
+    path: NDArray[np.float64], dt: float, limits: KinematicLimits, tolerance: float
+) -> list[Violation]:
+    """Positions of ``path`` (T + 1, n) outside the limits."""
     low = limits.q_min - tolerance * (1.0 + np.abs(limits.q_min))
     high = limits.q_max + tolerance * (1.0 + np.abs(limits.q_max))
     found = []
@@ -220,4 +230,29 @@ def _position_violations(
     ):
         for k, j in zip(ticks, joints, strict=True):
             found.append(Violation(int(k), k * dt, int(j), "position", path[k, j], bound[j]))
+    return found
+
+
+def _envelope_violations(
+    path: NDArray[np.float64],
+    commands: NDArray[np.float64],
+    dt: float,
+    envelope: VelocityEnvelope,
+    tolerance: float,
+) -> list[Violation]:
+    """Commands above the envelope at the position each is issued from (libfranka's rule:
+    ``robot_state.q_d``), beyond ``tolerance`` relative to ``1 + |bound|``."""
+    t, n = commands.shape
+    stacked = VelocityEnvelope.of(
+        np.tile(envelope.q_lower, t), np.tile(envelope.q_upper, t),
+        np.tile(envelope.offset, t), np.tile(envelope.deceleration, t),
+    )  # fmt: skip
+    lower, upper = (bound.reshape(t, n) for bound in stacked.bounds(path[:t].ravel()))
+    found = []
+    for bound, outside in (
+        (upper, commands > upper + tolerance * (1.0 + np.abs(upper))),
+        (lower, commands < lower - tolerance * (1.0 + np.abs(lower))),
+    ):
+        for k, j in zip(*np.nonzero(outside), strict=True):
+            found.append(Violation(int(k), k * dt, int(j), "envelope", commands[k, j], bound[k, j]))
     return found

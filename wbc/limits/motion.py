@@ -246,5 +246,6 @@ class MotionLimit:
     def check(
         self, q_dot: ArrayLike, dt: float, positions: ArrayLike | None = None
     ) -> CommandCheck:
-        """:func:`~wbc.limits.check.check_commands` against the nominal limits (no margins)."""
-        return check_commands(q_dot, dt, self.limits, positions)
+        """:func:`~wbc.limits.check.check_commands` against the nominal limits (no margins),
+        and the nominal envelope when there is one (with ``positions``)."""
+        return check_commands(q_dot, dt, self.limits, positions, envelope=self.envelope)
