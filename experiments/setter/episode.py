@@ -99,7 +99,10 @@ def run_episode(
     setter = BallSetter(robot, settings, world.gravity, collision_model)
     setter.controller.reset()  # a motion starts at rest
     arrays = allocate_arrays(n_ticks, robot.model.nq, len(setter.controller.levels))
-    log = EpisodeLog(settings, throw, world, arrays, robot.q_home.copy(), checker_limits(setter))
+    log = EpisodeLog(
+        settings, throw, world, arrays, robot.q_home.copy(), checker_limits(setter),
+        envelope=setter.motion_limit.envelope,
+    )  # fmt: skip
     log.record_conditions = record_conditions
     plant = start_world(robot, throw, world, settings.dt, simulator)
     belief = BallBelief(world.gravity)

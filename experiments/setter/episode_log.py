@@ -14,9 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from robots import panda_joint_limits
 from wbc import KinematicLimits, TickResult, check_commands
-from wbc.limits import CommandCheck
+from wbc.limits import CommandCheck, VelocityEnvelope
 from wbc.solver import condition_numbers
 
 from .ball import BallState, BallWorld
@@ -51,6 +50,8 @@ class EpisodeLog:
     record_conditions: bool = False
     #: The world's reflex that ended the episode (:meth:`Reflex.as_dict`), else None.
     reflex: dict[str, Any] | None = None
+    #: The arms' position-based velocity envelope the checker also applies (an FR3's), or None.
+    envelope: VelocityEnvelope | None = None
     _check: CommandCheck | None = field(default=None, repr=False)
 
     def record_impact(self, impact: Impact, plan: PlanRecord | None) -> None:
@@ -91,9 +92,12 @@ class EpisodeLog:
         return int(np.sum(self.arrays["braking"]))
 
     def command_check(self) -> CommandCheck:
-        """The logged commands checked against the Panda's limits, from rest (cached)."""
+        """The logged commands checked against the arms' published limits (and envelope), from
+        rest (cached)."""
         if self._check is None:
-            self._check = command_check(self.arrays, self.q_start, self.settings.dt, self.limits)
+            self._check = command_check(
+                self.arrays, self.q_start, self.settings.dt, self.limits, self.envelope
+            )
         return self._check
 
     def summary(self) -> dict[str, Any]:
@@ -148,18 +152,24 @@ class EpisodeLog:
 
 
 def command_check(
-    arrays: dict[str, np.ndarray], q_start: np.ndarray, dt: float, limits: KinematicLimits
+    arrays: dict[str, np.ndarray],
+    q_start: np.ndarray,
+    dt: float,
+    limits: KinematicLimits,
+    envelope: VelocityEnvelope | None = None,
 ) -> CommandCheck:
     """The logged ``q_dot`` stream under the robot's rules (from rest, ending at rest), with the
-    position at which each command was issued (the row before's ``q``; ``q_start`` first)."""
+    position at which each command was issued (the row before's ``q``; ``q_start`` first), and
+    the ``envelope`` at those positions when given."""
     q_dot = arrays["q_dot"]
     issued = np.vstack([q_start[None, :], arrays["q"][:-1]])
-    return check_commands(q_dot, dt, limits, issued if len(q_dot) else q_start)
+    return check_commands(q_dot, dt, limits, issued if len(q_dot) else q_start, envelope=envelope)
 
 
 def checker_limits(setter: BallSetter) -> KinematicLimits:
-    """The Panda's published limits for the setter's robot (the checker's reference)."""
-    return panda_joint_limits(setter.robot.model)
+    """The published limits of the setter's arms (``settings.robot_model``'s: the Panda's unless
+    ``fr3``), the checker's reference; their envelope is ``setter.motion_limit.envelope``."""
+    return setter.motion_limit.limits
 
 
 def allocate_arrays(n: int, nq: int, n_levels: int) -> dict[str, np.ndarray]:

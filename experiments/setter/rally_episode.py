@@ -187,7 +187,8 @@ def run_rally_episode(
     setter.controller.reset()
     arrays = allocate_arrays(n_ticks, robot.model.nq, len(setter.controller.levels))
     log = RallyLog(settings, throw, world, arrays, robot.q_home.copy(), checker_limits(setter),
-                   rally=rally, table_top=world.table_top)  # fmt: skip
+                   rally=rally, table_top=world.table_top,
+                   envelope=setter.motion_limit.envelope)  # fmt: skip
     log.record_conditions = record_conditions
     plant = start_world(robot, throw, world, settings.dt, simulator)
     belief = BallBelief(g, rally.camera, rally.seed, e if rally.estimate_restitution else None)
