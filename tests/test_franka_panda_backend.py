@@ -234,3 +234,13 @@ def test_the_signature_reader_reads_pybind11_docstrings():
     assert fits(franka.Robot.set_load, (1.0, [0.0] * 3, [0.0] * 9), {})
     assert not fits(franka.Robot.stop, (), {"hard": True})
     assert len(signatures(franka.Robot.set_collision_behavior)) == 2
+
+
+def test_without_panda_py_the_error_names_what_to_install(monkeypatch):
+    import sys
+
+    from experiments.setter.errors import ScenarioError
+
+    monkeypatch.setitem(sys.modules, "panda_py", None)  # import panda_py fails
+    with pytest.raises(ScenarioError, match=r"pip install 'wbc-pinocchio\[panda\]'"):
+        PandaBackend("127.0.0.2", "left", robot_factory=StandInRobot)

@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from experiments.setter.errors import ScenarioError
+
 from .arm_state import ArmState
 from .backend import ArmConfiguration, CycleFunction, RobotModel
 from .errors import RobotStoppedError
@@ -40,12 +42,13 @@ RobotFactory = Callable[..., Any]
 
 
 def libfranka() -> Any:
-    """panda-py's libfranka module, or a one-line error naming what to install."""
+    """panda-py's libfranka module, or a :class:`ScenarioError` naming what to install."""
     try:
         from panda_py import libfranka as module
     except ImportError as error:
-        raise RobotStoppedError(
-            "robot", f"a Panda (FER) needs panda-py: pip install 'panda-python==1.1.1' ({error})"
+        raise ScenarioError(
+            f"a Panda (FER) needs panda-py's libfranka 0.9.2: pip install "
+            f"'wbc-pinocchio[panda]' (panda-python==1.1.1); {error}"
         ) from error
     return module
 
