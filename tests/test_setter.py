@@ -80,3 +80,19 @@ def test_command_leaves_q_to_the_world(dual_panda):
 def test_unknown_feedback_is_refused_with_the_valid_ones():
     with pytest.raises(ScenarioError, match="chain-setpoint, setpoint, measured"):
         SetterSettings(feedback="guess")
+
+
+@pytest.mark.parametrize(
+    ("limits", "model", "published", "envelope"),
+    [("panda", "panda", True, False), ("fr3", "fr3", True, True), ("ideal", "panda", False, False)],
+)
+def test_the_limits_name_the_robot_model_the_box_follows(
+    dual_panda, limits, model, published, envelope
+):
+    settings = SetterSettings(limits=limits)
+    assert (settings.robot_model, settings.published_limits) == (model, published)
+    setter = BallSetter(dual_panda, settings, 9.81)
+    assert (setter.motion_limit.envelope is not None) == envelope
+    expected = 10.0 if model == "fr3" else 7.5  # joint 2's acceleration limit
+    assert setter.motion_limit.limits.acceleration[1] == expected
+    assert (setter.controller.limits == (setter.motion_limit,)) == published
