@@ -34,7 +34,7 @@ def test_orderings_and_posture_switch_permute_the_list(dual_panda):
         ("dt", 0.0, "dt"),
         ("task_gain", -1.0, "task_gain"),
         ("approach_fraction", 1.5, "approach_fraction"),
-        ("limits", "infinite", "panda, ideal"),
+        ("limits", "infinite", "panda, fr3, ideal"),
     ],
 )
 def test_bad_settings_are_rejected_with_the_valid_values(field, value, message):
