@@ -205,3 +205,34 @@ def test_the_checker_finds_commands_above_the_envelope(fr3_limit, envelope):
         if broken:
             assert (found[0].tick, found[0].joint, found[0].value) == (0, 0, 0.5)
             assert found[0].bound == pytest.approx(allowed)
+
+
+def test_braking_near_the_ends_reaches_exact_rest_under_the_envelope(fr3_limit, rng):
+    # drive every joint towards an end at speed, then brake: the whole stream passes the
+    # checker with the envelope (at every issuing position), and ends with exact zeros
+    dt = 0.001
+    lim = fr3_limit.limits
+    for trial in range(6):
+        q = 0.5 * (lim.q_min + lim.q_max)
+        history = CommandHistory(7)
+        direction = rng.choice([-1.0, 1.0], size=7)
+        commands, positions = [], []
+        for k in range(2500 + 150 * trial):
+            bounds = fr3_limit.bounds(State(q), dt, history)
+            u = np.where(direction > 0, bounds.upper, bounds.lower)
+            if k >= 2000 + 150 * trial:
+                u = fr3_limit.braking_command(State(q), dt, history)
+            commands.append(u)
+            positions.append(q)
+            history.record(u, dt)
+            q = q + u * dt
+        for _ in range(2000):
+            if not np.any(history.velocity) and not np.any(history.acceleration):
+                break
+            u = fr3_limit.braking_command(State(q), dt, history)
+            commands.append(u)
+            positions.append(q)
+            history.record(u, dt)
+            q = q + u * dt
+        report = fr3_limit.check(np.array(commands), dt, np.array(positions))
+        assert report.executable, report.violations[:3]
