@@ -15,7 +15,7 @@ Each control tick at time ``t``:
 6. the row of the tick is logged; a reflex of the world (the robot stopped itself) ends the
    episode there, without braking.
 
-With the Panda's limits, braking ticks follow the last control tick
+With a Franka's published limits (``--limits panda`` or ``fr3``), braking ticks follow the last control tick
 (:class:`~experiments.setter.braking.ChainAwareBrake`), through the world too, until the arms
 are at rest.
 """
@@ -132,7 +132,7 @@ def run_loop(
         conditions.flush()
     if ran < n_ticks:
         log.arrays = {name: array[:ran] for name, array in a.items()}
-    if setter.settings.limits == "panda" and log.reflex is None:
+    if setter.settings.published_limits and log.reflex is None:
         brake(setter, world, log, ran * dt, observer)
     log.arrays["joint_limit_violation"] = limits.violations(log.arrays["q"])
     log.wall_time = time.perf_counter() - start
