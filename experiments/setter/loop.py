@@ -15,9 +15,9 @@ Each control tick at time ``t``:
 6. the row of the tick is logged; a reflex of the world (the robot stopped itself) ends the
    episode there, without braking.
 
-With a Franka's published limits (``--limits panda`` or ``fr3``), braking ticks follow the last control tick
-(:class:`~experiments.setter.braking.ChainAwareBrake`), through the world too, until the arms
-are at rest.
+With a Franka's published limits (``--limits panda`` or ``fr3``), braking ticks follow the last
+control tick (:class:`~experiments.setter.braking.ChainAwareBrake`), through the world too,
+until the arms are at rest.
 """
 
 from __future__ import annotations
