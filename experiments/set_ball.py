@@ -20,6 +20,7 @@ from experiments.mujoco.signals import (
 )
 from experiments.setter.ball import BallWorld
 from experiments.setter.errors import ScenarioError
+from experiments.setter.plausible import throw_problem
 from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
 from experiments.setter.set_reach import planned_impacts
 from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
@@ -195,8 +196,13 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
         np.isfinite(args.camera_rate) and args.camera_rate > 0
     ):
         parser.error(f"--camera-rate must be a finite number > 0, got {args.camera_rate}")
+    if args.seed is not None and args.seed < 0:
+        parser.error(f"--seed must be an integer >= 0, got {args.seed}")
     try:
         world = _world(args)
+        implausible = throw_problem(_throw(args), world)  # before any solve: bounded cost
+        if implausible is not None:
+            parser.error(implausible)
         options = sim_options(args)
         e_world = world.restitution if options.restitution is None else options.restitution
         refusal = sim_refusal(

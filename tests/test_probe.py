@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from experiments.setter.probe import ProbeResult, choose_approach
+from experiments.setter.probe import MAX_REHEARSAL_TIME, ProbeResult, choose_approach
 
 
 class ScriptedProbe:
@@ -26,14 +26,14 @@ class ScriptedProbe:
 CANDIDATES = [("fast", "n"), ("slower", "n"), ("slowest", "n")]
 
 
-def run(reached: list[bool], hold_answer: tuple[bool, float, float]):
+def run(reached: list[bool], hold_answer: tuple[bool, float, float], time_to_impact: float = 1.0):
     probe, holds = ScriptedProbe(reached), []
 
     def hold() -> tuple[bool, float, float]:
         holds.append(True)
         return hold_answer
 
-    choice = choose_approach(probe, np.zeros(14), None, 1.0, CANDIDATES, hold)  # type: ignore[arg-type]
+    choice = choose_approach(probe, np.zeros(14), None, time_to_impact, CANDIDATES, hold)  # type: ignore[arg-type]
     return choice, probe.tried, len(holds)
 
 
@@ -59,3 +59,13 @@ def test_a_holdable_pose_tries_the_slower_approaches(reached):
     assert choice.splines == CANDIDATES[met] and choice.reachable
     assert choice.in_time == reached[met]
     assert choice.position_error == max(0.0015, 0.001 * (met + 1))
+
+
+@pytest.mark.parametrize("held", [True, False])
+@pytest.mark.parametrize("time_to_impact", [MAX_REHEARSAL_TIME * 1.01, 2e9])
+def test_an_impact_far_ahead_is_not_rehearsed_but_held(held, time_to_impact):
+    """The rehearsal's cost is one tick per PROBE_DT: far ahead, the static probe answers."""
+    choice, tried, holds = run([], (held, 0.25, 0.125), time_to_impact)
+    assert (tried, holds) == ([], 1)
+    assert choice.reachable == held and choice.in_time
+    assert (choice.position_error, choice.normal_error) == (0.25, 0.125)

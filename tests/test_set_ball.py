@@ -36,6 +36,8 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
         (["--p0", "1", "2"], "--p0"),
         (["--no-such-flag"], "--no-such-flag"),
         (["--limits", "infinite"], "--limits"),
+        (["--v0", "0", "0", "1e9", "--duration", "0.5"], "possible: a speed <="),
+        (["--scenario", "random", "--seed", "-1"], "--seed must be an integer >= 0"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(args, needle):

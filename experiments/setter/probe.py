@@ -31,6 +31,10 @@ NORMAL_TOLERANCE = 0.05
 RETRY_APPROACH_FRACTIONS = (0.75, 0.95)
 #: Largest error (m/s) of the paddle's velocity at the impact of a plan that ends moving.
 SPEED_TOLERANCE = 0.1
+#: The longest approach rehearsed tick by tick (s): a rehearsal costs one tick per
+#: :data:`PROBE_DT`, so a plan farther ahead is answered by the static probe alone (an approach
+#: this slow is met in time wherever the pose can be held), whatever the throw.
+MAX_REHEARSAL_TIME = 30.0
 
 
 @dataclass(frozen=True)
@@ -146,7 +150,13 @@ def choose_approach(
     time is a pose the arms hold, so ``hold`` (the static probe, 2 s of ticks) runs only after
     the first candidate missed. If it says the pose cannot be held, no other candidate is tried
     (the first is returned, ``in_time`` True, with the static probe's errors alone).
+
+    An impact more than :data:`MAX_REHEARSAL_TIME` ahead is not rehearsed: the static probe
+    answers alone (``in_time`` is whether the pose can be held), so the cost is bounded.
     """
+    if time_to_impact > MAX_REHEARSAL_TIME:
+        reachable, position_error, normal_error = hold()
+        return ApproachChoice(candidates[0], reachable, True, position_error, normal_error)
     first = probe.rehearse(q, velocity, *candidates[0], time_to_impact, end_velocity)
     if first.reached:
         return ApproachChoice(candidates[0], True, True, first.position_error, first.normal_error)
