@@ -12,7 +12,7 @@ import argparse
 import math
 import os
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Callable, Hashable, Iterable
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -48,6 +48,38 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _integer(text: str, lowest: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"must be >= {lowest} (an integer), got {text!r}"
+        ) from None
+    if value < lowest:
+        raise argparse.ArgumentTypeError(f"must be >= {lowest} (an integer), got {value}")
+    return value
+
+
+def count(text: str) -> int:
+    """An argparse ``type``: an integer >= 1 (workers, throws, seeds); else one line, status 2."""
+    return _integer(text, 1)
+
+
+def natural(text: str) -> int:
+    """An argparse ``type``: an integer >= 0 (a seed or a first seed: NumPy's generators take no
+    negative seed; a number of seeds that may be 0); else one line, status 2."""
+    return _integer(text, 0)
+
+
+def check_inputs(parser: argparse.ArgumentParser, folders: Iterable[tuple[str, Path]] = ()) -> None:
+    """Exit through ``parser.error`` (status 2, one line) on the first input folder that is not
+    one; ``folders`` are ``(option, path)`` pairs of folders to read from."""
+    for option, path in folders:
+        if not Path(path).is_dir():
+            what = "is not a folder" if Path(path).exists() else "does not exist"
+            parser.error(f"{option}: {path} {what}")
 
 
 def unwritable_reason(path: Path, folder: bool = False) -> str | None:
@@ -102,6 +134,21 @@ def check_outputs(
         reason = None if path is None else unwritable_reason(path, folder)
         if reason is not None:
             parser.error(f"{option}: {reason}")
+
+
+def check_rows(
+    parser: argparse.ArgumentParser, path: Path, key_of_row: Callable[[dict[str, Any]], Hashable]
+) -> None:
+    """Exit through ``parser.error`` if the checkpoint ``path`` exists and cannot be read back
+    (:func:`experiments.setter.sweep.read_rows`: the file and its line, one line, status 2)."""
+    from experiments.setter.errors import CheckpointError
+    from experiments.setter.sweep import read_rows
+
+    if path.is_file():
+        try:
+            read_rows(path, key_of_row)
+        except CheckpointError as error:
+            parser.error(str(error))
 
 
 def check_duration(parser: argparse.ArgumentParser, duration: float, dt: float) -> None:

@@ -25,7 +25,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.cli import (
+    OUT,
+    OneLineParser,
+    check_duration,
+    check_outputs,
+    check_rows,
+    count,
+    natural,
+)
 from experiments.mujoco.endurance_job import EnduranceJob, key_of_row
 from experiments.mujoco.endurance_results import (
     markdown_report,
@@ -59,13 +67,13 @@ def build_parser() -> argparse.ArgumentParser:
         "rows.csv (checkpointed; --resume), summary.json, summary.md and internal_force.png "
         "into --out.",
     )
-    parser.add_argument("--seeds", type=int, default=20, help="nominal throws (seeds)")
+    parser.add_argument("--seeds", type=natural, default=20, help="nominal throws (seeds)")
     parser.add_argument("--duration", type=float, default=300.0, help="nominal episode (s)")
-    parser.add_argument("--mismatch-seeds", type=int, default=20, help="mismatch throws")
+    parser.add_argument("--mismatch-seeds", type=natural, default=20, help="mismatch throws")
     parser.add_argument("--mismatch-duration", type=float, default=120.0, help="mismatch (s)")
-    parser.add_argument("--seed-offset", type=int, default=0, help="first seed")
+    parser.add_argument("--seed-offset", type=natural, default=0, help="first seed")
     parser.add_argument("--out", type=Path, default=OUT / "endurance", help="output folder")
-    parser.add_argument("--workers", type=int, default=1, help="local processes")
+    parser.add_argument("--workers", type=count, default=1, help="local processes")
     parser.add_argument("--resume", action="store_true", help="keep finished rows of rows.csv")
     parser.add_argument("--time-budget", type=float, help="stop waiting after this many s")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -75,14 +83,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Refuse bad values before anything runs (one line, status 2)."""
-    if args.seeds < 0 or args.mismatch_seeds < 0 or args.seeds + args.mismatch_seeds < 1:
-        parser.error("--seeds and --mismatch-seeds must be >= 0, and not both 0")
-    if args.workers < 1:
-        parser.error("--workers must be >= 1")
+    if args.seeds + args.mismatch_seeds < 1:
+        parser.error("--seeds and --mismatch-seeds must not both be 0")
     check_duration(parser, args.duration, SetterSettings.dt)
     check_duration(parser, args.mismatch_duration, SetterSettings.dt)
     if args.summary_only and not (args.out / "rows.csv").is_file():
         parser.error(f"--summary-only: no rows to summarise, {args.out / 'rows.csv'} missing")
+    if args.summary_only or args.resume:
+        check_rows(parser, args.out / "rows.csv", key_of_row)
     check_outputs(parser, folders=[("--out", args.out)])
 
 

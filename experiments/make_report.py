@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from experiments.cli import OUT, OneLineParser, check_outputs
+from experiments.cli import OUT, OneLineParser, check_inputs, check_outputs
 from experiments.setter.storage import json_safe, write_bytes_atomically
 from experiments.setter.sweep import read_rows
 
@@ -270,7 +270,10 @@ def build_parser() -> argparse.ArgumentParser:
         "listed as not run.",
     )
     parser.add_argument(
-        "--results", type=Path, default=OUT, help="the studies' output folder (read and written)"
+        "--results",
+        type=Path,
+        default=OUT,
+        help="the studies' output folder (read and written)",
     )
     return parser
 
@@ -279,6 +282,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    check_inputs(parser, folders=[("--results", args.results)])
     check_outputs(parser, files=[("--results", args.results / "REPORT.md")])
     path = write_bytes_atomically(args.results / "REPORT.md", build(args.results).encode())
     print(f"wrote {path}")

@@ -27,7 +27,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.cli import (
+    OUT,
+    OneLineParser,
+    check_duration,
+    check_outputs,
+    check_rows,
+    count,
+    natural,
+)
 from experiments.setter.episode_job import EpisodeJob, key_of_row
 from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
@@ -104,26 +112,26 @@ def build_parser() -> argparse.ArgumentParser:
         "posture on/off x solvers), each on the same throws. Writes rows.csv (checkpointed; "
         "--resume skips its finished rows), summary.json, summary.md and cdf_*.png into --out.",
     )
-    parser.add_argument("--throws", type=int, default=200, help="throws per configuration")
+    parser.add_argument("--throws", type=count, default=200, help="throws per configuration")
     parser.add_argument("--gravity", type=float, default=1.0, help="m/s^2 (real: 9.81)")
     parser.add_argument(
         "--solvers", nargs="+", default=["qp", "nullspace"], choices=SETTER_SOLVERS,
         help="the solvers of the grid",
     )  # fmt: skip
     parser.add_argument("--duration", type=float, default=30.0, help="longest episode (s)")
-    parser.add_argument("--max-bounces", type=int, default=5, help="end a counted episode here")
+    parser.add_argument("--max-bounces", type=count, default=5, help="end a counted episode here")
     parser.add_argument(
         "--bounces-for", choices=("headline", "all"), default="headline",
         help="configurations whose bounces are counted (the others stop at the first impact)",
     )  # fmt: skip
-    parser.add_argument("--seed-offset", type=int, default=0, help="first seed")
+    parser.add_argument("--seed-offset", type=natural, default=0, help="first seed")
     parser.add_argument(
         "--limits", choices=LIMIT_MODES, default="panda",
         help="the qp hierarchy's joint limits (ideal: position and velocity only)",
     )  # fmt: skip
     parser.add_argument("--out", type=Path, default=OUT / "monte_carlo", help="output folder")
     parser.add_argument(
-        "--workers", type=int, default=None, help="local processes (default: one per core)"
+        "--workers", type=count, default=None, help="local processes (default: one per core)"
     )
     parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     parser.add_argument("--resume", action="store_true", help="keep finished rows of rows.csv")
@@ -139,9 +147,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.throws < 1 or args.max_bounces < 1 or args.gravity <= 0:
-        parser.error("--throws, --max-bounces and --gravity must be > 0")
+    if not args.gravity > 0:
+        parser.error("--gravity must be > 0")
     check_duration(parser, args.duration, SetterSettings.dt)
+    if args.summary_only or args.resume:
+        check_rows(parser, args.out / "rows.csv", key_of_row)
     if args.summary_only:
         if not (args.out / "rows.csv").is_file():
             parser.error(f"--summary-only: no rows to summarise, {args.out / 'rows.csv'} missing")

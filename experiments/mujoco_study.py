@@ -26,7 +26,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.cli import (
+    OUT,
+    OneLineParser,
+    check_duration,
+    check_outputs,
+    check_rows,
+    count,
+    natural,
+)
 from experiments.mujoco.study_results import markdown_report, summarise_study
 from experiments.rally import add_world_arguments, check_world_arguments, rally_job
 from experiments.setter.rally_sweep import RallyJob
@@ -83,14 +91,14 @@ def build_parser() -> argparse.ArgumentParser:
         "the same seeds. Writes rows.csv (checkpointed; --resume), report_*.json, summary.json "
         "and summary.md into --out.",
     )
-    parser.add_argument("--throws", type=int, default=20, help="random throws (seeds)")
-    parser.add_argument("--seed-offset", type=int, default=0, help="first seed")
+    parser.add_argument("--throws", type=count, default=20, help="random throws (seeds)")
+    parser.add_argument("--seed-offset", type=natural, default=0, help="first seed")
     parser.add_argument("--noise", type=float, default=3.0, help="camera noise (mm, per axis)")
     add_world_arguments(parser)
-    parser.add_argument("--min-sets", type=int, default=15, help="consecutive sets that keep")
+    parser.add_argument("--min-sets", type=count, default=15, help="consecutive sets that keep")
     parser.add_argument("--report-duration", type=float, default=20.0, help="report throw (s)")
     parser.add_argument("--out", type=Path, default=OUT / "mujoco", help="output folder")
-    parser.add_argument("--workers", type=int, default=1, help="local processes")
+    parser.add_argument("--workers", type=count, default=1, help="local processes")
     parser.add_argument("--resume", action="store_true", help="keep finished rows of rows.csv")
     parser.add_argument("--time-budget", type=float, help="stop waiting after this many s")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -100,8 +108,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Refuse bad values before anything runs (one line, status 2)."""
-    if args.throws < 1 or args.min_sets < 1 or args.workers < 1:
-        parser.error("--throws, --min-sets and --workers must be >= 1")
     if not args.noise >= 0:
         parser.error("--noise must be >= 0")
     check_world_arguments(parser, args, "mujoco", "panda")
@@ -109,6 +115,8 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
     needed = [args.out / "rows.csv"] + [args.out / f"report_{sim}.json" for sim in WORLDS]
     if args.summary_only and not all(path.is_file() for path in needed):
         parser.error(f"--summary-only needs {', '.join(str(path) for path in needed)}")
+    if args.summary_only or args.resume:
+        check_rows(parser, args.out / "rows.csv", _key)
     check_outputs(parser, folders=[("--out", args.out)])
 
 

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.cli import OUT, OneLineParser, check_duration, check_outputs, count
 from experiments.setter.setter import LIMIT_MODES, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
 from experiments.setter.sweep import get_robot, open_executor, run_jobs
@@ -163,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--html", action="store_true", help="also write offline replays (~30 MB each)"
     )
     parser.add_argument(
-        "--workers", type=int, default=None, help="local processes (default: one per core)"
+        "--workers", type=count, default=None, help="local processes (default: one per core)"
     )
     parser.add_argument(
         "--limits", choices=LIMIT_MODES, default="panda", help="the qp hierarchy's joint limits"

@@ -24,7 +24,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.cli import (
+    OUT,
+    OneLineParser,
+    check_duration,
+    check_outputs,
+    check_rows,
+    count,
+    natural,
+)
 from experiments.mujoco.signals import SIMS, sim_refusal
 from experiments.setter.rally_results import markdown_table, plot_rally, summarise_rally
 from experiments.setter.rally_sweep import RallyJob, key_of_row
@@ -103,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
         "sensing level (exact, then a noisy camera). Writes rows.csv (checkpointed; --resume), "
         "summary.json, summary.md and the plots into --out.",
     )
-    parser.add_argument("--throws", type=int, default=200, help="throws per sensing level")
+    parser.add_argument("--throws", type=count, default=200, help="throws per sensing level")
     parser.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 3.0, 10.0],
                         help="camera noise levels (mm, per axis)")  # fmt: skip
     parser.add_argument("--no-exact", action="store_true", help="skip the exact-sensing level")
@@ -111,9 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--limits", choices=LIMIT_MODES, default="panda", help="joint limits")
     parser.add_argument("--sim", choices=SIMS, default="kinematic",
                         help="the world: kinematic or mujoco (Panda dynamics, MuJoCo's bounce)")  # fmt: skip
-    parser.add_argument("--seed-offset", type=int, default=0, help="first seed")
+    parser.add_argument("--seed-offset", type=natural, default=0, help="first seed")
     parser.add_argument("--out", type=Path, default=OUT / "rally", help="output folder")
-    parser.add_argument("--workers", type=int, default=None, help="local processes")
+    parser.add_argument("--workers", type=count, default=None, help="local processes")
     parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     parser.add_argument("--resume", action="store_true", help="keep finished rows of rows.csv")
     parser.add_argument("--time-budget", type=float, help="stop waiting after this many s")
@@ -125,13 +133,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Refuse bad values before anything runs (one line, status 2)."""
-    if args.throws < 1:
-        parser.error("--throws must be > 0")
     if any(mm < 0 for mm in args.noise):
         parser.error("--noise must be >= 0")
     check_world_arguments(parser, args, args.sim, args.limits)
     if args.summary_only and not (args.out / "rows.csv").is_file():
         parser.error(f"--summary-only: no rows to summarise, {args.out / 'rows.csv'} missing")
+    if args.summary_only or args.resume:
+        check_rows(parser, args.out / "rows.csv", key_of_row)
     check_outputs(parser, files=[("--html", args.html)], folders=[("--out", args.out)])
 
 

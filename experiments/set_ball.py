@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OneLineParser, check_duration, check_outputs
+from experiments.cli import OneLineParser, check_duration, check_outputs, natural
 from experiments.mujoco.signals import (
     SIMS,
     add_sim_arguments,
@@ -44,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--gravity", type=float, default=1.0, help="m/s^2 (report world: 1.0)")
     parser.add_argument(
-        "--seed", type=int, default=None,
+        "--seed", type=natural, default=None,
         help="seed of --scenario random and of the camera noise (default: 0)",
     )  # fmt: skip
     parser.add_argument(
@@ -196,8 +196,6 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
         np.isfinite(args.camera_rate) and args.camera_rate > 0
     ):
         parser.error(f"--camera-rate must be a finite number > 0, got {args.camera_rate}")
-    if args.seed is not None and args.seed < 0:
-        parser.error(f"--seed must be an integer >= 0, got {args.seed}")
     try:
         world = _world(args)
         implausible = throw_problem(_throw(args), world)  # before any solve: bounded cost

@@ -25,7 +25,15 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.cli import (
+    OUT,
+    OneLineParser,
+    check_duration,
+    check_outputs,
+    check_rows,
+    count,
+    natural,
+)
 from experiments.setter.collisions import closest_approach
 from experiments.setter.episode_job import EpisodeJob
 from experiments.setter.setter import LIMIT_MODES, SETTER_SOLVERS, SetterSettings
@@ -139,10 +147,10 @@ def build_parser() -> argparse.ArgumentParser:
         "pairs closer than 5 mm. Writes rows.csv (checkpointed; --resume) and counts.json into "
         "--out; exit status 1 if any hard count is non-zero.",
     )
-    parser.add_argument("--throws", type=int, default=1000, help="number of random throws")
+    parser.add_argument("--throws", type=count, default=1000, help="number of random throws")
     parser.add_argument("--gravity", type=float, default=1.0, help="m/s^2 (real: 9.81)")
     parser.add_argument(
-        "--seed-offset", type=int, default=100_000, help="first seed (apart from Monte Carlo's)"
+        "--seed-offset", type=natural, default=100_000, help="first seed (apart from Monte Carlo's)"
     )
     parser.add_argument("--solver", choices=SETTER_SOLVERS, default="qp", help="the hierarchy")
     parser.add_argument(
@@ -150,7 +158,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--duration", type=float, default=15.0, help="longest episode (s)")
     parser.add_argument(
-        "--workers", type=int, default=None, help="local processes (default: one per core)"
+        "--workers", type=count, default=None, help="local processes (default: one per core)"
     )
     parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     parser.add_argument("--resume", action="store_true", help="keep finished rows of rows.csv")
@@ -165,9 +173,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.throws < 1 or args.gravity <= 0:
-        parser.error("--throws and --gravity must be > 0")
+    if not args.gravity > 0:
+        parser.error("--gravity must be > 0")
     check_duration(parser, args.duration, SetterSettings.dt)
+    if args.resume:
+        check_rows(parser, args.out / "rows.csv", key_of_row)
     check_outputs(parser, folders=[("--out", args.out)])
     jobs = [
         SoakJob(seed=args.seed_offset + index, gravity=args.gravity, solver=args.solver,

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.cli import OUT, OneLineParser, check_duration, check_outputs, count
 from experiments.setter.episode_job import EpisodeJob, summary_row
 from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
@@ -173,7 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--solvers", nargs="+", default=list(SOLVERS), choices=SETTER_SOLVERS, help="the solvers"
     )
     parser.add_argument(
-        "--workers", type=int, default=None, help="local processes (default: one per core)"
+        "--workers", type=count, default=None, help="local processes (default: one per core)"
     )
     parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     parser.add_argument(

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import pytest
+
+from experiments.setter.errors import CheckpointError
 from experiments.setter.sweep import CheckpointOptions, read_rows, run_checkpointed
 
 
@@ -29,3 +32,28 @@ def test_resume_keeps_the_rows_and_runs_only_the_rest(tmp_path):
     options = CheckpointOptions(1, resume=True, progress=False)
     rows = run_checkpointed([1, 2, 3], [1, 2, 3], _key, csv, options, square)
     assert [int(row["square"]) for row in rows] == [1, 40, 9]
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("job,square\n1,1\n2\n", "rows.csv, line 3: 1 fields for 2 columns"),
+        ("job,square\n1,1,7\n", "rows.csv, line 2: 3 fields for 2 columns"),
+        ("job,square\nx,1\n", "rows.csv, line 2: not a row of this study (ValueError"),
+        ("other,square\n1,1\n", "rows.csv, line 2: not a row of this study (KeyError"),
+    ],
+)
+def test_a_corrupt_rows_file_is_named_with_its_line(tmp_path, text, needle):
+    csv = tmp_path / "rows.csv"
+    csv.write_text(text)
+    with pytest.raises(CheckpointError, match="delete") as error:
+        run_checkpointed([1], [1], _key, csv, CheckpointOptions(1, resume=True, progress=False),
+                         square)  # fmt: skip
+    assert needle in str(error.value)
+
+
+def test_a_binary_file_is_not_a_rows_file(tmp_path):
+    csv = tmp_path / "rows.csv"
+    csv.write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(CheckpointError, match="is not a rows file"):
+        read_rows(csv, _key)

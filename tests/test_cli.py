@@ -184,6 +184,11 @@ def test_special_files_given_as_log_are_refused_and_left_as_they_were(
         ("posture", ["--duration", "-1"], "--duration"),
         ("monte_carlo", ["--throws", "0"], "--throws"),
         ("monte_carlo", ["--summary-only", "--out", "no/such/folder"], "rows.csv"),
+        (
+            "make_report",
+            ["--results", "no/such/folder"],
+            "--results: no/such/folder does not exist",
+        ),
     ],
 )
 def test_study_bad_values_exit_2_before_running(module, argv, needle, capsys, nothing_runs):
@@ -221,3 +226,61 @@ def test_bench_output_is_untracked_and_checked_first(tmp_path, monkeypatch, caps
     blocker.write_text("")
     line = _exits_2_with_one_line(bench_run.main, ["--output", str(blocker / "r.md")], capsys)
     assert "--output" in line
+
+
+#: Each study's count, seed and worker options (every one an ``experiments.cli`` type).
+STUDY_NUMBERS = [
+    ("rally", "--workers", "0"), ("rally", "--throws", "0"), ("rally", "--seed-offset", "-1"),
+    ("monte_carlo", "--workers", "0"), ("monte_carlo", "--max-bounces", "0"),
+    ("monte_carlo", "--seed-offset", "-1"), ("soak", "--workers", "0"),
+    ("soak", "--throws", "-3"), ("soak", "--seed-offset", "-1"),
+    ("mujoco_study", "--workers", "0"), ("mujoco_study", "--min-sets", "0"),
+    ("mujoco_study", "--seed-offset", "-1"), ("endurance", "--workers", "0"),
+    ("endurance", "--seeds", "-1"), ("endurance", "--seed-offset", "-1"),
+    ("task_ordering", "--workers", "0"), ("posture", "--workers", "0"),
+    ("set_ball", "--seed", "-1"), ("rally", "--workers", "two"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("module", "option", "value"), STUDY_NUMBERS)
+def test_every_count_seed_and_worker_option_is_checked(module, option, value, capsys, nothing_runs):
+    main = importlib.import_module(f"experiments.{module}").main
+    line = _exits_2_with_one_line(main, [option, value], capsys)
+    lowest = 0 if "seed" in option else 1
+    assert f"argument {option}: must be >= {lowest} (an integer), got" in line, line
+
+
+#: A rally rows.csv cut short in its second row, and one written by another study.
+CORRUPT_ROWS = {
+    "cut-short": ("level,seed,duration,sets\nexact,0,30.0,4\nexact,1\n", "line 3: 2 fields for 4"),
+    "other-study": ("job,square\n1,1\n", "line 2: not a row of this study (KeyError"),
+}
+
+
+@pytest.mark.parametrize("flag", ["--summary-only", "--resume"])
+@pytest.mark.parametrize("kind", CORRUPT_ROWS)
+def test_a_corrupt_checkpoint_is_named_with_its_line(flag, kind, tmp_path, capsys, nothing_runs):
+    from experiments.rally import main
+
+    text, needle = CORRUPT_ROWS[kind]
+    (tmp_path / "rows.csv").write_text(text)
+    line = _exits_2_with_one_line(main, [flag, "--out", str(tmp_path)], capsys)
+    assert f"{tmp_path / 'rows.csv'}, {needle}" in line, line
+
+
+def test_the_issue_s_refusals_exit_2_in_one_line_as_commands(tmp_path):
+    """The issue's commands, as a user types them (each well under 20 s)."""
+    (tmp_path / "rows.csv").write_text(CORRUPT_ROWS["cut-short"][0])
+    commands = [
+        (["rally", "--summary-only", "--out", str(tmp_path)], "line 3"),
+        (["rally", "--workers", "0"], "--workers"),
+        (["make_report", "--results", str(tmp_path / "none")], "does not exist"),
+    ]
+    for argv, needle in commands:
+        result = subprocess.run(
+            [sys.executable, "-m", f"experiments.{argv[0]}", *argv[1:]],
+            capture_output=True, text=True, timeout=60,
+        )  # fmt: skip
+        lines = result.stderr.strip().splitlines()
+        assert result.returncode == 2 and len(lines) == 1 and needle in lines[0], result.stderr
+        assert not (tmp_path / "none").exists()

@@ -37,7 +37,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
         (["--no-such-flag"], "--no-such-flag"),
         (["--limits", "infinite"], "--limits"),
         (["--v0", "0", "0", "1e9", "--duration", "0.5"], "possible: a speed <="),
-        (["--scenario", "random", "--seed", "-1"], "--seed must be an integer >= 0"),
+        (["--scenario", "random", "--seed", "-1"], "--seed: must be >= 0 (an integer), got -1"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(args, needle):

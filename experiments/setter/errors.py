@@ -10,3 +10,8 @@ class ScenarioError(InvalidArgumentError):
     hierarchy rooted at :class:`wbc.WbcError` (via ``InvalidArgumentError``, itself a
     ``ValueError``), so callers can catch either.
     """
+
+
+class CheckpointError(InvalidArgumentError):
+    """A study's checkpoint (``rows.csv``) cannot be read back: the message names the file, its
+    line and what to do."""

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from .errors import CheckpointError
 from .storage import write_bytes_atomically
 
 if TYPE_CHECKING:
@@ -173,7 +174,7 @@ def run_checkpointed(
     jobs skipped; after ``options.time_budget`` seconds no further row is waited for."""
     done: dict[Hashable, Row] = {}
     if options.resume and csv_path.exists():
-        done = {key_of_row(row): row for row in read_rows(csv_path)}
+        done = {key_of_row(row): row for row in read_rows(csv_path, key_of_row)}
     todo = [job for job, key in zip(jobs, keys, strict=True) if key not in done]
     last_write = started = time.monotonic()
 
@@ -226,10 +227,39 @@ def _parse(value: str) -> Any:
     return value
 
 
-def read_rows(path: Path) -> list[Row]:
-    """Rows back from a ``rows.csv`` (types restored)."""
-    with path.open(newline="") as stream:
-        return [{k: _parse(v) for k, v in row.items()} for row in csv.DictReader(stream)]
+def read_rows(path: Path, key_of_row: Callable[[Row], Hashable] | None = None) -> list[Row]:
+    """Rows back from a ``rows.csv`` (types restored).
+
+    Raises :class:`~experiments.setter.errors.CheckpointError`, naming the file and its line, if
+    a line does not have one field per column (a file cut short, or written by something else),
+    or if ``key_of_row`` (a study's row key) cannot read a row.
+    """
+    rows = []
+    try:
+        with path.open(newline="") as stream:
+            reader = csv.DictReader(stream)
+            for row in reader:
+                where = f"{path}, line {reader.line_num}"
+                if None in row or None in row.values():  # extra fields, or missing ones
+                    fields = sum(v is not None for k, v in row.items() if k is not None)
+                    fields += len(row.get(None) or ())
+                    raise CheckpointError(
+                        f"{where}: {fields} fields for "
+                        f"{len(reader.fieldnames or ())} columns; delete the file or that line"
+                    )
+                parsed = {k: _parse(v) for k, v in row.items()}
+                if key_of_row is not None:
+                    try:
+                        key_of_row(parsed)
+                    except (KeyError, TypeError, ValueError) as error:
+                        raise CheckpointError(
+                            f"{where}: not a row of this study ({type(error).__name__}: "
+                            f"{error}); delete the file or that line"
+                        ) from None
+                rows.append(parsed)
+    except (UnicodeDecodeError, csv.Error) as error:
+        raise CheckpointError(f"{path} is not a rows file ({error}); delete it") from None
+    return rows
 
 
 def comparable(rows: Sequence[Row]) -> list[Row]:
