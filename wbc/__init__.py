@@ -11,6 +11,7 @@ from .configuration import Configuration
 from .constraints import CollisionAvoidance, InequalityConstraint
 from .controller import SOLVERS, Controller, Fallback, TickResult, TickTimings, VelocityController
 from .exceptions import (
+    ArgumentError,
     InvalidArgumentError,
     ModelMismatchError,
     NonFiniteTaskError,
@@ -61,6 +62,7 @@ first_run.install()  # one line on stderr while numba compiles the kernels (a co
 
 __all__ = [
     "SOLVERS",
+    "ArgumentError",
     "Box",
     "CollisionAvoidance",
     "ComTask",

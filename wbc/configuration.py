@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from .arguments import checked_arguments
 from .exceptions import InvalidArgumentError, UnknownNameError
 from .placements import placement_copy, placement_view, rotation_of
 from .validation import as_finite_vector, finite_vector
@@ -33,6 +34,7 @@ class Configuration:
     Linear rows are in m/s per unit joint velocity, angular rows in rad/s.
     """
 
+    @checked_arguments
     def __init__(self, model: pin.Model, q: ArrayLike | None = None) -> None:
         if not isinstance(model, pin.Model):
             raise InvalidArgumentError(

@@ -21,6 +21,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from .arguments import checked_arguments
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, SolverError, UnknownNameError
 from .gates import BandGate
@@ -163,6 +164,7 @@ class Controller:
         hierarchy on every tick (docs/hierarchy.md).
     """
 
+    @checked_arguments
     def __init__(
         self,
         config: Configuration,

@@ -29,6 +29,11 @@ class InvalidArgumentError(WbcError, ValueError):
     """An argument has the wrong shape, is not finite, or is out of its valid range."""
 
 
+class ArgumentError(InvalidArgumentError, TypeError):
+    """A constructor's argument is missing, unknown, or of the wrong type (the message names it,
+    and gives the signature). Also a ``TypeError``, what Python raises for the same mistakes."""
+
+
 class UnknownNameError(WbcError, KeyError):
     """A name (frame, joint, solver, ordering...) is not one of the valid names.
 

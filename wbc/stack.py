@@ -11,6 +11,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from .arguments import checked_dataclass
 from .configuration import Configuration
 from .constraints import InequalityConstraint
 from .exceptions import InvalidArgumentError, ModelMismatchError, TaskShapeError
@@ -46,6 +47,7 @@ def check_item(item: object) -> StackItem:
     return item
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class Level:
     """One priority level: tasks (or rows of tasks) stacked into one least-squares objective."""

@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError, ModelMismatchError
 from ..placements import placement_copy, placement_view
@@ -120,6 +121,7 @@ class CollisionAvoidance:
     Jacobians :meth:`~wbc.Configuration.update` computed, in one compiled call for all of them.
     """
 
+    @checked_arguments
     def __init__(
         self,
         model: pin.Model,

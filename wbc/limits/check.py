@@ -22,10 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_dataclass
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_matrix, as_finite_vector, as_positive
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class KinematicLimits:
     """Per-coordinate joint limits, shape ``(n,)`` each (read-only arrays).

@@ -15,6 +15,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..solver.kernels import Box
@@ -37,6 +38,7 @@ class CommandHistory:
         Commands issued since the last :meth:`reset` (0: the robot is at rest).
     """
 
+    @checked_arguments
     def __init__(self, nv: int) -> None:
         self.velocity = np.zeros(nv)
         self.acceleration = np.zeros(nv)

@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector, as_nonnegative, as_positive
@@ -98,6 +99,7 @@ class MotionLimit:
 
     name = "motion"
 
+    @checked_arguments
     def __init__(
         self,
         model: pin.Model,

@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector, as_nonnegative
@@ -160,6 +161,7 @@ class PositionLimit:
 
     name = "position"
 
+    @checked_arguments
     def __init__(
         self, model: pin.Model, margin: float = 0.0, bound_translations: bool = True
     ) -> None:

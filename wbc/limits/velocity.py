@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from .limit import Box, CommandHistory
@@ -25,6 +26,7 @@ class VelocityLimit:
 
     name = "velocity"
 
+    @checked_arguments
     def __init__(self, model: pin.Model, velocity_limit: ArrayLike | None = None) -> None:
         nv = model.nv
         if velocity_limit is None:

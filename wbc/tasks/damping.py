@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from .task import Task
 
@@ -34,6 +35,7 @@ class DampingTask(Task):
         <wbc.tasks.task.Task.weight>`; per joint: which joints to keep still first).
     """
 
+    @checked_arguments
     def __init__(
         self, config: Configuration, name: str = "damping", weight: ArrayLike = 1.0
     ) -> None:

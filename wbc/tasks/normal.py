@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
@@ -41,6 +42,7 @@ class NormalTask(CompiledTask):
 
     dimension = 2
 
+    @checked_arguments
     def __init__(
         self,
         config: Configuration,

@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
@@ -58,6 +59,7 @@ class OrientationTask(CompiledTask):
 
     dimension = 3
 
+    @checked_arguments
     def __init__(
         self,
         config: Configuration,

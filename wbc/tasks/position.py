@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..validation import as_finite_vector
 from .kernels import position_terms
@@ -21,6 +22,7 @@ class PositionTask(CompiledTask):
 
     dimension = 3
 
+    @checked_arguments
     def __init__(
         self,
         config: Configuration,

@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..validation import as_finite_vector
 from .task import Task
@@ -19,6 +20,7 @@ class PostureTask(Task):
     (:attr:`Task.weight <wbc.tasks.task.Task.weight>`).
     """
 
+    @checked_arguments
     def __init__(
         self,
         config: Configuration,

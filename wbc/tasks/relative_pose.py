@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from .frame import as_se3
@@ -46,6 +47,7 @@ class RelativePoseTask(CompiledTask):
 
     dimension = 6
 
+    @checked_arguments
     def __init__(
         self,
         config: Configuration,

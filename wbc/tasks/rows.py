@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from ..arguments import checked_arguments
 from ..exceptions import InvalidArgumentError
 from .task import Task
 
@@ -29,6 +30,7 @@ class TaskRows:
         Label; ``"<parent name>[rows]"`` by default.
     """
 
+    @checked_arguments
     def __init__(self, task: Task, rows: Sequence[int], name: str | None = None) -> None:
         if not isinstance(task, Task):
             raise InvalidArgumentError(f"task must be a Task, got {type(task).__name__}")

@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_nonnegative
@@ -86,6 +87,7 @@ class Task(ABC):
 
     dimension: int
 
+    @checked_arguments
     def __init__(
         self, gain: float, name: str, model: pin.Model | None = None, weight: ArrayLike = 1.0
     ) -> None:
