@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,6 +21,7 @@ from experiments.mujoco.signals import (
 )
 from experiments.setter.ball import BallWorld
 from experiments.setter.errors import ScenarioError
+from experiments.setter.interruption import Interruption
 from experiments.setter.plausible import throw_problem
 from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
 from experiments.setter.set_reach import planned_impacts
@@ -347,18 +349,35 @@ def _number(value: float | None) -> str:
     return "n/a" if value is None else f"{value:.4g}"
 
 
+def interrupted_line(
+    interruption: Interruption, summary: dict[str, Any], written: list[Path | None]
+) -> str:
+    """The one line an interrupted run prints: the signal, when, the braking, the files."""
+    files = ", ".join(str(path) for path in written if path is not None)
+    return (
+        f"interrupted by {interruption.signal.name if interruption.signal else '?'} at "
+        f"t = {summary['ticks'] * summary['settings']['dt']:.3f} s: braked to rest in "
+        f"{summary['braking_ticks']} ticks; " + (f"wrote {files}" if files else "nothing written")
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for a bad argument)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     check_arguments(parser, args)
+    # SIGINT/SIGTERM end the episode through its braking (exit 128 + N); the real pair's driver
+    # (--sim franka, --robot-ip) stops its arm processes itself.
+    own = args.sim in ("kinematic", "mujoco") and args.robot_ip is None
+    interruption = Interruption() if own else None
     try:
-        return _run(args)
+        with interruption or contextlib.nullcontext():
+            return _run(args, interruption)
     except (ScenarioError, WbcError) as error:
         parser.error(str(error))  # the parser's prefix: one for every error of the tool
 
 
-def _run(args: argparse.Namespace) -> int:
+def _run(args: argparse.Namespace, interruption: Interruption | None = None) -> int:
     from experiments.mujoco.signals import make_simulator, signal_summary
     from experiments.setter.collisions import closest_approach
     from experiments.setter.episode import run_episode
@@ -410,11 +429,12 @@ def _run(args: argparse.Namespace) -> int:
             log = run_episode(
                 robot, throw, settings, world, args.duration, observer=scene,
                 collision_model=collision_model, record_conditions=True, simulator=simulator,
+                interrupt=interruption,
             )  # fmt: skip
         else:
             log = run_rally_episode(
                 robot, throw, rally, settings, world, args.duration, scene,
-                record_conditions=True, simulator=simulator,
+                record_conditions=True, simulator=simulator, interrupt=interruption,
             )  # fmt: skip
         finish = getattr(simulator, "finish", None)
         if finish is not None:  # the driver's last command: motion finished, at rest
@@ -430,6 +450,9 @@ def _run(args: argparse.Namespace) -> int:
             save_json(args.json, summary)
         if args.log:
             save_log_arrays(args.log, log)
+        if interruption is not None and interruption.signal is not None:
+            print(interrupted_line(interruption, summary, [args.json, args.log]), flush=True)
+            return interruption.exit_status
         figures = write_episode_figures(log, robot.model, args.plots) if args.plots else []
         print_summary(summary)
         for path in (args.json, args.log, *figures):
@@ -439,6 +462,8 @@ def _run(args: argparse.Namespace) -> int:
             scene.save_replay(str(args.html))  # last: a viewer failure loses nothing else
             print(f"wrote {args.html}")
         if scene is not None and args.keep_open:
+            if interruption is not None:
+                interruption.release()  # Ctrl-C ends the serving, as it says
             print(f"episode over; serving {scene.url} until Ctrl-C", flush=True)
             scene.keep_open()
     finally:

@@ -9,6 +9,8 @@ arms to rest, so the last logged command is exactly zero. The ticks are run by
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import pinocchio as pin
 
 from robots import DualPanda
@@ -76,6 +78,7 @@ def run_episode(
     record_conditions: bool = False,
     collision_model: pin.GeometryModel | None = None,
     simulator: World | None = None,
+    interrupt: Callable[[], bool] | None = None,
 ) -> EpisodeLog:
     """Throw the ball and run the setter for ``duration`` seconds (at ``settings.dt``), then
     (Panda limits) brake to rest.
@@ -92,6 +95,8 @@ def run_episode(
     :func:`robots.add_obstacle`); :func:`robots.setter_collision_model` when omitted.
     ``simulator``: the world that moves the robot and the ball (its contact physics makes the
     impacts); a :class:`~experiments.setter.world.KinematicWorld` of ``world`` when omitted.
+    ``interrupt``: asked after each control tick; True ends the episode through the braking
+    (:class:`~experiments.setter.interruption.Interruption`).
     """
     settings = settings or SetterSettings()
     world = world or BallWorld()
@@ -104,5 +109,5 @@ def run_episode(
     plant = start_world(robot, throw, world, settings.dt, simulator)
     belief = BallBelief(world.gravity)
     stop = stop_rule(stop_after_impacts, stop_below)
-    run_loop(setter, belief, plant, log, n_ticks, world.restitution, observer, stop)
+    run_loop(setter, belief, plant, log, n_ticks, world.restitution, observer, stop, interrupt)
     return log

@@ -26,6 +26,11 @@ from .world import Impact
 
 #: Task names in the order of the condition-number columns of the log.
 TASK_NAMES = ("closed_chain", "normal", "position", "posture")
+#: How an episode's control ticks end (the summary's ``ended``): ``completed`` (every tick of
+#: the duration ran), ``stopped`` (the episode's stop rule: the ball below the table, or the
+#: N-th impact of a sweep), ``reflex`` (the world's reflex stopped the robot: no braking),
+#: ``interrupted`` (SIGINT or SIGTERM: the braking follows).
+ENDINGS = ("completed", "stopped", "reflex", "interrupted")
 
 
 @dataclass
@@ -51,6 +56,8 @@ class EpisodeLog:
     record_conditions: bool = False
     #: The world's reflex that ended the episode (:meth:`Reflex.as_dict`), else None.
     reflex: dict[str, Any] | None = None
+    #: How the control ticks ended: one of :data:`ENDINGS`.
+    ended: str = "completed"
     _check: CommandCheck | None = field(default=None, repr=False)
 
     def record_impact(self, impact: Impact, plan: PlanRecord | None) -> None:
@@ -116,6 +123,7 @@ class EpisodeLog:
             "bounces": len(self.impacts),
             "xy_speed_after_first_impact": None if first is None else first["xy_speed_after"],
             "plans": self.plans,
+            "ended": self.ended,
             "reflex": self.reflex,
             "closed_chain_error_max": float(np.max(chain)),
             "closed_chain_position_error_max": float(np.max(a["chain_position_error"])),

@@ -13,7 +13,9 @@ Each control tick at time ``t``:
 5. after an impact the setter plans the next one at once; otherwise, when the belief has news,
    it may revise its plan (:meth:`BallSetter.revise`);
 6. the row of the tick is logged; a reflex of the world (the robot stopped itself) ends the
-   episode there, without braking.
+   episode there, without braking; an interruption (``interrupt``: Ctrl-C or SIGTERM,
+   :class:`~experiments.setter.interruption.Interruption`) or the episode's stop rule ends the
+   control ticks there, and the braking follows. ``log.ended`` says which.
 
 With the Panda's limits, braking ticks follow the last control tick
 (:class:`~experiments.setter.braking.ChainAwareBrake`), through the world too, until the arms
@@ -62,6 +64,7 @@ def run_loop(
     restitution: float,
     observer: Observer | None = None,
     stop: StopRule | None = None,
+    interrupt: Callable[[], bool] | None = None,
 ) -> None:
     """Run up to ``n_ticks`` control ticks (then, with the Panda's limits, the braking ticks)
     from the world's current state, filling ``log`` (its arrays have ``n_ticks`` rows).
@@ -124,8 +127,12 @@ def run_loop(
         if observer is not None:
             observer(t, setter, ball)
         if step.reflex is not None:  # the robot stopped itself: the episode is over
-            log.reflex = step.reflex.as_dict()
-        if log.reflex is not None or (stop is not None and stop(log, ball)):
+            log.reflex, log.ended = step.reflex.as_dict(), "reflex"
+        elif interrupt is not None and interrupt():
+            log.ended = "interrupted"
+        elif stop is not None and stop(log, ball):
+            log.ended = "stopped"
+        if log.ended != "completed":
             ran = k + 1
             break
     if conditions is not None:

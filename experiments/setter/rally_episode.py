@@ -12,6 +12,7 @@ the apexes the ball reached in the log against the plan (:func:`measured_apex_er
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -169,6 +170,7 @@ def run_rally_episode(
     record_conditions: bool = False,
     simulator: World | None = None,
     collision_model: pin.GeometryModel | None = None,
+    interrupt: Callable[[], bool] | None = None,
 ) -> RallyLog:
     """Throw the ball and rally for ``duration`` s, then (Panda limits) brake to rest.
 
@@ -177,7 +179,8 @@ def run_rally_episode(
     ``simulator``: the world that moves the robot and the ball; a
     :class:`~experiments.setter.world.KinematicWorld` of ``world`` when omitted.
     ``collision_model``: the setter's collision geometries (:func:`robots.setter_collision_model`
-    when omitted).
+    when omitted). ``interrupt``: asked after each control tick; True ends the episode through
+    the braking (:class:`~experiments.setter.interruption.Interruption`).
     """
     settings = settings or SetterSettings()
     world = world or BallWorld()
@@ -191,7 +194,8 @@ def run_rally_episode(
     log.record_conditions = record_conditions
     plant = start_world(robot, throw, world, settings.dt, simulator)
     belief = BallBelief(g, rally.camera, rally.seed, e if rally.estimate_restitution else None)
-    run_loop(setter, belief, plant, log, n_ticks, e, observer, stop_rule(None, stop_below))
+    stop = stop_rule(None, stop_below)
+    run_loop(setter, belief, plant, log, n_ticks, e, observer, stop, interrupt)
     if belief.estimator is not None:
         log.restitution_estimates = list(belief.estimator.history)
     if belief.camera is not None:
