@@ -119,5 +119,5 @@ class Custom(wbc.Task):
 
 
 def test_a_user_task_gets_the_base_s_checks():
-    with pytest.raises(ArgumentError, match="^Custom: .*'no_such'"):
+    with pytest.raises(ArgumentError, match=r"^Custom: .*'no_such'"):
         Custom.__bases__[0].__init__(Custom.__new__(Custom), 1.0, "x", no_such=1)

@@ -57,3 +57,31 @@ def test_a_binary_file_is_not_a_rows_file(tmp_path):
     csv.write_bytes(b"\xff\xfe\x00garbage")
     with pytest.raises(CheckpointError, match="is not a rows file"):
         read_rows(csv, _key)
+
+
+def interrupting(job: int) -> dict[str, int]:
+    """A job run in a worker: jobs 2 and 15 send the study SIGINT (2, as Ctrl-C would) or
+    SIGTERM (15), then hang."""
+    import os
+    import time
+
+    if job in (2, 15):
+        time.sleep(1.0)  # the study has job 1's row by then
+        os.kill(os.getppid(), job)
+        time.sleep(600)  # ended by the study, or this test hangs
+    return square(job)
+
+
+@pytest.mark.parametrize(("number", "name"), [(2, "SIGINT"), (15, "SIGTERM")])
+def test_an_interrupted_study_keeps_its_rows_and_resumes(tmp_path, capsys, number, name):
+    csv = tmp_path / "rows.csv"
+    jobs = [1, number, 3]
+    with pytest.raises(SystemExit) as exit_info:
+        run_checkpointed(jobs, jobs, _key, csv, CheckpointOptions(1, progress=False), interrupting)
+    assert exit_info.value.code == 128 + number
+    line = capsys.readouterr().err.strip().splitlines()[-1]
+    assert line.startswith(f"interrupted by {name}: 1 finished rows kept in") and "other 2" in line
+    assert [row["job"] for row in read_rows(csv, _key)] == [1]
+    options = CheckpointOptions(1, resume=True, progress=False)
+    rows = run_checkpointed(jobs, jobs, _key, csv, options, square)
+    assert [row["square"] for row in rows] == [1, number * number, 9]

@@ -23,7 +23,9 @@ import functools
 import io
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Hashable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
@@ -109,12 +111,49 @@ def open_executor(
     import multiprocessing
 
     count = workers or os.cpu_count() or 1
-    with ProcessPoolExecutor(count, mp_context=multiprocessing.get_context("spawn")) as pool:
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(
+        count, mp_context=context, initializer=_leave_signals_to_parent
+    ) as pool:
         try:
             yield pool
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the running jobs are dropped
+            pool.shutdown(wait=False, cancel_futures=True)
+            for child in multiprocessing.active_children():
+                child.terminate()
+            raise
         except BaseException:
             pool.shutdown(wait=False, cancel_futures=True)  # the running jobs still finish
             raise
+
+
+def _leave_signals_to_parent() -> None:
+    """A worker's start: Ctrl-C (sent to the terminal's whole process group) is the parent's to
+    handle; the parent ends the workers."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt() -> Iterator[list[int]]:
+    """While a study waits for rows, SIGTERM raises ``KeyboardInterrupt`` as SIGINT does; the
+    list yielded holds the signal that came (in the main thread only: elsewhere, nothing)."""
+    came: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield came
+        return
+
+    def interrupt(number: int, frame: object) -> None:
+        came.append(number)
+        raise KeyboardInterrupt
+
+    previous = {
+        number: signal.signal(number, interrupt) for number in (signal.SIGINT, signal.SIGTERM)
+    }
+    try:
+        yield came
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
 
 
 def run_jobs(
@@ -171,7 +210,11 @@ def run_checkpointed(
     """Run (or finish) ``jobs`` (``keys[i]`` names job i; ``key_of_row`` names a row's job),
     checkpointing the rows to ``csv_path`` atomically; returns every finished row in the order
     of the jobs. With ``options.resume`` the rows already in ``csv_path`` are kept and their
-    jobs skipped; after ``options.time_budget`` seconds no further row is waited for."""
+    jobs skipped; after ``options.time_budget`` seconds no further row is waited for.
+
+    SIGINT or SIGTERM (in the main thread) ends the run: the finished rows are written, the
+    running jobs dropped (the local workers ended), one line goes to stderr and the process
+    exits with 128 + the signal's number (``SystemExit``); ``--resume`` goes on from there."""
     done: dict[Hashable, Row] = {}
     if options.resume and csv_path.exists():
         done = {key_of_row(row): row for row in read_rows(csv_path, key_of_row)}
@@ -192,14 +235,23 @@ def run_checkpointed(
             last_write = time.monotonic()
 
     if todo:
-        with open_executor(options.workers, options.dask_address) as executor:
+        with _terminate_as_interrupt() as came:
             try:
-                run_jobs(todo, executor, options.progress, on_row, options.description, function)
-            except BudgetExceededError:
-                print(f"time budget of {options.time_budget} s reached: {len(done)} rows kept",
-                      file=sys.stderr)  # fmt: skip
-            finally:
-                write_bytes_atomically(csv_path, rows_to_csv(ordered()))
+                with open_executor(options.workers, options.dask_address) as executor:
+                    try:
+                        run_jobs(todo, executor, options.progress, on_row, options.description,
+                                 function)  # fmt: skip
+                    except BudgetExceededError:
+                        print(f"time budget of {options.time_budget} s reached: {len(done)} "
+                              "rows kept", file=sys.stderr)  # fmt: skip
+                    finally:
+                        write_bytes_atomically(csv_path, rows_to_csv(ordered()))
+            except KeyboardInterrupt:  # the study's ending: one line, status 128 + N
+                number = came[0] if came else signal.SIGINT
+                print(f"interrupted by {signal.Signals(number).name}: {len(done)} finished rows "
+                      f"kept in {csv_path}; --resume runs the other {len(keys) - len(done)}",
+                      file=sys.stderr, flush=True)  # fmt: skip
+                raise SystemExit(128 + int(number)) from None
     return ordered()
 
 
