@@ -24,6 +24,7 @@ nav:
   - Examples: examples.md
   - Your robot: your-robot.md
   - Outputs: outputs.md
+  - A Dask cluster: cluster.md
   - API reference:
       - wbc: api/wbc.md
       - wbc.tasks: api/tasks.md

@@ -151,6 +151,19 @@ def check_rows(
             parser.error(str(error))
 
 
+def check_cluster(parser: argparse.ArgumentParser, address: str | None) -> None:
+    """Exit through ``parser.error`` (one line naming the fix, status 2) unless the Dask scheduler
+    at ``address`` (None: no cluster) has workers that import the jobs
+    (:func:`experiments.setter.cluster.cluster_problem`)."""
+    if address is None:
+        return
+    from experiments.setter.cluster import cluster_problem
+
+    problem = cluster_problem(address)
+    if problem is not None:
+        parser.error(problem)
+
+
 def check_duration(parser: argparse.ArgumentParser, duration: float, dt: float) -> None:
     """Exit through ``parser.error`` unless ``--duration`` is a finite number > 0 whose log at
     ``dt`` can be allocated."""

@@ -30,6 +30,7 @@ from typing import Any
 from experiments.cli import (
     OUT,
     OneLineParser,
+    check_cluster,
     check_duration,
     check_outputs,
     check_rows,
@@ -158,6 +159,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_outputs(parser, files=[("--out", args.out / "summary.json")])
     else:
         check_outputs(parser, folders=[("--out", args.out)])
+        check_cluster(parser, args.dask)
     jobs = build_jobs(
         args.throws, args.gravity, args.solvers, args.duration, args.max_bounces,
         args.bounces_for, args.seed_offset, args.limits,

@@ -27,6 +27,7 @@ from typing import Any
 from experiments.cli import (
     OUT,
     OneLineParser,
+    check_cluster,
     check_duration,
     check_outputs,
     check_rows,
@@ -141,6 +142,8 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
     if args.summary_only or args.resume:
         check_rows(parser, args.out / "rows.csv", key_of_row)
     check_outputs(parser, files=[("--html", args.html)], folders=[("--out", args.out)])
+    if not args.summary_only:
+        check_cluster(parser, args.dask)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -28,6 +28,7 @@ import numpy as np
 from experiments.cli import (
     OUT,
     OneLineParser,
+    check_cluster,
     check_duration,
     check_outputs,
     check_rows,
@@ -179,6 +180,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.resume:
         check_rows(parser, args.out / "rows.csv", key_of_row)
     check_outputs(parser, folders=[("--out", args.out)])
+    check_cluster(parser, args.dask)
     jobs = [
         SoakJob(seed=args.seed_offset + index, gravity=args.gravity, solver=args.solver,
                 duration=args.duration, max_bounces=1, record_conditions=False,

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OUT, OneLineParser, check_duration, check_outputs, count
+from experiments.cli import OUT, OneLineParser, check_cluster, check_duration, check_outputs, count
 from experiments.setter.episode_job import EpisodeJob, summary_row
 from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
@@ -189,6 +189,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     check_duration(parser, args.duration, SetterSettings.dt)
     check_outputs(parser, folders=[("--out", args.out)])
+    check_cluster(parser, args.dask)
     from experiments.setter.plots import plot_velocity_grid
 
     cases = [
