@@ -294,7 +294,7 @@ def print_summary(summary: dict[str, Any]) -> None:
         ("ticks (unsolved)", f"{summary['ticks']} ({summary['unsolved_ticks']})"),
         ("tick time median (ms)", f"{1e3 * summary['tick_time_median']:.3f}"),
     ]  # fmt: skip
-    if "consecutive_sets" in summary:
+    if summary.get("consecutive_sets") is not None:
         height, sideways = summary["apex_height_error"], summary["apex_xy_error"]
         rows += [
             ("consecutive sets (longest in band)",
@@ -378,11 +378,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace, interruption: Interruption | None = None) -> int:
-    from experiments.mujoco.signals import make_simulator, signal_summary
+    from experiments.mujoco.signals import make_simulator, signal_summary, world_options
     from experiments.setter.collisions import closest_approach
     from experiments.setter.episode import run_episode
     from experiments.setter.plots import write_episode_figures
-    from experiments.setter.rally_episode import run_rally_episode
+    from experiments.setter.rally_episode import RALLY_KEYS, run_rally_episode
     from experiments.setter.scenarios import pole_collision_model
     from experiments.setter.set_reach import set_goal_problem
     from experiments.setter.setter import BallSetter
@@ -439,7 +439,8 @@ def _run(args: argparse.Namespace, interruption: Interruption | None = None) -> 
         finish = getattr(simulator, "finish", None)
         if finish is not None:  # the driver's last command: motion finished, at rest
             finish()
-        summary = {**log.summary(), "sim": args.sim, "world_options": options.as_dict(),
+        summary = {**dict.fromkeys(RALLY_KEYS), **log.summary(), "sim": args.sim,
+                   "world_options": world_options(args.sim, options),
                    **signal_summary(log.arrays, log.impacts)}  # fmt: skip
         closest = closest_approach(robot, log.arrays["q"], collision_model)
         summary["collision_distance_min"] = {

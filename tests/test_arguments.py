@@ -74,21 +74,21 @@ def test_an_unknown_argument_is_named(name):
 
 #: Classes whose first argument is a model, a configuration or a task: given a string instead.
 TYPED_FIRST = {
-    "CollisionAvoidance": "model must be a pinocchio.Model",
-    "ComTask": "config must be a wbc.configuration.Configuration",
-    "Configuration": "model must be a pinocchio.Model",
-    "Controller": "config must be a wbc.configuration.Configuration",
-    "DampingTask": "config must be a wbc.configuration.Configuration",
-    "FrameTask": "config must be a wbc.configuration.Configuration",
-    "MotionLimit": "model must be a pinocchio.Model",
-    "NormalTask": "config must be a wbc.configuration.Configuration",
-    "OrientationTask": "config must be a wbc.configuration.Configuration",
-    "PositionLimit": "model must be a pinocchio.Model",
-    "PositionTask": "config must be a wbc.configuration.Configuration",
-    "PostureTask": "config must be a wbc.configuration.Configuration",
-    "RelativePoseTask": "config must be a wbc.configuration.Configuration",
-    "TaskRows": "task must be a wbc.tasks.task.Task",
-    "VelocityLimit": "model must be a pinocchio.Model",
+    "CollisionAvoidance": "model must be a Model \\(pinocchio.Model\\)",
+    "ComTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
+    "Configuration": "model must be a Model \\(pinocchio.Model\\)",
+    "Controller": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
+    "DampingTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
+    "FrameTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
+    "MotionLimit": "model must be a Model \\(pinocchio.Model\\)",
+    "NormalTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
+    "OrientationTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
+    "PositionLimit": "model must be a Model \\(pinocchio.Model\\)",
+    "PositionTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
+    "PostureTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
+    "RelativePoseTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
+    "TaskRows": "task must be a Task \\(wbc.tasks.task.Task\\)",
+    "VelocityLimit": "model must be a Model \\(pinocchio.Model\\)",
 }
 
 

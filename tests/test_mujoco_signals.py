@@ -7,7 +7,13 @@ import pytest
 
 from experiments import rally, set_ball
 from experiments.mujoco.contact import CONTACT_STEP
-from experiments.mujoco.signals import make_simulator, signal_rows, signal_summary, sim_refusal
+from experiments.mujoco.signals import (
+    SIGNAL_KEYS,
+    make_simulator,
+    signal_rows,
+    signal_summary,
+    sim_refusal,
+)
 from experiments.mujoco.world import MujocoWorld
 from experiments.setter.ball import BallWorld
 from experiments.setter.rally_episode import RallyOptions, run_rally_episode
@@ -67,7 +73,7 @@ def test_the_measured_apex_is_near_the_plan(rally_log):
 
 def test_a_kinematic_log_has_no_physics_statistics(dual_panda):
     assert make_simulator("kinematic", dual_panda, BallWorld(), 0.002) is None
-    assert signal_summary({"t": np.zeros(3)}) == {}
+    assert signal_summary({"t": np.zeros(3)}) == dict.fromkeys(SIGNAL_KEYS)  # every key, null
     assert signal_rows({}) == []
 
 

@@ -107,7 +107,7 @@ def test_unwritable_output_is_refused_before_simulating(option, kind, tmp_path, 
 
 def test_good_values_reach_the_episode(tmp_path, monkeypatch):
     seen = []
-    monkeypatch.setattr(set_ball, "_run", lambda args: seen.append(args) or 0)
+    monkeypatch.setattr(set_ball, "_run", lambda args, interruption=None: seen.append(args) or 0)
     argv = ["--scenario", "random", "--seed", "7", "--dt", str(set_ball.MAX_DT)]
     assert main([*argv, "--json", str(tmp_path / "new" / "s.json"), "--plots", str(tmp_path)]) == 0
     assert seen[0].seed == 7

@@ -67,7 +67,8 @@ def checked_arguments(init: Init) -> Init:
                 )
                 if not isinstance(value, expected):
                     raise ArgumentError(
-                        f"{owner}: {name} must be a {module}.{kind}, got {type(value).__name__}"
+                        f"{owner}: {name} must be a {kind} ({module}.{kind}), got "
+                        f"{type(value).__name__}"
                     )
         init(self, *args, **kwargs)
 

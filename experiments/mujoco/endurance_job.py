@@ -102,7 +102,7 @@ def run_endurance_job(job: EnduranceJob, models: SetterModels) -> dict[str, Any]
     e_world = options.restitution if options.restitution is not None else job.restitution
     contact = {
         f"{name}_max": max(
-            (float(i[key]) for i in summary["impacts"] if key in i), default=math.nan
+            (float(i[key]) for i in summary["impacts"] if i.get(key) is not None), default=math.nan
         )
         for name, key in CONTACT_KEYS.items()
     }

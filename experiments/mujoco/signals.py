@@ -175,6 +175,33 @@ def _quantiles(values: NDArray[np.float64]) -> dict[str, float | None]:
     return quantiles(values[np.isfinite(values)], ("median", "p95", "max"), None)
 
 
+#: The keys of :func:`signal_summary`, in every episode summary (None where they do not apply).
+SIGNAL_KEYS = (
+    "torque_ratio_max", "torque_demand_ratio_max", "torque_saturated_ticks", "tracking_error",
+    "weld_force", "weld_torque", "paddle_contact_steps", "other_contact_steps", "internal_force",
+    "reflex_ratio_max", "late_cycles", "cycle_period_max", "contact_duration", "contact_depth",
+    "physics_steps", "extra_physics_steps", "extra_physics_steps_per_impact",
+    "coarse_contact_steps",
+)  # fmt: skip
+#: The world options (:meth:`SimOptions.as_dict`'s keys) that apply in each world: the kinematic
+#: world has only its own restitution; MuJoCo and the simulated pair (``franka``) all of them.
+WORLD_OPTIONS = {
+    "kinematic": ("restitution",),
+    "mujoco": ("restitution", "stiffness_scale", "joints", "collision_thresholds"),
+    "franka": ("restitution", "stiffness_scale", "joints", "collision_thresholds"),
+}
+
+
+def world_options(sim: str, options: SimOptions) -> dict[str, Any]:
+    """The world options of ``sim`` that apply to it (:data:`WORLD_OPTIONS`), as the world runs
+    them: the simulated pair always has a reflex (the driver sets libfranka's default
+    thresholds when none are given)."""
+    if sim == "franka" and options.thresholds is None:
+        options = dataclasses.replace(options, thresholds=CollisionThresholds())
+    given = options.as_dict()
+    return {key: given[key] for key in WORLD_OPTIONS[sim]}
+
+
 def signal_summary(
     arrays: dict[str, NDArray[Any]], impacts: Sequence[Mapping[str, Any]] = ()
 ) -> dict[str, Any]:
@@ -191,16 +218,18 @@ def signal_summary(
     and growth (:func:`~experiments.mujoco.squeeze.internal_force_summary`);
     ``reflex_ratio_max``: the largest external torque or hand wrench component over its
     collision threshold on any physics step (None without a reflex monitor). Through the
-    Franka driver (``cycle_period`` logged): ``late_cycles``, the cycles whose ``Duration``
+    Franka driver (``cycle_period`` logged; else None): ``late_cycles``, the cycles whose ``Duration``
     exceeded one 1 ms cycle (a lost cycle), and ``cycle_period_max`` (s); ``contact_duration`` (s) and
     ``contact_depth`` (m, the ball's penetration) of the paddle impacts: median, p95, max;
     ``physics_steps``, the physics steps taken, ``extra_physics_steps`` those beyond one per
     servo period (the finer steps around the ball's contacts) and
     ``extra_physics_steps_per_impact``; ``coarse_contact_steps``, normal-size physics steps
     with the ball touching something (0: every contact was resolved finely).
+
+    Every key of :data:`SIGNAL_KEYS` is always there: all None in a kinematic run (no physics).
     """
     if "torque_ratio" not in arrays:
-        return {}
+        return dict.fromkeys(SIGNAL_KEYS)
     demand = np.nan_to_num(arrays["torque_demand_ratio"], nan=0.0)
     return {
         "torque_ratio_max": float(np.nanmax(arrays["torque_ratio"])),
@@ -221,9 +250,10 @@ def signal_summary(
 
 
 def _cycle_summary(periods: NDArray[np.float64] | None) -> dict[str, Any]:
-    """``late_cycles`` and ``cycle_period_max`` of the logged cycle periods (s), if any."""
+    """``late_cycles`` and ``cycle_period_max`` of the logged cycle periods (s); None without
+    (no Franka driver)."""
     if periods is None:
-        return {}
+        return {"late_cycles": None, "cycle_period_max": None}
     finite = periods[np.isfinite(periods)]
     return {
         "late_cycles": int(np.sum(finite > 1.5e-3)),
@@ -254,12 +284,12 @@ def _contact_statistics(
 
 
 def _values(impacts: Sequence[Mapping[str, Any]], key: str) -> NDArray[np.float64]:
-    return np.array([float(impact[key]) for impact in impacts if key in impact])
+    return np.array([float(impact[key]) for impact in impacts if impact.get(key) is not None])
 
 
 def signal_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
     """Lines of the printed summary for the MuJoCo statistics (none for a kinematic run)."""
-    if "torque_ratio_max" not in summary:
+    if summary.get("torque_ratio_max") is None:
         return []
 
     def spread(name: str, scale: float = 1.0) -> str:

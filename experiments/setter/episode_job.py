@@ -91,7 +91,9 @@ def summary_row(job: EpisodeJob, log: EpisodeLog) -> dict[str, Any]:
         "impact_time": math.nan if first is None else first["t"],
         "xy_speed_after": math.nan if first is None else first["xy_speed_after"],
         "position_error": math.nan if first is None else first["position_error"],
-        "normal_error": math.nan if first is None else first.get("normal_error", math.nan),
+        "normal_error": math.nan
+        if first is None or first["normal_error"] is None
+        else first["normal_error"],
         "bounces": log.run_length(TABLE_TOP),
         "in_time": bool(summary["plans"]) and bool(summary["plans"][0].get("in_time", False)),
         "executable": summary["executable"],

@@ -73,8 +73,7 @@ class EpisodeLog:
 
     def record_plan(self, record: PlanRecord | None, t: float, revision: bool = False) -> None:
         """Log a plan made at ``t`` (None: no impact ahead; ``revision``: a revised plan)."""
-        entry = plan_entry(record, t)
-        self.plans.append({**entry, "revision": True} if revision else entry)
+        self.plans.append({**plan_entry(record, t), "revision": revision})
 
     def run_length(
         self, floor: float, counts: Callable[[dict[str, Any]], bool] | None = None
@@ -295,10 +294,10 @@ def impact_entry(impact: Impact, plan: PlanRecord | None) -> dict[str, object]:
         "normal": impact.normal.tolist(),
         "paddle_velocity": impact.paddle_velocity.tolist(),
     }
-    if impact.contact_duration is not None:
-        entry["contact_duration"] = float(impact.contact_duration)
-    if impact.contact_depth is not None:
-        entry["contact_depth"] = float(impact.contact_depth)
+    duration, depth = impact.contact_duration, impact.contact_depth  # None: no physics
+    entry["contact_duration"] = None if duration is None else float(duration)
+    entry["contact_depth"] = None if depth is None else float(depth)
+    entry.update(planned_point=None, desired_normal=None, normal_error=None)  # no plan: null
     if plan is not None:
         entry["planned_point"] = plan.plan.point.tolist()
         entry["desired_normal"] = plan.plan.desired_normal.tolist()
@@ -309,9 +308,11 @@ def impact_entry(impact: Impact, plan: PlanRecord | None) -> dict[str, object]:
 
 
 def plan_entry(record: PlanRecord | None, t: float) -> dict[str, object]:
-    """The log entry of one plan (``found`` False: no impact ahead)."""
+    """The log entry of one plan (``found`` False: no impact ahead, the plan's fields null)."""
     if record is None:
-        return {"t": t, "found": False, "reachable": False}
+        empty = dict.fromkeys(("impact_time", "point", "desired_normal", "height_fallback",
+                               "reach_position_error", "reach_normal_error", "in_time"))  # fmt: skip
+        return {"t": t, "found": False, "reachable": False, **empty}
     return {
         "t": record.t,
         "found": True,

@@ -81,18 +81,30 @@ class RallyLog(EpisodeLog):
 def consecutive_sets(log: EpisodeLog, floor: float) -> int:
     """Sets (impacts of a set plan) from the first impact on, before the ball first falls below
     ``floor`` or meets the paddle without a plan (e.g. bouncing on a paddle sent home)."""
-    return log.run_length(floor, lambda impact: "apex_target" in impact)
+    return log.run_length(floor, lambda impact: impact.get("apex_target") is not None)
+
+
+#: The keys :func:`rally_summary` adds to an episode's summary (None in an episode without a set
+#: goal, where they do not apply).
+RALLY_KEYS = (
+    "rally", "consecutive_sets", "longest_in_band", "apex_height_error", "apex_xy_error",
+    "measured_apex_height_errors", "measured_apex_height_error", "measured_apex_height_bias",
+    "revisions", "restitution_model", "restitution_estimates", "camera_pictures",
+)  # fmt: skip
 
 
 def rally_summary(log: RallyLog) -> dict[str, Any]:
     """``consecutive_sets``, the longest run of impacts in the apex band, the apex errors'
     quantiles (absolute height error, x-y error; m) and the number of plan revisions."""
-    sets = [impact for impact in log.impacts if "apex_target" in impact]
+    sets = [impact for impact in log.impacts if impact.get("apex_target") is not None]
     heights = [abs(impact["apex_height_error"]) for impact in sets]
     sideways = [impact["apex_xy_error"] for impact in sets]
     run = longest = 0
     for impact in log.impacts:
-        good = "apex_target" in impact and abs(impact["apex_height_error"]) <= BAND_HEIGHT
+        good = (
+            impact.get("apex_target") is not None
+            and abs(impact["apex_height_error"]) <= BAND_HEIGHT
+        )
         run = run + 1 if good and impact["apex_xy_error"] <= BAND_XY else 0
         longest = max(longest, run)
     measured = measured_apex_errors(log)
@@ -126,7 +138,7 @@ def measured_apex_errors(log: EpisodeLog) -> list[float | None]:
     times = [float(impact["t"]) for impact in log.impacts] + [math.inf]
     errors: list[float | None] = []
     for impact, end in zip(log.impacts, times[1:], strict=True):
-        if "apex_target" not in impact:
+        if impact.get("apex_target") is None:
             continue
         window = height[(t > impact["t"]) & (t < end)]
         top = int(np.argmax(window)) if len(window) else 0
@@ -145,6 +157,17 @@ def set_impact_entry(impact: Impact, plan: PlanRecord | None, gravity: float) ->
     entry = impact_entry(impact, plan)
     apex = apex_of(impact.point, impact.velocity_after, gravity)
     entry.update(apex=apex.tolist())
+    entry.update(
+        dict.fromkeys(
+            (
+                "apex_target",
+                "apex_error",
+                "apex_height_error",
+                "apex_xy_error",
+                "planned_paddle_velocity",
+            )
+        )
+    )  # not a set: null
     if plan is not None and isinstance(plan.plan, SetPlan):
         error = apex - plan.plan.apex_target
         entry.update(

@@ -101,7 +101,7 @@ def run_rally_job(job: RallyJob, models: SetterModels, observer: Any = None) -> 
     )
     summary = log.summary()
     physics = signal_summary(log.arrays, log.impacts)
-    sets = [impact for impact in summary["impacts"] if "apex_target" in impact]
+    sets = [impact for impact in summary["impacts"] if impact.get("apex_target") is not None]
     reachable = bool(summary["plans"]) and bool(summary["plans"][0]["reachable"])
     return {
         "level": job.level,
@@ -131,7 +131,7 @@ def run_rally_job(job: RallyJob, models: SetterModels, observer: Any = None) -> 
 
 def _physics_columns(physics: dict[str, Any]) -> dict[str, Any]:
     """The MuJoCo statistics of a row (NaN for a kinematic run)."""
-    if not physics:
+    if physics["torque_ratio_max"] is None:  # a kinematic run: every physics key None
         return dict.fromkeys(PHYSICS_COLUMNS, math.nan)
     return {
         "torque_ratio_max": physics["torque_ratio_max"],
