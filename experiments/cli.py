@@ -140,9 +140,9 @@ def check_rows(
     parser: argparse.ArgumentParser, path: Path, key_of_row: Callable[[dict[str, Any]], Hashable]
 ) -> None:
     """Exit through ``parser.error`` if the checkpoint ``path`` exists and cannot be read back
-    (:func:`experiments.setter.sweep.read_rows`: the file and its line, one line, status 2)."""
+    (:func:`experiments.setter.checkpoint.read_rows`: the file and its line, one line, status 2)."""
+    from experiments.setter.checkpoint import read_rows
     from experiments.setter.errors import CheckpointError
-    from experiments.setter.sweep import read_rows
 
     if path.is_file():
         try:

@@ -69,7 +69,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     check_outputs(parser, folders=[("--out", args.out)])
-    from experiments.setter.sweep import rows_to_csv
+    from experiments.setter.checkpoint import rows_to_csv
 
     rows = scan(np.round(np.arange(-0.60, -0.345, 0.01), 3).tolist())
     lines = [

@@ -35,11 +35,11 @@ from experiments.cli import (
     natural,
 )
 from experiments.mujoco.signals import SIMS, sim_refusal
+from experiments.setter.checkpoint import CheckpointOptions, read_rows, run_checkpointed
 from experiments.setter.rally_results import markdown_table, plot_rally, summarise_rally
 from experiments.setter.rally_sweep import RallyJob, key_of_row
 from experiments.setter.setter import LIMIT_MODES, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
-from experiments.setter.sweep import CheckpointOptions, read_rows, run_checkpointed
 
 
 def rally_job(

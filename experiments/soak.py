@@ -35,15 +35,11 @@ from experiments.cli import (
     count,
     natural,
 )
+from experiments.setter.checkpoint import CheckpointOptions, run_checkpointed
 from experiments.setter.collisions import closest_approach
 from experiments.setter.episode_job import EpisodeJob
 from experiments.setter.setter import LIMIT_MODES, SETTER_SOLVERS, SetterSettings
-from experiments.setter.sweep import (
-    CheckpointOptions,
-    SetterModels,
-    run_checkpointed,
-    setter_models,
-)
+from experiments.setter.sweep import SetterModels, setter_models
 
 CHAIN_LIMIT = 1e-3  # m
 CLEARANCE_LIMIT = 0.005  # m: the setter's pairs closer than this count

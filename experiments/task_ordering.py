@@ -151,7 +151,7 @@ def check_targets(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def rows_csv(rows: Sequence[dict[str, Any]]) -> bytes:
-    from experiments.setter.sweep import rows_to_csv
+    from experiments.setter.checkpoint import rows_to_csv
 
     return rows_to_csv(rows)
 

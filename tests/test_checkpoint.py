@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from experiments.setter.checkpoint import CheckpointOptions, read_rows, run_checkpointed
 from experiments.setter.errors import CheckpointError
-from experiments.setter.sweep import CheckpointOptions, read_rows, run_checkpointed
 
 
 def square(job: int) -> dict[str, int]:

@@ -6,15 +6,9 @@ import numpy as np
 import pytest
 
 from experiments import monte_carlo
+from experiments.setter.checkpoint import read_rows, rows_to_csv
 from experiments.setter.episode_job import EpisodeJob
-from experiments.setter.sweep import (
-    comparable,
-    open_executor,
-    read_rows,
-    rows_to_csv,
-    run_job,
-    run_jobs,
-)
+from experiments.setter.sweep import comparable, open_executor, run_job, run_jobs
 
 
 def _small_jobs():

@@ -1,8 +1,8 @@
 """The Monte Carlo sweep's results: statistics, the summary table, CSV rows and CDF plots.
 
 A sweep's rows (one flat dict per episode, see :mod:`experiments.setter.sweep`) are written with
-:func:`~experiments.setter.sweep.rows_to_csv` and read back with
-:func:`~experiments.setter.sweep.read_rows`. :func:`summarise`
+:func:`~experiments.setter.checkpoint.rows_to_csv` and read back with
+:func:`~experiments.setter.checkpoint.read_rows`. :func:`summarise`
 reduces them per configuration (success rate over reachable throws with a 95% Wilson interval,
 median and 95th percentile of each error in :data:`ERROR_COLUMNS`), :func:`markdown_table`
 renders that summary and :func:`plot_cdfs` draws the error CDFs. :func:`complete_seeds` keeps an
