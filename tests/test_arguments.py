@@ -17,7 +17,8 @@ CHECKED = [
     "CollisionAvoidance", "ComTask", "CommandHistory", "Configuration", "Controller",
     "DampingTask", "FrameTask", "KinematicLimits", "Level", "MotionLimit", "NormalTask",
     "OrientationTask", "PositionLimit", "PositionTask", "PostureTask", "RelativePoseTask",
-    "TaskRows", "VelocityLimit",
+    "TaskRows", "VelocityLimit", "Arm", "DualArm", "HeldObject", "ObjectShape", "JointLimit",
+    "PublishedTable",
 ]  # fmt: skip
 #: Public classes left out, and why.
 EXEMPT = {
@@ -30,18 +31,35 @@ EXEMPT = {
     "LexicographicSolver": "wbc/solver, rewritten under issue 37: every argument has a default",
     "StackedLevels": "wbc/solver, rewritten under issue 37: to decorate there",
     "Task": "an abstract base: its checks run in each task's super().__init__",
+    "BoundingVolumes": "a NamedTuple of arrays, built by CollisionAvoidance",
+    "CommandCheck": "a result wbc.check_commands builds",
+    "Violation": "a result wbc.check_commands builds",
+    "PairDistance": "a result CollisionAvoidance builds",
+    "PairMinimum": "a result CollisionAvoidance builds",
+    "LevelLayout": "wbc/solver, rewritten under issue 37: to decorate there",
+    "ProxQPBackend": "wbc/solver, rewritten under issue 37: every argument has a default",
+    "QpsolversBackend": "wbc/solver, rewritten under issue 37: to decorate there",
+    "QPOutcome": "a result a backend builds",
 }
 
 
+#: The packages whose public classes (their ``__all__``) are listed here, by their names.
+PACKAGES = [wbc, wbc.constraints, wbc.limits, wbc.models, wbc.solver, wbc.tasks]
+
+
+def _class(name: str) -> type:
+    return next(getattr(package, name) for package in PACKAGES if hasattr(package, name))
+
+
 def _public_classes() -> list[str]:
-    names = []
-    for name in wbc.__all__:
-        value = getattr(wbc, name)
+    names = set()
+    for package, name in [(p, n) for p in PACKAGES for n in p.__all__]:
+        value = getattr(package, name)
         if not inspect.isclass(value) or issubclass(value, (BaseException, enum.Enum)):
             continue
         if Protocol in getattr(value, "__mro__", ()) or getattr(value, "_is_protocol", False):
             continue  # an extension point a user implements, never builds
-        names.append(name)
+        names.add(name)
     return sorted(names)
 
 
@@ -56,7 +74,7 @@ def _required(cls: type) -> list[str]:
 
 @pytest.mark.parametrize("name", CHECKED)
 def test_a_missing_argument_is_named(name):
-    cls = getattr(wbc, name)
+    cls = _class(name)
     with pytest.raises(ArgumentError) as error:
         cls()
     assert isinstance(error.value, WbcError) and isinstance(error.value, TypeError)
@@ -66,7 +84,7 @@ def test_a_missing_argument_is_named(name):
 
 @pytest.mark.parametrize("name", CHECKED)
 def test_an_unknown_argument_is_named(name):
-    cls = getattr(wbc, name)
+    cls = _class(name)
     arguments = {parameter: None for parameter in _required(cls)}
     with pytest.raises(ArgumentError, match=f"^{name}: .*'no_such_argument'"):
         cls(**arguments, no_such_argument=1)
@@ -74,27 +92,29 @@ def test_an_unknown_argument_is_named(name):
 
 #: Classes whose first argument is a model, a configuration or a task: given a string instead.
 TYPED_FIRST = {
-    "CollisionAvoidance": "model must be a Model \\(pinocchio.Model\\)",
-    "ComTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
-    "Configuration": "model must be a Model \\(pinocchio.Model\\)",
-    "Controller": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
-    "DampingTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
-    "FrameTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
-    "MotionLimit": "model must be a Model \\(pinocchio.Model\\)",
-    "NormalTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
-    "OrientationTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
-    "PositionLimit": "model must be a Model \\(pinocchio.Model\\)",
-    "PositionTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
-    "PostureTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
-    "RelativePoseTask": "config must be a Configuration \\(wbc.configuration.Configuration\\)",
-    "TaskRows": "task must be a Task \\(wbc.tasks.task.Task\\)",
-    "VelocityLimit": "model must be a Model \\(pinocchio.Model\\)",
+    "CollisionAvoidance": "model must be a pinocchio.Model",
+    "ComTask": "config must be a wbc.Configuration",
+    "Configuration": "model must be a pinocchio.Model",
+    "Controller": "config must be a wbc.Configuration",
+    "DampingTask": "config must be a wbc.Configuration",
+    "FrameTask": "config must be a wbc.Configuration",
+    "MotionLimit": "model must be a pinocchio.Model",
+    "NormalTask": "config must be a wbc.Configuration",
+    "OrientationTask": "config must be a wbc.Configuration",
+    "PositionLimit": "model must be a pinocchio.Model",
+    "PositionTask": "config must be a wbc.Configuration",
+    "PostureTask": "config must be a wbc.Configuration",
+    "RelativePoseTask": "config must be a wbc.Configuration",
+    "TaskRows": "task must be a wbc.Task",
+    "VelocityLimit": "model must be a pinocchio.Model",
+    "Arm": "model must be a pinocchio.Model",
+    "DualArm": "model must be a pinocchio.Model",
 }
 
 
 @pytest.mark.parametrize(("name", "message"), TYPED_FIRST.items())
 def test_a_wrongly_typed_model_config_or_task_is_named(name, message):
-    cls = getattr(wbc, name)
+    cls = _class(name)
     arguments = {parameter: "not it" for parameter in _required(cls)}
     with pytest.raises(ArgumentError, match=f"^{name}: {message}, got str$"):
         cls(**arguments)

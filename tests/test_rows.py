@@ -57,7 +57,7 @@ def test_bad_rows_are_rejected(dual_panda, rows, message):
 
 
 def test_not_a_task_is_rejected():
-    with pytest.raises(InvalidArgumentError, match="must be a Task"):
+    with pytest.raises(InvalidArgumentError, match=r"must be a wbc\.Task"):
         TaskRows("position", [0])  # type: ignore[arg-type]
 
 

@@ -18,12 +18,13 @@ from typing import Any, TypeVar
 from .exceptions import ArgumentError
 
 #: Annotations (as written, ``from __future__ import annotations``) checked with ``isinstance``:
-#: the module and the name of the class each stands for.
+#: the module and the name of the class each stands for, and its public name (for messages).
 CHECKED_TYPES = {
-    "pin.Model": ("pinocchio", "Model"),
-    "pin.GeometryModel": ("pinocchio", "GeometryModel"),
-    "Configuration": ("wbc.configuration", "Configuration"),
-    "Task": ("wbc.tasks.task", "Task"),
+    "pin.Model": ("pinocchio", "Model", "pinocchio.Model"),
+    "pin.GeometryModel": ("pinocchio", "GeometryModel", "pinocchio.GeometryModel"),
+    "Configuration": ("wbc.configuration", "Configuration", "wbc.Configuration"),
+    "Task": ("wbc.tasks.task", "Task", "wbc.Task"),
+    "pin.SE3": ("pinocchio", "SE3", "pinocchio.SE3"),
 }
 
 Init = TypeVar("Init", bound=Callable[..., None])
@@ -37,6 +38,12 @@ def checked_dataclass(cls: Class) -> Class:
     return cls
 
 
+def _shown(default: Any) -> str:
+    """A default as the signature shows it (``...`` for a dataclass's default factory)."""
+    shown = repr(default)
+    return "..." if shown == "<factory>" else shown
+
+
 def checked_arguments(init: Init) -> Init:
     """``init`` (an ``__init__``) raising :class:`ArgumentError` for a missing, unknown or wrongly
     typed argument, naming the argument and the class's signature."""
@@ -48,7 +55,9 @@ def checked_arguments(init: Init) -> Init:
     ]
 
     listed = ", ".join(
-        name if parameter.default is inspect.Parameter.empty else f"{name}={parameter.default!r}"
+        name
+        if parameter.default is inspect.Parameter.empty
+        else f"{name}={_shown(parameter.default)}"
         for name, parameter in list(signature.parameters.items())[1:]
     )
 
@@ -59,7 +68,7 @@ def checked_arguments(init: Init) -> Init:
             bound = signature.bind(self, *args, **kwargs)
         except TypeError as error:
             raise ArgumentError(f"{owner}: {error}; the arguments are {owner}({listed})") from None
-        for name, (module, kind) in checked:
+        for name, (module, kind, public) in checked:
             if name in bound.arguments:
                 value, expected = (
                     bound.arguments[name],
@@ -67,8 +76,7 @@ def checked_arguments(init: Init) -> Init:
                 )
                 if not isinstance(value, expected):
                     raise ArgumentError(
-                        f"{owner}: {name} must be a {kind} ({module}.{kind}), got "
-                        f"{type(value).__name__}"
+                        f"{owner}: {name} must be a {public}, got {type(value).__name__}"
                     )
         init(self, *args, **kwargs)
 

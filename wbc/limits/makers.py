@@ -15,12 +15,14 @@ from dataclasses import dataclass
 
 import pinocchio as pin
 
+from ..arguments import checked_dataclass
 from ..exceptions import InvalidArgumentError
 from .check import KinematicLimits
 from .motion import MotionLimit
 from .published import JointLimit, published_limits
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class PublishedTable:
     """A robot's published joint limits: ``joints`` (one :class:`JointLimit` per joint, by the

@@ -11,11 +11,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..arguments import checked_dataclass
 from ..exceptions import InvalidArgumentError, UnknownNameError
 from .check import KinematicLimits
 from .motion import MotionLimit
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class JointLimit:
     """One joint's published limits: position range (rad) and the largest speed (rad/s, finite),

@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_dataclass
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError, UnknownNameError
 from ..tasks import RelativePoseTask
@@ -32,6 +33,7 @@ from .parts import Arm, HeldObject
 PAIR_KINDS = ("self", "between", "object")
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class DualArm:
     """Two arms and their held object as one robot.

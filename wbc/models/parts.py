@@ -14,6 +14,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from ..arguments import checked_dataclass
 from ..exceptions import InvalidArgumentError
 
 
@@ -36,6 +37,7 @@ def check_placement(placement: object, name: str) -> pin.SE3:
     return pin.SE3(placement)
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class Arm:
     """One arm to compose.
@@ -102,6 +104,7 @@ class Arm:
         return [self.prefix + frame.name for frame in self.model.frames[1:]]
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class ObjectShape:
     """One collision (and visual) shape of the held object.
@@ -142,6 +145,7 @@ class ObjectShape:
             )
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class HeldObject:
     """A rigid object fixed to one arm's frame and held by the other arm's frame.
