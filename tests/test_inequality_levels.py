@@ -288,3 +288,53 @@ def test_a_sliver_of_a_feasible_set_is_kept_and_the_lower_levels_are_optimal_on_
         if abs(difference) > 1e-6:
             assert difference < 0.0, (optima, difference)
             break
+
+
+#: Draws beyond the 30 seeds above (seeds 30-99 of each kind) where wbc and the reference differ
+#: by more than 1e-6 at some level: in each, wbc's higher level ends a second-order sliver from
+#: its optimum (its objective within 1e-11), and the levels below gain from it.
+SLIVER_CASES = [("inequality-top", 57, 1), ("rank-deficient", 33, 1), ("mixed", 80, 2)]
+
+
+@pytest.mark.parametrize(("kind", "seed", "gaining"), SLIVER_CASES, ids=lambda v: str(v))
+def test_where_wbc_differs_from_the_reference_a_higher_level_left_a_second_order_sliver(
+    kind, seed, gaining
+):
+    """The level's Tikhonov term ``rho ||x||^2`` (rho ~1e-9 of the level's size) moves its
+    solution by O(rho) off the exact optimum; the level's objective changes only to second order
+    (<= 1e-11 here), but the levels below may use the O(rho) freedom (1e-6 to 6e-4 here). wbc is
+    then lexicographically better than the reference at the first level that differs by 1e-6,
+    and worse only by that second-order amount above it: a degenerate tie, not a wrong active
+    set (see the next test; bench/NOTES.md, step 17, the sharp vertex)."""
+    rng = np.random.default_rng(1000 + seed)
+    levels = random_problem(rng, kind)
+    bound = rng.uniform(0.3, 2.0, size=N)
+    result = solve_lexicographic(levels, -bound, bound)
+    expected = reference(levels, -bound, bound)
+    differences = [
+        objective(level, result.x) - optimum
+        for level, optimum in zip(levels, expected, strict=True)
+    ]
+    assert all(abs(d) <= 1e-11 for d in differences[:gaining]), differences
+    assert differences[gaining] < -1e-6 * max(1.0, expected[gaining]), differences
+
+
+def test_on_its_own_face_the_exact_step_meets_the_reference():
+    """rank-deficient seed 33: level 0 (4 equality rows of rank 2, 6 of 8 variables on the box)
+    ends 2e-6 off the reference's A x (its objective 4e-12 above); the unregularised least
+    squares on wbc's own final face (the box rows it holds) meets the reference's optimum: the
+    active set is right, the gap is the Tikhonov term. (The fix, in wbc/solver: one exact step
+    on a level's final face before it is handed down.)"""
+    rng = np.random.default_rng(1000 + 33)
+    levels = random_problem(rng, "rank-deficient")
+    bound = rng.uniform(0.3, 2.0, size=N)
+    top = levels[0]
+    x = solve_lexicographic(levels[:1], -bound, bound).x
+    optimum = reference(levels[:1], -bound, bound)[0]
+    assert 1e-13 < objective(top, x) - optimum < 1e-10
+    free = np.abs(np.abs(x) - bound) > 1e-9
+    A, b = top[0], top[1]
+    exact = x.copy()
+    exact[free] = np.linalg.lstsq(A[:, free], b - A[:, ~free] @ x[~free], rcond=None)[0]
+    assert np.all(np.abs(exact) <= bound)
+    assert abs(objective(top, exact) - optimum) < 1e-13
