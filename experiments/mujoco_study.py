@@ -21,6 +21,7 @@ import argparse
 import contextlib
 import io
 import json
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -75,8 +76,12 @@ def run_report_throw(sim: str, duration: float, path: Path) -> dict[str, Any]:
         "--json",
         str(path),
     ]
-    with contextlib.redirect_stdout(io.StringIO()):
+    with contextlib.redirect_stdout(io.StringIO()) as printed:
         status = set_ball.main(argv)
+    if status in (128 + signal.SIGINT, 128 + signal.SIGTERM):  # interrupted: the rows are kept
+        print(printed.getvalue().strip() + f" (the report throw in {sim}; --resume keeps the rows)",
+              file=sys.stderr)  # fmt: skip
+        raise SystemExit(status)
     if status != 0:
         raise RuntimeError(f"set_ball {' '.join(argv)} exited with {status}")
     summary: dict[str, Any] = json.loads(path.read_text())

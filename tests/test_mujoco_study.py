@@ -31,3 +31,18 @@ def test_bad_input_is_one_line_and_status_2(argv, message, tmp_path, capsys):
     assert exit_info.value.code == 2
     error = capsys.readouterr().err
     assert message in error and error.count("\n") == 1
+
+
+def test_an_interrupted_report_throw_ends_the_study_with_its_status(tmp_path, monkeypatch, capsys):
+    from experiments import mujoco_study, set_ball
+
+    def interrupted(argv):
+        print("interrupted by SIGINT at t = 1.000 s: braked to rest in 3 ticks; wrote x.json")
+        return 130
+
+    monkeypatch.setattr(set_ball, "main", interrupted)
+    with pytest.raises(SystemExit) as exit_info:
+        mujoco_study.run_report_throw("mujoco", 1.0, tmp_path / "report_mujoco.json")
+    assert exit_info.value.code == 130
+    line = capsys.readouterr().err.strip()
+    assert line.startswith("interrupted by SIGINT") and "the report throw in mujoco" in line
