@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -10,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OneLineParser, check_duration, check_outputs
+from experiments.cli import OneLineParser, check_duration, check_outputs, natural
 from experiments.franka.backend import RobotModel
 from experiments.mujoco.signals import (
     SIMS,
@@ -21,6 +22,8 @@ from experiments.mujoco.signals import (
 )
 from experiments.setter.ball import BallWorld
 from experiments.setter.errors import ScenarioError
+from experiments.setter.interruption import Interruption
+from experiments.setter.plausible import throw_problem
 from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
 from experiments.setter.set_reach import planned_impacts
 from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
@@ -44,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--gravity", type=float, default=1.0, help="m/s^2 (report world: 1.0)")
     parser.add_argument(
-        "--seed", type=int, default=None,
+        "--seed", type=natural, default=None,
         help="seed of --scenario random and of the camera noise (default: 0)",
     )  # fmt: skip
     parser.add_argument(
@@ -233,6 +236,9 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
         parser.error(f"--camera-rate must be a finite number > 0, got {args.camera_rate}")
     try:
         world = _world(args)
+        implausible = throw_problem(_throw(args), world)  # before any solve: bounded cost
+        if implausible is not None:
+            parser.error(implausible)
         options = sim_options(args)
         e_world = world.restitution if options.restitution is None else options.restitution
         refusal = sim_refusal(
@@ -324,7 +330,7 @@ def print_summary(summary: dict[str, Any]) -> None:
         ("ticks (unsolved)", f"{summary['ticks']} ({summary['unsolved_ticks']})"),
         ("tick time median (ms)", f"{1e3 * summary['tick_time_median']:.3f}"),
     ]  # fmt: skip
-    if "consecutive_sets" in summary:
+    if summary.get("consecutive_sets") is not None:
         height, sideways = summary["apex_height_error"], summary["apex_xy_error"]
         rows += [
             ("consecutive sets (longest in band)",
@@ -379,23 +385,40 @@ def _number(value: float | None) -> str:
     return "n/a" if value is None else f"{value:.4g}"
 
 
+def interrupted_line(
+    interruption: Interruption, summary: dict[str, Any], written: list[Path | None]
+) -> str:
+    """The one line an interrupted run prints: the signal, when, the braking, the files."""
+    files = ", ".join(str(path) for path in written if path is not None)
+    return (
+        f"interrupted by {interruption.signal.name if interruption.signal else '?'} at "
+        f"t = {summary['ticks'] * summary['settings']['dt']:.3f} s: braked to rest in "
+        f"{summary['braking_ticks']} ticks; " + (f"wrote {files}" if files else "nothing written")
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for a bad argument)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     check_arguments(parser, args)
+    # SIGINT/SIGTERM end the episode through its braking (exit 128 + N); the real pair's driver
+    # (--sim franka, --robot-ip) stops its arm processes itself.
+    own = args.sim in ("kinematic", "mujoco") and args.robot_ip is None
+    interruption = Interruption() if own else None
     try:
-        return _run(args)
+        with interruption or contextlib.nullcontext():
+            return _run(args, interruption)
     except (ScenarioError, WbcError) as error:
         parser.error(str(error))  # the parser's prefix: one for every error of the tool
 
 
-def _run(args: argparse.Namespace) -> int:
-    from experiments.mujoco.signals import make_simulator, signal_summary
+def _run(args: argparse.Namespace, interruption: Interruption | None = None) -> int:
+    from experiments.mujoco.signals import make_simulator, signal_summary, world_options
     from experiments.setter.collisions import closest_approach
     from experiments.setter.episode import run_episode
     from experiments.setter.plots import write_episode_figures
-    from experiments.setter.rally_episode import run_rally_episode
+    from experiments.setter.rally_episode import RALLY_KEYS, run_rally_episode
     from experiments.setter.scenarios import pole_collision_model
     from experiments.setter.set_reach import set_goal_problem
     from experiments.setter.setter import BallSetter
@@ -442,16 +465,18 @@ def _run(args: argparse.Namespace) -> int:
             log = run_episode(
                 robot, throw, settings, world, args.duration, observer=scene,
                 collision_model=collision_model, record_conditions=True, simulator=simulator,
+                interrupt=interruption,
             )  # fmt: skip
         else:
             log = run_rally_episode(
                 robot, throw, rally, settings, world, args.duration, scene,
-                record_conditions=True, simulator=simulator,
+                record_conditions=True, simulator=simulator, interrupt=interruption,
             )  # fmt: skip
         finish = getattr(simulator, "finish", None)
         if finish is not None:  # the driver's last command: motion finished, at rest
             finish()
-        summary = {**log.summary(), "sim": args.sim, "world_options": options.as_dict(),
+        summary = {**dict.fromkeys(RALLY_KEYS), **log.summary(), "sim": args.sim,
+                   "world_options": world_options(args.sim, options),
                    **signal_summary(log.arrays, log.impacts)}  # fmt: skip
         closest = closest_approach(robot, log.arrays["q"], collision_model)
         summary["collision_distance_min"] = {
@@ -462,6 +487,9 @@ def _run(args: argparse.Namespace) -> int:
             save_json(args.json, summary)
         if args.log:
             save_log_arrays(args.log, log)
+        if interruption is not None and interruption.signal is not None:
+            print(interrupted_line(interruption, summary, [args.json, args.log]), flush=True)
+            return interruption.exit_status
         figures = write_episode_figures(log, robot.model, args.plots) if args.plots else []
         print_summary(summary)
         for path in (args.json, args.log, *figures):
@@ -471,6 +499,8 @@ def _run(args: argparse.Namespace) -> int:
             scene.save_replay(str(args.html))  # last: a viewer failure loses nothing else
             print(f"wrote {args.html}")
         if scene is not None and args.keep_open:
+            if interruption is not None:
+                interruption.release()  # Ctrl-C ends the serving, as it says
             print(f"episode over; serving {scene.url} until Ctrl-C", flush=True)
             scene.keep_open()
     finally:

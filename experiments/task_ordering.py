@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.cli import OUT, OneLineParser, check_duration, check_outputs
+from experiments.cli import OUT, OneLineParser, check_cluster, check_duration, check_outputs, count
 from experiments.setter.episode_job import EpisodeJob, summary_row
 from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from experiments.setter.storage import save_json, write_bytes_atomically
@@ -151,7 +151,7 @@ def check_targets(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def rows_csv(rows: Sequence[dict[str, Any]]) -> bytes:
-    from experiments.setter.sweep import rows_to_csv
+    from experiments.setter.checkpoint import rows_to_csv
 
     return rows_to_csv(rows)
 
@@ -173,7 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--solvers", nargs="+", default=list(SOLVERS), choices=SETTER_SOLVERS, help="the solvers"
     )
     parser.add_argument(
-        "--workers", type=int, default=None, help="local processes (default: one per core)"
+        "--workers", type=count, default=None, help="local processes (default: one per core)"
     )
     parser.add_argument("--dask", metavar="ADDRESS", help="run on this Dask scheduler instead")
     parser.add_argument(
@@ -189,6 +189,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     check_duration(parser, args.duration, SetterSettings.dt)
     check_outputs(parser, folders=[("--out", args.out)])
+    check_cluster(parser, args.dask)
     from experiments.setter.plots import plot_velocity_grid
 
     cases = [

@@ -36,6 +36,8 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
         (["--p0", "1", "2"], "--p0"),
         (["--no-such-flag"], "--no-such-flag"),
         (["--limits", "infinite"], "--limits"),
+        (["--v0", "0", "0", "1e9", "--duration", "0.5"], "possible: a speed <="),
+        (["--scenario", "random", "--seed", "-1"], "--seed: must be >= 0 (an integer), got -1"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(args, needle):
@@ -105,7 +107,7 @@ def test_unwritable_output_is_refused_before_simulating(option, kind, tmp_path, 
 
 def test_good_values_reach_the_episode(tmp_path, monkeypatch):
     seen = []
-    monkeypatch.setattr(set_ball, "_run", lambda args: seen.append(args) or 0)
+    monkeypatch.setattr(set_ball, "_run", lambda args, interruption=None: seen.append(args) or 0)
     argv = ["--scenario", "random", "--seed", "7", "--dt", str(set_ball.MAX_DT)]
     assert main([*argv, "--json", str(tmp_path / "new" / "s.json"), "--plots", str(tmp_path)]) == 0
     assert seen[0].seed == 7
@@ -248,6 +250,6 @@ def test_the_robot_model_and_its_limits_must_agree(argv, needle, capsys, no_epis
 @pytest.mark.parametrize(("argv", "limits"), [([], "panda"), (["--robot-model", "fr3"], "fr3")])
 def test_the_limits_follow_the_robot_model(argv, limits, monkeypatch):
     seen = []
-    monkeypatch.setattr(set_ball, "_run", lambda args: seen.append(args.limits))
+    monkeypatch.setattr(set_ball, "_run", lambda args, interruption: seen.append(args.limits))
     main([*argv, "--duration", "0.01"])
     assert seen == [limits]

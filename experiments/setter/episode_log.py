@@ -25,6 +25,11 @@ from .world import Impact
 
 #: Task names in the order of the condition-number columns of the log.
 TASK_NAMES = ("closed_chain", "normal", "position", "posture")
+#: How an episode's control ticks end (the summary's ``ended``): ``completed`` (every tick of
+#: the duration ran), ``stopped`` (the episode's stop rule: the ball below the table, or the
+#: N-th impact of a sweep), ``reflex`` (the world's reflex stopped the robot: no braking),
+#: ``interrupted`` (SIGINT or SIGTERM: the braking follows).
+ENDINGS = ("completed", "stopped", "reflex", "interrupted")
 
 
 @dataclass
@@ -52,6 +57,8 @@ class EpisodeLog:
     reflex: dict[str, Any] | None = None
     #: The arms' position-based velocity envelope the checker also applies (an FR3's), or None.
     envelope: VelocityEnvelope | None = None
+    #: How the control ticks ended: one of :data:`ENDINGS`.
+    ended: str = "completed"
     _check: CommandCheck | None = field(default=None, repr=False)
 
     def record_impact(self, impact: Impact, plan: PlanRecord | None) -> None:
@@ -67,8 +74,7 @@ class EpisodeLog:
 
     def record_plan(self, record: PlanRecord | None, t: float, revision: bool = False) -> None:
         """Log a plan made at ``t`` (None: no impact ahead; ``revision``: a revised plan)."""
-        entry = plan_entry(record, t)
-        self.plans.append({**entry, "revision": True} if revision else entry)
+        self.plans.append({**plan_entry(record, t), "revision": revision})
 
     def run_length(
         self, floor: float, counts: Callable[[dict[str, Any]], bool] | None = None
@@ -120,6 +126,7 @@ class EpisodeLog:
             "bounces": len(self.impacts),
             "xy_speed_after_first_impact": None if first is None else first["xy_speed_after"],
             "plans": self.plans,
+            "ended": self.ended,
             "reflex": self.reflex,
             "closed_chain_error_max": float(np.max(chain)),
             "closed_chain_position_error_max": float(np.max(a["chain_position_error"])),
@@ -297,10 +304,10 @@ def impact_entry(impact: Impact, plan: PlanRecord | None) -> dict[str, object]:
         "normal": impact.normal.tolist(),
         "paddle_velocity": impact.paddle_velocity.tolist(),
     }
-    if impact.contact_duration is not None:
-        entry["contact_duration"] = float(impact.contact_duration)
-    if impact.contact_depth is not None:
-        entry["contact_depth"] = float(impact.contact_depth)
+    duration, depth = impact.contact_duration, impact.contact_depth  # None: no physics
+    entry["contact_duration"] = None if duration is None else float(duration)
+    entry["contact_depth"] = None if depth is None else float(depth)
+    entry.update(planned_point=None, desired_normal=None, normal_error=None)  # no plan: null
     if plan is not None:
         entry["planned_point"] = plan.plan.point.tolist()
         entry["desired_normal"] = plan.plan.desired_normal.tolist()
@@ -311,9 +318,11 @@ def impact_entry(impact: Impact, plan: PlanRecord | None) -> dict[str, object]:
 
 
 def plan_entry(record: PlanRecord | None, t: float) -> dict[str, object]:
-    """The log entry of one plan (``found`` False: no impact ahead)."""
+    """The log entry of one plan (``found`` False: no impact ahead, the plan's fields null)."""
     if record is None:
-        return {"t": t, "found": False, "reachable": False}
+        empty = dict.fromkeys(("impact_time", "point", "desired_normal", "height_fallback",
+                               "reach_position_error", "reach_normal_error", "in_time"))  # fmt: skip
+        return {"t": t, "found": False, "reachable": False, **empty}
     return {
         "t": record.t,
         "found": True,

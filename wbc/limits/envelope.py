@@ -22,12 +22,14 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import checked_dataclass
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
 from .envelope_kernels import envelope_bounds
 from .joint_names import table_rows
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class EnvelopeJoint:
     """One joint's published envelope (libfranka's ``PositionBasedJointVelocityLimitConstants``,
@@ -52,6 +54,7 @@ class EnvelopeJoint:
             )
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class VelocityEnvelope:
     """The envelope per coordinate, shape ``(n,)`` each (read-only): reference positions

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 
 import pinocchio as pin
 
+from ..arguments import checked_dataclass
 from ..exceptions import InvalidArgumentError
 from .check import KinematicLimits
 from .envelope import EnvelopeJoint, VelocityEnvelope, published_envelope
@@ -22,6 +23,7 @@ from .motion import MotionLimit
 from .published import JointLimit, published_limits
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class PublishedTable:
     """A robot's published joint limits: ``joints`` (one :class:`JointLimit` per joint, by the

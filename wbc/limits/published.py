@@ -11,12 +11,14 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..arguments import checked_dataclass
 from ..exceptions import InvalidArgumentError
 from .check import KinematicLimits
 from .joint_names import table_rows
 from .motion import MotionLimit
 
 
+@checked_dataclass
 @dataclass(frozen=True)
 class JointLimit:
     """One joint's published limits: position range (rad) and the largest speed (rad/s, finite),
