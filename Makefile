@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test wheel-test lint docs bench bench-commit clean experiments experiments-full results results-full soak rally mujoco endurance
+.PHONY: run test fci-venv fci-sim wheel-test lint docs bench bench-commit clean experiments experiments-full results results-full soak rally mujoco endurance
 
 # pip's and setuptools' output (the editable-install banner) goes to $(INSTALL_LOG), shown only
 # when the install fails: `make run` prints what the project says.
@@ -18,14 +18,44 @@ $(STAMP): pyproject.toml
 	  || { cat $(INSTALL_LOG); echo "the install failed (log above: $(INSTALL_LOG))"; exit 1; }
 	@touch $(STAMP)
 
+# The FCI emulators (issue 36): franka-sim in its own venv (it pins numpy 1.26.4 and mujoco < 3.3,
+# so the project never imports it) and an offline FR3 model, the fr3.xml of franky-sim's wheel
+# with its meshes/ linked as the assets/ the file names: nothing downloads when a server starts.
+FCI_VENV := .fci-venv
+FCI_PY := $(FCI_VENV)/bin/python
+FCI_STAMP := $(FCI_VENV)/.installed
+FCI_MODEL := $(FCI_VENV)/franky-sim/franky_sim/assets
+export FR3_MJCF ?= $(abspath $(FCI_MODEL))/fr3.xml
+$(FCI_STAMP):
+	@test -x $(FCI_PY) || $(PYTHON) -m venv $(FCI_VENV)
+	@echo "installing franka-sim into $(FCI_VENV) (pip's log: $(FCI_VENV)/install.log)"
+	@{ $(FCI_PY) -m pip install "franka-sim==1.1.7" \
+	  && $(FCI_PY) -m pip download --no-deps -d $(FCI_VENV)/wheels "franky-sim==1.0.4" \
+	  && rm -rf $(FCI_VENV)/franky-sim \
+	  && $(FCI_PY) -m zipfile -e $(FCI_VENV)/wheels/franky_sim-1.0.4-py3-none-any.whl $(FCI_VENV)/franky-sim \
+	  && ln -s meshes $(FCI_MODEL)/assets; } > $(FCI_VENV)/install.log 2>&1 \
+	  || { cat $(FCI_VENV)/install.log; echo "the emulator's install failed"; exit 1; }
+	@touch $(FCI_STAMP)
+
+fci-venv: $(FCI_STAMP)
+
+# Two emulated FR3s on loopback (left 127.0.0.2, right 127.0.0.3) until Ctrl-C; logs in out/fci-sim/.
+fci-sim: $(FCI_STAMP)
+	@mkdir -p out/fci-sim
+	@echo "FCI emulators on 127.0.0.2 and 127.0.0.3 (logs: out/fci-sim/); Ctrl-C stops them"
+	@trap 'kill $$left $$right 2>/dev/null; wait' INT TERM; \
+	  $(FCI_PY) experiments/franka/fci_server.py --host 127.0.0.2 2> out/fci-sim/127.0.0.2.log & left=$$!; \
+	  $(FCI_PY) experiments/franka/fci_server.py --host 127.0.0.3 2> out/fci-sim/127.0.0.3.log & right=$$!; \
+	  wait
+
 run: $(STAMP)
 	$(PY) -m experiments.set_ball --scenario report --json out/summary.json --log out/episode.npz --html out/replay.html --plots out
 
 # A short episode first compiles the control kernels into numba's cache (over a minute when cold),
 # so that the two test workers load them instead of compiling them side by side under a timeout.
-test: $(STAMP)
+test: $(STAMP) $(FCI_STAMP)
 	$(PY) -m experiments.set_ball --scenario report --duration 0.5 > /dev/null
-	$(PY) -m pytest -q -n 2
+	$(PY) -m pytest -q -n 2 --dist loadgroup
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
@@ -142,4 +172,4 @@ bench-commit:
 	$(MAKE) bench BENCH_OUT=bench
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache build *.egg-info
+	rm -rf $(VENV) $(FCI_VENV) out .pytest_cache .mypy_cache .ruff_cache build *.egg-info

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -56,15 +57,20 @@ class ArmState:
     tau_J: NDArray[np.float64]  # noqa: N815 (libfranka's name)
     tau_ext: NDArray[np.float64]
     wrench_ext: NDArray[np.float64]
+    time: float = math.nan
+    success_rate: float = math.nan
 
     @classmethod
     def of(cls, state: RobotStateLike) -> ArmState:
         """Copy the fields of a ``RobotState``."""
+        clock = getattr(state, "time", math.nan)
+        clock = clock.to_sec() if hasattr(clock, "to_sec") else float(clock)
+        rate = float(getattr(state, "control_command_success_rate", math.nan))
         return cls(
             np.array(state.q, dtype=float), np.array(state.dq, dtype=float),
             np.array(state.q_d, dtype=float), np.array(state.dq_d, dtype=float),
             np.array(state.tau_J, dtype=float), np.array(state.tau_ext_hat_filtered, dtype=float),
-            np.array(state.O_F_ext_hat_K, dtype=float),
+            np.array(state.O_F_ext_hat_K, dtype=float), clock, rate,
         )  # fmt: skip
 
 

@@ -1,0 +1,162 @@
+"""The shared memory between the main process and one arm process: the setpoint in, the arm's
+state out, and the pair's flags (a stop request, one fault flag per arm).
+
+Each block is a ``multiprocessing`` ``RawArray`` of float64 (no lock: nothing may block an arm's
+cycle), written by one side only and read consistently by the other through a sequence counter
+(a seqlock): the writer makes the counter odd, writes, makes it even; a reader copies the block
+and keeps the copy only if the counter was even and unchanged around the copy, else it keeps its
+previous copy (the arm) or reads again (the main process).
+
+A :class:`Setpoint` is a joint velocity ramp in the arm's own clock: at the arm's time ``t`` it
+asks ``v + a (t - t0)`` (7,) rad/s, so that a setpoint that arrives late, or a setter that
+stalls, goes on at constant acceleration as the robot itself extrapolates a lost command
+(docs/real-robot.md, "The setpoint").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+#: Joints per arm.
+JOINTS = 7
+
+
+def _view(raw: Any) -> NDArray[np.float64]:
+    return np.frombuffer(raw, dtype=np.float64)
+
+
+class SeqBlock:
+    """A float64 block with a sequence counter in slot 0 (module docstring); ``size`` payload
+    values. ``raw``: the shared ``RawArray`` (``size + 1`` doubles) from :meth:`allocate`."""
+
+    def __init__(self, raw: Any, size: int) -> None:
+        self.raw = raw
+        self.size = size
+        self._all = _view(raw)
+        if self._all.shape != (size + 1,):
+            raise ValueError(f"a block of {size} values needs {size + 1} doubles")
+
+    @staticmethod
+    def allocate(context: Any, size: int) -> Any:
+        """A zeroed ``RawArray`` for a block of ``size`` values (``context``: a multiprocessing
+        context)."""
+        return context.RawArray("d", size + 1)
+
+    def write(self, values: NDArray[np.float64]) -> None:
+        """Publish ``values`` (size,) (one writer only)."""
+        block = self._all
+        sequence = block[0]
+        block[0] = sequence + 1.0  # odd: being written
+        block[1:] = values
+        block[0] = sequence + 2.0
+
+    def read(self) -> tuple[float, NDArray[np.float64]] | None:
+        """``(sequence, copy)`` when consistent, else None (a write was under way)."""
+        block = self._all
+        before = block[0]
+        copy = block[1:].copy()
+        if before != block[0] or int(before) % 2:
+            return None
+        return float(before), copy
+
+    def read_waiting(self, tries: int = 1000) -> tuple[float, NDArray[np.float64]]:
+        """:meth:`read` until consistent (the main process; the writer's copy is microseconds)."""
+        for _ in range(tries):
+            got = self.read()
+            if got is not None:
+                return got
+        raise RuntimeError("a shared block stayed inconsistent (its writer died mid-write?)")
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """The velocity ramp ``v + a (t - t0)``: ``t0`` (s, the arm's clock), ``v`` (7,) rad/s,
+    ``a`` (7,) rad/s^2."""
+
+    t0: float
+    v: NDArray[np.float64]
+    a: NDArray[np.float64]
+
+    SIZE = 1 + 2 * JOINTS
+
+    def at(self, t: float, horizon: float = np.inf) -> NDArray[np.float64]:
+        """The velocity asked at time ``t`` (7,) rad/s; past ``t0 + horizon`` (s) the ramp holds
+        its velocity."""
+        return self.v + self.a * min(t - self.t0, horizon)
+
+    def pack(self) -> NDArray[np.float64]:
+        """The block's values."""
+        return np.concatenate([[self.t0], self.v, self.a])
+
+    @classmethod
+    def unpack(cls, values: NDArray[np.float64]) -> Setpoint:
+        """From a block's values."""
+        return cls(float(values[0]), values[1:8], values[8:15])
+
+
+#: The published state's layout: name -> (offset, length).
+STATE_FIELDS: dict[str, tuple[int, int]] = {}
+_offset = 0
+for _name, _length in (
+    ("time", 1), ("duration", 1), ("success_rate", 1), ("compute", 1), ("phase", 1),
+    ("q", 7), ("dq", 7), ("q_d", 7), ("dq_d", 7), ("tau_J", 7), ("tau_ext", 7),
+    ("wrench_ext", 6), ("command", 7),
+):  # fmt: skip
+    STATE_FIELDS[_name] = (_offset, _length)
+    _offset += _length
+#: Values in a published state.
+STATE_SIZE = _offset
+
+
+class Phase:
+    """What an arm process is doing (the ``phase`` field; floats in shared memory)."""
+
+    STARTING = 0.0
+    IDLE = 1.0
+    MOVING = 2.0
+    BRAKING = 3.0
+    ENDED = 4.0
+
+
+def state_field(values: NDArray[np.float64], name: str) -> NDArray[np.float64]:
+    """Field ``name`` of a published state's values (a view)."""
+    offset, length = STATE_FIELDS[name]
+    return values[offset : offset + length]
+
+
+#: The pair's flags: slot 0 the main process's stop request, 1 + i arm i's fault.
+FLAG_STOP = 0
+FLAG_SIZE = 3
+
+
+@dataclass
+class ArmChannels:
+    """What one arm process shares with the main process (``RawArray`` objects, passed to the
+    spawned process): its setpoint block, its state block and the pair's flags."""
+
+    setpoint: Any
+    state: Any
+    flags: Any
+
+    @classmethod
+    def allocate(cls, context: Any, flags: Any) -> ArmChannels:
+        """Fresh blocks for one arm, sharing the pair's ``flags``."""
+        return cls(
+            SeqBlock.allocate(context, Setpoint.SIZE), SeqBlock.allocate(context, STATE_SIZE), flags
+        )
+
+    def setpoint_block(self) -> SeqBlock:
+        """The setpoint block."""
+        return SeqBlock(self.setpoint, Setpoint.SIZE)
+
+    def state_block(self) -> SeqBlock:
+        """The state block."""
+        return SeqBlock(self.state, STATE_SIZE)
+
+    def flag_view(self) -> NDArray[np.float64]:
+        """The pair's flags (FLAG_SIZE,), shared."""
+        return _view(self.flags)
