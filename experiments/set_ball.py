@@ -25,6 +25,8 @@ from experiments.setter.set_reach import planned_impacts
 from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from wbc import WbcError
 
+#: The arm generations ``--robot-model`` names.
+ROBOT_MODELS = ("fr3", "panda")
 #: The longest control period (s): the task gain (20/s) times dt must stay <= 1, or a tick
 #: overshoots its target and the paddle turns too far within one tick.
 MAX_DT = 1.0 / SetterSettings.task_gain
@@ -41,7 +43,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--v0", type=float, nargs=3, metavar=("X", "Y", "Z"), help="ball velocity (m/s)"
     )
-    parser.add_argument("--gravity", type=float, default=1.0, help="m/s^2 (report world: 1.0)")
+    parser.add_argument(
+        "--gravity", type=float, default=None,
+        help="m/s^2 (default: the report world's 1.0; 9.81 with --virtual-ball)",
+    )  # fmt: skip
     parser.add_argument(
         "--seed", type=int, default=None,
         help="seed of --scenario random and of the camera noise (default: 0)",
@@ -110,9 +115,25 @@ def build_parser() -> argparse.ArgumentParser:
     add_sim_arguments(parser)
     parser.add_argument(
         "--robot-ip", nargs=2, metavar=("LEFT", "RIGHT"),
-        help="run on two real Pandas at these addresses through libfranka (the dry run: no "
-        "ball; docs/real-robot.md); needs --i-have-cleared-the-workspace",
+        help="run on two real arms at these addresses, one process per arm (homing first; the "
+        "dry run without --virtual-ball; docs/real-robot.md); needs "
+        "--i-have-cleared-the-workspace",
     )  # fmt: skip
+    parser.add_argument(
+        "--robot-model", choices=ROBOT_MODELS, default="fr3",
+        help="with --robot-ip: fr3 (pylibfranka) or panda (FER, libfranka 0.9)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--realtime", choices=("enforce", "ignore"), default="enforce",
+        help="with --robot-ip: libfranka's real-time check (ignore: for the FCI emulators only)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--virtual-ball", action="store_true",
+        help="with --robot-ip: set a ball that flies in the main process, bouncing off the "
+        "paddle where the measured q puts it, seen through a camera model (defaults: g 9.81, "
+        "restitution 0.8, --set-height 0.6, --scenario random, a 3 mm 100 Hz 10 ms camera)",
+    )  # fmt: skip
+    parser.add_argument("--stall-at", type=float, nargs=2, help=argparse.SUPPRESS)
     parser.add_argument(
         "--i-have-cleared-the-workspace", action="store_true",
         help="confirm that the checks of docs/real-robot.md are done (with --robot-ip)",
@@ -148,7 +169,14 @@ def check_robot_arguments(parser: argparse.ArgumentParser, args: argparse.Namesp
     if args.robot_ip is None:
         if args.i_have_cleared_the_workspace:
             parser.error("--i-have-cleared-the-workspace confirms a run on --robot-ip LEFT RIGHT")
+        if args.virtual_ball:
+            parser.error("--virtual-ball is for a pair: it needs --robot-ip LEFT RIGHT")
         return
+    if args.robot_model == "panda":
+        parser.error(
+            "--robot-model panda: the Panda (FER) backend (libfranka 0.9) is not in this version "
+            "yet; valid: fr3"
+        )
     if not args.i_have_cleared_the_workspace:
         parser.error(
             "--robot-ip moves two real Pandas: read docs/real-robot.md, do its checks, then add "
@@ -156,8 +184,11 @@ def check_robot_arguments(parser: argparse.ArgumentParser, args: argparse.Namesp
         )
     if args.sim != "kinematic":
         parser.error(f"--robot-ip drives real arms: it takes no --sim (got --sim {args.sim})")
-    if args.dt != 0.001 or args.solver != "qp" or args.limits != "panda":
-        parser.error("--robot-ip needs --dt 0.001 --solver qp --limits panda (a Panda's 1 kHz)")
+    if args.solver != "qp" or args.limits != "panda":
+        parser.error("--robot-ip needs --solver qp --limits panda (commands the robot accepts)")
+    cycles = args.dt / 0.001
+    if abs(cycles - round(cycles)) > 1e-9:
+        parser.error(f"--robot-ip needs a --dt of whole 1 ms cycles, got {args.dt:g}")
 
 
 def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
@@ -168,6 +199,16 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
         parser.error(
             f"--dt {args.dt:g} s is {size}: the control period must be in (0, {MAX_DT:g}] s"
         )
+    if args.virtual_ball:  # the rally's world unless told otherwise
+        args.gravity = 9.81 if args.gravity is None else args.gravity
+        args.restitution = 0.8 if args.restitution is None else args.restitution
+        if args.set_height is None and args.set_target is None:
+            args.set_height = 0.6
+        if args.ball_noise is None and args.camera_rate is None and args.latency is None:
+            args.ball_noise, args.camera_rate, args.latency = 0.003, 100.0, 0.01
+        if args.scenario == "report":
+            args.scenario = "random"
+    args.gravity = 1.0 if args.gravity is None else args.gravity
     check_duration(parser, args.duration, args.dt)
     check_robot_arguments(parser, args)
     camera = any(
@@ -349,9 +390,62 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     check_arguments(parser, args)
     try:
-        return _run(args)
+        return _run(args) if args.robot_ip is None else _run_pair(args)
     except (ScenarioError, WbcError) as error:
         parser.error(str(error))  # the parser's prefix: one for every error of the tool
+
+
+def _settings(args: argparse.Namespace) -> SetterSettings:
+    return SetterSettings(
+        ordering=args.ordering,
+        posture=not args.no_posture,
+        solver=args.solver,
+        dt=args.dt,
+        limits=args.limits,
+        collision_avoidance=not args.no_collision_avoidance,
+        feedback=args.feedback,
+    )
+
+
+def _run_pair(args: argparse.Namespace) -> int:
+    """``--robot-ip``: the run on a pair, one process per arm (experiments/franka/set_pair.py)."""
+    from experiments.franka.set_pair import PairRun, run_set_pair
+    from robots import load_dual_panda
+
+    if args.realtime == "ignore":
+        print("real time is not enforced (--realtime ignore): for the FCI emulators only")
+    run = PairRun(
+        robot=load_dual_panda(paddle_radius=args.paddle_radius), settings=_settings(args),
+        world=_world(args), throw=_throw(args), rally=_rally(args),
+        goal_option=_goal(args) if _rally(args) is not None else "",
+        duration=args.duration, addresses=tuple(args.robot_ip), model=args.robot_model,
+        realtime=args.realtime == "enforce", virtual_ball=args.virtual_ball,
+        stall=None if args.stall_at is None else tuple(args.stall_at), json=args.json,
+        log=args.log,
+    )  # fmt: skip
+    summary, status = run_set_pair(run)
+    print_pair_summary(summary)
+    if args.json:
+        print(f"wrote {args.json}")
+    return status
+
+
+def print_pair_summary(summary: dict[str, Any]) -> None:
+    """The pair run's lines on stdout: how it ended, the sets, each arm's figures."""
+    rows = [("ended", summary["ended"])]
+    if "stop" in summary:
+        stop = summary["stop"]
+        rows.append(("stopped by", f"the {stop['arm']} arm ({stop['reason']}): {stop['message']}"))
+    if "consecutive_sets" in summary:
+        rows.append(("consecutive sets", summary["consecutive_sets"]))
+    rows.append(("impacts", summary.get("pair_impacts")))
+    for arm, figures in summary.get("arms", {}).items():
+        rows.append((f"{arm}: success_rate_min / cycle_compute_p99 (s)",
+                     f"{_number(figures['success_rate_min'])} / "
+                     f"{_number(figures['cycle_compute_p99'])}"))  # fmt: skip
+    width = max(len(name) for name, _ in rows)
+    for name, value in rows:
+        print(f"{name:<{width}}  {value}")
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -366,15 +460,7 @@ def _run(args: argparse.Namespace) -> int:
     from experiments.setter.storage import save_json, save_log_arrays
     from robots import load_dual_panda
 
-    settings = SetterSettings(
-        ordering=args.ordering,
-        posture=not args.no_posture,
-        solver=args.solver,
-        dt=args.dt,
-        limits=args.limits,
-        collision_avoidance=not args.no_collision_avoidance,
-        feedback=args.feedback,
-    )
+    settings = _settings(args)
     world = _world(args)
     throw = _throw(args)
     rally = _rally(args)
@@ -386,7 +472,7 @@ def _run(args: argparse.Namespace) -> int:
         if problem is not None:
             raise ScenarioError(problem)
     options = sim_options(args)
-    simulator = make_simulator(args.sim, robot, world, args.dt, options, args.robot_ip)
+    simulator = make_simulator(args.sim, robot, world, args.dt, options)
     collision_model = (
         pole_collision_model(robot, visual=True) if args.scenario == "collision" else None
     )

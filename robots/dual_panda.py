@@ -53,6 +53,8 @@ RIGHT_BASE = (0.0, 0.5, 1.0)
 TABLE_SIZE = (1.0, 2.0, 1.0)
 TABLE_CENTER = (0.0, 0.0, 0.5)
 PADDLE_THICKNESS = 0.01
+#: The paddle disk's mass (kg): the MuJoCo scene's body, and each arm's load (half each) on a pair.
+PADDLE_MASS = 0.5
 HAND_FRAMES = ("panda_hand_tcp", "panda_hand")
 
 

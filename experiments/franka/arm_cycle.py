@@ -3,13 +3,17 @@ hands to its :class:`~experiments.franka.backend.ArmBackend`.
 
 Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
 
-1. take the newest consistent setpoint from shared memory (:class:`~.shared.Setpoint`: a
-   velocity ramp stamped in this arm's clock); a new one joins the running velocity through an
-   exponential blend of the gap (:data:`BLEND_TIME`), so a late setpoint is never a step;
+1. follow the setter's ramps :data:`LEAD` behind: at the arm's time ``t`` the reference is the
+   ramp of the ring's setpoint (:class:`~.shared.Setpoint`, stamped in this arm's clock) that
+   ``t - LEAD`` falls in; past the newest ramp it goes on at constant acceleration for
+   :data:`HORIZON`, then at constant velocity, as the robot itself extrapolates a lost command.
+   The arm's velocity follows the reference through :class:`Tracker`, whose acceleration and
+   jerk never pass :data:`TRACK_SHARE` of the arm's limits: on time (a setter late by less than
+   the lead) it plays the setter's ramps within a few cycles' lag; late (a stall, a long replan)
+   it joins the late ramp within the limits, never with a step;
 2. brake instead when the main process asks a stop, when the other arm has stopped (the pair's
-   fault flags) or when the setpoint is older than :data:`WATCHDOG` (the watchdog, which also
-   raises this arm's fault flag; it runs from the motion's first setpoint on, the arm holding
-   still until then): :class:`Brake` ramps the velocity to zero within the arm's
+   fault flags) or when the newest setpoint is older than :data:`WATCHDOG` (the watchdog, which
+   also raises this arm's fault flag; before the motion's first setpoint the arm holds still): :class:`Brake` ramps the velocity to zero within the arm's
    acceleration and jerk limits;
 3. apply libfranka's low-pass against the robot's ``dq_d`` with its fixed 1 ms step
    (:func:`~experiments.franka.panda.lowpass_gain`, as libfranka's ``control_loop.cpp``);
@@ -19,7 +23,6 @@ Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -27,7 +30,17 @@ from numpy.typing import NDArray
 
 from .arm_state import ArmState
 from .panda import CUTOFF, CYCLE, lowpass_gain
-from .shared import FLAG_STOP, JOINTS, STATE_FIELDS, STATE_SIZE, Phase, SeqBlock, Setpoint
+from .shared import (
+    FLAG_STOP,
+    JOINTS,
+    RING,
+    STATE_FIELDS,
+    STATE_SIZE,
+    Phase,
+    SeqBlock,
+    Setpoint,
+    ramp_at,
+)
 
 #: A setpoint older than this (s, the arm's clock) brakes the pair: 100 cycles, far longer than
 #: a setter period plus a 5 ms stall plus a loaded machine's scheduling delays.
@@ -36,8 +49,14 @@ WATCHDOG = 0.1
 #: constant velocity (the low-pass turns that corner within the jerk limit): a late setter
 #: moves the arm at most ``a * HORIZON`` rad/s away from its last velocity.
 HORIZON = 0.02
-#: The time constant (s) of the blend that joins a new setpoint to the running velocity.
-BLEND_TIME = 0.01
+#: How far behind the setter's clock the arm follows its ramps (s): 5 cycles, longer than a
+#: setter period (2 ms) plus a typical tick's compute, so that an on-time setter is never
+#: extrapolated. It adds as much latency to the setter's loop (docs/real-robot.md).
+LEAD = 0.005
+#: The share of the arm's acceleration and jerk limits the tracker may use.
+TRACK_SHARE = 0.97
+#: The tracker's velocity gain (1/s): a velocity error decays at this rate.
+TRACK_GAIN = 50.0
 #: The share of the arm's acceleration and jerk limits a brake uses.
 BRAKE_SHARE = 0.5
 #: Below this filtered velocity (rad/s, every joint) a braked arm's last command is an exact
@@ -75,6 +94,30 @@ class Brake:
         return v_next, a_next
 
 
+class Tracker:
+    """A joint velocity that follows a reference ``(v_r, a_r)`` (7,) within ``acceleration``
+    and ``jerk`` (7,) (times :data:`TRACK_SHARE`): the acceleration wanted is
+    ``a_r + TRACK_GAIN (v_r - v)``, clipped to the acceleration limit, and the acceleration moves
+    towards it by at most the jerk limit per cycle."""
+
+    def __init__(self, acceleration: NDArray[np.float64], jerk: NDArray[np.float64]) -> None:
+        self.acceleration = TRACK_SHARE * np.asarray(acceleration, dtype=float)
+        self.jerk_step = TRACK_SHARE * np.asarray(jerk, dtype=float) * CYCLE
+
+    def step(
+        self,
+        v: NDArray[np.float64],
+        a: NDArray[np.float64],
+        v_r: NDArray[np.float64],
+        a_r: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The next cycle's velocity and acceleration (7,) from ``v`` and ``a``."""
+        limit = self.acceleration
+        wanted = np.clip(a_r + TRACK_GAIN * (v_r - v), -limit, limit)
+        a_next = a + np.clip(wanted - a, -self.jerk_step, self.jerk_step)
+        return v + a_next * CYCLE, a_next
+
+
 class ArmCycle:
     """The cycle of one arm (module docstring). ``index``: 0 left, 1 right; ``setpoints`` and
     ``states``: its shared blocks; ``flags``: the pair's (view); ``brake``: its limits;
@@ -87,33 +130,26 @@ class ArmCycle:
         states: SeqBlock,
         flags: NDArray[np.float64],
         brake: Brake,
+        tracker: Tracker,
         log: NDArray[np.float64],
         motion: int,
         row: int = 0,
     ) -> None:
         self.index = index
-        self.setpoints, self.states, self.flags, self.brake = setpoints, states, flags, brake
+        self.setpoints, self.states, self.flags = setpoints, states, flags
+        self.brake, self.tracker = brake, tracker
         self.log, self.row, self.motion = log, row, motion
         self.sequence = -1.0
-        self.setpoint: Setpoint | None = None
-        self.gap = np.zeros(JOINTS)
-        self.gap_time = 0.0
+        self.slots = np.full((RING, Setpoint.SIZE), np.nan)
         self.velocity = np.zeros(JOINTS)  # before the low-pass
         self.acceleration = np.zeros(JOINTS)
         self.braking: str | None = None
-        #: The watchdog runs from the motion's first setpoint on (before it the arm holds still).
-        self.armed = False
         self._values = np.zeros(STATE_SIZE)
-        got = setpoints.read()  # only setpoints written after the motion's start count
-        if got is not None:
-            self.sequence = got[0]
 
     def __call__(self, state: ArmState, duration: float) -> tuple[NDArray[np.float64], bool]:
         """One cycle: the command (7,) rad/s and whether it is the motion's last."""
         start = time.perf_counter()
         t = state.time
-        if self.setpoint is None:  # the motion's first cycle: a zero setpoint now
-            self.setpoint = Setpoint(t, np.zeros(JOINTS), np.zeros(JOINTS))
         if self.braking is None:
             self._follow(t)
         if self.braking is not None:
@@ -131,28 +167,32 @@ class ArmCycle:
         return command, finished
 
     def _follow(self, t: float) -> None:
-        """Step 1 and 2 of the module docstring: the setpoint's velocity, or a brake."""
+        """Steps 1 and 2 of the module docstring: the setter's ramp, or a brake."""
         got = self.setpoints.read()
-        assert self.setpoint is not None
         if got is not None and got[0] != self.sequence:
-            new = Setpoint.unpack(got[1])
-            self.gap = self.velocity - new.at(t, HORIZON)
-            self.gap_time, self.sequence, self.setpoint = t, got[0], new
-            self.armed = True
+            self.sequence, self.slots = got[0], got[1].reshape(RING, Setpoint.SIZE)
+        played = t - LEAD
+        slot = ramp_at(self.slots, played)
+        starts = self.slots[:, 0]
+        newest = float(np.nanmax(starts)) if not np.all(np.isnan(starts)) else None
         other = 2 - self.index  # the other arm's flag slot (1 + other index)
         if self.flags[FLAG_STOP]:
             self.braking = "stop requested"
         elif self.flags[other]:
             self.braking = "the other arm stopped"
-        elif self.armed and t - self.setpoint.t0 > WATCHDOG:
-            self.braking = f"watchdog: the newest setpoint is {t - self.setpoint.t0:.3f} s old"
+        elif newest is not None and played - newest > WATCHDOG:
+            self.braking = f"watchdog: the newest setpoint is {played - newest:.3f} s old"
             self.flags[1 + self.index] = 1.0
         if self.braking is not None:
             return
-        blend = math.exp(-(t - self.gap_time) / BLEND_TIME)
-        velocity = self.setpoint.at(t, HORIZON) + self.gap * blend
-        self.acceleration = (velocity - self.velocity) / CYCLE
-        self.velocity = velocity
+        v_r, a_r = np.zeros(JOINTS), np.zeros(JOINTS)  # no ramp yet: hold still
+        if slot >= 0:
+            ramp = Setpoint.unpack(self.slots[slot])
+            v_r = ramp.at(played, HORIZON)
+            a_r = ramp.a if played - ramp.t0 < HORIZON else a_r
+        self.velocity, self.acceleration = self.tracker.step(
+            self.velocity, self.acceleration, v_r, a_r
+        )
 
     def _publish(
         self, state: ArmState, duration: float, command: NDArray[np.float64], compute: float

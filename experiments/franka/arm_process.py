@@ -23,7 +23,7 @@ import numpy as np
 
 from experiments.setter.errors import ScenarioError
 
-from .arm_cycle import LOG_WIDTH, ArmCycle, Brake
+from .arm_cycle import LOG_WIDTH, ArmCycle, Brake, Tracker
 from .arm_state import ARMS, ArmState
 from .backend import ArmBackend, RobotModel
 from .errors import RobotStoppedError, StopReason
@@ -95,6 +95,7 @@ def arm_main(
     )
     limits = arm_limits(connection.model)
     brake = Brake(limits.acceleration, limits.jerk)
+    tracker = Tracker(limits.acceleration, limits.jerk)
     try:
         backend = connection.open()
         publish_idle(states, backend.read_once())
@@ -108,7 +109,7 @@ def arm_main(
                 publish_idle(states, backend.read_once())
                 events.put(Event(index, "read"))
             elif kind == "move":
-                cycle = ArmCycle(index, setpoints, states, flags, brake, log, motion, row)
+                cycle = ArmCycle(index, setpoints, states, flags, brake, tracker, log, motion, row)
                 events.put(Event(index, "moving"))
                 try:
                     backend.run_velocity_motion(cycle)

@@ -27,9 +27,9 @@ SPEED_SHARE = 0.2
 ACCELERATION_SHARE = 0.1
 JERK_SHARE = 0.01
 #: The feedback gain on the measured position error (1/s).
-CORRECTION = 2.0
+CORRECTION = 4.0
 #: How long (s) the arms hold the goal after the path, before braking.
-SETTLE = 0.3
+SETTLE = 1.0
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,15 @@ from .arm_process import ArmConnection, Event, arm_main
 from .arm_state import ARMS
 from .backend import ArmConfiguration
 from .errors import RobotStoppedError, StopReason
-from .shared import FLAG_SIZE, FLAG_STOP, ArmChannels, Phase, Setpoint, state_field
+from .shared import (
+    FLAG_SIZE,
+    FLAG_STOP,
+    ArmChannels,
+    Phase,
+    Setpoint,
+    SetpointRing,
+    state_field,
+)
 
 #: A moving arm whose state has not changed for this long (s, wall) is taken as gone.
 SILENCE = 0.1
@@ -83,7 +91,7 @@ class ArmPair:
         flags = context.RawArray("d", FLAG_SIZE)
         self.channels = [ArmChannels.allocate(context, flags) for _ in ARMS]
         self.flags = self.channels[0].flag_view()
-        self.setpoints = [channel.setpoint_block() for channel in self.channels]
+        self.rings = [SetpointRing(channel.setpoint_block()) for channel in self.channels]
         self.states = [channel.state_block() for channel in self.channels]
         self.requests = [context.Queue() for _ in ARMS]
         self.events = context.Queue()
@@ -137,6 +145,8 @@ class ArmPair:
         """Start both motions at once; returns both first moving states."""
         self.flags[FLAG_STOP] = 0.0
         self.endings = [None, None]
+        for ring in self.rings:
+            ring.clear()
         for request in self.requests:
             request.put(("move", None))
         self._await("moving", timeout)
@@ -154,7 +164,7 @@ class ArmPair:
 
     def write(self, index: int, setpoint: Setpoint) -> None:
         """Arm ``index``'s new setpoint (its clock)."""
-        self.setpoints[index].write(setpoint.pack())
+        self.rings[index].write(setpoint)
 
     def check_alive(self) -> None:
         """Collect the arms' events; raise :class:`RobotStoppedError` when a motion ended or a

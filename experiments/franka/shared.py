@@ -7,10 +7,12 @@ cycle), written by one side only and read consistently by the other through a se
 and keeps the copy only if the counter was even and unchanged around the copy, else it keeps its
 previous copy (the arm) or reads again (the main process).
 
-A :class:`Setpoint` is a joint velocity ramp in the arm's own clock: at the arm's time ``t`` it
-asks ``v + a (t - t0)`` (7,) rad/s, so that a setpoint that arrives late, or a setter that
-stalls, goes on at constant acceleration as the robot itself extrapolates a lost command
-(docs/real-robot.md, "The setpoint").
+A :class:`Setpoint` is a joint velocity ramp in the arm's own clock: from ``t0`` on it asks
+``v + a (t - t0)`` (7,) rad/s, until the next one's ``t0``. The main process writes them into a
+ring of :data:`RING` slots (:class:`SetpointRing`), so that the arm can play the setter's ramps
+a fixed lead behind (arm_cycle) and a setter that runs late still finds the ramp each instant
+asks; past the newest one it goes on at constant acceleration, as the robot itself extrapolates
+a lost command (docs/real-robot.md, "The setpoint").
 """
 
 from __future__ import annotations
@@ -98,6 +100,40 @@ class Setpoint:
         return cls(float(values[0]), values[1:8], values[8:15])
 
 
+#: Setpoints kept in the ring: 16 setter ticks (32 ms at the setter's 2 ms).
+RING = 16
+
+
+class SetpointRing:
+    """The main process's side of the setpoint ring: writes each new setpoint into the next
+    slot and publishes the ring (``block``: a :class:`SeqBlock` of ``RING * Setpoint.SIZE``)."""
+
+    SIZE = RING * Setpoint.SIZE
+
+    def __init__(self, block: SeqBlock) -> None:
+        self.block = block
+        self.slots = np.full((RING, Setpoint.SIZE), np.nan)  # t0 NaN: an empty slot
+        self.next = 0
+
+    def write(self, setpoint: Setpoint) -> None:
+        """Publish ``setpoint`` (the oldest one is dropped)."""
+        self.slots[self.next] = setpoint.pack()
+        self.next = (self.next + 1) % RING
+        self.block.write(self.slots.reshape(-1))
+
+    def clear(self) -> None:
+        """Empty every slot (before a motion)."""
+        self.slots[:] = np.nan
+        self.block.write(self.slots.reshape(-1))
+
+
+def ramp_at(slots: NDArray[np.float64], t: float) -> int:
+    """The slot whose ramp time ``t`` falls in: the largest ``t0 <= t`` (-1: none)."""
+    starts = slots[:, 0]
+    valid = np.flatnonzero(starts <= t)
+    return -1 if valid.size == 0 else int(valid[np.argmax(starts[valid])])
+
+
 #: The published state's layout: name -> (offset, length).
 STATE_FIELDS: dict[str, tuple[int, int]] = {}
 _offset = 0
@@ -146,12 +182,14 @@ class ArmChannels:
     def allocate(cls, context: Any, flags: Any) -> ArmChannels:
         """Fresh blocks for one arm, sharing the pair's ``flags``."""
         return cls(
-            SeqBlock.allocate(context, Setpoint.SIZE), SeqBlock.allocate(context, STATE_SIZE), flags
+            SeqBlock.allocate(context, SetpointRing.SIZE),
+            SeqBlock.allocate(context, STATE_SIZE),
+            flags,
         )
 
     def setpoint_block(self) -> SeqBlock:
         """The setpoint block."""
-        return SeqBlock(self.setpoint, Setpoint.SIZE)
+        return SeqBlock(self.setpoint, SetpointRing.SIZE)
 
     def state_block(self) -> SeqBlock:
         """The state block."""

@@ -31,7 +31,14 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from robots import DualPanda
-from robots.dual_panda import LEFT_BASE, PADDLE_THICKNESS, RIGHT_BASE, TABLE_CENTER, TABLE_SIZE
+from robots.dual_panda import (
+    LEFT_BASE,
+    PADDLE_MASS,
+    PADDLE_THICKNESS,
+    RIGHT_BASE,
+    TABLE_CENTER,
+    TABLE_SIZE,
+)
 
 from .ball_contacts import LOOKAHEAD_GAP
 from .contact import BALL_MASS, BALL_RADIUS, ContactParameters
@@ -41,8 +48,6 @@ from .options import JointDynamics
 #: the soft contact (a thin disk would let the ball's centre pass its mid-plane and flip the
 #: contact's normal). Only the ball collides with it.
 PADDLE_COLLISION_DEPTH = 0.1
-#: The paddle disk's mass (kg), part of the right hand's load (gravity-compensated with it).
-PADDLE_MASS = 0.5
 #: The normal physics step (s) and the servo's period (the Panda's 1 kHz); near the ball's
 #: contacts the world steps at :data:`~experiments.mujoco.contact.CONTACT_STEP`.
 PHYSICS_STEP = 0.001

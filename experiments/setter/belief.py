@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .ball import BallState, ballistic_state
+from .ball_sensor import BallSensor
 from .contact import reflect_velocity
 from .estimator import BallisticFit
 from .restitution import RestitutionEstimator
@@ -38,10 +39,14 @@ class BallBelief:
         camera: CameraSettings | None = None,
         seed: int = 0,
         restitution: float | None = None,
+        sensor: BallSensor | None = None,
     ):
         self.gravity = float(gravity)
         self.settings = camera
         self.camera = None if camera is None else Camera(camera, seed)
+        #: Where the frames come from: a ball sensor (``sensor``; its ``camera`` settings give the
+        #: fit's noise), else the camera model looking at the true ball :meth:`observe` is given.
+        self.sensor = sensor
         self.fit = None if camera is None else BallisticFit(gravity, camera.noise)
         self.estimator = (
             None
@@ -52,12 +57,17 @@ class BallBelief:
         self._truth_t = 0.0
 
     def observe(self, t: float, ball: BallState) -> bool:
-        """The true ball at tick time ``t``; returns whether new information arrived."""
+        """The true ball at tick time ``t`` (ignored with a ball sensor: its frames count);
+        returns whether new information arrived."""
         if self.camera is None or self.fit is None:
             self._truth, self._truth_t = ball, float(t)
             return True
-        self.camera.capture(t, ball.position)
-        arrived = [m for m in self.camera.deliver(t) if m.t >= self.fit.t_ref]
+        if self.sensor is not None:
+            frames = self.sensor.frames(t)
+        else:
+            self.camera.capture(t, ball.position)
+            frames = self.camera.deliver(t)
+        arrived = [m for m in frames if m.t >= self.fit.t_ref]
         for measurement in arrived:
             self.fit.add(measurement.t, measurement.position)
             if self.estimator is not None:

@@ -21,6 +21,7 @@ import pinocchio as pin
 from robots import DualPanda
 
 from .ball import BallWorld
+from .ball_sensor import BallSensor
 from .belief import BallBelief
 from .episode import start_world, stop_rule
 from .episode_log import EpisodeLog, allocate_arrays, checker_limits, impact_entry
@@ -169,6 +170,7 @@ def run_rally_episode(
     record_conditions: bool = False,
     simulator: World | None = None,
     collision_model: pin.GeometryModel | None = None,
+    sensor: BallSensor | None = None,
 ) -> RallyLog:
     """Throw the ball and rally for ``duration`` s, then (Panda limits) brake to rest.
 
@@ -177,7 +179,8 @@ def run_rally_episode(
     ``simulator``: the world that moves the robot and the ball; a
     :class:`~experiments.setter.world.KinematicWorld` of ``world`` when omitted.
     ``collision_model``: the setter's collision geometries (:func:`robots.setter_collision_model`
-    when omitted).
+    when omitted). ``sensor``: where the setter's frames of the ball come from (None: the
+    camera model of ``rally`` looking at the simulator's ball).
     """
     settings = settings or SetterSettings()
     world = world or BallWorld()
@@ -190,7 +193,9 @@ def run_rally_episode(
                    rally=rally, table_top=world.table_top)  # fmt: skip
     log.record_conditions = record_conditions
     plant = start_world(robot, throw, world, settings.dt, simulator)
-    belief = BallBelief(g, rally.camera, rally.seed, e if rally.estimate_restitution else None)
+    belief = BallBelief(
+        g, rally.camera, rally.seed, e if rally.estimate_restitution else None, sensor
+    )
     run_loop(setter, belief, plant, log, n_ticks, e, observer, stop_rule(None, stop_below))
     if belief.estimator is not None:
         log.restitution_estimates = list(belief.estimator.history)

@@ -179,22 +179,39 @@ class KinematicWorld:
 
     def step(self, t: float, q_dot: NDArray[np.float64]) -> WorldStep:
         """Move ``q`` by ``q_dot dt`` and the ball by one period, bouncing it off the paddle."""
-        dt, world, ball = self.dt, self.ball_world, self._ball
-        g = world.gravity
-        center_before, normal_before = self._paddle
-        self.config.update(self.config.integrate(q_dot, dt))
-        self._paddle = center_after, normal_after = self.paddle_pose()
-        contact = detect_paddle_contact(
-            ball, dt, g, center_before, normal_before, center_after, normal_after,
-            self.robot.paddle_radius,
-        )  # fmt: skip
-        if contact is None:
-            self._ball = step_ball(ball, dt, world)
-            return NOTHING_HAPPENED
-        bounce = paddle_bounce(ball, dt, g, contact, world.restitution)
-        self._ball = bounce.end
-        impact = Impact(
-            t + contact.fraction * dt, contact.point, contact.normal, contact.paddle_velocity,
-            bounce.at_contact.velocity, bounce.velocity_after, contact.offset,
-        )  # fmt: skip
-        return WorldStep((impact,))
+        before = self._paddle
+        self.config.update(self.config.integrate(q_dot, self.dt))
+        self._paddle = self.paddle_pose()
+        self._ball, impact = fly_ball(
+            self._ball, t, self.dt, self.ball_world, before, self._paddle, self.robot.paddle_radius
+        )
+        return NOTHING_HAPPENED if impact is None else WorldStep((impact,))
+
+
+#: A paddle pose: its centre (m) and unit normal (world), (3,) each.
+PaddlePose = tuple[NDArray[np.float64], NDArray[np.float64]]
+
+
+def fly_ball(
+    ball: BallState,
+    t: float,
+    dt: float,
+    world: BallWorld,
+    before: PaddlePose,
+    after: PaddlePose,
+    radius: float,
+) -> tuple[BallState, Impact | None]:
+    """The ball after flying ``[t, t + dt)`` while the paddle (``radius`` m) sweeps linearly
+    from the pose ``before`` to ``after`` (:func:`detect_paddle_contact`), bouncing off it with
+    ``world``'s restitution (:func:`~experiments.setter.contact.paddle_bounce`, the one bounce
+    rule); and the impact, or None."""
+    g = world.gravity
+    contact = detect_paddle_contact(ball, dt, g, *before, *after, radius)
+    if contact is None:
+        return step_ball(ball, dt, world), None
+    bounce = paddle_bounce(ball, dt, g, contact, world.restitution)
+    impact = Impact(
+        t + contact.fraction * dt, contact.point, contact.normal, contact.paddle_velocity,
+        bounce.at_contact.velocity, bounce.velocity_after, contact.offset,
+    )  # fmt: skip
+    return bounce.end, impact

@@ -1,0 +1,218 @@
+"""The setter's :class:`~experiments.setter.world.World` over a pair of arm processes
+(``--robot-ip``): the episode loop runs in the main process at the setter's own rate and never
+waits inside an arm's cycle.
+
+:meth:`PairWorld.step` turns the setter's command into each arm's setpoint and returns at the
+next setter tick of the robots' clock:
+
+- the setter's clock is the robots' time: tick ``k`` is ``t = k dt`` after the motion's start,
+  in each arm's own clock ``t0_i + t`` (the two controls run their own clocks);
+- the setpoint is the ramp from the previous command to the new one over the tick,
+  ``v = q_dot_{k-1}``, ``a = (q_dot_k - q_dot_{k-1}) / dt``, stamped ``t0_i + t``: on time, the
+  arm's velocity is continuous and its acceleration the setter's own (within the limits the
+  setter's QP keeps); late, the arm goes on at constant acceleration for a while, as the robot
+  itself extrapolates a lost command, and the next setpoint is blended in (arm_cycle);
+- then it waits until both robots' clocks have passed ``t + dt`` and reads their newest states.
+
+With a virtual ball (``--virtual-ball``) the ball flies here, in the main process, and bounces
+off the paddle placed by the measured ``q`` (:func:`~experiments.setter.world.fly_ball`); the
+setter sees it only through :attr:`PairWorld.sensor`'s frames. Without it the ball rests on the
+floor (the dry run).
+
+A stop of either arm raises :class:`~experiments.franka.errors.RobotStoppedError`; Ctrl-C or
+SIGTERM (:class:`StopSignals`) raises :class:`RunInterruptedError` at the next tick.
+"""
+
+from __future__ import annotations
+
+import signal
+import time
+from types import FrameType
+
+import numpy as np
+from numpy.typing import NDArray
+
+from experiments.setter.ball import BallState, BallWorld
+from experiments.setter.ball_sensor import VirtualBallSensor
+from experiments.setter.errors import ScenarioError
+from experiments.setter.sensing import CameraSettings
+from experiments.setter.world import NOTHING_HAPPENED, PaddlePose, WorldStep, fly_ball
+from robots import DualPanda
+from wbc import Configuration, NormalTask, PositionTask, WbcError
+
+from .pair import ArmPair, Published
+from .shared import Setpoint
+
+#: The arms must start this close (rad, every joint) to the setter's home configuration.
+START_TOLERANCE = 0.05
+#: The ball of a run without a ball: at rest on the floor.
+NO_BALL = BallState(np.array([0.0, 0.0, -10.0]), np.zeros(3))
+
+
+class RunInterruptedError(WbcError):
+    """Ctrl-C (SIGINT) or SIGTERM reached the main process: ``name`` says which."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        super().__init__(f"{name}: the run was interrupted")
+
+
+class StopSignals:
+    """SIGINT and SIGTERM noted, not raised, while installed (``with StopSignals() as s``): the
+    pair's world raises :class:`RunInterruptedError` at its next tick, outside any arm's cycle."""
+
+    def __init__(self) -> None:
+        self.received: str | None = None
+        self._previous: dict[int, object] = {}
+
+    def __enter__(self) -> StopSignals:
+        for number in (signal.SIGINT, signal.SIGTERM):
+            self._previous[number] = signal.signal(number, self._note)
+        return self
+
+    def _note(self, number: int, frame: FrameType | None) -> None:
+        self.received = self.received or signal.Signals(number).name
+
+    def __exit__(self, *exc: object) -> None:
+        for number, handler in self._previous.items():
+            signal.signal(number, handler)  # type: ignore[arg-type]
+
+    def check(self) -> None:
+        """Raise :class:`RunInterruptedError` once a signal was noted."""
+        if self.received is not None:
+            raise RunInterruptedError(self.received)
+
+
+class VirtualBall:
+    """A ball flying in the main process, bouncing off the paddle where the measured ``q``
+    puts it (``robot``'s model) in ``ball_world``."""
+
+    def __init__(self, robot: DualPanda, ball_world: BallWorld) -> None:
+        self.robot, self.ball_world = robot, ball_world
+        self.config = Configuration(robot.model, robot.q_home)
+        self._position = PositionTask(self.config, robot.paddle_frame)
+        self._normal = NormalTask(self.config, robot.paddle_frame)
+        self.state = NO_BALL
+        self.paddle = self.pose(robot.q_home)
+
+    def pose(self, q: NDArray[np.float64]) -> PaddlePose:
+        """The paddle's centre and normal at ``q`` (14,)."""
+        self.config.update(q)
+        return self._position.compute_position(self.config), self._normal.compute_normal(
+            self.config
+        )
+
+    def reset(self, q: NDArray[np.float64], ball: BallState) -> None:
+        """The paddle at ``q``, the ball ``ball``."""
+        self.paddle, self.state = self.pose(q), ball
+
+    def step(self, t: float, dt: float, q: NDArray[np.float64]) -> WorldStep:
+        """Fly ``[t, t + dt)`` while the paddle moves to where ``q`` (14,) puts it."""
+        after = self.pose(q)
+        self.state, impact = fly_ball(
+            self.state, t, dt, self.ball_world, self.paddle, after, self.robot.paddle_radius
+        )
+        self.paddle = after
+        return NOTHING_HAPPENED if impact is None else WorldStep((impact,))
+
+
+class PairWorld:
+    """Two arm processes as the setter's world (module docstring). ``pair``: started,
+    configured and homed; ``dt``: the setter's period (s); ``ball``: a virtual ball (None: the
+    dry run) seen through ``camera``; ``stall``: a test hook, ``(t, seconds)``: the main process
+    sleeps once, at the first tick at or after ``t``."""
+
+    def __init__(
+        self,
+        pair: ArmPair,
+        dt: float,
+        signals: StopSignals,
+        ball: VirtualBall | None = None,
+        camera: CameraSettings | None = None,
+        seed: int = 0,
+        stall: tuple[float, float] | None = None,
+    ) -> None:
+        self.pair, self.dt, self.signals, self.virtual = pair, dt, signals, ball
+        self.sensor = (
+            None if ball is None else VirtualBallSensor(self.ball, camera or CameraSettings(), seed)
+        )
+        self.stall = stall
+        self.origins = (0.0, 0.0)
+        self.states: list[Published] = []
+        self._previous = np.zeros(14)
+        #: The impacts so far (the summary's count survives an interrupted run).
+        self.impacts = 0
+        self.ticks = 0
+        self._started = False
+
+    def reset(self, q: NDArray[np.float64], ball: BallState) -> None:
+        """Check that both arms stand at ``q`` (14,) (homed); both motions start at the first
+        :meth:`step` (the setter's first plan takes longer than a tick)."""
+        self.states = states = self.pair.read()
+        measured = np.concatenate([state.field("q") for state in states])
+        away = float(np.max(np.abs(measured - np.asarray(q))))
+        if away > START_TOLERANCE:
+            raise ScenarioError(
+                f"the arms stand {away:.3f} rad from the setter's home configuration (at most "
+                f"{START_TOLERANCE} rad): home them first (docs/real-robot.md)"
+            )
+        self._started = False
+        self._previous = np.zeros(14)
+        if self.virtual is not None:
+            self.virtual.reset(self.joint_positions(), ball)
+
+    def _joined(self, name: str) -> NDArray[np.float64]:
+        return np.concatenate([state.field(name) for state in self.states])
+
+    def joint_positions(self) -> NDArray[np.float64]:
+        """Both arms' newest measured ``q`` (14,) rad."""
+        return self._joined("q")
+
+    def desired_positions(self) -> NDArray[np.float64]:
+        """Both arms' newest setpoints ``q_d`` (14,) rad."""
+        return self._joined("q_d")
+
+    def ball(self) -> BallState:
+        """The virtual ball now (the dry run: at rest on the floor)."""
+        return NO_BALL if self.virtual is None else self.virtual.state
+
+    def step(self, t: float, q_dot: NDArray[np.float64]) -> WorldStep:
+        """Write the setpoints of tick ``t``, wait for the robots' ``t + dt``, read them."""
+        self.signals.check()
+        if not self._started:
+            self._started = True
+            states = self.pair.start_motion()
+            self.origins = (states[0].time - t, states[1].time - t)
+        if self.stall is not None and t >= self.stall[0]:
+            time.sleep(self.stall[1])
+            self.stall = None
+        q_dot = np.asarray(q_dot, dtype=float)
+        ramp = (q_dot - self._previous) / self.dt
+        for i, origin in enumerate(self.origins):
+            joints = slice(7 * i, 7 * i + 7)
+            self.pair.write(i, Setpoint(origin + t, self._previous[joints], ramp[joints]))
+        self._previous = q_dot.copy()
+        due = t + self.dt
+        while True:
+            self.pair.check_alive()
+            states = self.pair.newest()
+            if all(s.time - o >= due - 1e-9 for s, o in zip(states, self.origins, strict=True)):
+                break
+            self.signals.check()
+            time.sleep(0.0002)
+        self.states = states
+        self.ticks += 1
+        step = NOTHING_HAPPENED
+        if self.virtual is not None:
+            step = self.virtual.step(t, self.dt, self.joint_positions())
+            self.impacts += len(step.impacts)
+        signals = {
+            "success_rate": np.array([s.field("success_rate")[0] for s in states]),
+            "O_F_ext_hat_K": self._joined("wrench_ext"),
+            "tau_ext_hat_filtered": self._joined("tau_ext"),
+        }
+        return WorldStep(step.impacts, signals)
+
+    def finish(self) -> None:
+        """Both arms ramp to zero and finish their motions."""
+        self.pair.stop_motion()

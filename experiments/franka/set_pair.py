@@ -1,0 +1,86 @@
+"""``set_ball --robot-ip``: the setter's episode on a pair through :func:`~.run_pair.run_pair`,
+and its summary, written whatever ended the run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from experiments.setter.ball import BallWorld
+from experiments.setter.errors import ScenarioError
+from experiments.setter.scenarios import Throw
+from experiments.setter.setter import BallSetter, SetterSettings
+from robots import DualPanda
+
+from .backend import RobotModel
+from .pair_world import PairWorld, VirtualBall
+from .run_pair import PairOptions, exit_status, run_pair
+
+
+@dataclass(frozen=True)
+class PairRun:
+    """What ``set_ball`` asks of a pair run (its arguments, resolved)."""
+
+    robot: DualPanda
+    settings: SetterSettings
+    world: BallWorld
+    throw: Throw
+    rally: Any
+    goal_option: str
+    duration: float
+    addresses: tuple[str, ...]
+    model: str = "fr3"
+    realtime: bool = True
+    virtual_ball: bool = False
+    stall: tuple[float, ...] | None = None
+    json: Path | None = None
+    log: Path | None = None
+
+
+def run_set_pair(run: PairRun) -> tuple[dict[str, Any], int]:
+    """Home, set (a virtual ball, or the dry run), stop; write ``run.json``. Returns the summary
+    and the exit status (0 completed, 130 after Ctrl-C, 143 after SIGTERM, 1 stopped)."""
+    from experiments.setter.episode import run_episode
+    from experiments.setter.rally_episode import run_rally_episode
+    from experiments.setter.set_reach import set_goal_problem
+    from experiments.setter.storage import save_json, save_log_arrays
+
+    robot, settings, rally = run.robot, run.settings, run.rally
+    if rally is not None:
+        problem = set_goal_problem(
+            BallSetter(robot, settings, run.world.gravity), run.throw, run.world, rally.goal,
+            run.goal_option,
+        )  # fmt: skip
+        if problem is not None:
+            raise ScenarioError(problem)
+    folder = (run.log.parent if run.log is not None else Path("out")) / "pair"
+    stall = None if run.stall is None else (float(run.stall[0]), float(run.stall[1]))
+    options = PairOptions(
+        (run.addresses[0], run.addresses[1]), RobotModel(run.model), run.realtime, folder, stall
+    )
+    ball = VirtualBall(robot, run.world) if run.virtual_ball else None
+
+    def episode(world: PairWorld) -> Any:
+        if rally is None:
+            return run_episode(robot, run.throw, settings, run.world, run.duration, simulator=world)
+        return run_rally_episode(
+            robot, run.throw, rally, settings, run.world, run.duration, simulator=world,
+            sensor=world.sensor,
+        )  # fmt: skip
+
+    camera = None if rally is None else rally.camera
+    seed = 0 if rally is None else rally.seed
+    ended, part, log = run_pair(
+        options, robot, settings.dt, episode, run.duration, ball, camera, seed
+    )
+    summary: dict[str, Any] = {"ended": ended}
+    if log is not None:
+        summary.update(log.summary())
+    summary.update(part)
+    summary["virtual_ball"] = run.virtual_ball
+    if run.json is not None:
+        save_json(run.json, summary)
+    if run.log is not None and log is not None:
+        save_log_arrays(run.log, log)
+    return summary, exit_status(ended, part.get("signal"))
