@@ -23,6 +23,7 @@ Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -42,13 +43,15 @@ from .shared import (
     ramp_at,
 )
 
-#: A setpoint older than this (s, the arm's clock) brakes the pair: 100 cycles, far longer than
-#: a setter period plus a 5 ms stall plus a loaded machine's scheduling delays.
-WATCHDOG = 0.1
-#: A setpoint's ramp goes on at constant acceleration for this long (s) past its stamp, then at
-#: constant velocity (the low-pass turns that corner within the jerk limit): a late setter
-#: moves the arm at most ``a * HORIZON`` rad/s away from its last velocity.
+#: A setpoint older than this (s, the arm's clock, past the lead) brakes the pair: by then a
+#: stalled setter's ramp has decayed to 1% (:data:`DECAY`), so the brake ends what the decay
+#: began; far longer than a setter period, a 5 ms stall or a replan on a loaded machine.
+WATCHDOG = 0.5
+#: A ramp goes on at constant acceleration for this long (s) past its stamp, as the robot
+#: extrapolates a lost command: a late setter moves the arm at most ``a * HORIZON`` rad/s away.
 HORIZON = 0.02
+#: Then it decays to rest with this time constant (s): 1 rad/s asks 10 rad/s^2 at first.
+DECAY = 0.1
 #: How far behind the setter's clock the arm follows its ramps (s): 5 cycles, longer than a
 #: setter period (2 ms) plus a typical tick's compute, so that an on-time setter is never
 #: extrapolated. It adds as much latency to the setter's loop (docs/real-robot.md).
@@ -92,6 +95,19 @@ class Brake:
         v_next[stopped] = 0.0
         a_next[stopped] = 0.0
         return v_next, a_next
+
+
+def reference(ramp: Setpoint, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The velocity and acceleration (7,) that ``ramp`` asks at ``t``: its own up to
+    :data:`HORIZON` past its stamp (the next ramp normally takes over one setter period after
+    it), then a decay to rest with the time constant :data:`DECAY`, the same for every joint of
+    both arms: a stalled setter slows the pair down along its path (a common time scaling keeps
+    the closed chain's velocity constraint)."""
+    age = t - ramp.t0
+    if age <= HORIZON:
+        return ramp.v + ramp.a * age, ramp.a
+    decayed = (ramp.v + ramp.a * HORIZON) * math.exp(-(age - HORIZON) / DECAY)
+    return decayed, -decayed / DECAY
 
 
 class Tracker:
@@ -172,9 +188,8 @@ class ArmCycle:
         if got is not None and got[0] != self.sequence:
             self.sequence, self.slots = got[0], got[1].reshape(RING, Setpoint.SIZE)
         played = t - LEAD
-        slot = ramp_at(self.slots, played)
         starts = self.slots[:, 0]
-        newest = float(np.nanmax(starts)) if not np.all(np.isnan(starts)) else None
+        newest = None if np.all(np.isnan(starts)) else float(np.nanmax(starts))
         other = 2 - self.index  # the other arm's flag slot (1 + other index)
         if self.flags[FLAG_STOP]:
             self.braking = "stop requested"
@@ -186,10 +201,9 @@ class ArmCycle:
         if self.braking is not None:
             return
         v_r, a_r = np.zeros(JOINTS), np.zeros(JOINTS)  # no ramp yet: hold still
+        slot = ramp_at(self.slots, played)
         if slot >= 0:
-            ramp = Setpoint.unpack(self.slots[slot])
-            v_r = ramp.at(played, HORIZON)
-            a_r = ramp.a if played - ramp.t0 < HORIZON else a_r
+            v_r, a_r = reference(Setpoint.unpack(self.slots[slot]), played)
         self.velocity, self.acceleration = self.tracker.step(
             self.velocity, self.acceleration, v_r, a_r
         )

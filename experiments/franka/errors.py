@@ -12,7 +12,7 @@ from wbc import WbcError
 REFLEX_ERRORS = frozenset({"joint_reflex", "cartesian_reflex"})
 #: Fragments of libfranka's error names for a command that broke one of Franka's rules.
 RULE_FRAGMENTS = ("motion_generator", "discontinuity", "velocity_violation", "limits_violation",
-                  "power_limit", "tau_j_range", "velocity_profile_safety")  # fmt: skip
+                  "tau_j_range", "velocity_profile_safety")  # fmt: skip
 #: Fragments of the messages of a lost connection (``NetworkException``: the 1 s UDP timeout,
 #: a refused or closed TCP connection).
 NETWORK_FRAGMENTS = ("UDP receive", "Connection", "connection", "Network", "network")

@@ -182,9 +182,10 @@ class ArmPair:
                 self.flags[1 + i] = 1.0
                 message = f"no state from the {ARMS[i]} arm for {now - self._heard[i][1]:.2f} s"
                 self.endings[i] = ArmEnding(ARMS[i], str(StopReason.NETWORK), message)
-        for ending in self.endings:
-            if ending is not None and ending.reason != "finished":
-                raise RobotStoppedError(ending.arm, ending.message, StopReason(ending.reason))
+        stops = [e for e in self.endings if e is not None and e.reason != "finished"]
+        if stops:  # the arm that stopped first: not the one that braked for the other
+            ending = min(stops, key=lambda e: e.message == "the other arm stopped")
+            raise RobotStoppedError(ending.arm, ending.message, StopReason(ending.reason))
 
     def stop_motion(self, timeout: float = 3.0) -> list[ArmEnding | None]:
         """Both arms ramp to zero and finish their motions; returns how each ended (None: no

@@ -114,6 +114,7 @@ class SetpointRing:
         self.block = block
         self.slots = np.full((RING, Setpoint.SIZE), np.nan)  # t0 NaN: an empty slot
         self.next = 0
+        self.clear()  # a fresh block holds zeros, which would read as a setpoint at t0 = 0
 
     def write(self, setpoint: Setpoint) -> None:
         """Publish ``setpoint`` (the oldest one is dropped)."""

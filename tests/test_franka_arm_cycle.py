@@ -1,0 +1,201 @@
+"""One arm's cycle on a scripted robot: the ramps followed within the FR3's limits (a late or
+stalled setter included), the brake, the stop flag, the other arm's fault, the watchdog, the
+low-pass against dq_d and the exact zero at the end. Limits are checked by finite differences
+of the commands at the robot's 1 ms, as libfranka does."""
+
+from __future__ import annotations
+
+import multiprocessing
+
+import numpy as np
+import pytest
+
+from experiments.franka.arm_cycle import (
+    BRAKE_SHARE,
+    GAIN,
+    LEAD,
+    LOG_WIDTH,
+    TRACK_SHARE,
+    WATCHDOG,
+    ArmCycle,
+    Brake,
+    Tracker,
+)
+from experiments.franka.arm_state import ArmState
+from experiments.franka.backend import RobotModel
+from experiments.franka.limits import arm_limits
+from experiments.franka.panda import CUTOFF, CYCLE, lowpass_gain
+from experiments.franka.shared import (
+    FLAG_SIZE,
+    FLAG_STOP,
+    ArmChannels,
+    Setpoint,
+    SetpointRing,
+)
+
+LIMITS = arm_limits(RobotModel.FR3)
+
+
+def channels():
+    context = multiprocessing.get_context("spawn")
+    return ArmChannels.allocate(context, context.RawArray("d", FLAG_SIZE))
+
+
+def state(t, dq_d):
+    zeros = np.zeros(7)
+    return ArmState(zeros, zeros, zeros, dq_d, zeros, zeros, np.zeros(6), t, 1.0)
+
+
+class Run:
+    """The arm cycle on a robot whose dq_d is the last command, a setter writing ramps."""
+
+    def __init__(self, index=0):
+        self.channels = channels()
+        self.ring = SetpointRing(self.channels.setpoint_block())
+        self.flags = self.channels.flag_view()
+        self.log = np.full((20000, LOG_WIDTH), np.nan)
+        self.cycle = ArmCycle(
+            index, self.channels.setpoint_block(), self.channels.state_block(), self.flags,
+            Brake(LIMITS.acceleration, LIMITS.jerk), Tracker(LIMITS.acceleration, LIMITS.jerk),
+            self.log, 0,
+        )  # fmt: skip
+        self.t, self.commands, self.finished = 0.0, [np.zeros(7)], False
+
+    def tick(self):
+        command, self.finished = self.cycle(state(self.t, self.commands[-1]), CYCLE)
+        self.commands.append(command)
+        self.t = round(self.t + CYCLE, 9)
+
+    def accelerations(self):
+        return np.diff(np.array(self.commands), axis=0) / CYCLE
+
+
+def setter_commands(rng, n, dt):
+    """A velocity stream within 0.95 of the FR3's acceleration and jerk at period ``dt``."""
+    a_max, j_max = 0.95 * LIMITS.acceleration, 0.95 * LIMITS.jerk
+    v, a, out = np.zeros(7), np.zeros(7), []
+    for _ in range(n):
+        a = np.clip(a + rng.uniform(-1, 1, 7) * j_max * dt, -a_max, a_max)
+        v = np.clip(v + a * dt, -1.0, 1.0)
+        out.append(v.copy())
+    return out
+
+
+def within_limits(run, share=1.0):
+    commands = np.array(run.commands)
+    acceleration = np.diff(commands, axis=0) / CYCLE
+    jerk = np.diff(acceleration, axis=0) / CYCLE
+    assert np.all(np.abs(acceleration) <= share * LIMITS.acceleration + 1e-9), np.abs(
+        acceleration
+    ).max()
+    assert np.all(np.abs(jerk) <= share * LIMITS.jerk + 1e-6), np.abs(jerk).max()
+
+
+def drive(run, commands, dt, stall_at=None, stall=0.0):
+    """Write ramps from ``commands`` (one per dt of the arm's clock, late by ``stall`` s once)."""
+    previous, k, t_setter, late = np.zeros(7), 0, 0.0, 0.0
+    while k < len(commands):
+        if run.t + 1e-12 >= t_setter + late:
+            ramp = (commands[k] - previous) / dt
+            run.ring.write(Setpoint(t_setter, previous, ramp))
+            previous, k, t_setter = commands[k], k + 1, round(t_setter + dt, 9)
+            late = stall if stall_at is not None and k == stall_at else 0.0
+        run.tick()
+
+
+@pytest.mark.parametrize("dt", [0.001, 0.002])
+@pytest.mark.parametrize("stall", [0.0, 0.005, 0.02])
+def test_a_setter_within_its_limits_stays_within_the_arms_limits_late_or_not(dt, stall):
+    rng = np.random.default_rng(7)
+    run = Run()
+    drive(run, setter_commands(rng, int(0.6 / dt), dt), dt, stall_at=int(0.3 / dt), stall=stall)
+    assert run.cycle.braking is None
+    within_limits(run)
+
+
+def test_on_time_ramps_are_followed_closely_lead_behind():
+    rng = np.random.default_rng(3)
+    dt = 0.002
+    commands = setter_commands(rng, 300, dt)
+    run = Run()
+    drive(run, commands, dt)
+    played = np.array(run.log[: run.cycle.row, -8:-1])  # the tracked velocity before the low-pass
+    times = run.log[: run.cycle.row, 0]
+    lead = round(LEAD / CYCLE)
+    reference = np.interp(times - LEAD, np.arange(len(commands)) * dt + dt,
+                          np.array(commands)[:, 0])  # fmt: skip
+    error = np.abs(played[lead + 10 :, 0] - reference[lead + 10 :])
+    assert error.max() < 0.02  # rad/s: a few cycles' lag at the setter's accelerations
+
+
+def test_the_command_is_libfrankas_low_pass_against_dq_d():
+    assert pytest.approx(lowpass_gain(0.001, CUTOFF)) == GAIN
+    run = Run()
+    run.ring.write(Setpoint(0.0, np.full(7, 0.1), np.zeros(7)))
+    for _ in range(int(LEAD / CYCLE) + 30):
+        run.tick()
+    velocity = run.log[run.cycle.row - 1, -8:-1]
+    dq_d = run.commands[-2]
+    assert np.allclose(run.commands[-1], dq_d + GAIN * (velocity - dq_d))
+
+
+@pytest.mark.parametrize("cause", ["stop", "other", "watchdog"])
+def test_every_stop_brakes_within_the_limits_to_an_exact_zero(cause):
+    rng = np.random.default_rng(11)
+    run = Run(index=0)
+    drive(run, setter_commands(rng, 150, 0.002), 0.002)
+    if cause == "stop":
+        run.flags[FLAG_STOP] = 1.0
+    elif cause == "other":
+        run.flags[2] = 1.0  # the right arm's fault
+    for _ in range(3000):
+        run.tick()
+        if run.finished:
+            break
+    assert run.finished and np.all(run.commands[-1] == 0.0)
+    assert run.cycle.braking is not None
+    expected = {"stop": "stop requested", "other": "the other arm stopped", "watchdog": "watchdog"}
+    assert run.cycle.braking.startswith(expected[cause])
+    assert (run.flags[1] == 1.0) == (cause == "watchdog")  # the watchdog raises its own flag
+    within_limits(run)
+
+
+def test_the_watchdog_waits_for_the_first_setpoint_and_then_counts():
+    run = Run()
+    for _ in range(int(2 * WATCHDOG / CYCLE)):
+        run.tick()  # no setpoint yet: the arm holds still, no watchdog
+    assert run.cycle.braking is None and np.all(np.array(run.commands) == 0.0)
+    run.ring.write(Setpoint(run.t, np.zeros(7), np.zeros(7)))
+    for _ in range(int((WATCHDOG + LEAD) / CYCLE) + 5):
+        run.tick()
+    assert run.cycle.braking is not None and run.cycle.braking.startswith("watchdog")
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_brake_lands_at_rest_within_its_share(seed):
+    rng = np.random.default_rng(seed)
+    brake = Brake(LIMITS.acceleration, LIMITS.jerk)
+    v = rng.uniform(-1.5, 1.5, 7)
+    a = rng.uniform(-1, 1, 7) * BRAKE_SHARE * LIMITS.acceleration
+    velocities = [v]
+    for _ in range(5000):
+        v, a = brake.step(v, a)
+        velocities.append(v)
+        if not np.any(v):
+            break
+    assert not np.any(v)
+    acceleration = np.diff(np.array(velocities), axis=0) / CYCLE
+    assert np.all(np.abs(acceleration) <= BRAKE_SHARE * LIMITS.acceleration + 1e-9)
+
+
+def test_the_tracker_never_passes_its_share_even_on_a_step():
+    tracker = Tracker(LIMITS.acceleration, LIMITS.jerk)
+    v, a, velocities = np.zeros(7), np.zeros(7), [np.zeros(7)]
+    for _ in range(1000):
+        v, a = tracker.step(v, a, np.full(7, 0.8), np.zeros(7))
+        velocities.append(v)
+    acceleration = np.diff(np.array(velocities), axis=0) / CYCLE
+    jerk = np.diff(acceleration, axis=0) / CYCLE
+    assert np.all(np.abs(acceleration) <= TRACK_SHARE * LIMITS.acceleration + 1e-9)
+    assert np.all(np.abs(jerk) <= TRACK_SHARE * LIMITS.jerk + 1e-6)
+    assert np.allclose(v, 0.8, atol=1e-3)
