@@ -15,6 +15,7 @@ from experiments.franka.arm_cycle import (
     GAIN,
     LEAD,
     LOG_WIDTH,
+    TRACK_JERK_SHARE,
     TRACK_SHARE,
     WATCHDOG,
     ArmCycle,
@@ -197,5 +198,5 @@ def test_the_tracker_never_passes_its_share_even_on_a_step():
     acceleration = np.diff(np.array(velocities), axis=0) / CYCLE
     jerk = np.diff(acceleration, axis=0) / CYCLE
     assert np.all(np.abs(acceleration) <= TRACK_SHARE * LIMITS.acceleration + 1e-9)
-    assert np.all(np.abs(jerk) <= TRACK_SHARE * LIMITS.jerk + 1e-6)
+    assert np.all(np.abs(jerk) <= TRACK_JERK_SHARE * LIMITS.jerk + 1e-6)
     assert np.allclose(v, 0.8, atol=1e-3)

@@ -8,7 +8,7 @@ Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
    ``t - LEAD`` falls in; past the newest ramp it goes on at constant acceleration for
    :data:`HORIZON`, then at constant velocity, as the robot itself extrapolates a lost command.
    The arm's velocity follows the reference through :class:`Tracker`, whose acceleration and
-   jerk never pass :data:`TRACK_SHARE` of the arm's limits: on time (a setter late by less than
+   jerk never pass :data:`TRACK_SHARE` and :data:`TRACK_JERK_SHARE` of the arm's limits: on time (a setter late by less than
    the lead) it plays the setter's ramps within a few cycles' lag; late (a stall, a long replan)
    it joins the late ramp within the limits, never with a step;
 2. brake instead when the main process asks a stop, when the other arm has stopped (the pair's
@@ -56,8 +56,11 @@ DECAY = 0.1
 #: setter period (2 ms) plus a typical tick's compute, so that an on-time setter is never
 #: extrapolated. It adds as much latency to the setter's loop (docs/real-robot.md).
 LEAD = 0.005
-#: The share of the arm's acceleration and jerk limits the tracker may use.
+#: The shares of the arm's acceleration and jerk limits the tracker may use: the setter keeps
+#: 0.95 of them; the jerk keeps more headroom for what the low-pass against ``dq_d`` adds when a
+#: command arrived late (``dq_d`` is then not the arm's last command).
 TRACK_SHARE = 0.97
+TRACK_JERK_SHARE = 0.75
 #: The tracker's velocity gain (1/s): a velocity error decays at this rate.
 TRACK_GAIN = 50.0
 #: The share of the arm's acceleration and jerk limits a brake uses.
@@ -112,13 +115,13 @@ def reference(ramp: Setpoint, t: float) -> tuple[NDArray[np.float64], NDArray[np
 
 class Tracker:
     """A joint velocity that follows a reference ``(v_r, a_r)`` (7,) within ``acceleration``
-    and ``jerk`` (7,) (times :data:`TRACK_SHARE`): the acceleration wanted is
+    and ``jerk`` (7,) (times :data:`TRACK_SHARE` and :data:`TRACK_JERK_SHARE`): the acceleration wanted is
     ``a_r + TRACK_GAIN (v_r - v)``, clipped to the acceleration limit, and the acceleration moves
     towards it by at most the jerk limit per cycle."""
 
     def __init__(self, acceleration: NDArray[np.float64], jerk: NDArray[np.float64]) -> None:
         self.acceleration = TRACK_SHARE * np.asarray(acceleration, dtype=float)
-        self.jerk_step = TRACK_SHARE * np.asarray(jerk, dtype=float) * CYCLE
+        self.jerk_step = TRACK_JERK_SHARE * np.asarray(jerk, dtype=float) * CYCLE
 
     def step(
         self,

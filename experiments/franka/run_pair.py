@@ -121,6 +121,11 @@ def run_pair(
             signals.check()
             homing = home(pair, robot.q_home, arm_limits(options.model))
             part["homing"] = {"duration": homing.duration, "error": homing.error}
+            print(
+                f"homed both arms in {homing.duration:.1f} s (largest joint error "
+                f"{homing.error:.4f} rad); running for {duration:g} s",
+                flush=True,
+            )
             signals.check()
             world = PairWorld(pair, dt, signals, ball, camera, seed, options.stall)
             log = episode(world)
