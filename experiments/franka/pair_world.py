@@ -144,6 +144,9 @@ class PairWorld:
         self.impacts = 0
         self.ticks = 0
         self._started = False
+        self._returned: float | None = None
+        #: The longest the setter took between two steps (s, wall clock).
+        self.setter_time_max = 0.0
 
     def reset(self, q: NDArray[np.float64], ball: BallState) -> None:
         """Check that both arms stand at ``q`` (14,) (homed); both motions start at the first
@@ -179,6 +182,9 @@ class PairWorld:
     def step(self, t: float, q_dot: NDArray[np.float64]) -> WorldStep:
         """Write the setpoints of tick ``t``, wait for the robots' ``t + dt``, read them."""
         self.signals.check()
+        now = time.perf_counter()
+        if self._returned is not None:  # the setter's own time since the last step returned
+            self.setter_time_max = max(self.setter_time_max, now - self._returned)
         if not self._started:
             self._started = True
             states = self.pair.start_motion()
@@ -202,6 +208,7 @@ class PairWorld:
             time.sleep(0.0002)
         self.states = states
         self.ticks += 1
+        self._returned = time.perf_counter()
         step = NOTHING_HAPPENED
         if self.virtual is not None:
             step = self.virtual.step(t, self.dt, self.joint_positions())

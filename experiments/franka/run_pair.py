@@ -149,6 +149,7 @@ def run_pair(
     }
     if world is not None:
         part["pair_ticks"], part["pair_impacts"] = world.ticks, world.impacts
+        part["setter_time_max"] = world.setter_time_max
     return ended, part, log
 
 

@@ -18,6 +18,10 @@ from .pair_world import PairWorld, VirtualBall
 from .run_pair import PairOptions, exit_status, run_pair
 
 
+#: The kinematic episode (s) run before the arms move.
+WARM_UP = 2.0
+
+
 @dataclass(frozen=True)
 class PairRun:
     """What ``set_ball`` asks of a pair run (its arguments, resolved)."""
@@ -61,13 +65,23 @@ def run_set_pair(run: PairRun) -> tuple[dict[str, Any], int]:
     )
     ball = VirtualBall(robot, run.world) if run.virtual_ball else None
 
-    def episode(world: PairWorld) -> Any:
+    def episode(world: PairWorld | None, duration: float = run.duration) -> Any:
         if rally is None:
-            return run_episode(robot, run.throw, settings, run.world, run.duration, simulator=world)
+            return run_episode(robot, run.throw, settings, run.world, duration, simulator=world)
         return run_rally_episode(
-            robot, run.throw, rally, settings, run.world, run.duration, simulator=world,
-            sensor=world.sensor,
+            robot, run.throw, rally, settings, run.world, duration, simulator=world,
+            sensor=None if world is None else world.sensor,
         )  # fmt: skip
+
+    # Warm up first, in the kinematic world, through two impacts: the setter's compiled kernels
+    # load (or compile) now, not in the middle of the arms' motion.
+    try:
+        episode(None, min(run.duration, WARM_UP))
+    except KeyboardInterrupt:  # before any arm process: nothing moves, nothing to stop
+        summary = {"ended": "interrupted", "signal": "SIGINT", "during": "warm-up"}
+        if run.json is not None:
+            save_json(run.json, summary)
+        return summary, 130
 
     camera = None if rally is None else rally.camera
     seed = 0 if rally is None else rally.seed
