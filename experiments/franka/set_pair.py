@@ -17,7 +17,6 @@ from .backend import RobotModel
 from .pair_world import PairWorld, VirtualBall
 from .run_pair import PairOptions, exit_status, run_pair
 
-
 #: The kinematic episode (s) run before the arms move.
 WARM_UP = 2.0
 
@@ -78,10 +77,10 @@ def run_set_pair(run: PairRun) -> tuple[dict[str, Any], int]:
     try:
         episode(None, min(run.duration, WARM_UP))
     except KeyboardInterrupt:  # before any arm process: nothing moves, nothing to stop
-        summary = {"ended": "interrupted", "signal": "SIGINT", "during": "warm-up"}
+        interrupted: dict[str, Any] = {"ended": "interrupted", "signal": "SIGINT"}
         if run.json is not None:
-            save_json(run.json, summary)
-        return summary, 130
+            save_json(run.json, interrupted)
+        return interrupted, 130
 
     camera = None if rally is None else rally.camera
     seed = 0 if rally is None else rally.seed
