@@ -129,15 +129,20 @@ def test_on_time_ramps_are_followed_closely_lead_behind():
     assert error.max() < 0.02  # rad/s: a few cycles' lag at the setter's accelerations
 
 
-def test_the_command_is_libfrankas_low_pass_against_dq_d():
+def test_the_command_is_libfrankas_low_pass_against_the_last_command():
     assert pytest.approx(lowpass_gain(0.001, CUTOFF)) == GAIN
     run = Run()
     run.ring.write(Setpoint(0.0, np.full(7, 0.1), np.zeros(7)))
     for _ in range(int(LEAD / CYCLE) + 30):
         run.tick()
     velocity = run.log[run.cycle.row - 1, -8:-1]
-    dq_d = run.commands[-2]
-    assert np.allclose(run.commands[-1], dq_d + GAIN * (velocity - dq_d))
+    previous = run.commands[-2]
+    assert np.allclose(run.commands[-1], previous + GAIN * (velocity - previous))
+    # a robot that applied something else (a late command: dq_d extrapolated) changes nothing
+    last = run.commands[-1]
+    command, _ = run.cycle(state(run.t, last + 0.01), CYCLE)
+    velocity = run.log[run.cycle.row - 1, -8:-1]
+    assert np.allclose(command, last + GAIN * (velocity - last))
 
 
 @pytest.mark.parametrize("cause", ["stop", "other", "watchdog"])

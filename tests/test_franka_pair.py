@@ -72,11 +72,12 @@ def make_pair(tmp_path, realtime=False):
     return ArmPair(connections, tmp_path / "arms", 60000)
 
 
-def set_ball(tmp_path, *extra):
+def set_ball(tmp_path, *extra, ball=True):
     """``set_ball`` on the emulated pair (the FR3's limits for the setter: tests/fr3_setter.py)."""
     command = [
         sys.executable, "-m", "tests.fr3_setter", "--robot-ip", *HOSTS, "--robot-model", "fr3",
-        "--realtime", "ignore", "--i-have-cleared-the-workspace", "--virtual-ball",
+        "--realtime", "ignore", "--i-have-cleared-the-workspace",
+        *(["--virtual-ball"] if ball else []),
         "--json", str(tmp_path / "run.json"), "--log", str(tmp_path / "run.npz"), *extra,
     ]  # fmt: skip
     environment = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -125,11 +126,14 @@ def test_both_arms_connect_configure_home_and_finish(emulators, marks, tmp_path)
 
 
 def test_a_5_ms_stall_of_the_main_process_aborts_neither_arm(emulators, marks, tmp_path):
-    process = set_ball(tmp_path, "--duration", "3", "--stall-at", "1.0", "0.005")
+    # the dry run (the setter closing the chain after homing, then holding): with the virtual
+    # ball the setter needs the FR3's velocity envelope (the fer branch) to stay clear of it
+    process = set_ball(tmp_path, "--duration", "3", "--stall-at", "0.02", "0.005", ball=False)
     out, err = process.communicate(timeout=300)
     assert process.returncode == 0, out + err
     summary = json.loads((tmp_path / "run.json").read_text())
     assert summary["ended"] == "completed"
+    assert summary["setter_time_max"] >= 0.005  # the stall happened
     for arm in ("left", "right"):
         assert summary["arms"][arm]["ending"]["reason"] == "finished"
         assert summary["arms"][arm]["success_rate_min"] is not None
@@ -140,7 +144,7 @@ def test_a_5_ms_stall_of_the_main_process_aborts_neither_arm(emulators, marks, t
 def test_ctrl_c_brakes_both_arms_within_half_a_second_and_writes_the_summary(
     emulators, marks, tmp_path
 ):
-    process = set_ball(tmp_path, "--duration", "30")
+    process = set_ball(tmp_path, "--duration", "30", ball=False)
     wait_for_line(process, "running for")
     time.sleep(1.5)
     process.send_signal(signal.SIGINT)
@@ -177,9 +181,9 @@ def test_a_restart_after_automatic_error_recovery_works(emulators, marks, tmp_pa
             while time.monotonic() < deadline:
                 pair.check_alive()
                 time.sleep(0.01)
-        assert stopped.value.arm == "left"
-        assert "communication_constraints_violation" in stopped.value.errors
+        assert stopped.value.arm == "left"  # silent first (the main process), then libfranka's word
         pair.stop_motion()
+        assert "communication_constraints_violation" in pair.endings[0].message
         pair.recover()
         again = pair.start_motion()  # the old control is gone: the lock is free
         assert all(s.phase == Phase.MOVING for s in again)
@@ -218,7 +222,7 @@ def test_pair_refuses_real_time_in_process(emulators, tmp_path):
 def test_one_emulator_killed_mid_run_the_other_brakes_and_the_summary_names_it(
     emulators, marks, tmp_path
 ):
-    process = set_ball(tmp_path, "--duration", "30")
+    process = set_ball(tmp_path, "--duration", "30", ball=False)
     wait_for_line(process, "running for")
     time.sleep(1.0)
     emulators[1].kill()

@@ -222,10 +222,14 @@ def test_real_robots_are_refused_without_the_confirmation_before_any_connection(
         (["--i-have-cleared-the-workspace"], "confirms a run on --robot-ip"),
         (["--robot-ip", "a", "b", "--i-have-cleared-the-workspace", "--sim", "mujoco"],
          "takes no --sim"),
-        (["--robot-ip", "a", "b", "--i-have-cleared-the-workspace"], "--dt 0.001"),
+        (["--robot-ip", "a", "b", "--i-have-cleared-the-workspace", "--dt", "0.0015"],
+         "whole 1 ms cycles"),
         (["--sim", "franka"], "--sim franka runs at a Panda's 1 kHz cycle"),
+        (["--virtual-ball"], "needs --robot-ip"),
+        (["--robot-ip", "a", "b", "--i-have-cleared-the-workspace", "--robot-model", "panda"],
+         "valid: fr3"),
     ],
-    ids=["confirm_alone", "with_sim", "dt", "franka_dt"],
+    ids=["confirm_alone", "with_sim", "dt", "franka_dt", "virtual_ball_alone", "panda"],
 )  # fmt: skip
 def test_robot_flags_are_checked_before_anything_runs(argv, needle, capsys, no_episode):
     assert needle in _refused(argv, capsys)

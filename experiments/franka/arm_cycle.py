@@ -15,8 +15,14 @@ Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
    fault flags) or when the newest setpoint is older than :data:`WATCHDOG` (the watchdog, which
    also raises this arm's fault flag; before the motion's first setpoint the arm holds still): :class:`Brake` ramps the velocity to zero within the arm's
    acceleration and jerk limits;
-3. apply libfranka's low-pass against the robot's ``dq_d`` with its fixed 1 ms step
-   (:func:`~experiments.franka.panda.lowpass_gain`, as libfranka's ``control_loop.cpp``);
+3. apply libfranka's low-pass with its fixed 1 ms step
+   (:func:`~experiments.franka.panda.lowpass_gain`, as libfranka's ``control_loop.cpp``), against
+   the arm's own last command, which is the robot's ``dq_d`` whenever the robot applied it (the
+   motion's first cycle starts from ``dq_d``). libfranka filters against ``dq_d``; after a late
+   command ``dq_d`` is the robot's extrapolation, and a command filtered against it steps away
+   from the late command the robot then receives (franka-sim puts late commands back into its
+   history and reported 6000-12000 rad/s^3 jerks of exactly that kind here); filtered against
+   the arm's own stream, the commands keep the tracker's limits whichever the robot applied;
 4. log the cycle into the preallocated buffer and publish the state; once braked to rest the
    command is an exact zero with ``motion_finished``.
 """
@@ -157,6 +163,8 @@ class ArmCycle:
         self.index = index
         self.setpoints, self.states, self.flags = setpoints, states, flags
         self.brake, self.tracker = brake, tracker
+        #: The last command sent (7,): the low-pass's previous output.
+        self.last_command: NDArray[np.float64] | None = None
         self.log, self.row, self.motion = log, row, motion
         self.sequence = -1.0
         self.slots = np.full((RING, Setpoint.SIZE), np.nan)
@@ -174,7 +182,8 @@ class ArmCycle:
         if self.braking is not None:
             self.velocity, self.acceleration = self.brake.step(self.velocity, self.acceleration)
         dq_d = state.dq_d
-        command = dq_d + GAIN * (self.velocity - dq_d)
+        previous = dq_d if self.last_command is None else self.last_command
+        command = previous + GAIN * (self.velocity - previous)
         finished = (
             self.braking is not None
             and not np.any(self.velocity)
@@ -182,6 +191,7 @@ class ArmCycle:
         )
         if finished:
             command = np.zeros(JOINTS)
+        self.last_command = command
         self._publish(state, duration, command, time.perf_counter() - start)
         return command, finished
 
