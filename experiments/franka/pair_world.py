@@ -5,14 +5,17 @@ waits inside an arm's cycle.
 :meth:`PairWorld.step` turns the setter's command into each arm's setpoint and returns at the
 next setter tick of the robots' clock:
 
-- the setter's clock is the robots' time: tick ``k`` is ``t = k dt`` after the motion's start,
-  in each arm's own clock ``t0_i + t`` (the two controls run their own clocks);
+- the setter's clock is the robots' time: each tick is stamped, in each arm's own clock, with
+  the time of the state the tick was computed from, and the next tick waits until both arms'
+  clocks have moved on by ``dt`` from it (the two controls run their own clocks, which drift:
+  franka-sim's by up to 6% under load, so a common origin would age the faster arm's setpoints
+  until its watchdog fired);
 - the setpoint is the ramp from the previous command to the new one over the tick,
   ``v = q_dot_{k-1}``, ``a = (q_dot_k - q_dot_{k-1}) / dt``, stamped ``t0_i + t``: on time, the
   arm's velocity is continuous and its acceleration the setter's own (within the limits the
   setter's QP keeps); late, the arm goes on at constant acceleration for a while, as the robot
   itself extrapolates a lost command, and the next setpoint is blended in (arm_cycle);
-- then it waits until both robots' clocks have passed ``t + dt`` and reads their newest states.
+- then it reads both arms' newest states.
 
 With a virtual ball (``--virtual-ball``) the ball flies here, in the main process, and bounces
 off the paddle placed by the measured ``q`` (:func:`~experiments.setter.world.fly_ball`); the
@@ -137,7 +140,6 @@ class PairWorld:
             None if ball is None else VirtualBallSensor(self.ball, camera or CameraSettings(), seed)
         )
         self.stall = stall
-        self.origins = (0.0, 0.0)
         self.states: list[Published] = []
         self._previous = np.zeros(14)
         #: The impacts so far (the summary's count survives an interrupted run).
@@ -187,22 +189,21 @@ class PairWorld:
             self.setter_time_max = max(self.setter_time_max, now - self._returned)
         if not self._started:
             self._started = True
-            states = self.pair.start_motion()
-            self.origins = (states[0].time - t, states[1].time - t)
+            self.states = self.pair.start_motion()
+        stamps = [s.time for s in self.states]  # tick t in each arm's own clock
         if self.stall is not None and t >= self.stall[0]:
             time.sleep(self.stall[1])
             self.stall = None
         q_dot = np.asarray(q_dot, dtype=float)
         ramp = (q_dot - self._previous) / self.dt
-        for i, origin in enumerate(self.origins):
+        for i, stamp in enumerate(stamps):
             joints = slice(7 * i, 7 * i + 7)
-            self.pair.write(i, Setpoint(origin + t, self._previous[joints], ramp[joints]))
+            self.pair.write(i, Setpoint(stamp, self._previous[joints], ramp[joints]))
         self._previous = q_dot.copy()
-        due = t + self.dt
         while True:
             self.pair.check_alive()
             states = self.pair.newest()
-            if all(s.time - o >= due - 1e-9 for s, o in zip(states, self.origins, strict=True)):
+            if all(s.time >= a + self.dt - 1e-9 for s, a in zip(states, stamps, strict=True)):
                 break
             self.signals.check()
             time.sleep(0.0002)
