@@ -22,6 +22,7 @@ import pinocchio as pin
 from robots import DualPanda
 
 from .ball import BallWorld
+from .ball_sensor import BallSensor
 from .belief import BallBelief
 from .episode import start_world, stop_rule
 from .episode_log import EpisodeLog, allocate_arrays, checker_limits, impact_entry
@@ -194,6 +195,7 @@ def run_rally_episode(
     simulator: World | None = None,
     collision_model: pin.GeometryModel | None = None,
     interrupt: Callable[[], bool] | None = None,
+    sensor: BallSensor | None = None,
 ) -> RallyLog:
     """Throw the ball and rally for ``duration`` s, then (Panda limits) brake to rest.
 
@@ -203,7 +205,9 @@ def run_rally_episode(
     :class:`~experiments.setter.world.KinematicWorld` of ``world`` when omitted.
     ``collision_model``: the setter's collision geometries (:func:`robots.setter_collision_model`
     when omitted). ``interrupt``: asked after each control tick; True ends the episode through
-    the braking (:class:`~experiments.setter.interruption.Interruption`).
+    the braking (:class:`~experiments.setter.interruption.Interruption`). ``sensor``: where the
+    setter's frames of the ball come from (None: the camera model of ``rally`` looking at the
+    simulator's ball).
     """
     settings = settings or SetterSettings()
     world = world or BallWorld()
@@ -217,7 +221,9 @@ def run_rally_episode(
                    envelope=setter.motion_limit.envelope)  # fmt: skip
     log.record_conditions = record_conditions
     plant = start_world(robot, throw, world, settings.dt, simulator)
-    belief = BallBelief(g, rally.camera, rally.seed, e if rally.estimate_restitution else None)
+    belief = BallBelief(
+        g, rally.camera, rally.seed, e if rally.estimate_restitution else None, sensor
+    )
     stop = stop_rule(None, stop_below)
     run_loop(setter, belief, plant, log, n_ticks, e, observer, stop, interrupt)
     if belief.estimator is not None:
