@@ -67,12 +67,12 @@ class LevelLayout:
         return len(self.row_counts)
 
     def no_inequalities(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Empty ``C`` (0, n) and ``d`` (0,), read-only, shared by the problems of this layout."""
+        """Empty ``C`` (0, n) and ``d`` (0,), shared by the problems of this layout (writable
+        like the stacks with rows, so the compiled solver sees one array type: an empty
+        array has no entry to write)."""
         empty = self._empty.get(n)
         if empty is None:
             empty = self._empty[n] = (np.empty((0, n)), np.empty(0))
-            for array in empty:
-                array.setflags(write=False)
         return empty
 
     def label(self, index: int) -> str:

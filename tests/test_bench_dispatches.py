@@ -1,0 +1,101 @@
+"""What one ``compute_velocity`` calls (bench/dispatches.py): numba dispatches and Pinocchio
+calls per tick on the setter's dual Panda and the README's Panda with the motion limit, and one
+compiled signature per entry after an episode."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from bench.dispatches import (
+    count_calls,
+    dispatchers,
+    per_tick,
+    reach_loop,
+    readme_loop,
+    setter_loop,
+)
+from wbc.validation import finite_vector
+
+TICKS = 10
+
+#: The solver tail's compiled entries: the start point, the band gate, the descent and the
+#: command's finite check.
+TAIL = {
+    "wbc.gates.gate_step",
+    "wbc.solver.descent.descend",
+    "wbc.solver.kernels.start_point",
+    "wbc.validation.finite_vector",
+}
+#: The compiled entries a quiet tick dispatches, each once.
+QUIET_SETTER = TAIL | {
+    "wbc.constraints.kernels.moved_pairs",
+    "wbc.limits.motion_kernels.motion_box",
+    "wbc.tasks.kernels.normal_terms",
+    "wbc.tasks.kernels.position_terms",
+    "wbc.tasks.kernels.relative_pose_terms",
+    "wbc.validation.all_finite",
+}
+README = TAIL | {
+    "wbc.limits.motion_kernels.motion_box",
+    "wbc.tasks.kernels.frame_terms",
+    "wbc.validation.all_finite",
+}
+REACH = TAIL | {
+    "wbc.limits.motion_kernels.motion_box",
+    "wbc.tasks.kernels.orientation_terms",
+    "wbc.tasks.kernels.position_terms",
+    "wbc.validation.all_finite",
+}
+
+
+def test_the_counter_sees_every_dispatch_from_python_and_none_from_compiled_code():
+    vector = np.zeros(3)
+    finite_vector(vector)
+    _, counts = count_calls(lambda: [finite_vector(vector) for _ in range(3)])
+    assert counts.dispatches == Counter({"wbc.validation.finite_vector": 3})
+    assert counts.pinocchio == Counter()
+
+
+def _per_tick(counts: Counter[str]) -> dict[str, float]:
+    return {name: count / TICKS for name, count in counts.items()}
+
+
+@pytest.mark.parametrize(
+    ("make", "entries", "pinocchio"),
+    [
+        (readme_loop, README, {"difference": 1.0, "getFrameJacobian": 1.0}),
+        (reach_loop, REACH, {"difference": 1.0, "getFrameJacobian": 1.0}),
+    ],
+    ids=["readme", "panda_reach"],
+)
+def test_a_single_panda_tick_dispatches_each_entry_once(make, entries, pinocchio):
+    counts = per_tick(make(), warm=5, ticks=TICKS)
+    assert _per_tick(counts.dispatches) == dict.fromkeys(sorted(entries), 1.0)
+    assert _per_tick(counts.pinocchio) == pinocchio
+
+
+def test_a_quiet_setter_tick_dispatches_each_entry_once():
+    counts = per_tick(setter_loop(), warm=5, ticks=TICKS)
+    dispatched = _per_tick(counts.dispatches)
+    live = dispatched.pop("wbc.constraints.kernels.broad_phase", 0.0)
+    assert live <= 1.0  # the ticks with pairs that may have come near: one more call
+    assert dispatched == dict.fromkeys(sorted(QUIET_SETTER), 1.0)
+    pinocchio = _per_tick(counts.pinocchio)
+    assert pinocchio.pop("getFrameJacobian") == 2.0 and pinocchio.pop("difference") == 1.0
+    assert set(pinocchio) <= {"updateGeometryPlacements", "computeDistance"}  # live ticks
+
+
+def test_every_compiled_entry_has_one_signature_after_an_episode():
+    for make in (setter_loop, readme_loop, reach_loop):
+        loop = make()
+        for _ in range(60):
+            loop.step()
+    several = {
+        name: len(dispatcher.signatures)
+        for name, dispatcher in dispatchers().items()
+        if len(dispatcher.signatures) > 1
+    }
+    assert several == {}
