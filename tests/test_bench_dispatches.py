@@ -4,14 +4,16 @@ compiled signature per entry after an episode."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from bench.dispatches import (
     count_calls,
-    dispatchers,
     per_tick,
     reach_loop,
     readme_loop,
@@ -20,15 +22,12 @@ from bench.dispatches import (
 from wbc.validation import finite_vector
 
 TICKS = 10
+ROOT = Path(__file__).resolve().parent.parent
 
-#: The solver tail's compiled entries: the start point, the band gate, the descent and the
-#: command's finite check.
-TAIL = {
-    "wbc.gates.gate_step",
-    "wbc.solver.descent.descend",
-    "wbc.solver.kernels.start_point",
-    "wbc.validation.finite_vector",
-}
+#: The solver tail in one compiled call: the start point, the band gate, every level's descent,
+#: the norms and the command's finite check (before it: start_point, gate_step, descend and
+#: finite_vector, four dispatches).
+TAIL = {"wbc.solver.tick.solve_tick"}
 #: The compiled entries a quiet tick dispatches, each once.
 QUIET_SETTER = TAIL | {
     "wbc.constraints.kernels.moved_pairs",
@@ -88,14 +87,23 @@ def test_a_quiet_setter_tick_dispatches_each_entry_once():
     assert set(pinocchio) <= {"updateGeometryPlacements", "computeDistance"}  # live ticks
 
 
+#: Run in a fresh process: other tests compile other signatures into the same dispatchers.
+SIGNATURES = """
+from bench.dispatches import dispatchers, reach_loop, readme_loop, setter_loop
+for make in (setter_loop, readme_loop, reach_loop):
+    loop = make()
+    for _ in range(60):
+        loop.step()
+for name, dispatcher in sorted(dispatchers().items()):
+    if len(dispatcher.signatures) > 1:
+        print(name, len(dispatcher.signatures))
+print("checked", len(dispatchers()))
+"""
+
+
 def test_every_compiled_entry_has_one_signature_after_an_episode():
-    for make in (setter_loop, readme_loop, reach_loop):
-        loop = make()
-        for _ in range(60):
-            loop.step()
-    several = {
-        name: len(dispatcher.signatures)
-        for name, dispatcher in dispatchers().items()
-        if len(dispatcher.signatures) > 1
-    }
-    assert several == {}
+    done = subprocess.run(
+        [sys.executable, "-c", SIGNATURES], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    lines = done.stdout.splitlines()
+    assert lines[-1].startswith("checked") and lines[:-1] == []

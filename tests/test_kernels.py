@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from wbc.limits.kernels import position_box
-from wbc.solver.descent import descend
+from wbc.solver.descent import descend_levels
 from wbc.solver.kernels import (
     Box,
     DescentOutputs,
@@ -33,7 +33,7 @@ def _run(levels, low, high, start=0, x=None, damping=0.0, active_set=False):
     ranks, frees, kinds, iterations = (np.full(p, -1, dtype=np.int64) for _ in range(4))
     norms = np.full(p, np.nan)
     x0 = np.zeros(n) if x is None else x
-    reached, x_out, basis, identity, held = descend(
+    reached, x_out, basis, identity, held = descend_levels(
         Stack(A, b, row_starts, np.zeros((0, n)), np.zeros(0), np.zeros(p + 1, np.int64)), start,
         x0, np.eye(n), True, Box(low, high),
         Held(np.zeros((0, n)), np.zeros(0)), 0, make_tolerances(damping, active_set),

@@ -1,4 +1,5 @@
-"""Tests of the solver's per-shape caches (wbc/solver/_workspace.py)."""
+"""Tests of the solver's buffers (wbc/solver/_workspace.py): allocated once per shape, shared
+where a level's memory must outlive a change of shape."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import pytest
 from wbc.solver._workspace import Workspace
 
 
-def test_identities_and_zeros_are_cached_and_the_shared_ones_read_only():
+def test_identities_and_zeros_are_cached_and_read_only():
     workspace = Workspace()
     identity = workspace.identity(4)
     assert identity is workspace.identity(4)
@@ -19,16 +20,24 @@ def test_identities_and_zeros_are_cached_and_the_shared_ones_read_only():
     assert zeros is workspace.zeros(3) and not zeros.any()
     with pytest.raises(ValueError):
         zeros[0] = 1.0
-    kernel_identity = workspace.kernel_identity(4)
-    assert kernel_identity is workspace.kernel_identity(4) and kernel_identity.flags.writeable
-    assert kernel_identity is not identity
 
 
-def test_descent_outputs_reuse_counts_and_give_fresh_solutions():
+def test_buffers_are_allocated_once_per_shape():
     workspace = Workspace()
-    first = workspace.outputs((6, 2, 0, 14), 5)
-    again = workspace.outputs((6, 2, 0, 14), 5)
-    for output in (first.ranks, first.frees, first.kinds, first.norms):
-        assert output.shape == (4,)
-    assert first.ranks is again.ranks and first.kinds.dtype == np.int64
-    assert first.xs.shape == (4, 5) and first.xs is not again.xs
+    first = workspace.buffers(4, 5, 2)
+    assert workspace.buffers(4, 5, 2) is first
+    assert first.outputs.kinds.shape == (4,) and first.outputs.kinds.dtype == np.int64
+    assert first.outputs.states.shape == (4, 7) and first.outputs.states.dtype == np.int8
+    assert first.held.C.shape == (2, 5) and first.kernel_held == tuple(first.held)
+    assert first.warm_x.shape == (4, 5) and first.warm.dtype == np.int8
+    assert first.kernel_outputs == tuple(first.outputs)
+    np.testing.assert_array_equal(first.identity, np.eye(5))
+    assert first.identity.flags.writeable  # numba's one array type; never written
+
+
+def test_warm_starts_outlive_a_change_in_inequality_rows_but_active_sets_do_not():
+    workspace = Workspace()
+    quiet, live = workspace.buffers(3, 5, 0), workspace.buffers(3, 5, 2)
+    assert live.warm_x is quiet.warm_x and live.warm is quiet.warm
+    assert live.outputs.states is not quiet.outputs.states  # the rows' places differ
+    assert workspace.buffers(3, 5, 0).outputs.states is quiet.outputs.states

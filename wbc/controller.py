@@ -34,7 +34,7 @@ from .solver import (
     solve_nullspace_stacked,
 )
 from .stack import Level, StackAssembly, StackItem
-from .validation import as_nonnegative, as_positive, finite_vector
+from .validation import as_nonnegative, as_positive
 
 #: Names accepted by :class:`Controller` for ``solver``.
 SOLVERS = ("qp", "nullspace")
@@ -260,10 +260,8 @@ class Controller:
             return solve_nullspace_stacked(problem, self.damping)
         if self._gate is None:
             return self._qp.solve_stacked(problem, bounds)
-        bands = self._gate.bands(problem.b, problem.layout.row_starts, dt)
-        solution = self._qp.solve_stacked(problem, bounds, bands)
-        self._gate.record(solution.residuals)
-        return solution
+        state, bands = self._gate.prepare(len(problem.layout))
+        return self._qp.solve_gated(problem, bounds, state, bands, self._gate.band, dt)
 
     def _command(
         self, solution: LexicographicResult, bounds: Box | None
@@ -274,7 +272,7 @@ class Controller:
             raise SolverError(f"the tick was not solved: {solution.status}")
         q_dot = solution.x
         fallback = Fallback.NONE if solved else Fallback.HIGHER_LEVELS
-        if not finite_vector(q_dot):
+        if not solution.finite:
             if self.strict:
                 raise SolverError("the solution is not finite")
             q_dot = np.zeros(self.nv)

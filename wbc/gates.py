@@ -47,8 +47,10 @@ class BandGate:
     """Each level's singularity band, ``band`` (in ``[0, 1)``) times the level's opening.
 
     State: the filtered demand, the opening, the last demand and the last residuals of every
-    level, cleared by :meth:`reset` (and when the number of levels changes); one compiled call
-    a tick (:func:`gate_step`).
+    level, cleared by :meth:`reset` (and when the number of levels changes). The controller
+    steps it inside the solver's compiled tick (:meth:`prepare`,
+    :meth:`~wbc.solver.LexicographicSolver.solve_gated`); :meth:`bands` and :meth:`record`
+    step it on their own (one compiled call, :func:`gate_step`).
     """
 
     def __init__(self, band: float) -> None:
@@ -58,6 +60,16 @@ class BandGate:
     def reset(self) -> None:
         """Forget the levels' history: every band closed, the filters restarted."""
         self._state = np.zeros((0, 0))
+        self._bands = np.zeros(0)
+
+    def prepare(self, levels: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The state (4, p) for ``levels`` levels (restarted when their number changed) and the
+        array (p,) this tick's bands go into; :func:`gate_step` updates both."""
+        if self._state.shape[1] != levels:
+            self._state = np.zeros((4, levels))
+            self._state[0] = -1.0  # no filtered demand yet
+            self._bands = np.zeros(levels)
+        return self._state, self._bands
 
     def record(self, residuals: NDArray[np.float64]) -> None:
         """The levels' residuals ``||A_k x - b_k||`` (p,) at this tick's solution (the next
@@ -71,13 +83,9 @@ class BandGate:
         """This tick's band of every level (p,), from the stacked desired velocities ``b``
         (m,) whose level ``k`` is ``b[row_starts[k]:row_starts[k + 1]]`` and the step ``dt``
         (s)."""
-        levels = row_starts.shape[0] - 1
-        if self._state.shape[1] != levels:
-            self._state = np.zeros((4, levels))
-            self._state[0] = -1.0  # no filtered demand yet
-        bands = np.empty(levels)
-        gate_step(b, row_starts, dt, self._state, self.band, bands)
-        return bands
+        state, bands = self.prepare(row_starts.shape[0] - 1)
+        gate_step(b, row_starts, dt, state, self.band, bands)
+        return bands.copy()
 
 
 @njit(cache=True)

@@ -1,6 +1,9 @@
-"""Arrays the lexicographic solver reuses from tick to tick, cached by problem shape."""
+"""The arrays the lexicographic solver's compiled tick (:func:`~wbc.solver.tick.solve_tick`)
+works in, allocated once per problem shape and reused from tick to tick."""
 
 from __future__ import annotations
+
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -8,25 +11,92 @@ from numpy.typing import NDArray
 from .kernels import DescentOutputs, Held
 from .small_svd import SMALL_SVD_MAX
 
-#: The descent's outputs but its solutions: ranks, frees, kinds, norms, iterations, states,
-#: violations, rotations and their sizes (see :class:`~wbc.solver.kernels.DescentOutputs`).
-_Reused = tuple[
-    NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
-    NDArray[np.int64], NDArray[np.int8], NDArray[np.float64], NDArray[np.float64],
-    NDArray[np.int64],
-]  # fmt: skip
+
+class TickBuffers(NamedTuple):
+    """Everything :func:`~wbc.solver.tick.solve_tick` writes but a tick's record and command.
+
+    ``outputs`` (and the same arrays as the plain tuple ``kernel_outputs``): the descent's
+    per-level scratch and memory (:class:`~wbc.solver.kernels.DescentOutputs`); ``held`` (and
+    ``kernel_held``, a plain tuple): room for every inequality row; ``start`` (n,) and ``bounded`` (n,) bool: the tick's start point
+    and bounded rows; ``warm_x`` (p, n) and ``warm`` (p,) int8: each level's last solution and
+    what its multipliers were (the backend's warm start, :mod:`wbc.solver.tick`);
+    ``basis_out`` (n, n): the basis before a level handed back; ``identity``: ``I`` (n, n),
+    the descent's first basis (never written); ``memory_tail``: the fixed part of the call's
+    ``memory`` tuple."""
+
+    outputs: DescentOutputs
+    kernel_outputs: tuple[Any, ...]
+    held: Held
+    kernel_held: tuple[Any, ...]
+    start: NDArray[np.float64]
+    bounded: NDArray[np.bool_]
+    warm_x: NDArray[np.float64]
+    warm: NDArray[np.int8]
+    basis_out: NDArray[np.float64]
+    identity: NDArray[np.float64]
+    memory_tail: tuple[Any, ...]
 
 
 class Workspace:
-    """Per-shape caches: identities, zero multipliers and the descent's output arrays."""
+    """The solver's buffers by problem shape: ``(levels, n, inequality rows)``.
+
+    The active sets and the small SVDs' rotations persist per ``(levels, n + inequality
+    rows)`` (a level's rows keep their places in them), the warm starts per ``(levels, n)``
+    (a level's warm start outlives a change in the number of inequality rows)."""
 
     def __init__(self) -> None:
+        self._buffers: dict[tuple[int, int, int], TickBuffers] = {}
+        self._memory: dict[tuple[int, int], tuple[NDArray[Any], ...]] = {}
+        self._warm: dict[tuple[int, int], tuple[NDArray[Any], ...]] = {}
         self._identities: dict[int, NDArray[np.float64]] = {}
-        self._kernel_identities: dict[int, NDArray[np.float64]] = {}
         self._zeros: dict[int, NDArray[np.float64]] = {}
-        self._reused: dict[tuple[int, int], _Reused] = {}
-        self._held: dict[tuple[int, int], Held] = {}
-        self._carried: dict[int, tuple[NDArray[np.float64], NDArray[np.int64]]] = {}
+
+    def buffers(self, levels: int, n: int, inequalities: int) -> TickBuffers:
+        """The buffers of a problem of ``levels`` levels, ``n`` variables and ``inequalities``
+        inequality rows (allocated on the first call for that shape)."""
+        key = (levels, n, inequalities)
+        buffers = self._buffers.get(key)
+        if buffers is None:
+            buffers = self._buffers[key] = self._allocate(levels, n, inequalities)
+        return buffers
+
+    def _allocate(self, levels: int, n: int, inequalities: int) -> TickBuffers:
+        width = n + inequalities
+        memory = self._memory.get((levels, width))
+        if memory is None:
+            memory = self._memory[levels, width] = (
+                np.zeros((levels, width), dtype=np.int8),  # states
+                np.zeros((levels, SMALL_SVD_MAX, SMALL_SVD_MAX)),  # rotations
+                np.zeros(levels, dtype=np.int64),  # rotation_sizes (none yet)
+            )
+        warm = self._warm.get((levels, n))
+        if warm is None:
+            warm = self._warm[levels, n] = (
+                np.zeros((levels, n)),
+                np.zeros(levels, dtype=np.int8),
+            )
+        states, rotations, rotation_sizes = memory
+        outputs = DescentOutputs(
+            np.zeros((levels, n)),  # xs
+            np.zeros(levels, dtype=np.int64),  # ranks
+            np.zeros(levels, dtype=np.int64),  # frees
+            np.zeros(levels, dtype=np.int64),  # kinds
+            np.zeros(levels),  # norms
+            np.zeros(levels, dtype=np.int64),  # iterations
+            states,
+            np.zeros(levels),  # violations
+            rotations,
+            rotation_sizes,
+            np.zeros((n, n + 1)),  # carried
+            np.zeros(1, dtype=np.int64),  # carried_count
+        )
+        held = Held(np.zeros((inequalities, n)), np.zeros(inequalities))
+        start, bounded = np.zeros(n), np.zeros(n, dtype=np.bool_)
+        basis_out = np.zeros((n, n))
+        return TickBuffers(
+            outputs, tuple(outputs), held, tuple(held), start, bounded, warm[0], warm[1],
+            basis_out, np.eye(n), (start, bounded, warm[0], warm[1], basis_out),
+        )  # fmt: skip
 
     def identity(self, n: int) -> NDArray[np.float64]:
         """``np.eye(n)``, read-only."""
@@ -35,53 +105,12 @@ class Workspace:
             identity = self._identities[n] = _read_only(np.eye(n))
         return identity
 
-    def kernel_identity(self, n: int) -> NDArray[np.float64]:
-        """``np.eye(n)`` for the compiled descent (writable, as numba expects; never written)."""
-        identity = self._kernel_identities.get(n)
-        if identity is None:
-            identity = self._kernel_identities[n] = np.eye(n)
-        return identity
-
     def zeros(self, n: int) -> NDArray[np.float64]:
         """``np.zeros(n)``, read-only: the multipliers of an interior optimum."""
         zeros = self._zeros.get(n)
         if zeros is None:
             zeros = self._zeros[n] = _read_only(np.zeros(n))
         return zeros
-
-    def held(self, rows: int, n: int) -> Held:
-        """Room for ``rows`` held inequality rows of ``n`` variables (reused between calls)."""
-        held = self._held.get((rows, n))
-        if held is None:
-            held = self._held[rows, n] = Held(np.zeros((rows, n)), np.zeros(rows))
-        return held
-
-    def outputs(self, rows: tuple[int, ...], n: int, inequalities: int = 0) -> DescentOutputs:
-        """Output arrays of the compiled descent for levels with these row counts and ``n``
-        variables: the per-level counts, norms and violations are reused (read right after each
-        call), the solutions ``xs`` (p, n) are fresh (the solver keeps rows of it as warm starts), the
-        active sets ``states`` (p, n + inequalities) and the small SVDs' rotations persist from
-        call to call (the next call's warm starts)."""
-        levels = len(rows)
-        width = n + inequalities
-        reused = self._reused.get((levels, width))
-        if reused is None:
-            reused = self._reused[levels, width] = (
-                np.zeros(levels, dtype=np.int64),  # ranks
-                np.zeros(levels, dtype=np.int64),  # frees
-                np.zeros(levels, dtype=np.int64),  # kinds
-                np.zeros(levels),  # norms
-                np.zeros(levels, dtype=np.int64),  # iterations
-                np.zeros((levels, width), dtype=np.int8),  # states
-                np.zeros(levels),  # violations
-                np.zeros((levels, SMALL_SVD_MAX, SMALL_SVD_MAX)),  # rotations
-                np.zeros(levels, dtype=np.int64),  # rotation_sizes (none yet)
-            )
-        carried = self._carried.get(n)
-        if carried is None:
-            carried = self._carried[n] = (np.zeros((n, n + 1)), np.zeros(1, dtype=np.int64))
-        carried[1][0] = 0
-        return DescentOutputs(np.empty((levels, n)), *reused, *carried)
 
 
 def _read_only(array: NDArray[np.float64]) -> NDArray[np.float64]:

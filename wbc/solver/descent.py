@@ -1,14 +1,13 @@
-"""The compiled descent of the lexicographic solver: level after level in one call, each
-interior level in closed form and each bounded one by the exact active-set method
-(:mod:`wbc.solver.active_set`), until a level needs the QP backend.
+"""The compiled descent of the lexicographic solver: level after level, each interior level in
+closed form and each bounded one by the exact active-set method (:mod:`wbc.solver.active_set`),
+until a level needs the QP backend; run inside the tick's one compiled call
+(:func:`wbc.solver.tick.solve_tick`).
 
 The arithmetic it shares with the Python path (the rank rule, the snapped box, the residuals)
 and its argument types live in :mod:`wbc.solver.kernels`.
 """
 
 from __future__ import annotations
-
-from typing import Any
 
 import numpy as np
 from numba import njit
@@ -129,29 +128,6 @@ def bounded_step(
     for k in range(m):
         states[index[k]] = guess[k]
     return apply(rotated, y[:free] / root), iterations, status
-
-
-@njit(cache=True)
-def descend(
-    stack: tuple[Any, ...],
-    level: int,
-    x: Vector,
-    basis: Matrix,
-    basis_is_identity: bool,
-    box: tuple[Any, ...],
-    held: tuple[Any, ...],
-    held_count: int,
-    tolerances: tuple[Any, ...],
-    out: tuple[Any, ...],
-) -> tuple[int, Vector, Matrix, bool, int]:
-    """:func:`descend_levels` called from Python: ``stack``, ``box``, ``held``, ``tolerances``
-    and ``out`` may be plain tuples of the fields of :class:`~wbc.solver.kernels.Stack`,
-    :class:`~wbc.solver.kernels.Box`, ... (numba unboxes a plain tuple several times faster
-    than a named one: ~1 us a call, against ~6 us)."""
-    return descend_levels(
-        Stack(*stack), level, x, basis, basis_is_identity, Box(*box), Held(*held), held_count,
-        Tolerances(*tolerances), DescentOutputs(*out),
-    )  # fmt: skip
 
 
 @njit(cache=True)

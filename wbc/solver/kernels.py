@@ -5,7 +5,7 @@ types of the compiled descent (:mod:`wbc.solver.descent`).
 A level's optimum is *interior* when its regularised least-squares minimiser keeps every bounded
 row strictly inside the level's (snapped) box: no bound is active, every multiplier is zero, and
 the minimiser, which has a closed form in the singular directions of ``M = A Z``, *is* the QP's
-optimum. :func:`~wbc.solver.descent.descend` runs that closed form level after level; a level
+optimum. :func:`~wbc.solver.descent.descend_levels` runs that closed form level after level; a level
 whose step would leave the box is solved by the exact active-set method, and the descent stops
 at a level only when that method gives up (the level then needs the QP backend). Compiled once
 per machine (``cache=True``: numba keeps the machine code on disk; note that numba does not
@@ -32,7 +32,7 @@ Counts = NDArray[np.int64]
 
 class Outcome(IntEnum):
     """What the compiled solver did with a level: the one set of status codes of the compiled
-    code, written by :func:`~wbc.solver.descent.descend` into ``DescentOutputs.kinds`` and
+    code, written by :func:`~wbc.solver.descent.descend_levels` into ``DescentOutputs.kinds`` and
     returned by the active-set method (:func:`~wbc.solver.active_set.project`). An
     :class:`~enum.IntEnum`, so numba compiles it and an ``int64`` array stores it; the first
     four have the names of the :class:`~wbc.solver.results.LevelStatus` they report."""
@@ -136,7 +136,7 @@ class Box(NamedTuple):
 
 
 class DescentOutputs(NamedTuple):
-    """Written by :func:`descend`, one row/entry per level: the solution after the level
+    """Written by :func:`~wbc.solver.descent.descend_levels`, one row/entry per level: the solution after the level
     (p, n), the rank it fixed, the free dimension it had, what happened (an :class:`Outcome`),
     the active-set iterations;
     ``norms`` and ``violations`` (p,): when every level is done, each level's residual and

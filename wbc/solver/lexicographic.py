@@ -31,36 +31,37 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import InvalidArgumentError
 from ..validation import as_nonnegative
 from ._steps import guarded_solve, level_qp, solve_unbounded
-from ._workspace import Workspace
+from ._workspace import TickBuffers, Workspace
 from .backends import QPBackend, QPOutcome, make_backend
-from .descent import descend
 from .kernels import (
     Box,
     DescentOutputs,
     Held,
-    Outcome,
-    Stack,
     band_rank,
     hand_down,
     hold_rows,
     make_tolerances,
     rank_of,
-    residual_norms,
-    violation_norms,
 )
 from .linalg import full_svd
 from .linalg import singular_values as singular_values_of
 from .problem import LevelLayout, StackedLevels, box_start
-from .reports import (
-    KIND_STATUS,
-    SOLVED_OUTCOMES,
-    Pending,
-    PendingFields,
-    backend_report,
-    handed_on,
+from .reports import Pending, backend_report, handed_on
+from .results import STATUS_CODES, LevelStatus, LexicographicResult
+from .tick import (
+    NO_WARM_START,
+    RECORD_COLUMNS,
+    WARM_BACKEND_DUALS,
+    WARM_NO_DUALS,
+    WARM_ZERO_DUALS,
+    TickCode,
+    solve_tick,
 )
-from .results import LevelStatus, LexicographicResult
 from .tolerances import RANK_ATOL, RANK_RTOL
+
+#: The gate argument of :func:`~wbc.solver.tick.solve_tick` when no gate steps: its state is
+#: never read (``on`` is False).
+_NO_GATE_STATE = np.zeros((4, 0))
 
 
 class LexicographicSolver:
@@ -97,11 +98,10 @@ class LexicographicSolver:
         if band >= 1.0:
             raise InvalidArgumentError(f"singularity_band must be in [0, 1), got {band}")
         self.singularity_band = band
-        self._tolerances = make_tolerances(self.damping, active_set)  # bands, damping: per call
+        self._tolerances = make_tolerances(self.damping, active_set)  # bands: per call
         self._bands: dict[int, NDArray[np.float64]] = {}
         self._closed_form = bool(getattr(self.backend, "accepts_closed_form", False))
-        self._last_x: dict[int, NDArray[np.float64]] = {}
-        self._last_duals: dict[int, NDArray[np.float64]] = {}
+        self._backend_duals: dict[int, NDArray[np.float64]] = {}
         self._workspace = Workspace()
         self._layouts: dict[tuple[tuple[int, ...], tuple[int, ...]], LevelLayout] = {}
 
@@ -127,44 +127,115 @@ class LexicographicSolver:
         shape ``(n,)``, no NaN, ``lower <= upper``; else :class:`~wbc.exceptions.InvalidArgumentError`).
 
         ``singularity_bands`` (p,), each in ``[0, 1)``: this call's band of every level in
-        place of the solver's ``singularity_band`` (the controller narrows it on levels that
-        still make progress, :class:`~wbc.gates.BandGate`).
+        place of the solver's ``singularity_band``.
 
         A level whose QP fails stops the descent: ``x`` is then the higher levels' solution and
         the failed level reports :attr:`~LevelStatus.FAILED`, the later ones
         :attr:`~LevelStatus.NOT_ATTEMPTED`.
         """
+        bands = self._level_bands(len(problem.layout), singularity_bands)
+        return self._solve(problem, box, bands, (_NO_GATE_STATE, 0.0, 0.0, False))
+
+    def solve_gated(
+        self,
+        problem: StackedLevels,
+        box: Box,
+        state: NDArray[np.float64],
+        bands: NDArray[np.float64],
+        band: float,
+        dt: float,
+    ) -> LexicographicResult:
+        """:meth:`solve_stacked` with every level's band set by a band gate in the same
+        compiled call (:func:`wbc.gates.gate_step`): ``state`` (4, p) the gate's state and
+        ``bands`` (p,) where its bands go, ``band`` its widest band, ``dt`` (s) the step; the
+        state records the residuals when every level is done (:class:`~wbc.gates.BandGate`)."""
+        return self._solve(problem, box, bands, (state, band, dt, True))
+
+    def _solve(
+        self,
+        problem: StackedLevels,
+        box: Box,
+        bands: NDArray[np.float64],
+        gate: tuple[NDArray[np.float64], float, float, bool],
+    ) -> LexicographicResult:
+        """The tick in one compiled call (:func:`~wbc.solver.tick.solve_tick`), resumed after
+        each level the backend solves (:meth:`_resume`)."""
         n = problem.n
-        box, x, bounded, n_bounded = box_start(box, n)
+        low, high = box
+        if not (
+            type(low) is np.ndarray and low.dtype == np.float64 and low.shape == (n,)
+            and type(high) is np.ndarray and high.dtype == np.float64 and high.shape == (n,)
+        ):  # fmt: skip
+            low, high = box_start(box, n)[0]  # raises for a shape other than (n,)
         layout = problem.layout
-        bands = self._level_bands(len(layout.row_counts), singularity_bands)
-        tolerances = (*self._tolerances[:-1], bands)
-        # The compiled descent's arguments as plain tuples of the fields of kernels.Stack and
-        # Box (see descend); the named tuples are built only where a kernel needs them.
+        levels = len(layout.row_counts)
+        buffers = self._workspace.buffers(levels, n, layout.inequality_rows)
+        # The compiled call's arguments as plain tuples of the fields of kernels.Stack, Box,
+        # Tolerances (see solve_tick).
         stack = (
             problem.A, problem.b, layout.row_starts, problem.C, problem.d,
             layout.inequality_starts,
         )  # fmt: skip
-        kernel_box = (box.lower, box.upper)
-        held = self._workspace.held(layout.inequality_rows, n)
-        held_count = 0
-        outputs = self._workspace.outputs(layout.row_counts, n, layout.inequality_rows)
-        basis: NDArray[np.float64] | None = None  # None while it is the identity (level 0)
-        reports: list[PendingFields] = []
-        finished = False  # the compiled descent solved the last level (and wrote the norms)
-        compiled = self._closed_form and (n_bounded > 0 or layout.inequality_rows > 0)
+        tolerances = (*self._tolerances[:-1], bands)
+        record = np.empty((levels, RECORD_COLUMNS))
+        command = np.empty(n)
+        memory = (record, command, *buffers.memory_tail)
+        start = time.perf_counter()
+        code, slot, held_count, identity, n_bounded = solve_tick(
+            stack, (low, high), tolerances, buffers.kernel_held, buffers.kernel_outputs, gate,
+            memory,
+            0, command, buffers.identity, True, 0, self._closed_form,
+        )  # fmt: skip
+        elapsed = time.perf_counter() - start
+        if code == TickCode.EMPTY_BOX:
+            box_start(Box(low, high), n)  # raises the box's error
+        share = elapsed / max(slot, 1)
+        if code != TickCode.NEEDS_LEVEL:
+            return LexicographicResult.recorded(
+                command, record, True, ((0, levels, share),), finite=code == TickCode.FINISHED
+            )
+        return self._resume(
+            problem, Box(low, high), buffers, stack, tolerances, gate, memory, slot, held_count,
+            identity, n_bounded, [(0, slot, share)],
+        )  # fmt: skip
+
+    def _resume(
+        self,
+        problem: StackedLevels,
+        box: Box,
+        buffers: TickBuffers,
+        stack: tuple[NDArray[np.float64] | NDArray[np.int64], ...],
+        tolerances: tuple[object, ...],
+        gate: tuple[NDArray[np.float64], float, float, bool],
+        memory: tuple[NDArray[np.float64], ...],
+        slot: int,
+        held_count: int,
+        identity: bool,
+        n_bounded: int,
+        shares: list[tuple[int, int, float]],
+    ) -> LexicographicResult:
+        """The levels from ``slot`` on, where the compiled call handed the tick back: each
+        level the descent could not solve by the backend (or by least squares when nothing
+        bounds it), the call resumed after it; when a level fails, the later ones are not
+        attempted."""
+        record, command = memory[0], memory[1]
+        n = problem.n
+        layout = problem.layout
         levels = len(layout.row_counts)
-        slot = 0
+        bands = tolerances[-1]
+        assert isinstance(bands, np.ndarray)
+        outputs = buffers.outputs
+        held = buffers.held
+        kernel_box = (box.lower, box.upper)
+        x = command.copy()
+        basis = _basis_before(buffers, record, slot, identity)
+        compiled = self._closed_form and (n_bounded > 0 or layout.inequality_rows > 0)
+        details: dict[int, str] = {}
+        own_times: dict[int, float] = {}
+        solved = True
         while slot < levels:
             note = ""  # why the compiled active-set method handed this level on, if it did
             if compiled:
-                slot, x, basis, held_count = self._descend(
-                    slot, x, basis, stack, kernel_box, held, held_count, outputs, reports,
-                    n_bounded, tolerances,
-                )  # fmt: skip
-                if slot == levels:
-                    finished = True
-                    break
                 note = handed_on(int(outputs.kinds[slot]), int(outputs.iterations[slot]))
             A, b = problem.level(slot)
             own_rows = A.shape[0]
@@ -177,31 +248,57 @@ class LexicographicSolver:
             free = n if basis is None else basis.shape[1]
             if free == 0 or (A.shape[0] == 0 and own_C.shape[0] == 0):
                 status = LevelStatus.NO_FREE_DIRECTION if free == 0 else LevelStatus.EMPTY
-                reports.append(Pending(status, "", 0, 0.0, free, 0))
+                _write(record, slot, Pending(status, "", 0, 0.0, free, 0))
                 held_count = hold_rows(held, held_count, own_C, own_d, x)
                 slot += 1
                 continue
             level_held = Held(held.C[:held_count], held.d[:held_count])
             outcome, x, basis, rank = self._solve_level(
-                slot, A, b, own_C, own_d, level_held, x, basis, box, bounded, own_rows,
-                outputs if slot + 1 < levels else None, float(bands[slot]),
+                slot, A, b, own_C, own_d, level_held, x, basis, box, n_bounded, own_rows,
+                outputs if slot + 1 < levels else None, float(bands[slot]), buffers,
             )  # fmt: skip
             constrained = n_bounded > 0 or held_count > 0 or own_C.shape[0] > 0
-            reports.append(backend_report(outcome, constrained, free, rank, note))
+            report = backend_report(outcome, constrained, free, rank, note)
+            _write(record, slot, report)
+            details[slot] = report.detail
+            own_times[slot] = report.solve_time
             slot += 1
             if not outcome.solved:
-                for _ in range(slot, levels):
+                solved = False
+                for later in range(slot, levels):
                     free_later = n if basis is None else basis.shape[1]
-                    reports.append(Pending(LevelStatus.NOT_ATTEMPTED, "", 0, 0.0, free_later, 0))
+                    not_attempted = Pending(LevelStatus.NOT_ATTEMPTED, "", 0, 0.0, free_later, 0)
+                    _write(record, later, not_attempted)
                 break
             held_count = hold_rows(held, held_count, own_C, own_d, x)
-        if finished:
-            residuals, violations = outputs.norms.tolist(), outputs.violations.tolist()
-        else:
-            residuals = residual_norms(Stack(*stack), x).tolist()
-            violations = violation_norms(Stack(*stack), x).tolist()
-        # A Pending holds a LevelReport's fields after the residual and the violation, in order.
-        return LexicographicResult.deferred(x, reports, residuals, violations)
+            if compiled and slot < levels:
+                start = time.perf_counter()
+                code, reached, held_count, identity, _ = solve_tick(
+                    stack, kernel_box, tolerances, buffers.kernel_held, buffers.kernel_outputs,
+                    gate, memory, slot, x,
+                    buffers.identity if basis is None else basis, basis is None, held_count,
+                    True,
+                )  # fmt: skip
+                share = (time.perf_counter() - start) / max(reached - slot, 1)
+                shares.append((slot, reached, share))
+                if code != TickCode.NEEDS_LEVEL:
+                    return LexicographicResult.recorded(
+                        command, record, True, tuple(shares), details, own_times,
+                        finite=code == TickCode.FINISHED,
+                    )  # fmt: skip
+                slot = reached
+                x = command.copy()
+                basis = _basis_before(buffers, record, slot, identity)
+        # every level done here (or a level failed): the norms, the record and the finite check
+        code, _, _, _, _ = solve_tick(
+            stack, kernel_box, tolerances, buffers.kernel_held, buffers.kernel_outputs, gate,
+            memory, levels, x,
+            buffers.identity, True, held_count, True,
+        )  # fmt: skip
+        return LexicographicResult.recorded(
+            command, record, solved, tuple(shares), details, own_times,
+            finite=code == TickCode.FINISHED,
+        )  # fmt: skip
 
     def _solve_level(
         self,
@@ -214,16 +311,18 @@ class LexicographicSolver:
         x: NDArray[np.float64],
         basis: NDArray[np.float64] | None,
         box: Box,
-        bounded: NDArray[np.bool_],
+        n_bounded: int,
         own_rows: int,
         outputs: DescentOutputs | None,
         band: float,
+        buffers: TickBuffers,
     ) -> tuple[QPOutcome, NDArray[np.float64], NDArray[np.float64] | None, int]:
         """One level by the backend's QP in the free coordinates (and the slacks of the level's
         own inequality rows, see :func:`level_qp`), or by least squares when nothing bounds it.
         ``own_rows``: how many of ``A``'s rows are the level's own (the rest were handed down);
         ``outputs``: where the singularity band's rows for the next level go (None: the last
-        level, which keeps its whole rank); ``band``: the level's singularity band.
+        level, which keeps its whole rank); ``band``: the level's singularity band;
+        ``buffers``: the level's warm start (read, and written when solved).
 
         Returns ``(outcome, x, basis, rank)``: when solved, the new solution, the null-space
         basis left for the next levels and the rank fixed; else ``x``/``basis`` unchanged and 0.
@@ -251,19 +350,26 @@ class LexicographicSolver:
             level_target = u[:, :strong].T @ target
             kept = singular_values[:strong]
             rank = strong
-        if bounded.any() or own_C.shape[0] or held.C.shape[0]:
+        warm = int(buffers.warm[slot])
+        if n_bounded > 0 or own_C.shape[0] or held.C.shape[0]:
             qp = level_qp(
                 projected, level_target, own_C, own_d, held, x, full_basis, box.lower, box.upper,
                 self.damping,
                 singular_values if own_rows == A.shape[0] else np.array([own_scale]),
             )  # fmt: skip
-            last_x = self._last_x.get(slot)
             guess = None
-            if last_x is not None and last_x.shape == x.shape:
-                guess = np.concatenate([full_basis.T @ (last_x - x), np.zeros(own_C.shape[0])])
+            if warm != NO_WARM_START:
+                guess = np.concatenate(
+                    [full_basis.T @ (buffers.warm_x[slot] - x), np.zeros(own_C.shape[0])]
+                )
+            duals = None
+            if warm == WARM_ZERO_DUALS:
+                duals = self._workspace.zeros(n_bounded)
+            elif warm == WARM_BACKEND_DUALS:
+                duals = self._backend_duals[slot]
             outcome = guarded_solve(
                 self.backend, slot, qp.hessian, qp.gradient, qp.rows, qp.lower, qp.upper,
-                guess, self._last_duals.get(slot),
+                guess, duals,
             )  # fmt: skip
         else:
             outcome = solve_unbounded((u, kept, vh), rank, target, self.damping, full_basis.T @ x)
@@ -271,63 +377,16 @@ class LexicographicSolver:
             return outcome, x, basis, 0
         z = outcome.z[: full_basis.shape[1]]
         x = np.minimum(np.maximum(x + (z if basis is None else basis @ z), box.lower), box.upper)
-        self._last_x[slot] = x
+        buffers.warm_x[slot] = x
         if outcome.duals is not None:
-            self._last_duals[slot] = outcome.duals
+            self._backend_duals[slot] = outcome.duals
+            buffers.warm[slot] = WARM_BACKEND_DUALS
+        elif warm == NO_WARM_START:
+            buffers.warm[slot] = WARM_NO_DUALS
         if outputs is not None:
             outputs.carried[: pending.shape[0]] = pending
             outputs.carried_count[0] = pending.shape[0]
         return outcome, x, np.ascontiguousarray(rotated[:, rank:]), rank
-
-    def _descend(
-        self,
-        slot: int,
-        x: NDArray[np.float64],
-        basis: NDArray[np.float64] | None,
-        stack: tuple[NDArray[np.float64] | NDArray[np.int64], ...],
-        box: tuple[NDArray[np.float64], NDArray[np.float64]],
-        held: Held,
-        held_count: int,
-        outputs: DescentOutputs,
-        reports: list[PendingFields],
-        n_bounded: int,
-        tolerances: tuple[object, ...],
-    ) -> tuple[int, NDArray[np.float64], NDArray[np.float64] | None, int]:
-        """Closed-form levels from ``slot`` on (compiled); returns the first level left to solve.
-
-        Appends one report per level passed (they share the call's wall time equally; residuals
-        are filled in at the end) and keeps each solved level's ``x`` and zero multipliers for
-        the next tick's warm start.
-        """
-        n = x.shape[0]
-        start = time.perf_counter()
-        identity = basis is None
-        start_basis = self._workspace.kernel_identity(n) if basis is None else basis
-        reached, x, basis_array, still_identity, held_count = descend(
-            stack, slot, x, start_basis, identity, box, tuple(held), held_count,
-            tolerances, tuple(outputs),
-        )  # fmt: skip
-        share = (time.perf_counter() - start) / max(reached - slot, 1)
-        kinds = outputs.kinds.tolist()
-        ranks = outputs.ranks.tolist()
-        frees = outputs.frees.tolist()
-        iterations = outputs.iterations.tolist()
-        zeros = self._workspace.zeros(n_bounded)
-        xs = outputs.xs
-        for level in range(slot, reached):
-            kind = kinds[level]
-            if kind in SOLVED_OUTCOMES:
-                reports.append(
-                    (KIND_STATUS[kind], "", iterations[level], share, frees[level], ranks[level])
-                )  # a Pending's fields (a plain tuple is cheaper to build)
-                self._last_x[level] = xs[level]  # the backend's warm start, should it need it
-                if kind == Outcome.SOLVED_INTERIOR:
-                    self._last_duals[level] = zeros
-                else:
-                    self._last_duals.pop(level, None)
-            else:
-                reports.append((KIND_STATUS[kind], "", 0, 0.0, frees[level], 0))
-        return reached, x, None if still_identity else basis_array, held_count
 
     def _level_bands(
         self, levels: int, override: NDArray[np.float64] | None
@@ -339,13 +398,32 @@ class LexicographicSolver:
             if bands is None:
                 bands = self._bands[levels] = np.full(levels, self.singularity_band)
             return bands
-        bands = np.asarray(override, dtype=np.float64)
+        bands = np.array(override, dtype=np.float64)  # the compiled call's own (writable) copy
         if bands.shape != (levels,) or not all(0.0 <= band < 1.0 for band in bands.tolist()):
             raise InvalidArgumentError(
                 f"singularity_bands must be {levels} values in [0, 1) (one per level), got "
                 f"{bands!r}"
             )
         return bands
+
+
+def _basis_before(
+    buffers: TickBuffers, record: NDArray[np.float64], level: int, identity: bool
+) -> NDArray[np.float64] | None:
+    """The null-space basis (n, free) the compiled call left before ``level`` (None: ``I``)."""
+    if identity:
+        return None
+    return np.ascontiguousarray(buffers.basis_out[:, : int(record[level, 2])])
+
+
+def _write(record: NDArray[np.float64], level: int, report: Pending) -> None:
+    """A level Python solved, into the tick's record (its norms come at the end)."""
+    record[level, :4] = (
+        STATUS_CODES[report.status],
+        report.iterations,
+        report.free_dimension,
+        report.rank,
+    )
 
 
 def _level_scale(

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from enum import StrEnum
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+
+from ..validation import finite_vector
+from .kernels import Outcome
 
 
 class LevelStatus(StrEnum):
@@ -86,6 +89,22 @@ class LevelReport(NamedTuple):
         return self.status.solved
 
 
+#: Every level status by its code in a tick's record (:mod:`wbc.solver.tick`): the compiled
+#: descent's solved outcomes first, under the codes of :class:`~wbc.solver.kernels.Outcome`
+#: (the descent hands its other outcomes back, so they never stay in a record), then the
+#: statuses only Python gives, after the last ``Outcome``.
+STATUS_OF_CODE: tuple[LevelStatus | None, ...] = tuple(
+    LevelStatus[outcome.name] if outcome.name in LevelStatus.__members__ else None
+    for outcome in Outcome
+) + tuple(status for status in LevelStatus if status.name not in Outcome.__members__)
+#: The code of every status in a tick's record.
+STATUS_CODES: dict[LevelStatus, int] = {
+    status: code for code, status in enumerate(STATUS_OF_CODE) if status is not None
+}
+#: The codes of the outcomes the compiled descent solves a level with (they share its time).
+_SHARING = (Outcome.SOLVED_INTERIOR, Outcome.SOLVED_ACTIVE_SET)
+
+
 class LexicographicResult:
     """Result of a lexicographic (or null-space) solve.
 
@@ -95,36 +114,51 @@ class LexicographicResult:
         The solution, shape ``(n,)``: the last successfully solved level's optimum.
     levels:
         One :class:`LevelReport` per level, in priority order (built on first access when the
-        solver gave its fields, :meth:`deferred`: a control loop that reads only ``x``, the
-        statuses or the residuals never builds them).
+        solver gave a tick's record, :meth:`recorded`: a control loop that reads only ``x``,
+        ``solved``, the statuses or the residuals never builds them).
     """
 
-    __slots__ = ("_fields", "_levels", "_residuals", "_violations", "_x")
+    __slots__ = (
+        "_details", "_finite", "_levels", "_own_times", "_record", "_shares", "_solved", "_x",
+    )  # fmt: skip
 
     def __init__(self, x: NDArray[np.float64], levels: Sequence[LevelReport]) -> None:
         self._x = x
         self._levels: tuple[LevelReport, ...] | None = tuple(levels)
-        self._fields: Sequence[Sequence[Any]] = [level[2:] for level in self._levels]
-        self._residuals: list[float] = [level.residual for level in self._levels]
-        self._violations: list[float] = [level.violation for level in self._levels]
+        self._record: NDArray[np.float64] | None = None
+        self._solved: bool | None = None
+        self._details: dict[int, str] | None = None
+        self._shares: tuple[tuple[int, int, float], ...] = ()
+        self._own_times: dict[int, float] | None = None
+        self._finite: bool | None = None
 
     @classmethod
-    def deferred(
+    def recorded(
         cls,
         x: NDArray[np.float64],
-        fields: Sequence[Sequence[Any]],
-        residuals: list[float],
-        violations: list[float],
+        record: NDArray[np.float64],
+        solved: bool,
+        shares: tuple[tuple[int, int, float], ...],
+        details: dict[int, str] | None = None,
+        own_times: dict[int, float] | None = None,
+        finite: bool | None = None,
     ) -> LexicographicResult:
-        """A result whose reports are built when first read: per level, the fields of a
-        :class:`LevelReport` after its residual and violation (status first), its residual
-        and its violation."""
+        """A result read from a tick's ``record`` (p, 6) (columns of :mod:`wbc.solver.tick`:
+        status code of :data:`STATUS_OF_CODE`, iterations, free dimension, rank, residual,
+        violation), owned by the result. ``solved``: whether every level was solved.
+        ``shares``: ``(first, last, share)`` per compiled call, whose levels ``first:last``
+        solved there took ``share`` s each; ``details`` and ``own_times``: the backend's status
+        and wall time (s) of the levels Python solved, by level; ``finite``: whether ``x`` is
+        finite (None: not known yet)."""
         result = cls.__new__(cls)
         result._x = x
         result._levels = None
-        result._fields = fields
-        result._residuals = residuals
-        result._violations = violations
+        result._record = record
+        result._solved = solved
+        result._shares = shares
+        result._details = details
+        result._own_times = own_times
+        result._finite = finite
         return result
 
     @property
@@ -136,40 +170,68 @@ class LexicographicResult:
     def levels(self) -> tuple[LevelReport, ...]:
         """One :class:`LevelReport` per level, in priority order."""
         if self._levels is None:
-            self._levels = tuple(
-                [
-                    LevelReport(residual, violation, *fields)
-                    for residual, violation, fields in zip(
-                        self._residuals, self._violations, self._fields, strict=True
-                    )
-                ]
-            )
+            assert self._record is not None
+            details = self._details or {}
+            statuses, times = self.statuses, self.solve_times
+            levels = []
+            for k, row in enumerate(self._record.tolist()):
+                _, iterations, free, rank, residual, violation = row
+                fields = (statuses[k], details.get(k, ""), int(iterations), times[k])
+                levels.append(LevelReport(residual, violation, *fields, int(free), int(rank)))
+            self._levels = tuple(levels)
         return self._levels
 
     @property
     def residuals(self) -> NDArray[np.float64]:
         """``||A_k x - b_k||`` for every level, shape ``(p,)``."""
-        return np.array(self._residuals, dtype=np.float64)
+        if self._record is not None:
+            return self._record[:, 4].copy()
+        return np.array([level.residual for level in self.levels], dtype=np.float64)
 
     @property
     def violations(self) -> NDArray[np.float64]:
         """``||max(C_k x - d_k, 0)||`` for every level, shape ``(p,)``."""
-        return np.array(self._violations, dtype=np.float64)
+        if self._record is not None:
+            return self._record[:, 5].copy()
+        return np.array([level.violation for level in self.levels], dtype=np.float64)
 
     @property
     def statuses(self) -> tuple[LevelStatus, ...]:
         """The status of every level."""
-        return tuple([fields[0] for fields in self._fields])
+        if self._levels is not None:
+            return tuple([level.status for level in self._levels])
+        assert self._record is not None
+        return tuple([STATUS_OF_CODE[int(code)] for code in self._record[:, 0].tolist()])  # type: ignore[misc]
 
     @property
     def solve_times(self) -> tuple[float, ...]:
         """Every level's wall time (s), as in its report."""
-        return tuple([fields[3] for fields in self._fields])
+        if self._levels is not None:
+            return tuple([level.solve_time for level in self._levels])
+        assert self._record is not None
+        codes = self._record[:, 0].tolist()
+        times = [0.0] * len(codes)
+        for first, last, share in self._shares:
+            for k in range(first, last):
+                if codes[k] in _SHARING:
+                    times[k] = share
+        for k, time in (self._own_times or {}).items():
+            times[k] = time
+        return tuple(times)
 
     @property
     def solved(self) -> bool:
         """True when every level was solved."""
-        return UNSOLVED.isdisjoint(self.statuses)
+        if self._solved is None:
+            self._solved = UNSOLVED.isdisjoint(self.statuses)
+        return self._solved
+
+    @property
+    def finite(self) -> bool:
+        """Whether every entry of ``x`` is finite."""
+        if self._finite is None:
+            self._finite = finite_vector(self._x)
+        return self._finite
 
     @property
     def failed_level(self) -> int | None:

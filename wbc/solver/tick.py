@@ -1,0 +1,162 @@
+"""The solver's tail of one control tick in one compiled call (:func:`solve_tick`).
+
+One call runs, on the buffers the solver allocated for the problem's shape
+(:mod:`wbc.solver._workspace`):
+
+1. the start point: the box checked (``lower <= upper``, no NaN) and ``clip(0, lower, upper)``;
+2. the band gate (:func:`wbc.gates.gate_step`), when the caller gives one: this tick's
+   singularity band of every level, written into the bands the descent reads;
+3. every level's descent (:func:`~wbc.solver.descent.descend_levels`): closed form or the exact
+   active-set method, until a level needs the QP backend;
+4. when every level is done: the residual and violation norms, the command's finite check and
+   the gate's record of the residuals (the next tick's shortfall).
+
+A level the descent cannot solve is handed back: the call returns :attr:`TickCode.NEEDS_LEVEL`
+with the level, Python solves that level with the backend and calls again at the next level
+(with ``level == p`` the call only finishes: step 4). Per level the call writes one row of the
+tick's ``record`` (:data:`RECORD_COLUMNS`), which the result reads lazily.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ..gates import gate_step
+from .descent import descend_levels
+from .kernels import (
+    Box,
+    DescentOutputs,
+    Held,
+    Matrix,
+    Outcome,
+    Stack,
+    Tolerances,
+    Vector,
+    start_point,
+)
+
+#: Columns of the tick's per-level record (p, 6): the level's status code (an
+#: :class:`~wbc.solver.kernels.Outcome` of the compiled code, or a code of
+#: :data:`~wbc.solver.reports.STATUS_CODES` for a level Python solved), its iterations, free
+#: dimension, rank, and at the final solution its residual and its violation.
+STATUS, ITERATIONS, FREE, RANK, RESIDUAL, VIOLATION = range(6)
+RECORD_COLUMNS = 6
+
+#: ``warm`` (p,) int8 per level: what the level's last solve left for the backend's warm start.
+NO_WARM_START, WARM_ZERO_DUALS, WARM_NO_DUALS, WARM_BACKEND_DUALS = range(4)
+
+
+class TickCode(IntEnum):
+    """What :func:`solve_tick` returns with."""
+
+    #: Every level solved; the command is finite.
+    FINISHED = 0
+    #: Every level solved but the command is not finite.
+    NOT_FINITE = 1
+    #: The level returned needs the backend (``kinds`` says why); the state before it written.
+    NEEDS_LEVEL = 2
+    #: The box is empty or holds NaN: nothing else was done (the gate did not step).
+    EMPTY_BOX = 3
+
+
+@njit(cache=True)
+def solve_tick(
+    stack: tuple[Any, ...],
+    box: tuple[Any, ...],
+    tolerances: tuple[Any, ...],
+    held: tuple[Any, ...],
+    out: tuple[Any, ...],
+    gate: tuple[Any, ...],
+    memory: tuple[Any, ...],
+    level: int,
+    x: Vector,
+    basis: Matrix,
+    basis_is_identity: bool,
+    held_count: int,
+    descent: bool,
+) -> tuple[int, int, int, bool, int]:
+    """The solver's tail from ``level`` on (module docstring); the tuples are the fields of
+    :class:`~wbc.solver.kernels.Stack`, :class:`~wbc.solver.kernels.Box`,
+    :class:`~wbc.solver.kernels.Tolerances`, :class:`~wbc.solver.kernels.Held` and
+    :class:`~wbc.solver.kernels.DescentOutputs` (plain tuples unbox several times faster than
+    named ones).
+
+    ``gate``: ``(state (4, p), band, dt, on)`` of :class:`~wbc.gates.BandGate` (``on`` False:
+    no gate; the bands are the tolerances'). ``memory``: ``(record (p, 6), command (n,), start
+    (n,), bounded (n,) bool, warm_x (p, n), warm (p,) int8, basis_out (n, n))``: this tick's
+    record and command, the start point and bounded rows, the warm starts the backend reads
+    (each solved level's ``x`` and what its multipliers were) and the basis before a handed
+    back level (its first ``free`` columns). ``level == 0``: the tick's first call (steps 1-2
+    run, ``x`` is ignored: the start point; ``basis`` must be ``I``); later: the state after the
+    levels Python solved. ``descent`` False: every level goes to Python (a backend without
+    closed forms); so does every level of a problem with no bound and no inequality row.
+
+    Returns ``(code, level, held_count, basis_is_identity, bounded_count)``: a
+    :class:`TickCode`, the level handed back (``p`` when finished) and the state before it
+    (``x`` in ``command``, the basis in ``basis_out``).
+    """
+    b, row_starts = stack[1], stack[2]
+    low, high = box[0], box[1]
+    record, command, start, bounded, warm_x, warm, basis_out = memory
+    outputs = DescentOutputs(*out)
+    levels = row_starts.shape[0] - 1
+    count = 0
+    for i in range(bounded.shape[0]):
+        count += bounded[i]
+    if level == 0:
+        ordered, first, rows, count = start_point(low, high)
+        if not ordered:
+            return TickCode.EMPTY_BOX, 0, 0, True, 0
+        start[:] = first
+        bounded[:] = rows
+        x = first
+        basis_is_identity = True
+        held_count = 0
+        outputs.carried_count[0] = 0
+        if gate[3]:
+            gate_step(b, row_starts, gate[2], gate[0], gate[1], tolerances[11])
+        if not (descent and (count > 0 or stack[3].shape[0] > 0)):
+            command[:] = x
+            return TickCode.NEEDS_LEVEL, 0, 0, True, count
+    reached, x, basis, basis_is_identity, held_count = descend_levels(
+        Stack(*stack), level, x, basis, basis_is_identity, Box(low, high), Held(*held),
+        held_count, Tolerances(*tolerances), outputs,
+    )  # fmt: skip
+    for passed in range(level, reached):
+        _record_level(outputs, passed, record, warm_x, warm)
+    command[:] = x
+    if reached < levels:
+        free = basis.shape[1]
+        record[reached, FREE] = free
+        basis_out[:, :free] = basis
+        return TickCode.NEEDS_LEVEL, reached, held_count, basis_is_identity, count
+    for k in range(levels):
+        record[k, RESIDUAL] = outputs.norms[k]
+        record[k, VIOLATION] = outputs.violations[k]
+    if gate[3]:
+        gate[0][3, :] = outputs.norms
+    for value in x:
+        if not np.isfinite(value):
+            return TickCode.NOT_FINITE, levels, held_count, basis_is_identity, count
+    return TickCode.FINISHED, levels, held_count, basis_is_identity, count
+
+
+@njit(cache=True)
+def _record_level(
+    outputs: DescentOutputs, level: int, record: Matrix, warm_x: Matrix, warm: Any
+) -> None:
+    """Copy a level the descent passed into the tick's record, and keep its ``x`` as the
+    backend's warm start when it solved the level."""
+    kind = outputs.kinds[level]
+    record[level, STATUS] = kind
+    record[level, FREE] = outputs.frees[level]
+    solved = kind == Outcome.SOLVED_INTERIOR or kind == Outcome.SOLVED_ACTIVE_SET
+    record[level, ITERATIONS] = outputs.iterations[level] if solved else 0
+    record[level, RANK] = outputs.ranks[level] if solved else 0
+    if solved:
+        warm_x[level] = outputs.xs[level]
+        warm[level] = WARM_ZERO_DUALS if kind == Outcome.SOLVED_INTERIOR else WARM_NO_DUALS
