@@ -2,9 +2,10 @@
 
 In a tick, the levels whose optimum is interior are solved in one compiled call and share its
 time; this measures them one at a time instead: for a recorded tick of the 4-level stack,
-:func:`wbc.solver.kernels.descend` runs level k alone (its ``row_starts`` cut after level k), from the
+:func:`wbc.solver.descent.descend_levels` runs level k alone (its ``row_starts`` cut after level k), from the
 state the higher levels left, many times. Each figure includes one kernel call's dispatch
-(~1.7 us), so their sum exceeds the one-call descent.
+(its named-tuple arguments unbox slower than the tick's plain tuples), so their sum exceeds
+the one-call descent.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ if str(HERE.parent) not in sys.path:  # ``python bench/per_level.py`` from the p
     sys.path.insert(0, str(HERE.parent))
 
 from bench.scenario import DT, dual_panda_case, make_wbc  # noqa: E402
-from wbc.solver.descent import descend  # noqa: E402
+from wbc.solver.descent import descend_levels  # noqa: E402
 from wbc.solver.kernels import (  # noqa: E402
     Box,
     DescentOutputs,
@@ -70,7 +71,9 @@ def per_level_medians(ticks: int = 300, repeats: int = 2000) -> list[tuple[str, 
             outputs=outputs,
             held=held,
         ):  # type: ignore[no-untyped-def]
-            return descend(stack, level, x, basis, identity, box, held, 0, tolerances, outputs)
+            return descend_levels(
+                stack, level, x, basis, identity, box, held, 0, tolerances, outputs
+            )
 
         reached, x_next, basis_next, identity_next, _ = call()
         if reached != level + 1:

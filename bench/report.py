@@ -160,9 +160,9 @@ def _tick_section(m: Measurements) -> list[str]:
     lines += [
         "",
         "Levels whose optimum is interior are solved together in one compiled pass "
-        "(`wbc.solver.kernels.descend`) and share its time equally; a level that needs ProxQP is "
+        "(`wbc.solver.tick.solve_tick`) and share its time equally; a level that needs ProxQP is "
         "timed on its own. Each level in a descent call of its own (`bench/per_level.py`, "
-        "including ~1.7 us of call overhead each): "
+        "including one compiled call's overhead each): "
         + ", ".join(f"{name} {fmt(value)}" for name, value in m.per_level)
         + " us.",
         "",

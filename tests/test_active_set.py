@@ -1,4 +1,4 @@
-"""The compiled active-set path of bounded levels (wbc/solver/active_set.py, kernels.descend):
+"""The compiled active-set path of bounded levels (wbc/solver/active_set.py, descent.descend_levels):
 checked against DAQP (an independent exact active-set solver) on the level's QP, against the
 ProxQP path on whole hierarchies, and its fallback to ProxQP when it gives up."""
 

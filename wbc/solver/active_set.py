@@ -1,7 +1,7 @@
 """Compiled exact solution of a bounded level: a primal active-set method, KKT-checked.
 
 In the level's rotated free coordinates ``w`` (the columns ``W = Z V`` of the null space along
-the level's singular directions, :func:`wbc.solver.kernels.descend`) the level's Hessian is
+the level's singular directions, :func:`wbc.solver.descent.descend_levels`) the level's Hessian is
 diagonal, ``D = diag(s_i^2 + rho)``, and the unconstrained optimum ``w0`` is the closed form.
 With ``y = D^(1/2) w`` the level's QP is a least-distance problem::
 
