@@ -219,6 +219,12 @@ class Controller:
             )
         self.history = CommandHistory(config.nv)
 
+    @property
+    def band_gate(self) -> BandGate | None:
+        """The gate that opens each level's singularity band while it stalls (None: the
+        null-space method, or ``singularity_band=0``)."""
+        return self._gate
+
     def reset(self) -> None:
         """The robot is at rest: forget the previous commands (see :class:`CommandHistory`)
         and the levels' progress (every singularity band closed)."""

@@ -61,7 +61,7 @@ from .tolerances import RANK_ATOL, RANK_RTOL
 
 #: The gate argument of :func:`~wbc.solver.tick.solve_tick` when no gate steps: its state is
 #: never read (``on`` is False).
-_NO_GATE_STATE = np.zeros((4, 0))
+_NO_GATE_STATE = np.zeros((5, 0))
 
 
 class LexicographicSolver:
@@ -146,7 +146,7 @@ class LexicographicSolver:
         dt: float,
     ) -> LexicographicResult:
         """:meth:`solve_stacked` with every level's band set by a band gate in the same
-        compiled call (:func:`wbc.gates.gate_step`): ``state`` (4, p) the gate's state and
+        compiled call (:func:`wbc.gates.gate_step`): ``state`` (5, p) the gate's state and
         ``bands`` (p,) where its bands go, ``band`` its widest band, ``dt`` (s) the step; the
         state records the residuals when every level is done (:class:`~wbc.gates.BandGate`)."""
         return self._solve(problem, box, bands, (state, band, dt, True))

@@ -85,7 +85,7 @@ def solve_tick(
     :class:`~wbc.solver.kernels.DescentOutputs` (plain tuples unbox several times faster than
     named ones).
 
-    ``gate``: ``(state (4, p), band, dt, on)`` of :class:`~wbc.gates.BandGate` (``on`` False:
+    ``gate``: ``(state (5, p), band, dt, on)`` of :class:`~wbc.gates.BandGate` (``on`` False:
     no gate; the bands are the tolerances'). ``memory``: ``(record (p, 6), command (n,), start
     (n,), bounded (n,) bool, warm_x (p, n), warm (p,) int8, basis_out (n, n))``: this tick's
     record and command, the start point and bounded rows, the warm starts the backend reads
