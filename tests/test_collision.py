@@ -278,3 +278,47 @@ def test_coherence_must_be_a_bool(slider):
     model, geometry_model = slider
     with pytest.raises(InvalidArgumentError, match="coherence must be True or False"):
         CollisionAvoidance(model, geometry_model, [("ball", "wall")], coherence="yes")
+
+
+def _ball_and_wall(slider, **options):
+    model, geometry_model = slider
+    return CollisionAvoidance(model, geometry_model, pairs=[("ball", "wall")], **options)
+
+
+def test_the_distances_coherence_depends_on_are_read_only(slider):
+    constraint = _ball_and_wall(slider)
+    for name in ("influence_distance", "safety_distance", "coherence"):
+        with pytest.raises(AttributeError):
+            setattr(constraint, name, 0.2)
+    assert constraint.influence_distance == 0.05 and constraint.coherence
+
+
+def test_a_moved_obstacle_is_stale_until_invalidate_then_seen(slider):
+    model, _ = slider
+    constraint = _ball_and_wall(slider)
+    config = Configuration(model, np.array([-0.5]))  # d = WALL + 0.5 - 2 RADIUS = 0.6 m
+    assert constraint.compute_inequalities(config, 0.01)[0].shape[0] == 0
+    wall = constraint.geometry_model.getGeometryId("wall")
+    placement = pin.SE3(np.eye(3), np.array([-0.5 + 2 * RADIUS + 0.03, 0.0, 0.0]))
+    constraint.geometry_model.geometryObjects[wall].placement = placement  # d = 0.03 m now
+    config.update(config.q)  # q did not move: coherence does not look at the pair again
+    assert constraint.compute_inequalities(config, 0.01)[0].shape[0] == 0
+    constraint.invalidate()
+    rows = constraint.compute_inequalities(config, 0.01)[0]
+    assert rows.shape == (1, 1) and constraint.pairs_examined == 1
+    assert constraint.pair_distances(config)[0].distance == pytest.approx(0.03, abs=1e-6)
+
+
+def test_a_shared_constraint_reports_each_configuration_s_own_update(slider):
+    model, _ = slider
+    constraint = _ball_and_wall(slider)
+    near = Configuration(model, np.array([0.07]))  # d = 0.03 m: measured, one row
+    far = Configuration(model, np.array([-0.5]))  # d = 0.6 m
+    assert constraint.last_update(near).pairs_examined == 0  # nothing yet
+    assert constraint.compute_inequalities(near, 0.01)[0].shape[0] == 1
+    constraint.compute_inequalities(far, 0.01)  # measured again: near's slack says it may be near
+    far.update(np.array([-0.5 + 1e-4]))
+    constraint.compute_inequalities(far, 0.01)  # provably still far: nothing examined
+    assert constraint.last_update(far).pairs_examined == 0 == constraint.pairs_examined
+    assert constraint.last_update(near).pairs_examined == 1  # not overwritten by far's
+    assert constraint.last_update(near).unresolved_pairs == ()

@@ -25,6 +25,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
+from weakref import WeakKeyDictionary
 
 import numpy as np
 import pinocchio as pin
@@ -54,6 +55,16 @@ BOX_MARGIN = 1e-9
 #: Temporal coherence measures a pair again once its bound leaves less than this (m) between
 #: it and the influence distance: more than coal's distance error and the bounds' round-off.
 COHERENCE_MARGIN = 1e-4
+
+
+@dataclass(frozen=True)
+class UpdateReport:
+    """What one update of :class:`CollisionAvoidance` did for a configuration: how many pairs
+    it looked at again (all of them without coherence) and which pairs within the influence
+    distance got no row (see :class:`CollisionAvoidance`'s Notes)."""
+
+    pairs_examined: int
+    unresolved_pairs: tuple[tuple[str, str], ...]
 
 
 @dataclass(frozen=True)
@@ -139,9 +150,9 @@ class CollisionAvoidance:
             raise InvalidArgumentError(
                 f"geometry_model must be a pinocchio.GeometryModel, got {type(geometry_model)}"
             )
-        self.safety_distance = as_positive(safety_distance, "safety_distance")
-        self.influence_distance = as_positive(influence_distance, "influence_distance")
-        if self.influence_distance <= self.safety_distance:
+        self._safety_distance = as_positive(safety_distance, "safety_distance")
+        self._influence_distance = as_positive(influence_distance, "influence_distance")
+        if self._influence_distance <= self._safety_distance:
             raise InvalidArgumentError(
                 f"influence_distance ({influence_distance} m) must exceed safety_distance "
                 f"({safety_distance} m)"
@@ -174,11 +185,10 @@ class CollisionAvoidance:
         )
         if not isinstance(coherence, (bool, np.bool_)):
             raise InvalidArgumentError(f"coherence must be True or False, got {coherence!r}")
-        #: Whether an update skips the pairs still provably beyond the influence distance.
-        self.coherence = bool(coherence) and has_lever_bounds(model)
+        self._coherence = bool(coherence) and has_lever_bounds(model)
         self._levers = (
             pair_levers(model, geometry_model, self._first, self._second)
-            if self.coherence
+            if self._coherence
             else np.zeros((len(indices), model.nq))
         )
         self._all_pairs = np.arange(len(indices), dtype=np.int64)
@@ -193,10 +203,60 @@ class CollisionAvoidance:
         self._no_rows = self._kept = _Rows(
             [], np.zeros(0), empty, empty, empty, np.zeros((0, model.nv))
         )
-        #: Pairs within ``d_i`` at the last update that got no row (see Notes).
-        self.unresolved_pairs: tuple[tuple[str, str], ...] = ()
-        #: Pairs the last update looked at again (all of them without :attr:`coherence`).
-        self.pairs_examined = 0
+        self._last = UpdateReport(0, ())
+        self._reports: WeakKeyDictionary[Configuration, UpdateReport] = WeakKeyDictionary()
+
+    @property
+    def safety_distance(self) -> float:
+        """``d_s`` (m), read-only: fixed at construction with the rows' bounds."""
+        return self._safety_distance
+
+    @property
+    def influence_distance(self) -> float:
+        """``d_i`` (m), read-only: the broad phase's bounds and every pair's remembered slack
+        are measured against it (build another constraint for another one)."""
+        return self._influence_distance
+
+    @property
+    def coherence(self) -> bool:
+        """Whether an update skips the pairs still provably beyond the influence distance
+        (read-only)."""
+        return self._coherence
+
+    @property
+    def pairs_examined(self) -> int:
+        """Pairs the last update looked at again (all of them without :attr:`coherence`), of
+        whichever configuration it was: an instance shared by several configurations reports
+        each one's in :meth:`last_update`."""
+        return self._last.pairs_examined
+
+    @property
+    def unresolved_pairs(self) -> tuple[tuple[str, str], ...]:
+        """Pairs within ``d_i`` at the last update that got no row (see Notes); per
+        configuration in :meth:`last_update`."""
+        return self._last.unresolved_pairs
+
+    def last_update(self, config: Configuration) -> UpdateReport:
+        """What the last update at ``config`` did (:class:`UpdateReport`); before the first
+        one, nothing examined."""
+        return self._reports.get(config, UpdateReport(0, ()))
+
+    def invalidate(self) -> None:
+        """Forget what coherence remembers: the next update measures every pair again.
+
+        Coherence follows the motion that ``q`` drives; call this after any other change to
+        the geometry: an obstacle moved (a placement in :attr:`geometry_model`), a geometry
+        changed. The broad phase's bounds and the levers are computed afresh from
+        :attr:`geometry_model`.
+        """
+        self._bounds = pair_bounds(
+            self._geometry_model, self._first, self._second, self._influence_distance,
+            BOX_MARGIN,
+        )  # fmt: skip
+        if self._coherence:
+            self._levers = pair_levers(self.model, self._geometry_model, self._first, self._second)
+        self._slack[:] = -np.inf
+        self._cached = None
 
     @property
     def geometry_model(self) -> pin.GeometryModel:
@@ -216,8 +276,8 @@ class CollisionAvoidance:
         row per kept pair, closest first; ``k <= max_rows``. ``C`` is read-only."""
         step = dt if type(dt) is float and 0.0 < dt < math.inf else as_positive(dt, "dt")
         self._update(config)
-        rate = min(self.xi / (self.influence_distance - self.safety_distance), 1.0 / step)
-        return self._kept.rows, rate * (self._kept.distances - self.safety_distance)
+        rate = min(self.xi / (self._influence_distance - self._safety_distance), 1.0 / step)
+        return self._kept.rows, rate * (self._kept.distances - self._safety_distance)
 
     def pair_distances(self, config: Configuration) -> list[PairDistance]:
         """The kept pairs at ``config`` (closest first): names, distances, points, normals."""
@@ -240,14 +300,13 @@ class CollisionAvoidance:
             return
         self._cached = (config, config.revision)
         live = self._all_pairs
-        self.pairs_examined = int(live.size)
-        if self.coherence:
+        if self._coherence:
             live = moved_pairs(
                 config.q, self._measured_at, self._levers, self._slack, COHERENCE_MARGIN
             )
-            self.pairs_examined = int(live.size)
             if live.size == 0:  # every pair still beyond the influence distance
-                self._kept, self.unresolved_pairs = self._no_rows, ()
+                self._kept = self._no_rows
+                self._report(config, UpdateReport(0, ()))
                 return
             self._measured_at[live] = config.q
         model, data = self._geometry_model, self._geometry_data
@@ -265,8 +324,8 @@ class CollisionAvoidance:
                 unresolved.append(self.pairs[k])
                 self._slack[k] = -np.inf
                 continue
-            self._slack[k] = gap - self.influence_distance
-            if gap < self.influence_distance:
+            self._slack[k] = gap - self._influence_distance
+            if gap < self._influence_distance:
                 found.append((gap, k, result))
         found.sort()  # by distance, then pair order (k is unique: results are never compared)
         # (6, nv): the joints' WORLD Jacobian, config.update's (Pinocchio gives (6,) for nv = 1)
@@ -291,7 +350,11 @@ class CollisionAvoidance:
         else:
             self._kept = self._no_rows
         self._kept.rows.setflags(write=False)
-        self.unresolved_pairs = tuple(unresolved)
+        self._report(config, UpdateReport(int(live.size), tuple(unresolved)))
+
+    def _report(self, config: Configuration, report: UpdateReport) -> None:
+        self._last = report
+        self._reports[config] = report
 
     def _rows_of(
         self, jacobian: NDArray[np.float64], batch: list[tuple[float, int, pin.DistanceResult]]
