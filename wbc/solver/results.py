@@ -101,8 +101,11 @@ STATUS_OF_CODE: tuple[LevelStatus | None, ...] = tuple(
 STATUS_CODES: dict[LevelStatus, int] = {
     status: code for code, status in enumerate(STATUS_OF_CODE) if status is not None
 }
-#: The codes of the outcomes the compiled descent solves a level with (they share its time).
-_SHARING = (Outcome.SOLVED_INTERIOR, Outcome.SOLVED_ACTIVE_SET)
+#: Every status by its code as the record's float.
+_STATUS_OF_FLOAT = {float(code): status for status, code in STATUS_CODES.items()}
+#: The codes of the outcomes the compiled descent solves a level with (they share its time),
+#: as the record's floats (an ``IntEnum`` compares far slower).
+_SHARING = frozenset({float(Outcome.SOLVED_INTERIOR), float(Outcome.SOLVED_ACTIVE_SET)})
 
 
 class LexicographicResult:
@@ -201,7 +204,7 @@ class LexicographicResult:
         if self._levels is not None:
             return tuple([level.status for level in self._levels])
         assert self._record is not None
-        return tuple([STATUS_OF_CODE[int(code)] for code in self._record[:, 0].tolist()])  # type: ignore[misc]
+        return tuple([_STATUS_OF_FLOAT[code] for code in self._record[:, 0].tolist()])
 
     @property
     def solve_times(self) -> tuple[float, ...]:
@@ -210,6 +213,9 @@ class LexicographicResult:
             return tuple([level.solve_time for level in self._levels])
         assert self._record is not None
         codes = self._record[:, 0].tolist()
+        if self._own_times is None and len(self._shares) == 1:  # one compiled call did all
+            share = self._shares[0][2]
+            return tuple([share if code in _SHARING else 0.0 for code in codes])
         times = [0.0] * len(codes)
         for first, last, share in self._shares:
             for k in range(first, last):
