@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import io
 import re
 import subprocess
@@ -104,26 +105,32 @@ def wbc_setup(prefix: str, motion: bool) -> tuple[Any, float]:
 
 
 def tick_steps(motion: bool) -> dict[str, Callable[[], float]]:
-    """The 4-level tick of both copies and pink's, each a timed step."""
+    """The 4-level tick of both copies and pink's, each a timed step (pink's only when the
+    ``bench`` extra is installed: the two copies' ratio needs no yardstick)."""
     ref, ref_dt = wbc_setup("_ref", motion)
     current, dt = wbc_setup("", motion)
     from bench.scenario import dual_panda_case, make_pink, timed_pink_tick, timed_wbc_tick
 
-    pink = make_pink(dual_panda_case())
-    return {
+    steps: dict[str, Callable[[], float]] = {
         "ref": lambda: timed_wbc_tick(ref, ref_dt)[0],
         "current": lambda: timed_wbc_tick(current, dt)[0],
-        "pink": lambda: timed_pink_tick(pink),
     }
+    if importlib.util.find_spec("pink") is None:
+        print("pink is not installed (the bench extra): ref against the working tree only")
+        return steps
+    pink = make_pink(dual_panda_case())
+    steps["pink"] = lambda: timed_pink_tick(pink)
+    return steps
 
 
 def collision_steps(folder: Path) -> dict[str, Callable[[], float]]:
-    """The collision bench's binding tick of both copies and embodik's."""
-    return {
-        "ref": collision_step("_ref"),
-        "current": collision_step(""),
-        "embodik": embodik_step(folder),
-    }
+    """The collision bench's binding tick of both copies and embodik's (when installed)."""
+    steps = {"ref": collision_step("_ref"), "current": collision_step("")}
+    if importlib.util.find_spec("embodik") is None:
+        print("embodik is not installed (the bench extra): ref against the working tree only")
+        return steps
+    steps["embodik"] = embodik_step(folder)
+    return steps
 
 
 def collision_step(prefix: str) -> Callable[[], float]:
@@ -179,9 +186,10 @@ def main(argv: list[str] | None = None) -> int:
     for name, value in medians.items():
         p95 = float(np.percentile(times[name], 95)) * 1e6
         print(f"  {name:8s} median {value:8.1f} us   p95 {p95:8.1f} us")
-    print(f"  ref / {yardstick} {medians['ref'] / medians[yardstick]:.3f}   current / "
-          f"{yardstick} {medians['current'] / medians[yardstick]:.3f}   current / ref "
-          f"{medians['current'] / medians['ref']:.3f}")  # fmt: skip
+    if yardstick in medians:
+        print(f"  ref / {yardstick} {medians['ref'] / medians[yardstick]:.3f}   current / "
+              f"{yardstick} {medians['current'] / medians[yardstick]:.3f}")  # fmt: skip
+    print(f"  current / ref {medians['current'] / medians['ref']:.3f}")
     fifths = [
         float(np.median(c) / np.median(r))
         for c, r in zip(
