@@ -272,3 +272,30 @@ def test_built_in_tasks_rewritten_in_python_give_the_same_command(dual_panda, rn
         command = built_in.compute_velocity(config, 0.002).q_dot
         np.testing.assert_allclose(user.compute_velocity(config, 0.002).q_dot, command, atol=1e-12)
         config.update(config.integrate(command, 0.002))
+
+
+class ElsewherePositionTask(PositionTask):
+    """Overrides a helper only: the rows (one compiled call) would never call it."""
+
+    def compute_position(self, config):
+        return super().compute_position(config) + 0.1
+
+
+class ElsewhereWithErrorPositionTask(ElsewherePositionTask):
+    """The same helper, called by an overridden error: honoured."""
+
+    def compute_error(self, config):
+        return self.target_position - self.compute_position(config)
+
+
+def test_an_override_the_compiled_rows_would_ignore_is_refused_when_built(dual_panda):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    with pytest.raises(
+        InvalidArgumentError,
+        match=r"ElsewherePositionTask overrides compute_position of PositionTask, which its rows "
+        r"never call",
+    ):
+        ElsewherePositionTask(config, dual_panda.paddle_frame)
+    task = ElsewhereWithErrorPositionTask(config, dual_panda.paddle_frame, gain=1.0)
+    np.testing.assert_allclose(task.compute_rows(config)[1], [-0.1, -0.1, -0.1], atol=1e-12)
+    PlainSubclassPositionTask(config, dual_panda.paddle_frame)  # overrides nothing: fine

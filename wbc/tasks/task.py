@@ -24,6 +24,9 @@ Which code computes the rows (the rule):
   the compiled call for the class that defines ``terms`` (the built-in class itself); for a
   subclass (``class MyTask(PositionTask)``) it is ``Task.compute_rows``, so whatever
   ``compute_*`` method the subclass overrides is honoured (at the Python methods' cost).
+- A subclass that overrides only a helper of the built-in class (``compute_position``,
+  ``compute_normal``, ...), which no row method it inherits calls, is refused when built, with
+  the line that says so: its override would be ignored.
 - A method assigned on an instance is not a subclass: a controller refuses a task whose
   ``compute_rows`` disagrees with its ``compute_jacobian`` and ``compute_desired_velocity`` at
   construction (subclass instead).
@@ -137,6 +140,16 @@ class Task(ABC):
         return f"{type(self).__name__}(name={self.name!r}, gain={self.gain})"
 
 
+#: What the rows of a subclass of a built-in task come from (``Task.compute_rows`` and the
+#: methods it calls, or ``terms``): a subclass that overrides one of them is honoured.
+ROW_METHODS = frozenset(
+    {
+        "terms", "compute_rows", "compute_error", "compute_jacobian", "compute_feedforward",
+        "compute_desired_velocity",
+    }
+)  # fmt: skip
+
+
 class CompiledTask(Task):
     """Base of the built-in tasks whose rows come from one compiled call, :meth:`terms`.
 
@@ -146,6 +159,43 @@ class CompiledTask(Task):
     velocity when the task's class is the one that defines ``terms`` (a built-in class), and
     is ``Task.compute_rows`` for a subclass of it (see the module's rule).
     """
+
+    #: The helper methods a subclass overrides that no row method of the subclass can call
+    #: (set per class by ``__init_subclass__``; a subclass with any is refused when built).
+    _ignored_overrides: tuple[str, ...] = ()
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        built_in = next((base for base in cls.__mro__ if "terms" in base.__dict__), None)
+        if built_in is None or built_in is cls:
+            cls._ignored_overrides = ()
+            return
+        below = cls.__mro__[: cls.__mro__.index(built_in)]
+        overridden = {name for klass in below for name in klass.__dict__}
+        cls._ignored_overrides = (
+            ()
+            if overridden & ROW_METHODS
+            else tuple(
+                sorted(
+                    name
+                    for name in overridden
+                    if name.startswith("compute_") and callable(getattr(built_in, name, None))
+                )
+            )
+        )
+
+    def __init__(
+        self, gain: float, name: str, model: pin.Model | None = None, weight: ArrayLike = 1.0
+    ) -> None:
+        if self._ignored_overrides:
+            built_in = next(base for base in type(self).__mro__ if "terms" in base.__dict__)
+            methods = ", ".join(self._ignored_overrides)
+            raise InvalidArgumentError(
+                f"{type(self).__name__} overrides {methods} of {built_in.__name__}, which its "
+                f"rows never call (they come from one compiled call, terms): override "
+                f"compute_error or compute_jacobian too (they are honoured), or subclass Task"
+            )
+        super().__init__(gain, name, model, weight)
 
     @abstractmethod
     def terms(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
