@@ -24,7 +24,9 @@ feedback task, its gain times its error):
   not known to stall yet);
 * the opening ``o_k`` in ``[0, 1]`` rises by ``dt / GATE_OPEN_TIME`` on a tick whose progress
   is below :data:`GATE_PROGRESS_RATE` while its shortfall is above :data:`GATE_SHORTFALL` and
-  it is not catching up, and falls by ``dt / GATE_CLOSE_TIME`` otherwise;
+  it is not catching up, holds on such a tick when it is catching up (a shortfall that only
+  wavers, as a level's out of reach does tick to tick, still opens the band), and falls by
+  ``dt / GATE_CLOSE_TIME`` otherwise;
 * the level's band is ``o_k`` times the controller's ``singularity_band``.
 
 A level that converges keeps its band closed (exact), and so does one that meets its demand
@@ -142,8 +144,11 @@ def gate_step(
         state[0, k] = filtered
         state[2, k] = demand
         progress = (filtered - demand) / (GATE_FILTER_TIME * filtered) if filtered > 0.0 else np.inf
-        if progress < GATE_PROGRESS_RATE and shortfall > GATE_SHORTFALL and not catching_up:
+        short = progress < GATE_PROGRESS_RATE and shortfall > GATE_SHORTFALL
+        if short and not catching_up:
             state[1, k] = min(state[1, k] + dt / GATE_OPEN_TIME, 1.0)
-        else:
+        elif not short:
             state[1, k] = max(state[1, k] - dt / GATE_CLOSE_TIME, 0.0)
+        # short of its demand but catching up: the opening holds (a ramp from rest keeps it
+        # closed; a level whose shortfall only wavers, out of reach, still opens)
         bands[k] = band * state[1, k]
