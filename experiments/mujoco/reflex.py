@@ -14,7 +14,11 @@ and per physics step:
 
 A Panda's reflex reads filtered estimates (``tau_ext_hat_filtered``): the external torques here
 pass a first-order low-pass of time constant :data:`ESTIMATE_FILTER_TIME`, advanced with each
-physics step, and the hand wrench is computed from the filtered torques. Franka does not publish
+physics step (:meth:`ReflexMonitor.advance`: the ball's contact is resolved in 10 us steps, and
+the filter sees each), and the hand wrench is computed from the filtered torques. The
+estimates are compared with the thresholds once per servo period, at its end
+(:meth:`ReflexMonitor.check`), as a Panda's 1 kHz loop does: a reflex is read up to a servo
+period after the step in which the filtered estimate crossed its threshold. Franka does not publish
 its filter; without one, the ball's 1 ms impact (about 27 N at its peak, an impulse of about
 0.02 N.s) would read as a collision on every set, which a real Panda does not do. The first
 component whose filtered magnitude reaches its threshold is the reflex (:class:`Reflex`).
@@ -38,7 +42,8 @@ ESTIMATE_FILTER_TIME = 0.005
 
 
 class ReflexMonitor:
-    """Watches the external joint torques and hand wrenches of both arms (module docstring)."""
+    """Watches the external joint torques and hand wrenches of both arms (module docstring):
+    :meth:`advance` after every physics step, :meth:`check` once per servo period."""
 
     def __init__(
         self, model: mujoco.MjModel, index: SceneIndex, thresholds: CollisionThresholds
@@ -54,6 +59,11 @@ class ReflexMonitor:
         #: Per arm, the (6, 7) map from its external joint torques to its hand's wrench.
         self._wrench_maps = np.zeros((2, 6, 7))
         self._jacobian = np.zeros((6, model.nv))
+        self._hand_jacobians = np.zeros((2, 6, 7))
+        self._torques = np.zeros(len(self._dofs))
+        #: Per arm, the 13 filtered components and their ratios to the thresholds (scratch).
+        self._values = np.zeros((2, 13))
+        self._ratios = np.zeros((2, 13))
         #: The filtered external joint torques (14,) N.m.
         self.filtered = np.zeros(len(self._dofs))
 
@@ -70,46 +80,55 @@ class ReflexMonitor:
         """The hands' wrench maps ``pinv(J_hand^T)`` at the state of ``data`` (once per period)."""
         for arm, site in enumerate(self._hands):
             mujoco.mj_jacSite(self.model, data, self._jacobian[:3], self._jacobian[3:], site)
-            jacobian = self._jacobian[:, self._dofs[7 * arm : 7 * arm + 7]]
-            self._wrench_maps[arm] = np.linalg.pinv(jacobian.T)
+            self._hand_jacobians[arm] = self._jacobian[:, self._dofs[7 * arm : 7 * arm + 7]]
+        self._wrench_maps[:] = np.linalg.pinv(self._hand_jacobians.transpose(0, 2, 1))
 
     def external_torques(self, data: mujoco.MjData) -> NDArray[np.float64]:
-        """``J^T f`` of the weld's and the contacts' constraint forces on the 14 arm joints (N.m)."""
-        n = data.nefc
-        if self._rows.shape[0] != n:
-            self._rows = np.zeros(n)
-        kinds = data.efc_type[:n]
-        keep = (kinds == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)) | (
-            kinds >= int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
-        )
-        np.multiply(data.efc_force[:n], keep, out=self._rows)
-        mujoco.mj_mulJacTVec(self.model, data, self._forces, self._rows)
-        return np.array(self._forces[self._dofs])
+        """``J^T f`` of the weld's and the contacts' constraint forces on the 14 arm joints (N.m)
+        after a physics step: MuJoCo's ``qfrc_constraint`` (``J^T`` of every ``efc_force`` row)
+        less the rows of dof friction and limits (MuJoCo orders the rows equality, friction,
+        limit, contact: ``data.nf + data.nl`` rows after the ``data.ne`` equality ones), which
+        are seldom active and then taken through their Jacobian. The monitor's buffer (14,),
+        valid until the next call."""
+        torques = np.take(data.qfrc_constraint, self._dofs, out=self._torques)
+        excluded = data.nf + data.nl
+        if excluded:
+            n, first = data.nefc, data.ne
+            if self._rows.shape[0] != n:
+                self._rows = np.zeros(n)
+            self._rows[:] = 0.0
+            self._rows[first : first + excluded] = data.efc_force[first : first + excluded]
+            mujoco.mj_mulJacTVec(self.model, data, self._forces, self._rows)
+            torques -= self._forces[self._dofs]
+        return torques
 
     def wrenches(self, torques: NDArray[np.float64]) -> NDArray[np.float64]:
         """The hands' external wrenches (2, 6) from the arms' external joint torques (14,)."""
-        return np.einsum("aij,aj->ai", self._wrench_maps, torques.reshape(2, 7))
+        return np.matmul(self._wrench_maps, torques.reshape(2, 7, 1))[:, :, 0]
 
-    def check(
-        self,
-        data: mujoco.MjData,
-        t: float,
-        step: float,
-        largest: NDArray[np.float64] | None = None,
-    ) -> Reflex | None:
-        """After a physics step of ``step`` s: advance the filter, then the first threshold the
-        filtered estimates reach (left arm first; joints 1-7, then fx ... tz), or None.
-        ``largest`` (1,), if given, is raised to the largest |component| / threshold."""
+    def advance(self, data: mujoco.MjData, step: float) -> None:
+        """After a physics step of ``step`` s: the filter takes the step's external torques."""
         gain = step / (step + ESTIMATE_FILTER_TIME)
-        self.filtered += gain * (self.external_torques(data) - self.filtered)
-        torques = self.filtered
-        values = np.hstack([torques.reshape(2, 7), self.wrenches(torques)])
-        ratios = np.abs(values) / self._limits
+        torques = self.external_torques(data)
+        torques -= self.filtered
+        torques *= gain
+        self.filtered += torques
+
+    def check(self, t: float, largest: NDArray[np.float64] | None = None) -> Reflex | None:
+        """Once per servo period, at its end ``t`` (s): the first threshold the filtered
+        estimates reach (left arm first; joints 1-7, then fx ... tz), or None, as a Panda's 1 kHz
+        loop reads them. ``largest`` (1,), if given, is raised to the largest
+        |component| / threshold."""
+        values, ratios = self._values, self._ratios
+        values[:, :7] = self.filtered.reshape(2, 7)
+        values[:, 7:] = self.wrenches(self.filtered)
+        np.abs(values, out=ratios)
+        ratios /= self._limits
+        peak = float(ratios.max())
         if largest is not None:
-            largest[0] = max(largest[0], float(ratios.max()))
-        reached = ratios >= 1.0
-        if not reached.any():
+            largest[0] = max(largest[0], peak)
+        if peak < 1.0:
             return None
-        arm, i = np.argwhere(reached)[0]
+        arm, i = np.argwhere(ratios >= 1.0)[0]
         limit = float(self._limits[arm, i])
         return Reflex(t, ARMS[arm], COMPONENTS[i], float(values[arm, i]), limit)

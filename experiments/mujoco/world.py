@@ -254,8 +254,9 @@ class MujocoWorld:
         normal-size step or in one (0 unless
         :meth:`~experiments.mujoco.ball_contacts.BallContacts.phase` missed a contact);
         ``reflex_ratio`` (1,), the period's largest filtered external joint torque or hand wrench
-        component over its collision threshold (NaN without a reflex). A reflex ends the period
-        at once (the step's ``reflex``).
+        component over its collision threshold, read at the end of each servo period (NaN
+        without a reflex). A reflex ends the period at the end of the servo period in which it
+        is read (the step's ``reflex``).
         """
         m, d, servo = self.model, self.data, self.servo
         q, dq, actuator, gravity, ball_v, ctrl = self._views
@@ -291,12 +292,12 @@ class MujocoWorld:
                 if impact is not None:
                     impacts.append(impact)
                 if monitor is not None:
-                    reflex = monitor.check(d, self.time, h, reflex_ratio)
-                    if reflex is not None:
-                        break
-            physics_steps += step + 1
-            if reflex is not None:
-                break
+                    monitor.advance(d, h)
+            physics_steps += steps
+            if monitor is not None:  # once per servo period, as the Panda's 1 kHz loop
+                reflex = monitor.check(self.time, reflex_ratio)
+                if reflex is not None:
+                    break
         applied /= self.tau_max
         asked /= self.tau_max
         force, moment = self.weld_wrench()
