@@ -32,6 +32,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from experiments.setter.errors import ScenarioError
 from experiments.setter.world import Reflex
 
 from .options import ARMS, COMPONENTS, CollisionThresholds
@@ -77,11 +78,21 @@ class ReflexMonitor:
         self._limits[arm] = [*thresholds.joint, *thresholds.cartesian]
 
     def update_jacobians(self, data: mujoco.MjData) -> None:
-        """The hands' wrench maps ``pinv(J_hand^T)`` at the state of ``data`` (once per period)."""
+        """The hands' wrench maps ``pinv(J_hand^T) = (J J^T)^-1 J`` at the state of ``data``
+        (once per control period; the (6, 7) hand Jacobian ``J`` has full rank away from the
+        arm's singularities, where the hand's wrench is not defined by the joint torques)."""
+        jacobians = self._hand_jacobians
         for arm, site in enumerate(self._hands):
             mujoco.mj_jacSite(self.model, data, self._jacobian[:3], self._jacobian[3:], site)
-            self._hand_jacobians[arm] = self._jacobian[:, self._dofs[7 * arm : 7 * arm + 7]]
-        self._wrench_maps[:] = np.linalg.pinv(self._hand_jacobians.transpose(0, 2, 1))
+            jacobians[arm] = self._jacobian[:, self._dofs[7 * arm : 7 * arm + 7]]
+        try:
+            self._wrench_maps[:] = np.linalg.solve(
+                jacobians @ jacobians.transpose(0, 2, 1), jacobians
+            )
+        except np.linalg.LinAlgError as error:
+            raise ScenarioError(
+                "a hand's Jacobian is singular: its external wrench is not defined"
+            ) from error
 
     def external_torques(self, data: mujoco.MjData) -> NDArray[np.float64]:
         """``J^T f`` of the weld's and the contacts' constraint forces on the 14 arm joints (N.m)
