@@ -10,7 +10,8 @@ and per physics step:
   a Panda has no such force, its position limits are a separate reflex), on that arm's joints;
 - the hand's wrench (6,) (force N, torque N.m; world axes, which are both bases' axes, at the
   hand site) is the least-squares solution of ``J_hand^T F = tau_ext``, as the Panda's own
-  estimate; the hand Jacobian is taken once per control period.
+  estimate (compiled: :mod:`~experiments.mujoco.estimates`); the hand Jacobian is taken once
+  per control period.
 
 A Panda's reflex reads filtered estimates (``tau_ext_hat_filtered``): the external torques here
 pass a first-order low-pass of time constant :data:`ESTIMATE_FILTER_TIME`, advanced with each
@@ -35,6 +36,7 @@ from numpy.typing import NDArray
 from experiments.setter.errors import ScenarioError
 from experiments.setter.world import Reflex
 
+from .estimates import estimate_components
 from .options import ARMS, COMPONENTS, CollisionThresholds
 from .scene import SceneIndex
 
@@ -57,8 +59,6 @@ class ReflexMonitor:
         self._limits = np.tile([*thresholds.joint, *thresholds.cartesian], (2, 1))
         self._forces = np.zeros(model.nv)
         self._rows = np.zeros(0)
-        #: Per arm, the (6, 7) map from its external joint torques to its hand's wrench.
-        self._wrench_maps = np.zeros((2, 6, 7))
         self._jacobian = np.zeros((6, model.nv))
         self._hand_jacobians = np.zeros((2, 6, 7))
         self._torques = np.zeros(len(self._dofs))
@@ -78,21 +78,10 @@ class ReflexMonitor:
         self._limits[arm] = [*thresholds.joint, *thresholds.cartesian]
 
     def update_jacobians(self, data: mujoco.MjData) -> None:
-        """The hands' wrench maps ``pinv(J_hand^T) = (J J^T)^-1 J`` at the state of ``data``
-        (once per control period; the (6, 7) hand Jacobian ``J`` has full rank away from the
-        arm's singularities, where the hand's wrench is not defined by the joint torques)."""
-        jacobians = self._hand_jacobians
+        """The hands' Jacobians (2, 6, 7) at the state of ``data`` (once per control period)."""
         for arm, site in enumerate(self._hands):
             mujoco.mj_jacSite(self.model, data, self._jacobian[:3], self._jacobian[3:], site)
-            jacobians[arm] = self._jacobian[:, self._dofs[7 * arm : 7 * arm + 7]]
-        try:
-            self._wrench_maps[:] = np.linalg.solve(
-                jacobians @ jacobians.transpose(0, 2, 1), jacobians
-            )
-        except np.linalg.LinAlgError as error:
-            raise ScenarioError(
-                "a hand's Jacobian is singular: its external wrench is not defined"
-            ) from error
+            self._hand_jacobians[arm] = self._jacobian[:, self._dofs[7 * arm : 7 * arm + 7]]
 
     def external_torques(self, data: mujoco.MjData) -> NDArray[np.float64]:
         """``J^T f`` of the weld's and the contacts' constraint forces on the 14 arm joints (N.m)
@@ -115,7 +104,20 @@ class ReflexMonitor:
 
     def wrenches(self, torques: NDArray[np.float64]) -> NDArray[np.float64]:
         """The hands' external wrenches (2, 6) from the arms' external joint torques (14,)."""
-        return np.matmul(self._wrench_maps, torques.reshape(2, 7, 1))[:, :, 0]
+        self._components(torques)
+        return np.array(self._values[:, 7:])
+
+    def _components(self, torques: NDArray[np.float64]) -> float:
+        """Fill the 13 components of each arm from ``torques`` (14,) and their ratios to the
+        thresholds (:func:`~experiments.mujoco.estimates.estimate_components`); the largest."""
+        try:
+            return estimate_components(
+                torques, self._hand_jacobians, self._limits, self._values, self._ratios
+            )
+        except np.linalg.LinAlgError as error:
+            raise ScenarioError(
+                "a hand's Jacobian is singular: its external wrench is not defined"
+            ) from error
 
     def advance(self, data: mujoco.MjData, step: float) -> None:
         """After a physics step of ``step`` s: the filter takes the step's external torques."""
@@ -130,16 +132,11 @@ class ReflexMonitor:
         estimates reach (left arm first; joints 1-7, then fx ... tz), or None, as a Panda's 1 kHz
         loop reads them. ``largest`` (1,), if given, is raised to the largest
         |component| / threshold."""
-        values, ratios = self._values, self._ratios
-        values[:, :7] = self.filtered.reshape(2, 7)
-        values[:, 7:] = self.wrenches(self.filtered)
-        np.abs(values, out=ratios)
-        ratios /= self._limits
-        peak = float(ratios.max())
+        peak = self._components(self.filtered)
         if largest is not None:
             largest[0] = max(largest[0], peak)
         if peak < 1.0:
             return None
-        arm, i = np.argwhere(ratios >= 1.0)[0]
+        arm, i = np.argwhere(self._ratios >= 1.0)[0]
         limit = float(self._limits[arm, i])
-        return Reflex(t, ARMS[arm], COMPONENTS[i], float(values[arm, i]), limit)
+        return Reflex(t, ARMS[arm], COMPONENTS[i], float(self._values[arm, i]), limit)
