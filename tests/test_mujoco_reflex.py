@@ -4,11 +4,12 @@ reflex fires at its threshold and not below it."""
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
 from experiments.mujoco.options import COMPONENTS, CollisionThresholds, SimOptions
-from experiments.mujoco.reflex import ReflexMonitor
+from experiments.mujoco.reflex import ESTIMATE_FILTER_TIME, ReflexMonitor
 from experiments.mujoco.world import MujocoWorld
 from experiments.setter.ball import BallState, BallWorld
 from experiments.setter.errors import ScenarioError
@@ -86,3 +87,136 @@ def test_default_thresholds_are_libfranka_s_examples():
 def test_bad_thresholds_are_refused(values):
     with pytest.raises(ScenarioError, match="collision thresholds"):
         CollisionThresholds.of(values)
+
+
+def _reference_torques(model, data) -> np.ndarray:
+    """``J^T f`` on the 14 arm joints of the weld's and the contacts' ``efc_force`` rows through
+    MuJoCo's Jacobian, every other row (joint limits, dof friction) masked out."""
+    n = data.nefc
+    kinds = data.efc_type[:n]
+    keep = (kinds == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)) | (
+        kinds >= int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
+    )
+    forces = np.zeros(model.nv)
+    mujoco.mj_mulJacTVec(model, data, forces, data.efc_force[:n] * keep)
+    return forces[:14]
+
+
+class _RecordingMonitor(ReflexMonitor):
+    """The monitor, with the per-step reference beside it: after every physics step, ``J^T f``
+    of the weld's and the contacts' ``efc_force`` rows through MuJoCo's Jacobian (the joint
+    limit and friction rows masked out), filtered on that step; at each servo period's end, the
+    reference's 13 components per arm (the hand wrench by ``pinv(J^T)``) beside the monitor's."""
+
+    def __init__(self, model, index, thresholds):
+        super().__init__(model, index, thresholds)
+        self.data = None
+        self.reference = np.zeros(14)
+        self.steps = 0
+        self.pairs: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def advance(self, data, step):
+        super().advance(data, step)
+        gain = step / (step + ESTIMATE_FILTER_TIME)
+        self.reference += gain * (_reference_torques(self.model, data) - self.reference)
+        self.data, self.steps = data, self.steps + 1
+
+    def update_jacobians(self, data):
+        super().update_jacobians(data)
+        self.maps = []
+        for arm, site in enumerate(self._hands):
+            jacobian = np.zeros((6, self.model.nv))
+            mujoco.mj_jacSite(self.model, data, jacobian[:3], jacobian[3:], site)
+            self.maps.append(np.linalg.pinv(jacobian[:, 7 * arm : 7 * arm + 7].T))
+
+    def check(self, t, largest=None):
+        reflex = super().check(t, largest)
+        torques = self.reference.reshape(2, 7)
+        wrenches = [self.maps[arm] @ torques[arm] for arm in range(2)]
+        self.pairs.append((self._values.copy(), np.hstack([torques, np.array(wrenches)])))
+        return reflex
+
+
+def _drop_on_paddle(world: MujocoWorld, q_home: np.ndarray, monitor: ReflexMonitor):
+    """The squeeze held while the ball drops 5 cm onto the paddle's centre: 0.2 s of steps."""
+    world.reset(q_home, AWAY)
+    centre, normal = world.paddle_pose()
+    world.reset(q_home, BallState(centre + (0.05 + 0.02) * normal, -1.0 * normal))
+    world.servo.setpoint[3] += PUSH
+    world.reflex_monitor = monitor
+    return [world.step(k * DT, np.zeros(14)) for k in range(100)]
+
+
+def test_the_per_period_check_reads_the_per_step_reference_through_an_impact(world, dual_panda):
+    monitor = _RecordingMonitor(world.model, world.index, _scaled(1e6))
+    steps = _drop_on_paddle(world, dual_panda.q_home, monitor)
+    fine = sum(float(step.signals["extra_physics_steps"][0]) for step in steps)
+    assert sum(len(step.impacts) for step in steps) >= 1 and fine > 100  # 10 us steps were taken
+    assert monitor.steps == 100 * world.substeps + fine
+    peak = max(np.abs(reference).max() for _, reference in monitor.pairs)
+    assert peak > 3.0  # the squeeze and the ball's push
+    for period, (values, reference) in enumerate(monitor.pairs):
+        np.testing.assert_allclose(
+            values, reference, rtol=0, atol=1e-9 * peak, err_msg=f"servo period {period}"
+        )
+
+
+def test_the_filter_s_step_response_is_first_order_with_its_time_constant(world, dual_panda):
+    _squeeze(world, dual_panda.q_home, _scaled(1e6))
+    monitor = ReflexMonitor(world.model, world.index, _scaled(1e6))
+    held = world.data.qfrc_constraint[world.index.qvel].copy()  # the same input every step
+    assert np.abs(held).max() > 3.0
+    step = 1e-5
+    for k in range(1, 1001):
+        monitor.advance(world.data, step)
+        if k in (1, 500, 1000):  # backward Euler: 1 - (1 + h / T)^-k
+            expected = 1.0 - (1.0 + step / ESTIMATE_FILTER_TIME) ** -k
+            np.testing.assert_allclose(monitor.filtered, expected * held, rtol=1e-12, atol=1e-12)
+    # after one and two time constants, the continuous response 1 - e^-t/T to 1e-3
+    gained = monitor.filtered[np.argmax(np.abs(held))] / held[np.argmax(np.abs(held))]
+    assert gained == pytest.approx(1.0 - np.exp(-2.0), abs=1e-3)
+    monitor.reset()
+    assert not monitor.filtered.any()
+
+
+@pytest.mark.parametrize("arm", [0, 1], ids=["left", "right"])
+@pytest.mark.parametrize("component", ["joint4", "joint6", "fx", "fy", "tz"])
+def test_a_crossing_is_named_by_its_arm_and_component(world, dual_panda, arm, component):
+    _squeeze(world, dual_panda.q_home, _scaled(1e6))
+    monitor = world.reflex_monitor
+    monitor.update_jacobians(world.data)
+    i = COMPONENTS.index(component)
+    value = float(
+        np.hstack([monitor.filtered.reshape(2, 7), monitor.wrenches(monitor.filtered)])[arm, i]
+    )
+    assert abs(value) > 1e-3
+    limits = 1e6 * np.ones(13)
+    limits[i] = abs(value)  # reached, not exceeded: a reflex
+    monitor.set_arm_thresholds(arm, CollisionThresholds.of(limits))
+    reflex = monitor.check(1.25)
+    assert reflex is not None
+    assert (reflex.arm, reflex.component, reflex.t) == (("left", "right")[arm], component, 1.25)
+    assert reflex.value == pytest.approx(value, rel=1e-12) and reflex.threshold == abs(value)
+    monitor.set_arm_thresholds(arm, CollisionThresholds.of(1.000001 * limits))
+    assert monitor.check(1.25) is None
+
+
+def test_a_joint_at_its_limit_is_left_out_of_the_external_torques(world, dual_panda):
+    model, joint = world.model, world.model.dof_jntid[6]  # the left arm's joint 7
+    assert model.jnt_limited[joint]
+    upper = model.jnt_range[joint, 1]
+    model.jnt_range[joint, 1] = dual_panda.q_home[6] - 0.001  # home is 1 mm rad past it
+    try:
+        world.reset(dual_panda.q_home, AWAY)
+        data = world.data
+        data.qfrc_applied[6] = 5.0  # N.m, into the limit
+        mujoco.mj_forward(model, data)  # the constraint forces of that state
+        data.qfrc_applied[6] = 0.0
+        assert data.nl == 1  # a limit row is active
+        limit = data.efc_type[: data.nefc] == int(mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
+        assert abs(float(data.efc_force[: data.nefc][limit][0])) > 1.0
+        torques = ReflexMonitor(model, world.index, _scaled(1.0)).external_torques(data)
+        np.testing.assert_allclose(torques, _reference_torques(model, data), atol=1e-9)
+        assert not np.allclose(torques, data.qfrc_constraint[:14], atol=1e-3)
+    finally:
+        model.jnt_range[joint, 1] = upper
