@@ -79,9 +79,10 @@ class ReflexMonitor:
 
     def update_jacobians(self, data: mujoco.MjData) -> None:
         """The hands' Jacobians (2, 6, 7) at the state of ``data`` (once per control period)."""
+        jacobian = self._jacobian
         for arm, site in enumerate(self._hands):
-            mujoco.mj_jacSite(self.model, data, self._jacobian[:3], self._jacobian[3:], site)
-            self._hand_jacobians[arm] = self._jacobian[:, self._dofs[7 * arm : 7 * arm + 7]]
+            mujoco.mj_jacSite(self.model, data, jacobian[:3], jacobian[3:], site)
+            np.take(jacobian, self._dofs[7 * arm : 7 * arm + 7], 1, self._hand_jacobians[arm])
 
     def external_torques(self, data: mujoco.MjData) -> NDArray[np.float64]:
         """``J^T f`` of the weld's and the contacts' constraint forces on the 14 arm joints (N.m)
@@ -110,14 +111,12 @@ class ReflexMonitor:
     def _components(self, torques: NDArray[np.float64]) -> float:
         """Fill the 13 components of each arm from ``torques`` (14,) and their ratios to the
         thresholds (:func:`~experiments.mujoco.estimates.estimate_components`); the largest."""
-        try:
-            return estimate_components(
-                torques, self._hand_jacobians, self._limits, self._values, self._ratios
-            )
-        except np.linalg.LinAlgError as error:
-            raise ScenarioError(
-                "a hand's Jacobian is singular: its external wrench is not defined"
-            ) from error
+        peak = estimate_components(
+            torques, self._hand_jacobians, self._limits, self._values, self._ratios
+        )
+        if peak < 0.0:
+            raise ScenarioError("a hand's Jacobian is singular: its external wrench is not defined")
+        return float(peak)
 
     def advance(self, data: mujoco.MjData, step: float) -> None:
         """After a physics step of ``step`` s: the filter takes the step's external torques."""
