@@ -60,6 +60,9 @@ class ReflexMonitor:
         self._forces = np.zeros(model.nv)
         self._rows = np.zeros(0)
         self._jacobian = np.zeros((6, model.nv))
+        #: Its linear and angular rows (views, for ``mj_jacSite``).
+        self._jacobian_rows = (self._jacobian[:3], self._jacobian[3:])
+        self._arm_dofs = (self._dofs[:7], self._dofs[7:])
         self._hand_jacobians = np.zeros((2, 6, 7))
         self._torques = np.zeros(len(self._dofs))
         #: Per arm, the 13 filtered components and their ratios to the thresholds (scratch).
@@ -79,10 +82,10 @@ class ReflexMonitor:
 
     def update_jacobians(self, data: mujoco.MjData) -> None:
         """The hands' Jacobians (2, 6, 7) at the state of ``data`` (once per control period)."""
-        jacobian = self._jacobian
+        linear, angular = self._jacobian_rows
         for arm, site in enumerate(self._hands):
-            mujoco.mj_jacSite(self.model, data, jacobian[:3], jacobian[3:], site)
-            np.take(jacobian, self._dofs[7 * arm : 7 * arm + 7], 1, self._hand_jacobians[arm])
+            mujoco.mj_jacSite(self.model, data, linear, angular, site)
+            np.take(self._jacobian, self._arm_dofs[arm], 1, self._hand_jacobians[arm])
 
     def external_torques(self, data: mujoco.MjData) -> NDArray[np.float64]:
         """``J^T f`` of the weld's and the contacts' constraint forces on the 14 arm joints (N.m)
