@@ -217,7 +217,7 @@ def signal_summary(
     with the ball on the paddle / on anything else; ``internal_force``: the weld force's level
     and growth (:func:`~experiments.mujoco.squeeze.internal_force_summary`);
     ``reflex_ratio_max``: the largest external torque or hand wrench component over its
-    collision threshold on any physics step (None without a reflex monitor). Through the
+    collision threshold at any servo period's end (None without a reflex monitor). Through the
     Franka driver (``cycle_period`` logged; else None): ``late_cycles``, the cycles whose ``Duration``
     exceeded one 1 ms cycle (a lost cycle), and ``cycle_period_max`` (s); ``contact_duration`` (s) and
     ``contact_depth`` (m, the ball's penetration) of the paddle impacts: median, p95, max;
