@@ -114,12 +114,27 @@ class _RecordingMonitor(ReflexMonitor):
         self.reference = np.zeros(14)
         self.steps = 0
         self.pairs: list[tuple[np.ndarray, np.ndarray]] = []
+        self.clock, self.largest = 0.0, 0.0
+        #: Per physics step: its length (s) and the reference's largest ratio after it.
+        self.history: list[tuple[float, float]] = []
+        self.crossing: tuple[float, str, str] | None = None
 
     def advance(self, data, step):
         super().advance(data, step)
         gain = step / (step + ESTIMATE_FILTER_TIME)
         self.reference += gain * (_reference_torques(self.model, data) - self.reference)
-        self.data, self.steps = data, self.steps + 1
+        self.data, self.steps, self.clock = data, self.steps + 1, self.clock + step
+        ratios = np.abs(self._reference_components()) / self._limits
+        self.largest = max(self.largest, float(ratios.max()))
+        self.history.append((step, float(ratios.max())))
+        if self.crossing is None and ratios.max() >= 1.0:  # the first, on this physics step
+            arm, i = np.argwhere(ratios >= 1.0)[0]
+            self.crossing = (self.clock, ("left", "right")[arm], COMPONENTS[i])
+
+    def _reference_components(self):
+        torques = self.reference.reshape(2, 7)
+        wrenches = [self.maps[arm] @ torques[arm] for arm in range(2)]
+        return np.hstack([torques, np.array(wrenches)])
 
     def update_jacobians(self, data):
         super().update_jacobians(data)
@@ -131,9 +146,7 @@ class _RecordingMonitor(ReflexMonitor):
 
     def check(self, t, largest=None):
         reflex = super().check(t, largest)
-        torques = self.reference.reshape(2, 7)
-        wrenches = [self.maps[arm] @ torques[arm] for arm in range(2)]
-        self.pairs.append((self._values.copy(), np.hstack([torques, np.array(wrenches)])))
+        self.pairs.append((self._values.copy(), self._reference_components()))
         return reflex
 
 
@@ -144,7 +157,12 @@ def _drop_on_paddle(world: MujocoWorld, q_home: np.ndarray, monitor: ReflexMonit
     world.reset(q_home, BallState(centre + (0.05 + 0.02) * normal, -1.0 * normal))
     world.servo.setpoint[3] += PUSH
     world.reflex_monitor = monitor
-    return [world.step(k * DT, np.zeros(14)) for k in range(100)]
+    steps = []
+    for k in range(100):
+        steps.append(world.step(k * DT, np.zeros(14)))
+        if steps[-1].reflex is not None:
+            break
+    return steps
 
 
 def test_the_per_period_check_reads_the_per_step_reference_through_an_impact(world, dual_panda):
@@ -159,6 +177,31 @@ def test_the_per_period_check_reads_the_per_step_reference_through_an_impact(wor
         np.testing.assert_allclose(
             values, reference, rtol=0, atol=1e-9 * peak, err_msg=f"servo period {period}"
         )
+
+
+def test_the_reflex_is_read_at_the_end_of_the_servo_period_of_the_reference_crossing(
+    world, dual_panda
+):
+    probe = _RecordingMonitor(world.model, world.index, _scaled(1.0))
+    _drop_on_paddle(world, dual_panda.q_home, probe)
+    # the first 10 us step (in the ball's impact) whose ratio is above all before it: a
+    # threshold between the two is first crossed on that step, inside a servo period
+    ratios = np.array([ratio for _, ratio in probe.history])
+    before = np.maximum.accumulate(np.concatenate([[0.0], ratios[:-1]]))
+    fine = np.array([step < world.physics_step for step, _ in probe.history])
+    first = int(np.flatnonzero(fine & (ratios > before + 1e-9))[0])
+    scale = 0.5 * (before[first] + ratios[first])
+    monitor = _RecordingMonitor(world.model, world.index, _scaled(scale))
+    steps = _drop_on_paddle(world, dual_panda.q_home, monitor)
+    reflex = steps[-1].reflex
+    assert monitor.crossing is not None and reflex is not None
+    crossed, arm, component = monitor.crossing
+    assert (reflex.arm, reflex.component) == (arm, component)
+    servo_period = world.physics_step
+    assert crossed == pytest.approx(sum(step for step, _ in probe.history[: first + 1]))
+    assert abs(crossed / servo_period - round(crossed / servo_period)) > 1e-3  # inside a period
+    assert crossed - 1e-9 <= reflex.t < crossed + servo_period - 1e-9  # that period's end
+    assert reflex.t / servo_period == pytest.approx(round(reflex.t / servo_period), abs=1e-6)
 
 
 def test_the_filter_s_step_response_is_first_order_with_its_time_constant(world, dual_panda):
