@@ -10,11 +10,16 @@ and per physics step:
   a Panda has no such force, its position limits are a separate reflex), on that arm's joints;
 - the hand's wrench (6,) (force N, torque N.m; world axes, which are both bases' axes, at the
   hand site) is the least-squares solution of ``J_hand^T F = tau_ext``, as the Panda's own
-  estimate; the hand Jacobian is taken once per control period.
+  estimate (compiled: :mod:`~experiments.mujoco.estimates`); the hand Jacobian is taken once
+  per control period.
 
 A Panda's reflex reads filtered estimates (``tau_ext_hat_filtered``): the external torques here
 pass a first-order low-pass of time constant :data:`ESTIMATE_FILTER_TIME`, advanced with each
-physics step, and the hand wrench is computed from the filtered torques. Franka does not publish
+physics step (:meth:`ReflexMonitor.advance`: the ball's contact is resolved in 10 us steps, and
+the filter sees each), and the hand wrench is computed from the filtered torques. The
+estimates are compared with the thresholds once per servo period, at its end
+(:meth:`ReflexMonitor.check`), as a Panda's 1 kHz loop does: a reflex is read up to a servo
+period after the step in which the filtered estimate crossed its threshold. Franka does not publish
 its filter; without one, the ball's 1 ms impact (about 27 N at its peak, an impulse of about
 0.02 N.s) would read as a collision on every set, which a real Panda does not do. The first
 component whose filtered magnitude reaches its threshold is the reflex (:class:`Reflex`).
@@ -28,8 +33,10 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from experiments.setter.errors import ScenarioError
 from experiments.setter.world import Reflex
 
+from .estimates import estimate_components
 from .options import ARMS, COMPONENTS, CollisionThresholds
 from .scene import SceneIndex
 
@@ -38,7 +45,8 @@ ESTIMATE_FILTER_TIME = 0.005
 
 
 class ReflexMonitor:
-    """Watches the external joint torques and hand wrenches of both arms (module docstring)."""
+    """Watches the external joint torques and hand wrenches of both arms (module docstring):
+    :meth:`advance` after every physics step, :meth:`check` once per servo period."""
 
     def __init__(
         self, model: mujoco.MjModel, index: SceneIndex, thresholds: CollisionThresholds
@@ -51,9 +59,15 @@ class ReflexMonitor:
         self._limits = np.tile([*thresholds.joint, *thresholds.cartesian], (2, 1))
         self._forces = np.zeros(model.nv)
         self._rows = np.zeros(0)
-        #: Per arm, the (6, 7) map from its external joint torques to its hand's wrench.
-        self._wrench_maps = np.zeros((2, 6, 7))
         self._jacobian = np.zeros((6, model.nv))
+        #: Its linear and angular rows (views, for ``mj_jacSite``).
+        self._jacobian_rows = (self._jacobian[:3], self._jacobian[3:])
+        self._arm_dofs = (self._dofs[:7], self._dofs[7:])
+        self._hand_jacobians = np.zeros((2, 6, 7))
+        self._torques = np.zeros(len(self._dofs))
+        #: Per arm, the 13 filtered components and their ratios to the thresholds (scratch).
+        self._values = np.zeros((2, 13))
+        self._ratios = np.zeros((2, 13))
         #: The filtered external joint torques (14,) N.m.
         self.filtered = np.zeros(len(self._dofs))
 
@@ -67,49 +81,64 @@ class ReflexMonitor:
         self._limits[arm] = [*thresholds.joint, *thresholds.cartesian]
 
     def update_jacobians(self, data: mujoco.MjData) -> None:
-        """The hands' wrench maps ``pinv(J_hand^T)`` at the state of ``data`` (once per period)."""
+        """The hands' Jacobians (2, 6, 7) at the state of ``data`` (once per control period)."""
+        linear, angular = self._jacobian_rows
         for arm, site in enumerate(self._hands):
-            mujoco.mj_jacSite(self.model, data, self._jacobian[:3], self._jacobian[3:], site)
-            jacobian = self._jacobian[:, self._dofs[7 * arm : 7 * arm + 7]]
-            self._wrench_maps[arm] = np.linalg.pinv(jacobian.T)
+            mujoco.mj_jacSite(self.model, data, linear, angular, site)
+            np.take(self._jacobian, self._arm_dofs[arm], 1, self._hand_jacobians[arm])
 
     def external_torques(self, data: mujoco.MjData) -> NDArray[np.float64]:
-        """``J^T f`` of the weld's and the contacts' constraint forces on the 14 arm joints (N.m)."""
-        n = data.nefc
-        if self._rows.shape[0] != n:
-            self._rows = np.zeros(n)
-        kinds = data.efc_type[:n]
-        keep = (kinds == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)) | (
-            kinds >= int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
-        )
-        np.multiply(data.efc_force[:n], keep, out=self._rows)
-        mujoco.mj_mulJacTVec(self.model, data, self._forces, self._rows)
-        return np.array(self._forces[self._dofs])
+        """``J^T f`` of the weld's and the contacts' constraint forces on the 14 arm joints (N.m)
+        after a physics step: MuJoCo's ``qfrc_constraint`` (``J^T`` of every ``efc_force`` row)
+        less the rows of dof friction and limits (MuJoCo orders the rows equality, friction,
+        limit, contact: ``data.nf + data.nl`` rows after the ``data.ne`` equality ones), which
+        are seldom active and then taken through their Jacobian. The monitor's buffer (14,),
+        valid until the next call."""
+        torques = np.take(data.qfrc_constraint, self._dofs, out=self._torques)
+        excluded = data.nf + data.nl
+        if excluded:
+            n, first = data.nefc, data.ne
+            if self._rows.shape[0] != n:
+                self._rows = np.zeros(n)
+            self._rows[:] = 0.0
+            self._rows[first : first + excluded] = data.efc_force[first : first + excluded]
+            mujoco.mj_mulJacTVec(self.model, data, self._forces, self._rows)
+            torques -= self._forces[self._dofs]
+        return torques
 
     def wrenches(self, torques: NDArray[np.float64]) -> NDArray[np.float64]:
         """The hands' external wrenches (2, 6) from the arms' external joint torques (14,)."""
-        return np.einsum("aij,aj->ai", self._wrench_maps, torques.reshape(2, 7))
+        self._components(torques)
+        return np.array(self._values[:, 7:])
 
-    def check(
-        self,
-        data: mujoco.MjData,
-        t: float,
-        step: float,
-        largest: NDArray[np.float64] | None = None,
-    ) -> Reflex | None:
-        """After a physics step of ``step`` s: advance the filter, then the first threshold the
-        filtered estimates reach (left arm first; joints 1-7, then fx ... tz), or None.
-        ``largest`` (1,), if given, is raised to the largest |component| / threshold."""
+    def _components(self, torques: NDArray[np.float64]) -> float:
+        """Fill the 13 components of each arm from ``torques`` (14,) and their ratios to the
+        thresholds (:func:`~experiments.mujoco.estimates.estimate_components`); the largest."""
+        peak = estimate_components(
+            torques, self._hand_jacobians, self._limits, self._values, self._ratios
+        )
+        if peak < 0.0:
+            raise ScenarioError("a hand's Jacobian is singular: its external wrench is not defined")
+        return float(peak)
+
+    def advance(self, data: mujoco.MjData, step: float) -> None:
+        """After a physics step of ``step`` s: the filter takes the step's external torques."""
         gain = step / (step + ESTIMATE_FILTER_TIME)
-        self.filtered += gain * (self.external_torques(data) - self.filtered)
-        torques = self.filtered
-        values = np.hstack([torques.reshape(2, 7), self.wrenches(torques)])
-        ratios = np.abs(values) / self._limits
+        torques = self.external_torques(data)
+        torques -= self.filtered
+        torques *= gain
+        self.filtered += torques
+
+    def check(self, t: float, largest: NDArray[np.float64] | None = None) -> Reflex | None:
+        """Once per servo period, at its end ``t`` (s): the first threshold the filtered
+        estimates reach (left arm first; joints 1-7, then fx ... tz), or None, as a Panda's 1 kHz
+        loop reads them. ``largest`` (1,), if given, is raised to the largest
+        |component| / threshold."""
+        peak = self._components(self.filtered)
         if largest is not None:
-            largest[0] = max(largest[0], float(ratios.max()))
-        reached = ratios >= 1.0
-        if not reached.any():
+            largest[0] = max(largest[0], peak)
+        if peak < 1.0:
             return None
-        arm, i = np.argwhere(reached)[0]
+        arm, i = np.argwhere(self._ratios >= 1.0)[0]
         limit = float(self._limits[arm, i])
-        return Reflex(t, ARMS[arm], COMPONENTS[i], float(values[arm, i]), limit)
+        return Reflex(t, ARMS[arm], COMPONENTS[i], float(self._values[arm, i]), limit)
