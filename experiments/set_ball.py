@@ -444,9 +444,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     check_arguments(parser, args)
-    # SIGINT/SIGTERM end the episode through its braking (exit 128 + N); the real pair's driver
-    # (--sim franka, --robot-ip) stops its arm processes itself.
-    own = args.sim in ("kinematic", "mujoco") and args.robot_ip is None
+    # SIGINT/SIGTERM end the episode through its braking (exit 128 + N), in every simulated world
+    # (--sim franka's lockstep arms too); a real pair (--robot-ip) stops its arm processes itself.
+    own = args.robot_ip is None
     interruption = Interruption() if own else None
     try:
         with interruption or contextlib.nullcontext():

@@ -1,5 +1,5 @@
 """SIGINT and SIGTERM end an episode through its braking: the summary says so, the command line
-writes it and exits 128 + N with one line (kinematic and MuJoCo worlds)."""
+writes it and exits 128 + N with one line (the kinematic, MuJoCo and --sim franka worlds)."""
 
 from __future__ import annotations
 
@@ -105,8 +105,9 @@ def interrupt_run(argv: list[str], after: float, number: int = signal.SIGINT):
         (["--sim", "kinematic"], signal.SIGINT, 130),
         (["--sim", "kinematic"], signal.SIGTERM, 143),
         (["--sim", "mujoco"], signal.SIGINT, 130),
+        (["--sim", "franka", "--dt", "0.001"], signal.SIGINT, 130),
     ],
-    ids=["kinematic-SIGINT", "kinematic-SIGTERM", "mujoco-SIGINT"],
+    ids=["kinematic-SIGINT", "kinematic-SIGTERM", "mujoco-SIGINT", "franka-SIGINT"],
 )
 def test_the_command_line_writes_the_summary_and_exits_128_plus_n(world, number, status, tmp_path):
     summary_path, log_path = tmp_path / "s.json", tmp_path / "log.npz"

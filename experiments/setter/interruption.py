@@ -9,8 +9,9 @@ and exits with ``128 + the signal's number`` (130 for SIGINT, 143 for SIGTERM, t
 convention). Later signals are noted too: the braking is bounded
 (:data:`~experiments.setter.braking.MAX_BRAKING_TICKS`), so the run ends anyway.
 
-The real pair's driver (``--sim franka``, ``--robot-ip``) stops its arm processes itself and does
-not use this.
+Every simulated world uses it, ``--sim franka``'s lockstep arms included (the braking runs
+through their driver, whose last command finishes the motion). A real pair (``--robot-ip``) stops
+its arm processes itself (:mod:`experiments.franka.run_pair`) and does not use this.
 """
 
 from __future__ import annotations
