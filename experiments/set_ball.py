@@ -171,7 +171,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def check_robot_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Real robots only with the workspace confirmed, in whole 1 kHz cycles, with their model
-    named and no simulator: refused before any connection is attempted."""
+    named and no simulator: refused before any connection is attempted. ``--feedback``
+    defaults to ``setpoint`` on a pair (docs/real-robot.md, "What the setter reads"), else to
+    ``chain-setpoint``."""
+    if args.feedback is None:
+        args.feedback = "chain-setpoint" if args.robot_ip is None else "setpoint"
     if args.robot_ip is None:
         if args.i_have_cleared_the_workspace:
             parser.error("--i-have-cleared-the-workspace confirms a run on --robot-ip LEFT RIGHT")

@@ -6,6 +6,7 @@ of the commands at the robot's 1 ms, as libfranka does."""
 from __future__ import annotations
 
 import multiprocessing
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -22,7 +23,6 @@ from experiments.franka.arm_cycle import (
     Brake,
     Tracker,
 )
-from experiments.franka.arm_state import ArmState
 from experiments.franka.backend import RobotModel
 from experiments.franka.limits import arm_limits
 from experiments.franka.panda import CUTOFF, CYCLE, lowpass_gain
@@ -43,8 +43,19 @@ def channels():
 
 
 def state(t, dq_d):
-    zeros = np.zeros(7)
-    return ArmState(zeros, zeros, zeros, dq_d, zeros, zeros, np.zeros(6), t, 1.0)
+    """A scripted robot's RobotState (libfranka's field names, lists as pylibfranka's)."""
+    zeros = [0.0] * 7
+    return SimpleNamespace(
+        q=zeros,
+        dq=zeros,
+        q_d=zeros,
+        dq_d=list(dq_d),
+        tau_J=zeros,
+        tau_ext_hat_filtered=zeros,
+        O_F_ext_hat_K=[0.0] * 6,
+        time=t,
+        control_command_success_rate=1.0,
+    )
 
 
 class Run:
@@ -64,7 +75,7 @@ class Run:
 
     def tick(self):
         command, self.finished = self.cycle(state(self.t, self.commands[-1]), CYCLE)
-        self.commands.append(command)
+        self.commands.append(command.copy())
         self.t = round(self.t + CYCLE, 9)
 
     def accelerations(self):

@@ -126,7 +126,7 @@ def ramp_cycle(ticks: int):
 
     def cycle(state, period):
         seen.append(period)
-        assert state.q.shape == (7,) and state.wrench_ext.shape == (6,)
+        assert len(state.q) == 7 and len(state.O_F_ext_hat_K) == 6
         finished = len(seen) > ticks
         return (np.zeros(7) if finished else np.eye(7)[0] * 0.01), finished
 

@@ -29,25 +29,27 @@ Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .arm_state import ArmState
-from .panda import CUTOFF, CYCLE, lowpass_gain
-from .shared import (
-    FLAG_STOP,
-    JOINTS,
-    RING,
-    STATE_FIELDS,
-    STATE_SIZE,
-    Phase,
-    SeqBlock,
-    Setpoint,
-    ramp_at,
+from .arm_state import RobotStateLike, seconds
+from .cycle_kernels import AGE as WATCHDOG_AGE
+from .cycle_kernels import (
+    BRAKING,
+    FOLLOWING,
+    MEMORY_SIZE,
+    OTHER_STOPPED,
+    STOP_REQUESTED,
+    VELOCITY,
+    WATCHDOG_FIRED,
+    brake_step,
+    cycle_command,
+    tracker_step,
 )
+from .panda import CUTOFF, CYCLE, lowpass_gain
+from .shared import JOINTS, RING, STATE_SIZE, Phase, SeqBlock, Setpoint, state_field
 
 #: A setpoint older than this (s, the arm's clock, past the lead) brakes the pair: by then a
 #: stalled setter's ramp has decayed to 1% (:data:`DECAY`), so the brake ends what the decay
@@ -82,9 +84,7 @@ LOG_WIDTH = STATE_SIZE + JOINTS + 1
 
 class Brake:
     """Joint velocities to zero within ``acceleration`` and ``jerk`` (7,) (rad/s^2, rad/s^3,
-    times :data:`BRAKE_SHARE`): per joint the acceleration moves, at most by the jerk limit per
-    cycle, towards ``-sign(v) min(A, sqrt(2 J |v|))`` (the deceleration that still lands at rest
-    without a jerk step); a joint that would cross zero stops at zero."""
+    times :data:`BRAKE_SHARE`): :func:`~.cycle_kernels.brake_step`."""
 
     def __init__(self, acceleration: NDArray[np.float64], jerk: NDArray[np.float64]) -> None:
         self.acceleration = BRAKE_SHARE * np.asarray(acceleration, dtype=float)
@@ -93,37 +93,16 @@ class Brake:
     def step(
         self, v: NDArray[np.float64], a: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The next cycle's velocity and acceleration (7,) from ``v`` and ``a``."""
-        wanted = -np.sign(v) * np.minimum(self.acceleration, np.sqrt(2.0 * self.jerk * np.abs(v)))
-        step = self.jerk * CYCLE
-        a_next = np.clip(
-            a + np.clip(wanted - a, -step, step), -self.acceleration, self.acceleration
-        )
-        v_next = v + a_next * CYCLE
-        stopped = (np.sign(v_next) != np.sign(v)) | (v == 0.0)
-        v_next[stopped] = 0.0
-        a_next[stopped] = 0.0
-        return v_next, a_next
-
-
-def reference(ramp: Setpoint, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The velocity and acceleration (7,) that ``ramp`` asks at ``t``: its own up to
-    :data:`HORIZON` past its stamp (the next ramp normally takes over one setter period after
-    it), then a decay to rest with the time constant :data:`DECAY`, the same for every joint of
-    both arms: a stalled setter slows the pair down along its path (a common time scaling keeps
-    the closed chain's velocity constraint)."""
-    age = t - ramp.t0
-    if age <= HORIZON:
-        return ramp.v + ramp.a * age, ramp.a
-    decayed = (ramp.v + ramp.a * HORIZON) * math.exp(-(age - HORIZON) / DECAY)
-    return decayed, -decayed / DECAY
+        """The next cycle's velocity and acceleration (7,) from ``v`` and ``a`` (copies)."""
+        v, a = np.array(v, dtype=float), np.array(a, dtype=float)
+        brake_step(v, a, self.acceleration, self.jerk, CYCLE)
+        return v, a
 
 
 class Tracker:
     """A joint velocity that follows a reference ``(v_r, a_r)`` (7,) within ``acceleration``
-    and ``jerk`` (7,) (times :data:`TRACK_SHARE` and :data:`TRACK_JERK_SHARE`): the acceleration wanted is
-    ``a_r + TRACK_GAIN (v_r - v)``, clipped to the acceleration limit, and the acceleration moves
-    towards it by at most the jerk limit per cycle."""
+    and ``jerk`` (7,) (times :data:`TRACK_SHARE` and :data:`TRACK_JERK_SHARE`), with the gain
+    :data:`TRACK_GAIN`: :func:`~.cycle_kernels.tracker_step`."""
 
     def __init__(self, acceleration: NDArray[np.float64], jerk: NDArray[np.float64]) -> None:
         self.acceleration = TRACK_SHARE * np.asarray(acceleration, dtype=float)
@@ -136,17 +115,30 @@ class Tracker:
         v_r: NDArray[np.float64],
         a_r: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The next cycle's velocity and acceleration (7,) from ``v`` and ``a``."""
-        limit = self.acceleration
-        wanted = np.clip(a_r + TRACK_GAIN * (v_r - v), -limit, limit)
-        a_next = a + np.clip(wanted - a, -self.jerk_step, self.jerk_step)
-        return v + a_next * CYCLE, a_next
+        """The next cycle's velocity and acceleration (7,) from ``v`` and ``a`` (copies)."""
+        v, a = np.array(v, dtype=float), np.array(a, dtype=float)
+        tracker_step(
+            v, a, np.asarray(v_r, dtype=float), np.asarray(a_r, dtype=float),
+            self.acceleration, self.jerk_step, TRACK_GAIN, CYCLE,
+        )  # fmt: skip
+        return v, a
+
+
+#: Why an arm brakes, by :mod:`~.cycle_kernels` code (the watchdog's adds the age).
+BRAKING_REASONS = {STOP_REQUESTED: "stop requested", OTHER_STOPPED: "the other arm stopped"}
+#: The state fields a cycle copies from libfranka's ``RobotState``: published name, libfranka's.
+COPIED = (
+    ("q", "q"), ("dq", "dq"), ("q_d", "q_d"), ("dq_d", "dq_d"), ("tau_J", "tau_J"),
+    ("tau_ext", "tau_ext_hat_filtered"), ("wrench_ext", "O_F_ext_hat_K"),
+)  # fmt: skip
 
 
 class ArmCycle:
     """The cycle of one arm (module docstring). ``index``: 0 left, 1 right; ``setpoints`` and
-    ``states``: its shared blocks; ``flags``: the pair's (view); ``brake``: its limits;
-    ``log``: the preallocated buffer (rows, :data:`LOG_WIDTH`), filled from row ``row``."""
+    ``states``: its shared blocks; ``flags``: the pair's (view); ``brake``, ``tracker``: its
+    limits; ``log``: the preallocated buffer (rows, :data:`LOG_WIDTH`), filled from row ``row``.
+    Everything a cycle touches is allocated here: a cycle copies libfranka's fields into its
+    state vector, runs :func:`~.cycle_kernels.cycle_command`, publishes and logs."""
 
     def __init__(
         self,
@@ -162,81 +154,63 @@ class ArmCycle:
     ) -> None:
         self.index = index
         self.setpoints, self.states, self.flags = setpoints, states, flags
-        self.brake, self.tracker = brake, tracker
-        #: The last command sent (7,): the low-pass's previous output.
-        self.last_command: NDArray[np.float64] | None = None
         self.log, self.row, self.motion = log, row, motion
         self.sequence = -1.0
         self.slots = np.full((RING, Setpoint.SIZE), np.nan)
-        self.velocity = np.zeros(JOINTS)  # before the low-pass
-        self.acceleration = np.zeros(JOINTS)
-        self.braking: str | None = None
+        self._incoming = np.empty(RING * Setpoint.SIZE)
+        self.memory = np.zeros(MEMORY_SIZE)
+        self.limits = np.concatenate(
+            [tracker.acceleration, tracker.jerk_step, brake.acceleration, brake.jerk]
+        )
+        self.constants = np.array([LEAD, WATCHDOG, HORIZON, DECAY, TRACK_GAIN, GAIN, REST, CYCLE])
+        self._scratch = np.zeros(2 * JOINTS)
+        #: The command (7,) rad/s, rewritten every cycle (the backend sends it at once).
+        self.command = np.zeros(JOINTS)
         self._values = np.zeros(STATE_SIZE)
+        self._fields = [(libfranka, state_field(self._values, name)) for name, libfranka in COPIED]
+        self._dq_d = state_field(self._values, "dq_d")
+        self._command_field = state_field(self._values, "command")
 
-    def __call__(self, state: ArmState, duration: float) -> tuple[NDArray[np.float64], bool]:
-        """One cycle: the command (7,) rad/s and whether it is the motion's last."""
+    @property
+    def velocity(self) -> NDArray[np.float64]:
+        """The tracked velocity before the low-pass (7,) rad/s (a view)."""
+        return self.memory[VELOCITY : VELOCITY + JOINTS]
+
+    @property
+    def braking(self) -> str | None:
+        """Why the arm brakes (None: it follows the setter)."""
+        code = int(self.memory[BRAKING])
+        if code == FOLLOWING:
+            return None
+        if code == WATCHDOG_FIRED:
+            return f"watchdog: the newest setpoint is {self.memory[WATCHDOG_AGE]:.3f} s old"
+        return BRAKING_REASONS[code]
+
+    def __call__(self, state: RobotStateLike, duration: float) -> tuple[NDArray[np.float64], bool]:
+        """One cycle on libfranka's ``state``: the command (7,) rad/s (:attr:`command`, valid
+        until the next cycle) and whether it is the motion's last."""
         start = time.perf_counter()
-        t = state.time
-        if self.braking is None:
-            self._follow(t)
-        if self.braking is not None:
-            self.velocity, self.acceleration = self.brake.step(self.velocity, self.acceleration)
-        dq_d = state.dq_d
-        previous = dq_d if self.last_command is None else self.last_command
-        command = previous + GAIN * (self.velocity - previous)
-        finished = (
-            self.braking is not None
-            and not np.any(self.velocity)
-            and bool(np.all(np.abs(command) < REST))
-        )
-        if finished:
-            command = np.zeros(JOINTS)
-        self.last_command = command
-        self._publish(state, duration, command, time.perf_counter() - start)
-        return command, finished
-
-    def _follow(self, t: float) -> None:
-        """Steps 1 and 2 of the module docstring: the setter's ramp, or a brake."""
-        got = self.setpoints.read()
-        if got is not None and got[0] != self.sequence:
-            self.sequence, self.slots = got[0], got[1].reshape(RING, Setpoint.SIZE)
-        played = t - LEAD
-        starts = self.slots[:, 0]
-        newest = None if np.all(np.isnan(starts)) else float(np.nanmax(starts))
-        other = 2 - self.index  # the other arm's flag slot (1 + other index)
-        if self.flags[FLAG_STOP]:
-            self.braking = "stop requested"
-        elif self.flags[other]:
-            self.braking = "the other arm stopped"
-        elif newest is not None and played - newest > WATCHDOG:
-            self.braking = f"watchdog: the newest setpoint is {played - newest:.3f} s old"
-            self.flags[1 + self.index] = 1.0
-        if self.braking is not None:
-            return
-        v_r, a_r = np.zeros(JOINTS), np.zeros(JOINTS)  # no ramp yet: hold still
-        slot = ramp_at(self.slots, played)
-        if slot >= 0:
-            v_r, a_r = reference(Setpoint.unpack(self.slots[slot]), played)
-        self.velocity, self.acceleration = self.tracker.step(
-            self.velocity, self.acceleration, v_r, a_r
-        )
-
-    def _publish(
-        self, state: ArmState, duration: float, command: NDArray[np.float64], compute: float
-    ) -> None:
+        for name, field in self._fields:
+            field[:] = getattr(state, name)
+        t = seconds(state.time)
+        got = self.setpoints.read_into(self._incoming, self.sequence)
+        if got is not None:
+            self.sequence = got
+            self.slots.reshape(-1)[:] = self._incoming
+        finished = cycle_command(
+            t, self.slots, self.flags, self.index, self._dq_d, self.memory, self.limits,
+            self.constants, self._scratch, self.command,
+        )  # fmt: skip
         values = self._values
-        phase = Phase.MOVING if self.braking is None else Phase.BRAKING
-        scalars = (state.time, duration, state.success_rate, compute, phase)
-        values[:5] = scalars
-        for name in ("q", "dq", "q_d", "dq_d", "tau_J", "tau_ext", "wrench_ext"):
-            offset, length = STATE_FIELDS[name]
-            values[offset : offset + length] = getattr(state, name)
-        offset, _ = STATE_FIELDS["command"]
-        values[offset : offset + JOINTS] = command
+        self._command_field[:] = self.command
+        phase = Phase.MOVING if self.memory[BRAKING] == FOLLOWING else Phase.BRAKING
+        rate = float(state.control_command_success_rate)
+        values[:5] = (t, duration, rate, time.perf_counter() - start, phase)
         self.states.write(values)
         if self.row < len(self.log):
             row = self.log[self.row]
             row[:STATE_SIZE] = values
-            row[STATE_SIZE : STATE_SIZE + JOINTS] = self.velocity
+            row[STATE_SIZE : STATE_SIZE + JOINTS] = self.memory[VELOCITY : VELOCITY + JOINTS]
             row[-1] = self.motion
             self.row += 1
+        return self.command, bool(finished)

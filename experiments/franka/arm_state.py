@@ -38,6 +38,17 @@ class RobotStateLike(Protocol):
     @property
     def O_F_ext_hat_K(self) -> Any: ...  # noqa: N802 (libfranka's name)
 
+    @property
+    def time(self) -> Any: ...  # a Duration (``to_sec``) or seconds
+
+    @property
+    def control_command_success_rate(self) -> Any: ...
+
+
+def seconds(clock: Any) -> float:
+    """A robot's clock in seconds: libfranka's ``Duration`` (``to_sec``) or a number."""
+    return float(clock.to_sec()) if hasattr(clock, "to_sec") else float(clock)
+
 
 @dataclass(frozen=True)
 class ArmState:
@@ -63,8 +74,7 @@ class ArmState:
     @classmethod
     def of(cls, state: RobotStateLike) -> ArmState:
         """Copy the fields of a ``RobotState``."""
-        clock = getattr(state, "time", math.nan)
-        clock = clock.to_sec() if hasattr(clock, "to_sec") else float(clock)
+        clock = seconds(getattr(state, "time", math.nan))
         rate = float(getattr(state, "control_command_success_rate", math.nan))
         return cls(
             np.array(state.q, dtype=float), np.array(state.dq, dtype=float),

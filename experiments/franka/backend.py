@@ -28,7 +28,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from .arm_state import ArmState
+from .arm_state import ArmState, RobotStateLike
 
 
 class RobotModel(StrEnum):
@@ -40,10 +40,12 @@ class RobotModel(StrEnum):
     PANDA = "panda"
 
 
-#: One cycle of a motion: given the arm's state this cycle and libfranka's ``Duration`` since the
-#: previous cycle (s; 0.001 when no cycle was lost), return the joint velocities to send (7,)
-#: rad/s and whether this is the motion's last command (``motion_finished``).
-CycleFunction = Callable[[ArmState, float], tuple[NDArray[np.float64], bool]]
+#: One cycle of a motion: given libfranka's ``RobotState`` this cycle, as the backend read it
+#: (nothing converted: the cycle copies what it needs into its own buffers), and libfranka's
+#: ``Duration`` since the previous cycle (s; 0.001 when no cycle was lost), return the joint
+#: velocities to send (7,) rad/s and whether this is the motion's last command
+#: (``motion_finished``).
+CycleFunction = Callable[[RobotStateLike, float], tuple[NDArray[np.float64], bool]]
 
 
 @dataclass(frozen=True)

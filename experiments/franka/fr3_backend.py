@@ -112,7 +112,7 @@ class FR3Backend:
             finished = False
             while not finished:
                 state, duration = control.readOnce()
-                dq, finished = cycle(ArmState.of(state), duration.to_sec())
+                dq, finished = cycle(state, duration.to_sec())
                 command = b.JointVelocities(dq.tolist())
                 command.motion_finished = finished
                 control.writeOnce(command)

@@ -18,8 +18,10 @@ next setter tick of the robots' clock:
 - then it reads both arms' newest states.
 
 With a virtual ball (``--virtual-ball``) the ball flies here, in the main process, and bounces
-off the paddle placed by the measured ``q`` (:func:`~experiments.setter.world.fly_ball`); the
-setter sees it only through :attr:`PairWorld.sensor`'s frames. Without it the ball rests on the
+off the paddle placed by the robots' ``q_d`` (:func:`~experiments.setter.world.fly_ball`), the
+position each arm's joint impedance holds it at (within about a milliradian on a real FR3; the
+FCI emulator's measured ``q`` runs on another clock than its ``q_d`` under load:
+docs/real-robot.md); the setter sees it only through :attr:`PairWorld.sensor`'s frames. Without it the ball rests on the
 floor (the dry run).
 
 A stop of either arm raises :class:`~experiments.franka.errors.RobotStoppedError`; Ctrl-C or
@@ -87,8 +89,9 @@ class StopSignals:
 
 
 class VirtualBall:
-    """A ball flying in the main process, bouncing off the paddle where the measured ``q``
-    puts it (``robot``'s model) in ``ball_world``."""
+    """A ball flying in the main process, bouncing off the paddle where the joint positions it
+    is given put it (``robot``'s model; :class:`PairWorld` gives the robots' ``q_d``) in
+    ``ball_world``."""
 
     def __init__(self, robot: DualPanda, ball_world: BallWorld) -> None:
         self.robot, self.ball_world = robot, ball_world
@@ -164,7 +167,7 @@ class PairWorld:
         self._started = False
         self._previous = np.zeros(14)
         if self.virtual is not None:
-            self.virtual.reset(self.joint_positions(), ball)
+            self.virtual.reset(self.desired_positions(), ball)
 
     def _joined(self, name: str) -> NDArray[np.float64]:
         return np.concatenate([state.field(name) for state in self.states])
@@ -212,7 +215,7 @@ class PairWorld:
         self._returned = time.perf_counter()
         step = NOTHING_HAPPENED
         if self.virtual is not None:
-            step = self.virtual.step(t, self.dt, self.joint_positions())
+            step = self.virtual.step(t, self.dt, self.desired_positions())
             self.impacts += len(step.impacts)
         signals = {
             "success_rate": np.array([s.field("success_rate")[0] for s in states]),

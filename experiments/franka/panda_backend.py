@@ -108,7 +108,7 @@ class PandaBackend:
 
         def callback(state: Any, duration: Any) -> Any:
             try:
-                dq, finished = cycle(ArmState.of(state), duration.to_sec())
+                dq, finished = cycle(state, duration.to_sec())
             except BaseException as error:  # kept: libfranka rethrows it as it came
                 raised.append(error)
                 raise

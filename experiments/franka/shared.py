@@ -23,8 +23,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-#: Joints per arm.
-JOINTS = 7
+# the ring's and the flags' layout, and the ramp an instant falls in, from the cycle's kernels
+from .cycle_kernels import FLAG_STOP as FLAG_STOP
+from .cycle_kernels import JOINTS
+from .cycle_kernels import ramp_at as ramp_at
 
 
 def _view(raw: Any) -> NDArray[np.float64]:
@@ -64,6 +66,17 @@ class SeqBlock:
         if before != block[0] or int(before) % 2:
             return None
         return float(before), copy
+
+    def read_into(self, out: NDArray[np.float64], known: float) -> float | None:
+        """Copy the payload into ``out`` (size,) and return its sequence when it is consistent
+        and newer than ``known`` (the sequence already held); None otherwise, ``out`` then
+        possibly torn (the arm's cycle: no allocation)."""
+        block = self._all
+        before = block[0]
+        if before == known or int(before) % 2:
+            return None
+        out[:] = block[1:]
+        return None if block[0] != before else float(before)
 
     def read_waiting(self, tries: int = 1000) -> tuple[float, NDArray[np.float64]]:
         """:meth:`read` until consistent (the main process; the writer's copy is microseconds)."""
@@ -128,13 +141,6 @@ class SetpointRing:
         self.block.write(self.slots.reshape(-1))
 
 
-def ramp_at(slots: NDArray[np.float64], t: float) -> int:
-    """The slot whose ramp time ``t`` falls in: the largest ``t0 <= t`` (-1: none)."""
-    starts = slots[:, 0]
-    valid = np.flatnonzero(starts <= t)
-    return -1 if valid.size == 0 else int(valid[np.argmax(starts[valid])])
-
-
 #: The published state's layout: name -> (offset, length).
 STATE_FIELDS: dict[str, tuple[int, int]] = {}
 _offset = 0
@@ -165,8 +171,8 @@ def state_field(values: NDArray[np.float64], name: str) -> NDArray[np.float64]:
     return values[offset : offset + length]
 
 
-#: The pair's flags: slot 0 the main process's stop request, 1 + i arm i's fault.
-FLAG_STOP = 0
+#: The pair's flags: slot :data:`FLAG_STOP` the main process's stop request, 1 + i arm i's
+#: fault.
 FLAG_SIZE = 3
 
 

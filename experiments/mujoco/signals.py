@@ -80,10 +80,11 @@ def sim_refusal(
 def add_sim_arguments(parser: argparse.ArgumentParser) -> None:
     """The world's own values and the setter's read-back (:func:`sim_options`)."""
     parser.add_argument(
-        "--feedback", choices=FEEDBACKS, default="chain-setpoint",
-        help="what the setter reads back each tick: chain-setpoint (default: the measured q, the "
-        "closed chain closed on the servos' setpoints q_d: a bounded squeeze), setpoint (q_d "
-        "only) or measured (q only)",
+        "--feedback", choices=FEEDBACKS,
+        help="what the setter reads back each tick: chain-setpoint (the default in simulation: "
+        "the measured q, the closed chain closed on the servos' setpoints q_d: a bounded "
+        "squeeze), setpoint (q_d only; the default with --robot-ip, docs/real-robot.md) or "
+        "measured (q only)",
     )  # fmt: skip
     parser.add_argument(
         "--world-restitution", type=float, metavar="E",

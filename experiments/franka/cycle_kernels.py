@@ -1,0 +1,192 @@
+"""The arithmetic of one arm's 1 kHz cycle, compiled (numba): the setter's ramp at an instant,
+the tracker, the brake and libfranka's low-pass, on preallocated 7-vectors, so that a cycle
+allocates nothing and costs microseconds (docs/real-robot.md, "One arm's cycle").
+
+Every formula here has this one implementation: :mod:`experiments.franka.arm_cycle` calls
+:func:`cycle_command` once per cycle, and its ``Brake`` and ``Tracker`` (the tests' handles) call
+:func:`brake_step` and :func:`tracker_step`.
+
+The cycle's memory is one float64 vector (:data:`MEMORY_SIZE`, offsets below): the tracked
+velocity and acceleration (before the low-pass), the last command sent, whether there is one,
+why the arm brakes (a :data:`FOLLOWING` ... :data:`WATCHDOG_FIRED` code) and, when the watchdog
+fired, the newest setpoint's age. Its limits are another (:data:`LIMITS_SIZE`): the tracker's
+acceleration and jerk step per cycle, the brake's acceleration and jerk.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+Vector = NDArray[np.float64]
+
+#: Joints per arm, values per setpoint ramp (``t0``, ``v`` (7,), ``a`` (7,)).
+JOINTS = 7
+RAMP = 1 + 2 * JOINTS
+
+#: The memory's offsets: tracked velocity, tracked acceleration, last command (7 each), then
+#: one value each: a last command exists (1.0), the braking code, the watchdog's age (s).
+VELOCITY, ACCELERATION, LAST = 0, 7, 14
+HAS_LAST, BRAKING, AGE = 21, 22, 23
+MEMORY_SIZE = 24
+#: The limits' offsets (7 each): tracker acceleration, tracker jerk step (rad/s^2 per cycle),
+#: brake acceleration, brake jerk.
+TRACK_ACCELERATION, TRACK_JERK_STEP, BRAKE_ACCELERATION, BRAKE_JERK = 0, 7, 14, 21
+LIMITS_SIZE = 28
+
+#: The braking codes: following the setter, a stop requested by the main process, the other
+#: arm stopped, the watchdog fired (the newest setpoint too old).
+FOLLOWING, STOP_REQUESTED, OTHER_STOPPED, WATCHDOG_FIRED = 0, 1, 2, 3
+#: The pair's flag slots: the main process's stop request, then one fault flag per arm.
+FLAG_STOP = 0
+
+
+@njit(cache=True)
+def ramp_at(slots: Vector, t: float) -> int:
+    """The slot of the ring ``slots`` (RING, RAMP) whose ramp ``t`` falls in: the largest
+    ``t0 <= t`` (an empty slot's ``t0`` is NaN); -1 when none."""
+    best, best_t0 = -1, -math.inf
+    for slot in range(slots.shape[0]):
+        t0 = slots[slot, 0]
+        if t0 <= t and t0 > best_t0:
+            best, best_t0 = slot, t0
+    return best
+
+
+@njit(cache=True)
+def newest_stamp(slots: Vector) -> float:
+    """The newest ramp's ``t0`` in ``slots`` (RING, RAMP) (s); NaN when the ring is empty."""
+    newest = math.nan
+    for slot in range(slots.shape[0]):
+        t0 = slots[slot, 0]
+        if not math.isnan(t0) and (math.isnan(newest) or t0 > newest):
+            newest = t0
+    return newest
+
+
+@njit(cache=True)
+def reference_into(
+    ramp: Vector, t: float, horizon: float, decay: float, v_r: Vector, a_r: Vector
+) -> None:
+    """The velocity ``v_r`` and acceleration ``a_r`` (7,) the ramp ``ramp`` (RAMP,) asks at
+    ``t``: its own up to ``horizon`` s past its stamp, then a decay to rest with the time
+    constant ``decay`` s, the same for every joint (arm_cycle's ``reference``)."""
+    age = t - ramp[0]
+    if age <= horizon:
+        for k in range(JOINTS):
+            a_r[k] = ramp[1 + JOINTS + k]
+            v_r[k] = ramp[1 + k] + a_r[k] * age
+        return
+    scale = math.exp(-(age - horizon) / decay)
+    for k in range(JOINTS):
+        v_r[k] = (ramp[1 + k] + ramp[1 + JOINTS + k] * horizon) * scale
+        a_r[k] = -v_r[k] / decay
+
+
+@njit(cache=True)
+def tracker_step(
+    v: Vector,
+    a: Vector,
+    v_r: Vector,
+    a_r: Vector,
+    acceleration: Vector,
+    jerk_step: Vector,
+    gain: float,
+    cycle: float,
+) -> None:
+    """One cycle of the tracker, in place on ``v``, ``a`` (7,): the acceleration wanted,
+    ``a_r + gain (v_r - v)`` clipped to ``acceleration``, is approached by at most
+    ``jerk_step`` (rad/s^2 per cycle); then ``v += a cycle``."""
+    for k in range(JOINTS):
+        limit = acceleration[k]
+        wanted = min(max(a_r[k] + gain * (v_r[k] - v[k]), -limit), limit)
+        step = jerk_step[k]
+        a[k] = a[k] + min(max(wanted - a[k], -step), step)
+        v[k] = v[k] + a[k] * cycle
+
+
+@njit(cache=True)
+def brake_step(v: Vector, a: Vector, acceleration: Vector, jerk: Vector, cycle: float) -> None:
+    """One cycle of the brake, in place on ``v``, ``a`` (7,): per joint the acceleration moves,
+    by at most ``jerk cycle``, towards ``-sign(v) min(A, sqrt(2 J |v|))`` (the deceleration that
+    still lands at rest without a jerk step) within ``acceleration``; a joint that would cross
+    zero, or stands at zero, stops there."""
+    for k in range(JOINTS):
+        limit, velocity = acceleration[k], v[k]
+        wanted = -np.sign(velocity) * min(limit, math.sqrt(2.0 * jerk[k] * abs(velocity)))
+        step = jerk[k] * cycle
+        a_next = min(max(a[k] + min(max(wanted - a[k], -step), step), -limit), limit)
+        v_next = velocity + a_next * cycle
+        if velocity == 0.0 or np.sign(v_next) != np.sign(velocity):
+            v_next, a_next = 0.0, 0.0
+        v[k], a[k] = v_next, a_next
+
+
+@njit(cache=True)
+def cycle_command(
+    t: float,
+    slots: Vector,
+    flags: Vector,
+    index: int,
+    dq_d: Vector,
+    memory: Vector,
+    limits: Vector,
+    constants: Vector,
+    scratch: Vector,
+    command: Vector,
+) -> bool:
+    """One cycle's arithmetic at the arm's time ``t`` (s): the command (7,) into ``command`` and
+    whether it is the motion's last (an exact zero, braked to rest).
+
+    ``slots``: the setpoint ring (RING, RAMP); ``flags``: the pair's (stop, left fault, right
+    fault), this arm's fault raised when its watchdog fires; ``index``: 0 left, 1 right;
+    ``dq_d``: the robot's (7,), the low-pass's start on the motion's first cycle; ``memory``,
+    ``limits``: the module docstring's vectors; ``constants``: (lead, watchdog, horizon,
+    decay, tracker gain, low-pass gain, rest, cycle); ``scratch``: (14,) working space.
+    """
+    lead, watchdog, horizon, decay = constants[0], constants[1], constants[2], constants[3]
+    gain, lowpass, rest, cycle = constants[4], constants[5], constants[6], constants[7]
+    v = memory[VELOCITY : VELOCITY + JOINTS]
+    a = memory[ACCELERATION : ACCELERATION + JOINTS]
+    last = memory[LAST : LAST + JOINTS]
+    played = t - lead
+    if memory[BRAKING] == FOLLOWING:
+        newest = newest_stamp(slots)
+        if flags[FLAG_STOP] != 0.0:
+            memory[BRAKING] = STOP_REQUESTED
+        elif flags[2 - index] != 0.0:  # the other arm's fault slot (1 + other index)
+            memory[BRAKING] = OTHER_STOPPED
+        elif not math.isnan(newest) and played - newest > watchdog:
+            memory[BRAKING], memory[AGE] = WATCHDOG_FIRED, played - newest
+            flags[1 + index] = 1.0
+    v_r, a_r = scratch[:JOINTS], scratch[JOINTS : 2 * JOINTS]
+    if memory[BRAKING] == FOLLOWING:
+        v_r[:] = 0.0  # no ramp yet: hold still
+        a_r[:] = 0.0
+        slot = ramp_at(slots, played)
+        if slot >= 0:
+            reference_into(slots[slot], played, horizon, decay, v_r, a_r)
+        tracker_step(
+            v, a, v_r, a_r,
+            limits[TRACK_ACCELERATION : TRACK_ACCELERATION + JOINTS],
+            limits[TRACK_JERK_STEP : TRACK_JERK_STEP + JOINTS], gain, cycle,
+        )  # fmt: skip
+    else:
+        brake_step(
+            v, a, limits[BRAKE_ACCELERATION : BRAKE_ACCELERATION + JOINTS],
+            limits[BRAKE_JERK : BRAKE_JERK + JOINTS], cycle,
+        )  # fmt: skip
+    if memory[HAS_LAST] == 0.0:
+        last[:] = dq_d
+        memory[HAS_LAST] = 1.0
+    resting = memory[BRAKING] != FOLLOWING
+    for k in range(JOINTS):
+        command[k] = last[k] + lowpass * (v[k] - last[k])
+        resting = resting and v[k] == 0.0 and abs(command[k]) < rest
+    if resting:
+        command[:] = 0.0
+    last[:] = command
+    return resting
