@@ -170,6 +170,16 @@ class ArmCycle:
         self._fields = [(libfranka, state_field(self._values, name)) for name, libfranka in COPIED]
         self._dq_d = state_field(self._values, "dq_d")
         self._command_field = state_field(self._values, "command")
+        self._load_kernel()
+
+    def _load_kernel(self) -> None:
+        """Run the kernel once on scratch copies, so that numba loads (or compiles) it now, not
+        in the motion's first cycle (0.1-0.3 s: the main process would take the arm for gone)."""
+        cycle_command(
+            0.0, self.slots.copy(), np.zeros_like(self.flags), self.index, self._dq_d.copy(),
+            self.memory.copy(), self.limits, self.constants, self._scratch.copy(),
+            self.command.copy(),
+        )  # fmt: skip
 
     @property
     def velocity(self) -> NDArray[np.float64]:

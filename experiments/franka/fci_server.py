@@ -10,6 +10,15 @@ abort as ``... -- aborting the motion`` (stderr, which :mod:`experiments.franka.
 sends to a file). The FR3 model comes from ``$FR3_MJCF`` (offline: ``make fci-venv`` puts one
 in the venv); without it franka-sim would download one, so the script refuses to start.
 SIGTERM and SIGINT stop the server cleanly.
+
+**One clock** (:func:`lockstep`). franka-sim steps its physics in one thread, paced to the wall
+clock, and streams states from another, on its own 1 kHz schedule: each state is 1 ms of the
+robot's time and advances ``q_d`` by 1 ms of the command. On a loaded machine the two drift
+apart (measured here: the stream at 260-540 Hz while the physics ran at 0.7-0.8x real time), so
+the measured ``q`` moved 1.5-2.3 times as far as ``q_d`` and the robot's time said, and
+franka-sim judged the command's velocity envelope at that ``q``. A real Control has one clock:
+one control cycle, one state, 1 ms of motion. :func:`lockstep` makes the physics take one 1 ms
+step per state sent while a client streams (franka-sim's own wall-clock pacing otherwise).
 """
 
 from __future__ import annotations
@@ -21,6 +30,8 @@ import os
 import signal
 import sys
 import threading
+import time
+from typing import Any
 
 
 def main() -> int:
@@ -50,10 +61,50 @@ def main() -> int:
     def stop(signum: int, frame: object) -> None:
         threading.Thread(target=server.stop, daemon=True).start()
 
+    lockstep(server)
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
     server.start()  # blocks: MuJoCo steps in this thread until stop()
     return 0
+
+
+def lockstep(server: Any) -> None:
+    """Replace ``server``'s physics loop by one that takes one step per state the server has
+    sent while it streams states (``transmitting_state``), and paces itself to the wall clock
+    (franka-sim's own loop, without a viewer) otherwise (module docstring)."""
+    import mujoco
+
+    sim = server.physics_sim
+    dt = sim.dt
+
+    def step() -> None:
+        sim._read_and_publish_state()
+        sim._apply_control()
+        mujoco.mj_step(sim.model, sim.data)
+
+    def run_simulation() -> None:
+        sent, next_step = server.states_sent, time.perf_counter()
+        while sim.running:
+            if server.transmitting_state:
+                now_sent = server.states_sent
+                behind = now_sent - sent if now_sent >= sent else 1  # a new session: from 0
+                sent = now_sent
+                for _ in range(min(behind, 20)):  # after a stall at most 20 cycles at once
+                    step()
+                if behind == 0:
+                    time.sleep(0.0001)
+                next_step = time.perf_counter()
+                continue
+            sent = server.states_sent
+            step()
+            next_step += dt
+            remaining = next_step - time.perf_counter()
+            if remaining > 0:
+                time.sleep(remaining)
+            elif -remaining > dt:
+                next_step = time.perf_counter()
+
+    sim.run_simulation = run_simulation
 
 
 if __name__ == "__main__":

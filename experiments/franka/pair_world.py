@@ -45,6 +45,7 @@ from experiments.setter.world import NOTHING_HAPPENED, PaddlePose, WorldStep, fl
 from robots import DualPanda
 from wbc import Configuration, NormalTask, PositionTask, WbcError
 
+from .arm_cycle import LEAD
 from .pair import ArmPair, Published
 from .shared import Setpoint
 
@@ -52,6 +53,15 @@ from .shared import Setpoint
 START_TOLERANCE = 0.05
 #: The ball of a run without a ball: at rest on the floor.
 NO_BALL = BallState(np.array([0.0, 0.0, -10.0]), np.zeros(3))
+
+
+def play_margin(velocity: NDArray[np.float64], dt: float) -> float:
+    """How far (rad) a joint can move between the state a setter tick reads and the end of
+    the tick's command on the arm: :data:`~.arm_cycle.LEAD` plus two setter periods ``dt`` (s)
+    at the fastest joint's flat velocity limit ``velocity`` (7,) rad/s. The setter keeps its
+    joint ranges and the FR3's position-based velocity envelope that far inside (the robot
+    judges the envelope where the arm is when the command arrives: 1.4% over it without)."""
+    return float(np.max(velocity)) * (LEAD + 2.0 * dt)
 
 
 class RunInterruptedError(WbcError):

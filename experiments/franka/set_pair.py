@@ -3,7 +3,7 @@ and its summary, written whatever ended the run."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -14,7 +14,8 @@ from experiments.setter.setter import BallSetter, SetterSettings
 from robots import DualPanda
 
 from .backend import RobotModel
-from .pair_world import PairWorld, VirtualBall
+from .limits import arm_limits
+from .pair_world import PairWorld, VirtualBall, play_margin
 from .run_pair import PairOptions, exit_status, run_pair
 
 #: The kinematic episode (s) run before the arms move.
@@ -49,7 +50,12 @@ def run_set_pair(run: PairRun) -> tuple[dict[str, Any], int]:
     from experiments.setter.set_reach import set_goal_problem
     from experiments.setter.storage import save_json, save_log_arrays
 
-    robot, settings, rally = run.robot, run.settings, run.rally
+    robot, rally = run.robot, run.rally
+    limits = arm_limits(RobotModel(run.model))
+    settings = replace(
+        run.settings, position_margin=max(run.settings.position_margin,
+                                          play_margin(limits.velocity, run.settings.dt)),
+    )  # fmt: skip
     if rally is not None:
         problem = set_goal_problem(
             BallSetter(robot, settings, run.world.gravity), run.throw, run.world, rally.goal,

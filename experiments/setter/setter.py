@@ -109,7 +109,9 @@ class BallSetter:
         self.config = Configuration(robot.model, robot.q_home)
         #: The arms' published limits (``settings.robot_model``'s: the Panda's unless ``fr3``),
         #: also the reference of the command checker in every mode.
-        self.motion_limit: MotionLimit = franka_motion_limit(robot.model, settings.robot_model)
+        self.motion_limit: MotionLimit = franka_motion_limit(
+            robot.model, settings.robot_model, position_margin=settings.position_margin
+        )
         #: Collision avoidance of the ``qp`` hierarchy (None when off): velocity dampers on the
         #: setter's pairs of ``collision_model`` (default :func:`robots.setter_collision_model`).
         self.avoidance: CollisionAvoidance | None = None

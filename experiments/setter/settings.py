@@ -59,6 +59,9 @@ class SetterSettings:
     table, paddle, obstacles; :func:`robots.setter_collision_avoidance`) into the top level,
     beside the closed chain (``qp`` only: the null-space solvers have no inequality rows).
     ``feedback`` is what the setter reads back after each tick (:data:`FEEDBACKS`).
+    ``position_margin`` (rad) keeps the ``qp`` box's joint ranges and velocity envelope that far
+    inside the published ones (on a pair: how far a joint can move between the state a tick
+    reads and the time its command is played, :func:`experiments.franka.pair_world.play_margin`).
     """
 
     ordering: str = "normal-first"
@@ -75,6 +78,7 @@ class SetterSettings:
     limits: str = "panda"
     collision_avoidance: bool = True
     feedback: str = "chain-setpoint"
+    position_margin: float = 1e-6
 
     @property
     def published_limits(self) -> bool:
@@ -104,7 +108,7 @@ class SetterSettings:
             raise ScenarioError(
                 f"unknown solver {self.solver!r}; valid solvers are: {', '.join(SETTER_SOLVERS)}"
             )
-        for name in ("task_gain", "posture_gain", "damping"):
+        for name in ("task_gain", "posture_gain", "damping", "position_margin"):
             as_nonnegative(getattr(self, name), name, ScenarioError)
         for name in ("dt", "reach_tolerance"):
             as_positive(getattr(self, name), name, ScenarioError)
