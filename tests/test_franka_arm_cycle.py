@@ -42,13 +42,13 @@ def channels():
     return ArmChannels.allocate(context, context.RawArray("d", FLAG_SIZE))
 
 
-def state(t, dq_d):
+def state(t, dq_d, q_d=None):
     """A scripted robot's RobotState (libfranka's field names, lists as pylibfranka's)."""
     zeros = [0.0] * 7
     return SimpleNamespace(
         q=zeros,
         dq=zeros,
-        q_d=zeros,
+        q_d=zeros if q_d is None else list(q_d),
         dq_d=list(dq_d),
         tau_J=zeros,
         tau_ext_hat_filtered=zeros,
@@ -68,7 +68,8 @@ class Run:
         self.log = np.full((20000, LOG_WIDTH), np.nan)
         self.cycle = ArmCycle(
             index, self.channels.setpoint_block(), self.channels.state_block(), self.flags,
-            Brake(LIMITS.acceleration, LIMITS.jerk), Tracker(LIMITS.acceleration, LIMITS.jerk),
+            Brake(LIMITS.acceleration, LIMITS.jerk),
+            Tracker(LIMITS.acceleration, LIMITS.jerk, LIMITS.envelope),
             self.log, 0,
         )  # fmt: skip
         self.t, self.commands, self.finished = 0.0, [np.zeros(7)], False
@@ -216,3 +217,26 @@ def test_the_tracker_never_passes_its_share_even_on_a_step():
     assert np.all(np.abs(acceleration) <= TRACK_SHARE * LIMITS.acceleration + 1e-9)
     assert np.all(np.abs(jerk) <= TRACK_JERK_SHARE * LIMITS.jerk + 1e-6)
     assert np.allclose(v, 0.8, atol=1e-3)
+
+
+def test_near_a_joint_end_the_commands_keep_the_fr3_envelope_where_the_arm_goes():
+    # joint 1 driven at 1.5 rad/s towards its upper end: the robot's q_d integrates the commands,
+    # and every command stays inside the published envelope at that q_d (independent formula:
+    # max(0, sqrt(2 d (q_upper - q)) - offset), libfranka's joint_velocity_limits.h)
+    run = Run()
+    q_d = np.zeros(7)
+    q_d[0] = 1.6
+    envelope = []
+    for k in range(1500):
+        if k % 2 == 0:  # a setter at 2 ms asking 1.5 rad/s all along
+            run.ring.write(Setpoint(run.t, np.eye(7)[0] * 1.5, np.zeros(7)))
+        command, _ = run.cycle(state(run.t, run.commands[-1], q_d), CYCLE)
+        run.commands.append(command.copy())
+        q_d = q_d + command * CYCLE
+        run.t = round(run.t + CYCLE, 9)
+        envelope.append(max(0.0, np.sqrt(2 * 6.0 * max(0.0, 2.7501 - q_d[0])) - 0.30))
+    commands = np.array(run.commands[1:])[:, 0]
+    assert commands.max() > 1.0  # it did go
+    assert np.all(commands <= np.array(envelope) + 1e-9), (commands - envelope).max()
+    assert q_d[0] < 2.7501
+    within_limits(run)

@@ -34,6 +34,8 @@ import time
 import numpy as np
 from numpy.typing import NDArray
 
+from wbc.limits import VelocityEnvelope
+
 from .arm_state import RobotStateLike, seconds
 from .cycle_kernels import AGE as WATCHDOG_AGE
 from .cycle_kernels import (
@@ -71,6 +73,9 @@ TRACK_SHARE = 0.97
 TRACK_JERK_SHARE = 0.75
 #: The tracker's velocity gain (1/s): a velocity error decays at this rate.
 TRACK_GAIN = 50.0
+#: How far ahead (s) of the robot's ``q_d``, at the tracked velocity, the cycle takes the
+#: envelope: the command is judged where the arm is when it arrives (franka-sim: at ``q``).
+LOOKAHEAD = 0.005
 #: The share of the arm's acceleration and jerk limits a brake uses.
 BRAKE_SHARE = 0.5
 #: Below this filtered velocity (rad/s, every joint) a braked arm's last command is an exact
@@ -102,11 +107,20 @@ class Brake:
 class Tracker:
     """A joint velocity that follows a reference ``(v_r, a_r)`` (7,) within ``acceleration``
     and ``jerk`` (7,) (times :data:`TRACK_SHARE` and :data:`TRACK_JERK_SHARE`), with the gain
-    :data:`TRACK_GAIN`: :func:`~.cycle_kernels.tracker_step`."""
+    :data:`TRACK_GAIN`: :func:`~.cycle_kernels.tracker_step`. In the cycle its reference is
+    kept inside ``envelope`` (the arm's position-based velocity envelope, times
+    :data:`TRACK_SHARE`; None: none) at the robot's ``q_d`` :data:`LOOKAHEAD` ahead."""
 
-    def __init__(self, acceleration: NDArray[np.float64], jerk: NDArray[np.float64]) -> None:
+    def __init__(
+        self,
+        acceleration: NDArray[np.float64],
+        jerk: NDArray[np.float64],
+        envelope: VelocityEnvelope | None = None,
+    ) -> None:
         self.acceleration = TRACK_SHARE * np.asarray(acceleration, dtype=float)
         self.jerk_step = TRACK_JERK_SHARE * np.asarray(jerk, dtype=float) * CYCLE
+        whole = VelocityEnvelope.none(JOINTS) if envelope is None else envelope
+        self.envelope = whole.shrunk(1.0 - TRACK_SHARE, 0.0)
 
     def step(
         self,
@@ -159,16 +173,21 @@ class ArmCycle:
         self.slots = np.full((RING, Setpoint.SIZE), np.nan)
         self._incoming = np.empty(RING * Setpoint.SIZE)
         self.memory = np.zeros(MEMORY_SIZE)
-        self.limits = np.concatenate(
-            [tracker.acceleration, tracker.jerk_step, brake.acceleration, brake.jerk]
+        envelope = tracker.envelope
+        self.limits = np.concatenate([
+            tracker.acceleration, tracker.jerk_step, brake.acceleration, brake.jerk,
+            envelope.q_lower, envelope.q_upper, envelope.offset, envelope.deceleration,
+        ])  # fmt: skip
+        self.constants = np.array(
+            [LEAD, WATCHDOG, HORIZON, DECAY, TRACK_GAIN, GAIN, REST, CYCLE, LOOKAHEAD]
         )
-        self.constants = np.array([LEAD, WATCHDOG, HORIZON, DECAY, TRACK_GAIN, GAIN, REST, CYCLE])
-        self._scratch = np.zeros(2 * JOINTS)
+        self._scratch = np.zeros(3 * JOINTS)
         #: The command (7,) rad/s, rewritten every cycle (the backend sends it at once).
         self.command = np.zeros(JOINTS)
         self._values = np.zeros(STATE_SIZE)
         self._fields = [(libfranka, state_field(self._values, name)) for name, libfranka in COPIED]
         self._dq_d = state_field(self._values, "dq_d")
+        self._q_d = state_field(self._values, "q_d")
         self._command_field = state_field(self._values, "command")
         self._load_kernel()
 
@@ -177,6 +196,7 @@ class ArmCycle:
         in the motion's first cycle (0.1-0.3 s: the main process would take the arm for gone)."""
         cycle_command(
             0.0, self.slots.copy(), np.zeros_like(self.flags), self.index, self._dq_d.copy(),
+            self._q_d.copy(),
             self.memory.copy(), self.limits, self.constants, self._scratch.copy(),
             self.command.copy(),
         )  # fmt: skip
@@ -208,7 +228,7 @@ class ArmCycle:
             self.sequence = got
             self.slots.reshape(-1)[:] = self._incoming
         finished = cycle_command(
-            t, self.slots, self.flags, self.index, self._dq_d, self.memory, self.limits,
+            t, self.slots, self.flags, self.index, self._dq_d, self._q_d, self.memory, self.limits,
             self.constants, self._scratch, self.command,
         )  # fmt: skip
         values = self._values

@@ -21,6 +21,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from wbc.limits.envelope_kernels import envelope_upper
+
 Vector = NDArray[np.float64]
 
 #: Joints per arm, values per setpoint ramp (``t0``, ``v`` (7,), ``a`` (7,)).
@@ -33,9 +35,12 @@ VELOCITY, ACCELERATION, LAST = 0, 7, 14
 HAS_LAST, BRAKING, AGE = 21, 22, 23
 MEMORY_SIZE = 24
 #: The limits' offsets (7 each): tracker acceleration, tracker jerk step (rad/s^2 per cycle),
-#: brake acceleration, brake jerk.
+#: brake acceleration, brake jerk, then the position-based velocity envelope the tracker's
+#: reference keeps (:mod:`wbc.limits.envelope`): reference positions lower and upper (rad;
+#: -inf / inf: none), velocity offset (rad/s), deceleration (rad/s^2).
 TRACK_ACCELERATION, TRACK_JERK_STEP, BRAKE_ACCELERATION, BRAKE_JERK = 0, 7, 14, 21
-LIMITS_SIZE = 28
+ENVELOPE_LOWER, ENVELOPE_UPPER, ENVELOPE_OFFSET, ENVELOPE_DECELERATION = 28, 35, 42, 49
+LIMITS_SIZE = 56
 
 #: The braking codes: following the setter, a stop requested by the main process, the other
 #: arm stopped, the watchdog fired (the newest setpoint too old).
@@ -126,12 +131,29 @@ def brake_step(v: Vector, a: Vector, acceleration: Vector, jerk: Vector, cycle: 
 
 
 @njit(cache=True)
+def keep_in_envelope(v_r: Vector, a_r: Vector, p: Vector, limits: Vector) -> None:
+    """Clip the reference ``v_r`` (7,) to the envelope of ``limits`` at positions ``p`` (7,)
+    rad; a clipped joint's reference acceleration ``a_r`` becomes the curve's own along the
+    motion at the bound's speed, ``-D v / (|v| + offset)`` with ``v`` the bound (``d/dt`` of
+    ``sqrt(2 D (q_upper - q)) - offset`` at ``dq/dt = v``), so that the tracker follows the curve without a lag."""
+    for k in range(JOINTS):
+        offset, deceleration = limits[ENVELOPE_OFFSET + k], limits[ENVELOPE_DECELERATION + k]
+        upper = envelope_upper(p[k], limits[ENVELOPE_UPPER + k], offset, deceleration)
+        lower = -envelope_upper(-p[k], -limits[ENVELOPE_LOWER + k], offset, deceleration)
+        if v_r[k] > upper:
+            v_r[k], a_r[k] = upper, -deceleration * max(upper, 0.0) / (abs(upper) + offset)
+        elif v_r[k] < lower:
+            v_r[k], a_r[k] = lower, -deceleration * min(lower, 0.0) / (abs(lower) + offset)
+
+
+@njit(cache=True)
 def cycle_command(
     t: float,
     slots: Vector,
     flags: Vector,
     index: int,
     dq_d: Vector,
+    q_d: Vector,
     memory: Vector,
     limits: Vector,
     constants: Vector,
@@ -143,12 +165,15 @@ def cycle_command(
 
     ``slots``: the setpoint ring (RING, RAMP); ``flags``: the pair's (stop, left fault, right
     fault), this arm's fault raised when its watchdog fires; ``index``: 0 left, 1 right;
-    ``dq_d``: the robot's (7,), the low-pass's start on the motion's first cycle; ``memory``,
-    ``limits``: the module docstring's vectors; ``constants``: (lead, watchdog, horizon,
-    decay, tracker gain, low-pass gain, rest, cycle); ``scratch``: (14,) working space.
+    ``dq_d``: the robot's (7,), the low-pass's start on the motion's first cycle; ``q_d``: the
+    robot's (7,), where the envelope is taken (``lookahead`` s ahead at the tracked velocity);
+    ``memory``, ``limits``: the module docstring's vectors; ``constants``: (lead, watchdog,
+    horizon, decay, tracker gain, low-pass gain, rest, cycle, lookahead); ``scratch``: (21,)
+    working space.
     """
     lead, watchdog, horizon, decay = constants[0], constants[1], constants[2], constants[3]
     gain, lowpass, rest, cycle = constants[4], constants[5], constants[6], constants[7]
+    lookahead = constants[8]
     v = memory[VELOCITY : VELOCITY + JOINTS]
     a = memory[ACCELERATION : ACCELERATION + JOINTS]
     last = memory[LAST : LAST + JOINTS]
@@ -169,6 +194,10 @@ def cycle_command(
         slot = ramp_at(slots, played)
         if slot >= 0:
             reference_into(slots[slot], played, horizon, decay, v_r, a_r)
+        ahead = scratch[2 * JOINTS : 3 * JOINTS]
+        for k in range(JOINTS):
+            ahead[k] = q_d[k] + v[k] * lookahead
+        keep_in_envelope(v_r, a_r, ahead, limits)
         tracker_step(
             v, a, v_r, a_r,
             limits[TRACK_ACCELERATION : TRACK_ACCELERATION + JOINTS],

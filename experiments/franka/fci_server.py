@@ -87,11 +87,13 @@ def lockstep(server: Any) -> None:
         while sim.running:
             if server.transmitting_state:
                 now_sent = server.states_sent
-                behind = now_sent - sent if now_sent >= sent else 1  # a new session: from 0
-                sent = now_sent
-                for _ in range(min(behind, 20)):  # after a stall at most 20 cycles at once
+                if now_sent < sent:  # a new session counts from 0
+                    sent = now_sent
+                if now_sent > sent:  # one step per state, behind by at most 20 (a stall)
+                    sent = max(sent + 1, now_sent - 20)
                     step()
-                if behind == 0:
+                    time.sleep(0)  # let the stream thread have the GIL
+                else:
                     time.sleep(0.0001)
                 next_step = time.perf_counter()
                 continue

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from wbc.limits import FR3, PANDA
+from wbc.limits import FR3, PANDA, VelocityEnvelope
 
 from .backend import RobotModel
 
@@ -24,6 +24,8 @@ class ArmLimits:
     jerk: NDArray[np.float64]
     lower: NDArray[np.float64]
     upper: NDArray[np.float64]
+    #: The position-based velocity envelope per joint (None: the generation publishes none).
+    envelope: VelocityEnvelope | None = None
 
 
 def arm_limits(model: RobotModel) -> ArmLimits:
@@ -34,6 +36,14 @@ def arm_limits(model: RobotModel) -> ArmLimits:
     def column(name: str) -> NDArray[np.float64]:
         return np.array([getattr(joint, name) for joint in joints], dtype=float)
 
+    rows = table.envelope
+    envelope = None
+    if rows:
+        envelope = VelocityEnvelope.of(
+            [row.q_lower for row in rows], [row.q_upper for row in rows],
+            [row.velocity_offset for row in rows], [row.deceleration for row in rows],
+        )  # fmt: skip
     return ArmLimits(
-        column("velocity"), column("acceleration"), column("jerk"), column("q_min"), column("q_max")
-    )
+        column("velocity"), column("acceleration"), column("jerk"), column("q_min"),
+        column("q_max"), envelope,
+    )  # fmt: skip
