@@ -36,7 +36,8 @@ from robots import load_dual_panda
 
 pytestmark = [pytest.mark.xdist_group("fci"), pytest.mark.slow]
 
-HOSTS = ("127.0.0.12", "127.0.0.13")
+#: The emulators' addresses (WBC_FCI_TEST_HOSTS="A B" moves them, e.g. beside another run).
+HOSTS = tuple(os.environ.get("WBC_FCI_TEST_HOSTS", "127.0.0.12 127.0.0.13").split())
 CONFIGURATION = ArmConfiguration(JOINT_THRESHOLDS, CARTESIAN_THRESHOLDS, FRANKA_STIFFNESS)
 
 
@@ -72,12 +73,12 @@ def make_pair(tmp_path, realtime=False):
     return ArmPair(connections, tmp_path / "arms", 60000)
 
 
-def set_ball(tmp_path, *extra, ball=True):
-    """``set_ball`` on the emulated pair, the setter under the FR3's limits (``--robot-model fr3``)."""
+def set_ball(tmp_path, *extra):
+    """``set_ball`` on the emulated pair with the virtual ball, the setter under the FR3's limits
+    (``--robot-model fr3``)."""
     command = [
         sys.executable, "-m", "experiments.set_ball", "--robot-ip", *HOSTS, "--robot-model", "fr3",
-        "--realtime", "ignore", "--i-have-cleared-the-workspace",
-        *(["--virtual-ball"] if ball else []),
+        "--realtime", "ignore", "--i-have-cleared-the-workspace", "--virtual-ball",
         "--json", str(tmp_path / "run.json"), "--log", str(tmp_path / "run.npz"), *extra,
     ]  # fmt: skip
     environment = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -126,9 +127,8 @@ def test_both_arms_connect_configure_home_and_finish(emulators, marks, tmp_path)
 
 
 def test_a_5_ms_stall_of_the_main_process_aborts_neither_arm(emulators, marks, tmp_path):
-    # the dry run (the setter closing the chain after homing, then holding): with the virtual
-    # ball the setter needs the FR3's velocity envelope (the fer branch) to stay clear of it
-    process = set_ball(tmp_path, "--duration", "3", "--stall-at", "0.02", "0.005", ball=False)
+    # the stall at 0.6 s: the paddle on its way up to the first impact (about 0.8 s)
+    process = set_ball(tmp_path, "--duration", "3", "--stall-at", "0.6", "0.005")
     out, err = process.communicate(timeout=300)
     assert process.returncode == 0, out + err
     summary = json.loads((tmp_path / "run.json").read_text())
@@ -144,7 +144,7 @@ def test_a_5_ms_stall_of_the_main_process_aborts_neither_arm(emulators, marks, t
 def test_ctrl_c_brakes_both_arms_within_half_a_second_and_writes_the_summary(
     emulators, marks, tmp_path
 ):
-    process = set_ball(tmp_path, "--duration", "30", ball=False)
+    process = set_ball(tmp_path, "--duration", "30")
     wait_for_line(process, "running for")
     time.sleep(1.5)
     process.send_signal(signal.SIGINT)
@@ -222,7 +222,7 @@ def test_pair_refuses_real_time_in_process(emulators, tmp_path):
 def test_one_emulator_killed_mid_run_the_other_brakes_and_the_summary_names_it(
     emulators, marks, tmp_path
 ):
-    process = set_ball(tmp_path, "--duration", "30", ball=False)
+    process = set_ball(tmp_path, "--duration", "30")
     wait_for_line(process, "running for")
     time.sleep(1.0)
     emulators[1].kill()

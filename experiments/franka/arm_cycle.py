@@ -73,6 +73,9 @@ TRACK_SHARE = 0.97
 TRACK_JERK_SHARE = 0.75
 #: The tracker's velocity gain (1/s): a velocity error decays at this rate.
 TRACK_GAIN = 50.0
+#: The share of the tracker's acceleration the envelope's deceleration may ask (the rest: the
+#: jerk-limited turn onto the curve).
+ENVELOPE_SHARE = 0.8
 #: How far ahead (s) of the robot's ``q_d``, at the tracked velocity, the cycle takes the
 #: envelope: the command is judged where the arm is when it arrives (franka-sim: at ``q``).
 LOOKAHEAD = 0.005
@@ -120,7 +123,14 @@ class Tracker:
         self.acceleration = TRACK_SHARE * np.asarray(acceleration, dtype=float)
         self.jerk_step = TRACK_JERK_SHARE * np.asarray(jerk, dtype=float) * CYCLE
         whole = VelocityEnvelope.none(JOINTS) if envelope is None else envelope
-        self.envelope = whole.shrunk(1.0 - TRACK_SHARE, 0.0)
+        shrunk = whole.shrunk(1.0 - TRACK_SHARE, 0.0)
+        #: The envelope the reference keeps: its deceleration at most ENVELOPE_SHARE of the
+        #: tracker's acceleration (the FR3's joints 5 and 7 publish 17 rad/s^2, above their 10:
+        #: a joint on that curve could not brake as fast as it shrinks).
+        self.envelope = VelocityEnvelope.of(
+            shrunk.q_lower, shrunk.q_upper, shrunk.offset,
+            np.minimum(shrunk.deceleration, ENVELOPE_SHARE * self.acceleration),
+        )  # fmt: skip
 
     def step(
         self,
