@@ -32,6 +32,7 @@ from experiments.franka.shared import (
     ArmChannels,
     Setpoint,
     SetpointRing,
+    state_field,
 )
 
 LIMITS = arm_limits(RobotModel.FR3)
@@ -240,3 +241,23 @@ def test_near_a_joint_end_the_commands_keep_the_fr3_envelope_where_the_arm_goes(
     assert np.all(commands <= np.array(envelope) + 1e-9), (commands - envelope).max()
     assert q_d[0] < 2.7501
     within_limits(run)
+
+
+def test_the_published_state_and_log_row_hold_libfrankas_fields():
+    run = Run()
+    rng = np.random.default_rng(5)
+    fields = {name: rng.normal(size=7).tolist() for name in ("q", "dq", "q_d", "tau_J")}
+    fields |= {"tau_ext_hat_filtered": rng.normal(size=7).tolist()}
+    robot = SimpleNamespace(
+        **fields, dq_d=[0.0] * 7, O_F_ext_hat_K=rng.normal(size=6).tolist(), time=0.25,
+        control_command_success_rate=0.97,
+    )  # fmt: skip
+    run.cycle(robot, CYCLE)
+    published = run.channels.state_block().read_waiting()[1]
+    published_names = {"tau_ext": "tau_ext_hat_filtered", "wrench_ext": "O_F_ext_hat_K"}
+    for name in ("q", "dq", "q_d", "dq_d", "tau_J", "tau_ext", "wrench_ext"):
+        expected = getattr(robot, published_names.get(name, name))
+        assert np.array_equal(state_field(published, name), expected), name
+        assert np.array_equal(state_field(run.log[0], name), expected), name
+    assert state_field(published, "time")[0] == 0.25
+    assert state_field(published, "success_rate")[0] == pytest.approx(0.97)

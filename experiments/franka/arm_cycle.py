@@ -51,7 +51,16 @@ from .cycle_kernels import (
     tracker_step,
 )
 from .panda import CUTOFF, CYCLE, lowpass_gain
-from .shared import JOINTS, RING, STATE_SIZE, Phase, SeqBlock, Setpoint, state_field
+from .shared import (
+    JOINTS,
+    RING,
+    STATE_FIELDS,
+    STATE_SIZE,
+    Phase,
+    SeqBlock,
+    Setpoint,
+    state_field,
+)
 
 #: A setpoint older than this (s, the arm's clock, past the lead) brakes the pair: by then a
 #: stalled setter's ramp has decayed to 1% (:data:`DECAY`), so the brake ends what the decay
@@ -150,11 +159,9 @@ class Tracker:
 
 #: Why an arm brakes, by :mod:`~.cycle_kernels` code (the watchdog's adds the age).
 BRAKING_REASONS = {STOP_REQUESTED: "stop requested", OTHER_STOPPED: "the other arm stopped"}
-#: The state fields a cycle copies from libfranka's ``RobotState``: published name, libfranka's.
-COPIED = (
-    ("q", "q"), ("dq", "dq"), ("q_d", "q_d"), ("dq_d", "dq_d"), ("tau_J", "tau_J"),
-    ("tau_ext", "tau_ext_hat_filtered"), ("wrench_ext", "O_F_ext_hat_K"),
-)  # fmt: skip
+#: The published fields a cycle copies from libfranka's ``RobotState``, side by side in the
+#: state vector (q, dq, q_d, dq_d, tau_J, then tau_ext_hat_filtered and O_F_ext_hat_K).
+COPIED = ("q", "dq", "q_d", "dq_d", "tau_J", "tau_ext", "wrench_ext")
 
 
 class ArmCycle:
@@ -195,7 +202,10 @@ class ArmCycle:
         #: The command (7,) rad/s, rewritten every cycle (the backend sends it at once).
         self.command = np.zeros(JOINTS)
         self._values = np.zeros(STATE_SIZE)
-        self._fields = [(libfranka, state_field(self._values, name)) for name, libfranka in COPIED]
+        first, _ = STATE_FIELDS[COPIED[0]]
+        last, length = STATE_FIELDS[COPIED[-1]]
+        #: The state vector's span the libfranka fields are copied into, in COPIED's order.
+        self._copied = self._values[first : last + length]
         self._dq_d = state_field(self._values, "dq_d")
         self._q_d = state_field(self._values, "q_d")
         self._command_field = state_field(self._values, "command")
@@ -230,8 +240,10 @@ class ArmCycle:
         """One cycle on libfranka's ``state``: the command (7,) rad/s (:attr:`command`, valid
         until the next cycle) and whether it is the motion's last."""
         start = time.perf_counter()
-        for name, field in self._fields:
-            field[:] = getattr(state, name)
+        self._copied[:] = [  # one conversion: the fields lie side by side (shared.STATE_FIELDS)
+            *state.q, *state.dq, *state.q_d, *state.dq_d, *state.tau_J,
+            *state.tau_ext_hat_filtered, *state.O_F_ext_hat_K,
+        ]  # fmt: skip
         t = seconds(state.time)
         got = self.setpoints.read_into(self._incoming, self.sequence)
         if got is not None:
