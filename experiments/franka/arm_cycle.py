@@ -25,6 +25,11 @@ Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
    the arm's own stream, the commands keep the tracker's limits whichever the robot applied;
 4. log the cycle into the preallocated buffer and publish the state; once braked to rest the
    command is an exact zero with ``motion_finished``.
+
+The tracker's reference also stays inside the arm's position-based velocity envelope at the
+robot's ``q_d`` :data:`LOOKAHEAD` ahead (the FR3's; none for a Panda). Steps 1-3 are one
+compiled kernel on preallocated vectors (:func:`~.cycle_kernels.cycle_command`); nothing is
+allocated per cycle.
 """
 
 from __future__ import annotations
