@@ -6,6 +6,7 @@ of the commands at the robot's 1 ms, as libfranka does."""
 from __future__ import annotations
 
 import multiprocessing
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -22,7 +23,6 @@ from experiments.franka.arm_cycle import (
     Brake,
     Tracker,
 )
-from experiments.franka.arm_state import ArmState
 from experiments.franka.backend import RobotModel
 from experiments.franka.limits import arm_limits
 from experiments.franka.panda import CUTOFF, CYCLE, lowpass_gain
@@ -32,6 +32,7 @@ from experiments.franka.shared import (
     ArmChannels,
     Setpoint,
     SetpointRing,
+    state_field,
 )
 
 LIMITS = arm_limits(RobotModel.FR3)
@@ -42,9 +43,20 @@ def channels():
     return ArmChannels.allocate(context, context.RawArray("d", FLAG_SIZE))
 
 
-def state(t, dq_d):
-    zeros = np.zeros(7)
-    return ArmState(zeros, zeros, zeros, dq_d, zeros, zeros, np.zeros(6), t, 1.0)
+def state(t, dq_d, q_d=None):
+    """A scripted robot's RobotState (libfranka's field names, lists as pylibfranka's)."""
+    zeros = [0.0] * 7
+    return SimpleNamespace(
+        q=zeros,
+        dq=zeros,
+        q_d=zeros if q_d is None else list(q_d),
+        dq_d=list(dq_d),
+        tau_J=zeros,
+        tau_ext_hat_filtered=zeros,
+        O_F_ext_hat_K=[0.0] * 6,
+        time=t,
+        control_command_success_rate=1.0,
+    )
 
 
 class Run:
@@ -57,14 +69,15 @@ class Run:
         self.log = np.full((20000, LOG_WIDTH), np.nan)
         self.cycle = ArmCycle(
             index, self.channels.setpoint_block(), self.channels.state_block(), self.flags,
-            Brake(LIMITS.acceleration, LIMITS.jerk), Tracker(LIMITS.acceleration, LIMITS.jerk),
+            Brake(LIMITS.acceleration, LIMITS.jerk),
+            Tracker(LIMITS.acceleration, LIMITS.jerk, LIMITS.envelope),
             self.log, 0,
         )  # fmt: skip
         self.t, self.commands, self.finished = 0.0, [np.zeros(7)], False
 
     def tick(self):
         command, self.finished = self.cycle(state(self.t, self.commands[-1]), CYCLE)
-        self.commands.append(command)
+        self.commands.append(command.copy())
         self.t = round(self.t + CYCLE, 9)
 
     def accelerations(self):
@@ -205,3 +218,46 @@ def test_the_tracker_never_passes_its_share_even_on_a_step():
     assert np.all(np.abs(acceleration) <= TRACK_SHARE * LIMITS.acceleration + 1e-9)
     assert np.all(np.abs(jerk) <= TRACK_JERK_SHARE * LIMITS.jerk + 1e-6)
     assert np.allclose(v, 0.8, atol=1e-3)
+
+
+def test_near_a_joint_end_the_commands_keep_the_fr3_envelope_where_the_arm_goes():
+    # joint 1 driven at 1.5 rad/s towards its upper end: the robot's q_d integrates the commands,
+    # and every command stays inside the published envelope at that q_d (independent formula:
+    # max(0, sqrt(2 d (q_upper - q)) - offset), libfranka's joint_velocity_limits.h)
+    run = Run()
+    q_d = np.zeros(7)
+    q_d[0] = 1.6
+    envelope = []
+    for k in range(1500):
+        if k % 2 == 0:  # a setter at 2 ms asking 1.5 rad/s all along
+            run.ring.write(Setpoint(run.t, np.eye(7)[0] * 1.5, np.zeros(7)))
+        command, _ = run.cycle(state(run.t, run.commands[-1], q_d), CYCLE)
+        run.commands.append(command.copy())
+        q_d = q_d + command * CYCLE
+        run.t = round(run.t + CYCLE, 9)
+        envelope.append(max(0.0, np.sqrt(2 * 6.0 * max(0.0, 2.7501 - q_d[0])) - 0.30))
+    commands = np.array(run.commands[1:])[:, 0]
+    assert commands.max() > 1.0  # it did go
+    assert np.all(commands <= np.array(envelope) + 1e-9), (commands - envelope).max()
+    assert q_d[0] < 2.7501
+    within_limits(run)
+
+
+def test_the_published_state_and_log_row_hold_libfrankas_fields():
+    run = Run()
+    rng = np.random.default_rng(5)
+    fields = {name: rng.normal(size=7).tolist() for name in ("q", "dq", "q_d", "tau_J")}
+    fields |= {"tau_ext_hat_filtered": rng.normal(size=7).tolist()}
+    robot = SimpleNamespace(
+        **fields, dq_d=[0.0] * 7, O_F_ext_hat_K=rng.normal(size=6).tolist(), time=0.25,
+        control_command_success_rate=0.97,
+    )  # fmt: skip
+    run.cycle(robot, CYCLE)
+    published = run.channels.state_block().read_waiting()[1]
+    published_names = {"tau_ext": "tau_ext_hat_filtered", "wrench_ext": "O_F_ext_hat_K"}
+    for name in ("q", "dq", "q_d", "dq_d", "tau_J", "tau_ext", "wrench_ext"):
+        expected = getattr(robot, published_names.get(name, name))
+        assert np.array_equal(state_field(published, name), expected), name
+        assert np.array_equal(state_field(run.log[0], name), expected), name
+    assert state_field(published, "time")[0] == 0.25
+    assert state_field(published, "success_rate")[0] == pytest.approx(0.97)

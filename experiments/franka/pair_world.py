@@ -18,8 +18,10 @@ next setter tick of the robots' clock:
 - then it reads both arms' newest states.
 
 With a virtual ball (``--virtual-ball``) the ball flies here, in the main process, and bounces
-off the paddle placed by the measured ``q`` (:func:`~experiments.setter.world.fly_ball`); the
-setter sees it only through :attr:`PairWorld.sensor`'s frames. Without it the ball rests on the
+off the paddle placed by the robots' ``q_d`` (:func:`~experiments.setter.world.fly_ball`), the
+position each arm's joint impedance holds it at (within about a milliradian on a real FR3; the
+FCI emulator's measured ``q`` runs on another clock than its ``q_d`` under load:
+docs/real-robot.md); the setter sees it only through :attr:`PairWorld.sensor`'s frames. Without it the ball rests on the
 floor (the dry run).
 
 A stop of either arm raises :class:`~experiments.franka.errors.RobotStoppedError`; Ctrl-C or
@@ -43,6 +45,7 @@ from experiments.setter.world import NOTHING_HAPPENED, PaddlePose, WorldStep, fl
 from robots import DualPanda
 from wbc import Configuration, NormalTask, PositionTask, WbcError
 
+from .arm_cycle import LEAD
 from .pair import ArmPair, Published
 from .shared import Setpoint
 
@@ -50,6 +53,15 @@ from .shared import Setpoint
 START_TOLERANCE = 0.05
 #: The ball of a run without a ball: at rest on the floor.
 NO_BALL = BallState(np.array([0.0, 0.0, -10.0]), np.zeros(3))
+
+
+def play_margin(velocity: NDArray[np.float64], dt: float) -> float:
+    """How far (rad) a joint can move between the state a setter tick reads and the end of
+    the tick's command on the arm: :data:`~.arm_cycle.LEAD` plus two setter periods ``dt`` (s)
+    at the fastest joint's flat velocity limit ``velocity`` (7,) rad/s. The setter keeps its
+    joint ranges and the FR3's position-based velocity envelope that far inside (the robot
+    judges the envelope where the arm is when the command arrives: 1.4% over it without)."""
+    return float(np.max(velocity)) * (LEAD + 2.0 * dt)
 
 
 class RunInterruptedError(WbcError):
@@ -87,8 +99,9 @@ class StopSignals:
 
 
 class VirtualBall:
-    """A ball flying in the main process, bouncing off the paddle where the measured ``q``
-    puts it (``robot``'s model) in ``ball_world``."""
+    """A ball flying in the main process, bouncing off the paddle where the joint positions it
+    is given put it (``robot``'s model; :class:`PairWorld` gives the robots' ``q_d``) in
+    ``ball_world``."""
 
     def __init__(self, robot: DualPanda, ball_world: BallWorld) -> None:
         self.robot, self.ball_world = robot, ball_world
@@ -164,7 +177,7 @@ class PairWorld:
         self._started = False
         self._previous = np.zeros(14)
         if self.virtual is not None:
-            self.virtual.reset(self.joint_positions(), ball)
+            self.virtual.reset(self.desired_positions(), ball)
 
     def _joined(self, name: str) -> NDArray[np.float64]:
         return np.concatenate([state.field(name) for state in self.states])
@@ -212,7 +225,7 @@ class PairWorld:
         self._returned = time.perf_counter()
         step = NOTHING_HAPPENED
         if self.virtual is not None:
-            step = self.virtual.step(t, self.dt, self.joint_positions())
+            step = self.virtual.step(t, self.dt, self.desired_positions())
             self.impacts += len(step.impacts)
         signals = {
             "success_rate": np.array([s.field("success_rate")[0] for s in states]),
