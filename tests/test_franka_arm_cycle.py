@@ -70,7 +70,7 @@ class Run:
         self.cycle = ArmCycle(
             index, self.channels.setpoint_block(), self.channels.state_block(), self.flags,
             Brake(LIMITS.acceleration, LIMITS.jerk),
-            Tracker(LIMITS.acceleration, LIMITS.jerk, LIMITS.envelope),
+            Tracker(LIMITS.acceleration, LIMITS.jerk, LIMITS.envelope, LIMITS.velocity),
             self.log, 0,
         )  # fmt: skip
         self.t, self.commands, self.finished = 0.0, [np.zeros(7)], False
@@ -124,6 +124,23 @@ def test_a_setter_within_its_limits_stays_within_the_arms_limits_late_or_not(dt,
     run = Run()
     drive(run, setter_commands(rng, int(0.6 / dt), dt), dt, stall_at=int(0.3 / dt), stall=stall)
     assert run.cycle.braking is None
+    within_limits(run)
+
+
+def test_a_replan_late_at_full_speed_never_takes_a_joint_past_its_velocity_limit():
+    """Ramps accelerating at 0.95 of the limit up to 0.95 of joint 1's velocity limit, then an
+    80 ms silence (a replan): extrapolated at constant acceleration the ramp would pass the
+    robot's flat limit; the cycle's reference stays capped below it."""
+    dt, limit = 0.002, LIMITS.velocity[0]
+    a_up = 0.95 * LIMITS.acceleration[0]
+    n = int(0.95 * limit / a_up / dt)
+    commands = [np.array([a_up * dt * (k + 1), 0, 0, 0, 0, 0, 0]) for k in range(n)]
+    run = Run()
+    drive(run, commands, dt)
+    for _ in range(80):  # the setter silent, the arm cycle on
+        run.tick()
+    fastest = np.max(np.abs(np.array(run.commands)[:, 0]))
+    assert 0.9 * limit < fastest < limit, (fastest, limit)
     within_limits(run)
 
 

@@ -39,6 +39,7 @@ import time
 import numpy as np
 from numpy.typing import NDArray
 
+from experiments.setter.errors import ScenarioError
 from wbc.limits import VelocityEnvelope
 
 from .arm_state import RobotStateLike, seconds
@@ -125,7 +126,8 @@ class Tracker:
     """A joint velocity that follows a reference ``(v_r, a_r)`` (7,) within ``acceleration``
     and ``jerk`` (7,) (times :data:`TRACK_SHARE` and :data:`TRACK_JERK_SHARE`), with the gain
     :data:`TRACK_GAIN`: :func:`~.cycle_kernels.tracker_step`. In the cycle its reference is
-    kept inside ``envelope`` (the arm's position-based velocity envelope, times
+    kept within ``velocity`` (7,) rad/s (the arm's velocity limits, times :data:`TRACK_SHARE`;
+    None: no cap) and inside ``envelope`` (the arm's position-based velocity envelope, times
     :data:`TRACK_SHARE`; None: none) at the robot's ``q_d`` :data:`LOOKAHEAD` ahead."""
 
     def __init__(
@@ -133,7 +135,13 @@ class Tracker:
         acceleration: NDArray[np.float64],
         jerk: NDArray[np.float64],
         envelope: VelocityEnvelope | None = None,
+        velocity: NDArray[np.float64] | None = None,
     ) -> None:
+        cap = np.full(JOINTS, np.inf) if velocity is None else np.asarray(velocity, dtype=float)
+        if cap.shape != (JOINTS,) or np.any(np.isnan(cap)) or np.any(cap <= 0.0):
+            raise ScenarioError(f"the velocity limits must be {JOINTS} numbers > 0, got {cap}")
+        #: The reference's velocity cap (7,) rad/s.
+        self.velocity = TRACK_SHARE * cap
         self.acceleration = TRACK_SHARE * np.asarray(acceleration, dtype=float)
         self.jerk_step = TRACK_JERK_SHARE * np.asarray(jerk, dtype=float) * CYCLE
         whole = VelocityEnvelope.none(JOINTS) if envelope is None else envelope
@@ -199,6 +207,7 @@ class ArmCycle:
         self.limits = np.concatenate([
             tracker.acceleration, tracker.jerk_step, brake.acceleration, brake.jerk,
             envelope.q_lower, envelope.q_upper, envelope.offset, envelope.deceleration,
+            tracker.velocity,
         ])  # fmt: skip
         self.constants = np.array(
             [LEAD, WATCHDOG, HORIZON, DECAY, TRACK_GAIN, GAIN, REST, CYCLE, LOOKAHEAD]

@@ -92,7 +92,7 @@ def arm_main(
     )
     limits = arm_limits(connection.model)
     brake = Brake(limits.acceleration, limits.jerk)
-    tracker = Tracker(limits.acceleration, limits.jerk, limits.envelope)
+    tracker = Tracker(limits.acceleration, limits.jerk, limits.envelope, limits.velocity)
     try:
         backend = connection.open()
         publish_idle(states, backend.read_once())

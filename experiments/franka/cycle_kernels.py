@@ -37,10 +37,12 @@ MEMORY_SIZE = 24
 #: The limits' offsets (7 each): tracker acceleration, tracker jerk step (rad/s^2 per cycle),
 #: brake acceleration, brake jerk, then the position-based velocity envelope the tracker's
 #: reference keeps (:mod:`wbc.limits.envelope`): reference positions lower and upper (rad;
-#: -inf / inf: none), velocity offset (rad/s), deceleration (rad/s^2).
+#: -inf / inf: none), velocity offset (rad/s), deceleration (rad/s^2), then the flat velocity
+#: cap of the reference (rad/s; inf: none).
 TRACK_ACCELERATION, TRACK_JERK_STEP, BRAKE_ACCELERATION, BRAKE_JERK = 0, 7, 14, 21
 ENVELOPE_LOWER, ENVELOPE_UPPER, ENVELOPE_OFFSET, ENVELOPE_DECELERATION = 28, 35, 42, 49
-LIMITS_SIZE = 56
+VELOCITY_CAP = 56
+LIMITS_SIZE = 63
 
 #: The braking codes: following the setter, a stop requested by the main process, the other
 #: arm stopped, the watchdog fired (the newest setpoint too old).
@@ -132,11 +134,17 @@ def brake_step(v: Vector, a: Vector, acceleration: Vector, jerk: Vector, cycle: 
 
 @njit(cache=True)
 def keep_in_envelope(v_r: Vector, a_r: Vector, p: Vector, limits: Vector) -> None:
-    """Clip the reference ``v_r`` (7,) to the envelope of ``limits`` at positions ``p`` (7,)
-    rad; a clipped joint's reference acceleration ``a_r`` becomes the curve's own along the
-    motion at the bound's speed, ``-D v / (|v| + offset)`` with ``v`` the bound (``d/dt`` of
-    ``sqrt(2 D (q_upper - q)) - offset`` at ``dq/dt = v``), so that the tracker follows the curve without a lag."""
+    """Clip the reference ``v_r`` (7,) to the flat velocity cap of ``limits`` (a late setter's
+    ramp, extrapolated at constant acceleration, would otherwise run past the robot's velocity
+    limit; a capped joint's ``a_r`` becomes 0), then to the envelope at positions ``p`` (7,)
+    rad; a joint clipped there gets the curve's own reference acceleration along the motion at
+    the bound's speed, ``-D v / (|v| + offset)`` with ``v`` the bound (``d/dt`` of
+    ``sqrt(2 D (q_upper - q)) - offset`` at ``dq/dt = v``), so that the tracker follows the
+    curve without a lag."""
     for k in range(JOINTS):
+        cap = limits[VELOCITY_CAP + k]
+        if abs(v_r[k]) > cap:
+            v_r[k], a_r[k] = math.copysign(cap, v_r[k]), 0.0
         offset, deceleration = limits[ENVELOPE_OFFSET + k], limits[ENVELOPE_DECELERATION + k]
         upper = envelope_upper(p[k], limits[ENVELOPE_UPPER + k], offset, deceleration)
         lower = -envelope_upper(-p[k], -limits[ENVELOPE_LOWER + k], offset, deceleration)
