@@ -164,22 +164,9 @@ def reach_loop(dt: float = 0.002) -> Loop:
     """``examples/panda_reach.py``'s single Panda: position > orientation > posture under the
     Panda's published limits as one ``MotionLimit`` (the stack the README's cold-start figure
     is measured on)."""
-    import example_robot_data
+    from examples.panda_reach import build_reach
 
-    import wbc
-    from wbc.limits import PANDA
-
-    panda = example_robot_data.load("panda")
-    fingers = [panda.model.getJointId(f"panda_finger_joint{i}") for i in (1, 2)]
-    model = pin.buildReducedModel(panda.model, fingers, panda.q0)
-    config = wbc.Configuration(model, panda.q0[:7])
-    position = wbc.PositionTask(config, "panda_hand_tcp", gain=5.0)
-    orientation = wbc.OrientationTask(config, "panda_hand_tcp", gain=5.0)
-    posture = wbc.PostureTask(config, gain=1.0)
-    position.set_target(position.compute_position(config) + np.array([0.2, 0.1, -0.15]))
-    orientation.set_target(pin.exp3(np.array([0.0, 0.0, np.pi / 6])) @ orientation.target)
-    motion = wbc.MotionLimit.from_limits(model, PANDA.limits(model))
-    controller = wbc.Controller(config, [position, orientation, posture], limits=[motion])
+    config, *_, controller = build_reach()
 
     def tick() -> Any:
         return controller.compute_velocity(config, dt)

@@ -21,11 +21,11 @@ from wbc.limits import PANDA
 DT = 0.002  # s, 500 Hz
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--duration", type=float, default=2.0, help="reaching time (s)")
-    args = parser.parse_args()
-
+def build_reach() -> tuple[
+    wbc.Configuration, wbc.PositionTask, wbc.OrientationTask, wbc.KinematicLimits,
+    wbc.MotionLimit, wbc.Controller,
+]:  # fmt: skip
+    """The Panda, its stack, targets and limits (also timed by ``bench/dispatches.py``)."""
     # The Panda of example-robot-data with its two fingers locked: seven arm joints.
     panda = example_robot_data.load("panda")
     fingers = [panda.model.getJointId(f"panda_finger_joint{i}") for i in (1, 2)]
@@ -43,6 +43,15 @@ def main() -> None:
     limits = PANDA.limits(model)
     motion = wbc.MotionLimit.from_limits(model, limits)
     controller = wbc.Controller(config, [position, orientation, posture], limits=[motion])
+    return config, position, orientation, limits, motion, controller
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--duration", type=float, default=2.0, help="reaching time (s)")
+    args = parser.parse_args()
+
+    config, position, orientation, limits, motion, controller = build_reach()
 
     q_start = np.array(config.q)
     commands = []
