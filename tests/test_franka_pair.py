@@ -29,7 +29,7 @@ from experiments.franka.errors import RobotStoppedError
 from experiments.franka.fr3_backend import RealtimeKernelError
 from experiments.franka.homing import home
 from experiments.franka.limits import arm_limits
-from experiments.franka.pair import ArmPair
+from experiments.franka.pair import OTHER_STOPPED, ArmEnding, ArmPair, first_cause
 from experiments.franka.panda import CARTESIAN_THRESHOLDS, FRANKA_STIFFNESS, JOINT_THRESHOLDS
 from experiments.franka.shared import Phase, Setpoint
 from robots import load_dual_panda
@@ -232,11 +232,49 @@ def test_one_emulator_killed_mid_run_the_other_brakes_and_the_summary_names_it(
         assert "Traceback" not in err, err
         summary = json.loads((tmp_path / "run.json").read_text())
         assert summary["ended"] == "stopped"
-        assert summary["stop"]["arm"] == "right" and summary["stop"]["reason"] == "network"
-        assert summary["arms"]["left"]["ending"]["reason"] in ("braked", "finished")
+        stop, arms = summary["stop"], summary["arms"]
+        assert stop["arm"] == "right" and stop["reason"] == "network", (stop, arms)
+        assert arms["left"]["ending"]["reason"] in ("braked", "finished"), arms
         assert emulators[0].violations(marks[0]) == [] and emulators[0].aborts(marks[0]) == []
     finally:
         restarted = Emulator(HOSTS[1], emulators[1].log.with_suffix(".restarted.log"))
         restarted.start()
         restarted.wait_ready()
         emulators[1] = restarted
+
+
+@pytest.mark.parametrize(
+    ("endings", "expected"),
+    [
+        ((None, None), None),
+        ((ArmEnding("left", "finished", "stop requested", 1.0), None), None),
+        # the right robot gone: the left braked for it but was heard of first
+        (
+            (
+                ArmEnding("left", "braked", OTHER_STOPPED, 1.0),
+                ArmEnding("right", "network", "no state from the right arm for 0.10 s", 2.0),
+            ),
+            "right",
+        ),
+        # the watchdog is the setter's silence, a consequence of what stalled it
+        (
+            (
+                ArmEnding("left", "braked", "watchdog: the newest setpoint is 0.501 s old", 1.0),
+                ArmEnding("right", "reflex", "motion aborted by reflex! [...]", 2.0),
+            ),
+            "right",
+        ),
+        # two causes: the first heard
+        (
+            (
+                ArmEnding("left", "reflex", "motion aborted by reflex! [...]", 1.0),
+                ArmEnding("right", "network", "no state from the right arm for 0.10 s", 2.0),
+            ),
+            "left",
+        ),
+    ],
+    ids=["none", "finished", "network-over-other", "reflex-over-watchdog", "first-heard"],
+)
+def test_the_first_cause_names_the_arm_that_stopped_the_pair(endings, expected):
+    cause = first_cause(endings)
+    assert (cause.arm if cause is not None else None) == expected

@@ -23,9 +23,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from .arm_cycle import BRAKING_REASONS
 from .arm_process import ArmConnection, Event, arm_main
 from .arm_state import ARMS
 from .backend import ArmConfiguration
+from .cycle_kernels import OTHER_STOPPED as OTHER_STOPPED_CODE
 from .errors import RobotStoppedError, StopReason
 from .shared import (
     FLAG_SIZE,
@@ -37,6 +39,9 @@ from .shared import (
     state_field,
 )
 
+#: The braking message of an arm that stopped because the other one did
+#: (:data:`~.arm_cycle.BRAKING_REASONS`).
+OTHER_STOPPED = BRAKING_REASONS[OTHER_STOPPED_CODE]
 #: A moving arm whose state has not changed for this long (s, wall) is taken as gone.
 SILENCE = 0.1
 
@@ -67,15 +72,30 @@ class Published:
 @dataclass(frozen=True)
 class ArmEnding:
     """How an arm's motion ended: ``arm``, ``reason`` (a :class:`StopReason` value or
-    ``finished``) and libfranka's or the process's ``message``."""
+    ``finished``), libfranka's or the process's ``message``, and when the main process
+    ``heard`` of it (s, ``time.perf_counter``)."""
 
     arm: str
     reason: str
     message: str
+    heard: float = 0.0
+
+    @property
+    def consequence(self) -> bool:
+        """The arm braked because of something else: the other arm stopped, or the setter went
+        quiet (the watchdog)."""
+        return self.message == OTHER_STOPPED or self.message.startswith("watchdog")
 
     def as_dict(self) -> dict[str, str]:
         """JSON-friendly form."""
         return {"arm": self.arm, "reason": self.reason, "message": self.message}
+
+
+def first_cause(endings: Sequence[ArmEnding | None]) -> ArmEnding | None:
+    """The stop that stopped the pair among ``endings`` (None: no arm stopped; a finished motion
+    is no stop): a cause before a :attr:`~ArmEnding.consequence`, then the first heard."""
+    stops = [e for e in endings if e is not None and e.reason != "finished"]
+    return min(stops, key=lambda e: (e.consequence, e.heard)) if stops else None
 
 
 class ArmPair:
@@ -174,17 +194,16 @@ class ArmPair:
         for i, block in enumerate(self.states):
             if not self.moving[i]:
                 continue
-            got = block.read()
-            sequence = got[0] if got is not None else self._heard[i][0]
+            got = block.read()  # None: a write under way, so the arm is alive
+            sequence = got[0] if got is not None else -1.0
             if sequence != self._heard[i][0]:
                 self._heard[i] = (sequence, now)
             elif now - self._heard[i][1] > SILENCE and self.endings[i] is None:
                 self.flags[1 + i] = 1.0
                 message = f"no state from the {ARMS[i]} arm for {now - self._heard[i][1]:.2f} s"
-                self.endings[i] = ArmEnding(ARMS[i], str(StopReason.NETWORK), message)
-        stops = [e for e in self.endings if e is not None and e.reason != "finished"]
-        if stops:  # the arm that stopped first: not the one that braked for the other
-            ending = min(stops, key=lambda e: e.message == "the other arm stopped")
+                self.endings[i] = ArmEnding(ARMS[i], str(StopReason.NETWORK), message, now)
+        ending = first_cause(self.endings)
+        if ending is not None:
             raise RobotStoppedError(ending.arm, ending.message, StopReason(ending.reason))
 
     def stop_motion(self, timeout: float = 3.0) -> list[ArmEnding | None]:
@@ -232,7 +251,7 @@ class ArmPair:
                 earlier = self.endings[event.index]
                 if earlier is None or earlier.reason == str(StopReason.NETWORK):
                     self.endings[event.index] = ArmEnding(
-                        ARMS[event.index], event.reason, event.message
+                        ARMS[event.index], event.reason, event.message, time.perf_counter()
                     )
 
     def _await(self, kind: str, timeout: float) -> None:
