@@ -78,3 +78,28 @@ def test_a_world_with_another_period_is_refused(dual_panda):
         run_episode(
             dual_panda, make_throw("report"), SetterSettings(), duration=0.1, simulator=world
         )
+
+
+class LateWorld(RecordingWorld):
+    """A world whose robots keep their own time (``robot_time``, as a real pair's): every third
+    step the setter is late, and the robots' clock has moved on by three periods."""
+
+    def __init__(self, robot, ball_world: BallWorld) -> None:
+        super().__init__(robot, ball_world)
+        self.clock = 0.0
+
+    def robot_time(self) -> float:
+        return self.clock
+
+    def step(self, t: float, q_dot: np.ndarray) -> WorldStep:
+        self.clock += DT * (3 if len(self.commands) % 3 == 2 else 1)
+        return super().step(t, q_dot)
+
+
+def test_a_world_with_its_own_clock_sets_each_tick_s_time_and_the_episode_s_end(dual_panda):
+    world = LateWorld(dual_panda, BallWorld())
+    log = run_episode(dual_panda, make_throw("report"), duration=0.5, simulator=world)
+    t = log.arrays["t"][~log.arrays["braking"]]
+    steps = np.round(np.diff(t) / DT).astype(int)
+    assert set(steps.tolist()) == {1, 3}  # late ticks skip the periods the robots played
+    assert t[-1] < 0.5 <= t[-1] + DT * steps.max() and log.ticks < 250

@@ -96,3 +96,53 @@ def test_the_limits_name_the_robot_model_the_box_follows(
     expected = 10.0 if model == "fr3" else 7.5  # joint 2's acceleration limit
     assert setter.motion_limit.limits.acceleration[1] == expected
     assert (setter.controller.limits == (setter.motion_limit,)) == published
+
+
+@pytest.mark.parametrize(
+    ("ball", "attempted"),
+    [
+        (BallState(make_throw("report").p0, make_throw("report").v0), True),
+        (BallState(np.array([1.5, 1.8, 1.9]), np.array([-1.0, 0.0, 0.5])), False),
+    ],
+    ids=["report-throw", "out-of-reach"],
+)
+def test_a_rehearsal_on_a_budget_reaches_the_verdict_of_one_at_once(dual_panda, ball, attempted):
+    """With a planning budget shorter than a probe tick the approach is rehearsed over several
+    calls of deliberate(): meanwhile the arms follow the first approach (a provisional record);
+    the verdict equals the one-call rehearsal's, exactly, and an unreachable plan goes home."""
+    at_once = BallSetter(dual_panda, SetterSettings(limits="fr3"), gravity=1.0)
+    reference = at_once.replan(0.0, ball)
+    setter = BallSetter(dual_panda, SetterSettings(limits="fr3", planning_budget=1e-9), 1.0)
+    provisional = setter.replan(0.0, ball)
+    assert setter.deliberating and provisional is setter.active_plan
+    assert provisional is not None and provisional.reachable
+    assert np.isnan(provisional.reach_position_error)
+    calls, verdict = 0, None
+    while verdict is None:
+        calls += 1
+        verdict = setter.deliberate(0.002 * calls)
+    assert calls > 10 and not setter.deliberating
+    assert reference is not None and verdict.t == reference.t == 0.0
+    assert (verdict.reachable, verdict.in_time) == (reference.reachable, reference.in_time)
+    assert verdict.reach_position_error == reference.reach_position_error
+    assert verdict.reach_normal_error == reference.reach_normal_error
+    assert (setter.active_plan is verdict) == attempted == (at_once.active_plan is not None)
+    if not attempted:  # home, from the time of the verdict
+        setter.set_targets(5.0)
+        np.testing.assert_allclose(setter.position.target_position, setter.home_center, atol=1e-9)
+
+
+def test_a_new_plan_drops_a_pending_rehearsal(dual_panda):
+    throw = make_throw("report")
+    setter = BallSetter(dual_panda, SetterSettings(limits="fr3", planning_budget=1e-9), 1.0)
+    setter.replan(0.0, BallState(throw.p0, throw.v0))
+    assert setter.deliberating
+    setter.replan(0.01, BallState(np.array([1.5, 1.8, 1.9]), np.array([-1.0, 0.0, 0.5])))
+    assert setter.deliberating and setter.active_plan is not None
+    assert setter.active_plan.t == 0.01
+
+
+@pytest.mark.parametrize("budget", [0.0, -0.001])
+def test_a_planning_budget_is_positive(budget):
+    with pytest.raises(ScenarioError, match="planning_budget"):
+        SetterSettings(planning_budget=budget)

@@ -101,7 +101,7 @@ class StopSignals:
 class VirtualBall:
     """A ball flying in the main process, bouncing off the paddle where the joint positions it
     is given put it (``robot``'s model; :class:`PairWorld` gives the robots' ``q_d``) in
-    ``ball_world``."""
+    ``ball_world``, on its own clock: :attr:`time` (s) is how far it has flown."""
 
     def __init__(self, robot: DualPanda, ball_world: BallWorld) -> None:
         self.robot, self.ball_world = robot, ball_world
@@ -110,6 +110,7 @@ class VirtualBall:
         self._normal = NormalTask(self.config, robot.paddle_frame)
         self.state = NO_BALL
         self.paddle = self.pose(robot.q_home)
+        self.time = 0.0
 
     def pose(self, q: NDArray[np.float64]) -> PaddlePose:
         """The paddle's centre and normal at ``q`` (14,)."""
@@ -119,16 +120,20 @@ class VirtualBall:
         )
 
     def reset(self, q: NDArray[np.float64], ball: BallState) -> None:
-        """The paddle at ``q``, the ball ``ball``."""
-        self.paddle, self.state = self.pose(q), ball
+        """The paddle at ``q``, the ball ``ball``, at time 0."""
+        self.paddle, self.state, self.time = self.pose(q), ball, 0.0
 
-    def step(self, t: float, dt: float, q: NDArray[np.float64]) -> WorldStep:
-        """Fly ``[t, t + dt)`` while the paddle moves to where ``q`` (14,) puts it."""
+    def fly_to(self, t: float, q: NDArray[np.float64]) -> WorldStep:
+        """Fly from :attr:`time` to ``t`` (s) while the paddle moves to where ``q`` (14,) puts
+        it (nothing when ``t`` is not later)."""
+        if t <= self.time:
+            return NOTHING_HAPPENED
         after = self.pose(q)
         self.state, impact = fly_ball(
-            self.state, t, dt, self.ball_world, self.paddle, after, self.robot.paddle_radius
-        )
-        self.paddle = after
+            self.state, self.time, t - self.time, self.ball_world, self.paddle, after,
+            self.robot.paddle_radius,
+        )  # fmt: skip
+        self.paddle, self.time = after, t
         return NOTHING_HAPPENED if impact is None else WorldStep((impact,))
 
 
@@ -159,6 +164,7 @@ class PairWorld:
         self.impacts = 0
         self.ticks = 0
         self._started = False
+        self._origins: list[float] = []
         self._returned: float | None = None
         #: The longest the setter took between two steps (s, wall clock).
         self.setter_time_max = 0.0
@@ -203,6 +209,7 @@ class PairWorld:
         if not self._started:
             self._started = True
             self.states = self.pair.start_motion()
+            self._origins = [s.time for s in self.states]
         stamps = [s.time for s in self.states]  # tick t in each arm's own clock
         if self.stall is not None and t >= self.stall[0]:
             time.sleep(self.stall[1])
@@ -224,8 +231,8 @@ class PairWorld:
         self.ticks += 1
         self._returned = time.perf_counter()
         step = NOTHING_HAPPENED
-        if self.virtual is not None:
-            step = self.virtual.step(t, self.dt, self.desired_positions())
+        if self.virtual is not None:  # the ball flies the robots' time, late ticks included
+            step = self.virtual.fly_to(self.robot_time(), self.desired_positions())
             self.impacts += len(step.impacts)
         signals = {
             "success_rate": np.array([s.field("success_rate")[0] for s in states]),
@@ -233,6 +240,14 @@ class PairWorld:
             "tau_ext_hat_filtered": self._joined("tau_ext"),
         }
         return WorldStep(step.impacts, signals)
+
+    def robot_time(self) -> float:
+        """The robots' time since the motion started (s), the slower arm's: the episode loop's
+        clock on a pair (a late setter tick finds the arms, and the virtual ball, moved on);
+        0 before the motion starts."""
+        if not self._started:
+            return 0.0
+        return min(s.time - o for s, o in zip(self.states, self._origins, strict=True))
 
     def finish(self) -> None:
         """Both arms ramp to zero and finish their motions."""

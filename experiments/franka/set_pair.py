@@ -20,6 +20,9 @@ from .run_pair import PairOptions, exit_status, run_pair
 
 #: The kinematic episode (s) run before the arms move.
 WARM_UP = 2.0
+#: How much of a setter period one tick may spend rehearsing a new plan's approach on a pair
+#: (``SetterSettings.planning_budget``, unless set): the robots do not wait for the setter.
+PLANNING_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,7 @@ def run_set_pair(run: PairRun) -> tuple[dict[str, Any], int]:
     settings = replace(
         run.settings, position_margin=max(run.settings.position_margin,
                                           play_margin(limits.velocity, run.settings.dt)),
+        planning_budget=run.settings.planning_budget or PLANNING_SHARE * run.settings.dt,
     )  # fmt: skip
     if rally is not None:
         problem = set_goal_problem(

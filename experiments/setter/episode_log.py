@@ -76,6 +76,16 @@ class EpisodeLog:
         """Log a plan made at ``t`` (None: no impact ahead; ``revision``: a revised plan)."""
         self.plans.append({**plan_entry(record, t), "revision": revision})
 
+    def settle_plan(self, record: PlanRecord) -> None:
+        """The verdict on a plan logged provisionally (the setter rehearsed its approach over
+        several ticks, :meth:`~experiments.setter.setter.BallSetter.deliberate`): the newest entry
+        made at ``record.t`` takes the probes' answer."""
+        for entry in reversed(self.plans):
+            if entry["t"] == record.t:
+                entry.update(plan_entry(record, record.t))
+                return
+        self.record_plan(record, record.t)
+
     def run_length(
         self, floor: float, counts: Callable[[dict[str, Any]], bool] | None = None
     ) -> int:

@@ -2,7 +2,9 @@
 
 Each control tick at time ``t``:
 
-1. if the setter wants a plan (none, or the last one missed: :meth:`BallSetter.wants_plan`) and
+1. a plan whose approach is still being rehearsed (a planning budget:
+   :meth:`BallSetter.deliberate`) is rehearsed further, its verdict logged once known; if the
+   setter wants a plan (none, or the last one missed: :meth:`BallSetter.wants_plan`) and
    none was tried for :data:`REPLAN_PERIOD`, it plans on the belief's estimate of the ball;
 2. the setter commands a joint velocity from the measured configuration
    (:meth:`BallSetter.command`);
@@ -16,6 +18,10 @@ Each control tick at time ``t``:
    episode there, without braking; an interruption (``interrupt``: Ctrl-C or SIGTERM,
    :class:`~experiments.setter.interruption.Interruption`) or the episode's stop rule ends the
    control ticks there, and the braking follows. ``log.ended`` says which.
+
+A world with its own clock (``robot_time``: a real pair, :func:`robot_clock`) sets each tick's
+``t``: a late tick finds the robots moved on, and the loop runs until their clock has passed the
+episode's duration; every other world's tick ``k`` is at ``k dt``.
 
 With a Franka's published limits (``--limits panda`` or ``fr3``), braking ticks follow the last
 control tick (:class:`~experiments.setter.braking.ChainAwareBrake`), through the world too,
@@ -83,8 +89,13 @@ def run_loop(
     start = time.perf_counter()
     ran = n_ticks
     for k in range(n_ticks):
-        t = k * dt
+        t = tick_time(world, k)
+        if t >= n_ticks * dt - 1e-9:  # the robots' clock ran past the episode (a late setter)
+            ran = k
+            break
         tick_start = time.perf_counter()
+        if setter.deliberating and (decided := setter.deliberate(t)) is not None:
+            log.settle_plan(decided)
         if setter.wants_plan(t) and t - last_attempt >= REPLAN_PERIOD:
             estimate = belief.estimate(t)
             if estimate is not None:
@@ -94,6 +105,7 @@ def run_loop(
         result = setter.command(t)
         control_time = time.perf_counter() - control_start
         step = world.step(t, result.q_dot)
+        t_next = t + dt if robot_clock(world) is None else tick_time(world, k + 1)
         measure_start = time.perf_counter()
         read_back(world)
         a["control_time"][k] = control_time + time.perf_counter() - measure_start
@@ -106,17 +118,17 @@ def run_loop(
             )
             if belief.restitution is not None:
                 setter.learn_restitution(belief.restitution)
-        observed = belief.observe(t + dt, new_ball)
+        observed = belief.observe(t_next, new_ball)
         if step.impacts:
-            estimate = belief.estimate(t + dt)
+            estimate = belief.estimate(t_next)
             if estimate is not None:
-                log.record_plan(setter.replan(t + dt, estimate), t + dt)
-            last_attempt = t + dt
+                log.record_plan(setter.replan(t_next, estimate), t_next)
+            last_attempt = t_next
         elif observed and setter.active_plan is not None and setter.revises:
-            estimate = belief.estimate(t + dt)
-            revised = None if estimate is None else setter.revise(t + dt, estimate)
+            estimate = belief.estimate(t_next)
+            revised = None if estimate is None else setter.revise(t_next, estimate)
             if revised is not None:
-                log.record_plan(revised, t + dt, revision=True)
+                log.record_plan(revised, t_next, revision=True)
         a["tick_time"][k] = time.perf_counter() - tick_start
         paddle = (setter.paddle_center(), setter.paddle_normal())
         record_state(a, k, t, setter, result.q_dot, ball, paddle)
@@ -140,9 +152,24 @@ def run_loop(
     if ran < n_ticks:
         log.arrays = {name: array[:ran] for name, array in a.items()}
     if setter.settings.published_limits and log.reflex is None:
-        brake(setter, world, log, ran * dt, observer)
+        brake(setter, world, log, tick_time(world, ran), observer)
     log.arrays["joint_limit_violation"] = limits.violations(log.arrays["q"])
     log.wall_time = time.perf_counter() - start
+
+
+def robot_clock(world: World) -> Callable[[], float] | None:
+    """The world's own clock (s since its motion started), for a world whose time is its
+    robots' (``robot_time``: a real pair, where a late setter tick cannot hold the arms back);
+    None: the world's time is the count of its control ticks."""
+    clock: Callable[[], float] | None = getattr(world, "robot_time", None)
+    return clock
+
+
+def tick_time(world: World, k: int) -> float:
+    """The time (s) of control tick ``k``: ``k dt``, or the robots' time now for a world that
+    keeps its own clock (:func:`robot_clock`)."""
+    clock = robot_clock(world)
+    return k * world.dt if clock is None else clock()
 
 
 def record_signals(log: EpisodeLog, k: int, n: int, step: WorldStep) -> None:

@@ -11,14 +11,22 @@ approach met in time answers the first one too, so the 2 s static probe runs onl
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import time
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
+from typing import Generic, TypeVar
 
 import numpy as np
 
 from wbc import Configuration, NormalTask, PositionTask, VelocityController
 
+from .errors import ScenarioError
 from .trajectories import NormalSpline, PositionSpline
+
+#: A look-ahead computed step by step: it yields after each probe tick and returns its answer
+#: (:func:`finish` runs it to the end, :class:`Deliberation` within a time budget per call).
+T = TypeVar("T")
+Steps = Generator[None, None, T]
 
 #: The probe's control period (s).
 PROBE_DT = 0.02
@@ -73,12 +81,17 @@ class ReachProbe:
 
     def hold(self, q: np.ndarray, point: np.ndarray, normal: np.ndarray) -> ProbeResult:
         """From ``q`` at rest, drive the static targets for :data:`HOLD_TIME` s."""
+        return finish(self.holding(q, point, normal))
+
+    def holding(self, q: np.ndarray, point: np.ndarray, normal: np.ndarray) -> Steps[ProbeResult]:
+        """:meth:`hold` one probe tick at a time (it yields after each)."""
         self.config.update(q)
         self.controller.reset()
         self.normal.set_target(normal)
         self.position.set_target(point)
         for _ in range(round(HOLD_TIME / PROBE_DT)):
             self._tick()
+            yield
         return self._result(point, normal)
 
     def rehearse(
@@ -93,6 +106,21 @@ class ReachProbe:
         """From ``q`` moving at joint velocity ``velocity`` (None: at rest), track the splines
         until ``time_to_impact`` s; the error at that time against the splines' ends (and, with
         ``end_velocity``, the paddle's velocity over the last tick against it)."""
+        return finish(
+            self.rehearsal(q, velocity, position_spline, normal_spline, time_to_impact,
+                           end_velocity)
+        )  # fmt: skip
+
+    def rehearsal(
+        self,
+        q: np.ndarray,
+        velocity: np.ndarray | None,
+        position_spline: PositionSpline,
+        normal_spline: NormalSpline,
+        time_to_impact: float,
+        end_velocity: np.ndarray | None = None,
+    ) -> Steps[ProbeResult]:
+        """:meth:`rehearse` one probe tick at a time (it yields after each)."""
         self.config.update(q)
         self.controller.reset()
         if velocity is not None:
@@ -105,6 +133,7 @@ class ReachProbe:
             self.normal.set_target(normal, angular)
             before = self.position.compute_position(self.config)
             self._tick()
+            yield
         result = self._result(position_spline.end, normal_spline.end)
         if end_velocity is None:
             return result
@@ -114,8 +143,8 @@ class ReachProbe:
         return ProbeResult(reached, result.position_error, result.normal_error, speed_error)
 
 
-#: The static probe's answer: (reachable, position error m, normal error rad).
-Hold = Callable[[], tuple[bool, float, float]]
+#: The static probe's answer, step by step: (reachable, position error m, normal error rad).
+Hold = Callable[[], Steps[tuple[bool, float, float]]]
 
 
 @dataclass(frozen=True)
@@ -142,9 +171,10 @@ def choose_approach(
     candidates: Sequence[Splines],
     hold: Hold,
     end_velocity: np.ndarray | None = None,
-) -> ApproachChoice:
+) -> Steps[ApproachChoice]:
     """The first candidate splines (position, normal) the probe meets by the impact (with
-    ``end_velocity``, at that paddle velocity); else the last candidate, late.
+    ``end_velocity``, at that paddle velocity); else the last candidate, late. Step by step
+    (:data:`Steps`): :func:`finish` gives the answer at once.
 
     The rehearsals reuse the static probe's work the other way round: a first candidate met in
     time is a pose the arms hold, so ``hold`` (the static probe, 2 s of ticks) runs only after
@@ -155,20 +185,67 @@ def choose_approach(
     answers alone (``in_time`` is whether the pose can be held), so the cost is bounded.
     """
     if time_to_impact > MAX_REHEARSAL_TIME:
-        reachable, position_error, normal_error = hold()
+        reachable, position_error, normal_error = yield from hold()
         return ApproachChoice(candidates[0], reachable, True, position_error, normal_error)
-    first = probe.rehearse(q, velocity, *candidates[0], time_to_impact, end_velocity)
+    first = yield from probe.rehearsal(q, velocity, *candidates[0], time_to_impact, end_velocity)
     if first.reached:
         return ApproachChoice(candidates[0], True, True, first.position_error, first.normal_error)
-    reachable, position_error, normal_error = hold()
+    reachable, position_error, normal_error = yield from hold()
     if not reachable:
         return ApproachChoice(candidates[0], False, True, position_error, normal_error)
     splines, result = candidates[0], first
     for splines in candidates[1:]:
-        result = probe.rehearse(q, velocity, *splines, time_to_impact, end_velocity)
+        result = yield from probe.rehearsal(q, velocity, *splines, time_to_impact, end_velocity)
         if result.reached:
             break
     return ApproachChoice(
         splines, True, result.reached,
         max(position_error, result.position_error), max(normal_error, result.normal_error),
     )  # fmt: skip
+
+
+def finish(steps: Steps[T]) -> T:
+    """Run a look-ahead to its end; its answer."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as done:
+            return done.value
+
+
+class Deliberation(Generic[T]):
+    """A look-ahead run a slice at a time: :meth:`advance` runs its steps for up to ``budget``
+    seconds (wall clock; None: to the end) and says whether it is done; then :attr:`answer`."""
+
+    def __init__(self, steps: Steps[T], budget: float | None) -> None:
+        if budget is not None and not budget > 0.0:
+            raise ScenarioError(
+                f"a deliberation's budget is a positive time (s) or None, got {budget}"
+            )
+        self.steps, self.budget = steps, budget
+        self.done = False
+        self._answer: T | None = None
+
+    def advance(self) -> bool:
+        """Run steps until the budget is spent or the answer is known; True when it is."""
+        if self.done:
+            return True
+        if self.budget is None:
+            self._answer, self.done = finish(self.steps), True
+            return True
+        deadline = time.perf_counter() + self.budget
+        while True:
+            try:
+                next(self.steps)
+            except StopIteration as answered:
+                self._answer, self.done = answered.value, True
+                return True
+            if time.perf_counter() >= deadline:
+                return False
+
+    @property
+    def answer(self) -> T:
+        """The look-ahead's answer (once :meth:`advance` said it is done)."""
+        if not self.done:
+            raise RuntimeError("the deliberation has not finished: advance() it first")
+        return self._answer  # type: ignore[return-value]

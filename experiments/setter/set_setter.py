@@ -20,6 +20,7 @@ from robots import DualPanda
 
 from .ball import BallState
 from .planner import ImpactPlan
+from .probe import Steps
 from .set_plan import SetGoal, SetPlan, plan_set
 from .setter import MIN_APPROACH_TIME, BallSetter, PlanRecord, SetterSettings, Splines
 from .trajectories import NormalSpline, PositionSpline
@@ -111,14 +112,16 @@ class SetSetter(BallSetter):
             NormalSpline(n, plan.desired_normal, duration, w),
         )
 
-    def hold(self, point: np.ndarray, normal: np.ndarray) -> tuple[bool, float, float]:
-        """:meth:`check_reachable`, remembered: a pose close to one probed already is not
-        probed again (within :data:`_SAME_POSE`)."""
+    def holding(
+        self, point: np.ndarray, normal: np.ndarray, q: np.ndarray
+    ) -> Steps[tuple[bool, float, float]]:
+        """:meth:`reachability`, remembered: a pose close to one probed already is not probed
+        again (within :data:`_SAME_POSE`)."""
         for known_point, known_normal, answer in self._held:
             close = float(np.linalg.norm(known_point - point)) < _SAME_POSE[0]
             if close and float(np.arccos(np.clip(known_normal @ normal, -1, 1))) < _SAME_POSE[1]:
                 return answer
-        answer = self.check_reachable(point, normal)
+        answer = yield from self.reachability(point, normal, q)
         self._held.append((point, normal, answer))
         return answer
 

@@ -33,7 +33,15 @@ from wbc import (
 
 from .ball import BallState
 from .planner import ImpactPlan, plan_impact
-from .probe import RETRY_APPROACH_FRACTIONS, ReachProbe, choose_approach
+from .probe import (
+    RETRY_APPROACH_FRACTIONS,
+    ApproachChoice,
+    Deliberation,
+    ReachProbe,
+    Steps,
+    choose_approach,
+    finish,
+)
 from .settings import (
     ARM_SPLIT_SOLVER,
     LIMIT_MODES,
@@ -127,6 +135,8 @@ class BallSetter:
         self._normal_spline: NormalSpline | None = None
         self._spline_start = 0.0
         self._probe: ReachProbe | None = None
+        #: An approach choice still being rehearsed: (plan time, plan, first approach, choice).
+        self._pending: tuple[float, ImpactPlan, Splines, Deliberation[ApproachChoice]] | None = None
 
     def _build(
         self, config: Configuration, settings: SetterSettings
@@ -190,7 +200,13 @@ class BallSetter:
         :class:`~experiments.setter.probe.ReachProbe`).
         Returns (reachable, position error m, normal error rad).
         """
-        result = self.probe_copy().hold(self.config.q, point, normal)
+        return finish(self.reachability(point, normal, self.config.q.copy()))
+
+    def reachability(
+        self, point: np.ndarray, normal: np.ndarray, q: np.ndarray
+    ) -> Steps[tuple[bool, float, float]]:
+        """:meth:`check_reachable` from ``q`` (nq,), one probe tick at a time."""
+        result = yield from self.probe_copy().holding(q, point, normal)
         return result.reached, result.position_error, result.normal_error
 
     def wants_plan(self, t: float) -> bool:
@@ -215,8 +231,15 @@ class BallSetter:
         )
 
     def hold(self, point: np.ndarray, normal: np.ndarray) -> tuple[bool, float, float]:
-        """Can the arms hold this pose? (:meth:`check_reachable`; a variant may remember)."""
-        return self.check_reachable(point, normal)
+        """Can the arms hold this pose from where they are? (:meth:`holding` at once)."""
+        return finish(self.holding(point, normal, self.config.q.copy()))
+
+    def holding(
+        self, point: np.ndarray, normal: np.ndarray, q: np.ndarray
+    ) -> Steps[tuple[bool, float, float]]:
+        """Can the arms hold this pose from ``q``? (:meth:`reachability`; a variant may
+        remember), step by step."""
+        return (yield from self.reachability(point, normal, q))
 
     def approaches(self, plan: ImpactPlan) -> list[Splines]:
         """The splines to the plan's impact pose, in the order to try them: the settings'
@@ -241,35 +264,76 @@ class BallSetter:
     def replan(self, t: float, ball: BallState) -> PlanRecord | None:
         """Plan the next impact from the ball's state at time ``t``; follow splines to it if
         the arms can reach it (or the settings attempt it anyway), else go home. Returns the
-        record (None: no impact ahead)."""
+        record (None: no impact ahead).
+
+        With published limits the approach is rehearsed first (:func:`choose_approach`), for at
+        most ``settings.planning_budget`` s in this call: a rehearsal that needs longer goes on
+        in :meth:`deliberate`, while the arms already follow the first approach (the record
+        returned then is provisional: reachable and in time until the verdict)."""
+        self._pending = None
         plan = self.plan_for(ball)
         if plan is None:
             self.active_plan = None
             self.go_home(t)
             return None
         candidates = self.approaches(plan)
-        if self.settings.published_limits:
-            # with the Panda's limits, can the arms also get there by the impact? (a longer
-            # approach, if the first one is too fast for them)
-            choice = choose_approach(
-                self.probe_copy(), self.config.q, self.controller.history.velocity,
-                plan.time_to_impact, candidates,
-                lambda: self.hold(plan.point, plan.desired_normal), self.end_velocity(plan),
-            )  # fmt: skip
-            splines, reachable, in_time = choice.splines, choice.reachable, choice.in_time
-            position_error, normal_error = choice.position_error, choice.normal_error
-        else:
+        if not self.settings.published_limits:
             reachable, position_error, normal_error = self.hold(plan.point, plan.desired_normal)
-            splines, in_time = candidates[0], True
-        record = PlanRecord(t, plan, reachable and in_time, position_error, normal_error, in_time)
-        attempt = (record.reachable or (self.attempts_late and reachable)) or (
+            choice = ApproachChoice(candidates[0], reachable, True, position_error, normal_error)
+            return self._adopt(t, plan, choice, t)
+        # with the Panda's limits, can the arms also get there by the impact? (a longer
+        # approach, if the first one is too fast for them)
+        q, history = self.config.q.copy(), self.controller.history.velocity
+        velocity = None if history is None else np.array(history, dtype=float)
+        steps = choose_approach(
+            self.probe_copy(), q, velocity, plan.time_to_impact, candidates,
+            lambda: self.holding(plan.point, plan.desired_normal, q), self.end_velocity(plan),
+        )  # fmt: skip
+        deliberation = Deliberation(steps, self.settings.planning_budget)
+        if deliberation.advance():
+            return self._adopt(t, plan, deliberation.answer, t)
+        self._pending = (t, plan, candidates[0], deliberation)
+        self.active_plan = PlanRecord(t, plan, True, np.nan, np.nan)
+        self.follow(t, *candidates[0])
+        return self.active_plan
+
+    @property
+    def deliberating(self) -> bool:
+        """Whether an approach choice is still being rehearsed (:meth:`deliberate`)."""
+        return self._pending is not None
+
+    def deliberate(self, t: float) -> PlanRecord | None:
+        """Go on rehearsing the pending approach choice for up to the planning budget at time
+        ``t`` (s); its record once decided (then the arms keep the first approach, take the
+        chosen one, or go home), else None."""
+        if self._pending is None or not self._pending[3].advance():
+            return None
+        start, plan, first, deliberation = self._pending
+        self._pending = None
+        choice = deliberation.answer
+        active = self.active_plan
+        if active is not None and active.plan is not plan:  # revised meanwhile: keep it
+            plan = active.plan
+        on_it = choice.splines is first and active is not None  # the arms follow it already
+        return self._adopt(start, plan, choice, t, follow=not on_it)
+
+    def _adopt(
+        self, t: float, plan: ImpactPlan, choice: ApproachChoice, now: float, follow: bool = True
+    ) -> PlanRecord:
+        """The plan made at ``t`` with the probes' verdict ``choice``, decided at ``now``: its
+        splines followed from ``t`` (unless not ``follow``: the arms are on them), or home."""
+        record = PlanRecord(
+            t, plan, choice.reachable and choice.in_time, choice.position_error,
+            choice.normal_error, choice.in_time,
+        )  # fmt: skip
+        attempt = (record.reachable or (self.attempts_late and choice.reachable)) or (
             self.settings.attempt_unreachable
         )
         self.active_plan = record if attempt else None
-        if attempt:
-            self.follow(t, *splines)
-        else:
-            self.go_home(t)
+        if not attempt:
+            self.go_home(now)
+        elif follow:
+            self.follow(t, *choice.splines)
         return record
 
     def revise(self, t: float, ball: BallState) -> PlanRecord | None:

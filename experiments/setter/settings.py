@@ -62,6 +62,9 @@ class SetterSettings:
     ``position_margin`` (rad) keeps the ``qp`` box's joint ranges and velocity envelope that far
     inside the published ones (on a pair: how far a joint can move between the state a tick
     reads and the time its command is played, :func:`experiments.franka.pair_world.play_margin`).
+    ``planning_budget`` (s, wall clock; None: no limit) is how long one tick may rehearse a new
+    plan's approach (:meth:`~experiments.setter.setter.BallSetter.deliberate`): on a pair, whose
+    robots do not wait for the setter, a long rehearsal goes on over the next ticks instead.
     """
 
     ordering: str = "normal-first"
@@ -79,6 +82,7 @@ class SetterSettings:
     collision_avoidance: bool = True
     feedback: str = "chain-setpoint"
     position_margin: float = 1e-6
+    planning_budget: float | None = None
 
     @property
     def published_limits(self) -> bool:
@@ -112,6 +116,8 @@ class SetterSettings:
             as_nonnegative(getattr(self, name), name, ScenarioError)
         for name in ("dt", "reach_tolerance"):
             as_positive(getattr(self, name), name, ScenarioError)
+        if self.planning_budget is not None:
+            as_positive(self.planning_budget, "planning_budget", ScenarioError)
         if not 0.0 < self.approach_fraction <= 1.0:
             raise ScenarioError(
                 f"approach_fraction must be in (0, 1], got {self.approach_fraction}"
