@@ -1,7 +1,7 @@
 """The setter's look-ahead: a copy of the robot driven with the same hierarchy and limits.
 
-:meth:`ReachProbe.hold` asks whether the arms can hold the paddle at a pose at all (2 s towards
-the static targets, from rest); :meth:`ReachProbe.rehearse` whether they can be there *in time*:
+:meth:`ReachProbe.holding` asks whether the arms can hold the paddle at a pose at all (2 s towards
+the static targets, from rest); :meth:`ReachProbe.rehearsal` whether they can be there *in time*:
 the copy tracks the very splines the setter is about to follow, from the robot's current
 command, up to the planned impact. Both run at :data:`PROBE_DT` with the setter's limits at that
 period (with the Panda's limits the acceleration limit is what binds: 20 ms is ten times its
@@ -79,12 +79,9 @@ class ReachProbe:
         result = self.controller.compute_velocity(self.config, PROBE_DT)
         self.config.update(self.config.integrate(result.q_dot, PROBE_DT))
 
-    def hold(self, q: np.ndarray, point: np.ndarray, normal: np.ndarray) -> ProbeResult:
-        """From ``q`` at rest, drive the static targets for :data:`HOLD_TIME` s."""
-        return finish(self.holding(q, point, normal))
-
     def holding(self, q: np.ndarray, point: np.ndarray, normal: np.ndarray) -> Steps[ProbeResult]:
-        """:meth:`hold` one probe tick at a time (it yields after each)."""
+        """From ``q`` at rest, drive the static targets for :data:`HOLD_TIME` s, one probe
+        tick at a time (:data:`Steps`)."""
         self.config.update(q)
         self.controller.reset()
         self.normal.set_target(normal)
@@ -93,23 +90,6 @@ class ReachProbe:
             self._tick()
             yield
         return self._result(point, normal)
-
-    def rehearse(
-        self,
-        q: np.ndarray,
-        velocity: np.ndarray | None,
-        position_spline: PositionSpline,
-        normal_spline: NormalSpline,
-        time_to_impact: float,
-        end_velocity: np.ndarray | None = None,
-    ) -> ProbeResult:
-        """From ``q`` moving at joint velocity ``velocity`` (None: at rest), track the splines
-        until ``time_to_impact`` s; the error at that time against the splines' ends (and, with
-        ``end_velocity``, the paddle's velocity over the last tick against it)."""
-        return finish(
-            self.rehearsal(q, velocity, position_spline, normal_spline, time_to_impact,
-                           end_velocity)
-        )  # fmt: skip
 
     def rehearsal(
         self,
@@ -120,7 +100,10 @@ class ReachProbe:
         time_to_impact: float,
         end_velocity: np.ndarray | None = None,
     ) -> Steps[ProbeResult]:
-        """:meth:`rehearse` one probe tick at a time (it yields after each)."""
+        """From ``q`` moving at joint velocity ``velocity`` (None: at rest), track the splines
+        until ``time_to_impact`` s, one probe tick at a time (:data:`Steps`); the error at that
+        time against the splines' ends (and, with ``end_velocity``, the paddle's velocity over
+        the last tick against it)."""
         self.config.update(q)
         self.controller.reset()
         if velocity is not None:
