@@ -1,17 +1,21 @@
-"""The simulated Pandas behind libfranka's calls, driven by the real FrankaPair: the states they
-report, a command that breaks a Panda rule, lost cycles, a squeeze past the reflex; each stops
-both arms as a real pair would."""
+"""The simulated Pandas behind libfranka's calls, driven by those calls: the states they report,
+a command that breaks a Panda rule, lost cycles (the squeeze past the reflex through the arm
+cycle is tests/test_franka_lockstep_world.py's)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from experiments.franka.driver import FrankaPair
-from experiments.franka.driver_world import DriverWorld
 from experiments.franka.errors import RobotStoppedError, StopReason
 from experiments.franka.panda import CYCLE, MAX_MISSED_CYCLES
-from experiments.franka.sim_arms import SimulatedPair, rule_broken
+from experiments.franka.sim_arms import (
+    ControlException,
+    ControllerMode,
+    JointVelocities,
+    SimulatedPair,
+    rule_broken,
+)
 from experiments.mujoco.options import SimOptions
 from experiments.mujoco.servo import ServoSettings
 from experiments.mujoco.world import MujocoWorld
@@ -33,36 +37,55 @@ def arms(dual_panda) -> SimulatedPair:
 
 @pytest.fixture
 def started(arms, dual_panda):
-    """The pair at home, at rest, its motion started through the driver."""
+    """The pair at home, at rest, both motions started."""
     arms.reset(dual_panda.q_home, AWAY)
-    driver = FrankaPair.connect(("left", "right"), arms.bindings)
-    return driver, driver.start()
+    for arm in arms.arms:
+        arm.start_joint_velocity_control(ControllerMode.JointImpedance)
+    return arms
 
 
-def test_the_state_is_the_worlds(started, arms, dual_panda):
-    driver, cycle = started
-    np.testing.assert_allclose(cycle.joined("q"), dual_panda.q_home, atol=1e-12)
-    np.testing.assert_allclose(cycle.joined("q_d"), dual_panda.q_home, atol=1e-12)
+def cycle(arms: SimulatedPair, command: np.ndarray) -> list:
+    """One cycle: both arms read, then write their half of ``command`` (14,); the states and
+    durations read (a ControlException becomes the RobotStoppedError a pair raises)."""
+    read = []
+    for name, arm in zip(("left", "right"), arms.arms, strict=True):
+        try:
+            read.append(arm.readOnce())
+        except ControlException as error:
+            raise RobotStoppedError(name, str(error)) from error
+    for i, arm in enumerate(arms.arms):
+        arm.writeOnce(JointVelocities(command[7 * i : 7 * i + 7].tolist()))
+    return read
+
+
+def joined(read: list, name: str) -> np.ndarray:
+    return np.concatenate([getattr(state, name) for state, _ in read])
+
+
+def test_the_state_is_the_worlds(started, dual_panda):
+    arms = started
+    read = cycle(arms, np.zeros(14))
+    np.testing.assert_allclose(joined(read, "q"), dual_panda.q_home, atol=1e-12)
+    np.testing.assert_allclose(joined(read, "q_d"), dual_panda.q_home, atol=1e-12)
     for _ in range(20):
-        driver.write(np.full(14, 0.005))
-        cycle = driver.read()
-    assert cycle.periods == pytest.approx((CYCLE, CYCLE))
-    np.testing.assert_allclose(cycle.joined("q_d"), arms.world.desired_positions())
-    np.testing.assert_allclose(cycle.joined("q"), arms.world.joint_positions())
-    assert np.all(cycle.joined("dq_d") > 0)  # the low-passed command, rising towards 0.005
+        read = cycle(arms, np.full(14, 0.001))
+    assert [duration.to_sec() for _, duration in read] == pytest.approx([CYCLE, CYCLE])
+    np.testing.assert_allclose(joined(read, "dq_d"), 0.001)  # no low-pass of its own
+    now = [(arm.readOnce()[0], None) for arm in arms.arms]  # what the world holds now
+    np.testing.assert_allclose(joined(now, "q_d"), arms.world.desired_positions())
+    np.testing.assert_allclose(joined(now, "q"), arms.world.joint_positions())
 
 
-def test_a_command_that_breaks_a_panda_rule_stops_both_arms(started, arms):
-    driver, _ = started
+def test_a_command_that_breaks_a_panda_rule_stops_the_arm(started):
+    arms = started
     jump = np.zeros(14)
-    jump[3] = 0.5  # 0.5 rad/s in one cycle, after the low-pass: far beyond 12.5 rad/s^2
-    driver.settings = type(driver.settings)(cutoff=None)  # the command as given
-    driver.write(jump)
+    jump[3] = 0.5  # 0.5 rad/s in one cycle: far beyond 12.5 rad/s^2
+    cycle(arms, jump)
     with pytest.raises(RobotStoppedError) as stopped:
-        driver.read()
+        cycle(arms, np.zeros(14))
     assert stopped.value.arm == "left" and stopped.value.reason is StopReason.COMMAND_REJECTED
     assert "velocity_discontinuity" in stopped.value.message
-    assert not any(arm.started for arm in arms.arms)  # the common stop
+    assert not arms.arms[0].started
 
 
 @pytest.mark.parametrize(
@@ -81,39 +104,21 @@ def test_rules_are_the_published_limits(command, error):
     assert (broken is None) if error is None else (error in broken)
 
 
-def test_lost_cycles_show_in_the_duration_and_twenty_stop_both(started, arms):
-    driver, _ = started
+def test_lost_cycles_show_in_the_duration_and_twenty_stop_both(started):
+    arms = started
+    cycle(arms, np.zeros(14))
     arms.lose_cycles(5)
-    driver.write(np.zeros(14))
-    assert driver.read().periods == pytest.approx((6 * CYCLE, 6 * CYCLE))
+    cycle(arms, np.zeros(14))
+    read = cycle(arms, np.zeros(14))
+    assert [duration.to_sec() for _, duration in read] == pytest.approx([6 * CYCLE, 6 * CYCLE])
     arms.lose_cycles(MAX_MISSED_CYCLES)
-    driver.write(np.zeros(14))
+    cycle(arms, np.zeros(14))
     with pytest.raises(RobotStoppedError) as stopped:
-        driver.read()
+        cycle(arms, np.zeros(14))
     assert stopped.value.reason is StopReason.COMMUNICATION
-    assert not any(arm.started for arm in arms.arms)
-
-
-def test_a_squeeze_past_the_threshold_is_a_reflex_that_ends_the_episode(arms, dual_panda):
-    driver = FrankaPair.connect(("left", "right"), arms.bindings)
-    world = DriverWorld(driver, arms)
-    world.reset(dual_panda.q_home, AWAY)
-    push = np.zeros(14)
-    push[3] = 0.005  # the left arm's joint 4 pushes against the paddle that the right one holds
-    reflex = None
-    for k in range(4000):  # 5 mrad of setpoint a second, within the Panda's rules
-        step = world.step(k * CYCLE, push)
-        if step.reflex is not None:
-            reflex = step.reflex
-            break
-    assert reflex is not None and reflex.arm in ("left", "right")
-    assert abs(reflex.value) >= reflex.threshold
-    assert not driver.running and not any(arm.started for arm in arms.arms)
 
 
 def test_refusals(arms, dual_panda):
-    with pytest.raises(ScenarioError, match="'left' and 'right'"):
-        arms.bindings.Robot("192.0.2.1")
     world = MujocoWorld(dual_panda, BallWorld(), 0.002, ServoSettings(cutoff=None))
     with pytest.raises(ScenarioError, match=r"0\.001 s cycles"):
         SimulatedPair(world)

@@ -205,12 +205,12 @@ def test_ideal_limits_are_an_option_and_the_checker_still_reports(tmp_path, caps
 
 
 def test_real_robots_are_refused_without_the_confirmation_before_any_connection(monkeypatch):
-    from experiments.franka.driver import FrankaPair
+    from experiments.franka.pair import ArmPair
 
     def never(*args, **kwargs):
         raise AssertionError("a connection was attempted")
 
-    monkeypatch.setattr(FrankaPair, "connect", never)
+    monkeypatch.setattr(ArmPair, "start", never)
     result = run_cli("--robot-ip", "192.0.2.1", "192.0.2.2")  # the documentation range
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
@@ -226,7 +226,7 @@ def test_real_robots_are_refused_without_the_confirmation_before_any_connection(
          "takes no --sim"),
         (["--robot-ip", "a", "b", "--i-have-cleared-the-workspace", "--dt", "0.0015"],
          "whole 1 ms cycles"),
-        (["--sim", "franka"], "--sim franka runs at a Panda's 1 kHz cycle"),
+        (["--sim", "franka", "--dt", "0.0015"], "--sim franka runs a Panda's 1 kHz cycles"),
         (["--virtual-ball"], "needs --robot-ip"),
         (["--robot-ip", "a", "b", "--i-have-cleared-the-workspace"],
          "--robot-ip needs --robot-model: fr3"),

@@ -64,6 +64,15 @@ def play_margin(velocity: NDArray[np.float64], dt: float) -> float:
     return float(np.max(velocity)) * (LEAD + 2.0 * dt)
 
 
+def ramp_setpoint(
+    stamp: float, previous: NDArray[np.float64], q_dot: NDArray[np.float64], dt: float
+) -> Setpoint:
+    """A setter tick's setpoint for one arm: from the arm's clock ``stamp`` (s, the state the
+    tick read) the ramp from the tick's previous command ``previous`` to its new one ``q_dot``
+    (7,) rad/s over the setter's period ``dt`` (s)."""
+    return Setpoint(stamp, np.array(previous, dtype=float), (q_dot - previous) / dt)
+
+
 class RunInterruptedError(WbcError):
     """Ctrl-C (SIGINT) or SIGTERM reached the main process: ``name`` says which."""
 
@@ -215,10 +224,9 @@ class PairWorld:
             time.sleep(self.stall[1])
             self.stall = None
         q_dot = np.asarray(q_dot, dtype=float)
-        ramp = (q_dot - self._previous) / self.dt
         for i, stamp in enumerate(stamps):
             joints = slice(7 * i, 7 * i + 7)
-            self.pair.write(i, Setpoint(stamp, self._previous[joints], ramp[joints]))
+            self.pair.write(i, ramp_setpoint(stamp, self._previous[joints], q_dot[joints], self.dt))
         self._previous = q_dot.copy()
         while True:
             self.pair.check_alive()

@@ -1,11 +1,12 @@
-"""Two MuJoCo Pandas that answer libfranka's calls, so that :class:`~experiments.franka.driver.
-FrankaPair` runs its whole code path on them (network excepted).
+"""Two MuJoCo Pandas that answer libfranka's calls, so that a real pair's arm cycles
+(:class:`~experiments.franka.lockstep_world.LockstepWorld`, ``--sim franka``) run on them in
+lockstep with the setter (network and time excepted).
 
 :class:`SimulatedPair` holds one :class:`~experiments.mujoco.world.MujocoWorld` (both arms, the
-paddle, the ball) and gives its :attr:`~SimulatedPair.bindings`: a ``Robot`` per arm, made from
-the address ``"left"`` or ``"right"``, with ``set_collision_behavior``, ``set_joint_impedance``,
-``automatic_error_recovery``, ``start_joint_velocity_control`` and ``stop``; its active control
-with ``readOnce()`` (a ``RobotState``-like object filled from MuJoCo, and a ``Duration``) and
+paddle, the ball) and its two :attr:`~SimulatedPair.arms`, left then right, each a libfranka
+``Robot`` with ``set_collision_behavior``, ``set_joint_impedance``,
+``automatic_error_recovery``, ``start_joint_velocity_control`` and ``stop``, and its active
+control with ``readOnce()`` (a ``RobotState``-like object filled from MuJoCo, and a ``Duration``) and
 ``writeOnce(JointVelocities)``. ``JointVelocities``, ``ControllerMode`` and ``ControlException``
 are pylibfranka's own when it is installed.
 
@@ -23,7 +24,7 @@ written their command. Like a Panda, an arm fails its next ``readOnce`` with a
   cycles lost in a row (:meth:`SimulatedPair.lose_cycles`; the world holds the last command
   through a lost cycle, and the next ``Duration`` counts it).
 
-The arms' servo runs without its own low-pass: the driver applies libfranka's.
+The arms' servo runs without its own low-pass: the arm cycle applies libfranka's.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ from robots.panda_limits import PANDA_JOINT_LIMITS
 from .arm_state import ARMS
 from .panda import CYCLE, MAX_MISSED_CYCLES
 
-try:  # the driver's own classes when pylibfranka is installed
+try:  # pylibfranka's own classes when it is installed
     from pylibfranka import ControlException, ControllerMode, JointVelocities
 except ImportError:  # pragma: no cover - exercised only without the franka extra
 
@@ -155,7 +156,7 @@ class SimulatedArm:
         self.error = None
 
     def start_joint_velocity_control(self, mode: Any) -> SimulatedArm:
-        """Start a joint velocity motion (joint impedance only, as the driver asks)."""
+        """Start a joint velocity motion (joint impedance only, as the arm cycles ask)."""
         if mode != ControllerMode.JointImpedance:
             raise ControlException("the simulated arms run the joint impedance controller only")
         if self.error is not None:
@@ -196,23 +197,6 @@ class SimulatedArm:
         self.pair.written(self.arm, dq)
 
 
-class SimulatedBindings:
-    """The pylibfranka names the driver uses, bound to one :class:`SimulatedPair`."""
-
-    JointVelocities = JointVelocities
-    ControllerMode = ControllerMode
-    ControlException = ControlException
-
-    def __init__(self, pair: SimulatedPair) -> None:
-        self._pair = pair
-
-    def Robot(self, address: str) -> SimulatedArm:  # noqa: N802 (pylibfranka's name)
-        """The arm at ``address``: ``"left"`` or ``"right"``."""
-        if address not in ARMS:
-            raise ScenarioError(f"the simulated arms are at 'left' and 'right', got {address!r}")
-        return self._pair.arms[ARMS.index(address)]
-
-
 class SimulatedPair:
     """Both simulated arms in one MuJoCo world (module docstring). ``world`` must run at the
     Panda's cycle, without the servo's own low-pass, with a reflex monitor."""
@@ -221,10 +205,9 @@ class SimulatedPair:
         if abs(world.dt - CYCLE) > 1e-12:
             raise ScenarioError(f"the simulated Pandas run at {CYCLE:g} s cycles, got {world.dt}")
         if world.servo_settings.cutoff is not None:
-            raise ScenarioError("the simulated Pandas' servo has no low-pass: the driver has it")
+            raise ScenarioError("the simulated Pandas' servo has no low-pass: the arm cycle has it")
         self.world = world
         self.arms = (SimulatedArm(self, 0), SimulatedArm(self, 1))
-        self.bindings = SimulatedBindings(self)
         self.time = 0.0
         self.last_step = WorldStep()
         self._pending: list[NDArray[np.float64] | None] = [None, None]

@@ -2,8 +2,8 @@
 
 ``--sim kinematic`` (the default) is :class:`~experiments.setter.world.KinematicWorld`;
 ``--sim mujoco`` is :class:`~experiments.mujoco.world.MujocoWorld`; ``--sim franka`` is the same
-MuJoCo arms behind libfranka's calls, driven by the Franka driver
-(:class:`~experiments.franka.driver_world.DriverWorld`). :func:`signal_summary`
+MuJoCo arms behind libfranka's calls, each driven by a real pair's arm cycle
+(:class:`~experiments.franka.lockstep_world.LockstepWorld`). :func:`signal_summary`
 turns the MuJoCo signals of an episode's log into the summary's statistics.
 """
 
@@ -50,8 +50,12 @@ def sim_refusal(
     """
     if sim == "kinematic":
         return None
-    if sim == "franka" and not math.isclose(dt, 0.001, rel_tol=1e-9):
-        return f"--sim franka runs at a Panda's 1 kHz cycle: it needs --dt 0.001, got {dt:g} s"
+    cycles = dt / 0.001
+    if sim == "franka" and not (round(cycles) >= 1 and math.isclose(cycles, round(cycles))):
+        return (
+            f"--sim franka runs a Panda's 1 kHz cycles: it needs a --dt of whole 1 ms cycles, "
+            f"got {dt:g} s"
+        )
     needed = {"solver": ("qp", solver), "limits": ("panda", limits)}
     wrong = {flag: pair for flag, pair in needed.items() if pair[0] != pair[1]}
     if wrong:  # only the flags that are wrong: a script without --solver is never told to pass it
@@ -130,20 +134,11 @@ def make_simulator(
     ball_world: BallWorld,
     dt: float,
     options: SimOptions | None = None,
-    robot_addresses: Sequence[str] | None = None,
 ) -> World | None:
     """The world of ``sim`` for the setter's ``ball_world``, with the world's own ``options``
     (its restitution, if given, replaces the setter's model in the world). None: the episode's
-    default world (``kinematic`` with the setter's restitution). ``robot_addresses`` (left,
-    right): two real Pandas through libfranka instead of any simulator."""
+    default world (``kinematic`` with the setter's restitution)."""
     options = options or SimOptions()
-    if robot_addresses is not None:
-        from experiments.franka.driver import DriverSettings, FrankaPair
-        from experiments.franka.driver_world import DriverWorld
-
-        thresholds = options.thresholds or CollisionThresholds()
-        settings = DriverSettings(thresholds.joint, thresholds.cartesian)
-        return DriverWorld(FrankaPair.connect(tuple(robot_addresses), None, settings))
     if options.restitution is not None:
         ball_world = dataclasses.replace(ball_world, restitution=options.restitution)
     if sim == "kinematic":
@@ -157,18 +152,18 @@ def make_simulator(
 
     if sim == "mujoco":
         return MujocoWorld(robot, ball_world, dt, options=options)
-    from experiments.franka.driver import DriverSettings, FrankaPair
-    from experiments.franka.driver_world import DriverWorld
+    from experiments.franka.backend import ArmConfiguration
+    from experiments.franka.lockstep_world import LockstepWorld
+    from experiments.franka.panda import CYCLE, FRANKA_STIFFNESS
     from experiments.franka.sim_arms import SimulatedPair
 
-    if options.thresholds is None:  # a Panda always has a reflex: the driver sets it
+    if options.thresholds is None:  # a Panda always has a reflex: the arms are given one
         options = dataclasses.replace(options, thresholds=CollisionThresholds())
-    unfiltered = ServoSettings(cutoff=None)  # the driver applies libfranka's low-pass
-    arms = SimulatedPair(MujocoWorld(robot, ball_world, dt, unfiltered, options=options))
     thresholds = options.thresholds or CollisionThresholds()
-    settings = DriverSettings(thresholds.joint, thresholds.cartesian)
-    driver = FrankaPair.connect(("left", "right"), arms.bindings, settings)
-    return DriverWorld(driver, arms)
+    unfiltered = ServoSettings(cutoff=None)  # the arm cycle applies libfranka's low-pass
+    arms = SimulatedPair(MujocoWorld(robot, ball_world, CYCLE, unfiltered, options=options))
+    configuration = ArmConfiguration(thresholds.joint, thresholds.cartesian, FRANKA_STIFFNESS)
+    return LockstepWorld(arms, dt, configuration)
 
 
 def _quantiles(values: NDArray[np.float64]) -> dict[str, float | None]:
