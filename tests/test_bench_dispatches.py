@@ -24,26 +24,23 @@ from wbc.validation import finite_vector
 TICKS = 10
 ROOT = Path(__file__).resolve().parent.parent
 
-#: The solver tail in one compiled call: the start point, the band gate, every level's descent,
-#: the norms and the command's finite check (before it: start_point, gate_step, descend and
-#: finite_vector, four dispatches).
+#: The limits' table and the solver tail in one compiled call: the box, the start point, the
+#: band gate, every level's descent, the norms and the command's finite check (before it:
+#: motion_box, start_point, gate_step, descend and finite_vector, five dispatches).
 TAIL = {"wbc.solver.tick.solve_tick"}
 #: The compiled entries a quiet tick dispatches, each once.
 QUIET_SETTER = TAIL | {
     "wbc.constraints.kernels.moved_pairs",
-    "wbc.limits.motion_kernels.motion_box",
     "wbc.tasks.kernels.normal_terms",
     "wbc.tasks.kernels.position_terms",
     "wbc.tasks.kernels.relative_pose_terms",
     "wbc.validation.all_finite",
 }
 README = TAIL | {
-    "wbc.limits.motion_kernels.motion_box",
     "wbc.tasks.kernels.frame_terms",
     "wbc.validation.all_finite",
 }
 REACH = TAIL | {
-    "wbc.limits.motion_kernels.motion_box",
     "wbc.tasks.kernels.orientation_terms",
     "wbc.tasks.kernels.position_terms",
     "wbc.validation.all_finite",

@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbc.limits.kernels import position_box
 from wbc.solver.descent import descend_levels
 from wbc.solver.kernels import (
     Box,
@@ -160,18 +159,6 @@ def test_finite_vector(value):
     vector[3] = value
     assert finite_vector(vector) == np.isfinite(value)
     assert finite_vector(vector[::2]) is True  # strided views too (index 3 skipped)
-
-
-def test_position_box_is_the_step_to_each_limit(rng):
-    n = 9
-    position = rng.normal(size=n)
-    q_min, q_max = -1.0 + 0.3 * rng.normal(size=n), 1.0 + 0.3 * rng.normal(size=n)
-    q_min[0], q_max[1] = -np.inf, np.inf
-    dt = 0.01
-    q_index = np.arange(n, dtype=np.int64)[::-1].copy()
-    lower, upper = position_box(position[::-1].copy(), q_index, q_min, q_max, dt)
-    np.testing.assert_array_equal(lower, (q_min - position) / dt)
-    np.testing.assert_array_equal(upper, (q_max - position) / dt)
 
 
 @pytest.mark.parametrize(

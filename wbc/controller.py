@@ -4,8 +4,10 @@ One tick (:meth:`Controller.compute_velocity`), each step in its own module:
 
 1. the caller has run :meth:`Configuration.update` (the kinematics, once);
 2. the tasks' Jacobians and desired velocities are stacked per level (:mod:`wbc.stack`);
-3. the limits' boxes are intersected (:mod:`wbc.limits`);
-4. the levels are solved in priority order (:mod:`wbc.solver`);
+3. the limits' Python pre-pass fills the rows of its table that are Python's (a user's limit,
+   non-vector joints: :class:`~wbc.limits.LimitTable`);
+4. in one compiled call, the limits' table is evaluated into the box and the levels are solved
+   in priority order (:mod:`wbc.solver`);
 5. the command is made safe and remembered (:class:`~wbc.limits.CommandHistory`), and
    returned with its diagnostics as a :class:`TickResult`.
 """
@@ -25,7 +27,7 @@ from .arguments import checked_arguments
 from .configuration import Configuration
 from .exceptions import InvalidArgumentError, SolverError, UnknownNameError
 from .gates import BandGate
-from .limits import CommandHistory, Limit, default_limits, intersect
+from .limits import CommandHistory, Limit, LimitTable, default_limits
 from .solver import (
     Box,
     LexicographicResult,
@@ -220,6 +222,7 @@ class Controller:
                 "inequality constraints"
             )
         self.history = CommandHistory(config.nv)
+        self._limit_table = LimitTable(self.limits, config.nv)
 
     @property
     def band_gate(self) -> BandGate | None:
@@ -247,8 +250,11 @@ class Controller:
         start = time.perf_counter()
         problem = self._assembly.assemble(config, dt)
         assembled = time.perf_counter()
-        bounds = self.bounds(config, dt) if self._qp is not None else None
-        solution = self._solve(problem, bounds, dt)
+        bounds = None
+        if self._qp is not None:
+            self._limit_table.prepare(config, dt, self.history)
+            bounds = Box(np.empty(self.nv), np.empty(self.nv))  # the compiled call writes it
+        solution = self._solve(problem, bounds, dt, config)
         solved = time.perf_counter()
         q_dot, fallback = self._command(solution, bounds)
         self.history.record(q_dot, dt)
@@ -260,16 +266,22 @@ class Controller:
         return TickResult(q_dot, solution, self._assembly.names, problem, bounds, fallback, timings)
 
     def bounds(self, config: Configuration, dt: float) -> Box:
-        """The intersection of the limits' boxes for a step of ``dt`` s from ``config``."""
-        return intersect([limit.bounds(config, dt, self.history) for limit in self.limits], self.nv)
+        """The intersection of the limits' boxes for a step of ``dt`` s from ``config``: the
+        limits' table, as a tick evaluates it (:class:`~wbc.limits.LimitTable`)."""
+        return self._limit_table.bounds(config, dt, self.history)
 
-    def _solve(self, problem: StackedLevels, bounds: Box | None, dt: float) -> LexicographicResult:
+    def _solve(
+        self, problem: StackedLevels, bounds: Box | None, dt: float, config: Configuration
+    ) -> LexicographicResult:
+        """The levels solved; with the ``"qp"`` solver the limits' table (its pre-pass done)
+        is evaluated into ``bounds`` in the same compiled call."""
         if self._qp is None or bounds is None:
             return solve_nullspace_stacked(problem, self.damping)
+        limits = self._limit_table.kernel_arguments(config, dt, self.history)
         if self._gate is None:
-            return self._qp.solve_stacked(problem, bounds)
+            return self._qp.solve_stacked(problem, bounds, limits=limits)
         state, bands = self._gate.prepare(len(problem.layout))
-        return self._qp.solve_gated(problem, bounds, state, bands, self._gate.band, dt)
+        return self._qp.solve_gated(problem, bounds, state, bands, self._gate.band, dt, limits)
 
     def _command(
         self, solution: LexicographicResult, bounds: Box | None

@@ -1,7 +1,8 @@
 """Limits: boxes on the next joint-velocity command, one :class:`Limit` per kind.
 
-The controller intersects the boxes (:class:`Box`) of its limits in priority order (:func:`intersect`); the
-built-in limits are :class:`VelocityLimit` and :class:`PositionLimit` (in that order by
+The controller intersects the boxes (:class:`Box`) of its limits in priority order, as one table
+(:class:`LimitTable`: rows of a compiled kernel, a user's limit filled in by a Python pre-pass;
+:func:`intersect` for boxes at hand); the built-in limits are :class:`VelocityLimit` and :class:`PositionLimit` (in that order by
 default: a joint outside its position range comes back at most at its velocity limit), and
 :class:`MotionLimit` (position, velocity, acceleration and jerk with braking: replaces both for
 a robot with acceleration and jerk limits, such as a Panda; optionally under a position-based
@@ -15,11 +16,12 @@ import pinocchio as pin
 
 from .check import CommandCheck, KinematicLimits, Violation, check_commands
 from .envelope import EnvelopeJoint, VelocityEnvelope, published_envelope
-from .limit import Box, CommandHistory, Limit, VelocityBounds, intersect
+from .limit import Box, CommandHistory, Limit, VelocityBounds
 from .makers import FR3, PANDA, UR5E, PublishedTable
 from .motion import MotionLimit
 from .position import PositionLimit
 from .published import JointLimit, published_limits, published_motion_limit
+from .table import LimitTable, TabulatedLimit, TableRow, intersect
 from .velocity import VelocityLimit
 
 
@@ -39,9 +41,12 @@ __all__ = [
     "JointLimit",
     "KinematicLimits",
     "Limit",
+    "LimitTable",
     "MotionLimit",
     "PositionLimit",
     "PublishedTable",
+    "TableRow",
+    "TabulatedLimit",
     "VelocityBounds",
     "VelocityEnvelope",
     "VelocityLimit",

@@ -2,7 +2,7 @@
 
 A control tick asks every limit of the controller for a box ``lower <= q_dot <= upper`` on the
 joint velocity it is about to command (shape ``(nv,)``, rad/s or m/s) and intersects them (see
-:func:`intersect`), a :class:`~wbc.solver.kernels.Box` (``wbc.Box``), the one box type the
+:func:`~wbc.limits.table.intersect`, the limits' table), a :class:`~wbc.solver.kernels.Box` (``wbc.Box``), the one box type the
 solver reads too. A limit sees the configuration, the step ``dt`` and the
 :class:`CommandHistory`: what the controller commanded before (so acceleration and jerk limits
 can bound the change of the command).
@@ -17,9 +17,7 @@ from numpy.typing import NDArray
 
 from ..arguments import checked_arguments
 from ..configuration import Configuration
-from ..exceptions import InvalidArgumentError
 from ..solver.kernels import Box
-from .kernels import intersect_boxes
 
 #: The former name of :class:`~wbc.solver.kernels.Box` (the same class).
 VelocityBounds = Box
@@ -72,25 +70,3 @@ class Limit(Protocol):
     def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> Box:
         """The box for a step of ``dt`` seconds (s) from ``config`` after ``history``."""
         ...
-
-
-def intersect(boxes: list[Box], nv: int) -> Box:
-    """The intersection of the boxes in priority order, never empty.
-
-    Each box is projected into the intersection of the boxes before it: where two limits
-    disagree (no common velocity for a joint), the earlier limit wins and the later one is met
-    as closely as the earlier allows. Without boxes, the unbounded box of size ``nv``.
-    """
-    if not boxes:
-        return Box(np.full(nv, -np.inf), np.full(nv, np.inf))
-    for box in boxes:
-        if box.lower.shape != (nv,) or box.upper.shape != (nv,):
-            raise InvalidArgumentError(
-                f"a limit's box must have shape ({nv},), got {box.lower.shape} and "
-                f"{box.upper.shape}"
-            )
-    lower = boxes[0].lower
-    upper = boxes[0].upper
-    for box in boxes[1:]:
-        lower, upper = intersect_boxes(lower, upper, box.lower, box.upper)
-    return Box(lower, upper)

@@ -29,9 +29,11 @@ from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector, as_nonnegative, as_positive
 from .check import CommandCheck, KinematicLimits, check_commands
 from .envelope import VelocityEnvelope
-from .limit import Box, CommandHistory
-from .motion_kernels import braking_commands, motion_box, state_excess
+from .boxes import LimitKind
+from .limit import CommandHistory
+from .motion_kernels import braking_commands, state_excess
 from .position import scalar_joint_indices
+from .table import TableRow, TabulatedLimit
 
 
 def _per_coordinate(value: ArrayLike, nv: int, name: str, allow_inf: bool) -> NDArray[np.float64]:
@@ -73,7 +75,7 @@ def stopping_distance_bound(
     return peak**2 / (2.0 * acceleration) + 2.0 * acceleration * peak / jerk
 
 
-class MotionLimit:
+class MotionLimit(TabulatedLimit):
     """Position, velocity, acceleration and jerk limits with braking-aware positions.
 
     The box of a tick keeps the next state in the admitted set (module docstring); it replaces
@@ -200,14 +202,13 @@ class MotionLimit:
         rows = self._envelope
         return VelocityEnvelope.of(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3])
 
-    def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> Box:
-        """The viable box (nv,) for a step of ``dt`` s from ``config`` after ``history``."""
-        return Box(
-            *motion_box(
-                config.q, self._q_index, history.velocity, history.acceleration, dt,
-                self._q_min, self._q_max, self._v_max, self._a_max, self._j_max, self._envelope,
-            )
-        )  # fmt: skip
+    def table_rows(self) -> tuple[TableRow, ...]:
+        """One motion row (:mod:`~wbc.limits.boxes`): the viable box (nv,) of a tick from the
+        joint positions, the last command and its rate, under the admitted limits and envelope."""
+        rows = self._envelope
+        block = [self._q_index.astype(np.float64), self._q_min, self._q_max, self._v_max,
+                 self._a_max, self._j_max, rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3]]  # fmt: skip
+        return (TableRow(LimitKind.MOTION, np.concatenate(block)),)
 
     def braking_command(
         self, config: Configuration, dt: float, history: CommandHistory, snap: float = 1e-12

@@ -150,46 +150,32 @@ def largest_command(
 
 
 @njit(cache=True)
-def motion_box(
-    q: Vector, q_index: NDArray[np.int64], velocity: Vector, acceleration: Vector, dt: float,
-    q_min: Vector, q_max: Vector, v_max: Vector, a_max: Vector, j_max: Vector,
-    envelope: NDArray[np.float64],
-) -> tuple[Vector, Vector]:  # fmt: skip
-    """The box ``lower <= u <= upper`` (nv,) of commands leading to admitted states.
+def motion_interval(
+    p: float, v: float, a: float, dt: float,
+    q_min: float, q_max: float, v_max: float, a_max: float, j_max: float,
+    up_side: Vector, down_side: Vector,
+) -> tuple[float, float]:  # fmt: skip
+    """One joint's box ``(low, high)`` (rad/s) of commands leading to admitted states.
 
-    Per joint: the acceleration/jerk interval ``[b_lo, b_hi]``, cut above by the upper-side
-    conditions and below by their mirror image. From an admitted state ``lower <= upper`` (see
-    the docs); from any other state the box is still a point or an interval (best effort).
-    ``envelope`` (nv, 4): per joint the position-based velocity envelope's lower and upper
-    reference positions, offset and deceleration (references -inf / inf: none).
+    The acceleration/jerk interval ``[b_lo, b_hi]``, cut above by the upper-side conditions and
+    below by their mirror image. From an admitted state ``low <= high`` (see the docs); from any
+    other state the box is still a point or an interval (best effort). ``up_side`` and
+    ``down_side`` (3,): the position-based velocity envelope of each side as
+    :func:`upper_excess` reads it, ``(q_ref, offset, deceleration)``, the lower side mirrored
+    (``-q_lower``; ``q_ref = inf``: none). The limits' table
+    (:func:`~wbc.limits.boxes.limit_boxes`) calls it for every joint of a motion row.
     """
-    n = q_index.shape[0]
-    lower = np.empty(n)
-    upper = np.empty(n)
-    up_side = np.empty(3)
-    down_side = np.empty(3)
-    for i in range(n):
-        up_side[0], down_side[0] = envelope[i, 1], -envelope[i, 0]
-        up_side[1] = down_side[1] = envelope[i, 2]
-        up_side[2] = down_side[2] = envelope[i, 3]
-        p = q[q_index[i]]
-        v = velocity[i]
-        a = acceleration[i]
-        c = j_max[i] * dt
-        b_lo = v + dt * max(a - c, -a_max[i])  # the hardest braking's first command
-        b_hi = v + dt * min(a + c, a_max[i])
-        if b_lo > b_hi:  # |a| > a_max + c: only outside the admitted set
-            b_lo = b_hi = (v + dt * a_max[i]) if a > 0.0 else (v - dt * a_max[i])
-        high = largest_command(p, v, b_lo, b_hi, dt, q_max[i], v_max[i], a_max[i], c, up_side)
-        low = -largest_command(
-            -p, -v, -b_hi, -b_lo, dt, -q_min[i], v_max[i], a_max[i], c, down_side
-        )
-        if low <= high:
-            lower[i] = low
-            upper[i] = high
-        else:  # only outside the admitted set
-            lower[i] = upper[i] = 0.5 * (low + high)
-    return lower, upper
+    c = j_max * dt
+    b_lo = v + dt * max(a - c, -a_max)  # the hardest braking's first command
+    b_hi = v + dt * min(a + c, a_max)
+    if b_lo > b_hi:  # |a| > a_max + c: only outside the admitted set
+        b_lo = b_hi = (v + dt * a_max) if a > 0.0 else (v - dt * a_max)
+    high = largest_command(p, v, b_lo, b_hi, dt, q_max, v_max, a_max, c, up_side)
+    low = -largest_command(-p, -v, -b_hi, -b_lo, dt, -q_min, v_max, a_max, c, down_side)
+    if low <= high:
+        return low, high
+    middle = 0.5 * (low + high)  # only outside the admitted set
+    return middle, middle
 
 
 @njit(cache=True)
@@ -199,7 +185,9 @@ def state_excess(
     envelope: NDArray[np.float64],
 ) -> Vector:  # fmt: skip
     """Per joint (nv,): the largest excess over the admitted set's conditions, each divided by
-    ``1 + |limit|`` (<= 0: admitted); ``envelope`` (nv, 4) as for :func:`motion_box`."""
+    ``1 + |limit|`` (<= 0: admitted); ``envelope`` (nv, 4): per joint the position-based
+    velocity envelope's lower and upper reference positions, offset and deceleration
+    (references -inf / inf: none)."""
     n = q_index.shape[0]
     out = np.empty(n)
     for i in range(n):

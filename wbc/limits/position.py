@@ -9,6 +9,7 @@ spherical and continuous joints) have no position limits and stay unbounded.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -19,8 +20,9 @@ from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector, as_nonnegative
-from .kernels import position_box
-from .limit import Box, CommandHistory
+from .boxes import LimitKind
+from .limit import CommandHistory
+from .table import TableRow, TabulatedLimit
 
 #: Joints whose first ``q`` coordinates are a translation moved by their first ``v`` coordinates.
 TRANSLATION_JOINTS = {"JointModelFreeFlyer": 3, "JointModelPlanar": 2, "JointModelTranslation": 3}
@@ -115,7 +117,7 @@ def _finite_or_infinite(limit: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.where(np.abs(limit) >= np.finfo(float).max, np.copysign(np.inf, limit), limit)
 
 
-class PositionLimit:
+class PositionLimit(TabulatedLimit):
     """Keep every bounded joint inside ``[q_min, q_max]`` after one forward-Euler step.
 
     What is bounded, per velocity coordinate:
@@ -191,15 +193,35 @@ class PositionLimit:
             )
         self.q_min.setflags(write=False)
         self.q_max.setflags(write=False)
-        # The scalar kernel sees the translations as unbounded; bounds() boxes them after it.
+        # The position row sees the translations as unbounded; the box row after it bounds them.
         self._scalar_min = np.where(self._scalar, self.q_min, -np.inf)
         self._scalar_max = np.where(self._scalar, self.q_max, np.inf)
 
-    def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> Box:
-        """``(q_min - q) / dt <= q_dot <= (q_max - q) / dt`` on the scalar joints (nv,), and
-        the box of :func:`translation_box` on the translations' velocity coordinates."""
+    def table_rows(self) -> tuple[TableRow, ...]:
+        """A position row: ``(q_min - q) / dt <= q_dot <= (q_max - q) / dt`` on the scalar
+        joints (nv,); with translations, a box row after it that :meth:`fill` writes."""
+        position = TableRow(
+            LimitKind.POSITION,
+            np.concatenate([self._q_index.astype(np.float64), self._scalar_min, self._scalar_max]),
+        )
+        if not self._translations:
+            return (position,)
+        nv = self._q_index.shape[0]
+        unbounded = np.concatenate([np.full(nv, -np.inf), np.full(nv, np.inf)])
+        return position, TableRow(LimitKind.BOX, unbounded, filled=True)
+
+    def fill(
+        self,
+        config: Configuration,
+        dt: float,
+        history: CommandHistory,
+        blocks: Sequence[NDArray[np.float64]],
+    ) -> None:
+        """The box of :func:`translation_box` on the translations' velocity coordinates, into
+        the box row's block (the other coordinates stay unbounded)."""
         q = config.q
-        lower, upper = position_box(q, self._q_index, self._scalar_min, self._scalar_max, dt)
+        nv = self._q_index.shape[0]
+        lower, upper = blocks[1][:nv], blocks[1][nv:]
         for joint in self._translations:
             v = slice(joint.v_first, joint.v_first + joint.size)
             position = q[joint.q_first : joint.q_first + joint.size]
@@ -208,7 +230,6 @@ class PositionLimit:
                 (self.q_min[v] - position) / dt,
                 (self.q_max[v] - position) / dt,
             )
-        return Box(lower, upper)
 
     def joint_positions(self, q: ArrayLike) -> NDArray[np.float64]:
         """The position of every velocity coordinate's joint (nv,), rad or m: for a

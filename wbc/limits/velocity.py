@@ -7,12 +7,12 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ..arguments import checked_arguments
-from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
-from .limit import Box, CommandHistory
+from .boxes import LimitKind
+from .table import TableRow, TabulatedLimit
 
 
-class VelocityLimit:
+class VelocityLimit(TabulatedLimit):
     """``-velocity_limit <= q_dot <= velocity_limit``.
 
     Parameters
@@ -41,14 +41,12 @@ class VelocityLimit:
                 )
         limit.setflags(write=False)
         self._limit = limit
-        self._lower = -limit
-        self._lower.setflags(write=False)
 
     @property
     def velocity_limit(self) -> NDArray[np.float64]:
         """Velocity limit of every joint (nv,), rad/s or m/s; ``inf`` where none (read-only)."""
         return self._limit
 
-    def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> Box:
-        """The constant box ``[-velocity_limit, velocity_limit]`` (nv,)."""
-        return Box(self._lower, self._limit)
+    def table_rows(self) -> tuple[TableRow, ...]:
+        """One box row: the constant box ``[-velocity_limit, velocity_limit]`` (nv,)."""
+        return (TableRow(LimitKind.BOX, np.concatenate([-self._limit, self._limit])),)

@@ -33,11 +33,13 @@ from .tolerances import RANK_ATOL, RANK_RTOL
 
 class TickCall(NamedTuple):
     """A tick's arguments of :func:`~wbc.solver.tick.solve_tick` that every call of it shares:
-    the stack, the box and the tolerances as plain tuples, the gate, the ``memory`` tuple
+    the stack, the box, the limits' table (evaluated by the first call only) and the
+    tolerances as plain tuples, the gate, the ``memory`` tuple
     (the tick's record and command first) and the buffers they come from."""
 
     stack: tuple[Any, ...]
     box: tuple[NDArray[np.float64], NDArray[np.float64]]
+    limits: tuple[Any, ...]
     tolerances: tuple[Any, ...]
     gate: tuple[NDArray[np.float64], float, float, bool]
     memory: tuple[NDArray[Any], ...]
@@ -74,7 +76,7 @@ class HandedBack:
         level the descent could not solve by the backend (or by least squares when nothing
         bounds it), the call resumed after it; when a level fails, the later ones are not
         attempted; ``shares``: the compiled calls' ``(first, last, share)`` so far."""
-        stack, kernel_box, tolerances, gate, memory, buffers = call
+        stack, kernel_box, limits, tolerances, gate, memory, buffers = call
         box = Box(*kernel_box)
         record, command = memory[0], memory[1]
         n = problem.n
@@ -131,8 +133,8 @@ class HandedBack:
             if compiled and slot < levels:
                 start = time.perf_counter()
                 code, reached, held_count, identity, _ = solve_tick(
-                    stack, kernel_box, tolerances, buffers.kernel_held, buffers.kernel_outputs,
-                    gate, memory, slot, x,
+                    stack, kernel_box, limits, tolerances, buffers.kernel_held,
+                    buffers.kernel_outputs, gate, memory, slot, x,
                     buffers.identity if basis is None else basis, basis is None, held_count,
                     True,
                 )  # fmt: skip
@@ -148,8 +150,8 @@ class HandedBack:
                 basis = _basis_before(buffers, record, slot, identity)
         # every level done here (or a level failed): the norms, the record and the finite check
         code, _, _, _, _ = solve_tick(
-            stack, kernel_box, tolerances, buffers.kernel_held, buffers.kernel_outputs, gate,
-            memory, levels, x,
+            stack, kernel_box, limits, tolerances, buffers.kernel_held, buffers.kernel_outputs,
+            gate, memory, levels, x,
             buffers.identity, True, held_count, True,
         )  # fmt: skip
         return LexicographicResult.recorded(

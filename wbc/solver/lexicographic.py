@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -48,6 +49,17 @@ from .tick import (
 #: The gate argument of :func:`~wbc.solver.tick.solve_tick` when no gate steps: its state is
 #: never read (``on`` is False).
 _NO_GATE_STATE = np.zeros((5, 0))
+
+
+def _no_limits() -> tuple[object, ...]:
+    """The ``limits`` argument of :func:`~wbc.solver.tick.solve_tick` when the box is given
+    (``on`` False), typed as a controller's (a read-only ``q``: one compiled signature)."""
+    q = np.zeros(0)
+    q.setflags(write=False)
+    return (np.zeros((0, 2), dtype=np.int64), np.zeros(0), q, np.zeros(0), np.zeros(0), 0.0, False)
+
+
+_NO_LIMITS = _no_limits()
 
 
 class LexicographicSolver:
@@ -110,6 +122,7 @@ class LexicographicSolver:
         problem: StackedLevels,
         box: Box,
         singularity_bands: NDArray[np.float64] | None = None,
+        limits: tuple[Any, ...] | None = None,
     ) -> LexicographicResult:
         """Solve validated levels in ``box`` (:class:`~wbc.solver.kernels.Box`, checked here:
         shape ``(n,)``, no NaN, ``lower <= upper``; else :class:`~wbc.exceptions.InvalidArgumentError`).
@@ -117,12 +130,17 @@ class LexicographicSolver:
         ``singularity_bands`` (p,), each in ``[0, 1)``: this call's band of every level in
         place of the solver's ``singularity_band``.
 
+        ``limits``: a limits' table (:meth:`~wbc.limits.table.LimitTable.kernel_arguments`),
+        evaluated in the same compiled call into ``box``'s arrays (float64, shape ``(n,)``,
+        written), then checked as a given box is.
+
         A level whose QP fails stops the descent: ``x`` is then the higher levels' solution and
         the failed level reports :attr:`~LevelStatus.FAILED`, the later ones
         :attr:`~LevelStatus.NOT_ATTEMPTED`.
         """
         bands = self._level_bands(len(problem.layout), singularity_bands)
-        return self._solve(problem, box, bands, (_NO_GATE_STATE, 0.0, 0.0, False))
+        gate = (_NO_GATE_STATE, 0.0, 0.0, False)
+        return self._solve(problem, box, bands, gate, _NO_LIMITS if limits is None else limits)
 
     def solve_gated(
         self,
@@ -132,12 +150,15 @@ class LexicographicSolver:
         bands: NDArray[np.float64],
         band: float,
         dt: float,
+        limits: tuple[Any, ...] | None = None,
     ) -> LexicographicResult:
         """:meth:`solve_stacked` with every level's band set by a band gate in the same
         compiled call (:func:`wbc.gates.gate_step`): ``state`` (5, p) the gate's state and
         ``bands`` (p,) where its bands go, ``band`` its widest band, ``dt`` (s) the step; the
-        state records the residuals when every level is done (:class:`~wbc.gates.BandGate`)."""
-        return self._solve(problem, box, bands, (state, band, dt, True))
+        state records the residuals when every level is done (:class:`~wbc.gates.BandGate`);
+        ``limits`` as for :meth:`solve_stacked`."""
+        gate = (state, band, dt, True)
+        return self._solve(problem, box, bands, gate, _NO_LIMITS if limits is None else limits)
 
     def _solve(
         self,
@@ -145,6 +166,7 @@ class LexicographicSolver:
         box: Box,
         bands: NDArray[np.float64],
         gate: tuple[NDArray[np.float64], float, float, bool],
+        limits: tuple[Any, ...],
     ) -> LexicographicResult:
         """The tick in one compiled call (:func:`~wbc.solver.tick.solve_tick`), resumed after
         each level the backend solves (:class:`~wbc.solver.handed_back.HandedBack`)."""
@@ -154,6 +176,10 @@ class LexicographicSolver:
             type(low) is np.ndarray and low.dtype == np.float64 and low.shape == (n,)
             and type(high) is np.ndarray and high.dtype == np.float64 and high.shape == (n,)
         ):  # fmt: skip
+            if limits[6]:
+                raise InvalidArgumentError(
+                    f"with limits, the box must be two float64 arrays of shape ({n},) to write"
+                )
             low, high = box_start(box, n)[0]  # raises for a shape other than (n,)
         layout = problem.layout
         levels = len(layout.row_counts)
@@ -170,7 +196,7 @@ class LexicographicSolver:
         memory = (record, command, *buffers.memory_tail)
         start = time.perf_counter()
         code, slot, held_count, identity, n_bounded = solve_tick(
-            stack, (low, high), tolerances, buffers.kernel_held, buffers.kernel_outputs, gate,
+            stack, (low, high), limits, tolerances, buffers.kernel_held, buffers.kernel_outputs, gate,
             memory,
             0, command, buffers.identity, True, 0, self._closed_form,
         )  # fmt: skip
@@ -182,7 +208,7 @@ class LexicographicSolver:
             return LexicographicResult.recorded(
                 command, record, True, ((0, levels, share),), finite=code == TickCode.FINISHED
             )
-        call = TickCall(stack, (low, high), tolerances, gate, memory, buffers)
+        call = TickCall(stack, (low, high), limits, tolerances, gate, memory, buffers)
         return self._handed_back.resume(
             problem, call, slot, held_count, identity, n_bounded, [(0, slot, share)]
         )

@@ -3,7 +3,10 @@
 One call runs, on the buffers the solver allocated for the problem's shape
 (:mod:`wbc.solver._workspace`):
 
-1. the start point: the box checked (``lower <= upper``, no NaN) and ``clip(0, lower, upper)``;
+1. the box, when the caller gives the limits' table (:mod:`wbc.limits.table`): its rows
+   evaluated and intersected into the box's arrays (:func:`~wbc.limits.boxes.limit_boxes`);
+   then the start point: the box checked (``lower <= upper``, no NaN) and
+   ``clip(0, lower, upper)``;
 2. the band gate (:func:`wbc.gates.gate_step`), when the caller gives one: this tick's
    singularity band of every level, written into the bands the descent reads;
 3. every level's descent (:func:`~wbc.solver.descent.descend_levels`): closed form or the exact
@@ -26,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from ..gates import gate_step
+from ..limits.boxes import limit_boxes
 from .descent import descend_levels
 from .kernels import (
     Box,
@@ -67,6 +71,7 @@ class TickCode(IntEnum):
 def solve_tick(
     stack: tuple[Any, ...],
     box: tuple[Any, ...],
+    limits: tuple[Any, ...],
     tolerances: tuple[Any, ...],
     held: tuple[Any, ...],
     out: tuple[Any, ...],
@@ -85,6 +90,9 @@ def solve_tick(
     :class:`~wbc.solver.kernels.DescentOutputs` (plain tuples unbox several times faster than
     named ones).
 
+    ``limits``: ``(table (rows, 2), parameters, q (nq,), velocity (n,), acceleration (n,), dt,
+    on)`` of :meth:`~wbc.limits.table.LimitTable.kernel_arguments` (``on`` False: the box is
+    given; True: the first call writes it into ``box``).
     ``gate``: ``(state (5, p), band, dt, on)`` of :class:`~wbc.gates.BandGate` (``on`` False:
     no gate; the bands are the tolerances'). ``memory``: ``(record (p, 6), command (n,), start
     (n,), bounded (n,) bool, warm_x (p, n), warm (p,) int8, basis_out (n, n))``: this tick's
@@ -108,6 +116,8 @@ def solve_tick(
     for i in range(bounded.shape[0]):
         count += bounded[i]
     if level == 0:
+        if limits[6]:
+            limit_boxes(limits[0], limits[1], limits[2], limits[3], limits[4], limits[5], low, high)
         ordered, first, rows, count = start_point(low, high)
         if not ordered:
             return TickCode.EMPTY_BOX, 0, 0, True, 0
