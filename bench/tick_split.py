@@ -2,10 +2,13 @@
 
 The bench's 4-level dual-Panda stack (``bench/scenario.py``), with the model's limits at 500 Hz
 and with the Panda's motion limit at 1 kHz; the parts of :meth:`wbc.Controller.compute_velocity`
-are called one by one, as it calls them, and timed: the assembly, the limits' box, the solver
-(and of it the time inside its one compiled call, :func:`wbc.solver.tick.solve_tick`, measured
-by a wrapper; the rest is the solver's Python), and the tail (the command, the history, the
-per-level times). Medians over ``--ticks`` ticks after 200 warm-up ticks, in microseconds; on a
+are called one by one, as it calls them, and timed: the assembly, the limits' Python pre-pass
+(:meth:`wbc.limits.LimitTable.prepare` and the box's arrays; the table itself is evaluated inside
+the solver's compiled call), the solver (and of it the time inside its one compiled call,
+:func:`wbc.solver.tick.solve_tick`, measured by a wrapper; the rest is the solver's Python), and
+the tail (the command, the history, the per-level times). ``Controller.bounds`` (the pre-pass and
+the table's kernel in a call of its own, as a caller outside the tick gets the box) is timed
+after each tick. Medians over ``--ticks`` ticks after 200 warm-up ticks, in microseconds; on a
 shared machine read the shares, not the figures.
 """
 
@@ -21,9 +24,12 @@ import numpy as np
 import wbc.solver.lexicographic as lexicographic
 from bench.scenario import DT, dual_panda_case, make_wbc
 from robots.panda_limits import panda_motion_limit
-from wbc import Controller
+from wbc import Box, Controller
 
-PARTS = ("assembly", "bounds", "solver", "solver inside solve_tick", "solver Python", "tail")
+PARTS = (
+    "assembly", "bounds (pre-pass)", "solver", "solver inside solve_tick", "solver Python",
+    "tail", "Controller.bounds alone",
+)  # fmt: skip
 WARM = 200
 
 
@@ -58,22 +64,26 @@ def split(motion: bool, ticks: int) -> dict[str, float]:
             start = time.perf_counter()
             problem = controller._assembly.assemble(setup.config, dt)
             assembled = time.perf_counter()
-            bounds = controller.bounds(setup.config, dt)
+            if controller._limit_table.has_pre_pass:
+                controller._limit_table.prepare(setup.config, dt, controller.history)
+            bounds = Box(np.empty(controller.nv), np.empty(controller.nv))
             bounded = time.perf_counter()
             before = inside[0]
-            solution = controller._solve(problem, bounds, dt)
+            solution = controller._solve(problem, bounds, dt, setup.config)
             solved = time.perf_counter()
             q_dot, _ = controller._command(solution, bounds)
             controller.history.record(q_dot, dt)
             solution.solve_times  # noqa: B018 (the tick's per-level times, as the controller reads them)
             done = time.perf_counter()
+            controller.bounds(setup.config, dt)
+            alone = time.perf_counter() - done
             setup.q = setup.config.integrate(q_dot, dt)
             setup.t += dt
             if tick >= WARM:
                 compiled = inside[0] - before
                 rows.append(
                     (assembled - start, bounded - assembled, solved - bounded, compiled,
-                     solved - bounded - compiled, done - solved)
+                     solved - bounded - compiled, done - solved, alone)
                 )  # fmt: skip
     finally:
         lexicographic.solve_tick = entry

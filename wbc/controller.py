@@ -252,7 +252,8 @@ class Controller:
         assembled = time.perf_counter()
         bounds = None
         if self._qp is not None:
-            self._limit_table.prepare(config, dt, self.history)
+            if self._limit_table.has_pre_pass:
+                self._limit_table.prepare(config, dt, self.history)
             bounds = Box(np.empty(self.nv), np.empty(self.nv))  # the compiled call writes it
         solution = self._solve(problem, bounds, dt, config)
         solved = time.perf_counter()

@@ -21,7 +21,7 @@ from .makers import FR3, PANDA, UR5E, PublishedTable
 from .motion import MotionLimit
 from .position import PositionLimit
 from .published import JointLimit, published_limits, published_motion_limit
-from .table import LimitTable, TabulatedLimit, TableRow, intersect
+from .table import LimitTable, TableRow, TabulatedLimit, intersect
 from .velocity import VelocityLimit
 
 

@@ -27,9 +27,9 @@ from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector, as_nonnegative, as_positive
+from .boxes import LimitKind
 from .check import CommandCheck, KinematicLimits, check_commands
 from .envelope import VelocityEnvelope
-from .boxes import LimitKind
 from .limit import CommandHistory
 from .motion_kernels import braking_commands, state_excess
 from .position import scalar_joint_indices

@@ -68,7 +68,8 @@ class TabulatedLimit:
         """The limit's box (nv,) for a step of ``dt`` s from ``config`` after ``history``."""
         table = self.__dict__.get("_own_table")
         if table is None:
-            table = self.__dict__["_own_table"] = LimitTable((self,), history.velocity.shape[0])
+            nv = history.velocity.shape[0]
+            table = self.__dict__["_own_table"] = LimitTable((self,), nv, own_rows=True)
         return table.bounds(config, dt, history)
 
 
@@ -87,9 +88,14 @@ class LimitTable:
         The limits, most important first.
     nv:
         Velocity coordinates of the model (the size of every box).
+    own_rows:
+        Evaluate every :class:`TabulatedLimit` by its rows, even one whose subclass overrides
+        ``bounds`` (what :meth:`TabulatedLimit.bounds` needs, so that an override may call it).
 
     Attributes
     ----------
+    has_pre_pass:
+        Whether some rows are Python's (a user's limit, a position limit's translations).
     table:
         ``(rows, 2)`` int64: each row's :class:`~wbc.limits.boxes.LimitKind` and its block's
         offset in ``parameters``.
@@ -97,20 +103,23 @@ class LimitTable:
         Every row's block, one after the other (float64).
     """
 
-    def __init__(self, limits: Sequence[Limit], nv: int) -> None:
+    def __init__(self, limits: Sequence[Limit], nv: int, own_rows: bool = False) -> None:
         self.nv = nv
+        tabulated = [
+            isinstance(limit, TabulatedLimit) if own_rows else is_tabulated(limit)
+            for limit in limits
+        ]
         rows: list[tuple[int, int]] = []
         blocks: list[NDArray[np.float64]] = []
-        owners: list[tuple[Limit, int, int, bool]] = []  # limit, first row, rows, filled
-        for limit in limits:
-            if is_tabulated(limit):
+        owners: list[tuple[Limit, bool, int, int, bool]] = []  # by rows, first, rows, filled
+        for limit, by_rows in zip(limits, tabulated, strict=True):
+            if by_rows:
                 assert isinstance(limit, TabulatedLimit)
                 limit_rows = limit.table_rows()
             else:
                 limit_rows = (TableRow(LimitKind.BOX, np.full(2 * nv, np.nan), True),)
-            owners.append(
-                (limit, len(rows), len(limit_rows), any(row.filled for row in limit_rows))
-            )
+            filled = any(row.filled for row in limit_rows)
+            owners.append((limit, by_rows, len(rows), len(limit_rows), filled))
             for row in limit_rows:
                 width = BLOCK_WIDTHS[row.kind] * nv
                 if row.parameters.shape != (width,):
@@ -129,12 +138,14 @@ class LimitTable:
         self._python: list[tuple[Limit, NDArray[np.float64], NDArray[np.float64]]] = []
         #: Built-in limits with rows computed in Python: the limit and its rows' blocks.
         self._filled: list[tuple[TabulatedLimit, list[NDArray[np.float64]]]] = []
-        for limit, first, count, filled in owners:
-            if not is_tabulated(limit):
+        for limit, by_rows, first, count, filled in owners:
+            if not by_rows:
                 self._python.append((limit, views[first][:nv], views[first][nv:]))
             elif filled:
                 assert isinstance(limit, TabulatedLimit)
                 self._filled.append((limit, views[first : first + count]))
+        #: Whether :meth:`prepare` has anything to write (else a tick may skip it).
+        self.has_pre_pass = bool(self._python or self._filled)
 
     def prepare(self, config: Configuration, dt: float, history: CommandHistory) -> None:
         """The pre-pass: every user limit's box, and the built-in limits' Python rows, written

@@ -117,10 +117,10 @@ class Box(NamedTuple):
     infinite entries mean no bound.
 
     The one box type from the limits to the solver: every :class:`~wbc.limits.Limit` returns
-    one, the controller intersects them (:func:`~wbc.limits.intersect`), the solver checks the
-    result once (:func:`~wbc.solver.problem.box_start`: shapes, NaN, ``lower <= upper``) and
+    one, the controller's limits' table intersects them (:class:`~wbc.limits.LimitTable`, in the
+    solver's compiled call), the solver checks the result once (:func:`~wbc.solver.problem.box_start`: shapes, NaN, ``lower <= upper``) and
     its compiled descent reads the same two arrays. An immutable named tuple: building one is
-    cheap (every limit builds one per tick); see :meth:`of` to build one from array-likes.
+    cheap; see :meth:`of` to build one from array-likes.
     """
 
     lower: Vector
