@@ -105,45 +105,38 @@ class LimitTable:
 
     def __init__(self, limits: Sequence[Limit], nv: int, own_rows: bool = False) -> None:
         self.nv = nv
-        tabulated = [
-            isinstance(limit, TabulatedLimit) if own_rows else is_tabulated(limit)
-            for limit in limits
-        ]
-        rows: list[tuple[int, int]] = []
+        kinds: list[int] = []
         blocks: list[NDArray[np.float64]] = []
-        owners: list[tuple[Limit, bool, int, int, bool]] = []  # by rows, first, rows, filled
-        for limit, by_rows in zip(limits, tabulated, strict=True):
-            if by_rows:
-                assert isinstance(limit, TabulatedLimit)
-                limit_rows = limit.table_rows()
+        python: list[tuple[Limit, int]] = []  # a user's limit and its row
+        filled: list[tuple[TabulatedLimit, int, int]] = []  # a built-in, its first row, rows
+        for limit in limits:
+            if isinstance(limit, TabulatedLimit) and (own_rows or is_tabulated(limit)):
+                rows = limit.table_rows()
+                if any(row.filled for row in rows):
+                    filled.append((limit, len(blocks), len(rows)))
             else:
-                limit_rows = (TableRow(LimitKind.BOX, np.full(2 * nv, np.nan), True),)
-            filled = any(row.filled for row in limit_rows)
-            owners.append((limit, by_rows, len(rows), len(limit_rows), filled))
-            for row in limit_rows:
-                width = BLOCK_WIDTHS[row.kind] * nv
-                if row.parameters.shape != (width,):
+                python.append((limit, len(blocks)))
+                rows = (TableRow(LimitKind.BOX, np.full(2 * nv, np.nan), filled=True),)
+            for row in rows:
+                if row.parameters.shape != (BLOCK_WIDTHS[row.kind] * nv,):
+                    size = row.parameters.shape[0] // BLOCK_WIDTHS[row.kind]
                     raise InvalidArgumentError(
-                        f"limit {limit.name!r} has {row.parameters.shape[0] // BLOCK_WIDTHS[row.kind]}"
-                        f" velocity coordinates, the controller's model {nv}: build it on the "
-                        f"controller's model"
+                        f"limit {limit.name!r} has {size} velocity coordinates, the controller's "
+                        f"model {nv}: build it on the controller's model"
                     )
-                rows.append((int(row.kind), sum(block.shape[0] for block in blocks)))
+                kinds.append(int(row.kind))
                 blocks.append(row.parameters)
-        self.table = np.array(rows, dtype=np.int64).reshape(len(rows), 2)
+        offsets = np.cumsum([0] + [block.shape[0] for block in blocks])[:-1]
+        self.table = np.column_stack([kinds, offsets]).astype(np.int64).reshape(len(kinds), 2)
         self.parameters = np.concatenate(blocks) if blocks else np.zeros(0)
-        views = [self.parameters[offset : offset + block.shape[0]] for (_, offset), block in
-                 zip(rows, blocks, strict=True)]  # fmt: skip
+        views = [
+            self.parameters[offset : offset + block.shape[0]]
+            for offset, block in zip(offsets.tolist(), blocks, strict=True)
+        ]
         #: A user's limits: the limit and its row's lower and upper half.
-        self._python: list[tuple[Limit, NDArray[np.float64], NDArray[np.float64]]] = []
+        self._python = [(limit, views[row][:nv], views[row][nv:]) for limit, row in python]
         #: Built-in limits with rows computed in Python: the limit and its rows' blocks.
-        self._filled: list[tuple[TabulatedLimit, list[NDArray[np.float64]]]] = []
-        for limit, by_rows, first, count, filled in owners:
-            if not by_rows:
-                self._python.append((limit, views[first][:nv], views[first][nv:]))
-            elif filled:
-                assert isinstance(limit, TabulatedLimit)
-                self._filled.append((limit, views[first : first + count]))
+        self._filled = [(limit, views[row : row + count]) for limit, row, count in filled]
         #: Whether :meth:`prepare` has anything to write (else a tick may skip it).
         self.has_pre_pass = bool(self._python or self._filled)
 
