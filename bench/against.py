@@ -43,13 +43,18 @@ IMPORT = re.compile(
     r"^(\s*)(from|import)\s+(wbc|robots|bench|examples)\b(?!\.)(\s+as\b)?", re.MULTILINE
 )
 DOTTED = re.compile(r"^(\s*)(from)\s+(wbc|robots|bench|examples)\.", re.MULTILINE)
+#: A dotted module path alone in a string literal (``wbc.arguments`` imports the classes it
+#: checks by such names).
+MODULE_STRING = re.compile(r"""(["'])(wbc|robots|bench|examples)((?:\.\w+)+)\1""")
 BLOCK = 50
 
 
 def rename_imports(source: str) -> str:
     """``source`` with its absolute imports of ``wbc``, ``robots``, ``bench`` and ``examples``
     renamed ``*_ref`` (relative imports and other names untouched); a plain ``import wbc``
-    becomes ``import wbc_ref as wbc``, so the code's ``wbc.`` names still resolve."""
+    becomes ``import wbc_ref as wbc``, so the code's ``wbc.`` names still resolve. A string that
+    is a dotted path into one of them (``"wbc.configuration"``, which ``wbc.arguments`` imports
+    by name) is renamed too, so the copy checks its arguments against its own classes."""
 
     def renamed(match: re.Match[str]) -> str:
         indent, keyword, package, alias = match[1], match[2], match[3], match[4]
@@ -57,6 +62,7 @@ def rename_imports(source: str) -> str:
             return f"{indent}import {package}_ref as {package}"
         return f"{indent}{keyword} {package}_ref{alias or ''}"
 
+    source = MODULE_STRING.sub(r"\1\2_ref\3\1", source)
     return DOTTED.sub(r"\1\2 \3_ref.", IMPORT.sub(renamed, source))
 
 

@@ -22,6 +22,8 @@ from bench.against import extract, main, rename_imports
         ("from .tasks import Task\n", "from .tasks import Task\n"),
         ("import wbcx\n", "import wbcx\n"),
         ("x = 'from wbc import y'\n", "x = 'from wbc import y'\n"),
+        ('    "C": ("wbc.configuration", "C"),\n', '    "C": ("wbc_ref.configuration", "C"),\n'),
+        ("x = 'wbc'\n", "x = 'wbc'\n"),
     ],
     ids=[
         "from",
@@ -33,6 +35,8 @@ from bench.against import extract, main, rename_imports
         "relative",
         "other-name",
         "in-a-string",
+        "module-path-string",
+        "bare-name-string",
     ],
 )
 def test_absolute_imports_are_renamed(source, expected):
