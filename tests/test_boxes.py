@@ -101,7 +101,7 @@ def test_every_command_of_a_motion_row_leads_to_an_admitted_state(seed):
         assert np.all(after <= 1e-12)
 
 
-def test_a_motion_row_then_a_box_row_is_the_motion_box_projected(rng):
+def test_a_motion_row_then_a_box_row_is_the_motion_rows_box_projected(rng):
     index = np.arange(N)
     block, _ = _motion_block(index)
     q = rng.uniform(-2.0, 2.0, size=N)
