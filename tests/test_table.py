@@ -23,6 +23,7 @@ from wbc import (
 )
 from wbc.limits import LimitTable, intersect
 from wbc.limits.boxes import LimitKind
+from wbc.solver import LexicographicSolver, StackedLevels
 
 DT = 0.002
 
@@ -167,3 +168,30 @@ def test_intersect_is_the_kernel_on_box_rows():
     box = intersect([first, second], 3)
     np.testing.assert_array_equal(box.lower, [-0.5, 1.0, 0.0])
     np.testing.assert_array_equal(box.upper, [0.5, 1.0, 0.0])
+
+
+def test_the_solver_evaluates_the_table_into_the_box_it_is_given(dual_panda, rng):
+    model = dual_panda.model
+    config = Configuration(model, random_configuration(dual_panda, rng, margin=0.05))
+    history = CommandHistory(model.nv)
+    table = LimitTable([panda_motion_limit(model), CountingCap(np.full(model.nv, 0.2))], model.nv)
+    levels = [
+        (rng.normal(size=(6, model.nv)), rng.normal(size=6)),
+        (np.eye(model.nv), np.zeros(model.nv)),
+    ]
+    expected_box = table.bounds(config, 0.001, history)
+    given = LexicographicSolver().solve(levels, expected_box.lower, expected_box.upper)
+    table.prepare(config, 0.001, history)
+    box = Box(np.empty(model.nv), np.empty(model.nv))
+    problem = StackedLevels.from_pairs(levels)
+    solved = LexicographicSolver().solve_stacked(
+        problem, box, limits=table.kernel_arguments(config, 0.001, history)
+    )
+    np.testing.assert_array_equal(box.lower, expected_box.lower)
+    np.testing.assert_array_equal(box.upper, expected_box.upper)
+    np.testing.assert_array_equal(solved.x, given.x)
+    with pytest.raises(InvalidArgumentError, match="to write"):
+        LexicographicSolver().solve_stacked(
+            problem, Box([0.0] * model.nv, [0.0] * model.nv),
+            limits=table.kernel_arguments(config, 0.001, history),
+        )  # fmt: skip
