@@ -18,7 +18,7 @@ CHECKED = [
     "DampingTask", "FrameTask", "KinematicLimits", "Level", "MotionLimit", "NormalTask",
     "OrientationTask", "PositionLimit", "PositionTask", "PostureTask", "RelativePoseTask",
     "TaskRows", "VelocityLimit", "Arm", "DualArm", "HeldObject", "ObjectShape", "JointLimit",
-    "PublishedTable", "EnvelopeJoint", "VelocityEnvelope",
+    "PublishedTable", "EnvelopeJoint", "VelocityEnvelope", "LimitTable",
 ]  # fmt: skip
 #: Public classes left out, and why.
 EXEMPT = {
@@ -40,6 +40,8 @@ EXEMPT = {
     "ProxQPBackend": "wbc/solver, rewritten under issue 37: every argument has a default",
     "QpsolversBackend": "wbc/solver, rewritten under issue 37: to decorate there",
     "QPOutcome": "a result a backend builds",
+    "TableRow": "a NamedTuple a built-in limit builds for the limits' table",
+    "TabulatedLimit": "an abstract base: each built-in limit's constructor is checked",
 }
 
 

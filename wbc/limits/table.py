@@ -24,6 +24,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from .boxes import BLOCK_WIDTHS, LimitKind, limit_boxes
@@ -103,6 +104,7 @@ class LimitTable:
         Every row's block, one after the other (float64).
     """
 
+    @checked_arguments
     def __init__(self, limits: Sequence[Limit], nv: int, own_rows: bool = False) -> None:
         self.nv = nv
         kinds: list[int] = []
