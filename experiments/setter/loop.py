@@ -10,8 +10,11 @@ Each control tick at time ``t``:
    (:meth:`BallSetter.command`);
 3. the world runs the command for one period (:meth:`World.step`) and the setter reads back
    the servo's setpoints or the measured joint positions (:class:`~experiments.setter.feedback.ReadBack`);
-4. each impact the world reports is logged, then the setter and the belief learn of it; the
-   belief observes the ball at ``t + dt``;
+4. each impact the world reports is logged; the belief senses the tick (:meth:`BallBelief.sense`):
+   in exact sensing it is told the world's impacts and the true ball at ``t + dt``; with a
+   camera it gets the frames that arrived and the setter's paddle pose, and finds the impacts
+   itself (the world's contact data is never given to it nor to the setter). The setter learns
+   of the impacts the belief reports;
 5. after an impact the setter plans the next one at once; otherwise, when the belief has news,
    it may revise its plan (:meth:`BallSetter.revise`);
 6. the row of the tick is logged; a reflex of the world (the robot stopped itself) ends the
@@ -49,7 +52,8 @@ from .episode_log import (
     record_state,
 )
 from .feedback import ReadBack
-from .setter import BallSetter
+from .impact_finder import SensedImpact
+from .setter import BallSetter, PlanRecord
 from .world import World, WorldStep
 
 #: With no plan, look for one again this often (s): e.g. after a missed ball bounced.
@@ -59,6 +63,29 @@ REPLAN_PERIOD = 0.25
 Observer = Callable[[float, BallSetter, BallState], None]
 #: Called after every control tick with the log and the ball; True ends the control ticks.
 StopRule = Callable[[EpisodeLog, BallState], bool]
+#: A world impact this close (s) to one the setter found is that impact.
+SAME_IMPACT = 0.05
+
+
+class ImpactPairing:
+    """The plan a world impact is logged with: the setter's active plan, unless the setter
+    found the impact (camera) a few ticks before the world reported it: then the plan that
+    impact ended."""
+
+    def __init__(self) -> None:
+        self._logged = -math.inf
+        self._ended: tuple[float, PlanRecord | None] | None = None
+
+    def plan_of(self, t: float, active: PlanRecord | None) -> PlanRecord | None:
+        """The plan to log the world's impact at ``t`` (s) with."""
+        self._logged = t
+        if self._ended is not None and abs(t - self._ended[0]) <= SAME_IMPACT:
+            active, self._ended = self._ended[1], None
+        return active
+
+    def found(self, t: float, active: PlanRecord | None) -> None:
+        """The setter learns of an impact at ``t`` (s) while pursuing ``active``."""
+        self._ended = None if abs(t - self._logged) <= SAME_IMPACT else (t, active)
 
 
 def run_loop(
@@ -82,7 +109,8 @@ def run_loop(
     limits = PositionLimit(setter.robot.model)
     a = log.arrays
     ball = world.ball()
-    belief.observe(0.0, ball)
+    belief.sense(0.0, ball, (setter.paddle_center(), setter.paddle_normal()), restitution)
+    pairing = ImpactPairing()
     last_attempt = -math.inf
     conditions = ConditionRecorder(a) if log.record_conditions else None
     read_back = ReadBack(setter)
@@ -110,27 +138,26 @@ def run_loop(
         read_back(world)
         a["control_time"][k] = control_time + time.perf_counter() - measure_start
         new_ball = world.ball()
-        for impact in step.impacts:
-            log.record_impact(impact, setter.active_plan)
-            setter.on_impact(impact)
-            belief.on_impact(
-                impact.t, impact.normal, impact.paddle_velocity, restitution, impact.point
-            )
-            if belief.restitution is not None:
-                setter.learn_restitution(belief.restitution)
-        observed = belief.observe(t_next, new_ball)
-        if step.impacts:
+        learnt: list[SensedImpact] = []
+        for impact in step.impacts:  # the world's contact physics: for the log and its checks
+            log.record_impact(impact, pairing.plan_of(impact.t, setter.active_plan))
+            if belief.exact:  # exact sensing: the world's truth is the ideal impact sensor
+                learnt.append(learn_impact(setter, belief, pairing, impact))
+        paddle = (setter.paddle_center(), setter.paddle_normal())
+        sensed = belief.sense(t_next, new_ball, paddle, restitution)
+        for found in sensed.impacts:  # a camera belief's own (none in exact sensing)
+            learnt.append(learn_impact(setter, belief, pairing, found))
+        if learnt:
             estimate = belief.estimate(t_next)
             if estimate is not None:
                 log.record_plan(setter.replan(t_next, estimate), t_next)
             last_attempt = t_next
-        elif observed and setter.active_plan is not None and setter.revises:
+        elif sensed.news and setter.active_plan is not None and setter.revises:
             estimate = belief.estimate(t_next)
             revised = None if estimate is None else setter.revise(t_next, estimate)
             if revised is not None:
                 log.record_plan(revised, t_next, revision=True)
         a["tick_time"][k] = time.perf_counter() - tick_start
-        paddle = (setter.paddle_center(), setter.paddle_normal())
         record_state(a, k, t, setter, result.q_dot, ball, paddle)
         record_diagnostics(a, k, result, conditions)
         record_signals(log, k, n_ticks, step)
@@ -155,6 +182,17 @@ def run_loop(
         brake(setter, world, log, tick_time(world, ran), observer)
     log.arrays["joint_limit_violation"] = limits.violations(log.arrays["q"])
     log.wall_time = time.perf_counter() - start
+
+
+def learn_impact(
+    setter: BallSetter, belief: BallBelief, pairing: ImpactPairing, impact: SensedImpact
+) -> SensedImpact:
+    """The setter learns of ``impact`` (and of the restitution estimate after it)."""
+    pairing.found(impact.t, setter.active_plan)
+    setter.on_impact(impact)
+    if belief.restitution is not None:
+        setter.learn_restitution(belief.restitution)
+    return impact
 
 
 def robot_clock(world: World) -> Callable[[], float] | None:

@@ -222,8 +222,9 @@ def run_rally_episode(
     log.record_conditions = record_conditions
     plant = start_world(robot, throw, world, settings.dt, simulator)
     belief = BallBelief(
-        g, rally.camera, rally.seed, e if rally.estimate_restitution else None, sensor
-    )
+        g, rally.camera, rally.seed, e if rally.estimate_restitution else None, sensor,
+        robot.paddle_radius,
+    )  # fmt: skip
     stop = stop_rule(None, stop_below)
     run_loop(setter, belief, plant, log, n_ticks, e, observer, stop, interrupt)
     if belief.estimator is not None:

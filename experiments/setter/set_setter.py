@@ -19,12 +19,12 @@ import pinocchio as pin
 from robots import DualPanda
 
 from .ball import BallState
+from .impact_finder import SensedImpact
 from .planner import ImpactPlan
 from .probe import Steps
 from .set_plan import SetGoal, SetPlan, plan_set
 from .setter import MIN_APPROACH_TIME, BallSetter, PlanRecord, SetterSettings, Splines
 from .trajectories import NormalSpline, PositionSpline
-from .world import Impact
 
 #: A revision happens when the planned impact point moves by more than this (m), ...
 REVISE_DISTANCE = 0.003
@@ -62,7 +62,7 @@ class SetSetter(BallSetter):
         self._reference: tuple[float, PositionSpline, NormalSpline] | None = None
         self._held: list[tuple[np.ndarray, np.ndarray, tuple[bool, float, float]]] = []
 
-    def on_impact(self, impact: Impact) -> None:
+    def on_impact(self, impact: SensedImpact) -> None:
         """The plan is done; the first impact fixes the rally's impact height: the paddle
         centre's height now (at most the home height)."""
         super().on_impact(impact)

@@ -32,6 +32,7 @@ from wbc import (
 )
 
 from .ball import BallState
+from .impact_finder import SensedImpact
 from .planner import ImpactPlan, plan_impact
 from .probe import (
     RETRY_APPROACH_FRACTIONS,
@@ -51,7 +52,6 @@ from .settings import (
     build_priority_stack,
 )
 from .trajectories import NormalSpline, PositionSpline
-from .world import Impact
 
 __all__ = [
     "ARM_SPLIT_SOLVER",
@@ -214,7 +214,7 @@ class BallSetter:
         active = self.active_plan
         return active is None or t > active.impact_time + PLAN_EXPIRY
 
-    def on_impact(self, impact: Impact) -> None:
+    def on_impact(self, impact: SensedImpact) -> None:
         """The ball met the paddle: the active plan is done (the next one is made at once)."""
         self.active_plan = None
 
