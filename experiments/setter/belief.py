@@ -26,7 +26,14 @@ from .ball import BallState, ballistic_state
 from .ball_sensor import BallSensor
 from .contact import reflect_velocity
 from .estimator import BallisticFit
-from .impact_finder import FoundImpact, ImpactFinder, PaddlePose, PaddleTrack, SensedImpact
+from .impact_finder import (
+    SEARCH_BACK,
+    FoundImpact,
+    ImpactFinder,
+    PaddlePose,
+    PaddleTrack,
+    SensedImpact,
+)
 from .restitution import RestitutionEstimator
 from .sensing import Camera, CameraSettings, Measurement
 
@@ -143,7 +150,8 @@ class BallBelief:
             self._add(frame)
             self._unexplained.clear()
             return None
-        late = self.finder.search(fit, self.track, self._explained_until, frame.t)
+        start = max(fit.t_ref, self._explained_until - SEARCH_BACK)
+        late = self.finder.search(fit, self.track, start, frame.t)
         if late is not None:
             self._found(late, restitution)
             for kept in [*self._unexplained, frame]:

@@ -36,6 +36,9 @@ OUTLIER_SIGMAS = 5.0
 OUTLIER_FLOOR = 0.005
 #: A late impact may lie this far (m) beyond the paddle's radius: the fit that missed the rim.
 RIM_MARGIN = 0.01
+#: The late search starts this long (s) before the last frame the flight explained: a frame
+#: taken a few ms after an impact is still within the gate of the flight before it.
+SEARCH_BACK = 0.02
 #: The paddle poses kept for the late search (s): the latency, a few dropped frames and more.
 TRACK_HORIZON = 0.3
 
@@ -136,7 +139,7 @@ class ImpactFinder:
     ) -> FoundImpact | None:
         """The first crossing of the fitted flight with the paddle (its radius plus
         :data:`RIM_MARGIN`) between ``start`` and ``end`` (s); None: none."""
-        for t0, t1, pose0, pose1 in track.sweeps(max(start, fit.t_ref), end):
+        for t0, t1, pose0, pose1 in track.sweeps(start, end):
             if t0 < fit.t_ref:
                 continue
             found = self.crossing(fit, t0, t1, pose0, pose1, self.radius + RIM_MARGIN)
