@@ -71,8 +71,8 @@ def test_a_bounce_on_something_else_restarts_the_fit_from_the_frames():
         if k == 150:  # a wall: the ball's sideways velocity flips
             ball = BallState(ball.position, ball.velocity * [-1.0, 1.0, 1.0] + [-2.0, 0, 0])
         ball = BallState(
-            ball.position + ball.velocity * DT + [0, 0, -0.5 * G * DT * DT],
-            ball.velocity + [0, 0, -G * DT],
+            ball.position + ball.velocity * DT + np.array([0, 0, -0.5 * G * DT * DT]),
+            ball.velocity + np.array([0, 0, -G * DT]),
         )
         assert not belief.sense(t + DT, ball, PADDLE, 0.8).impacts
     assert 0.3 < belief.fit.t_ref <= 0.3 + MAX_UNEXPLAINED * 0.01 + 0.01

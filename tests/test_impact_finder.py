@@ -96,6 +96,6 @@ def test_the_gate_passes_a_frame_on_the_flight_and_stops_one_off_it(noise):
     assert not finder.is_outlier(fit, t, on)
     predicted = fit.estimate(t)
     assert predicted is not None
-    assert not finder.is_outlier(fit, t, predicted.position + [0.0, 0.0, 0.98 * gate])
-    assert finder.is_outlier(fit, t, predicted.position + [0.0, 0.0, 1.02 * gate])
+    assert not finder.is_outlier(fit, t, predicted.position + np.array([0.0, 0.0, 0.98 * gate]))
+    assert finder.is_outlier(fit, t, predicted.position + np.array([0.0, 0.0, 1.02 * gate]))
     assert not finder.is_outlier(BallisticFit(G, noise), t, on + 1.0)  # no fit: no judgement

@@ -1,15 +1,29 @@
-"""The episode loop drives any World: the log records what the world reports."""
+"""The episode loop drives any World: the log records what the world reports; with a camera the
+setter and its belief never read the world's contact data (impacts poisoned for their code) and
+the rally still sets."""
 
 from __future__ import annotations
+
+import sys
 
 import numpy as np
 import pytest
 
+from experiments.setter import belief as belief_module
+from experiments.setter import estimator, impact_finder, restitution, set_setter
+from experiments.setter import setter as setter_module
 from experiments.setter.ball import BallState, BallWorld
+from experiments.setter.ball_sensor import VirtualBallSensor
 from experiments.setter.episode import run_episode
 from experiments.setter.errors import ScenarioError
+from experiments.setter.impact_finder import FoundImpact
+from experiments.setter.rally_episode import RallyOptions, run_rally_episode
 from experiments.setter.scenarios import make_throw
+from experiments.setter.sensing import CameraSettings
+from experiments.setter.set_plan import SetGoal
+from experiments.setter.set_setter import SetSetter
 from experiments.setter.setter import SetterSettings
+from experiments.setter.sweep import TABLE_TOP
 from experiments.setter.world import Impact, KinematicWorld, WorldStep
 
 DT = 0.002
@@ -103,3 +117,80 @@ def test_a_world_with_its_own_clock_sets_each_tick_s_time_and_the_episode_s_end(
     steps = np.round(np.diff(t) / DT).astype(int)
     assert set(steps.tolist()) == {1, 3}  # late ticks skip the periods the robots played
     assert t[-1] < 0.5 <= t[-1] + DT * steps.max() and log.ticks < 250
+
+
+#: The code of the setter and of its belief: none of it may read the world's contact data.
+SETTER_FILES = {
+    module.__file__
+    for module in (setter_module, set_setter, belief_module, impact_finder, restitution, estimator)
+}
+#: The mismatch condition's camera (issue 38): 3 mm, 100 Hz, 20 ms late, 5% of frames dropped.
+CAMERA = CameraSettings(0.003, 100.0, 0.02, 0.05)
+
+
+class PoisonedImpact:
+    """A world impact the log reads as the impact, and that raises (and is noted in ``reads``)
+    when code of the setter or of its belief reads any of its fields."""
+
+    def __init__(self, impact: Impact, reads: list[str]) -> None:
+        self._impact, self._reads = impact, reads
+
+    def __getattr__(self, name: str):  # only for the impact's fields
+        frame = sys._getframe(1)
+        while frame is not None:
+            if frame.f_code.co_filename in SETTER_FILES:
+                self._reads.append(f"{frame.f_code.co_name} read impact.{name}")
+                raise AssertionError(self._reads[-1])
+            frame = frame.f_back
+        return getattr(self._impact, name)
+
+
+class ContactHidingWorld(RecordingWorld):
+    """The kinematic world whose impacts are poisoned (:class:`PoisonedImpact`)."""
+
+    def __init__(self, robot, ball_world: BallWorld) -> None:
+        super().__init__(robot, ball_world)
+        self.reads: list[str] = []
+
+    def step(self, t: float, q_dot: np.ndarray) -> WorldStep:
+        step = self.inner.step(t, q_dot)
+        poisoned = tuple(PoisonedImpact(impact, self.reads) for impact in step.impacts)
+        self.impacts.extend(poisoned)  # type: ignore[arg-type]
+        return WorldStep(poisoned, step.signals, step.reflex)  # type: ignore[arg-type]
+
+
+def _rally_in_hiding(robot, monkeypatch, camera: CameraSettings | None, duration: float):
+    """A rally in a :class:`ContactHidingWorld`, seen by ``camera`` through a ball sensor (None:
+    exact sensing); the world and the impacts the setter was told of."""
+    told: list[object] = []
+    on_impact = SetSetter.on_impact
+    monkeypatch.setattr(
+        SetSetter, "on_impact", lambda self, impact: (told.append(impact), on_impact(self, impact))
+    )
+    world = ContactHidingWorld(robot, BallWorld(9.81, 0.8))
+    sensor = None if camera is None else VirtualBallSensor(world.inner.ball, camera, seed=2)
+    log = run_rally_episode(
+        robot, make_throw("random", 9.81, 2), RallyOptions(SetGoal(height=0.6), camera, 2),
+        SetterSettings(), BallWorld(9.81, 0.8), duration, stop_below=TABLE_TOP, simulator=world,
+        sensor=sensor,
+    )  # fmt: skip
+    return world, log, told
+
+
+def test_a_camera_setter_never_reads_the_world_s_contact_data_and_still_sets(
+    dual_panda, monkeypatch
+):
+    world, log, told = _rally_in_hiding(dual_panda, monkeypatch, CAMERA, 6.0)
+    assert world.reads == []
+    world_ids = {id(impact) for impact in world.impacts}
+    assert told and not world_ids & {id(impact) for impact in told}  # its own, found ones
+    assert all(isinstance(impact, FoundImpact) for impact in told)
+    summary = log.summary()
+    assert summary["bounces"] == len(world.impacts) >= 8  # the log: the world's contact physics
+    assert summary["consecutive_sets"] >= 7 and log.ended == "completed"
+
+
+def test_the_poison_would_catch_an_exact_setter_told_the_world_s_impacts(dual_panda, monkeypatch):
+    """The check above can fail: exact sensing hands the setter the world's impacts."""
+    world, _, told = _rally_in_hiding(dual_panda, monkeypatch, None, 1.6)
+    assert told and {id(impact) for impact in told} <= {id(impact) for impact in world.impacts}

@@ -1,14 +1,23 @@
 """The online restitution estimate converges on a scripted sequence of bounces seen by a noisy
 camera, from a model that is off; a contact that lasts a while (the release later than the touch)
-does not bias it; the camera drops the share of pictures asked for."""
+does not bias it; in a kinematic rally whose world is off the model, from camera frames alone
+(the impacts found by the belief), it is within 0.02 of the world's after 10 bounces; the camera
+drops the share of pictures asked for."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from experiments.setter.ball import BallWorld
+from experiments.setter.rally_episode import RallyOptions, run_rally_episode
 from experiments.setter.restitution import RestitutionEstimator
+from experiments.setter.scenarios import make_throw
 from experiments.setter.sensing import Camera, CameraSettings
+from experiments.setter.set_plan import SetGoal
+from experiments.setter.setter import SetterSettings
+from experiments.setter.sweep import TABLE_TOP
+from experiments.setter.world import KinematicWorld
 
 G = 9.81
 NOISE = 0.003
@@ -66,6 +75,23 @@ def test_the_estimate_converges_within_0_02_after_10_bounces(case, seed):
     assert len(history) == 10  # the first and the last impact see one side each
     assert history[-1] == pytest.approx(0.75, abs=0.02)
     assert abs(history[-1] - 0.75) < abs(0.8 - 0.75)  # it moved from the model towards the world
+
+
+@pytest.mark.parametrize("seed", [0, 1], ids=lambda s: f"seed{s}")
+def test_in_a_rally_from_camera_frames_alone_within_0_02_after_10_bounces(dual_panda, seed):
+    """The world's restitution 0.75 against the setter's 0.8, the mismatch camera (3 mm, 100 Hz,
+    20 ms late, 5% dropped): the belief finds the impacts itself (tests/test_loop.py proves it
+    never reads the world's)."""
+    settings = SetterSettings()
+    world = KinematicWorld(dual_panda, BallWorld(G, 0.75), settings.dt)
+    log = run_rally_episode(
+        dual_panda, make_throw("random", G, seed),
+        RallyOptions(SetGoal(height=0.6), CameraSettings(NOISE, RATE, 0.02, 0.05), seed),
+        settings, BallWorld(G, 0.8), 9.5, stop_below=TABLE_TOP, simulator=world,
+    )  # fmt: skip
+    estimates = log.restitution_estimates
+    assert len(estimates) >= 10 and log.ended == "completed"
+    assert estimates[9] == pytest.approx(0.75, abs=0.02)
 
 
 def test_before_any_bounce_the_estimate_is_the_model():
