@@ -34,6 +34,10 @@ def test_the_virtual_sensor_is_a_ball_sensor_of_timestamped_frames():
     assert sensor.noise == CAMERA.noise
 
 
+#: The setter's paddle, far below the ball's flight.
+PADDLE = (np.array([0.0, 0.0, -5.0]), np.array([0.0, 0.0, 1.0]))
+
+
 def test_a_belief_on_the_sensor_is_the_belief_on_the_camera():
     current = {"ball": None}
     sensor = VirtualBallSensor(lambda: current["ball"], CAMERA, seed=4)
@@ -43,7 +47,7 @@ def test_a_belief_on_the_sensor_is_the_belief_on_the_camera():
     for k, ball in enumerate(flight()):
         current["ball"] = ball
         t = 0.002 * k
-        assert with_sensor.observe(t, far) == with_camera.observe(t, ball)
+        assert with_sensor.sense(t, far, PADDLE, 0.8) == with_camera.sense(t, ball, PADDLE, 0.8)
     a, b = with_sensor.estimate(0.6), with_camera.estimate(0.6)
     assert a is not None and b is not None
     assert np.allclose(a.position, b.position) and np.allclose(a.velocity, b.velocity)

@@ -150,13 +150,17 @@ def test_the_camera_samples_at_its_rate_delivers_late_and_is_seeded():
     assert 0.005 < np.std([m.position for m in delivered[0]]) < 0.02
 
 
+#: A paddle pose far below the ball: the belief finds no impact of its own.
+FAR_PADDLE = (np.array([0.0, 0.0, -5.0]), np.array([0.0, 0.0, 1.0]))
+
+
 def test_the_belief_restarts_at_an_impact_from_the_reflected_estimate():
     truth = BallState([0, 0, 2.2], [0, 0, -1.0])
     belief = BallBelief(G, CameraSettings(0.0, 100.0, 0.01))
     t = 0.0
     for k in range(60):
         t = k * 0.002
-        belief.observe(t, ballistic_state(truth, t, G))
+        belief.sense(t, ballistic_state(truth, t, G), FAR_PADDLE, 0.8)
     before = belief.estimate(t)
     assert before is not None
     np.testing.assert_allclose(before.velocity, ballistic_state(truth, t, G).velocity, atol=1e-9)
@@ -166,7 +170,7 @@ def test_the_belief_restarts_at_an_impact_from_the_reflected_estimate():
     expected = reflect_velocity(before.velocity, [0, 0, 1], [0, 0, 0.5], 0.8)
     np.testing.assert_allclose(after.velocity, expected, atol=1e-9)
     exact = BallBelief(G)
-    exact.observe(0.0, truth)
+    exact.sense(0.0, truth, FAR_PADDLE, 0.8)
     np.testing.assert_allclose(
         exact.estimate(0.1).position, ballistic_state(truth, 0.1, G).position
     )
