@@ -69,6 +69,9 @@ class RallyLog(EpisodeLog):
     restitution_estimates: list[float] = field(default_factory=list)
     #: The camera's pictures taken and dropped (None: exact sensing).
     camera_pictures: dict[str, int] | None = None
+    #: The impacts the camera belief found (``t`` s, ``late``), in time order; empty in exact
+    #: sensing (not in the summary: docs/sensing.md).
+    found_impacts: list[dict[str, Any]] = field(default_factory=list)
 
     def record_impact(self, impact: Impact, plan: PlanRecord | None) -> None:
         """Log an impact with the apex the ball flies to (:func:`set_impact_entry`)."""
@@ -231,4 +234,5 @@ def run_rally_episode(
         log.restitution_estimates = list(belief.estimator.history)
     if belief.camera is not None:
         log.camera_pictures = {"taken": belief.camera.taken, "dropped": belief.camera.dropped}
+    log.found_impacts = [{"t": impact.t, "late": impact.late} for impact in belief.found]
     return log
