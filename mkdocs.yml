@@ -39,6 +39,7 @@ nav:
   - On a real pair of Pandas: real-robot.md
   - The two Franka generations: franka-generations.md
   - The ball's contact in MuJoCo: mujoco-contact.md
+  - What the setter sees: sensing.md
   - Where we deviate from the report: report.md
 
 markdown_extensions:

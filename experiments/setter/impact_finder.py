@@ -12,7 +12,7 @@ paddle's plane from the front within its radius, the paddle swept linearly over 
   when the flight crossed the paddle, within a rim margin, between the last frame it did explain
   and that frame (:meth:`ImpactFinder.search`): a prediction that missed, e.g. at the rim.
 
-The derivation and the thresholds' reasons are in docs/outputs.md ("Impacts from the camera").
+The derivation and the thresholds' reasons are in docs/sensing.md.
 """
 
 from __future__ import annotations
