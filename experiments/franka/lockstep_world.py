@@ -29,12 +29,12 @@ from experiments.setter.ball import BallState
 from experiments.setter.errors import ScenarioError
 from experiments.setter.world import Impact, Reflex, WorldStep
 
-from .arm_cycle import LOG_WIDTH, ArmCycle, Brake, Tracker
+from .arm_cycle import LEAD, LOG_WIDTH, ArmCycle, Brake, Tracker
 from .arm_state import ARMS
 from .backend import ArmConfiguration, RobotModel
 from .errors import RobotStoppedError, StopReason
 from .limits import arm_limits
-from .pair_world import ramp_setpoint
+from .pair_world import InFlight, ramp_setpoint
 from .panda import CARTESIAN_THRESHOLDS, CYCLE, FRANKA_STIFFNESS, JOINT_THRESHOLDS
 from .shared import FLAG_SIZE, FLAG_STOP, ArmChannels, SetpointRing
 from .sim_arms import ControlException, ControllerMode, JointVelocities, SimulatedPair
@@ -64,6 +64,9 @@ class LockstepWorld:
         self._cycles: list[ArmCycle] = []
         self._states = [self.arms.state(i) for i in range(len(ARMS))]
         self._previous = np.zeros(14)
+        #: Each arm's ramps not yet played, and how long after a tick's state its ramp plays.
+        self.flights = [InFlight(), InFlight()]
+        self.command_lead = LEAD
 
     def _arm_cycle(self, index: int) -> ArmCycle:
         """Arm ``index``'s cycle for a new motion, under the simulated Panda's limits (no log of
@@ -91,6 +94,7 @@ class LockstepWorld:
             arm.set_joint_impedance(c.stiffness)
             arm.start_joint_velocity_control(ControllerMode.JointImpedance)
             self.rings[i].clear()
+            self.flights[i].clear()
         self._cycles = [self._arm_cycle(i) for i in range(len(ARMS))]
         self._states = [self.arms.state(i) for i in range(len(ARMS))]
         self._previous = np.zeros(14)
@@ -103,6 +107,13 @@ class LockstepWorld:
         """The arms' own setpoints ``q_d`` (14,) rad."""
         return np.concatenate([state.q_d for state in self._states])
 
+    def in_flight(self) -> NDArray[np.float64]:
+        """How far (14,) rad the ramps already sent move the arms before the next tick's ramp
+        plays (:class:`~.pair_world.InFlight`)."""
+        return np.concatenate(
+            [f.displacement(s.time) for f, s in zip(self.flights, self._states, strict=True)]
+        )
+
     def ball(self) -> BallState:
         """The simulated ball now."""
         return self.arms.world.ball()
@@ -114,9 +125,9 @@ class LockstepWorld:
         q_dot = np.asarray(q_dot, dtype=float)
         for i, state in enumerate(self._states):
             joints = slice(7 * i, 7 * i + 7)
-            self.rings[i].write(
-                ramp_setpoint(state.time, self._previous[joints], q_dot[joints], self.dt)
-            )
+            setpoint = ramp_setpoint(state.time, self._previous[joints], q_dot[joints], self.dt)
+            self.rings[i].write(setpoint)
+            self.flights[i].add(setpoint)
         self._previous = q_dot.copy()
         impacts: list[Impact] = []
         step = WorldStep()

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import signal
 import time
+from collections import deque
 from types import FrameType
 
 import numpy as np
@@ -47,7 +48,7 @@ from wbc import Configuration, NormalTask, PositionTask, WbcError
 
 from .arm_cycle import LEAD
 from .pair import ArmPair, Published
-from .shared import Setpoint
+from .shared import JOINTS, RING, Setpoint
 
 #: The arms must start this close (rad, every joint) to the setter's home configuration.
 START_TOLERANCE = 0.05
@@ -71,6 +72,36 @@ def ramp_setpoint(
     tick read) the ramp from the tick's previous command ``previous`` to its new one ``q_dot``
     (7,) rad/s over the setter's period ``dt`` (s)."""
     return Setpoint(stamp, np.array(previous, dtype=float), (q_dot - previous) / dt)
+
+
+class InFlight:
+    """What one arm has been sent and not yet played: its ramps (:class:`Setpoint`, newest
+    last), which the arm plays ``lead`` s (:data:`~.arm_cycle.LEAD`) behind their stamps."""
+
+    def __init__(self, lead: float = LEAD) -> None:
+        self.lead = float(lead)
+        self.ramps: deque[Setpoint] = deque(maxlen=RING)
+
+    def add(self, setpoint: Setpoint) -> None:
+        """A ramp just written."""
+        self.ramps.append(setpoint)
+
+    def clear(self) -> None:
+        """Before a motion."""
+        self.ramps.clear()
+
+    def displacement(self, t: float) -> NDArray[np.float64]:
+        """How far (7,) rad the ramps move the arm between the state of time ``t`` (s, the arm's
+        clock) and the play of a ramp stamped ``t``: their integral over ``[t - lead, t]``."""
+        moved = np.zeros(JOINTS)
+        ramps = list(self.ramps)
+        ends = [ramp.t0 for ramp in ramps[1:]] + [t] * bool(ramps)  # each until the next stamp
+        for ramp, until in zip(ramps, ends, strict=True):
+            start, end = max(ramp.t0, t - self.lead), min(t, until)
+            if end > start:
+                a, b = start - ramp.t0, end - ramp.t0
+                moved += ramp.v * (b - a) + 0.5 * ramp.a * (b * b - a * a)
+        return moved
 
 
 class RunInterruptedError(WbcError):
@@ -175,6 +206,9 @@ class PairWorld:
         self._started = False
         self._origins: list[float] = []
         self._returned: float | None = None
+        #: Each arm's ramps not yet played, and how long after a tick's state its ramp plays.
+        self.flights = [InFlight(), InFlight()]
+        self.command_lead = LEAD
         #: The longest the setter took between two steps (s, wall clock).
         self.setter_time_max = 0.0
 
@@ -205,6 +239,13 @@ class PairWorld:
         """Both arms' newest setpoints ``q_d`` (14,) rad."""
         return self._joined("q_d")
 
+    def in_flight(self) -> NDArray[np.float64]:
+        """How far (14,) rad the ramps already sent move the arms before the next tick's ramp
+        plays (:class:`InFlight`, each arm on its own clock)."""
+        return np.concatenate(
+            [f.displacement(s.time) for f, s in zip(self.flights, self.states, strict=True)]
+        )
+
     def ball(self) -> BallState:
         """The virtual ball now (the dry run: at rest on the floor)."""
         return NO_BALL if self.virtual is None else self.virtual.state
@@ -218,6 +259,8 @@ class PairWorld:
         if not self._started:
             self._started = True
             self.states = self.pair.start_motion()
+            for flight in self.flights:
+                flight.clear()
             self._origins = [s.time for s in self.states]
         stamps = [s.time for s in self.states]  # tick t in each arm's own clock
         if self.stall is not None and t >= self.stall[0]:
@@ -226,7 +269,9 @@ class PairWorld:
         q_dot = np.asarray(q_dot, dtype=float)
         for i, stamp in enumerate(stamps):
             joints = slice(7 * i, 7 * i + 7)
-            self.pair.write(i, ramp_setpoint(stamp, self._previous[joints], q_dot[joints], self.dt))
+            setpoint = ramp_setpoint(stamp, self._previous[joints], q_dot[joints], self.dt)
+            self.pair.write(i, setpoint)
+            self.flights[i].add(setpoint)
         self._previous = q_dot.copy()
         while True:
             self.pair.check_alive()

@@ -10,6 +10,12 @@ A Panda reports both its measured joint positions ``q`` and its servo's setpoint
   two arms' setpoints to a pose the rigid paddle allows;
 - ``setpoint``: ``q_d`` for everything;
 - ``measured``: ``q`` for everything (the chain closed where the weld already holds it).
+
+A world whose arms play each tick's command a fixed lead after the state it read (a pair's arm
+cycles: ``in_flight``, ``command_lead``) shifts both by what the commands already sent but not
+yet played will move them (``in_flight()``, (nq,) rad): the setter then works where the arms
+will be when its new command plays, and the loop asks its targets for that time
+(``t + command_lead``), so the arms' lead adds no lag to the set.
 """
 
 from __future__ import annotations
@@ -34,12 +40,18 @@ class ReadBack:
     def __call__(self, world: World) -> None:
         """Update the setter's configuration (and, for ``chain-setpoint``, its chain's target)."""
         setter = self.setter
+        flight = getattr(world, "in_flight", None)
+        ahead = None if flight is None else flight()
+
+        def shifted(q: np.ndarray) -> np.ndarray:
+            return q if ahead is None else q + ahead
+
         if self.feedback == "setpoint":
-            setter.measure(world.desired_positions())
+            setter.measure(shifted(world.desired_positions()))
             return
-        setter.measure(world.joint_positions())
+        setter.measure(shifted(world.joint_positions()))
         if self.feedback == "chain-setpoint":
-            self.close_chain_on(world.desired_positions())
+            self.close_chain_on(shifted(world.desired_positions()))
 
     def close_chain_on(self, setpoints: np.ndarray) -> None:
         """Make the closed chain's error at the setter's configuration the error of the chain

@@ -114,6 +114,7 @@ def run_loop(
     last_attempt = -math.inf
     conditions = ConditionRecorder(a) if log.record_conditions else None
     read_back = ReadBack(setter)
+    lead = float(getattr(world, "command_lead", 0.0))  # a pair's arms play commands this late
     start = time.perf_counter()
     ran = n_ticks
     for k in range(n_ticks):
@@ -130,7 +131,7 @@ def run_loop(
                 log.record_plan(setter.replan(t, estimate), t)
                 last_attempt = t
         control_start = time.perf_counter()
-        result = setter.command(t)
+        result = setter.command(t + lead)  # targets for when the command plays
         control_time = time.perf_counter() - control_start
         step = world.step(t, result.q_dot)
         t_next = t + dt if robot_clock(world) is None else tick_time(world, k + 1)
