@@ -79,7 +79,8 @@ HORIZON = 0.02
 DECAY = 0.1
 #: How far behind the setter's clock the arm follows its ramps (s): 5 cycles, longer than a
 #: setter period (2 ms) plus a typical tick's compute, so that an on-time setter is never
-#: extrapolated. It adds as much latency to the setter's loop (docs/real-robot.md).
+#: extrapolated. The setter works that far ahead (the pair worlds' ``command_lead`` and
+#: ``in_flight``), so the lead adds no lag to its loop (docs/real-robot.md).
 LEAD = 0.005
 #: The shares of the arm's acceleration and jerk limits the tracker may use: the setter keeps
 #: 0.95 of them; the jerk keeps more headroom for what the low-pass against ``dq_d`` adds when a
