@@ -26,3 +26,22 @@ def seeded_pinocchio() -> None:
 def rng() -> np.random.Generator:
     """A seeded generator, fresh for every test."""
     return np.random.default_rng(20261212)
+
+
+@pytest.fixture(scope="module")
+def simulated_arms(dual_panda):
+    """Two simulated Pandas behind libfranka's calls (experiments/franka/sim_arms.py), at a
+    Panda's 1 ms cycle, libfranka's default reflex thresholds; one per test module (a test
+    resets them)."""
+    from experiments.franka.panda import CYCLE
+    from experiments.franka.sim_arms import SimulatedPair
+    from experiments.mujoco.options import SimOptions
+    from experiments.mujoco.servo import ServoSettings
+    from experiments.mujoco.world import MujocoWorld
+    from experiments.setter.ball import BallWorld
+
+    world = MujocoWorld(
+        dual_panda, BallWorld(gravity=9.81, restitution=0.8), CYCLE, ServoSettings(cutoff=None),
+        options=SimOptions(),
+    )  # fmt: skip
+    return SimulatedPair(world)

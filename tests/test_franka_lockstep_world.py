@@ -14,11 +14,8 @@ from experiments.franka.errors import RobotStoppedError
 from experiments.franka.lockstep_world import LockstepWorld
 from experiments.franka.panda import CYCLE, FRANKA_STIFFNESS
 from experiments.franka.sim_arms import SimulatedPair, rule_broken
-from experiments.mujoco.options import SimOptions
-from experiments.mujoco.servo import ServoSettings
-from experiments.mujoco.world import MujocoWorld
 from experiments.set_ball import main
-from experiments.setter.ball import BallState, BallWorld
+from experiments.setter.ball import BallState
 from experiments.setter.errors import ScenarioError
 
 #: The ball rests on the floor, far from the arms.
@@ -26,12 +23,8 @@ AWAY = BallState(np.array([3.0, 3.0, 0.02]), np.zeros(3))
 
 
 @pytest.fixture(scope="module")
-def arms(dual_panda) -> SimulatedPair:
-    world = MujocoWorld(
-        dual_panda, BallWorld(gravity=9.81, restitution=0.8), CYCLE, ServoSettings(cutoff=None),
-        options=SimOptions(),
-    )  # fmt: skip
-    return SimulatedPair(world)
+def arms(simulated_arms) -> SimulatedPair:
+    return simulated_arms
 
 
 class Commands:

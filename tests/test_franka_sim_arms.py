@@ -16,7 +16,6 @@ from experiments.franka.sim_arms import (
     SimulatedPair,
     rule_broken,
 )
-from experiments.mujoco.options import SimOptions
 from experiments.mujoco.servo import ServoSettings
 from experiments.mujoco.world import MujocoWorld
 from experiments.setter.ball import BallState, BallWorld
@@ -27,12 +26,8 @@ AWAY = BallState(np.array([3.0, 3.0, 0.02]), np.zeros(3))
 
 
 @pytest.fixture(scope="module")
-def arms(dual_panda) -> SimulatedPair:
-    world = MujocoWorld(
-        dual_panda, BallWorld(gravity=9.81, restitution=0.8), CYCLE, ServoSettings(cutoff=None),
-        options=SimOptions(),
-    )  # fmt: skip
-    return SimulatedPair(world)
+def arms(simulated_arms) -> SimulatedPair:
+    return simulated_arms
 
 
 @pytest.fixture
