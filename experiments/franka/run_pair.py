@@ -13,6 +13,7 @@ to the command's return).
 
 from __future__ import annotations
 
+import gc
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -128,7 +129,15 @@ def run_pair(
             )
             signals.check()
             world = PairWorld(pair, dt, signals, ball, camera, seed, options.stall)
-            log = episode(world)
+            # what exists now (the models, the compiled kernels, the warm-up's garbage) leaves
+            # the collector's generations: a full collection during the set scans only what the
+            # set allocates (a full one over everything took ~0.1 s, a stalled setter)
+            gc.collect()
+            gc.freeze()
+            try:
+                log = episode(world)
+            finally:
+                gc.unfreeze()
             world.finish()
         except RunInterruptedError as interrupted:
             ended, part["signal"] = "interrupted", interrupted.name
