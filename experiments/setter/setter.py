@@ -134,7 +134,9 @@ class BallSetter:
         chain = self.robot.make_closed_chain_task(config, gain=settings.task_gain)
         normal = NormalTask(config, self.robot.paddle_frame, gain=settings.task_gain)
         position = PositionTask(config, self.robot.paddle_frame, gain=settings.task_gain)
-        posture = PostureTask(config, gain=settings.posture_gain)
+        posture = PostureTask(
+            config, gain=settings.posture_gain, max_speed=settings.posture_max_speed
+        )
         posture.set_target(self.robot.q_home)
         avoidance = self.avoidance if settings.solver == "qp" else None
         stack = build_priority_stack(
@@ -169,8 +171,9 @@ class BallSetter:
     def probe_copy(self) -> ReachProbe:
         if self._probe is None:
             settings = SetterSettings(
-                solver="qp", ordering="normal-first", limits=self.settings.limits
-            )
+                solver="qp", ordering="normal-first", limits=self.settings.limits,
+                posture_speed=self.settings.posture_speed,
+            )  # fmt: skip
 
             def build(config: Configuration) -> tuple[NormalTask, PositionTask, VelocityController]:
                 _, normal, position, _, controller = self._build(config, settings)

@@ -62,6 +62,11 @@ class SetterSettings:
     ``position_margin`` (rad) keeps the ``qp`` box's joint ranges and velocity envelope that far
     inside the published ones (on a pair: how far a joint can move between the state a tick
     reads and the time its command is played, :func:`experiments.franka.pair_world.play_margin`).
+    ``posture_speed`` (rad/s; None: unbounded) bounds the posture level's correction in the
+    ``qp`` hierarchy with a Franka's published limits (:attr:`posture_max_speed`;
+    docs/squeeze.md, "No lunge past the reflex"): far from home the posture moves the arms'
+    redundancy at that speed in its fastest joint, not at the joints' velocity limits, whose
+    servo lag squeezes the paddle.
     """
 
     ordering: str = "normal-first"
@@ -79,6 +84,7 @@ class SetterSettings:
     collision_avoidance: bool = True
     feedback: str = "chain-setpoint"
     position_margin: float = 1e-6
+    posture_speed: float | None = 0.5
 
     @property
     def published_limits(self) -> bool:
@@ -90,6 +96,15 @@ class SetterSettings:
         """The Franka generation whose limits bound and check the commands: ``limits`` when it
         is one (``panda`` / ``fr3``), the Panda for ``ideal`` (the report's arms)."""
         return self.limits if self.published_limits else "panda"
+
+    @property
+    def posture_max_speed(self) -> float | None:
+        """The posture task's ``max_speed`` (rad/s): ``posture_speed`` for the ``qp`` hierarchy
+        with a Franka's published limits, whose box would clip a faster posture to the joints'
+        velocity limits; else None, the report's unbounded ``posture_gain * (q_home - q)`` (the
+        ``ideal`` arms, and the null-space solvers, which have no box)."""
+        bounded = self.published_limits and self.solver == "qp"
+        return self.posture_speed if bounded else None
 
     def __post_init__(self) -> None:
         if self.feedback not in FEEDBACKS:
@@ -112,6 +127,8 @@ class SetterSettings:
             as_nonnegative(getattr(self, name), name, ScenarioError)
         for name in ("dt", "reach_tolerance"):
             as_positive(getattr(self, name), name, ScenarioError)
+        if self.posture_speed is not None:
+            as_positive(self.posture_speed, "posture_speed", ScenarioError)
         if not 0.0 < self.approach_fraction <= 1.0:
             raise ScenarioError(
                 f"approach_fraction must be in (0, 1], got {self.approach_fraction}"
