@@ -47,3 +47,38 @@ def test_desired_velocity_is_feedforward_plus_gain_error_and_never_stale(dual_pa
         config.update(random_configuration(dual_panda, rng))
         task.set_target(random_configuration(dual_panda, rng))
         assert_desired_velocity_consistent(task, config)
+
+
+@pytest.mark.parametrize("max_speed", [0.05, 0.5, 3.0])
+def test_max_speed_scales_a_fast_correction_down_keeping_its_direction(dual_panda, rng, max_speed):
+    for _ in range(10):
+        config = Configuration(dual_panda.model, random_configuration(dual_panda, rng))
+        target = random_configuration(dual_panda, rng)
+        free = PostureTask(config, gain=10.0)
+        bounded = PostureTask(config, gain=10.0, max_speed=max_speed)
+        free.set_target(target)
+        bounded.set_target(target)
+        unbounded = free.compute_desired_velocity(config)
+        velocity = bounded.compute_desired_velocity(config)
+        fastest = np.max(np.abs(unbounded))
+        assert np.max(np.abs(velocity)) == pytest.approx(min(max_speed, fastest), rel=1e-12)
+        np.testing.assert_allclose(velocity, unbounded * min(1.0, max_speed / fastest), atol=1e-12)
+        assert_desired_velocity_consistent(free, config)
+
+
+def test_max_speed_leaves_a_slow_correction_as_it_is(dual_panda, rng):
+    config = Configuration(dual_panda.model, random_configuration(dual_panda, rng))
+    task = PostureTask(config, gain=2.0, max_speed=1.0)
+    target = config.q + rng.uniform(-0.2, 0.2, config.nq)  # 2/s * 0.2 rad = 0.4 rad/s < 1
+    task.set_target(target)
+    np.testing.assert_allclose(
+        task.compute_desired_velocity(config), 2.0 * (target - config.q), atol=1e-12
+    )
+    _, rows_velocity = task.compute_rows(config)
+    np.testing.assert_array_equal(rows_velocity, task.compute_desired_velocity(config))
+
+
+@pytest.mark.parametrize("max_speed", [0.0, -1.0, float("nan"), float("inf"), "fast"])
+def test_rejects_a_max_speed_that_is_not_a_positive_number(dual_panda, max_speed):
+    with pytest.raises(InvalidArgumentError, match="max_speed"):
+        PostureTask(Configuration(dual_panda.model), max_speed=max_speed)
