@@ -32,15 +32,26 @@ from .planner import ImpactPlan, later_height_crossing, plan_impact
 
 #: The apex must lie at least this high above the impact point (m).
 MIN_APEX_RISE = 0.01
+#: The default share of an impact's sideways offset from the centre that its set takes back.
+CENTRING = 0.1
 
 
 @dataclass(frozen=True)
 class SetGoal:
-    """Where a set sends the ball: ``height`` m straight above each impact point, or the apex
-    point ``target`` (m, world). Exactly one of the two."""
+    """Where a set sends the ball: ``height`` m above each impact point, or the apex point
+    ``target`` (m, world). Exactly one of the two.
+
+    With ``height``, a set given the rally's centre (:meth:`apex_for`: the setter's home paddle
+    centre) moves its apex sideways by half of ``centring`` times the impact point's offset
+    from the centre, towards it: the ball falls back to the impact height that share nearer the
+    centre (the parabola is symmetric). ``centring`` in [0, 1]; 0: straight above. Without it,
+    each set's small sideways error (mm) adds to the last and the rally walks away from home
+    (docs/squeeze.md, "No lunge past the reflex").
+    """
 
     height: float | None = None
     target: tuple[float, float, float] | None = None
+    centring: float = CENTRING
 
     def __post_init__(self) -> None:
         if (self.height is None) == (self.target is None):
@@ -53,17 +64,27 @@ class SetGoal:
         if self.target is not None:
             target = as_vector3(self.target, "set target")
             object.__setattr__(self, "target", tuple(float(c) for c in target))
+        centring = float(self.centring)
+        if not 0.0 <= centring <= 1.0:  # NaN fails too
+            raise ScenarioError(f"set centring must be in [0, 1], got {self.centring!r}")
+        object.__setattr__(self, "centring", centring)
 
-    def apex_for(self, point: np.ndarray) -> np.ndarray:
-        """The apex (3,) a ball hit at ``point`` should reach."""
+    def apex_for(self, point: np.ndarray, centre: ArrayLike | None = None) -> np.ndarray:
+        """The apex (3,) a ball hit at ``point`` (3,) should reach; with a ``height`` goal and
+        the rally's ``centre`` (3,) m, moved towards it by ``centring / 2`` of the offset."""
         if self.target is not None:
             return np.array(self.target, dtype=float)
         assert self.height is not None
-        return np.asarray(point, dtype=float) + np.array([0.0, 0.0, self.height])
+        apex = np.asarray(point, dtype=float) + np.array([0.0, 0.0, self.height])
+        if centre is not None:
+            offset = as_vector3(centre, "centre")[:2] - apex[:2]
+            apex[:2] += 0.5 * self.centring * offset
+        return apex
 
     def as_dict(self) -> dict[str, object]:
         """JSON-friendly form."""
-        return {"height": self.height, "target": None if self.target is None else list(self.target)}
+        target = None if self.target is None else list(self.target)
+        return {"height": self.height, "target": target, "centring": self.centring}
 
 
 def outgoing_velocity(point: ArrayLike, apex: ArrayLike, gravity: float) -> np.ndarray:
@@ -121,11 +142,13 @@ def plan_set(
     restitution: float,
     impact_height: float | None = None,
     height_threshold: float = 1.5,
+    centre: ArrayLike | None = None,
 ) -> SetPlan | None:
     """The next impact and the paddle's motion there; None if there is no impact ahead.
 
     With ``impact_height`` the ball is met where it next falls through that height (when it
-    does, in the future); otherwise (or if it does not) at the planner's choice.
+    does, in the future); otherwise (or if it does not) at the planner's choice. ``centre``
+    (3,) m: the rally's centre the goal's apex leans towards (:meth:`SetGoal.apex_for`).
     """
     g = check_positive(gravity, "gravity")
     e = check_restitution(restitution)
@@ -138,7 +161,7 @@ def plan_set(
         if found is None:
             return None
         base = found
-    apex = goal.apex_for(base.point)
+    apex = goal.apex_for(base.point, centre)
     if float(apex[2] - base.point[2]) < MIN_APEX_RISE:
         return None  # the impact would be above the apex target
     v_out = outgoing_velocity(base.point, apex, g)

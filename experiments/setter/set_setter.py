@@ -73,10 +73,12 @@ class SetSetter(BallSetter):
         self.restitution = float(restitution)
 
     def plan_for(self, ball: BallState, height: float | None = None) -> SetPlan | None:
-        """The next set from the ball (at the rally's impact height, or ``height`` m)."""
+        """The next set from the ball (at the rally's impact height, or ``height`` m), its apex
+        leaning towards the home paddle centre (:meth:`SetGoal.apex_for`)."""
         return plan_set(
             ball, self.paddle_center(), self.gravity, self.goal, self.restitution,
             self.impact_height if height is None else height, self.settings.height_threshold,
+            self.home_center,
         )  # fmt: skip
 
     def set_splines(self, plan: ImpactPlan) -> tuple[PositionSpline, NormalSpline]:

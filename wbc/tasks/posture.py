@@ -23,8 +23,7 @@ class PostureTask(Task):
     ``gain * (q_d - q)`` would move faster, the whole desired velocity is scaled down (its
     direction kept) so that the fastest joint moves at ``max_speed``. Far from its target the
     posture then moves the joints at a steady speed instead of asking for far more than the
-    joints can give, which a bounded solver would clip to the velocity limits
-    (docs/squeeze.md, "No lunge past the reflex").
+    joints can give, which a bounded solver would clip to the joints' velocity limits.
     """
 
     @checked_arguments
