@@ -64,6 +64,37 @@ def test_plan_set_meets_the_ball_at_the_rally_height_and_aims_at_the_apex():
     np.testing.assert_allclose(target.apex_target, [0.3, 0.1, 2.5])
 
 
+@pytest.mark.parametrize("centring", [0.0, 0.1, 0.5, 1.0])
+def test_a_centred_set_falls_back_that_share_nearer_the_centre(rng, centring):
+    """The ball leaves for the leaning apex and falls through the impact height again at
+    ``point + centring * (centre - point)`` sideways (the parabola is symmetric)."""
+    goal = SetGoal(height=0.6, centring=centring)
+    for _ in range(10):
+        centre = np.r_[rng.uniform(-0.1, 0.1, 2), 1.85]
+        point = np.r_[rng.uniform(-0.3, 0.3, 2), rng.uniform(1.7, 1.9)]
+        apex = goal.apex_for(point, centre)
+        assert apex[2] == pytest.approx(point[2] + 0.6, abs=1e-12)  # the height is the goal's
+        v_out = outgoing_velocity(point, apex, G)
+        back = ballistic_state(BallState(point, v_out), 2.0 * v_out[2] / G, G).position
+        np.testing.assert_allclose(back[2], point[2], atol=1e-12)
+        expected = point[:2] + centring * (centre[:2] - point[:2])
+        np.testing.assert_allclose(back[:2], expected, atol=1e-12)
+        np.testing.assert_allclose(goal.apex_for(point), point + np.array([0, 0, 0.6]), atol=1e-12)
+
+
+def test_a_target_goal_ignores_the_centre():
+    goal = SetGoal(target=(0.3, 0.1, 2.5), centring=1.0)
+    np.testing.assert_allclose(
+        goal.apex_for(np.array([0, 0, 1.8]), [0.5, 0.5, 1.8]), [0.3, 0.1, 2.5]
+    )
+
+
+@pytest.mark.parametrize("centring", [-0.1, 1.5, float("nan")])
+def test_a_centring_outside_0_1_is_refused(centring):
+    with pytest.raises(ScenarioError, match="centring must be in"):
+        SetGoal(height=0.6, centring=centring)
+
+
 def test_a_set_goal_needs_exactly_one_of_height_and_target():
     with pytest.raises(ScenarioError):
         SetGoal()
@@ -170,3 +201,16 @@ def test_the_belief_restarts_at_an_impact_from_the_reflected_estimate():
     np.testing.assert_allclose(
         exact.estimate(0.1).position, ballistic_state(truth, 0.1, G).position
     )
+
+
+def test_the_setters_sets_lean_towards_its_home_paddle_centre(dual_panda):
+    from experiments.setter.set_setter import SetSetter
+    from experiments.setter.setter import SetterSettings
+
+    setter = SetSetter(dual_panda, SetterSettings(), G, SetGoal(height=0.6, centring=0.2), 0.8)
+    home = setter.home_center
+    ball = BallState(home + np.array([0.1, -0.05, 0.0]), [0.0, 0.0, 3.0])  # leaving 11 cm from home
+    plan = setter.plan_for(ball, float(home[2]))
+    assert plan is not None
+    np.testing.assert_allclose(plan.apex_target[:2], plan.point[:2] + 0.1 * (home - plan.point)[:2])
+    assert plan.velocity_after[:2] @ (home - plan.point)[:2] > 0  # sent back towards home
