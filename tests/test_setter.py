@@ -27,6 +27,32 @@ def test_orderings_and_posture_switch_permute_the_list(dual_panda):
 
 
 @pytest.mark.parametrize(
+    ("limits", "solver", "bounded"),
+    [("panda", "qp", True), ("fr3", "qp", True), ("ideal", "qp", False),
+     ("panda", "nullspace", False), ("panda", "nullspace-arm-split", False)],
+)  # fmt: skip
+def test_the_posture_is_bounded_only_in_the_qp_with_a_frankas_limits(
+    dual_panda, limits, solver, bounded
+):
+    settings = SetterSettings(limits=limits, solver=solver, posture_speed=0.3)
+    assert settings.posture_max_speed == (0.3 if bounded else None)
+    setter = BallSetter(dual_panda, settings, 9.81)
+    assert setter.posture.max_speed == settings.posture_max_speed
+    if bounded:  # far from home the posture asks 0.3 rad/s in its fastest joint, not 10/s * error
+        q = dual_panda.q_home + 0.4
+        setter.measure(q)
+        velocity = setter.posture.compute_desired_velocity(setter.config)
+        assert np.max(np.abs(velocity)) == pytest.approx(0.3, rel=1e-12)
+
+
+def test_posture_speed_none_is_the_reports_unbounded_posture(dual_panda):
+    setter = BallSetter(dual_panda, SetterSettings(posture_speed=None), 9.81)
+    setter.measure(dual_panda.q_home + 0.4)
+    velocity = setter.posture.compute_desired_velocity(setter.config)
+    np.testing.assert_allclose(velocity, 10.0 * -0.4 * np.ones_like(velocity), atol=1e-12)
+
+
+@pytest.mark.parametrize(
     ("field", "value", "message"),
     [
         ("ordering", "normal-last", "normal-first, position-first"),
@@ -98,29 +124,3 @@ def test_the_limits_name_the_robot_model_the_box_follows(
     expected = 10.0 if model == "fr3" else 7.5  # joint 2's acceleration limit
     assert setter.motion_limit.limits.acceleration[1] == expected
     assert (setter.controller.limits == (setter.motion_limit,)) == published
-
-
-@pytest.mark.parametrize(
-    ("limits", "solver", "bounded"),
-    [("panda", "qp", True), ("fr3", "qp", True), ("ideal", "qp", False),
-     ("panda", "nullspace", False), ("panda", "nullspace-arm-split", False)],
-)  # fmt: skip
-def test_the_posture_is_bounded_only_in_the_qp_with_a_frankas_limits(
-    dual_panda, limits, solver, bounded
-):
-    settings = SetterSettings(limits=limits, solver=solver, posture_speed=0.3)
-    assert settings.posture_max_speed == (0.3 if bounded else None)
-    setter = BallSetter(dual_panda, settings, 9.81)
-    assert setter.posture.max_speed == settings.posture_max_speed
-    if bounded:  # far from home the posture asks 0.3 rad/s in its fastest joint, not 10/s * error
-        q = dual_panda.q_home + 0.4
-        setter.measure(q)
-        velocity = setter.posture.compute_desired_velocity(setter.config)
-        assert np.max(np.abs(velocity)) == pytest.approx(0.3, rel=1e-12)
-
-
-def test_posture_speed_none_is_the_reports_unbounded_posture(dual_panda):
-    setter = BallSetter(dual_panda, SetterSettings(posture_speed=None), 9.81)
-    setter.measure(dual_panda.q_home + 0.4)
-    velocity = setter.posture.compute_desired_velocity(setter.config)
-    np.testing.assert_allclose(velocity, 10.0 * -0.4 * np.ones_like(velocity), atol=1e-12)

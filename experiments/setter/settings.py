@@ -47,6 +47,11 @@ class SetterSettings:
     fourth level on/off; ``solver`` is ``"qp"`` (lexicographic ProxQP with joint limits) or
     ``"nullspace"`` (the report's damped projections, gamma = ``damping``); ``approach_fraction``
     is the share of the time to impact the paddle takes to reach its targets before holding.
+    ``posture_speed`` (rad/s; None: unbounded) bounds the posture level's correction in the
+    ``qp`` hierarchy with a Franka's published limits (:attr:`posture_max_speed`;
+    docs/squeeze.md, "No lunge past the reflex"): far from home the posture moves the arms'
+    redundancy at that speed in its fastest joint, not at the joints' velocity limits, whose
+    servo lag squeezes the paddle.
     ``solver`` may also be ``"nullspace-arm-split"``: the report's damped projections with the
     secondary/tertiary velocities built from arm 2's columns and mapped to arm 1 through the
     chain (report III.B-C). ``attempt_unreachable`` tracks a plan even when the reachability
@@ -62,11 +67,6 @@ class SetterSettings:
     ``position_margin`` (rad) keeps the ``qp`` box's joint ranges and velocity envelope that far
     inside the published ones (on a pair: how far a joint can move between the state a tick
     reads and the time its command is played, :func:`experiments.franka.pair_world.play_margin`).
-    ``posture_speed`` (rad/s; None: unbounded) bounds the posture level's correction in the
-    ``qp`` hierarchy with a Franka's published limits (:attr:`posture_max_speed`;
-    docs/squeeze.md, "No lunge past the reflex"): far from home the posture moves the arms'
-    redundancy at that speed in its fastest joint, not at the joints' velocity limits, whose
-    servo lag squeezes the paddle.
     """
 
     ordering: str = "normal-first"
@@ -74,6 +74,7 @@ class SetterSettings:
     solver: str = "qp"
     task_gain: float = 20.0
     posture_gain: float = 10.0
+    posture_speed: float | None = 0.5
     damping: float = 0.1
     dt: float = 0.002
     height_threshold: float = 1.5
@@ -84,7 +85,6 @@ class SetterSettings:
     collision_avoidance: bool = True
     feedback: str = "chain-setpoint"
     position_margin: float = 1e-6
-    posture_speed: float | None = 0.5
 
     @property
     def published_limits(self) -> bool:
@@ -107,6 +107,8 @@ class SetterSettings:
         return self.posture_speed if bounded else None
 
     def __post_init__(self) -> None:
+        if self.posture_speed is not None:
+            as_positive(self.posture_speed, "posture_speed", ScenarioError)
         if self.feedback not in FEEDBACKS:
             raise ScenarioError(
                 f"unknown feedback {self.feedback!r}; valid feedbacks are: {', '.join(FEEDBACKS)}"
@@ -127,8 +129,6 @@ class SetterSettings:
             as_nonnegative(getattr(self, name), name, ScenarioError)
         for name in ("dt", "reach_tolerance"):
             as_positive(getattr(self, name), name, ScenarioError)
-        if self.posture_speed is not None:
-            as_positive(self.posture_speed, "posture_speed", ScenarioError)
         if not 0.0 < self.approach_fraction <= 1.0:
             raise ScenarioError(
                 f"approach_fraction must be in (0, 1], got {self.approach_fraction}"
