@@ -29,9 +29,11 @@ def test_report_throw_is_set_straight_up_and_keeps_bouncing(report_episode):
     for impact in summary["impacts"]:
         assert impact["xy_speed_after"] < 0.01
         assert impact["position_error"] < 0.05
-        # reflection keeps the speed
-        assert np.linalg.norm(impact["velocity_after"]) == pytest.approx(
-            np.linalg.norm(impact["velocity_before"]), rel=1e-9
+        # an elastic reflection keeps the speed relative to the paddle (which is at rest to
+        # within nm/s: the posture's bounded correction still moves the arms' redundancy)
+        paddle = np.asarray(impact["paddle_velocity"])
+        assert np.linalg.norm(np.asarray(impact["velocity_after"]) - paddle) == pytest.approx(
+            np.linalg.norm(np.asarray(impact["velocity_before"]) - paddle), rel=1e-9
         )
     assert summary["closed_chain_error_max"] < 1e-3
     assert summary["joint_limit_violation_max"] <= 1e-9
