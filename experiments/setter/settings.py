@@ -47,6 +47,11 @@ class SetterSettings:
     fourth level on/off; ``solver`` is ``"qp"`` (lexicographic ProxQP with joint limits) or
     ``"nullspace"`` (the report's damped projections, gamma = ``damping``); ``approach_fraction``
     is the share of the time to impact the paddle takes to reach its targets before holding.
+    ``posture_speed`` (rad/s; None: unbounded) bounds the posture level's correction in the
+    ``qp`` hierarchy with a Franka's published limits (:attr:`posture_max_speed`;
+    docs/squeeze.md, "No lunge past the reflex"): far from home the posture moves the arms'
+    redundancy at that speed in its fastest joint, not at the joints' velocity limits, whose
+    servo lag squeezes the paddle.
     ``solver`` may also be ``"nullspace-arm-split"``: the report's damped projections with the
     secondary/tertiary velocities built from arm 2's columns and mapped to arm 1 through the
     chain (report III.B-C). ``attempt_unreachable`` tracks a plan even when the reachability
@@ -72,6 +77,7 @@ class SetterSettings:
     solver: str = "qp"
     task_gain: float = 20.0
     posture_gain: float = 10.0
+    posture_speed: float | None = 0.5
     damping: float = 0.1
     dt: float = 0.002
     height_threshold: float = 1.5
@@ -95,7 +101,18 @@ class SetterSettings:
         is one (``panda`` / ``fr3``), the Panda for ``ideal`` (the report's arms)."""
         return self.limits if self.published_limits else "panda"
 
+    @property
+    def posture_max_speed(self) -> float | None:
+        """The posture task's ``max_speed`` (rad/s): ``posture_speed`` for the ``qp`` hierarchy
+        with a Franka's published limits, whose box would clip a faster posture to the joints'
+        velocity limits; else None, the report's unbounded ``posture_gain * (q_home - q)`` (the
+        ``ideal`` arms, and the null-space solvers, which have no box)."""
+        bounded = self.published_limits and self.solver == "qp"
+        return self.posture_speed if bounded else None
+
     def __post_init__(self) -> None:
+        if self.posture_speed is not None:
+            as_positive(self.posture_speed, "posture_speed", ScenarioError)
         if self.feedback not in FEEDBACKS:
             raise ScenarioError(
                 f"unknown feedback {self.feedback!r}; valid feedbacks are: {', '.join(FEEDBACKS)}"
