@@ -17,12 +17,16 @@ pair gives the row
 ``xi`` (m/s) is the largest approach speed allowed at ``d = d_i``; it falls linearly to 0 at
 ``d = d_s``, so ``d`` converges to ``d_s`` no faster than ``exp(-rate t)``. The cap ``1 / dt``
 keeps one explicit-Euler step from crossing ``d_s`` (first order) for any ``dt``.
+
+A pair given a margin ``m`` (``margins``) is treated as if its distance were ``d - m``: its
+bound is ``rate (d - m - d_s)`` and it has a row once ``d - m < d_i`` (e.g. a robot controller
+that keeps its own links ``m`` apart); its witness points and normal stay the physical ones.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 from weakref import WeakKeyDictionary
@@ -41,6 +45,7 @@ from .geometry import (
     joint_supports,
     pair_bounds,
     pair_model,
+    resolve_margins,
     resolve_pairs,
 )
 from .kernels import broad_phase, damper_rows, moved_pairs
@@ -72,7 +77,8 @@ class UpdateReport:
 class PairDistance:
     """One pair within the influence distance: geometry names, signed distance ``distance``
     (m), witness points ``point_first``/``point_second`` (3,) in the world (m), and the unit
-    ``normal`` (3,) from the first geometry to the second."""
+    ``normal`` (3,) from the first geometry to the second; ``margin`` (m) is the pair's margin,
+    so its row's bound uses ``distance - margin``."""
 
     first: str
     second: str
@@ -80,6 +86,7 @@ class PairDistance:
     point_first: NDArray[np.float64]
     point_second: NDArray[np.float64]
     normal: NDArray[np.float64]
+    margin: float = 0.0
 
 
 class CollisionAvoidance:
@@ -112,6 +119,10 @@ class CollisionAvoidance:
         less how far its geometries can have moved: :mod:`wbc.constraints.levers`). The rows
         are the same as without it. Models with other joints than 1-DoF revolute and
         prismatic ones (a free flyer, a spherical joint) measure every pair every update.
+    margins:
+        Per-pair margins (m, finite, >= 0) by pair (names or indices, either order): a pair
+        with margin ``m`` keeps ``d - m >= d_s`` and has a row once ``d - m < d_i``. Pairs not
+        listed have none. None (default): no margins.
 
     Notes
     -----
@@ -145,6 +156,7 @@ class CollisionAvoidance:
         tolerance: float = 1e-6,
         name: str = "collision",
         coherence: bool = True,
+        margins: Mapping[GeometryPair, float] | None = None,
     ) -> None:
         if not isinstance(model, pin.Model):
             raise InvalidArgumentError(f"model must be a pinocchio.Model, got {type(model)}")
@@ -175,6 +187,9 @@ class CollisionAvoidance:
             request.epa_tolerance = tolerance
         names = [geometry.name for geometry in geometry_model.geometryObjects]
         self.pairs: tuple[tuple[str, str], ...] = tuple((names[a], names[b]) for a, b in indices)
+        #: Per pair (P,): its margin (m), subtracted from its distance for its bound.
+        self.margins: NDArray[np.float64] = resolve_margins(geometry_model, indices, margins)
+        self.margins.setflags(write=False)
         self.max_rows = min(int(max_pairs), len(indices))
         self._first = np.array([a for a, _ in indices], dtype=np.int64)
         self._second = np.array([b for _, b in indices], dtype=np.int64)
@@ -183,7 +198,7 @@ class CollisionAvoidance:
         self._joint_second = np.array([parents[b] for _, b in indices], dtype=np.int64)
         self._support = joint_supports(model)
         self._bounds = pair_bounds(
-            geometry_model, self._first, self._second, self.influence_distance, BOX_MARGIN
+            geometry_model, self._first, self._second, self._reach_distances(), BOX_MARGIN
         )
         if not isinstance(coherence, (bool, np.bool_)):
             raise InvalidArgumentError(f"coherence must be True or False, got {coherence!r}")
@@ -203,7 +218,7 @@ class CollisionAvoidance:
         self._cached: tuple[Configuration, int] | None = None
         empty = np.zeros((0, 3))
         self._no_rows = self._kept = _Rows(
-            [], np.zeros(0), empty, empty, empty, np.zeros((0, model.nv))
+            [], np.zeros(0), empty, empty, empty, np.zeros((0, model.nv)), np.zeros(0)
         )
         self._last = UpdateReport(0, ())
         self._reports: WeakKeyDictionary[Configuration, UpdateReport] = WeakKeyDictionary()
@@ -218,6 +233,11 @@ class CollisionAvoidance:
         """``d_i`` (m), read-only: the broad phase's bounds and every pair's remembered slack
         are measured against it (build another constraint for another one)."""
         return self._influence_distance
+
+    def _reach_distances(self) -> NDArray[np.float64]:
+        """Per pair (P,): the physical distance (m) below which it is within the influence
+        distance, ``d_i + m`` (the broad phase's reach)."""
+        return self._influence_distance + self.margins
 
     @property
     def coherence(self) -> bool:
@@ -252,7 +272,7 @@ class CollisionAvoidance:
         :attr:`geometry_model`.
         """
         self._bounds = pair_bounds(
-            self._geometry_model, self._first, self._second, self._influence_distance,
+            self._geometry_model, self._first, self._second, self._reach_distances(),
             BOX_MARGIN,
         )  # fmt: skip
         if self._coherence:
@@ -279,7 +299,7 @@ class CollisionAvoidance:
         step = dt if type(dt) is float and 0.0 < dt < math.inf else as_positive(dt, "dt")
         self._update(config)
         rate = min(self.xi / (self._influence_distance - self._safety_distance), 1.0 / step)
-        return self._kept.rows, rate * (self._kept.distances - self._safety_distance)
+        return self._kept.rows, rate * (self._kept.shifted - self._safety_distance)
 
     def pair_distances(self, config: Configuration) -> list[PairDistance]:
         """The kept pairs at ``config`` (closest first): names, distances, points, normals."""
@@ -289,6 +309,7 @@ class CollisionAvoidance:
             PairDistance(
                 *self.pairs[k], float(kept.distances[r]), kept.points_first[r].copy(),
                 kept.points_second[r].copy(), kept.normals[r].copy(),
+                float(self.margins[k]),
             )
             for r, k in enumerate(kept.pairs)
         ]  # fmt: skip
@@ -326,10 +347,12 @@ class CollisionAvoidance:
                 unresolved.append(self.pairs[k])
                 self._slack[k] = -np.inf
                 continue
-            self._slack[k] = gap - self._influence_distance
-            if gap < self._influence_distance:
-                found.append((gap, k, result))
-        found.sort()  # by distance, then pair order (k is unique: results are never compared)
+            shifted = gap - self.margins[k]  # the distance the bound sees
+            self._slack[k] = shifted - self._influence_distance
+            if shifted < self._influence_distance:
+                found.append((shifted, k, result))
+        # by shifted distance, then pair order (k is unique: results are never compared)
+        found.sort()
         # (6, nv): the joints' WORLD Jacobian, config.update's (Pinocchio gives (6,) for nv = 1)
         jacobian = config.data.J.reshape(6, -1)
         parts: list[_Rows] = []
@@ -347,7 +370,7 @@ class CollisionAvoidance:
         elif parts:
             self._kept = _Rows(
                 [k for part in parts for k in part.pairs],
-                *(np.concatenate([part[i] for part in parts]) for i in range(1, 6)),
+                *(np.concatenate([part[i] for part in parts]) for i in range(1, 7)),
             )
         else:
             self._kept = self._no_rows
@@ -361,11 +384,12 @@ class CollisionAvoidance:
     def _rows_of(
         self, jacobian: NDArray[np.float64], batch: list[tuple[float, int, pin.DistanceResult]]
     ) -> _Rows:
-        """The rows of the pairs of ``batch`` (distance, pair, coal result) that have witness
-        points and a normal, in ``batch``'s order; ``jacobian`` (6, nv): the joints' ``WORLD``
-        Jacobian."""
+        """The rows of the pairs of ``batch`` (shifted distance, pair, coal result) that have
+        witness points and a normal, in ``batch``'s order; ``jacobian`` (6, nv): the joints'
+        ``WORLD`` Jacobian."""
         results = np.empty((len(batch), 10))
-        for r, (gap, _, result) in enumerate(batch):
+        for r, (_, _, result) in enumerate(batch):
+            gap = result.min_distance  # physical: it decides the normal
             results[r, 0] = gap
             results[r, 1:4] = result.getNearestPoint1()
             results[r, 4:7] = result.getNearestPoint2()
@@ -379,12 +403,15 @@ class CollisionAvoidance:
         if not valid.all():  # no witness points, or no normal
             results, pairs = results[valid], pairs[valid]
             rows, normals = rows[valid], normals[valid]
-        return _Rows(pairs.tolist(), results[:, 0], results[:, 1:4], results[:, 4:7], normals, rows)
+        return _Rows(
+            pairs.tolist(), results[:, 0], results[:, 1:4], results[:, 4:7], normals, rows,
+            results[:, 0] - self.margins[pairs],
+        )  # fmt: skip
 
 
 class _Rows(NamedTuple):
     """The kept pairs (indices, closest first) with their distances (k,) m, witness points
-    (k, 3) m, unit normals (k, 3) and rows (k, nv)."""
+    (k, 3) m, unit normals (k, 3), rows (k, nv) and distances less their margins (k,) m."""
 
     pairs: list[int]
     distances: NDArray[np.float64]
@@ -392,3 +419,4 @@ class _Rows(NamedTuple):
     points_second: NDArray[np.float64]
     normals: NDArray[np.float64]
     rows: NDArray[np.float64]
+    shifted: NDArray[np.float64]

@@ -8,7 +8,8 @@ shapes and primitives; for BVH meshes coal reports no depth, see
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -81,6 +82,53 @@ def resolve_pairs(
     if not resolved:
         raise InvalidArgumentError("pairs must list at least one pair of geometries")
     return resolved
+
+
+def resolve_margins(
+    geometry_model: pin.GeometryModel,
+    pairs: Sequence[tuple[int, int]],
+    margins: Mapping[GeometryPair, float] | None,
+) -> NDArray[np.float64]:
+    """Per pair of ``pairs`` (the resolved indices, ``first < second``): its margin (m) from
+    ``margins`` (pair by names or indices, either order; pairs not listed: 0). Raises
+    :class:`~wbc.InvalidArgumentError` for a margin that is not a finite number >= 0, a key
+    that is not one of ``pairs`` or a pair given twice; :class:`~wbc.UnknownNameError` for
+    an unknown geometry name."""
+    values = np.zeros(len(pairs))
+    if margins is None:
+        return values
+    if not isinstance(margins, Mapping):
+        raise InvalidArgumentError(
+            f"margins must map pairs (two geometry names or indices) to metres, got "
+            f"{type(margins).__name__}"
+        )
+    names = [geometry.name for geometry in geometry_model.geometryObjects]
+    position = {pair: k for k, pair in enumerate(pairs)}
+    given: set[int] = set()
+    for key, margin in margins.items():
+        if not isinstance(key, tuple) or len(key) != 2:
+            raise InvalidArgumentError(f"a margin's key is a pair of two geometries, got {key!r}")
+        first, second = sorted(_geometry_index(geometry_model, name, names) for name in key)
+        label = f"({names[first]!r}, {names[second]!r})"
+        if (first, second) not in position:
+            raise InvalidArgumentError(
+                f"margin for pair {label}, which is not one of the constraint's {len(pairs)} "
+                "pairs: add it to pairs (or register it) first"
+            )
+        k = position[(first, second)]
+        if k in given:
+            raise InvalidArgumentError(f"pair {label} has two margins (both orders given)")
+        given.add(k)
+        if isinstance(margin, bool) or not isinstance(margin, (int, float, np.number)):
+            raise InvalidArgumentError(
+                f"margin of pair {label} must be a number of metres >= 0, got {margin!r}"
+            )
+        if not (math.isfinite(float(margin)) and float(margin) >= 0.0):
+            raise InvalidArgumentError(
+                f"margin of pair {label} must be finite and >= 0 (m), got {margin!r}"
+            )
+        values[k] = float(margin)
+    return values
 
 
 def pair_model(
@@ -159,13 +207,13 @@ def pair_bounds(
     geometry_model: pin.GeometryModel,
     first: NDArray[np.int64],
     second: NDArray[np.int64],
-    influence_distance: float,
+    influence_distance: float | NDArray[np.float64],
     box_margin: float,
 ) -> PairBounds:
     """The broad phase's bounds of the pairs ``(first[k], second[k])`` of ``geometry_model``'s
     geometries: reach ``[r_a + r_b + d_i, r_a + s_b + d_i + margin, r_b + s_a + d_i + margin]``
     per pair (``r`` the sphere radii, ``s`` the swept-sphere radii, ``d_i`` the influence
-    distance, ``margin`` for the box tests' round-off)."""
+    distance, one for all or one per pair (P,), ``margin`` for the box tests' round-off)."""
     centres, radii, half_extents, swept = bounding_volumes(geometry_model)
     boxed = influence_distance + box_margin
     reach = np.stack(
