@@ -20,6 +20,7 @@ from wbc.constraints import CollisionAvoidance, convex_geometry_model, convex_hu
 from wbc.models import register_pairs
 
 from .dual_panda import DualPanda
+from .panda_limits import FRANKA_TABLES
 
 PADDLE = "paddle_disk"
 TABLE = "table"
@@ -28,6 +29,22 @@ ARMS = ("left_", "right_")
 #: Link numbers of the pair sets; the hand is 8, every finger box 9.
 HAND, FINGER = 8, 9
 PRISM_SIDES = 32
+#: The FR3's self-collision margin (m): how close two links of one arm may come before its
+#: controller stops the motion with ``self_collision_avoidance_violation``. Franka publishes
+#: no figure (Control checks coarse collision volumes inflated around each link: libfranka's
+#: ``Errors``, franka_description's coarse meshes). This is the FCI emulator's:
+#: ``franka_sim.mujoco_franka_sim.SELF_COLLISION_MARGIN`` (franka-sim 1.1.7, on the FR3's
+#: ``linkN_collision`` hulls), and a run against it stopped with link1/link5 at 48.7 mm.
+FR3_SELF_COLLISION_MARGIN = 0.05
+#: The pairs that margin applies to: links 0-7 of one arm at least this many links apart in
+#: the chain (``franka_sim.mujoco_franka_sim.SELF_COLLISION_MIN_LINK_SEPARATION``); the hand
+#: and fingers are not checked (``SELF_COLLISION_LINKS``).
+FR3_SELF_COLLISION_SEPARATION = 3
+#: How much farther apart (m) our links (example-robot-data's Panda hulls) can be than the
+#: FR3's (franky-sim's ``fr3.urdf`` / ``fr3.xml`` collision hulls) at the same joint angles,
+#: on the pairs above: 9.0 mm at most, 4.6 mm at the 99th percentile (the FR3's pair 0-150 mm
+#: apart, 3000 uniform configurations within both arms' limits: ``bench/fr3_self_collision.py``).
+FR3_GEOMETRY_ALLOWANCE = 0.01
 _LINK = re.compile(r"^(left_|right_)panda_(link(\d)|hand|leftfinger|rightfinger)_\d+$")
 
 
@@ -72,6 +89,20 @@ def setter_pairs(geometry_model: pin.GeometryModel) -> list[tuple[str, str]]:
         if PADDLE in names:
             pairs.append((obstacle, PADDLE))
     return pairs
+
+
+def fr3_self_pairs(geometry_model: pin.GeometryModel) -> list[tuple[str, str]]:
+    """The pairs of each arm's own links (0-7, by geometry name) that an FR3's self-collision
+    avoidance keeps :data:`FR3_SELF_COLLISION_MARGIN` apart: those at least
+    :data:`FR3_SELF_COLLISION_SEPARATION` links apart (15 per arm)."""
+    names = [geometry.name for geometry in geometry_model.geometryObjects]
+    links = {name: number for name in names if (number := link_number(name)) is not None}
+    return [
+        (a, b)
+        for a, (arm_a, k_a) in links.items()
+        for b, (arm_b, k_b) in links.items()
+        if arm_a == arm_b and k_b <= 7 and k_b - k_a >= FR3_SELF_COLLISION_SEPARATION
+    ]
 
 
 def prism(radius: float, thickness: float, sides: int = PRISM_SIDES) -> coal.ConvexBase:
@@ -124,9 +155,31 @@ def add_obstacle(
 
 
 def setter_collision_avoidance(
-    robot: DualPanda, collision_model: pin.GeometryModel | None = None, **options: float
+    robot: DualPanda,
+    collision_model: pin.GeometryModel | None = None,
+    robot_model: str = "panda",
+    **options: float,
 ) -> CollisionAvoidance:
     """:class:`~wbc.constraints.CollisionAvoidance` over the registered pairs of
-    ``collision_model`` (default :func:`setter_collision_model`); ``options`` go to it."""
+    ``collision_model`` (default :func:`setter_collision_model`); ``options`` go to it.
+
+    ``robot_model`` ``"fr3"`` adds the arms' :func:`fr3_self_pairs` not registered and gives
+    them the margin :data:`FR3_SELF_COLLISION_MARGIN` + :data:`FR3_GEOMETRY_ALLOWANCE`, so that
+    the dampers stop short of the FR3's own self-collision reflex; ``"panda"`` (default): the
+    registered pairs, no margins."""
+    if robot_model not in FRANKA_TABLES:
+        raise InvalidArgumentError(
+            f"unknown robot model {robot_model!r}; valid models are: {', '.join(FRANKA_TABLES)}"
+        )
     geometry_model = setter_collision_model(robot) if collision_model is None else collision_model
-    return CollisionAvoidance(robot.model, geometry_model, None, **options)  # type: ignore[arg-type]
+    if robot_model != "fr3":
+        return CollisionAvoidance(robot.model, geometry_model, None, **options)  # type: ignore[arg-type]
+    names = [geometry.name for geometry in geometry_model.geometryObjects]
+    pairs = [(names[p.first], names[p.second]) for p in geometry_model.collisionPairs]
+    registered = {frozenset(pair) for pair in pairs}
+    own = fr3_self_pairs(geometry_model)
+    pairs += [pair for pair in own if frozenset(pair) not in registered]
+    margin = FR3_SELF_COLLISION_MARGIN + FR3_GEOMETRY_ALLOWANCE
+    return CollisionAvoidance(
+        robot.model, geometry_model, pairs, margins=dict.fromkeys(own, margin), **options,  # type: ignore[arg-type]
+    )  # fmt: skip

@@ -9,12 +9,16 @@ import pinocchio as pin
 import pytest
 
 from robots.collision import (
+    FR3_GEOMETRY_ALLOWANCE,
+    FR3_SELF_COLLISION_MARGIN,
     add_obstacle,
+    fr3_self_pairs,
     link_number,
     setter_collision_avoidance,
     setter_collision_model,
     setter_pairs,
 )
+from tests.helpers import random_configuration
 from wbc import Configuration, InvalidArgumentError
 from wbc.constraints import min_pair_distances
 
@@ -114,3 +118,61 @@ def test_add_obstacle_refuses_bad_names(dual_panda, name, message):
     add_obstacle(collision, visual, "obstacle_a", coal.Sphere(0.05), pin.SE3.Identity())
     with pytest.raises(InvalidArgumentError, match=message):
         add_obstacle(collision, visual, name, coal.Sphere(0.05), pin.SE3.Identity())
+
+
+def test_fr3_self_pairs_are_each_arm_s_links_three_apart(setter_model):
+    pairs = fr3_self_pairs(setter_model)
+    numbers = [(link_number(a), link_number(b)) for a, b in pairs]
+    assert len(pairs) == 30  # franka-sim's 15 per arm
+    assert all(arm_a == arm_b and k_a >= 0 and k_b <= 7 and k_b - k_a >= 3
+               for (arm_a, k_a), (arm_b, k_b) in numbers)  # fmt: skip
+    assert ("left_panda_link1_0", "left_panda_link5_0") in pairs
+    assert ("right_panda_link0_0", "right_panda_link7_0") in pairs
+
+
+def test_the_panda_has_no_margins_and_the_registered_pairs(dual_panda, setter_model):
+    constraint = setter_collision_avoidance(dual_panda, setter_model)
+    assert not constraint.margins.any()
+    assert {frozenset(p) for p in constraint.pairs} == names_of(
+        setter_model, setter_model.collisionPairs
+    )
+
+
+def test_an_fr3_keeps_its_own_links_its_margin_apart(dual_panda, setter_model):
+    fr3 = setter_collision_avoidance(dual_panda, setter_model, "fr3", max_pairs=400)
+    own = {frozenset(pair) for pair in fr3_self_pairs(setter_model)}
+    registered = names_of(setter_model, setter_model.collisionPairs)
+    assert {frozenset(p) for p in fr3.pairs} == registered | own  # link0's, 1/4, 4/7 added
+    margin = FR3_SELF_COLLISION_MARGIN + FR3_GEOMETRY_ALLOWANCE
+    for pair, value in zip(fr3.pairs, fr3.margins, strict=True):
+        assert value == (margin if frozenset(pair) in own else 0.0), pair
+    # a folded arm: every own pair within d_i + margin has a row, bounded on d - margin
+    rng = np.random.default_rng(3)
+    brought_in = 0
+    for _ in range(6):
+        config = Configuration(dual_panda.model, random_configuration(dual_panda, rng))
+        _, bounds = fr3.compute_inequalities(config, 0.01)
+        kept = fr3.pair_distances(config)
+        exact = {
+            frozenset((m.first, m.second)): m.distance
+            for m in min_pair_distances(dual_panda.model, setter_model, list(fr3.pairs),
+                                        config.q[None])
+        }  # fmt: skip
+        near = {p for p, d in exact.items() if p in own and d < fr3.influence_distance + margin}
+        assert near == {frozenset((p.first, p.second)) for p in kept} & own
+        brought_in += sum(1 for p in near if exact[p] >= fr3.influence_distance)
+        rate = fr3.xi / (fr3.influence_distance - fr3.safety_distance)
+        expected = [rate * (p.distance - p.margin - fr3.safety_distance) for p in kept]
+        np.testing.assert_allclose(bounds, expected, atol=1e-12)
+    assert brought_in > 0  # the margin did add rows the Panda would not have
+
+
+def test_an_fr3_at_home_has_no_rows(dual_panda, setter_model):
+    fr3 = setter_collision_avoidance(dual_panda, setter_model, "fr3")
+    rows, _ = fr3.compute_inequalities(Configuration(dual_panda.model, dual_panda.q_home), 0.01)
+    assert rows.shape == (0, 14)
+
+
+def test_an_unknown_robot_model_is_refused(dual_panda, setter_model):
+    with pytest.raises(InvalidArgumentError, match="valid models are: panda, fr3"):
+        setter_collision_avoidance(dual_panda, setter_model, "ur5")

@@ -121,10 +121,13 @@ class BallSetter:
             robot.model, settings.robot_model, position_margin=settings.position_margin
         )
         #: Collision avoidance of the ``qp`` hierarchy (None when off): velocity dampers on the
-        #: setter's pairs of ``collision_model`` (default :func:`robots.setter_collision_model`).
+        #: setter's pairs of ``collision_model`` (default :func:`robots.setter_collision_model`);
+        #: on an FR3 each arm's own links also keep its self-collision margin.
         self.avoidance: CollisionAvoidance | None = None
         if settings.collision_avoidance and settings.solver == "qp":
-            self.avoidance = setter_collision_avoidance(robot, collision_model)
+            self.avoidance = setter_collision_avoidance(
+                robot, collision_model, settings.robot_model
+            )
         self.chain, self.normal, self.position, self.posture, self.controller = self._build(
             self.config, settings
         )
