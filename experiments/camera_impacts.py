@@ -36,7 +36,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     from experiments.setter.sensing import CameraSettings
     from experiments.setter.set_plan import SetGoal
     from experiments.setter.setter import SetterSettings
-    from experiments.setter.sweep import TABLE_TOP, setter_models
+    from experiments.setter.stats import TABLE_TOP
+    from experiments.setter.sweep import setter_models
 
     models, settings = setter_models(), SetterSettings()
     model = BallWorld(gravity=9.81, restitution=0.8)

@@ -58,3 +58,66 @@ def test_private_modules_stay_inside_their_package(path):
                 assert importer.startswith(owner + ".") or importer == owner, (
                     f"{importer} imports the private module {module}"
                 )
+
+
+def _project_imports(path: Path) -> list[tuple[str, bool]]:
+    """``(imported project module, at module level)`` of every import in the file: the module
+    itself when it is a file or package of this project, else the module a ``from`` names."""
+    package = (
+        _module_name(path) if path.name == "__init__.py" else _module_name(path).rpartition(".")[0]
+    )
+    tree = ast.parse(path.read_text())
+    top_level = {id(node) for node in tree.body}
+    for node in tree.body:  # imports under a module-level ``if`` (TYPE_CHECKING) count as top
+        if isinstance(node, ast.If):
+            top_level.update(id(child) for child in ast.walk(node))
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            modules = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")
+                base = ".".join([*parts[: len(parts) - node.level + 1], *([base] if base else [])])
+            modules = [base, *(f"{base}.{alias.name}" for alias in node.names)]
+        else:
+            continue
+        found.extend((module, id(node) in top_level) for module in modules if module in MODULES)
+    return found
+
+
+MODULES = {_module_name(path): path for path in SOURCES}
+
+
+def test_experiments_have_no_import_circle():
+    """Every import counted, those inside functions too: a circle broken by a function-level
+    import is still a circle."""
+    graph = {
+        name: {module for module, _ in _project_imports(path) if module != name}
+        for name, path in MODULES.items()
+        if name.startswith("experiments")
+    }
+    done: set[str] = set()
+
+    def visit(name: str, trail: list[str]) -> None:
+        if name in trail:
+            raise AssertionError("import circle: " + " -> ".join([*trail, name]))
+        if name in done or name not in graph:
+            return
+        for module in sorted(graph[name]):
+            visit(module, [*trail, name])
+        done.add(name)
+
+    for name in sorted(graph):
+        visit(name, [])
+
+
+@pytest.mark.parametrize(
+    "path",
+    [path for name, path in MODULES.items() if name.startswith("experiments.setter.")],
+    ids=lambda p: str(p.relative_to(ROOT)),
+)
+def test_setter_modules_import_each_other_at_module_level(path):
+    nested = [module for module, top in _project_imports(path) if not top]
+    assert not nested, f"{path.name} imports {nested} inside a function"

@@ -23,7 +23,7 @@ from experiments.setter.sensing import CameraSettings
 from experiments.setter.set_plan import SetGoal
 from experiments.setter.set_setter import SetSetter
 from experiments.setter.setter import SetterSettings
-from experiments.setter.sweep import TABLE_TOP
+from experiments.setter.stats import TABLE_TOP
 from experiments.setter.world import Impact, KinematicWorld, WorldStep
 
 DT = 0.002

@@ -16,7 +16,7 @@ from experiments.setter.scenarios import make_throw
 from experiments.setter.sensing import Camera, CameraSettings
 from experiments.setter.set_plan import SetGoal
 from experiments.setter.setter import SetterSettings
-from experiments.setter.sweep import TABLE_TOP
+from experiments.setter.stats import TABLE_TOP
 from experiments.setter.world import KinematicWorld
 
 G = 9.81

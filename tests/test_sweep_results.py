@@ -9,7 +9,8 @@ import pytest
 
 from experiments.setter.checkpoint import read_rows, rows_to_csv
 from experiments.setter.episode_job import EpisodeJob
-from experiments.setter.sweep import comparable, run_job, wilson_interval
+from experiments.setter.stats import wilson_interval
+from experiments.setter.sweep import comparable, run_job
 from experiments.setter.sweep_results import CDF_FLOOR, cdf_figure, plot_cdfs
 from tests.test_plots import legend_overlaps
 

@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from experiments.setter.sweep import TABLE_TOP, SetterModels
+from experiments.setter.stats import TABLE_TOP
+from experiments.setter.sweep import SetterModels
 
 #: The conditions: the world's restitution (None: the model's), camera latency (s), share of
 #: pictures dropped, servo stiffness scale.

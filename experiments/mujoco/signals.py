@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from experiments.setter.ball import BallWorld
 from experiments.setter.settings import FEEDBACKS
-from experiments.setter.sweep import quantiles
+from experiments.setter.stats import quantiles
 from experiments.setter.world import World
 from robots import DualPanda
 

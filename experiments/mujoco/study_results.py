@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from experiments.setter.rally_sweep import errors_of, finite_column, physics_statistics
-from experiments.setter.sweep import wilson_interval
+from experiments.setter.stats import wilson_interval
 
 
 def _finite(rows: Sequence[dict[str, Any]], column: str) -> list[float]:

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from experiments.setter import sweep
+
 #: How long to wait for the scheduler and for its first worker (s).
 CONNECT_TIMEOUT = 10.0
 #: The fix a refusal names.
@@ -23,8 +25,6 @@ FIX = (
 def jobs_module_file() -> str:
     """Where this process imports the jobs' module from (run on each worker by the check: the
     call itself fails there if the worker cannot import ``experiments``)."""
-    from experiments.setter import sweep
-
     return str(Path(sweep.__file__).resolve())
 
 

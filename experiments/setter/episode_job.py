@@ -7,12 +7,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from .sweep import TABLE_TOP, SetterModels
-
-if TYPE_CHECKING:
-    from .episode_log import EpisodeLog
+from .ball import BallWorld
+from .episode import run_episode
+from .episode_log import EpisodeLog
+from .scenarios import make_throw
+from .setter import SetterSettings
+from .stats import TABLE_TOP
+from .sweep import SetterModels
 
 
 @dataclass(frozen=True)
@@ -49,11 +52,6 @@ class EpisodeJob:
 
     def episode(self, models: SetterModels) -> EpisodeLog:
         """Run the episode in this process; its log."""
-        from .ball import BallWorld
-        from .episode import run_episode
-        from .scenarios import make_throw
-        from .setter import SetterSettings
-
         settings = SetterSettings(
             ordering=self.ordering, posture=self.posture, solver=self.solver,
             attempt_unreachable=self.attempt_unreachable, limits=self.limits,

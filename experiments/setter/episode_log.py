@@ -21,6 +21,7 @@ from wbc.solver import condition_numbers
 from .ball import BallState, BallWorld
 from .scenarios import Throw
 from .setter import BallSetter, PlanRecord, SetterSettings
+from .stats import run_length
 from .world import Impact
 
 #: Task names in the order of the condition-number columns of the log.
@@ -90,9 +91,7 @@ class EpisodeLog:
         self, floor: float, counts: Callable[[dict[str, Any]], bool] | None = None
     ) -> int:
         """Consecutive impacts before the ball falls below ``floor`` (m) after the first one,
-        up to the first that ``counts`` refuses (:func:`~experiments.setter.sweep.run_length`)."""
-        from .sweep import run_length
-
+        up to the first that ``counts`` refuses (:func:`~experiments.setter.stats.run_length`)."""
         a = self.arrays
         return run_length(self.impacts, a["t"], a["ball_position"][:, 2], floor, counts)
 

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure  # no pyplot: no global backend, no display
 
 from wbc.files import write_atomically
 
-from .episode import TASK_NAMES, EpisodeLog
+from .episode_log import TASK_NAMES, EpisodeLog
 
 #: Ball velocity components: name and colour; v_x is drawn widest so v_y cannot hide it.
 VELOCITY_COMPONENTS = (("v_x", "tab:blue", 2.6, "-"), ("v_y", "tab:orange", 1.4, "--"),

@@ -32,7 +32,7 @@ from .sensing import CameraSettings
 from .set_plan import SetGoal, SetPlan, apex_of
 from .set_setter import SetSetter
 from .setter import PlanRecord, SetterSettings
-from .sweep import quantiles
+from .stats import quantiles
 from .world import Impact, World
 
 #: The apex band of a good set (MotrixLab's bounce-ball task): +-10 cm in height, 5 cm sideways.

@@ -19,8 +19,8 @@ import numpy as np
 
 from .rally_episode import BAND_HEIGHT, BAND_XY
 from .rally_sweep import errors_of, physics_statistics
+from .stats import groups, quantiles, rate, table
 from .storage import write_bytes_atomically
-from .sweep import groups, quantiles, rate, table
 
 #: Consecutive sets in the band that make a successful juggle (MotrixLab's bounce-ball task).
 BAND_SETS = 3

@@ -15,7 +15,16 @@ from typing import Any
 
 import numpy as np
 
-from .sweep import TABLE_TOP, SetterModels
+from experiments.mujoco.signals import make_simulator, signal_summary
+
+from .ball import BallWorld
+from .rally_episode import RallyOptions, run_rally_episode
+from .scenarios import make_throw
+from .sensing import CameraSettings
+from .set_plan import SetGoal
+from .setter import SetterSettings
+from .stats import TABLE_TOP
+from .sweep import SetterModels
 
 #: Sensing levels of the study: exact ball state, then a camera with this noise (m).
 EXACT = "exact"
@@ -73,15 +82,6 @@ def _numbers(values: list[float]) -> str:
 def run_rally_job(job: RallyJob, models: SetterModels, observer: Any = None) -> dict[str, Any]:
     """Run one job in this process with ``models`` and return its row (``observer``: called
     every tick, e.g. the replay's scene)."""
-    from experiments.mujoco.signals import make_simulator, signal_summary
-
-    from .ball import BallWorld
-    from .rally_episode import RallyOptions, run_rally_episode
-    from .scenarios import make_throw
-    from .sensing import CameraSettings
-    from .set_plan import SetGoal
-    from .setter import SetterSettings
-
     camera = None if job.noise is None else CameraSettings(job.noise, job.rate, job.latency)
     settings = SetterSettings(limits=job.limits)
     ball_world = BallWorld(gravity=job.gravity, restitution=job.restitution)

@@ -43,6 +43,7 @@ from .probe import (
     choose_approach,
     finish,
 )
+from .report_nullspace import ArmSplitNullspaceController
 from .settings import (
     ARM_SPLIT_SOLVER,
     LIMIT_MODES,
@@ -158,8 +159,6 @@ class BallSetter:
         if settings.published_limits and settings.solver == "qp":
             limits = [self.motion_limit]
         if settings.solver == ARM_SPLIT_SOLVER:
-            from .report_nullspace import ArmSplitNullspaceController
-
             controller = ArmSplitNullspaceController(
                 config, stack, self.robot.left_joints, self.robot.right_joints, settings.damping
             )

@@ -13,7 +13,7 @@ import numpy as np
 
 from wbc.files import write_atomically
 
-from .episode import EpisodeLog
+from .episode_log import EpisodeLog
 
 
 def write_bytes_atomically(path: str | os.PathLike[str], payload: bytes) -> Path:

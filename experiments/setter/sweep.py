@@ -1,6 +1,6 @@
-"""The one sweep module: many episodes as jobs on a local process pool or Dask, resumable, and the
-statistics every study shares (the Monte Carlo sweep, the rally study, the soak, the report's
-scans).
+"""The one sweep module: many episodes as jobs on a local process pool or Dask, resumable (the
+Monte Carlo sweep, the rally study, the soak, the report's scans; their statistics are
+:mod:`experiments.setter.stats`).
 
 A job is plain, picklable data with a ``run(models)`` method (:class:`Job`): :func:`run_job` runs
 it in whichever process receives it, with that process's :func:`setter_models` (loaded once per
@@ -9,33 +9,25 @@ depend only on the jobs, never on the executor or the order of completion: :func
 returns them in the order of the jobs; :func:`~experiments.setter.checkpoint.run_checkpointed`
 writes them to a CSV file as they come (``resume`` skips the rows already there) within an
 optional time budget. Only the timing columns (:data:`TIMING_COLUMNS`) differ from run to run.
-
-Statistics: :func:`wilson_interval` / :func:`rate` (a proportion and its 95% interval),
-:func:`quantiles`, :func:`run_length` (consecutive impacts before the ball falls), :func:`groups`
-and :func:`table` (a markdown table).
 """
 
 from __future__ import annotations
 
 import contextlib
 import functools
-import math
+import multiprocessing
 import os
 import signal
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
-import numpy as np
+import pinocchio as pin
+from tqdm import tqdm
 
-if TYPE_CHECKING:
-    import pinocchio as pin
+from robots import DualPanda, load_dual_panda, setter_collision_model
 
-    from robots import DualPanda
-
-#: Height of the table top (m): a ball below it after an impact has ended its run of bounces.
-TABLE_TOP = 1.0
 #: Columns that measure the machine, not the experiment.
 TIMING_COLUMNS = ("wall_time", "ticks_per_second", "tick_time_median")
 
@@ -57,8 +49,6 @@ def setter_models(paddle_radius: float = 0.15) -> SetterModels:
     the home configuration) and cached (``functools.cache``) for the process's life: the loader
     is pure and nothing mutates the models (an episode builds its own configuration, data and
     copies of the geometry), so each worker of a sweep loads them for its first job only."""
-    from robots import load_dual_panda, setter_collision_model
-
     robot = load_dual_panda(paddle_radius=paddle_radius)
     return SetterModels(robot, setter_collision_model(robot))
 
@@ -97,8 +87,6 @@ def open_executor(
         with Client(dask_address) as client:
             yield client.get_executor(pure=False)
         return
-    import multiprocessing
-
     count = workers or os.cpu_count() or 1
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(
@@ -132,8 +120,6 @@ def run_jobs(
 ) -> list[Row]:
     """Run every job on ``executor``; rows in the order of ``jobs``. ``on_row(index, row)`` is
     called as each finishes (e.g. to checkpoint). A tqdm bar shows progress."""
-    from tqdm import tqdm
-
     futures: dict[Future[Row], int] = {
         executor.submit(function, job): index for index, job in enumerate(jobs)
     }
@@ -151,83 +137,3 @@ def run_jobs(
 def comparable(rows: Sequence[Row]) -> list[Row]:
     """Rows without the timing columns (what must not depend on the executor)."""
     return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in rows]
-
-
-def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
-    """95% Wilson score interval of a binomial proportion (NaN when there are no trials)."""
-    if trials == 0:
-        return math.nan, math.nan
-    p = successes / trials
-    denominator = 1 + z * z / trials
-    center = (p + z * z / (2 * trials)) / denominator
-    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denominator
-    return max(0.0, center - half), min(1.0, center + half)
-
-
-def rate(successes: int, trials: int) -> dict[str, Any]:
-    """``count``, ``rate`` (NaN without trials) and its 95% Wilson interval ``ci95``."""
-    return {
-        "count": successes,
-        "rate": successes / trials if trials else math.nan,
-        "ci95": list(wilson_interval(successes, trials)),
-    }
-
-
-#: The statistics :func:`quantiles` knows, by name.
-_STATISTICS: dict[str, Callable[[np.ndarray], float]] = {
-    "median": lambda a: float(np.median(a)),
-    "p05": lambda a: float(np.percentile(a, 5)),
-    "p95": lambda a: float(np.percentile(a, 95)),
-    "min": lambda a: float(np.min(a)),
-    "max": lambda a: float(np.max(a)),
-}
-
-
-def quantiles(
-    values: Sequence[float] | np.ndarray,
-    names: Sequence[str] = ("median", "p95"),
-    empty: float | None = math.nan,
-) -> dict[str, float | None]:
-    """The named statistics of ``values`` (any of median, p05, p95, min, max), each ``empty``
-    when there are no values."""
-    array = np.asarray(values, dtype=float)
-    return {name: _STATISTICS[name](array) if array.size else empty for name in names}
-
-
-def run_length(
-    impacts: Sequence[dict[str, Any]],
-    t: np.ndarray,
-    height: np.ndarray,
-    floor: float = TABLE_TOP,
-    counts: Callable[[dict[str, Any]], bool] | None = None,
-) -> int:
-    """Consecutive impacts from the first one: those before the ball first falls below ``floor``
-    (m) after the first impact, up to the first that ``counts`` refuses (e.g. a set without a
-    plan). ``t`` (T,) and ``height`` (T,) are the logged times (s) and ball heights (m)."""
-    if not impacts:
-        return 0
-    below = np.nonzero((t > float(impacts[0]["t"])) & (height < floor))[0]
-    end = float(t[below[0]]) if below.size else math.inf
-    length = 0
-    for impact in impacts:
-        if float(impact["t"]) >= end or (counts is not None and not counts(impact)):
-            break
-        length += 1
-    return length
-
-
-def groups(rows: Sequence[Row], column: str) -> dict[str, list[Row]]:
-    """The rows by their value of ``column`` (as text), in the order first seen."""
-    out: dict[str, list[Row]] = {}
-    for row in rows:
-        out.setdefault(str(row[column]), []).append(row)
-    return out
-
-
-def table(caption: str, header: Sequence[tuple[str, str]], lines: Sequence[Sequence[str]]) -> str:
-    """A markdown table under ``caption``: ``header`` is (title, alignment) per column, the
-    alignment ``---`` (left) or ``---:`` (right)."""
-    out = [caption, "", "| " + " | ".join(title for title, _ in header) + " |"]
-    out.append("| " + " | ".join(align for _, align in header) + " |")
-    out.extend("| " + " | ".join(cells) + " |" for cells in lines)
-    return "\n".join(out) + "\n"

@@ -19,8 +19,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .stats import groups, quantiles, table, wilson_interval
 from .storage import write_bytes_atomically
-from .sweep import groups, quantiles, table, wilson_interval
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from experiments.setter.sweep import groups, quantiles, rate, run_length, table, wilson_interval
+from experiments.setter.stats import groups, quantiles, rate, run_length, table, wilson_interval
 
 
 def test_quantiles_name_their_statistics_and_the_empty_value():
