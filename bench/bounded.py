@@ -208,10 +208,10 @@ def motion_limits(ticks: int, warmup: int) -> tuple[dict[str, Stats], str]:
 
 def episode(duration: float) -> dict[str, Stats]:
     from bench.scenario import dual_panda_case, make_pink, timed_pink_tick
-    from experiments.setter.ball import BallWorld
+    from experiments.setter.act.setter import SetterSettings
     from experiments.setter.episode import run_episode
-    from experiments.setter.scenarios import make_throw
-    from experiments.setter.setter import SetterSettings
+    from experiments.setter.physics.ball import BallWorld
+    from experiments.setter.physics.scenarios import make_throw
     from robots.dual_panda import load_dual_panda
 
     pink_setup = make_pink(dual_panda_case())

@@ -24,7 +24,7 @@ if str(HERE.parent) not in sys.path:
     sys.path.insert(0, str(HERE.parent))
 
 from experiments.setter.episode import run_episode  # noqa: E402
-from experiments.setter.scenarios import make_throw  # noqa: E402
+from experiments.setter.physics.scenarios import make_throw  # noqa: E402
 from robots import load_dual_panda, setter_collision_model  # noqa: E402
 from wbc import Configuration  # noqa: E402
 from wbc.constraints import CollisionAvoidance  # noqa: E402

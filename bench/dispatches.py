@@ -117,7 +117,7 @@ class Loop(NamedTuple):
 def setter_loop(dt: float = 0.001) -> Loop:
     """The setter's dual-Panda controller with the report's default settings (motion limit,
     collision avoidance), at home, its position target 5 cm up (ticks with a demand)."""
-    from experiments.setter.setter import BallSetter, SetterSettings
+    from experiments.setter.act.setter import BallSetter, SetterSettings
     from robots import load_dual_panda
 
     setter = BallSetter(load_dual_panda(), SetterSettings(), gravity=9.81)

@@ -2,7 +2,7 @@
 (``python bench/mujoco_speed.py [--duration 8] [--pairs 3] [--seed 1]``).
 
 The rally of ``make_throw("random", 9.81, seed)`` with the 3 mm / 100 Hz / 10 ms camera, set to
-0.6 m at e = 0.8 (:class:`~experiments.setter.rally_sweep.RallyJob`, the MuJoCo study's job),
+0.6 m at e = 0.8 (:class:`~experiments.setter.studies.rally_sweep.RallyJob`, the MuJoCo study's job),
 ``--duration`` s in the kinematic world and in MuJoCo (reflex on), alternating, ``--pairs``
 pairs after a 1 s warm-up pair. Printed per pair and as the median: the ratio MuJoCo /
 kinematic of the real-time factors, by wall time (the rows' ``wall_time``) and by this
@@ -21,8 +21,8 @@ if str(HERE.parent) not in sys.path:
     sys.path.insert(0, str(HERE.parent))
 
 from experiments.cli import OneLineParser, check_duration, count, natural  # noqa: E402
-from experiments.setter.rally_sweep import RallyJob, run_rally_job  # noqa: E402
-from experiments.setter.sweep import SetterModels, setter_models  # noqa: E402
+from experiments.setter.studies.rally_sweep import RallyJob, run_rally_job  # noqa: E402
+from experiments.setter.studies.sweep import SetterModels, setter_models  # noqa: E402
 
 
 def real_time_factors(

@@ -220,10 +220,10 @@ def episode_real_time_factor(
     Returns None (with a note) when ``experiments.setter`` is not importable.
     """
     try:
-        from experiments.setter.ball import BallWorld
+        from experiments.setter.act.setter import SetterSettings
         from experiments.setter.episode import run_episode
-        from experiments.setter.scenarios import make_throw
-        from experiments.setter.setter import SetterSettings
+        from experiments.setter.physics.ball import BallWorld
+        from experiments.setter.physics.scenarios import make_throw
         from robots.dual_panda import load_dual_panda
     except ImportError as error:
         print(f"episode real-time factor: skipped (experiments.setter: {error})")

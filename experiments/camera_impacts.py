@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from experiments.cli import OUT, OneLineParser, check_duration, check_outputs, count, natural
-from experiments.setter.storage import save_json
+from experiments.setter.record.storage import save_json
 
 #: A found impact this close (s) to a world impact is that impact.
 PAIRING = 0.01
@@ -30,14 +30,14 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     """The rally and its comparison (module docstring)."""
     from experiments.mujoco.options import SimOptions
     from experiments.mujoco.signals import make_simulator
-    from experiments.setter.ball import BallWorld
+    from experiments.setter.act.setter import SetterSettings
+    from experiments.setter.physics.ball import BallWorld
+    from experiments.setter.physics.scenarios import make_throw
+    from experiments.setter.plan.set_plan import SetGoal
     from experiments.setter.rally_episode import RallyOptions, run_rally_episode
-    from experiments.setter.scenarios import make_throw
-    from experiments.setter.sensing import CameraSettings
-    from experiments.setter.set_plan import SetGoal
-    from experiments.setter.setter import SetterSettings
+    from experiments.setter.sense.sensing import CameraSettings
     from experiments.setter.stats import TABLE_TOP
-    from experiments.setter.sweep import setter_models
+    from experiments.setter.studies.sweep import setter_models
 
     models, settings = setter_models(), SetterSettings()
     model = BallWorld(gravity=9.81, restitution=0.8)

@@ -140,9 +140,9 @@ def check_rows(
     parser: argparse.ArgumentParser, path: Path, key_of_row: Callable[[dict[str, Any]], Hashable]
 ) -> None:
     """Exit through ``parser.error`` if the checkpoint ``path`` exists and cannot be read back
-    (:func:`experiments.setter.checkpoint.read_rows`: the file and its line, one line, status 2)."""
-    from experiments.setter.checkpoint import read_rows
+    (:func:`experiments.setter.studies.checkpoint.read_rows`: the file and its line, one line, status 2)."""
     from experiments.setter.errors import CheckpointError
+    from experiments.setter.studies.checkpoint import read_rows
 
     if path.is_file():
         try:
@@ -154,10 +154,10 @@ def check_rows(
 def check_cluster(parser: argparse.ArgumentParser, address: str | None) -> None:
     """Exit through ``parser.error`` (one line naming the fix, status 2) unless the Dask scheduler
     at ``address`` (None: no cluster) has workers that import the jobs
-    (:func:`experiments.setter.cluster.cluster_problem`)."""
+    (:func:`experiments.setter.studies.cluster.cluster_problem`)."""
     if address is None:
         return
-    from experiments.setter.cluster import cluster_problem
+    from experiments.setter.studies.cluster import cluster_problem
 
     problem = cluster_problem(address)
     if problem is not None:

@@ -3,7 +3,7 @@
 A vertical pole (a box, 5 x 5 cm, standing on the table under the left arm) of a few heights is
 placed at each point of a small grid; for each, the report throw runs with and without the collision avoidance, and the closest approach
 of the setter's pairs (recomputed from the logged configurations) is recorded. The chosen
-``collision`` scenario (:data:`experiments.setter.scenarios.COLLISION_POLE`) is a pole where,
+``collision`` scenario (:data:`experiments.setter.physics.scenarios.COLLISION_POLE`) is a pole where,
 without avoidance, some pair comes within 5 mm.
 """
 
@@ -15,11 +15,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from experiments.cli import OneLineParser, check_outputs
-from experiments.setter.collisions import closest_approach
+from experiments.setter.act.setter import SetterSettings
 from experiments.setter.episode import run_episode
-from experiments.setter.scenarios import make_throw, pole_collision_model
-from experiments.setter.setter import SetterSettings
-from experiments.setter.storage import write_bytes_atomically
+from experiments.setter.physics.scenarios import make_throw, pole_collision_model
+from experiments.setter.record.collisions import closest_approach
+from experiments.setter.record.storage import write_bytes_atomically
 from robots import load_dual_panda
 
 

@@ -18,15 +18,15 @@ from pathlib import Path
 import numpy as np
 
 from experiments.cli import OUT, OneLineParser, check_outputs
-from experiments.setter.storage import write_bytes_atomically
+from experiments.setter.record.storage import write_bytes_atomically
 
 
 def scan(vx_values: Sequence[float]) -> list[dict[str, float]]:
     """One row per v_x: impact point, distances, probe errors."""
-    from experiments.setter.ball import BallState
-    from experiments.setter.planner import plan_impact
-    from experiments.setter.setter import BallSetter, SetterSettings
-    from experiments.setter.sweep import get_robot
+    from experiments.setter.act.setter import BallSetter, SetterSettings
+    from experiments.setter.physics.ball import BallState
+    from experiments.setter.plan.planner import plan_impact
+    from experiments.setter.studies.sweep import get_robot
 
     setter = BallSetter(get_robot(), SetterSettings(), 1.0)
     rows = []
@@ -69,7 +69,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     check_outputs(parser, folders=[("--out", args.out)])
-    from experiments.setter.checkpoint import rows_to_csv
+    from experiments.setter.studies.checkpoint import rows_to_csv
 
     rows = scan(np.round(np.arange(-0.60, -0.345, 0.01), 3).tolist())
     lines = [

@@ -40,9 +40,9 @@ from experiments.mujoco.endurance_results import (
     plot_internal_force,
     summarise_endurance,
 )
-from experiments.setter.checkpoint import CheckpointOptions, read_rows, run_checkpointed
-from experiments.setter.setter import SetterSettings
-from experiments.setter.storage import save_json, write_bytes_atomically
+from experiments.setter.act.setter import SetterSettings
+from experiments.setter.record.storage import save_json, write_bytes_atomically
+from experiments.setter.studies.checkpoint import CheckpointOptions, read_rows, run_checkpointed
 
 
 def build_jobs(args: argparse.Namespace) -> list[EnduranceJob]:

@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from experiments.cli import OUT, OneLineParser, check_inputs, check_outputs
-from experiments.setter.checkpoint import read_rows
-from experiments.setter.storage import json_safe, write_bytes_atomically
+from experiments.setter.record.storage import json_safe, write_bytes_atomically
+from experiments.setter.studies.checkpoint import read_rows
 
 
 def _read(path: Path) -> str:

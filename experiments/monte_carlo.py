@@ -37,11 +37,11 @@ from experiments.cli import (
     count,
     natural,
 )
-from experiments.setter.checkpoint import CheckpointOptions, read_rows, run_checkpointed
-from experiments.setter.episode_job import EpisodeJob, key_of_row
-from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
-from experiments.setter.storage import save_json, write_bytes_atomically
-from experiments.setter.sweep_results import (
+from experiments.setter.act.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
+from experiments.setter.record.storage import save_json, write_bytes_atomically
+from experiments.setter.studies.checkpoint import CheckpointOptions, read_rows, run_checkpointed
+from experiments.setter.studies.episode_job import EpisodeJob, key_of_row
+from experiments.setter.studies.sweep_results import (
     complete_seeds,
     markdown_table,
     plot_cdfs,

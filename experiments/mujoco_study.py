@@ -38,10 +38,10 @@ from experiments.cli import (
 )
 from experiments.mujoco.study_results import markdown_report, summarise_study
 from experiments.rally import add_world_arguments, check_world_arguments, rally_job
-from experiments.setter.checkpoint import CheckpointOptions, read_rows, run_checkpointed
-from experiments.setter.rally_sweep import RallyJob
-from experiments.setter.setter import SetterSettings
-from experiments.setter.storage import save_json, write_bytes_atomically
+from experiments.setter.act.setter import SetterSettings
+from experiments.setter.record.storage import save_json, write_bytes_atomically
+from experiments.setter.studies.checkpoint import CheckpointOptions, read_rows, run_checkpointed
+from experiments.setter.studies.rally_sweep import RallyJob
 
 #: The two worlds the study compares, on the same seeds.
 WORLDS = ("kinematic", "mujoco")

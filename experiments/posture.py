@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 
 from experiments.cli import OUT, OneLineParser, check_duration, check_outputs, count
-from experiments.setter.setter import LIMIT_MODES, SETTER_SOLVERS, SetterSettings
-from experiments.setter.storage import save_json, write_bytes_atomically
-from experiments.setter.sweep import get_robot, open_executor, run_jobs
+from experiments.setter.act.setter import LIMIT_MODES, SETTER_SOLVERS, SetterSettings
+from experiments.setter.record.storage import save_json, write_bytes_atomically
+from experiments.setter.studies.sweep import get_robot, open_executor, run_jobs
 
 #: The report's Table II (mean, std of the stacked condition number).
 REPORT_TABLE_II = {"on": (23.60, 2.352), "off": (35.81, 6.684)}
@@ -44,14 +44,14 @@ class PostureCase:
 
 def run_case(case: PostureCase) -> dict[str, Any]:
     """Run one case; condition statistics, thinned series and the final pose."""
-    from experiments.setter.ball import BallWorld
     from experiments.setter.episode import TASK_NAMES, run_episode
-    from experiments.setter.scenarios import make_throw
+    from experiments.setter.physics.ball import BallWorld
+    from experiments.setter.physics.scenarios import make_throw
 
     robot = get_robot()
     scene = None
     if case.html:
-        from experiments.setter.scene import SetterScene
+        from experiments.setter.record.scene import SetterScene
 
         scene = SetterScene(robot, live=False, record=True)
     try:
@@ -122,7 +122,7 @@ def plot_conditions(on: dict[str, Any], off: dict[str, Any], path: Path, solver:
     """Figs. 4-5 side by side: each level's and the stacked condition number over time."""
     from matplotlib.figure import Figure
 
-    from experiments.setter.plots import save_figure
+    from experiments.setter.record.plots import save_figure
 
     figure = Figure(figsize=(13, 4))
     axes = figure.subplots(1, 2, sharey=True)
@@ -178,7 +178,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     check_duration(parser, args.duration, SetterSettings.dt)
     check_outputs(parser, folders=[("--out", args.out)])
-    from experiments.setter.plots import plot_pose
+    from experiments.setter.record.plots import plot_pose
 
     args.out.mkdir(parents=True, exist_ok=True)
     cases = [

@@ -35,11 +35,11 @@ from experiments.cli import (
     natural,
 )
 from experiments.mujoco.signals import SIMS, sim_refusal
-from experiments.setter.checkpoint import CheckpointOptions, read_rows, run_checkpointed
-from experiments.setter.rally_results import markdown_table, plot_rally, summarise_rally
-from experiments.setter.rally_sweep import RallyJob, key_of_row
-from experiments.setter.setter import LIMIT_MODES, SetterSettings
-from experiments.setter.storage import save_json, write_bytes_atomically
+from experiments.setter.act.setter import LIMIT_MODES, SetterSettings
+from experiments.setter.record.storage import save_json, write_bytes_atomically
+from experiments.setter.studies.checkpoint import CheckpointOptions, read_rows, run_checkpointed
+from experiments.setter.studies.rally_results import markdown_table, plot_rally, summarise_rally
+from experiments.setter.studies.rally_sweep import RallyJob, key_of_row
 
 
 def rally_job(
@@ -172,9 +172,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def write_replay(job: RallyJob, path: Path) -> None:
     """The offline replay page of ``job``'s episode at ``path``."""
-    from experiments.setter.rally_sweep import run_rally_job
-    from experiments.setter.scene import SetterScene
-    from experiments.setter.sweep import setter_models
+    from experiments.setter.record.scene import SetterScene
+    from experiments.setter.studies.rally_sweep import run_rally_job
+    from experiments.setter.studies.sweep import setter_models
 
     models = setter_models()
     scene = SetterScene(models.robot, live=False, record=True, apexes=True)

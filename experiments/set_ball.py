@@ -20,13 +20,13 @@ from experiments.mujoco.signals import (
     sim_options,
     sim_refusal,
 )
-from experiments.setter.ball import BallWorld
+from experiments.setter.act.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from experiments.setter.errors import ScenarioError
 from experiments.setter.interruption import Interruption
-from experiments.setter.plausible import throw_problem
-from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import SCENARIOS, Throw, make_throw
+from experiments.setter.plan.plausible import throw_problem
 from experiments.setter.set_reach import planned_impacts
-from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
 from wbc import (
     WbcError,  #: The longest control period (s): the task gain (20/s) times dt must stay <= 1, or a tick
 )
@@ -326,9 +326,9 @@ def _rally(args: argparse.Namespace) -> Any:
     """The rally's options, or None without a set goal (today's setter)."""
     if args.set_height is None and args.set_target is None:
         return None
+    from experiments.setter.plan.set_plan import SetGoal
     from experiments.setter.rally_episode import RallyOptions
-    from experiments.setter.sensing import CameraSettings
-    from experiments.setter.set_plan import SetGoal
+    from experiments.setter.sense.sensing import CameraSettings
 
     goal = SetGoal(args.set_height, None if args.set_target is None else tuple(args.set_target))
     camera = None
@@ -514,14 +514,14 @@ def print_pair_summary(summary: dict[str, Any]) -> None:
 
 def _run(args: argparse.Namespace, interruption: Interruption | None = None) -> int:
     from experiments.mujoco.signals import make_simulator, signal_summary, world_options
-    from experiments.setter.collisions import closest_approach
+    from experiments.setter.act.setter import BallSetter
     from experiments.setter.episode import run_episode
-    from experiments.setter.plots import write_episode_figures
+    from experiments.setter.physics.scenarios import pole_collision_model
     from experiments.setter.rally_episode import RALLY_KEYS, run_rally_episode
-    from experiments.setter.scenarios import pole_collision_model
+    from experiments.setter.record.collisions import closest_approach
+    from experiments.setter.record.plots import write_episode_figures
+    from experiments.setter.record.storage import save_json, save_log_arrays
     from experiments.setter.set_reach import set_goal_problem
-    from experiments.setter.setter import BallSetter
-    from experiments.setter.storage import save_json, save_log_arrays
     from robots import load_dual_panda
 
     settings = _settings(args)
@@ -544,7 +544,7 @@ def _run(args: argparse.Namespace, interruption: Interruption | None = None) -> 
     live = args.viewer or args.keep_open or args.wait_for_browser is not None
     live = live or args.start_delay != 0.0  # every viewer flag implies --viewer
     if live or args.html:
-        from experiments.setter.scene import SetterScene
+        from experiments.setter.record.scene import SetterScene
 
         scene = SetterScene(robot, live, args.html is not None, apexes=rally is not None)
         if live:

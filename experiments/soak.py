@@ -35,11 +35,11 @@ from experiments.cli import (
     count,
     natural,
 )
-from experiments.setter.checkpoint import CheckpointOptions, run_checkpointed
-from experiments.setter.collisions import closest_approach
-from experiments.setter.episode_job import EpisodeJob
-from experiments.setter.setter import LIMIT_MODES, SETTER_SOLVERS, SetterSettings
-from experiments.setter.sweep import SetterModels, setter_models
+from experiments.setter.act.setter import LIMIT_MODES, SETTER_SOLVERS, SetterSettings
+from experiments.setter.record.collisions import closest_approach
+from experiments.setter.studies.checkpoint import CheckpointOptions, run_checkpointed
+from experiments.setter.studies.episode_job import EpisodeJob
+from experiments.setter.studies.sweep import SetterModels, setter_models
 
 CHAIN_LIMIT = 1e-3  # m
 CLEARANCE_LIMIT = 0.005  # m: the setter's pairs closer than this count
@@ -166,7 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; exit status 1 when a crash, NaN, limit violation or chain error occurred."""
-    from experiments.setter.storage import save_json
+    from experiments.setter.record.storage import save_json
 
     parser = build_parser()
     args = parser.parse_args(argv)

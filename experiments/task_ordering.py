@@ -25,10 +25,10 @@ from typing import Any
 import numpy as np
 
 from experiments.cli import OUT, OneLineParser, check_cluster, check_duration, check_outputs, count
-from experiments.setter.episode_job import EpisodeJob, summary_row
-from experiments.setter.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
-from experiments.setter.storage import save_json, write_bytes_atomically
-from experiments.setter.sweep import get_robot, open_executor, run_jobs
+from experiments.setter.act.setter import LIMIT_MODES, ORDERINGS, SETTER_SOLVERS, SetterSettings
+from experiments.setter.record.storage import save_json, write_bytes_atomically
+from experiments.setter.studies.episode_job import EpisodeJob, summary_row
+from experiments.setter.studies.sweep import get_robot, open_executor, run_jobs
 
 #: The report's Table I (near-singular throw, its damped arm-split null-space method).
 REPORT_TABLE_I = {
@@ -55,9 +55,9 @@ class Case:
 
 def run_case(case: Case) -> dict[str, Any]:
     """Run one case; its row plus the (thinned) ball velocity series."""
-    from experiments.setter.ball import BallWorld
     from experiments.setter.episode import run_episode
-    from experiments.setter.scenarios import make_throw
+    from experiments.setter.physics.ball import BallWorld
+    from experiments.setter.physics.scenarios import make_throw
 
     job = EpisodeJob(
         case.scenario, 0, case.gravity, case.ordering, True, case.solver, case.duration,
@@ -151,7 +151,7 @@ def check_targets(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def rows_csv(rows: Sequence[dict[str, Any]]) -> bytes:
-    from experiments.setter.checkpoint import rows_to_csv
+    from experiments.setter.studies.checkpoint import rows_to_csv
 
     return rows_to_csv(rows)
 
@@ -190,7 +190,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     check_duration(parser, args.duration, SetterSettings.dt)
     check_outputs(parser, folders=[("--out", args.out)])
     check_cluster(parser, args.dask)
-    from experiments.setter.plots import plot_velocity_grid
+    from experiments.setter.record.plots import plot_velocity_grid
 
     cases = [
         Case(scenario, solver, ordering, args.duration, limits=args.limits)

@@ -38,7 +38,7 @@ def simulated_arms(dual_panda):
     from experiments.mujoco.options import SimOptions
     from experiments.mujoco.servo import ServoSettings
     from experiments.mujoco.world import MujocoWorld
-    from experiments.setter.ball import BallWorld
+    from experiments.setter.physics.ball import BallWorld
 
     world = MujocoWorld(
         dual_panda, BallWorld(gravity=9.81, restitution=0.8), CYCLE, ServoSettings(cutoff=None),

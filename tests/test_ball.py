@@ -1,12 +1,12 @@
-"""Tests for experiments.setter.ball: exact flight, table-top and floor bounces, validation."""
+"""Tests for experiments.setter.physics.ball: exact flight, table-top and floor bounces, validation."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallState, BallWorld, ballistic_state, step_ball
 from experiments.setter.errors import ScenarioError
+from experiments.setter.physics.ball import BallState, BallWorld, ballistic_state, step_ball
 
 
 def energy(state: BallState, gravity: float) -> float:

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from experiments.setter.ball import BallState, BallWorld, step_ball
-from experiments.setter.ball_sensor import BallSensor, VirtualBallSensor
-from experiments.setter.belief import BallBelief
-from experiments.setter.sensing import CameraSettings
+from experiments.setter.physics.ball import BallState, BallWorld, step_ball
+from experiments.setter.sense.ball_sensor import BallSensor, VirtualBallSensor
+from experiments.setter.sense.belief import BallBelief
+from experiments.setter.sense.sensing import CameraSettings
 
 CAMERA = CameraSettings(noise=0.003, rate=100.0, latency=0.01, drop=0.1)
 

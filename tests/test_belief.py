@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallState, BallWorld
-from experiments.setter.belief import MAX_UNEXPLAINED, BallBelief
-from experiments.setter.sensing import CameraSettings
-from experiments.setter.world import Impact, fly_ball
+from experiments.setter.physics.ball import BallState, BallWorld
+from experiments.setter.physics.world import Impact, fly_ball
+from experiments.setter.sense.belief import MAX_UNEXPLAINED, BallBelief
+from experiments.setter.sense.sensing import CameraSettings
 
 G = 9.81
 DT = 0.002

@@ -6,7 +6,7 @@ import math
 import pytest
 
 from bench.mujoco_speed import main, real_time_factors
-from experiments.setter.sweep import setter_models
+from experiments.setter.studies.sweep import setter_models
 
 
 @pytest.mark.parametrize("argv", [["--duration", "0"], ["--pairs", "0"], ["--seed", "-1"]])

@@ -1,11 +1,11 @@
-"""The resumable, checkpointed runner (experiments/setter/sweep.py)."""
+"""The resumable, checkpointed runner (experiments/setter/studies/sweep.py)."""
 
 from __future__ import annotations
 
 import pytest
 
-from experiments.setter.checkpoint import CheckpointOptions, read_rows, run_checkpointed
 from experiments.setter.errors import CheckpointError
+from experiments.setter.studies.checkpoint import CheckpointOptions, read_rows, run_checkpointed
 
 
 def square(job: int) -> dict[str, int]:

@@ -14,7 +14,7 @@ from typing import Any
 
 import pytest
 
-from experiments.setter.setter import SETTER_SOLVERS
+from experiments.setter.act.setter import SETTER_SOLVERS
 
 MODULES = [
     "set_ball",

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from experiments.setter.cluster import FIX, cluster_problem
+from experiments.setter.studies.cluster import FIX, cluster_problem
 
 pytest.importorskip("distributed")
 

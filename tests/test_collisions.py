@@ -1,14 +1,14 @@
-"""The setter's collision avoidance (experiments/setter/collisions.py and the ``collision``
+"""The setter's collision avoidance (experiments/setter/record/collisions.py and the ``collision``
 scenario): distances recomputed from the logged configurations with the project's model."""
 
 from __future__ import annotations
 
 import pytest
 
-from experiments.setter.collisions import closest_approach
+from experiments.setter.act.setter import SetterSettings
 from experiments.setter.episode import run_episode
-from experiments.setter.scenarios import make_throw, pole_collision_model
-from experiments.setter.setter import SetterSettings
+from experiments.setter.physics.scenarios import make_throw, pole_collision_model
+from experiments.setter.record.collisions import closest_approach
 
 #: The pole is met about 1.9 s into the report throw.
 DURATION = 2.3

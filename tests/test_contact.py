@@ -1,18 +1,18 @@
-"""Tests for experiments.setter.contact: swept paddle contact, reflection, resolution."""
+"""Tests for experiments.setter.physics.contact: swept paddle contact, reflection, resolution."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallState, ballistic_state
-from experiments.setter.contact import (
+from experiments.setter.errors import ScenarioError
+from experiments.setter.physics.ball import BallState, ballistic_state
+from experiments.setter.physics.contact import (
     PaddleContact,
     detect_paddle_contact,
     reflect_velocity,
     resolve_paddle_contact,
 )
-from experiments.setter.errors import ScenarioError
 
 UP = np.array([0.0, 0.0, 1.0])
 CENTER = np.array([0.0, 0.0, 1.5])
@@ -201,7 +201,7 @@ def test_paddle_contact_validates_fields() -> None:
 
 def test_no_root_bound_never_hides_a_root_in_the_tick(rng):
     """Whenever the early exit says "no root", the exact root search finds none in the tick."""
-    from experiments.setter.contact import _no_root_near_the_tick, _real_roots_in_tick
+    from experiments.setter.physics.contact import _no_root_near_the_tick, _real_roots_in_tick
 
     exits = 0
     for _ in range(3000):

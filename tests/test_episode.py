@@ -7,11 +7,11 @@ import json
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallWorld
+from experiments.setter.act.setter import SetterSettings
 from experiments.setter.episode import run_episode
-from experiments.setter.scenarios import Throw, make_throw
-from experiments.setter.setter import SetterSettings
-from experiments.setter.storage import save_json, save_log_arrays
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import Throw, make_throw
+from experiments.setter.record.storage import save_json, save_log_arrays
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +104,11 @@ def test_summary_json_is_strict(tmp_path):
 def test_condition_recorder_batches_agree_with_one_tick_at_a_time():
     from types import SimpleNamespace
 
-    from experiments.setter.episode_log import CONDITION_BATCH, ConditionRecorder, allocate_arrays
+    from experiments.setter.record.episode_log import (
+        CONDITION_BATCH,
+        ConditionRecorder,
+        allocate_arrays,
+    )
     from wbc.solver import condition_number
 
     rng = np.random.default_rng(3)

@@ -7,9 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from experiments.setter.ball import BallWorld
+from experiments.setter.act.setter import SetterSettings
 from experiments.setter.errors import ScenarioError
-from experiments.setter.setter import SetterSettings
+from experiments.setter.physics.ball import BallWorld
 from robots import load_dual_panda
 from wbc import (
     Configuration,

@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallWorld
+from experiments.setter.act.setter import SetterSettings
 from experiments.setter.episode import run_episode
-from experiments.setter.scenarios import make_throw
-from experiments.setter.setter import SetterSettings
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import make_throw
 from robots import panda_joint_limits
 from wbc import check_commands
 
@@ -93,8 +93,8 @@ def test_ideal_limits_reproduce_the_issue(dual_panda):
 
 
 def test_the_probe_rejects_a_throw_the_limited_arms_cannot_meet_in_time(dual_panda):
-    from experiments.setter.ball import BallState
-    from experiments.setter.setter import BallSetter
+    from experiments.setter.act.setter import BallSetter
+    from experiments.setter.physics.ball import BallState
 
     # a ball dropped 0.3 m beside the paddle at g = 9.81: 0.22 s to move it there; the pose is
     # within reach, but the limited arms cannot get there in time

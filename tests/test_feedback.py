@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from experiments.setter.feedback import ReadBack
-from experiments.setter.setter import BallSetter, SetterSettings
+from experiments.setter.act.feedback import ReadBack
+from experiments.setter.act.setter import BallSetter, SetterSettings
 
 
 class _Servoed:

@@ -15,8 +15,8 @@ from experiments.franka.lockstep_world import LockstepWorld
 from experiments.franka.panda import CYCLE, FRANKA_STIFFNESS
 from experiments.franka.sim_arms import SimulatedPair, rule_broken
 from experiments.set_ball import main
-from experiments.setter.ball import BallState
 from experiments.setter.errors import ScenarioError
+from experiments.setter.physics.ball import BallState
 
 #: The ball rests on the floor, far from the arms.
 AWAY = BallState(np.array([3.0, 3.0, 0.02]), np.zeros(3))

@@ -9,7 +9,7 @@ import pytest
 from experiments.franka.arm_cycle import LEAD
 from experiments.franka.pair_world import InFlight, VirtualBall, ramp_setpoint
 from experiments.franka.shared import ramp_at
-from experiments.setter.ball import BallState, BallWorld
+from experiments.setter.physics.ball import BallState, BallWorld
 
 
 def test_a_tick_s_setpoint_ramps_from_the_last_command_to_the_new_one():

@@ -18,8 +18,8 @@ from experiments.franka.sim_arms import (
 )
 from experiments.mujoco.servo import ServoSettings
 from experiments.mujoco.world import MujocoWorld
-from experiments.setter.ball import BallState, BallWorld
 from experiments.setter.errors import ScenarioError
+from experiments.setter.physics.ball import BallState, BallWorld
 
 #: The ball rests on the floor, far from the arms.
 AWAY = BallState(np.array([3.0, 3.0, 0.02]), np.zeros(3))

@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallState, ballistic_state
-from experiments.setter.estimator import BallisticFit
-from experiments.setter.impact_finder import (
+from experiments.setter.physics.ball import BallState, ballistic_state
+from experiments.setter.sense.estimator import BallisticFit
+from experiments.setter.sense.impact_finder import (
     OUTLIER_FLOOR,
     OUTLIER_SIGMAS,
     RIM_MARGIN,

@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from experiments.setter.act.setter import SetterSettings
 from experiments.setter.episode import run_episode
-from experiments.setter.episode_log import ENDINGS
 from experiments.setter.interruption import Interruption
-from experiments.setter.scenarios import make_throw
-from experiments.setter.setter import SetterSettings
+from experiments.setter.physics.scenarios import make_throw
+from experiments.setter.record.episode_log import ENDINGS
 
 
 @pytest.mark.parametrize(("number", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])

@@ -9,22 +9,23 @@ import sys
 import numpy as np
 import pytest
 
-from experiments.setter import belief as belief_module
-from experiments.setter import estimator, impact_finder, restitution, set_setter
-from experiments.setter import setter as setter_module
-from experiments.setter.ball import BallState, BallWorld
-from experiments.setter.ball_sensor import VirtualBallSensor
+from experiments.setter.act import set_setter
+from experiments.setter.act import setter as setter_module
+from experiments.setter.act.set_setter import SetSetter
+from experiments.setter.act.setter import SetterSettings
 from experiments.setter.episode import run_episode
 from experiments.setter.errors import ScenarioError
-from experiments.setter.impact_finder import FoundImpact
+from experiments.setter.physics.ball import BallState, BallWorld
+from experiments.setter.physics.scenarios import make_throw
+from experiments.setter.physics.world import Impact, KinematicWorld, WorldStep
+from experiments.setter.plan.set_plan import SetGoal
 from experiments.setter.rally_episode import RallyOptions, run_rally_episode
-from experiments.setter.scenarios import make_throw
-from experiments.setter.sensing import CameraSettings
-from experiments.setter.set_plan import SetGoal
-from experiments.setter.set_setter import SetSetter
-from experiments.setter.setter import SetterSettings
+from experiments.setter.sense import belief as belief_module
+from experiments.setter.sense import estimator, impact_finder, restitution
+from experiments.setter.sense.ball_sensor import VirtualBallSensor
+from experiments.setter.sense.impact_finder import FoundImpact
+from experiments.setter.sense.sensing import CameraSettings
 from experiments.setter.stats import TABLE_TOP
-from experiments.setter.world import Impact, KinematicWorld, WorldStep
 
 DT = 0.002
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from experiments import monte_carlo
-from experiments.setter.checkpoint import read_rows, rows_to_csv
-from experiments.setter.episode_job import EpisodeJob
-from experiments.setter.sweep import comparable, open_executor, run_job, run_jobs
+from experiments.setter.studies.checkpoint import read_rows, rows_to_csv
+from experiments.setter.studies.episode_job import EpisodeJob
+from experiments.setter.studies.sweep import comparable, open_executor, run_job, run_jobs
 
 
 def _small_jobs():

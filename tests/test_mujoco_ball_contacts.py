@@ -15,7 +15,7 @@ from experiments.mujoco.ball_contacts import (
     ContactPhase,
 )
 from experiments.mujoco.world import MujocoWorld
-from experiments.setter.ball import BallState, BallWorld
+from experiments.setter.physics.ball import BallState, BallWorld
 
 HORIZON = 0.002
 

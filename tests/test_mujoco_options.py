@@ -11,8 +11,8 @@ import pytest
 from experiments.mujoco.options import JointDynamics, SimOptions
 from experiments.mujoco.world import MujocoWorld
 from experiments.set_ball import main
-from experiments.setter.ball import BallWorld
 from experiments.setter.errors import ScenarioError
+from experiments.setter.physics.ball import BallWorld
 
 
 @pytest.mark.parametrize(

@@ -11,8 +11,8 @@ import pytest
 from experiments.mujoco.options import COMPONENTS, CollisionThresholds, SimOptions
 from experiments.mujoco.reflex import ESTIMATE_FILTER_TIME, ReflexMonitor
 from experiments.mujoco.world import MujocoWorld
-from experiments.setter.ball import BallState, BallWorld
 from experiments.setter.errors import ScenarioError
+from experiments.setter.physics.ball import BallState, BallWorld
 
 DT = 0.002
 #: The ball rests on the floor, far from the arms.

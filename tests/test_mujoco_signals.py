@@ -15,11 +15,11 @@ from experiments.mujoco.signals import (
     sim_refusal,
 )
 from experiments.mujoco.world import MujocoWorld
-from experiments.setter.ball import BallWorld
+from experiments.setter.act.setter import SetterSettings
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import make_throw
+from experiments.setter.plan.set_plan import SetGoal
 from experiments.setter.rally_episode import RallyOptions, run_rally_episode
-from experiments.setter.scenarios import make_throw
-from experiments.setter.set_plan import SetGoal
-from experiments.setter.setter import SetterSettings
 
 
 @pytest.fixture(scope="module")

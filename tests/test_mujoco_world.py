@@ -9,8 +9,8 @@ import pytest
 
 from experiments.mujoco.ball_contacts import ContactPhase
 from experiments.mujoco.world import SIGNALS, MujocoWorld
-from experiments.setter.ball import BallState, BallWorld
 from experiments.setter.errors import ScenarioError
+from experiments.setter.physics.ball import BallState, BallWorld
 
 DT = 0.002
 

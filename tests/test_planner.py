@@ -1,14 +1,14 @@
-"""Tests for experiments.setter.planner: closest-approach impact, height fallback, normal."""
+"""Tests for experiments.setter.plan.planner: closest-approach impact, height fallback, normal."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallState, ballistic_state
-from experiments.setter.contact import reflect_velocity
 from experiments.setter.errors import ScenarioError
-from experiments.setter.planner import (
+from experiments.setter.physics.ball import BallState, ballistic_state
+from experiments.setter.physics.contact import reflect_velocity
+from experiments.setter.plan.planner import (
     closest_approach_times,
     desired_paddle_normal,
     plan_impact,

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallWorld
-from experiments.setter.plausible import MAX_APEX_ABOVE_TABLE, MAX_THROW_SPEED, throw_problem
-from experiments.setter.scenarios import SCENARIOS, Throw, make_throw
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import SCENARIOS, Throw, make_throw
+from experiments.setter.plan.plausible import MAX_APEX_ABOVE_TABLE, MAX_THROW_SPEED, throw_problem
 
 
 @pytest.mark.parametrize("gravity", [1.0, 9.81])

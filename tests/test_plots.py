@@ -10,9 +10,11 @@ from matplotlib.figure import Figure
 from matplotlib.path import Path as MplPath
 
 from bench.report import scaling_figure
-from experiments.setter.ball import BallWorld
+from experiments.setter.act.setter import SetterSettings
 from experiments.setter.episode import EpisodeLog, run_episode
-from experiments.setter.plots import (
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import make_throw
+from experiments.setter.record.plots import (
     ball_velocity_figure,
     condition_numbers_figure,
     joint_limits_figure,
@@ -21,8 +23,6 @@ from experiments.setter.plots import (
     residuals_figure,
     write_episode_figures,
 )
-from experiments.setter.scenarios import make_throw
-from experiments.setter.setter import SetterSettings
 
 
 def _display_paths(figure: Figure) -> list[tuple[str, MplPath, bool]]:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from experiments.setter.errors import ScenarioError
-from experiments.setter.probe import (
+from experiments.setter.plan.probe import (
     MAX_REHEARSAL_TIME,
     Deliberation,
     ProbeResult,

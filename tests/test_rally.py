@@ -5,20 +5,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallState, ballistic_state
-from experiments.setter.belief import BallBelief
-from experiments.setter.contact import reflect_velocity
 from experiments.setter.errors import ScenarioError
-from experiments.setter.estimator import BallisticFit
-from experiments.setter.sensing import Camera, CameraSettings
-from experiments.setter.set_plan import (
+from experiments.setter.physics.ball import BallState, ballistic_state
+from experiments.setter.physics.contact import reflect_velocity
+from experiments.setter.plan.set_plan import (
     SetGoal,
     apex_of,
     outgoing_velocity,
     paddle_motion,
     plan_set,
 )
-from experiments.setter.trajectories import COAST_TIME, PositionSpline
+from experiments.setter.plan.trajectories import COAST_TIME, PositionSpline
+from experiments.setter.sense.belief import BallBelief
+from experiments.setter.sense.estimator import BallisticFit
+from experiments.setter.sense.sensing import Camera, CameraSettings
 
 G = 9.81
 
@@ -208,8 +208,8 @@ def test_the_belief_restarts_at_an_impact_from_the_reflected_estimate():
 
 
 def test_the_setters_sets_lean_towards_its_home_paddle_centre(dual_panda):
-    from experiments.setter.set_setter import SetSetter
-    from experiments.setter.setter import SetterSettings
+    from experiments.setter.act.set_setter import SetSetter
+    from experiments.setter.act.setter import SetterSettings
 
     setter = SetSetter(dual_panda, SetterSettings(), G, SetGoal(height=0.6, centring=0.2), 0.8)
     home = setter.home_center

@@ -11,16 +11,16 @@ import pytest
 from experiments import rally as rally_cli
 from experiments import set_ball
 from experiments.make_report import rally_section
-from experiments.setter.ball import BallWorld
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import make_throw
+from experiments.setter.plan.set_plan import SetGoal
 from experiments.setter.rally_episode import (
     RallyOptions,
     measured_apex_errors,
     run_rally_episode,
 )
-from experiments.setter.rally_results import markdown_table, plot_rally, summarise_rally
-from experiments.setter.scenarios import make_throw
-from experiments.setter.sensing import CameraSettings
-from experiments.setter.set_plan import SetGoal
+from experiments.setter.sense.sensing import CameraSettings
+from experiments.setter.studies.rally_results import markdown_table, plot_rally, summarise_rally
 
 
 @pytest.mark.parametrize(
@@ -84,7 +84,7 @@ def test_the_rally_summary_table_plots_and_report_section(tmp_path):
     assert "| exact | 2 | 100% [" in table and "| 3mm | 2 | 50% [" in table
     paths = plot_rally(rows, tmp_path / "rally")
     assert all(path.stat().st_size > 1000 for path in paths)
-    from experiments.setter.storage import save_json, write_bytes_atomically
+    from experiments.setter.record.storage import save_json, write_bytes_atomically
 
     save_json(tmp_path / "rally" / "summary.json", {"levels": summary})
     write_bytes_atomically(tmp_path / "rally" / "summary.md", table.encode())

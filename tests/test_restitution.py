@@ -9,15 +9,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallWorld
+from experiments.setter.act.setter import SetterSettings
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import make_throw
+from experiments.setter.physics.world import KinematicWorld
+from experiments.setter.plan.set_plan import SetGoal
 from experiments.setter.rally_episode import RallyOptions, run_rally_episode
-from experiments.setter.restitution import RestitutionEstimator
-from experiments.setter.scenarios import make_throw
-from experiments.setter.sensing import Camera, CameraSettings
-from experiments.setter.set_plan import SetGoal
-from experiments.setter.setter import SetterSettings
+from experiments.setter.sense.restitution import RestitutionEstimator
+from experiments.setter.sense.sensing import Camera, CameraSettings
 from experiments.setter.stats import TABLE_TOP
-from experiments.setter.world import KinematicWorld
 
 G = 9.81
 NOISE = 0.003

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from experiments.setter.errors import ScenarioError
-from experiments.setter.planner import plan_impact
-from experiments.setter.scenarios import DEFAULT_AIM_CENTER, make_throw
+from experiments.setter.physics.scenarios import DEFAULT_AIM_CENTER, make_throw
+from experiments.setter.plan.planner import plan_impact
 
 
 def test_named_throws_are_the_original_programs():
@@ -32,7 +32,7 @@ def test_random_throws_are_seeded_and_pass_near_the_paddle(gravity):
 
 
 def _state(throw):
-    from experiments.setter.ball import BallState
+    from experiments.setter.physics.ball import BallState
 
     return BallState(throw.p0, throw.v0)
 

@@ -9,8 +9,8 @@ import signal
 import pytest
 
 from experiments.setter.episode import run_episode
-from experiments.setter.scenarios import make_throw
-from experiments.setter.scene import SetterScene, transform_z_to_direction
+from experiments.setter.physics.scenarios import make_throw
+from experiments.setter.record.scene import SetterScene, transform_z_to_direction
 from wbc import ViewerError
 
 

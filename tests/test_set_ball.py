@@ -117,7 +117,7 @@ def test_good_values_reach_the_episode(tmp_path, monkeypatch):
 
 def test_log_size_estimate_bounds_the_real_log():
     from experiments.cli import LOG_BYTES_PER_TICK
-    from experiments.setter.episode_log import allocate_arrays
+    from experiments.setter.record.episode_log import allocate_arrays
 
     arrays = allocate_arrays(1000, 14, 4)  # the dual Panda, four levels
     assert sum(a.nbytes for a in arrays.values()) <= 1000 * LOG_BYTES_PER_TICK

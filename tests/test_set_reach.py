@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from experiments import set_ball
-from experiments.setter.ball import BallWorld
-from experiments.setter.scenarios import make_throw
-from experiments.setter.set_plan import SetGoal
+from experiments.setter.act.setter import BallSetter, SetterSettings
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import make_throw
+from experiments.setter.plan.set_plan import SetGoal
 from experiments.setter.set_reach import (
     HOME_CENTER,
     REACH_UP,
@@ -18,7 +19,6 @@ from experiments.setter.set_reach import (
     planned_impacts,
     set_goal_problem,
 )
-from experiments.setter.setter import BallSetter, SetterSettings
 
 UP = np.array([0.0, 0.0, 1.0])
 

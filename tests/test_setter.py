@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from experiments.setter.ball import BallState
+from experiments.setter.act.setter import BallSetter, SetterSettings
 from experiments.setter.errors import ScenarioError
-from experiments.setter.scenarios import make_throw
-from experiments.setter.setter import BallSetter, SetterSettings
+from experiments.setter.physics.ball import BallState
+from experiments.setter.physics.scenarios import make_throw
 
 
 def test_default_stack_is_the_reports_order(dual_panda):

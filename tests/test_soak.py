@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from experiments.setter.episode_job import EpisodeJob
+from experiments.setter.studies.episode_job import EpisodeJob
 from experiments.soak import count_failures, soak_job
 
 

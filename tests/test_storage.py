@@ -1,4 +1,4 @@
-"""experiments.setter.storage: strict JSON, atomic writes that refuse special files."""
+"""experiments.setter.record.storage: strict JSON, atomic writes that refuse special files."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import os
 import numpy as np
 import pytest
 
-from experiments.setter.storage import json_safe, save_json, write_bytes_atomically
+from experiments.setter.record.storage import json_safe, save_json, write_bytes_atomically
 from wbc import OutputPathError
 
 

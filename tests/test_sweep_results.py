@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from experiments.setter.checkpoint import read_rows, rows_to_csv
-from experiments.setter.episode_job import EpisodeJob
 from experiments.setter.stats import wilson_interval
-from experiments.setter.sweep import comparable, run_job
-from experiments.setter.sweep_results import CDF_FLOOR, cdf_figure, plot_cdfs
+from experiments.setter.studies.checkpoint import read_rows, rows_to_csv
+from experiments.setter.studies.episode_job import EpisodeJob
+from experiments.setter.studies.sweep import comparable, run_job
+from experiments.setter.studies.sweep_results import CDF_FLOOR, cdf_figure, plot_cdfs
 from tests.test_plots import legend_overlaps
 
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from experiments import posture, task_ordering
+from experiments.setter.act.setter import SetterSettings
 from experiments.setter.errors import ScenarioError
-from experiments.setter.scenarios import make_throw
-from experiments.setter.setter import SetterSettings
+from experiments.setter.physics.scenarios import make_throw
 
 
 def test_edge_throw_and_unknown_solver():

@@ -1,4 +1,4 @@
-"""Tests for experiments.setter.trajectories: quintic position and normal splines."""
+"""Tests for experiments.setter.plan.trajectories: quintic position and normal splines."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from experiments.setter.errors import ScenarioError
-from experiments.setter.trajectories import (
+from experiments.setter.plan.trajectories import (
     NormalSpline,
     PositionSpline,
     QuinticMotion,
@@ -148,7 +148,7 @@ def test_normal_spline_is_rodrigues_rotation_of_the_start(rng):
 
 
 def test_splines_from_motion_start_at_the_current_velocity_and_end_at_rest():
-    from experiments.setter.trajectories import NormalSpline, PositionSpline
+    from experiments.setter.plan.trajectories import NormalSpline, PositionSpline
 
     rng = np.random.default_rng(3)
     duration, h = 0.7, 1e-6

@@ -6,9 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from experiments.setter.ball import BallState, BallWorld, ballistic_state, step_ball
-from experiments.setter.contact import reflect_velocity
-from experiments.setter.world import KinematicWorld, World, WorldStep
+from experiments.setter.physics.ball import BallState, BallWorld, ballistic_state, step_ball
+from experiments.setter.physics.contact import reflect_velocity
+from experiments.setter.physics.world import KinematicWorld, World, WorldStep
 
 DT = 0.002
 

@@ -1,4 +1,4 @@
-"""``--sim franka``: the setter's :class:`~experiments.setter.world.World` over two simulated
+"""``--sim franka``: the setter's :class:`~experiments.setter.physics.world.World` over two simulated
 Pandas (:class:`~experiments.franka.sim_arms.SimulatedPair`, MuJoCo behind libfranka's calls),
 each driven by the real pair's own arm cycle (:class:`~experiments.franka.arm_cycle.ArmCycle`:
 the ramps played :data:`~experiments.franka.arm_cycle.LEAD` behind, the tracker, the envelope,
@@ -25,9 +25,9 @@ import multiprocessing
 import numpy as np
 from numpy.typing import NDArray
 
-from experiments.setter.ball import BallState
 from experiments.setter.errors import ScenarioError
-from experiments.setter.world import Impact, Reflex, WorldStep
+from experiments.setter.physics.ball import BallState
+from experiments.setter.physics.world import Impact, Reflex, WorldStep
 
 from .arm_cycle import LEAD, LOG_WIDTH, ArmCycle, Brake, Tracker
 from .arm_state import ARMS

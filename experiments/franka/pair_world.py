@@ -1,4 +1,4 @@
-"""The setter's :class:`~experiments.setter.world.World` over a pair of arm processes
+"""The setter's :class:`~experiments.setter.physics.world.World` over a pair of arm processes
 (``--robot-ip``): the episode loop runs in the main process at the setter's own rate and never
 waits inside an arm's cycle.
 
@@ -18,7 +18,7 @@ next setter tick of the robots' clock:
 - then it reads both arms' newest states.
 
 With a virtual ball (``--virtual-ball``) the ball flies here, in the main process, and bounces
-off the paddle placed by the robots' ``q_d`` (:func:`~experiments.setter.world.fly_ball`), the
+off the paddle placed by the robots' ``q_d`` (:func:`~experiments.setter.physics.world.fly_ball`), the
 position each arm's joint impedance holds it at (within about a milliradian on a real FR3; the
 FCI emulator's measured ``q`` runs on another clock than its ``q_d`` under load:
 docs/real-robot.md); the setter sees it only through :attr:`PairWorld.sensor`'s frames. Without it the ball rests on the
@@ -38,11 +38,11 @@ from types import FrameType
 import numpy as np
 from numpy.typing import NDArray
 
-from experiments.setter.ball import BallState, BallWorld
-from experiments.setter.ball_sensor import VirtualBallSensor
 from experiments.setter.errors import ScenarioError
-from experiments.setter.sensing import CameraSettings
-from experiments.setter.world import NOTHING_HAPPENED, PaddlePose, WorldStep, fly_ball
+from experiments.setter.physics.ball import BallState, BallWorld
+from experiments.setter.physics.world import NOTHING_HAPPENED, PaddlePose, WorldStep, fly_ball
+from experiments.setter.sense.ball_sensor import VirtualBallSensor
+from experiments.setter.sense.sensing import CameraSettings
 from robots import DualPanda
 from wbc import Configuration, NormalTask, PositionTask, WbcError
 

@@ -7,10 +7,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from experiments.setter.ball import BallWorld
+from experiments.setter.act.setter import BallSetter, SetterSettings
 from experiments.setter.errors import ScenarioError
-from experiments.setter.scenarios import Throw
-from experiments.setter.setter import BallSetter, SetterSettings
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import Throw
 from robots import DualPanda
 
 from .backend import RobotModel
@@ -50,8 +50,8 @@ def run_set_pair(run: PairRun) -> tuple[dict[str, Any], int]:
     and the exit status (0 completed, 130 after Ctrl-C, 143 after SIGTERM, 1 stopped)."""
     from experiments.setter.episode import run_episode
     from experiments.setter.rally_episode import run_rally_episode
+    from experiments.setter.record.storage import save_json, save_log_arrays
     from experiments.setter.set_reach import set_goal_problem
-    from experiments.setter.storage import save_json, save_log_arrays
 
     robot, rally = run.robot, run.rally
     limits = arm_limits(RobotModel(run.model))

@@ -37,9 +37,9 @@ from numpy.typing import NDArray
 
 from experiments.mujoco.options import CollisionThresholds
 from experiments.mujoco.world import MujocoWorld
-from experiments.setter.ball import BallState
 from experiments.setter.errors import ScenarioError
-from experiments.setter.world import WorldStep
+from experiments.setter.physics.ball import BallState
+from experiments.setter.physics.world import WorldStep
 from robots.panda_limits import PANDA_JOINT_LIMITS
 
 from .arm_state import ARMS

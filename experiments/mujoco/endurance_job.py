@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from experiments.setter.stats import TABLE_TOP
-from experiments.setter.sweep import SetterModels
+from experiments.setter.studies.sweep import SetterModels
 
 #: The conditions: the world's restitution (None: the model's), camera latency (s), share of
 #: pictures dropped, servo stiffness scale.
@@ -33,7 +33,7 @@ ESTIMATE_BOUNCES = 10
 
 @dataclass(frozen=True)
 class EnduranceJob:
-    """One endurance episode (plain, picklable data; a :class:`~experiments.setter.sweep.Job`)."""
+    """One endurance episode (plain, picklable data; a :class:`~experiments.setter.studies.sweep.Job`)."""
 
     condition: str = "nominal"
     seed: int = 0
@@ -69,12 +69,12 @@ def _quantile(values: list[float], q: float) -> float:
 
 def run_endurance_job(job: EnduranceJob, models: SetterModels) -> dict[str, Any]:
     """Run one job in this process with ``models`` and return its row."""
-    from experiments.setter.ball import BallWorld
+    from experiments.setter.act.setter import SetterSettings
+    from experiments.setter.physics.ball import BallWorld
+    from experiments.setter.physics.scenarios import make_throw
+    from experiments.setter.plan.set_plan import SetGoal
     from experiments.setter.rally_episode import RallyOptions, run_rally_episode
-    from experiments.setter.scenarios import make_throw
-    from experiments.setter.sensing import CameraSettings
-    from experiments.setter.set_plan import SetGoal
-    from experiments.setter.setter import SetterSettings
+    from experiments.setter.sense.sensing import CameraSettings
 
     from .options import SimOptions
     from .signals import make_simulator, signal_summary

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.setter.rally_sweep import errors_of
+from experiments.setter.studies.rally_sweep import errors_of
 
 from .options import CARTESIAN_THRESHOLDS
 

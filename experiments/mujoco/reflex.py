@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from experiments.setter.errors import ScenarioError
-from experiments.setter.world import Reflex
+from experiments.setter.physics.world import Reflex
 
 from .estimates import estimate_components
 from .options import ARMS, COMPONENTS, CollisionThresholds

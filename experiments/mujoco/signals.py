@@ -1,6 +1,6 @@
 """Choosing the episode's simulator on a command line, and summarising what MuJoCo measured.
 
-``--sim kinematic`` (the default) is :class:`~experiments.setter.world.KinematicWorld`;
+``--sim kinematic`` (the default) is :class:`~experiments.setter.physics.world.KinematicWorld`;
 ``--sim mujoco`` is :class:`~experiments.mujoco.world.MujocoWorld`; ``--sim franka`` is the same
 MuJoCo arms behind libfranka's calls, each driven by a real pair's arm cycle
 (:class:`~experiments.franka.lockstep_world.LockstepWorld`). :func:`signal_summary`
@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from experiments.setter.ball import BallWorld
-from experiments.setter.settings import FEEDBACKS
+from experiments.setter.act.settings import FEEDBACKS
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.world import World
 from experiments.setter.stats import quantiles
-from experiments.setter.world import World
 from robots import DualPanda
 
 from .options import (
@@ -144,7 +144,7 @@ def make_simulator(
     if sim == "kinematic":
         if options.restitution is None:
             return None
-        from experiments.setter.world import KinematicWorld
+        from experiments.setter.physics.world import KinematicWorld
 
         return KinematicWorld(robot, ball_world, dt)
     from .servo import ServoSettings

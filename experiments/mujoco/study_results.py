@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from experiments.setter.rally_sweep import errors_of, finite_column, physics_statistics
 from experiments.setter.stats import wilson_interval
+from experiments.setter.studies.rally_sweep import errors_of, finite_column, physics_statistics
 
 
 def _finite(rows: Sequence[dict[str, Any]], column: str) -> list[float]:

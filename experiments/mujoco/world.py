@@ -1,6 +1,6 @@
 """The episode's world in MuJoCo: two Pandas with their dynamics, the welded paddle, a real bounce.
 
-:class:`MujocoWorld` implements :class:`~experiments.setter.world.World`: each control period
+:class:`MujocoWorld` implements :class:`~experiments.setter.physics.world.World`: each control period
 the velocity command goes to the joint servo (:mod:`~experiments.mujoco.servo`), which computes
 the joint torques once per servo period (the normal physics step, 1 ms); MuJoCo integrates the
 arms, the weld and the ball, whose contacts (:mod:`~experiments.mujoco.contact`) bounce it.
@@ -15,7 +15,7 @@ the Panda's 1 kHz controller holds it: the servo stays at its own rate, its filt
 integration and torque rate limit those of the real 1 kHz loop, and the finer steps only resolve
 the contact. The measured joint positions are MuJoCo's.
 
-An :class:`~experiments.setter.world.Impact` is reported when the ball separates from the
+An :class:`~experiments.setter.physics.world.Impact` is reported when the ball separates from the
 paddle: its time, the ball's position and velocity then (where the free flight resumes), the
 velocity before the first touch, the paddle's normal and its centre's velocity at that touch, the
 contact's duration and its largest depth (the ball's penetration, at physics-step resolution).
@@ -31,9 +31,9 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from experiments.setter.ball import BallState, BallWorld
 from experiments.setter.errors import ScenarioError
-from experiments.setter.world import Impact, WorldStep
+from experiments.setter.physics.ball import BallState, BallWorld
+from experiments.setter.physics.world import Impact, WorldStep
 from robots import DualPanda
 
 from .ball_contacts import BallContacts, ContactPhase, Touches

@@ -2,7 +2,7 @@
 
 With the Panda's limits (the default) the episode is one motion a real Panda accepts: the
 controller starts at rest (``reset()``), and after the last control tick a braking phase
-(:class:`~experiments.setter.braking.ChainAwareBrake`, logged with ``braking`` True) brings the
+(:class:`~experiments.setter.act.braking.ChainAwareBrake`, logged with ``braking`` True) brings the
 arms to rest, so the last logged command is exactly zero. The ticks are run by
 :func:`~experiments.setter.loop.run_loop`.
 """
@@ -13,16 +13,21 @@ from collections.abc import Callable
 
 import pinocchio as pin
 
+from experiments.setter.act.setter import BallSetter, SetterSettings
+from experiments.setter.physics.ball import BallState, BallWorld
+from experiments.setter.physics.scenarios import Throw
+from experiments.setter.physics.world import KinematicWorld, World
+from experiments.setter.record.episode_log import (
+    TASK_NAMES,
+    EpisodeLog,
+    allocate_arrays,
+    checker_limits,
+)
+from experiments.setter.sense.belief import BallBelief
 from robots import DualPanda
 
-from .ball import BallState, BallWorld
-from .belief import BallBelief
-from .episode_log import TASK_NAMES, EpisodeLog, allocate_arrays, checker_limits
 from .errors import ScenarioError
 from .loop import REPLAN_PERIOD, Observer, StopRule, brake, run_loop
-from .scenarios import Throw
-from .setter import BallSetter, SetterSettings
-from .world import KinematicWorld, World
 
 __all__ = [
     "REPLAN_PERIOD",
@@ -43,7 +48,7 @@ def start_world(
     dt: float,
     world: World | None = None,
 ) -> World:
-    """``world`` (default: a :class:`~experiments.setter.world.KinematicWorld` of
+    """``world`` (default: a :class:`~experiments.setter.physics.world.KinematicWorld` of
     ``ball_world``) reset to the robot's home configuration and the thrown ball."""
     world = world if world is not None else KinematicWorld(robot, ball_world, dt)
     if world.dt != dt:
@@ -89,12 +94,12 @@ def run_episode(
     tick of the N-th paddle impact; ``stop_below=h`` ends it on the first tick the ball is below
     height ``h`` (m), e.g. the table top: the run of consecutive bounces is over.
     ``record_conditions=True`` records the per-tick condition numbers (SVDs, in batches of
-    :data:`~experiments.setter.episode_log.CONDITION_BATCH` ticks; else the condition
+    :data:`~experiments.setter.record.episode_log.CONDITION_BATCH` ticks; else the condition
     columns stay NaN). The log then holds only the ticks that ran (and the braking ticks).
     ``collision_model``: the setter's collision geometries (e.g. with obstacles added by
     :func:`robots.add_obstacle`); :func:`robots.setter_collision_model` when omitted.
     ``simulator``: the world that moves the robot and the ball (its contact physics makes the
-    impacts); a :class:`~experiments.setter.world.KinematicWorld` of ``world`` when omitted.
+    impacts); a :class:`~experiments.setter.physics.world.KinematicWorld` of ``world`` when omitted.
     ``interrupt``: asked after each control tick; True ends the episode through the braking
     (:class:`~experiments.setter.interruption.Interruption`).
     """

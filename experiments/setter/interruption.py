@@ -7,7 +7,7 @@ surface as ``SystemError``). The episode loop asks it after each control tick
 braking; the command line then writes the summary and the log, with ``"ended": "interrupted"``,
 and exits with ``128 + the signal's number`` (130 for SIGINT, 143 for SIGTERM, the shell's
 convention). Later signals are noted too: the braking is bounded
-(:data:`~experiments.setter.braking.MAX_BRAKING_TICKS`), so the run ends anyway.
+(:data:`~experiments.setter.act.braking.MAX_BRAKING_TICKS`), so the run ends anyway.
 
 Every simulated world uses it, ``--sim franka``'s lockstep arms included (the braking runs
 through their driver, whose last command finishes the motion). A real pair (``--robot-ip``) stops

@@ -9,7 +9,7 @@ Each control tick at time ``t``:
 2. the setter commands a joint velocity from the measured configuration
    (:meth:`BallSetter.command`);
 3. the world runs the command for one period (:meth:`World.step`) and the setter reads back
-   the servo's setpoints or the measured joint positions (:class:`~experiments.setter.feedback.ReadBack`);
+   the servo's setpoints or the measured joint positions (:class:`~experiments.setter.act.feedback.ReadBack`);
 4. each impact the world reports is logged; the belief senses the tick (:meth:`BallBelief.sense`):
    in exact sensing it is told the world's impacts and the true ball at ``t + dt``; with a
    camera it gets the frames that arrived and the setter's paddle pose, and finds the impacts
@@ -27,7 +27,7 @@ A world with its own clock (``robot_time``: a real pair, :func:`robot_clock`) se
 episode's duration; every other world's tick ``k`` is at ``k dt``.
 
 With a Franka's published limits (``--limits panda`` or ``fr3``), braking ticks follow the last
-control tick (:class:`~experiments.setter.braking.ChainAwareBrake`), through the world too,
+control tick (:class:`~experiments.setter.act.braking.ChainAwareBrake`), through the world too,
 until the arms are at rest.
 """
 
@@ -39,22 +39,21 @@ from collections.abc import Callable
 
 import numpy as np
 
-from wbc import PositionLimit
-
-from .ball import BallState
-from .belief import BallBelief
-from .braking import MAX_BRAKING_TICKS, ChainAwareBrake
-from .episode_log import (
+from experiments.setter.act.braking import MAX_BRAKING_TICKS, ChainAwareBrake
+from experiments.setter.act.feedback import ReadBack
+from experiments.setter.act.setter import BallSetter, PlanRecord
+from experiments.setter.physics.ball import BallState
+from experiments.setter.physics.world import World, WorldStep
+from experiments.setter.record.episode_log import (
     ConditionRecorder,
     EpisodeLog,
     allocate_arrays,
     record_diagnostics,
     record_state,
 )
-from .feedback import ReadBack
-from .impact_finder import SensedImpact
-from .setter import BallSetter, PlanRecord
-from .world import World, WorldStep
+from experiments.setter.sense.belief import BallBelief
+from experiments.setter.sense.impact_finder import SensedImpact
+from wbc import PositionLimit
 
 #: With no plan, look for one again this often (s): e.g. after a missed ball bounced.
 REPLAN_PERIOD = 0.25

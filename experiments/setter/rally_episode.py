@@ -1,8 +1,8 @@
 """One rally episode (issue 14): sets to a chosen apex, again and again, seen by a camera.
 
 Like :func:`~experiments.setter.episode.run_episode`, with: the paddle's restitution (the
-world's) and velocity at each impact, :class:`~experiments.setter.set_setter.SetSetter` as the
-setter, and a :class:`~experiments.setter.belief.BallBelief` between the true ball (which the
+world's) and velocity at each impact, :class:`~experiments.setter.act.set_setter.SetSetter` as the
+setter, and a :class:`~experiments.setter.sense.belief.BallBelief` between the true ball (which the
 world flies) and the setter (which plans on the estimate and revises as it improves). Each
 impact's entry has the apex predicted from the true post-impact velocity, the target apex and
 their difference; the summary adds the run of consecutive sets, the apex errors' quantiles and
@@ -19,21 +19,26 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from experiments.setter.act.set_setter import SetSetter
+from experiments.setter.act.setter import PlanRecord, SetterSettings
+from experiments.setter.physics.ball import BallWorld
+from experiments.setter.physics.scenarios import Throw
+from experiments.setter.physics.world import Impact, World
+from experiments.setter.plan.set_plan import SetGoal, SetPlan, apex_of
+from experiments.setter.record.episode_log import (
+    EpisodeLog,
+    allocate_arrays,
+    checker_limits,
+    impact_entry,
+)
+from experiments.setter.sense.ball_sensor import BallSensor
+from experiments.setter.sense.belief import BallBelief
+from experiments.setter.sense.sensing import CameraSettings
 from robots import DualPanda
 
-from .ball import BallWorld
-from .ball_sensor import BallSensor
-from .belief import BallBelief
 from .episode import start_world, stop_rule
-from .episode_log import EpisodeLog, allocate_arrays, checker_limits, impact_entry
 from .loop import Observer, run_loop
-from .scenarios import Throw
-from .sensing import CameraSettings
-from .set_plan import SetGoal, SetPlan, apex_of
-from .set_setter import SetSetter
-from .setter import PlanRecord, SetterSettings
 from .stats import quantiles
-from .world import Impact, World
 
 #: The apex band of a good set (MotrixLab's bounce-ball task): +-10 cm in height, 5 cm sideways.
 BAND_HEIGHT = 0.10
@@ -205,7 +210,7 @@ def run_rally_episode(
     ``stop_below=h`` ends the episode on the first tick the ball is below ``h`` (m): the rally
     is over. ``record_conditions=True`` records the condition numbers (else NaN columns).
     ``simulator``: the world that moves the robot and the ball; a
-    :class:`~experiments.setter.world.KinematicWorld` of ``world`` when omitted.
+    :class:`~experiments.setter.physics.world.KinematicWorld` of ``world`` when omitted.
     ``collision_model``: the setter's collision geometries (:func:`robots.setter_collision_model`
     when omitted). ``interrupt``: asked after each control tick; True ends the episode through
     the braking (:class:`~experiments.setter.interruption.Interruption`). ``sensor``: where the

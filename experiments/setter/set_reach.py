@@ -5,7 +5,7 @@ paddle), then where it falls back through that height after each set: straight a
 impact for ``--set-height``, on the far side of the apex for ``--set-target`` (the ball then
 alternates between the two points). :func:`planned_impacts` plans both from the exact throw, as
 the setter would with a perfect camera; :func:`set_goal_problem` asks the setter's own reach probe
-(:meth:`~experiments.setter.setter.BallSetter.check_reachable`: the arms driven to hold the
+(:meth:`~experiments.setter.act.setter.BallSetter.check_reachable`: the arms driven to hold the
 paddle there, facing the set's normal) whether the arms can hold the paddle at each, and says why
 not, with the reachable range and a hint.
 """
@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ball import BallState, BallWorld
-from .planner import plan_impact
-from .scenarios import DEFAULT_AIM_CENTER, Throw
-from .set_plan import MIN_APEX_RISE, SetGoal, SetPlan, plan_set
-from .setter import BallSetter
+from experiments.setter.act.setter import BallSetter
+from experiments.setter.physics.ball import BallState, BallWorld
+from experiments.setter.physics.scenarios import DEFAULT_AIM_CENTER, Throw
+from experiments.setter.plan.planner import plan_impact
+from experiments.setter.plan.set_plan import MIN_APEX_RISE, SetGoal, SetPlan, plan_set
 
 #: How far the paddle centre reaches from its home centre facing up (m): along x both ways,
 #: along y both ways, and up. Measured with :meth:`BallSetter.check_reachable` in 0.1 m steps
