@@ -44,9 +44,10 @@ class PostureCase:
 
 def run_case(case: PostureCase) -> dict[str, Any]:
     """Run one case; condition statistics, thinned series and the final pose."""
-    from experiments.setter.episode import TASK_NAMES, run_episode
+    from experiments.setter.episode import run_episode
     from experiments.setter.physics.ball import BallWorld
     from experiments.setter.physics.scenarios import make_throw
+    from experiments.setter.record.episode_log import TASK_NAMES
 
     robot = get_robot()
     scene = None

@@ -195,3 +195,20 @@ def test_the_poison_would_catch_an_exact_setter_told_the_world_s_impacts(dual_pa
     """The check above can fail: exact sensing hands the setter the world's impacts."""
     world, _, told = _rally_in_hiding(dual_panda, monkeypatch, None, 1.6)
     assert told and {id(impact) for impact in told} <= {id(impact) for impact in world.impacts}
+
+
+def test_braking_is_a_mode_of_the_one_tick(dual_panda):
+    """The braking ticks run through the same tick: the observer sees every tick, the world's
+    signals fill the braking rows too, and only the controller's diagnostics stay empty."""
+    seen: list[float] = []
+    world = RecordingWorld(dual_panda, BallWorld())
+    log = run_episode(
+        dual_panda, make_throw("report"), duration=0.4, simulator=world,
+        observer=lambda t, setter, ball: seen.append(t),
+    )  # fmt: skip
+    a, braking = log.arrays, log.arrays["braking"]
+    assert braking.sum() == log.braking_ticks >= 1 and not braking[: log.ticks].any()
+    np.testing.assert_allclose(seen, a["t"])  # one call a tick, braking included
+    np.testing.assert_allclose(np.diff(a["t"]), DT)  # the braking ticks follow on the clock
+    assert np.isnan(a["residuals"][braking]).all() and np.isfinite(a["residuals"][~braking]).all()
+    assert np.isfinite(a["effort"]).all() and a["solved"].all()

@@ -11,9 +11,10 @@ from matplotlib.path import Path as MplPath
 
 from bench.report import scaling_figure
 from experiments.setter.act.setter import SetterSettings
-from experiments.setter.episode import EpisodeLog, run_episode
+from experiments.setter.episode import run_episode
 from experiments.setter.physics.ball import BallWorld
 from experiments.setter.physics.scenarios import make_throw
+from experiments.setter.record.episode_log import EpisodeLog
 from experiments.setter.record.plots import (
     ball_velocity_figure,
     condition_numbers_figure,

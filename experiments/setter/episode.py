@@ -16,45 +16,12 @@ import pinocchio as pin
 from experiments.setter.act.setter import BallSetter, SetterSettings
 from experiments.setter.physics.ball import BallState, BallWorld
 from experiments.setter.physics.scenarios import Throw
-from experiments.setter.physics.world import KinematicWorld, World
-from experiments.setter.record.episode_log import (
-    TASK_NAMES,
-    EpisodeLog,
-    allocate_arrays,
-    checker_limits,
-)
+from experiments.setter.physics.world import World, start_world
+from experiments.setter.record.episode_log import EpisodeLog, allocate_arrays, checker_limits
 from experiments.setter.sense.belief import BallBelief
 from robots import DualPanda
 
-from .errors import ScenarioError
-from .loop import REPLAN_PERIOD, Observer, StopRule, brake, run_loop
-
-__all__ = [
-    "REPLAN_PERIOD",
-    "TASK_NAMES",
-    "EpisodeLog",
-    "Observer",
-    "brake",
-    "run_episode",
-    "start_world",
-    "stop_rule",
-]
-
-
-def start_world(
-    robot: DualPanda,
-    throw: Throw,
-    ball_world: BallWorld,
-    dt: float,
-    world: World | None = None,
-) -> World:
-    """``world`` (default: a :class:`~experiments.setter.physics.world.KinematicWorld` of
-    ``ball_world``) reset to the robot's home configuration and the thrown ball."""
-    world = world if world is not None else KinematicWorld(robot, ball_world, dt)
-    if world.dt != dt:
-        raise ScenarioError(f"the world's period {world.dt} s must be the setter's dt {dt} s")
-    world.reset(robot.q_home, BallState(throw.p0, throw.v0))
-    return world
+from .loop import Observer, StopRule, run_loop
 
 
 def stop_rule(stop_after_impacts: int | None, stop_below: float | None) -> StopRule | None:

@@ -27,8 +27,10 @@ A world with its own clock (``robot_time``: a real pair, :func:`robot_clock`) se
 episode's duration; every other world's tick ``k`` is at ``k dt``.
 
 With a Franka's published limits (``--limits panda`` or ``fr3``), braking ticks follow the last
-control tick (:class:`~experiments.setter.act.braking.ChainAwareBrake`), through the world too,
-until the arms are at rest.
+control tick until the arms are at rest. Braking is a mode of the same tick (:class:`Tick`):
+the command comes from :class:`~experiments.setter.act.braking.ChainAwareBrake` instead of the
+setter (:class:`Braking` instead of :class:`Control`), nothing is planned or sensed, and the
+world is stepped, read back and recorded alike.
 """
 
 from __future__ import annotations
@@ -36,6 +38,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -43,17 +47,18 @@ from experiments.setter.act.braking import MAX_BRAKING_TICKS, ChainAwareBrake
 from experiments.setter.act.feedback import ReadBack
 from experiments.setter.act.setter import BallSetter, PlanRecord
 from experiments.setter.physics.ball import BallState
-from experiments.setter.physics.world import World, WorldStep
+from experiments.setter.physics.world import Impact, Reflex, World, robot_clock, tick_time
 from experiments.setter.record.episode_log import (
     ConditionRecorder,
     EpisodeLog,
-    allocate_arrays,
+    braking_rows,
     record_diagnostics,
+    record_signals,
     record_state,
 )
 from experiments.setter.sense.belief import BallBelief
 from experiments.setter.sense.impact_finder import SensedImpact
-from wbc import PositionLimit
+from wbc import PositionLimit, TickResult
 
 #: With no plan, look for one again this often (s): e.g. after a missed ball bounced.
 REPLAN_PERIOD = 0.25
@@ -64,6 +69,8 @@ Observer = Callable[[float, BallSetter, BallState], None]
 StopRule = Callable[[EpisodeLog, BallState], bool]
 #: A world impact this close (s) to one the setter found is that impact.
 SAME_IMPACT = 0.05
+#: A log's columns by name, one row per tick.
+Rows = dict[str, np.ndarray]
 
 
 class ImpactPairing:
@@ -87,6 +94,162 @@ class ImpactPairing:
         self._ended = None if abs(t - self._logged) <= SAME_IMPACT else (t, active)
 
 
+@dataclass(frozen=True)
+class Command:
+    """One tick's joint velocity ``q_dot`` (nq,) (rad/s), the time (s) spent making it, and
+    whether it was solved."""
+
+    q_dot: np.ndarray
+    compute_time: float
+    solved: bool
+
+
+class Mode(Protocol):
+    """What a tick does besides stepping the world, reading it back and recording its row."""
+
+    def command(self, t: float) -> Command:
+        """Steps 1-2: the command for the tick at ``t`` (s)."""
+        ...
+
+    def world_impacts(self, impacts: tuple[Impact, ...]) -> None:
+        """Log the world's impacts of the tick (and, in exact sensing, learn of them)."""
+        ...
+
+    def sense(self, t: float, ball: BallState, paddle: tuple[np.ndarray, np.ndarray]) -> None:
+        """Steps 4-5 at ``t`` (s), the tick's end: sense, learn and replan."""
+        ...
+
+    def record(self, rows: Rows, k: int, command: Command) -> None:
+        """Row ``k``'s columns of the mode (the controller's diagnostics, ``braking``)."""
+        ...
+
+
+class Control:
+    """The control ticks: the setter plans, commands, senses and learns (steps 1-5)."""
+
+    def __init__(
+        self, setter: BallSetter, belief: BallBelief, log: EpisodeLog, restitution: float,
+        lead: float,
+    ) -> None:  # fmt: skip
+        self.setter, self.belief, self.log = setter, belief, log
+        self.restitution, self.lead = restitution, lead
+        self.pairing = ImpactPairing()
+        self.last_attempt = -math.inf
+        self.conditions = ConditionRecorder(log.arrays) if log.record_conditions else None
+        self.learnt: list[SensedImpact] = []
+        self.result: TickResult | None = None  # the last control tick's
+
+    def command(self, t: float) -> Command:
+        setter, log = self.setter, self.log
+        if setter.deliberating and (decided := setter.deliberate(t)) is not None:
+            log.settle_plan(decided)
+        if setter.wants_plan(t) and t - self.last_attempt >= REPLAN_PERIOD:
+            estimate = self.belief.estimate(t)
+            if estimate is not None:
+                log.record_plan(setter.replan(t, estimate), t)
+                self.last_attempt = t
+        start = time.perf_counter()
+        result = self.result = setter.command(t + self.lead)  # targets for when it plays
+        return Command(result.q_dot, time.perf_counter() - start, bool(result.solution.solved))
+
+    def world_impacts(self, impacts: tuple[Impact, ...]) -> None:
+        self.learnt = []
+        for impact in impacts:  # the world's contact physics: for the log and its checks
+            self.log.record_impact(impact, self.pairing.plan_of(impact.t, self.setter.active_plan))
+            if self.belief.exact:  # exact sensing: the world's truth is the ideal impact sensor
+                self.learnt.append(self.learn(impact))
+
+    def sense(self, t: float, ball: BallState, paddle: tuple[np.ndarray, np.ndarray]) -> None:
+        setter, belief = self.setter, self.belief
+        sensed = belief.sense(t, ball, paddle, self.restitution)
+        for found in sensed.impacts:  # a camera belief's own (none in exact sensing)
+            self.learnt.append(self.learn(found))
+        if self.learnt:
+            estimate = belief.estimate(t)
+            if estimate is not None:
+                self.log.record_plan(setter.replan(t, estimate), t)
+            self.last_attempt = t
+        elif sensed.news and setter.active_plan is not None and setter.revises:
+            estimate = belief.estimate(t)
+            revised = None if estimate is None else setter.revise(t, estimate)
+            if revised is not None:
+                self.log.record_plan(revised, t, revision=True)
+
+    def learn(self, impact: SensedImpact) -> SensedImpact:
+        """The setter learns of ``impact`` (and of the restitution estimate after it)."""
+        self.pairing.found(impact.t, self.setter.active_plan)
+        self.setter.on_impact(impact)
+        if self.belief.restitution is not None:
+            self.setter.learn_restitution(self.belief.restitution)
+        return impact
+
+    def record(self, rows: Rows, k: int, command: Command) -> None:
+        if self.result is not None:
+            record_diagnostics(rows, k, self.result, self.conditions)
+            self.log.count_statuses(self.result.solution.statuses)
+
+
+class Braking:
+    """The braking ticks: the targets stay where they were and the arms brake to rest
+    (:class:`~experiments.setter.act.braking.ChainAwareBrake`); an impact is still logged,
+    without a plan (the arms are stopping: a bounce, never a set)."""
+
+    def __init__(self, setter: BallSetter, log: EpisodeLog, dt: float) -> None:
+        self.log = log
+        self.brake = ChainAwareBrake(
+            setter.config, setter.chain, setter.motion_limit, setter.controller, dt
+        )
+
+    def command(self, t: float) -> Command:
+        start = time.perf_counter()
+        tick = self.brake.step()
+        return Command(tick.q_dot, time.perf_counter() - start, tick.solved)
+
+    def world_impacts(self, impacts: tuple[Impact, ...]) -> None:
+        for impact in impacts:
+            self.log.record_impact(impact, None)
+
+    def sense(self, t: float, ball: BallState, paddle: tuple[np.ndarray, np.ndarray]) -> None:
+        pass  # nothing is planned while braking
+
+    def record(self, rows: Rows, k: int, command: Command) -> None:
+        rows["solved"][k] = command.solved
+
+
+class Tick:
+    """The one tick of the loop, in either mode: the mode's command, the world stepped and
+    read back, its impacts, the mode's sensing, then the row ``k`` of ``rows`` recorded."""
+
+    def __init__(self, setter: BallSetter, world: World, observer: Observer | None) -> None:
+        self.setter, self.world, self.observer = setter, world, observer
+        self.read_back = ReadBack(setter)
+        self.reflex: Reflex | None = None  # the last tick's: the robot stopped itself
+
+    def run(self, mode: Mode, rows: Rows, k: int, t: float, ball: BallState) -> BallState:
+        """Run the tick at ``t`` (s) from ``ball`` (the ball at ``t``); the ball after it."""
+        setter, world = self.setter, self.world
+        tick_start = time.perf_counter()
+        command = mode.command(t)
+        step = world.step(t, command.q_dot)
+        clock = robot_clock(world)
+        t_next = t + world.dt if clock is None else clock()
+        measure_start = time.perf_counter()
+        self.read_back(world)
+        rows["control_time"][k] = command.compute_time + time.perf_counter() - measure_start
+        new_ball = world.ball()
+        mode.world_impacts(step.impacts)
+        paddle = (setter.paddle_center(), setter.paddle_normal())
+        mode.sense(t_next, new_ball, paddle)
+        rows["tick_time"][k] = time.perf_counter() - tick_start
+        record_state(rows, k, t, setter, command.q_dot, ball, paddle)
+        mode.record(rows, k, command)
+        record_signals(rows, k, step.signals)
+        if self.observer is not None:
+            self.observer(t, setter, new_ball)
+        self.reflex = step.reflex
+        return new_ball
+
+
 def run_loop(
     setter: BallSetter,
     belief: BallBelief,
@@ -104,69 +267,22 @@ def run_loop(
     ``restitution`` is the setter's model of the ball-paddle restitution (its belief reflects
     the estimate at an impact with it); the world's own contact physics makes the impacts.
     """
-    dt = world.dt
     limits = PositionLimit(setter.robot.model)
-    a = log.arrays
     ball = world.ball()
     belief.sense(0.0, ball, (setter.paddle_center(), setter.paddle_normal()), restitution)
-    pairing = ImpactPairing()
-    last_attempt = -math.inf
-    conditions = ConditionRecorder(a) if log.record_conditions else None
-    read_back = ReadBack(setter)
     lead = float(getattr(world, "command_lead", 0.0))  # a pair's arms play commands this late
+    control = Control(setter, belief, log, restitution, lead)
+    tick = Tick(setter, world, observer)
     start = time.perf_counter()
     ran = n_ticks
     for k in range(n_ticks):
         t = tick_time(world, k)
-        if t >= n_ticks * dt - 1e-9:  # the robots' clock ran past the episode (a late setter)
+        if t >= n_ticks * world.dt - 1e-9:  # the robots' clock ran past the episode (late)
             ran = k
             break
-        tick_start = time.perf_counter()
-        if setter.deliberating and (decided := setter.deliberate(t)) is not None:
-            log.settle_plan(decided)
-        if setter.wants_plan(t) and t - last_attempt >= REPLAN_PERIOD:
-            estimate = belief.estimate(t)
-            if estimate is not None:
-                log.record_plan(setter.replan(t, estimate), t)
-                last_attempt = t
-        control_start = time.perf_counter()
-        result = setter.command(t + lead)  # targets for when the command plays
-        control_time = time.perf_counter() - control_start
-        step = world.step(t, result.q_dot)
-        t_next = t + dt if robot_clock(world) is None else tick_time(world, k + 1)
-        measure_start = time.perf_counter()
-        read_back(world)
-        a["control_time"][k] = control_time + time.perf_counter() - measure_start
-        new_ball = world.ball()
-        learnt: list[SensedImpact] = []
-        for impact in step.impacts:  # the world's contact physics: for the log and its checks
-            log.record_impact(impact, pairing.plan_of(impact.t, setter.active_plan))
-            if belief.exact:  # exact sensing: the world's truth is the ideal impact sensor
-                learnt.append(learn_impact(setter, belief, pairing, impact))
-        paddle = (setter.paddle_center(), setter.paddle_normal())
-        sensed = belief.sense(t_next, new_ball, paddle, restitution)
-        for found in sensed.impacts:  # a camera belief's own (none in exact sensing)
-            learnt.append(learn_impact(setter, belief, pairing, found))
-        if learnt:
-            estimate = belief.estimate(t_next)
-            if estimate is not None:
-                log.record_plan(setter.replan(t_next, estimate), t_next)
-            last_attempt = t_next
-        elif sensed.news and setter.active_plan is not None and setter.revises:
-            estimate = belief.estimate(t_next)
-            revised = None if estimate is None else setter.revise(t_next, estimate)
-            if revised is not None:
-                log.record_plan(revised, t_next, revision=True)
-        a["tick_time"][k] = time.perf_counter() - tick_start
-        record_state(a, k, t, setter, result.q_dot, ball, paddle)
-        record_diagnostics(a, k, result, conditions)
-        record_signals(log, k, n_ticks, step)
-        ball = new_ball
-        log.count_statuses(result.solution.statuses)
-        if observer is not None:
-            observer(t, setter, ball)
-        if step.reflex is not None:  # the robot stopped itself: the episode is over
-            log.reflex, log.ended = step.reflex.as_dict(), "reflex"
+        ball = tick.run(control, log.arrays, k, t, ball)
+        if tick.reflex is not None:  # the robot stopped itself: the episode is over
+            log.reflex, log.ended = tick.reflex.as_dict(), "reflex"
         elif interrupt is not None and interrupt():
             log.ended = "interrupted"
         elif stop is not None and stop(log, ball):
@@ -174,95 +290,24 @@ def run_loop(
         if log.ended != "completed":
             ran = k + 1
             break
-    if conditions is not None:
-        conditions.flush()
+    if control.conditions is not None:
+        control.conditions.flush()
     if ran < n_ticks:
-        log.arrays = {name: array[:ran] for name, array in a.items()}
+        log.arrays = {name: array[:ran] for name, array in log.arrays.items()}
     if setter.settings.published_limits and log.reflex is None:
-        brake(setter, world, log, tick_time(world, ran), observer)
+        brake(tick, Braking(setter, log, world.dt), log, tick_time(world, ran), ball)
     log.arrays["joint_limit_violation"] = limits.violations(log.arrays["q"])
     log.wall_time = time.perf_counter() - start
 
 
-def learn_impact(
-    setter: BallSetter, belief: BallBelief, pairing: ImpactPairing, impact: SensedImpact
-) -> SensedImpact:
-    """The setter learns of ``impact`` (and of the restitution estimate after it)."""
-    pairing.found(impact.t, setter.active_plan)
-    setter.on_impact(impact)
-    if belief.restitution is not None:
-        setter.learn_restitution(belief.restitution)
-    return impact
-
-
-def robot_clock(world: World) -> Callable[[], float] | None:
-    """The world's own clock (s since its motion started), for a world whose time is its
-    robots' (``robot_time``: a real pair, where a late setter tick cannot hold the arms back);
-    None: the world's time is the count of its control ticks."""
-    clock: Callable[[], float] | None = getattr(world, "robot_time", None)
-    return clock
-
-
-def tick_time(world: World, k: int) -> float:
-    """The time (s) of control tick ``k``: ``k dt``, or the robots' time now for a world that
-    keeps its own clock (:func:`robot_clock`)."""
-    clock = robot_clock(world)
-    return k * world.dt if clock is None else clock()
-
-
-def record_signals(log: EpisodeLog, k: int, n: int, step: WorldStep) -> None:
-    """Row ``k`` of the world's extra columns (allocated, NaN, on their first appearance)."""
-    for name, value in step.signals.items():
-        column = log.arrays.get(name)
-        if column is None:
-            shape = np.shape(value)
-            column = log.arrays[name] = np.full((n, *shape), np.nan)
-        column[k] = value
-
-
-def brake(
-    setter: BallSetter,
-    world: World,
-    log: EpisodeLog,
-    t: float,
-    observer: Observer | None = None,
-) -> int:
-    """Append braking ticks from time ``t`` until the arms are at rest; returns their number.
-
-    The targets stay where they were; the world moves on (an impact is still logged, without a
-    plan: the arms are stopping, so it counts as a bounce, never as a set). Each row is logged
-    like a control tick, with ``braking`` True.
-    """
-    dt = world.dt
-    brake = ChainAwareBrake(setter.config, setter.chain, setter.motion_limit, setter.controller, dt)
-    rows = allocate_arrays(MAX_BRAKING_TICKS, setter.config.nq, log.arrays["residuals"].shape[1])
-    rows["residuals"][:] = np.nan
-    rows["condition_stacked"][:] = np.nan
-    rows["braking"][:] = True
-    extra = {name: log.arrays[name] for name in log.arrays if name not in rows}
-    for name, column in extra.items():
-        rows[name] = np.full((MAX_BRAKING_TICKS, *column.shape[1:]), np.nan)
+def brake(tick: Tick, braking: Braking, log: EpisodeLog, t: float, ball: BallState) -> int:
+    """Append braking ticks (``tick`` in the ``braking`` mode) from time ``t`` (s) and
+    ``ball`` until the arms are at rest; returns their number. Each row is logged like a
+    control tick's, with ``braking`` True."""
+    rows = braking_rows(log.arrays, MAX_BRAKING_TICKS)
     k = 0
-    ball = world.ball()
-    read_back = ReadBack(setter)
-    while not brake.at_rest and k < MAX_BRAKING_TICKS:
-        tick_start = time.perf_counter()
-        tick = brake.step()
-        step = world.step(t + k * dt, tick.q_dot)
-        read_back(world)
-        rows["control_time"][k] = time.perf_counter() - tick_start
-        for impact in step.impacts:
-            log.record_impact(impact, None)  # while braking no plan is pursued: not a set
-        rows["tick_time"][k] = time.perf_counter() - tick_start
-        paddle = (setter.paddle_center(), setter.paddle_normal())
-        record_state(rows, k, t + k * dt, setter, tick.q_dot, ball, paddle)
-        rows["solved"][k] = tick.solved
-        for name, value in step.signals.items():
-            if name in rows:
-                rows[name][k] = value
-        ball = world.ball()
-        if observer is not None:
-            observer(t + k * dt, setter, ball)
+    while not braking.brake.at_rest and k < MAX_BRAKING_TICKS:
+        ball = tick.run(braking, rows, k, t + k * tick.world.dt, ball)
         k += 1
     log.arrays = {
         name: np.concatenate([array, rows[name][:k]]) for name, array in log.arrays.items()

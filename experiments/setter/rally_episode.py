@@ -23,7 +23,7 @@ from experiments.setter.act.set_setter import SetSetter
 from experiments.setter.act.setter import PlanRecord, SetterSettings
 from experiments.setter.physics.ball import BallWorld
 from experiments.setter.physics.scenarios import Throw
-from experiments.setter.physics.world import Impact, World
+from experiments.setter.physics.world import Impact, World, start_world
 from experiments.setter.plan.set_plan import SetGoal, SetPlan, apex_of
 from experiments.setter.record.episode_log import (
     EpisodeLog,
@@ -36,7 +36,7 @@ from experiments.setter.sense.belief import BallBelief
 from experiments.setter.sense.sensing import CameraSettings
 from robots import DualPanda
 
-from .episode import start_world, stop_rule
+from .episode import stop_rule
 from .loop import Observer, run_loop
 from .stats import quantiles
 

@@ -11,7 +11,7 @@ and bounces off the swept paddle (:mod:`~experiments.setter.physics.contact`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Protocol
@@ -26,6 +26,7 @@ from wbc.validation import as_positive
 
 from .ball import BallState, BallWorld, step_ball
 from .contact import detect_paddle_contact, paddle_bounce
+from .scenarios import Throw
 
 
 @dataclass(frozen=True, eq=False)
@@ -215,3 +216,34 @@ def fly_ball(
         bounce.at_contact.velocity, bounce.velocity_after, contact.offset,
     )  # fmt: skip
     return bounce.end, impact
+
+
+def start_world(
+    robot: DualPanda,
+    throw: Throw,
+    ball_world: BallWorld,
+    dt: float,
+    world: World | None = None,
+) -> World:
+    """``world`` (default: a :class:`KinematicWorld` of ``ball_world``) reset to the robot's
+    home configuration and the thrown ball."""
+    world = world if world is not None else KinematicWorld(robot, ball_world, dt)
+    if world.dt != dt:
+        raise ScenarioError(f"the world's period {world.dt} s must be the setter's dt {dt} s")
+    world.reset(robot.q_home, BallState(throw.p0, throw.v0))
+    return world
+
+
+def robot_clock(world: World) -> Callable[[], float] | None:
+    """The world's own clock (s since its motion started), for a world whose time is its
+    robots' (``robot_time``: a real pair, where a late setter tick cannot hold the arms back);
+    None: the world's time is the count of its control ticks."""
+    clock: Callable[[], float] | None = getattr(world, "robot_time", None)
+    return clock
+
+
+def tick_time(world: World, k: int) -> float:
+    """The time (s) of control tick ``k``: ``k dt``, or the robots' time now for a world that
+    keeps its own clock (:func:`robot_clock`)."""
+    clock = robot_clock(world)
+    return k * world.dt if clock is None else clock()

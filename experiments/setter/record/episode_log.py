@@ -8,7 +8,7 @@ with, so the ``panda`` and ``ideal`` modes can be compared.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -229,6 +229,29 @@ def record_state(
     position_error, rotation_error = chain_error[:3], chain_error[3:]
     a["chain_position_error"][k] = math.sqrt(float(position_error @ position_error))
     a["chain_rotation_error"][k] = math.sqrt(float(rotation_error @ rotation_error))
+
+
+def record_signals(rows: dict[str, np.ndarray], k: int, signals: Mapping[str, Any]) -> None:
+    """Row ``k`` of a world's extra columns ``signals`` (:attr:`WorldStep.signals`), each
+    allocated, NaN, on its first appearance."""
+    for name, value in signals.items():
+        column = rows.get(name)
+        if column is None:
+            column = rows[name] = np.full((len(rows["t"]), *np.shape(value)), np.nan)
+        column[k] = value
+
+
+def braking_rows(arrays: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
+    """``n`` rows of the columns of ``arrays`` for braking ticks: ``braking`` True, no
+    residuals nor condition numbers (NaN), a world's extra columns NaN until recorded."""
+    rows = allocate_arrays(n, arrays["q"].shape[1], arrays["residuals"].shape[1])
+    rows["residuals"][:] = np.nan
+    rows["condition_stacked"][:] = np.nan
+    rows["braking"][:] = True
+    for name, column in arrays.items():
+        if name not in rows:
+            rows[name] = np.full((n, *column.shape[1:]), np.nan)
+    return rows
 
 
 #: Ticks whose Jacobians :class:`ConditionRecorder` keeps before one batch of SVDs.
