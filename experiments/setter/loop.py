@@ -131,8 +131,11 @@ class Control:
         self, setter: BallSetter, belief: BallBelief, log: EpisodeLog, restitution: float,
         lead: float,
     ) -> None:  # fmt: skip
-        self.setter, self.belief, self.log = setter, belief, log
-        self.restitution, self.lead = restitution, lead
+        self.setter = setter
+        self.belief = belief
+        self.log = log
+        self.restitution = restitution
+        self.lead = lead
         self.pairing = ImpactPairing()
         self.last_attempt = -math.inf
         self.conditions = ConditionRecorder(log.arrays) if log.record_conditions else None
@@ -221,7 +224,9 @@ class Tick:
     read back, its impacts, the mode's sensing, then the row ``k`` of ``rows`` recorded."""
 
     def __init__(self, setter: BallSetter, world: World, observer: Observer | None) -> None:
-        self.setter, self.world, self.observer = setter, world, observer
+        self.setter = setter
+        self.world = world
+        self.observer = observer
         self.read_back = ReadBack(setter)
         self.reflex: Reflex | None = None  # the last tick's: the robot stopped itself
 
