@@ -22,9 +22,10 @@ Each control tick at time ``t``:
    :class:`~experiments.setter.interruption.Interruption`) or the episode's stop rule ends the
    control ticks there, and the braking follows. ``log.ended`` says which.
 
-A world with its own clock (``robot_time``: a real pair, :func:`robot_clock`) sets each tick's
-``t``: a late tick finds the robots moved on, and the loop runs until their clock has passed the
-episode's duration; every other world's tick ``k`` is at ``k dt``.
+A world with its own clock (``robot_time``: a real pair,
+:func:`~experiments.setter.physics.world.robot_clock`) sets each tick's ``t``: a late tick finds
+the robots moved on, and the loop runs until their clock has passed the episode's duration;
+every other world's tick ``k`` is at ``k dt``.
 
 With a Franka's published limits (``--limits panda`` or ``fr3``), braking ticks follow the last
 control tick until the arms are at rest. Braking is a mode of the same tick (:class:`Tick`):
