@@ -1,1 +1,2 @@
-"""What an episode leaves: its log and JSON summary, atomic files, figures, the meshcat scene and the collision distances recomputed from the log."""
+"""What an episode leaves: its log and JSON summary, atomic files, figures, the meshcat scene
+and the collision distances recomputed from the log."""

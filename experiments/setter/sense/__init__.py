@@ -1,1 +1,2 @@
-"""What the setter knows of the ball: the camera and the sensor protocol, the ballistic fit, the impacts it finds and the restitution it learns."""
+"""What the setter knows of the ball: the camera and the sensor protocol, the ballistic fit, the
+impacts it finds and the restitution it learns."""

@@ -1,1 +1,2 @@
-"""Many episodes: jobs on a process pool or Dask, checkpointed rows, and the studies' summaries, tables and plots."""
+"""Many episodes: jobs on a process pool or Dask, checkpointed rows, and the studies' summaries,
+tables and plots."""
