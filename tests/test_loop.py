@@ -9,22 +9,23 @@ import sys
 import numpy as np
 import pytest
 
-from experiments.setter import belief as belief_module
-from experiments.setter import estimator, impact_finder, restitution, set_setter
-from experiments.setter import setter as setter_module
-from experiments.setter.ball import BallState, BallWorld
-from experiments.setter.ball_sensor import VirtualBallSensor
+from experiments.setter.act import set_setter
+from experiments.setter.act import setter as setter_module
+from experiments.setter.act.set_setter import SetSetter
+from experiments.setter.act.setter import SetterSettings
 from experiments.setter.episode import run_episode
 from experiments.setter.errors import ScenarioError
-from experiments.setter.impact_finder import FoundImpact
+from experiments.setter.physics.ball import BallState, BallWorld
+from experiments.setter.physics.scenarios import make_throw
+from experiments.setter.physics.world import Impact, KinematicWorld, WorldStep
+from experiments.setter.plan.set_plan import SetGoal
 from experiments.setter.rally_episode import RallyOptions, run_rally_episode
-from experiments.setter.scenarios import make_throw
-from experiments.setter.sensing import CameraSettings
-from experiments.setter.set_plan import SetGoal
-from experiments.setter.set_setter import SetSetter
-from experiments.setter.setter import SetterSettings
-from experiments.setter.sweep import TABLE_TOP
-from experiments.setter.world import Impact, KinematicWorld, WorldStep
+from experiments.setter.sense import belief as belief_module
+from experiments.setter.sense import estimator, impact_finder, restitution
+from experiments.setter.sense.ball_sensor import VirtualBallSensor
+from experiments.setter.sense.impact_finder import FoundImpact
+from experiments.setter.sense.sensing import CameraSettings
+from experiments.setter.stats import TABLE_TOP
 
 DT = 0.002
 
@@ -194,3 +195,20 @@ def test_the_poison_would_catch_an_exact_setter_told_the_world_s_impacts(dual_pa
     """The check above can fail: exact sensing hands the setter the world's impacts."""
     world, _, told = _rally_in_hiding(dual_panda, monkeypatch, None, 1.6)
     assert told and {id(impact) for impact in told} <= {id(impact) for impact in world.impacts}
+
+
+def test_braking_is_a_mode_of_the_one_tick(dual_panda):
+    """The braking ticks run through the same tick: the observer sees every tick, the world's
+    signals fill the braking rows too, and only the controller's diagnostics stay empty."""
+    seen: list[float] = []
+    world = RecordingWorld(dual_panda, BallWorld())
+    log = run_episode(
+        dual_panda, make_throw("report"), duration=0.4, simulator=world,
+        observer=lambda t, setter, ball: seen.append(t),
+    )  # fmt: skip
+    a, braking = log.arrays, log.arrays["braking"]
+    assert braking.sum() == log.braking_ticks >= 1 and not braking[: log.ticks].any()
+    np.testing.assert_allclose(seen, a["t"])  # one call a tick, braking included
+    np.testing.assert_allclose(np.diff(a["t"]), DT)  # the braking ticks follow on the clock
+    assert np.isnan(a["residuals"][braking]).all() and np.isfinite(a["residuals"][~braking]).all()
+    assert np.isfinite(a["effort"]).all() and a["solved"].all()
