@@ -181,14 +181,15 @@ def test_a_restart_after_automatic_error_recovery_works(emulators, marks, tmp_pa
             while time.monotonic() < deadline:
                 pair.check_alive()
                 time.sleep(0.01)
-        assert stopped.value.arm == "left"  # silent first (the main process), then libfranka's word
+        # silent first (the main process), then libfranka's word
+        assert stopped.value.arm == "left", (stopped.value, pair.endings)
         pair.stop_motion()
-        assert "communication_constraints_violation" in pair.endings[0].message
+        assert "communication_constraints_violation" in pair.endings[0].message, pair.endings
         pair.recover()
         again = pair.start_motion()  # the old control is gone: the lock is free
         assert all(s.phase == Phase.MOVING for s in again)
         pair.stop_motion()
-        assert all(ending.reason == "finished" for ending in pair.endings)
+        assert all(ending.reason == "finished" for ending in pair.endings), pair.endings
     finally:
         pair.close()
     assert_clean(emulators, marks, aborts=(1, 0))

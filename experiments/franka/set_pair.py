@@ -10,7 +10,7 @@ from typing import Any
 from experiments.setter.act.setter import BallSetter, SetterSettings
 from experiments.setter.errors import ScenarioError
 from experiments.setter.physics.ball import BallWorld
-from experiments.setter.physics.scenarios import Throw
+from experiments.setter.physics.scenarios import Throw, make_throw, pole_collision_model
 from robots import DualPanda
 
 from .backend import RobotModel
@@ -18,8 +18,9 @@ from .limits import arm_limits
 from .pair_world import PairWorld, VirtualBall, play_margin
 from .run_pair import PairOptions, exit_status, run_pair
 
-#: The kinematic episode (s) run before the arms move.
+#: The kinematic episode (s) run before the arms move, and the one past the pole after it.
 WARM_UP = 2.0
+COLLISION_WARM_UP = 1.0
 #: How much of a setter period one tick may spend rehearsing a new plan's approach on a pair
 #: (``SetterSettings.planning_budget``, unless set): the robots do not wait for the setter.
 PLANNING_SHARE = 0.5
@@ -83,9 +84,16 @@ def run_set_pair(run: PairRun) -> tuple[dict[str, Any], int]:
         )  # fmt: skip
 
     # Warm up first, in the kinematic world, through two impacts: the setter's compiled kernels
-    # load (or compile) now, not in the middle of the arms' motion.
+    # load (or compile) now, not in the middle of the arms' motion. The set may not bring a
+    # collision pair within reach or a joint near its envelope before the motion, so a short
+    # episode past the pole does (the kernels of those rows: a cold one compiles for ~1 s, and
+    # a setter stalled that long is braked by the arms' watchdog).
     try:
         episode(None, min(run.duration, WARM_UP))
+        run_episode(
+            robot, make_throw("collision", run.world.gravity), settings, run.world, COLLISION_WARM_UP,
+            collision_model=pole_collision_model(robot),
+        )  # fmt: skip
     except KeyboardInterrupt:  # before any arm process: nothing moves, nothing to stop
         interrupted: dict[str, Any] = {"ended": "interrupted", "signal": "SIGINT"}
         if run.json is not None:
