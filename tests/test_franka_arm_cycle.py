@@ -43,11 +43,11 @@ def channels():
     return ArmChannels.allocate(context, context.RawArray("d", FLAG_SIZE))
 
 
-def state(t, dq_d, q_d=None):
+def state(t, dq_d, q_d=None, q=None):
     """A scripted robot's RobotState (libfranka's field names, lists as pylibfranka's)."""
     zeros = [0.0] * 7
     return SimpleNamespace(
-        q=zeros,
+        q=zeros if q is None else list(q),
         dq=zeros,
         q_d=zeros if q_d is None else list(q_d),
         dq_d=list(dq_d),
@@ -257,6 +257,28 @@ def test_near_a_joint_end_the_commands_keep_the_fr3_envelope_where_the_arm_goes(
     assert commands.max() > 1.0  # it did go
     assert np.all(commands <= np.array(envelope) + 1e-9), (commands - envelope).max()
     assert q_d[0] < 2.7501
+    within_limits(run)
+
+
+def test_the_envelope_also_holds_where_the_measured_arm_is():
+    # as above, but the measured q runs 0.05 rad ahead of q_d towards the joint's end (a robot,
+    # or franka-sim, that judges the envelope at q): the commands keep the envelope at q
+    run = Run()
+    q_d = np.zeros(7)
+    q_d[0] = 1.6
+    envelope = []
+    for k in range(1500):
+        if k % 2 == 0:
+            run.ring.write(Setpoint(run.t, np.eye(7)[0] * 1.5, np.zeros(7)))
+        q = q_d + np.eye(7)[0] * 0.05
+        command, _ = run.cycle(state(run.t, run.commands[-1], q_d, q), CYCLE)
+        run.commands.append(command.copy())
+        q_d = q_d + command * CYCLE
+        run.t = round(run.t + CYCLE, 9)
+        envelope.append(max(0.0, np.sqrt(2 * 6.0 * max(0.0, 2.7501 - q_d[0] - 0.05)) - 0.30))
+    commands = np.array(run.commands[1:])[:, 0]
+    assert commands.max() > 1.0
+    assert np.all(commands <= np.array(envelope) + 1e-9), (commands - envelope).max()
     within_limits(run)
 
 

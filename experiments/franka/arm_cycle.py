@@ -27,7 +27,8 @@ Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
    command is an exact zero with ``motion_finished``.
 
 The tracker's reference also stays inside the arm's position-based velocity envelope at the
-robot's ``q_d`` :data:`LOOKAHEAD` ahead (the FR3's; none for a Panda). Steps 1-3 are one
+robot's ``q_d`` and at its measured ``q``, each :data:`LOOKAHEAD` ahead (the FR3's; none for a
+Panda). Steps 1-3 are one
 compiled kernel on preallocated vectors (:func:`~.cycle_kernels.cycle_command`); nothing is
 allocated per cycle.
 """
@@ -129,7 +130,7 @@ class Tracker:
     :data:`TRACK_GAIN`: :func:`~.cycle_kernels.tracker_step`. In the cycle its reference is
     kept within ``velocity`` (7,) rad/s (the arm's velocity limits, times :data:`TRACK_SHARE`;
     None: no cap) and inside ``envelope`` (the arm's position-based velocity envelope, times
-    :data:`TRACK_SHARE`; None: none) at the robot's ``q_d`` :data:`LOOKAHEAD` ahead."""
+    :data:`TRACK_SHARE`; None: none) at the robot's ``q_d`` and ``q``, :data:`LOOKAHEAD` ahead."""
 
     def __init__(
         self,
@@ -223,6 +224,7 @@ class ArmCycle:
         self._copied = self._values[first : last + length]
         self._dq_d = state_field(self._values, "dq_d")
         self._q_d = state_field(self._values, "q_d")
+        self._q = state_field(self._values, "q")
         self._command_field = state_field(self._values, "command")
         self._load_kernel()
 
@@ -231,7 +233,7 @@ class ArmCycle:
         in the motion's first cycle (0.1-0.3 s: the main process would take the arm for gone)."""
         cycle_command(
             0.0, self.slots.copy(), np.zeros_like(self.flags), self.index, self._dq_d.copy(),
-            self._q_d.copy(),
+            self._q_d.copy(), self._q.copy(),
             self.memory.copy(), self.limits, self.constants, self._scratch.copy(),
             self.command.copy(),
         )  # fmt: skip
@@ -265,7 +267,8 @@ class ArmCycle:
             self.sequence = got
             self.slots.reshape(-1)[:] = self._incoming
         finished = cycle_command(
-            t, self.slots, self.flags, self.index, self._dq_d, self._q_d, self.memory, self.limits,
+            t, self.slots, self.flags, self.index, self._dq_d, self._q_d, self._q, self.memory,
+            self.limits,
             self.constants, self._scratch, self.command,
         )  # fmt: skip
         values = self._values

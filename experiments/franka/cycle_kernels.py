@@ -162,6 +162,7 @@ def cycle_command(
     index: int,
     dq_d: Vector,
     q_d: Vector,
+    q: Vector,
     memory: Vector,
     limits: Vector,
     constants: Vector,
@@ -173,8 +174,10 @@ def cycle_command(
 
     ``slots``: the setpoint ring (RING, RAMP); ``flags``: the pair's (stop, left fault, right
     fault), this arm's fault raised when its watchdog fires; ``index``: 0 left, 1 right;
-    ``dq_d``: the robot's (7,), the low-pass's start on the motion's first cycle; ``q_d``: the
-    robot's (7,), where the envelope is taken (``lookahead`` s ahead at the tracked velocity);
+    ``dq_d``: the robot's (7,), the low-pass's start on the motion's first cycle; ``q_d``, ``q``:
+    the robot's setpoint and measured positions (7,), where the envelope is taken (each
+    ``lookahead`` s ahead at the tracked velocity; the tighter of the two bounds: a robot may
+    judge its envelope at either, franka-sim at ``q``);
     ``memory``, ``limits``: the module docstring's vectors; ``constants``: (lead, watchdog,
     horizon, decay, tracker gain, low-pass gain, rest, cycle, lookahead); ``scratch``: (21,)
     working space.
@@ -205,6 +208,9 @@ def cycle_command(
         ahead = scratch[2 * JOINTS : 3 * JOINTS]
         for k in range(JOINTS):
             ahead[k] = q_d[k] + v[k] * lookahead
+        keep_in_envelope(v_r, a_r, ahead, limits)
+        for k in range(JOINTS):
+            ahead[k] = q[k] + v[k] * lookahead
         keep_in_envelope(v_r, a_r, ahead, limits)
         tracker_step(
             v, a, v_r, a_r,
