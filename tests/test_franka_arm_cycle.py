@@ -224,6 +224,20 @@ def test_the_brake_lands_at_rest_within_its_share(seed):
     assert np.all(np.abs(acceleration) <= BRAKE_SHARE * LIMITS.acceleration + 1e-9)
 
 
+@pytest.mark.parametrize("model", ["fr3", "panda"])
+def test_the_brake_stops_every_joint_from_2_6_rad_s_within_half_a_second(model):
+    # 2.62 rad/s: the FR3's joints 1-4 at full speed, more than a set asks of any joint (an
+    # FR3's joint 5 or 7 at its full 5.26 rad/s needs 0.53 s even at its whole 10 rad/s^2)
+    limits = arm_limits(RobotModel(model))
+    brake = Brake(limits.acceleration, limits.jerk)
+    v, a = np.minimum(limits.velocity, 2.62), np.zeros(7)
+    cycles = 0
+    while np.any(v):
+        v, a = brake.step(v, a)
+        cycles += 1
+    assert cycles * CYCLE <= 0.35, cycles
+
+
 def test_the_tracker_never_passes_its_share_even_on_a_step():
     tracker = Tracker(LIMITS.acceleration, LIMITS.jerk)
     v, a, velocities = np.zeros(7), np.zeros(7), [np.zeros(7)]

@@ -96,8 +96,10 @@ ENVELOPE_SHARE = 0.8
 #: How far ahead (s) of the robot's ``q_d``, at the tracked velocity, the cycle takes the
 #: envelope: the command is judged where the arm is when it arrives (franka-sim: at ``q``).
 LOOKAHEAD = 0.005
-#: The share of the arm's acceleration and jerk limits a brake uses.
-BRAKE_SHARE = 0.5
+#: The share of the arm's acceleration limits a brake uses (its jerk: the tracker's share,
+#: :data:`TRACK_JERK_SHARE`): from 2.62 rad/s on any joint the arm is at rest within 0.3 s (the
+#: FR3's 10 rad/s^2), inside the 0.5 s a stop may take (at 0.5 it took 0.53 s after a Ctrl-C).
+BRAKE_SHARE = 0.9
 #: Below this filtered velocity (rad/s, every joint) a braked arm's last command is an exact
 #: zero: a step of at most 1e-4 rad/s in 1 ms (0.1 rad/s^2).
 REST = 1e-4
@@ -109,11 +111,11 @@ LOG_WIDTH = STATE_SIZE + JOINTS + 1
 
 class Brake:
     """Joint velocities to zero within ``acceleration`` and ``jerk`` (7,) (rad/s^2, rad/s^3,
-    times :data:`BRAKE_SHARE`): :func:`~.cycle_kernels.brake_step`."""
+    times :data:`BRAKE_SHARE` and :data:`TRACK_JERK_SHARE`): :func:`~.cycle_kernels.brake_step`."""
 
     def __init__(self, acceleration: NDArray[np.float64], jerk: NDArray[np.float64]) -> None:
         self.acceleration = BRAKE_SHARE * np.asarray(acceleration, dtype=float)
-        self.jerk = BRAKE_SHARE * np.asarray(jerk, dtype=float)
+        self.jerk = TRACK_JERK_SHARE * np.asarray(jerk, dtype=float)
 
     def step(
         self, v: NDArray[np.float64], a: NDArray[np.float64]
