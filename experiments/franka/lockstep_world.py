@@ -110,9 +110,7 @@ class LockstepWorld:
     def in_flight(self) -> NDArray[np.float64]:
         """How far (14,) rad the ramps already sent move the arms before the next tick's ramp
         plays (:class:`~.pair_world.InFlight`)."""
-        return np.concatenate(
-            [f.displacement(s.time) for f, s in zip(self.flights, self._states, strict=True)]
-        )
+        return InFlight.joined(self.flights, [s.time for s in self._states])
 
     def ball(self) -> BallState:
         """The simulated ball now."""

@@ -92,16 +92,24 @@ class InFlight:
 
     def displacement(self, t: float) -> NDArray[np.float64]:
         """How far (7,) rad the ramps move the arm between the state of time ``t`` (s, the arm's
-        clock) and the play of a ramp stamped ``t``: their integral over ``[t - lead, t]``."""
+        clock) and the play of a ramp stamped ``t``: their integral over ``[t - lead, t]``, each
+        ramp until the next one's stamp (newest first: the few within the lead)."""
         moved = np.zeros(JOINTS)
-        ramps = list(self.ramps)
-        ends = [ramp.t0 for ramp in ramps[1:]] + [t] * bool(ramps)  # each until the next stamp
-        for ramp, until in zip(ramps, ends, strict=True):
-            start, end = max(ramp.t0, t - self.lead), min(t, until)
+        since, until = t - self.lead, t
+        for ramp in reversed(self.ramps):
+            if until <= since:
+                break
+            start, end = max(ramp.t0, since), min(t, until)
             if end > start:
                 a, b = start - ramp.t0, end - ramp.t0
                 moved += ramp.v * (b - a) + 0.5 * ramp.a * (b * b - a * a)
+            until = ramp.t0
         return moved
+
+    @staticmethod
+    def joined(flights: list[InFlight], times: list[float]) -> NDArray[np.float64]:
+        """Both arms' :meth:`displacement` (14,) rad, each at its own clock's ``times`` (s)."""
+        return np.concatenate([f.displacement(t) for f, t in zip(flights, times, strict=True)])
 
 
 class RunInterruptedError(WbcError):
@@ -242,9 +250,7 @@ class PairWorld:
     def in_flight(self) -> NDArray[np.float64]:
         """How far (14,) rad the ramps already sent move the arms before the next tick's ramp
         plays (:class:`InFlight`, each arm on its own clock)."""
-        return np.concatenate(
-            [f.displacement(s.time) for f, s in zip(self.flights, self.states, strict=True)]
-        )
+        return InFlight.joined(self.flights, [s.time for s in self.states])
 
     def ball(self) -> BallState:
         """The virtual ball now (the dry run: at rest on the floor)."""
