@@ -53,9 +53,12 @@ run: $(STAMP)
 
 # A short episode first compiles the control kernels into numba's cache (over a minute when cold),
 # so that the two test workers load them instead of compiling them side by side under a timeout.
+# The FCI emulator tests (-m fci) run last and alone: two emulators and two arm processes at 1 kHz
+# fill both cores, and a loaded core drops cycles that a robot would answer with a reflex.
 test: $(STAMP) $(FCI_STAMP)
 	$(PY) -m experiments.set_ball --scenario report --duration 0.5 > /dev/null
-	$(PY) -m pytest -q -n 2 --dist loadgroup
+	$(PY) -m pytest -q -n 2 -m "not fci"
+	$(PY) -m pytest -q -n 0 -m fci
 
 lint: $(STAMP)
 	$(PY) -m ruff check .

@@ -5,8 +5,8 @@ enforced on a kernel without it, and one emulator killed mid-run.
 
 The emulators run from ``.fci-venv`` (``make fci-venv``; ``make test`` installs it). They listen
 on 127.0.0.12 and 127.0.0.13, apart from ``make fci-sim``'s pair. Every test reads the emulators'
-own logs: no limit violation, no abort unless the test provokes one. All tests of the module
-share one worker (``xdist_group``): two emulators at 1 kHz are enough for two cores.
+own logs: no limit violation, no abort unless the test provokes one. The tests are marked ``fci``:
+``make test`` runs them alone, after the others, since two emulators at 1 kHz fill two cores.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from experiments.franka.panda import CARTESIAN_THRESHOLDS, FRANKA_STIFFNESS, JOI
 from experiments.franka.shared import Phase, Setpoint
 from robots import load_dual_panda
 
-pytestmark = [pytest.mark.xdist_group("fci"), pytest.mark.slow]
+pytestmark = [pytest.mark.fci, pytest.mark.slow]
 
 #: The emulators' addresses (WBC_FCI_TEST_HOSTS="A B" moves them, e.g. beside another run).
 HOSTS = tuple(os.environ.get("WBC_FCI_TEST_HOSTS", "127.0.0.12 127.0.0.13").split())
