@@ -39,14 +39,10 @@ $(FCI_STAMP):
 
 fci-venv: $(FCI_STAMP)
 
-# Two emulated FR3s on loopback (left 127.0.0.2, right 127.0.0.3) until Ctrl-C; logs in out/fci-sim/.
-fci-sim: $(FCI_STAMP)
-	@mkdir -p out/fci-sim
-	@echo "FCI emulators on 127.0.0.2 and 127.0.0.3 (logs: out/fci-sim/); Ctrl-C stops them"
-	@trap 'kill $$left $$right 2>/dev/null; wait' INT TERM; \
-	  $(FCI_PY) experiments/franka/fci_server.py --host 127.0.0.2 2> out/fci-sim/127.0.0.2.log & left=$$!; \
-	  $(FCI_PY) experiments/franka/fci_server.py --host 127.0.0.3 2> out/fci-sim/127.0.0.3.log & right=$$!; \
-	  wait
+# Two emulated FR3s on loopback (left 127.0.0.2, right 127.0.0.3), each on the setter's table,
+# until Ctrl-C; logs in out/fci-sim/.
+fci-sim: $(STAMP) $(FCI_STAMP)
+	$(PY) -m experiments.franka.emulators
 
 run: $(STAMP)
 	$(PY) -m experiments.set_ball --scenario report --json out/summary.json --log out/episode.npz --html out/replay.html --plots out

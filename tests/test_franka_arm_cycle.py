@@ -314,3 +314,37 @@ def test_the_published_state_and_log_row_hold_libfrankas_fields():
         assert np.array_equal(state_field(run.log[0], name), expected), name
     assert state_field(published, "time")[0] == 0.25
     assert state_field(published, "success_rate")[0] == pytest.approx(0.97)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_setter_that_swings_its_acceleration_near_the_end_keeps_the_envelope(seed):
+    # the setter's ramps swing at 0.95 of the acceleration limit every few ms with up to 0.95 of
+    # the jerk (above the tracker's share), on average 1.35 rad/s towards every joint's lower end
+    # (seen on an emulated pair: the tracked velocity overran its clipped reference and franka-sim
+    # aborted on joint 2's envelope): every command stays inside the published envelope at the
+    # robot's q_d (independent formula: max(0, sqrt(2 d (q - q_lower)) - offset))
+    rng = np.random.default_rng(seed)
+    run = Run()
+    envelope = LIMITS.envelope
+    q_d = envelope.q_lower + 0.9 * (envelope.q_upper - envelope.q_lower)
+    a_max, j_max, dt = 0.95 * LIMITS.acceleration, 0.95 * LIMITS.jerk, 0.002
+    v, a, previous, excess = np.full(7, -1.35), np.zeros(7), np.full(7, -1.35), []
+    due = 0
+    for k in range(2500):
+        if k == due:  # a 2 ms setter, late by up to 6 ms a third of the time
+            due = k + 2 + (int(rng.integers(1, 7)) if rng.uniform() < 0.33 else 0)
+            flip = rng.uniform(0.0, 1.0, 7) < 0.25
+            target = np.where(flip, -np.sign(a + 1e-9) * a_max, a)
+            a = a + np.clip(target - a, -j_max * dt, j_max * dt)
+            v = np.clip(v + a * dt, -2.0, -0.7)
+            run.ring.write(Setpoint(run.t, previous, (v - previous) / dt))
+            previous = v.copy()
+        command, _ = run.cycle(state(run.t, run.commands[-1], q_d, q_d), CYCLE)
+        run.commands.append(command.copy())
+        q_d = q_d + command * CYCLE
+        run.t = round(run.t + CYCLE, 9)
+        room = np.sqrt(2 * envelope.deceleration * np.maximum(0.0, q_d - envelope.q_lower))
+        excess.append(-np.maximum(0.0, room - envelope.offset) - command)
+    assert np.min(np.array(run.commands)) < -1.0  # it went fast
+    assert np.max(excess) <= 1e-9, np.max(excess)
+    within_limits(run)

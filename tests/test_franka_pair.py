@@ -153,6 +153,7 @@ def test_ctrl_c_brakes_both_arms_within_half_a_second_and_writes_the_summary(
     assert "Traceback" not in err, err
     summary = json.loads((tmp_path / "run.json").read_text())
     assert summary["ended"] == "interrupted" and summary["signal"] == "SIGINT"
+    assert np.load(tmp_path / "run.npz")["t"][-1] > 0.3  # and the episode's log
     for arm in ("left", "right"):
         ending = summary["arms"][arm]["ending"]
         assert ending["reason"] == "finished", ending
@@ -237,6 +238,8 @@ def test_one_emulator_killed_mid_run_the_other_brakes_and_the_summary_names_it(
         assert stop["arm"] == "right" and stop["reason"] == "network", (stop, arms)
         assert arms["left"]["ending"]["reason"] in ("braked", "finished"), arms
         assert emulators[0].violations(marks[0]) == [] and emulators[0].aborts(marks[0]) == []
+        log = np.load(tmp_path / "run.npz")  # the episode's log, to the last whole tick
+        assert 0.5 < log["t"][-1] < 30.0 and not np.any(log["braking"])
     finally:
         restarted = Emulator(HOSTS[1], emulators[1].log.with_suffix(".restarted.log"))
         restarted.start()

@@ -14,7 +14,7 @@ from experiments.setter.act import setter as setter_module
 from experiments.setter.act.set_setter import SetSetter
 from experiments.setter.act.setter import SetterSettings
 from experiments.setter.episode import run_episode
-from experiments.setter.errors import ScenarioError
+from experiments.setter.errors import EpisodeHaltedError, ScenarioError
 from experiments.setter.physics.ball import BallState, BallWorld
 from experiments.setter.physics.scenarios import make_throw
 from experiments.setter.physics.world import Impact, KinematicWorld, WorldStep
@@ -118,6 +118,42 @@ def test_a_world_with_its_own_clock_sets_each_tick_s_time_and_the_episode_s_end(
     steps = np.round(np.diff(t) / DT).astype(int)
     assert set(steps.tolist()) == {1, 3}  # late ticks skip the periods the robots played
     assert t[-1] < 0.5 <= t[-1] + DT * steps.max() and log.ticks < 250
+
+
+class SignalHaltError(EpisodeHaltedError):
+    ending = "interrupted"
+
+
+class HaltingWorld(RecordingWorld):
+    """A world whose robots stop themselves in its ``halt_at``-th step (a real pair's arm
+    abort, or a signal), raising ``halt``."""
+
+    def __init__(self, robot, ball_world: BallWorld, halt_at: int, halt) -> None:
+        super().__init__(robot, ball_world)
+        self.halt_at, self.halt = halt_at, halt
+
+    def step(self, t: float, q_dot: np.ndarray) -> WorldStep:
+        if len(self.commands) == self.halt_at:
+            raise self.halt
+        return super().step(t, q_dot)
+
+
+@pytest.mark.parametrize(
+    ("halt", "ending"),
+    [
+        (EpisodeHaltedError("the right arm stopped"), "aborted"),
+        (SignalHaltError("SIGINT"), "interrupted"),
+    ],
+)
+def test_a_world_that_halts_mid_tick_ends_the_episode_with_its_log_and_no_braking(
+    dual_panda, halt, ending
+):
+    world = HaltingWorld(dual_panda, BallWorld(), 300, halt)
+    log = run_episode(dual_panda, make_throw("report"), duration=1.0, simulator=world)
+    assert log.ended == ending
+    assert log.ticks == 300 and log.braking_ticks == 0  # the halted tick is not a row
+    np.testing.assert_array_equal(np.array(world.commands), log.arrays["q_dot"])
+    assert log.summary()["ended"] == ending
 
 
 #: The code of the setter and of its belief: none of it may read the world's contact data.

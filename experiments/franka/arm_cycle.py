@@ -28,7 +28,10 @@ Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
 
 The tracker's reference also stays inside the arm's position-based velocity envelope at the
 robot's ``q_d`` and at its measured ``q``, each :data:`LOOKAHEAD` ahead (the FR3's; none for a
-Panda). Steps 1-3 are one
+Panda), and so does the tracked velocity itself: its acceleration is held where, ramped back to
+zero at the jerk limit, it leaves the velocity inside that band, whatever the reference's own
+acceleration asks (an emulated FR3 aborted on joint 2's envelope when a reference inside the
+band kept accelerating a velocity that had overrun it). Steps 1-3 are one
 compiled kernel on preallocated vectors (:func:`~.cycle_kernels.cycle_command`); nothing is
 allocated per cycle.
 """
@@ -167,9 +170,10 @@ class Tracker:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The next cycle's velocity and acceleration (7,) from ``v`` and ``a`` (copies)."""
         v, a = np.array(v, dtype=float), np.array(a, dtype=float)
+        unbounded = np.full(JOINTS, np.inf)
         tracker_step(
             v, a, np.asarray(v_r, dtype=float), np.asarray(a_r, dtype=float),
-            self.acceleration, self.jerk_step, TRACK_GAIN, CYCLE,
+            self.acceleration, self.jerk_step, TRACK_GAIN, CYCLE, -unbounded, unbounded,
         )  # fmt: skip
         return v, a
 
@@ -216,7 +220,7 @@ class ArmCycle:
         self.constants = np.array(
             [LEAD, WATCHDOG, HORIZON, DECAY, TRACK_GAIN, GAIN, REST, CYCLE, LOOKAHEAD]
         )
-        self._scratch = np.zeros(3 * JOINTS)
+        self._scratch = np.zeros(5 * JOINTS)
         #: The command (7,) rad/s, rewritten every cycle (the backend sends it at once).
         self.command = np.zeros(JOINTS)
         self._values = np.zeros(STATE_SIZE)

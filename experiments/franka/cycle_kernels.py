@@ -22,6 +22,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from wbc.limits.envelope_kernels import envelope_upper
+from wbc.limits.motion_kernels import settle_velocity
 
 Vector = NDArray[np.float64]
 
@@ -93,6 +94,54 @@ def reference_into(
         a_r[k] = -v_r[k] / decay
 
 
+#: Bisection steps of the tracker's guard (the acceleration interval shrinks 2^-30 times).
+GUARD_STEPS = 30
+
+
+@njit(cache=True)
+def settled(v: float, x: float, step: float, cycle: float) -> float:
+    """The velocity (rad/s) a joint at ``v`` settles at after one cycle at the acceleration
+    ``x`` (rad/s^2), then ``x`` ramped to zero by ``step`` per cycle (:func:`settle_velocity`)."""
+    return settle_velocity(v + x * cycle, x, cycle, step)
+
+
+@njit(cache=True)
+def guarded_acceleration(
+    v: float, a: float, a_next: float, step: float, limit: float, cycle: float,
+    lower: float, upper: float,
+) -> float:  # fmt: skip
+    """``a_next`` (rad/s^2) moved, within a jerk ``step`` of ``a``, so that the velocity it
+    leaves once ramped back to zero at the jerk limit (:func:`settle_velocity` from
+    ``v + a_next cycle``) stays within ``[lower, upper]`` (rad/s): the tracked velocity never
+    runs past its band, whatever its reference asks. When no acceleration within the step can,
+    the one that turns hardest back into the band."""
+
+    low, high = max(a - step, -limit), min(a + step, limit)
+    if settled(v, a_next, step, cycle) > upper:
+        if settled(v, low, step, cycle) > upper:
+            return low
+        good, bad = low, a_next
+        for _ in range(GUARD_STEPS):
+            middle = 0.5 * (good + bad)
+            if settled(v, middle, step, cycle) > upper:
+                bad = middle
+            else:
+                good = middle
+        return good
+    if settled(v, a_next, step, cycle) < lower:
+        if settled(v, high, step, cycle) < lower:
+            return high
+        good, bad = high, a_next
+        for _ in range(GUARD_STEPS):
+            middle = 0.5 * (good + bad)
+            if settled(v, middle, step, cycle) < lower:
+                bad = middle
+            else:
+                good = middle
+        return good
+    return a_next
+
+
 @njit(cache=True)
 def tracker_step(
     v: Vector,
@@ -103,15 +152,19 @@ def tracker_step(
     jerk_step: Vector,
     gain: float,
     cycle: float,
+    lower: Vector,
+    upper: Vector,
 ) -> None:
     """One cycle of the tracker, in place on ``v``, ``a`` (7,): the acceleration wanted,
     ``a_r + gain (v_r - v)`` clipped to ``acceleration``, is approached by at most
-    ``jerk_step`` (rad/s^2 per cycle); then ``v += a cycle``."""
+    ``jerk_step`` (rad/s^2 per cycle) and kept where the velocity stays within its band
+    ``[lower, upper]`` (7,) rad/s (:func:`guarded_acceleration`); then ``v += a cycle``."""
     for k in range(JOINTS):
         limit = acceleration[k]
         wanted = min(max(a_r[k] + gain * (v_r[k] - v[k]), -limit), limit)
         step = jerk_step[k]
-        a[k] = a[k] + min(max(wanted - a[k], -step), step)
+        a_next = a[k] + min(max(wanted - a[k], -step), step)
+        a[k] = guarded_acceleration(v[k], a[k], a_next, step, limit, cycle, lower[k], upper[k])
         v[k] = v[k] + a[k] * cycle
 
 
@@ -133,25 +186,33 @@ def brake_step(v: Vector, a: Vector, acceleration: Vector, jerk: Vector, cycle: 
 
 
 @njit(cache=True)
-def keep_in_envelope(v_r: Vector, a_r: Vector, p: Vector, limits: Vector) -> None:
+def keep_in_envelope(
+    v_r: Vector, a_r: Vector, p: Vector, limits: Vector, lower: Vector, upper: Vector
+) -> None:
     """Clip the reference ``v_r`` (7,) to the flat velocity cap of ``limits`` (a late setter's
     ramp, extrapolated at constant acceleration, would otherwise run past the robot's velocity
     limit; a capped joint's ``a_r`` becomes 0), then to the envelope at positions ``p`` (7,)
     rad; a joint clipped there gets the curve's own reference acceleration along the motion at
     the bound's speed, ``-D v / (|v| + offset)`` with ``v`` the bound (``d/dt`` of
     ``sqrt(2 D (q_upper - q)) - offset`` at ``dq/dt = v``), so that the tracker follows the
-    curve without a lag."""
+    curve without a lag. The band ``[lower, upper]`` (7,) rad/s is narrowed to the cap and the
+    envelope at ``p``: the tracked velocity's own bounds (:func:`tracker_step`)."""
     for k in range(JOINTS):
         cap = limits[VELOCITY_CAP + k]
         if abs(v_r[k]) > cap:
             v_r[k], a_r[k] = math.copysign(cap, v_r[k]), 0.0
         offset, deceleration = limits[ENVELOPE_OFFSET + k], limits[ENVELOPE_DECELERATION + k]
-        upper = envelope_upper(p[k], limits[ENVELOPE_UPPER + k], offset, deceleration)
-        lower = -envelope_upper(-p[k], -limits[ENVELOPE_LOWER + k], offset, deceleration)
-        if v_r[k] > upper:
-            v_r[k], a_r[k] = upper, -deceleration * max(upper, 0.0) / (abs(upper) + offset)
-        elif v_r[k] < lower:
-            v_r[k], a_r[k] = lower, -deceleration * min(lower, 0.0) / (abs(lower) + offset)
+        upper_bound = envelope_upper(p[k], limits[ENVELOPE_UPPER + k], offset, deceleration)
+        lower_bound = -envelope_upper(-p[k], -limits[ENVELOPE_LOWER + k], offset, deceleration)
+        top = min(upper_bound, cap)
+        bottom = max(lower_bound, -cap)
+        upper[k], lower[k] = min(upper[k], top), max(lower[k], bottom)
+        if v_r[k] > upper_bound:
+            v_r[k] = upper_bound
+            a_r[k] = -deceleration * max(upper_bound, 0.0) / (abs(upper_bound) + offset)
+        elif v_r[k] < lower_bound:
+            v_r[k] = lower_bound
+            a_r[k] = -deceleration * min(lower_bound, 0.0) / (abs(lower_bound) + offset)
 
 
 @njit(cache=True)
@@ -179,8 +240,8 @@ def cycle_command(
     ``lookahead`` s ahead at the tracked velocity; the tighter of the two bounds: a robot may
     judge its envelope at either, franka-sim at ``q``);
     ``memory``, ``limits``: the module docstring's vectors; ``constants``: (lead, watchdog,
-    horizon, decay, tracker gain, low-pass gain, rest, cycle, lookahead); ``scratch``: (21,)
-    working space.
+    horizon, decay, tracker gain, low-pass gain, rest, cycle, lookahead); ``scratch``: (35,)
+    working space (the reference, the envelope's positions, the velocity band).
     """
     lead, watchdog, horizon, decay = constants[0], constants[1], constants[2], constants[3]
     gain, lowpass, rest, cycle = constants[4], constants[5], constants[6], constants[7]
@@ -206,16 +267,19 @@ def cycle_command(
         if slot >= 0:
             reference_into(slots[slot], played, horizon, decay, v_r, a_r)
         ahead = scratch[2 * JOINTS : 3 * JOINTS]
+        lower, upper = scratch[3 * JOINTS : 4 * JOINTS], scratch[4 * JOINTS : 5 * JOINTS]
+        lower[:] = -math.inf
+        upper[:] = math.inf
         for k in range(JOINTS):
             ahead[k] = q_d[k] + v[k] * lookahead
-        keep_in_envelope(v_r, a_r, ahead, limits)
+        keep_in_envelope(v_r, a_r, ahead, limits, lower, upper)
         for k in range(JOINTS):
             ahead[k] = q[k] + v[k] * lookahead
-        keep_in_envelope(v_r, a_r, ahead, limits)
+        keep_in_envelope(v_r, a_r, ahead, limits, lower, upper)
         tracker_step(
             v, a, v_r, a_r,
             limits[TRACK_ACCELERATION : TRACK_ACCELERATION + JOINTS],
-            limits[TRACK_JERK_STEP : TRACK_JERK_STEP + JOINTS], gain, cycle,
+            limits[TRACK_JERK_STEP : TRACK_JERK_STEP + JOINTS], gain, cycle, lower, upper,
         )  # fmt: skip
     else:
         brake_step(

@@ -6,6 +6,14 @@ imported.
 kinds of enforcement on, its log in a file, and reads that log back: the limit violations it
 saw (:meth:`~Emulator.violations`, ``motion limit violated: ...``) and the motions it aborted
 (:meth:`~Emulator.aborts`, ``... -- aborting the motion``).
+
+Each emulated arm stands where the setter's arm stands (:class:`Mount`): on the setter's table
+(:data:`robots.dual_panda.TABLE_SIZE`), whose top is the arm's base plane, with the floor the
+table's height below it. franka-sim on its own puts an infinite ground plane at the base, so
+an arm reaching past the table's edge below its base plane (legitimate on the rig) hit that
+plane with link 6 (measured: a 1.5 rad/s joint 2 stopped dead, joint 6 flung at 4.3 rad/s
+against a -0.5 rad/s command, aborted on joint 6's velocity limit).
+``python -m experiments.franka.emulators`` serves the pair until Ctrl-C (``make fci-sim``).
 """
 
 from __future__ import annotations
@@ -13,11 +21,16 @@ from __future__ import annotations
 import ipaddress
 import os
 import subprocess
+import sys
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from experiments.setter.errors import ScenarioError
+from robots.dual_panda import LEFT_BASE, RIGHT_BASE, TABLE_CENTER, TABLE_SIZE
 
 #: The project's root (the Makefile's folder).
 ROOT = Path(__file__).resolve().parents[2]
@@ -35,6 +48,46 @@ READY = "Server ready for new client connection"
 VIOLATION, ABORT = "motion limit violated", "-- aborting the motion"
 
 
+@dataclass(frozen=True)
+class Mount:
+    """What an emulated arm stands on, in its base frame (m): the ``table`` box (centre (3,),
+    full sizes (3,)) and the ``floor`` plane's height."""
+
+    table_center: tuple[float, float, float]
+    table_size: tuple[float, float, float]
+    floor: float
+
+    @classmethod
+    def of(cls, base: Sequence[float]) -> Mount:
+        """The setter's table and floor seen from an arm whose base stands at ``base`` (3,)
+        in the setter's world (the bases are not rotated)."""
+        center = np.asarray(TABLE_CENTER, dtype=float) - np.asarray(base, dtype=float)
+        floor = float(TABLE_CENTER[2] - TABLE_SIZE[2] / 2.0 - base[2])
+        return cls(tuple(center.tolist()), tuple(float(x) for x in TABLE_SIZE), floor)  # type: ignore[arg-type]
+
+    def model(self, source: Path, folder: Path) -> Path:
+        """The FR3 model ``source`` with the table and the floor added (its meshes found where
+        they are), as a file in ``folder`` (the server turns its own ground plane off)."""
+        text = source.read_text()
+        text = text.replace('meshdir="assets"', f'meshdir="{source.parent / "assets"}"', 1)
+        half = " ".join(f"{x / 2.0:g}" for x in self.table_size)
+        centre = " ".join(f"{x:g}" for x in self.table_center)
+        mount = (
+            f'<worldbody>\n        <geom name="mount_table" type="box" pos="{centre}" '
+            f'size="{half}"/>\n        <geom name="mount_floor" type="plane" '
+            f'pos="0 0 {self.floor:g}" size="0 0 0.05"/>'
+        )
+        if text.count("<worldbody>") != 1:
+            raise ScenarioError(f"no single <worldbody> in the FR3 model {source}")
+        path = folder / f"fr3_mounted_{abs(hash(self)):x}.xml"
+        path.write_text(text.replace("<worldbody>", mount))
+        return path
+
+
+#: The left and right arms' mounts (the setter's bases: robots.dual_panda).
+MOUNTS = (Mount.of(LEFT_BASE), Mount.of(RIGHT_BASE))
+
+
 def fci_python() -> Path:
     """The emulator venv's python, or a clear error (``make fci-venv``)."""
     python = FCI_VENV / "bin" / "python"
@@ -46,21 +99,27 @@ def fci_python() -> Path:
 class Emulator:
     """One emulated FR3 on the loopback address ``host``, logging to ``log``."""
 
-    def __init__(self, host: str, log: Path) -> None:
+    def __init__(self, host: str, log: Path, mount: Mount | None = None) -> None:
         if not ipaddress.ip_address(host).is_loopback:
             raise ScenarioError(f"an emulator listens on loopback only, got {host}")
         self.host = host
         self.log = Path(log)
+        self.mount = mount
         self.process: subprocess.Popen[bytes] | None = None
 
     def start(self) -> None:
-        """Start the server (returns at once: see :meth:`wait_ready`)."""
+        """Start the server (returns at once: see :meth:`wait_ready`), on its :class:`Mount`
+        (None: franka-sim's own ground plane at the base)."""
         self.log.parent.mkdir(parents=True, exist_ok=True)
-        environment = {**os.environ, "FR3_MJCF": os.environ.get("FR3_MJCF", str(FR3_MODEL))}
+        model = Path(os.environ.get("FR3_MJCF", str(FR3_MODEL)))
+        command = [str(fci_python()), str(SERVER), "--host", self.host]
+        if self.mount is not None:
+            model = self.mount.model(model, self.log.parent)
+            command.append("--mounted")
+        environment = {**os.environ, "FR3_MJCF": str(model)}
         with self.log.open("wb") as log:
             self.process = subprocess.Popen(
-                [str(fci_python()), str(SERVER), "--host", self.host],
-                stdout=subprocess.DEVNULL, stderr=log, env=environment, cwd=ROOT,
+                command, stdout=subprocess.DEVNULL, stderr=log, env=environment, cwd=ROOT,
             )  # fmt: skip
 
     def lines(self) -> list[str]:
@@ -104,8 +163,12 @@ class Emulator:
 
 
 def start_emulators(log_folder: Path, hosts: Sequence[str] = HOSTS) -> list[Emulator]:
-    """Start one emulator per host (left, right) and wait until all serve."""
-    emulators = [Emulator(host, Path(log_folder) / f"{host}.log") for host in hosts]
+    """Start one emulator per host (left, right), each on its arm's :data:`MOUNTS`, and wait
+    until all serve."""
+    emulators = [
+        Emulator(host, Path(log_folder) / f"{host}.log", mount)
+        for host, mount in zip(hosts, MOUNTS, strict=True)
+    ]
     try:
         for emulator in emulators:
             emulator.start()
@@ -116,3 +179,27 @@ def start_emulators(log_folder: Path, hosts: Sequence[str] = HOSTS) -> list[Emul
             emulator.stop()
         raise
     return emulators
+
+
+def main() -> int:
+    """Serve the pair on :data:`HOSTS` (logs in ``out/fci-sim/``) until Ctrl-C."""
+    folder = ROOT / "out" / "fci-sim"
+    try:
+        emulators = start_emulators(folder)
+    except ScenarioError as error:
+        print(f"fci-sim: {error}", file=sys.stderr)
+        return 2
+    print(f"FCI emulators on {' and '.join(HOSTS)} (logs: {folder}); Ctrl-C stops them", flush=True)
+    try:
+        while all(e.process is not None and e.process.poll() is None for e in emulators):
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for emulator in emulators:
+            emulator.stop()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

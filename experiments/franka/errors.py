@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 from enum import StrEnum
 
-from wbc import WbcError
+from experiments.setter.errors import EpisodeHaltedError
 
 #: libfranka's error names that are collision reflexes.
 REFLEX_ERRORS = frozenset({"joint_reflex", "cartesian_reflex"})
@@ -63,8 +63,9 @@ class StopReason(StrEnum):
         return cls.OTHER
 
 
-class RobotStoppedError(WbcError):
-    """An arm stopped its motion; the driver has stopped the other arm too (the common stop).
+class RobotStoppedError(EpisodeHaltedError):
+    """An arm stopped its motion; the driver has stopped the other arm too (the common stop). In
+    an episode it ends the control ticks (``ended``: ``aborted``) and the log is kept.
 
     ``arm``: the arm that reported it (``left`` / ``right``); ``reason``: the sorted reason;
     ``message``: libfranka's own words; ``errors``: the error names in its bracketed list.

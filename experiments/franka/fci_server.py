@@ -11,6 +11,18 @@ sends to a file). The FR3 model comes from ``$FR3_MJCF`` (offline: ``make fci-ve
 in the venv); without it franka-sim would download one, so the script refuses to start.
 SIGTERM and SIGINT stop the server cleanly.
 
+**One servo** (:func:`track_setpoint`). In a joint velocity motion franka-sim's arm follows the
+commanded velocity only (``tau = K_v (dq_c - dq)``), so whatever the servo cannot follow (its
+torque limits, friction) stays as a position error for ever: here ``q`` drifted 20-30 mrad from
+its own ``q_d`` within seconds (2 cm at the hand) and 0.24 rad on joint 6 after a saturation.
+A Franka's joint impedance controller tracks the motion generator's integrated ``q_d``; the
+launcher adds franka-sim's own position gain (``ARM_POSITION_KP``) on ``q_d - q``, within the
+FR3's torque limits.
+
+**The arm's mount** (``--mounted``). franka-sim puts an infinite ground plane at the arm's base;
+the project's emulators (:mod:`experiments.franka.emulators`) give each arm the setter's table
+and floor in its model instead, and this turns franka-sim's plane off.
+
 **One clock** (:func:`lockstep`). franka-sim steps its physics in one thread, paced to the wall
 clock, and streams states from another, on its own 1 kHz schedule: each state is 1 ms of the
 robot's time and advances ``q_d`` by 1 ms of the command. On a loaded machine the two drift
@@ -38,6 +50,11 @@ def main() -> int:
     """Parse ``--host`` (a loopback address), then serve until SIGTERM / SIGINT."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--host", required=True, help="a loopback address, e.g. 127.0.0.2")
+    parser.add_argument(
+        "--mounted", action="store_true",
+        help="the model ($FR3_MJCF) brings the arm's own table and floor: franka-sim's ground "
+        "plane at the base is turned off",
+    )  # fmt: skip
     args = parser.parse_args()
     if not ipaddress.ip_address(args.host).is_loopback:
         parser.error(f"--host must be a loopback address (127.0.0.0/8), got {args.host}")
@@ -61,17 +78,53 @@ def main() -> int:
     def stop(signum: int, frame: object) -> None:
         threading.Thread(target=server.stop, daemon=True).start()
 
-    lockstep(server)
+    track_setpoint(server)
+    lockstep(server, args.mounted)
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
     server.start()  # blocks: MuJoCo steps in this thread until stop()
     return 0
 
 
-def lockstep(server: Any) -> None:
+def drop_ground(server: Any) -> None:
+    """Turn off collisions with franka-sim's ground plane (the model has its own floor)."""
+    import mujoco
+
+    model = server.physics_sim.model
+    ground = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "ground_plane")
+    if ground < 0:
+        raise SystemExit("franka-sim's model has no ground_plane geom")
+    model.geom_contype[ground] = 0
+    model.geom_conaffinity[ground] = 0
+
+
+def track_setpoint(server: Any) -> None:
+    """In a joint velocity motion, add franka-sim's own position gain on ``q_d - q`` to its
+    velocity servo (module docstring: one servo), within the FR3's torque limits."""
+    import numpy as np
+    from franka_sim.control_modes import ControlMode
+    from franka_sim.mujoco_franka_sim import ARM_POSITION_KP
+    from franka_sim.sim_common import FR3_FORCE_LIMITS
+
+    sim = server.physics_sim
+    velocity_servo = sim.arm_control_torque
+
+    def impedance() -> Any:
+        tau = velocity_servo()
+        if sim.control_mode != ControlMode.VELOCITY or not server.transmitting_state:
+            return tau
+        q_d = np.asarray(server.robot_state.state["q_d"], dtype=float)
+        q = sim.data.qpos[sim.arm_qpos_adr]
+        return np.clip(tau + ARM_POSITION_KP * (q_d - q), -FR3_FORCE_LIMITS, FR3_FORCE_LIMITS)
+
+    sim.arm_control_torque = impedance
+
+
+def lockstep(server: Any, mounted: bool = False) -> None:
     """Replace ``server``'s physics loop by one that takes one step per state the server has
     sent while it streams states (``transmitting_state``), and paces itself to the wall clock
-    (franka-sim's own loop, without a viewer) otherwise (module docstring)."""
+    (franka-sim's own loop, without a viewer) otherwise (module docstring); ``mounted``: first
+    :func:`drop_ground` (the model is compiled by then)."""
     import mujoco
 
     sim = server.physics_sim
@@ -83,6 +136,8 @@ def lockstep(server: Any) -> None:
         mujoco.mj_step(sim.model, sim.data)
 
     def run_simulation() -> None:
+        if mounted:
+            drop_ground(server)
         sent, next_step = server.states_sent, time.perf_counter()
         while sim.running:
             if server.transmitting_state:

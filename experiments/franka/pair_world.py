@@ -38,13 +38,13 @@ from types import FrameType
 import numpy as np
 from numpy.typing import NDArray
 
-from experiments.setter.errors import ScenarioError
+from experiments.setter.errors import EpisodeHaltedError, ScenarioError
 from experiments.setter.physics.ball import BallState, BallWorld
 from experiments.setter.physics.world import NOTHING_HAPPENED, PaddlePose, WorldStep, fly_ball
 from experiments.setter.sense.ball_sensor import VirtualBallSensor
 from experiments.setter.sense.sensing import CameraSettings
 from robots import DualPanda
-from wbc import Configuration, NormalTask, PositionTask, WbcError
+from wbc import Configuration, NormalTask, PositionTask
 
 from .arm_cycle import LEAD
 from .pair import ArmPair, Published
@@ -112,8 +112,11 @@ class InFlight:
         return np.concatenate([f.displacement(t) for f, t in zip(flights, times, strict=True)])
 
 
-class RunInterruptedError(WbcError):
-    """Ctrl-C (SIGINT) or SIGTERM reached the main process: ``name`` says which."""
+class RunInterruptedError(EpisodeHaltedError):
+    """Ctrl-C (SIGINT) or SIGTERM reached the main process: ``name`` says which. In an episode
+    it ends the control ticks (``ended``: ``interrupted``) and the log is kept."""
+
+    ending = "interrupted"
 
     def __init__(self, name: str) -> None:
         self.name = name
@@ -219,6 +222,8 @@ class PairWorld:
         self.command_lead = LEAD
         #: The longest the setter took between two steps (s, wall clock).
         self.setter_time_max = 0.0
+        #: What ended the episode in a step (an arm's stop, a signal), else None.
+        self.halt: EpisodeHaltedError | None = None
 
     def reset(self, q: NDArray[np.float64], ball: BallState) -> None:
         """Check that both arms stand at ``q`` (14,) (homed); both motions start at the first
@@ -257,7 +262,15 @@ class PairWorld:
         return NO_BALL if self.virtual is None else self.virtual.state
 
     def step(self, t: float, q_dot: NDArray[np.float64]) -> WorldStep:
-        """Write the setpoints of tick ``t``, wait for the robots' ``t + dt``, read them."""
+        """Write the setpoints of tick ``t``, wait for the robots' ``t + dt``, read them. An
+        arm's stop or a signal raises its :class:`EpisodeHaltedError`, also kept in :attr:`halt`."""
+        try:
+            return self._step(t, q_dot)
+        except EpisodeHaltedError as halted:
+            self.halt = halted
+            raise
+
+    def _step(self, t: float, q_dot: NDArray[np.float64]) -> WorldStep:
         self.signals.check()
         now = time.perf_counter()
         if self._returned is not None:  # the setter's own time since the last step returned

@@ -135,9 +135,11 @@ def run_pair(
             gc.collect()
             gc.freeze()
             try:
-                log = episode(world)
+                log = episode(world)  # an arm's stop or a signal ends it, with its log
             finally:
                 gc.unfreeze()
+            if world.halt is not None:
+                raise world.halt
             world.finish()
         except RunInterruptedError as interrupted:
             ended, part["signal"] = "interrupted", interrupted.name

@@ -105,9 +105,10 @@ def run_set_pair(run: PairRun) -> tuple[dict[str, Any], int]:
     ended, part, log = run_pair(
         options, robot, settings.dt, episode, run.duration, ball, camera, seed
     )
-    summary: dict[str, Any] = {"ended": ended}
+    summary: dict[str, Any] = {}
     if log is not None:
         summary.update(log.summary())
+    summary["ended"] = ended  # the pair's: an arm's stop is "stopped" (the log's "aborted")
     summary.update(part)
     summary["virtual_ball"] = run.virtual_ball
     if run.json is not None:

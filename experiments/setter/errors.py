@@ -1,6 +1,6 @@
 """Errors raised by the ball-setter scenario (ball world, contact, planner, trajectories)."""
 
-from wbc import InvalidArgumentError
+from wbc import InvalidArgumentError, WbcError
 
 
 class ScenarioError(InvalidArgumentError):
@@ -15,3 +15,12 @@ class ScenarioError(InvalidArgumentError):
 class CheckpointError(InvalidArgumentError):
     """A study's checkpoint (``rows.csv``) cannot be read back: the message names the file, its
     line and what to do."""
+
+
+class EpisodeHaltedError(WbcError):
+    """A world ended the episode in the middle of a tick: its robots stopped themselves (a real
+    arm's abort: ``ending`` ``aborted``) or the run was interrupted (``interrupted``). The loop
+    ends the control ticks there without its own braking (the world stops its arms itself) and
+    keeps the log (:func:`~experiments.setter.loop.run_loop`)."""
+
+    ending = "aborted"

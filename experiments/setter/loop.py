@@ -20,7 +20,9 @@ Each control tick at time ``t``:
 6. the row of the tick is logged; a reflex of the world (the robot stopped itself) ends the
    episode there, without braking; an interruption (``interrupt``: Ctrl-C or SIGTERM,
    :class:`~experiments.setter.interruption.Interruption`) or the episode's stop rule ends the
-   control ticks there, and the braking follows. ``log.ended`` says which.
+   control ticks there, and the braking follows. A world that halts in its step
+   (:class:`~experiments.setter.errors.EpisodeHaltedError`: a real arm's abort, a signal on a pair)
+   ends them at that tick, without braking: its arms stop themselves. ``log.ended`` says which.
 
 A world with its own clock (``robot_time``: a real pair,
 :func:`~experiments.setter.physics.world.robot_clock`) sets each tick's ``t``: a late tick finds
@@ -47,6 +49,7 @@ import numpy as np
 from experiments.setter.act.braking import MAX_BRAKING_TICKS, ChainAwareBrake
 from experiments.setter.act.feedback import ReadBack
 from experiments.setter.act.setter import BallSetter, PlanRecord
+from experiments.setter.errors import EpisodeHaltedError
 from experiments.setter.physics.ball import BallState
 from experiments.setter.physics.world import Impact, Reflex, World, robot_clock, tick_time
 from experiments.setter.record.episode_log import (
@@ -281,12 +284,17 @@ def run_loop(
     tick = Tick(setter, world, observer)
     start = time.perf_counter()
     ran = n_ticks
+    halted = False
     for k in range(n_ticks):
         t = tick_time(world, k)
         if t >= n_ticks * world.dt - 1e-9:  # the robots' clock ran past the episode (late)
             ran = k
             break
-        ball = tick.run(control, log.arrays, k, t, ball)
+        try:
+            ball = tick.run(control, log.arrays, k, t, ball)
+        except EpisodeHaltedError as halt:  # the world stopped its robots itself: the tick is lost
+            log.ended, halted, ran = halt.ending, True, k
+            break
         if tick.reflex is not None:  # the robot stopped itself: the episode is over
             log.reflex, log.ended = tick.reflex.as_dict(), "reflex"
         elif interrupt is not None and interrupt():
@@ -300,7 +308,7 @@ def run_loop(
         control.conditions.flush()
     if ran < n_ticks:
         log.arrays = {name: array[:ran] for name, array in log.arrays.items()}
-    if setter.settings.published_limits and log.reflex is None:
+    if setter.settings.published_limits and log.reflex is None and not halted:
         brake(tick, Braking(setter, log, world.dt), log, tick_time(world, ran), ball)
     log.arrays["joint_limit_violation"] = limits.violations(log.arrays["q"])
     log.wall_time = time.perf_counter() - start

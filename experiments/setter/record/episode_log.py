@@ -28,8 +28,9 @@ TASK_NAMES = ("closed_chain", "normal", "position", "posture")
 #: How an episode's control ticks end (the summary's ``ended``): ``completed`` (every tick of
 #: the duration ran), ``stopped`` (the episode's stop rule: the ball below the table, or the
 #: N-th impact of a sweep), ``reflex`` (the world's reflex stopped the robot: no braking),
-#: ``interrupted`` (SIGINT or SIGTERM: the braking follows).
-ENDINGS = ("completed", "stopped", "reflex", "interrupted")
+#: ``interrupted`` (SIGINT or SIGTERM: the braking follows, or on a pair the arms' own),
+#: ``aborted`` (a real arm's motion aborted: the arms stopped themselves, no braking).
+ENDINGS = ("completed", "stopped", "reflex", "interrupted", "aborted")
 
 
 @dataclass
