@@ -218,3 +218,33 @@ def test_the_setters_sets_lean_towards_its_home_paddle_centre(dual_panda):
     assert plan is not None
     np.testing.assert_allclose(plan.apex_target[:2], plan.point[:2] + 0.1 * (home - plan.point)[:2])
     assert plan.velocity_after[:2] @ (home - plan.point)[:2] > 0  # sent back towards home
+
+
+@pytest.mark.parametrize("step", [0.05, 0.02])
+def test_the_rally_height_comes_down_from_a_high_first_impact_a_step_per_set(
+    dual_panda, monkeypatch, step
+):
+    # the first impact 13 cm above home: the next impacts come down by at most `step` each
+    # (an FR3 pair left 9 cm short of a 13 cm drop at once), then stay at the home height
+    from experiments.setter.act.set_setter import SetSetter
+    from experiments.setter.act.setter import SetterSettings
+    from experiments.setter.sense.impact_finder import FoundImpact
+
+    setter = SetSetter(dual_panda, SetterSettings(), G, SetGoal(height=0.6, height_step=step), 0.8)
+    home = float(setter.home_center[2])
+    heights, paddle = [], home + 0.13
+    for k in range(12):
+        monkeypatch.setattr(setter, "paddle_center", lambda z=paddle: np.array([0.0, 0.0, z]))
+        setter.on_impact(FoundImpact(0.7 * k, np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3)))
+        heights.append(setter.impact_height)
+        paddle = setter.impact_height  # the next impact is met where it was planned
+    assert setter.rally_height == pytest.approx(home)
+    drops = -np.diff([home + 0.13, *heights])
+    assert np.all(drops <= step + 1e-12) and np.all(drops >= -1e-12), drops
+    assert heights[-1] == pytest.approx(home) and heights[0] == pytest.approx(home + 0.13 - step)
+
+
+def test_a_set_goal_refuses_a_height_step_that_is_not_a_length():
+    for bad in (0.0, -0.01, float("nan"), float("inf")):
+        with pytest.raises(ScenarioError, match="height step"):
+            SetGoal(height=0.6, height_step=bad)

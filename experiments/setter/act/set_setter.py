@@ -5,7 +5,8 @@
 impact point at the impact time *with* the paddle velocity of the set (the normal spline its
 normal, at rest), starting from the paddle's current motion. With the Panda's limits the probe
 rehearses those splines, the velocity at the impact included. After the first impact the rally
-keeps that impact's height: each next impact is where the ball falls through it again.
+approaches the first impact's height (at most the home height): each next impact is where the
+ball falls through a height at most ``SetGoal.height_step`` from the last impact's.
 
 :meth:`SetSetter.revise` re-plans cheaply (no probe) when a better ball estimate moves the
 planned impact by more than the thresholds.
@@ -58,16 +59,22 @@ class SetSetter(BallSetter):
         self.goal = goal
         self.restitution = float(restitution)
         #: The rally's impact height (m): None until the first impact.
+        self.rally_height: float | None = None
+        #: The next impact's height (m): from the last impact's towards the rally's.
         self.impact_height: float | None = None
         self._reference: tuple[float, PositionSpline, NormalSpline] | None = None
         self._held: list[tuple[np.ndarray, np.ndarray, tuple[bool, float, float]]] = []
 
     def on_impact(self, impact: SensedImpact) -> None:
         """The plan is done; the first impact fixes the rally's impact height: the paddle
-        centre's height now (at most the home height)."""
+        centre's height now (at most the home height). The next impact's is the paddle's now
+        moved towards it by at most the goal's ``height_step``."""
         super().on_impact(impact)
-        if self.impact_height is None:  # no higher than home: the arms' comfortable height
-            self.impact_height = min(float(self.paddle_center()[2]), float(self.home_center[2]))
+        here = float(self.paddle_center()[2])
+        if self.rally_height is None:  # no higher than home: the arms' comfortable height
+            self.rally_height = min(here, float(self.home_center[2]))
+        step = self.goal.height_step
+        self.impact_height = here + min(max(self.rally_height - here, -step), step)
 
     def learn_restitution(self, restitution: float) -> None:
         """Plan the next sets with this estimate of the restitution."""

@@ -35,6 +35,8 @@ from .planner import ImpactPlan, later_height_crossing, plan_impact
 MIN_APEX_RISE = 0.01
 #: The default share of an impact's sideways offset from the centre that its set takes back.
 CENTRING = 0.1
+#: The default most a rally's impact height moves from one impact to the next (m).
+HEIGHT_STEP = 0.05
 
 
 @dataclass(frozen=True)
@@ -48,11 +50,16 @@ class SetGoal:
     centre (the parabola is symmetric). ``centring`` in [0, 1]; 0: straight above. Without it,
     each set's small sideways error (mm) adds to the last and the rally walks away from home
     (docs/squeeze.md, "No lunge past the reflex").
+
+    ``height_step`` (m, > 0) is the most a rally's impact height moves from one impact to the
+    next on its way to the rally's height: a first impact met 13 cm above home left an FR3's
+    arms 9 cm short of the next one (0.7 s later, the rehearsal's verdict: late).
     """
 
     height: float | None = None
     target: tuple[float, float, float] | None = None
     centring: float = CENTRING
+    height_step: float = HEIGHT_STEP
 
     def __post_init__(self) -> None:
         if (self.height is None) == (self.target is None):
@@ -69,6 +76,12 @@ class SetGoal:
         if not 0.0 <= centring <= 1.0:  # NaN fails too
             raise ScenarioError(f"set centring must be in [0, 1], got {self.centring!r}")
         object.__setattr__(self, "centring", centring)
+        step = float(self.height_step)
+        if not step > 0.0 or not math.isfinite(step):
+            raise ScenarioError(
+                f"set height step must be a length > 0 (m), got {self.height_step!r}"
+            )
+        object.__setattr__(self, "height_step", step)
 
     def apex_for(self, point: np.ndarray, centre: ArrayLike | None = None) -> np.ndarray:
         """The apex (3,) a ball hit at ``point`` (3,) should reach; with a ``height`` goal and
@@ -85,7 +98,10 @@ class SetGoal:
     def as_dict(self) -> dict[str, object]:
         """JSON-friendly form."""
         target = None if self.target is None else list(self.target)
-        return {"height": self.height, "target": target, "centring": self.centring}
+        return {
+            "height": self.height, "target": target, "centring": self.centring,
+            "height_step": self.height_step,
+        }  # fmt: skip
 
 
 def outgoing_velocity(point: ArrayLike, apex: ArrayLike, gravity: float) -> np.ndarray:
