@@ -24,8 +24,8 @@ Each control tick at time ``t``:
    (:class:`~experiments.setter.errors.EpisodeHaltedError`: a real arm's abort, a signal on a pair)
    ends them at that tick, without braking: its arms stop themselves. ``log.ended`` says which.
 
-A world with its own clock (``robot_time``: a real pair,
-:func:`~experiments.setter.physics.world.robot_clock`) sets each tick's ``t``: a late tick finds
+A world with its own clock (:class:`~experiments.setter.physics.world.RobotClock`: a real
+pair) sets each tick's ``t``: a late tick finds
 the robots moved on, and the loop runs until their clock has passed the episode's duration;
 every other world's tick ``k`` is at ``k dt``.
 
@@ -51,7 +51,14 @@ from experiments.setter.act.feedback import ReadBack
 from experiments.setter.act.setter import BallSetter, PlanRecord
 from experiments.setter.errors import EpisodeHaltedError
 from experiments.setter.physics.ball import BallState
-from experiments.setter.physics.world import Impact, Reflex, World, robot_clock, tick_time
+from experiments.setter.physics.world import (
+    Impact,
+    Reflex,
+    World,
+    command_lead,
+    robot_clock,
+    tick_time,
+)
 from experiments.setter.record.episode_log import (
     ConditionRecorder,
     EpisodeLog,
@@ -279,7 +286,7 @@ def run_loop(
     limits = PositionLimit(setter.robot.model)
     ball = world.ball()
     belief.sense(0.0, ball, (setter.paddle_center(), setter.paddle_normal()), restitution)
-    lead = float(getattr(world, "command_lead", 0.0))  # a pair's arms play commands this late
+    lead, _ = command_lead(world)  # a pair's arms play commands this late
     control = Control(setter, belief, log, restitution, lead)
     tick = Tick(setter, world, observer)
     start = time.perf_counter()

@@ -11,8 +11,8 @@ A Panda reports both its measured joint positions ``q`` and its servo's setpoint
 - ``setpoint``: ``q_d`` for everything;
 - ``measured``: ``q`` for everything (the chain closed where the weld already holds it).
 
-A world whose arms play each tick's command a fixed lead after the state it read (a pair's arm
-cycles: ``in_flight``, ``command_lead``) shifts both by what the commands already sent but not
+A world whose arms play each tick's command a fixed lead after the state it read
+(:class:`~experiments.setter.physics.world.LeadingCommands`: a pair's arm cycles) shifts both by what the commands already sent but not
 yet played will move them (``in_flight()``, (nq,) rad): the setter then works where the arms
 will be when its new command plays, and the loop asks its targets for that time
 (``t + command_lead``), so the arms' lead adds no lag to the set.
@@ -20,10 +20,12 @@ will be when its new command plays, and the loop asks its targets for that time
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pinocchio as pin
 
-from experiments.setter.physics.world import World
+from experiments.setter.physics.world import World, command_lead
 from wbc import Configuration
 
 from .setter import BallSetter
@@ -36,12 +38,15 @@ class ReadBack:
         self.setter = setter
         self.feedback = setter.settings.feedback
         self._setpoints: Configuration | None = None
+        self._world: World | None = None
+        self._flight: Callable[[], np.ndarray] | None = None
 
     def __call__(self, world: World) -> None:
         """Update the setter's configuration (and, for ``chain-setpoint``, its chain's target)."""
         setter = self.setter
-        flight = getattr(world, "in_flight", None)
-        ahead = None if flight is None else flight()
+        if world is not self._world:  # a LeadingCommands world's in-flight shift, found once
+            self._world, (_, self._flight) = world, command_lead(world)
+        ahead = None if self._flight is None else self._flight()
 
         def shifted(q: np.ndarray) -> np.ndarray:
             return q if ahead is None else q + ahead

@@ -7,6 +7,11 @@ control period. The ball's contact physics lives in the world only; the episode 
 :class:`Impact` entries a step returns. :class:`KinematicWorld` is the ideal world: ``q``
 follows the command exactly, the ball flies exactly (:func:`~experiments.setter.physics.ball.step_ball`)
 and bounces off the swept paddle (:mod:`~experiments.setter.physics.contact`).
+
+Two optional capabilities, each a small protocol a world may also implement (a real pair does
+both): :class:`RobotClock` (the robots keep their own time: each tick's time is theirs) and
+:class:`LeadingCommands` (the robots play each command a fixed lead after the state it read,
+and say how far the commands still in flight will move them).
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -234,12 +239,41 @@ def start_world(
     return world
 
 
+@runtime_checkable
+class RobotClock(Protocol):
+    """A world whose robots keep their own time (a real pair: a late setter tick cannot hold
+    the arms back)."""
+
+    def robot_time(self) -> float:
+        """The robots' time since their motion started (s)."""
+        ...
+
+
+@runtime_checkable
+class LeadingCommands(Protocol):
+    """A world whose robots play each tick's command ``command_lead`` s after the state the
+    tick read (a pair's arm cycles): the setter asks its targets for that time, and works where
+    the commands already sent will have moved the arms (:meth:`in_flight`)."""
+
+    #: How long after the state a tick read its command plays (s).
+    command_lead: float
+
+    def in_flight(self) -> NDArray[np.float64]:
+        """How far (nq,) rad the commands sent and not yet played move the arms."""
+        ...
+
+
 def robot_clock(world: World) -> Callable[[], float] | None:
-    """The world's own clock (s since its motion started), for a world whose time is its
-    robots' (``robot_time``: a real pair, where a late setter tick cannot hold the arms back);
+    """The world's own clock (s since its motion started) for a :class:`RobotClock` world;
     None: the world's time is the count of its control ticks."""
-    clock: Callable[[], float] | None = getattr(world, "robot_time", None)
-    return clock
+    return world.robot_time if isinstance(world, RobotClock) else None
+
+
+def command_lead(world: World) -> tuple[float, Callable[[], NDArray[np.float64]] | None]:
+    """A :class:`LeadingCommands` world's lead (s) and in-flight displacement; else ``(0, None)``."""
+    if isinstance(world, LeadingCommands):
+        return float(world.command_lead), world.in_flight
+    return 0.0, None
 
 
 def tick_time(world: World, k: int) -> float:
