@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from experiments.franka.arm_cycle import LEAD
+from experiments.franka.arm_cycle import LEAD, ramp_velocity
 from experiments.franka.pair_world import InFlight, VirtualBall, ramp_setpoint
 from experiments.franka.shared import ramp_at
 from experiments.setter.physics.ball import BallState, BallWorld
@@ -16,26 +16,29 @@ def test_a_tick_s_setpoint_ramps_from_the_last_command_to_the_new_one():
     rng = np.random.default_rng(3)
     previous, q_dot = rng.normal(size=7), rng.normal(size=7)
     setpoint = ramp_setpoint(1.25, previous, q_dot, 0.002)
-    np.testing.assert_allclose(setpoint.at(1.25), previous)
-    np.testing.assert_allclose(setpoint.at(1.252), q_dot, atol=1e-12)
+    np.testing.assert_allclose(ramp_velocity(setpoint, 1.25), previous)
+    np.testing.assert_allclose(ramp_velocity(setpoint, 1.252), q_dot, atol=1e-12)
+    np.testing.assert_allclose(ramp_velocity(setpoint, 1.254), q_dot, atol=1e-12)  # it holds
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("dt", [0.001, 0.002])
-def test_the_ramps_in_flight_integrate_what_the_arm_still_has_to_play(seed, dt):
-    """Against a midpoint sum over the ramp each instant of [t - LEAD, t] falls in (the arm's
-    own choice, shared.ramp_at), after a run of ticks with random commands."""
+@pytest.mark.parametrize("late", [0.0, 0.003])
+def test_the_ramps_in_flight_integrate_what_the_arm_still_has_to_play(seed, dt, late):
+    """Against a midpoint sum of the arm's reference over the ramp each instant of
+    [t - LEAD, t] falls in (the arm's own choice, shared.ramp_at), after a run of ticks with
+    random commands, every third one ``late`` s late (a ramp's hold in the integral)."""
     rng = np.random.default_rng(seed)
     flight, previous, t = InFlight(), np.zeros(7), 0.0
-    for _ in range(12):
+    for k in range(12):
         q_dot = rng.uniform(-1.0, 1.0, 7)
         flight.add(ramp_setpoint(t, previous, q_dot, dt))
-        previous, t = q_dot, t + dt
+        previous, t = q_dot, t + dt + (late if k % 3 == 2 else 0.0)
     slots = np.array([ramp.pack() for ramp in flight.ramps])
     steps = 2000
     instants = t - LEAD + (np.arange(steps) + 0.5) * LEAD / steps
     expected = sum(
-        flight.ramps[ramp_at(slots, s)].at(s) for s in instants
+        ramp_velocity(flight.ramps[ramp_at(slots, s)], s) for s in instants
     ) * (LEAD / steps)  # fmt: skip
     np.testing.assert_allclose(flight.displacement(t), expected, atol=1e-9)
 

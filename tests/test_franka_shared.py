@@ -39,7 +39,14 @@ def test_the_ring_starts_empty_keeps_the_newest_and_finds_the_ramp():
     assert ramp_at(slots, 0.0) == -1  # before the oldest kept: none
 
 
-def test_a_ramp_asks_its_velocity_plus_its_acceleration_times_its_age():
-    ramp = Setpoint(1.0, np.full(7, 0.5), np.full(7, 2.0))
-    assert np.allclose(ramp.at(1.01), 0.52)
-    assert np.allclose(Setpoint.unpack(ramp.pack()).at(1.01), 0.52)
+def test_a_ramp_asks_its_velocity_plus_its_acceleration_times_its_age_then_holds_its_end():
+    from experiments.franka.arm_cycle import DECAY, HOLD, ramp_velocity
+
+    ramp = Setpoint(1.0, np.full(7, 0.5), np.full(7, 2.0), 0.002)
+    assert Setpoint.unpack(ramp.pack()).duration == 0.002
+    np.testing.assert_allclose(ramp_velocity(ramp, 1.001), 0.502)
+    np.testing.assert_allclose(ramp_velocity(Setpoint.unpack(ramp.pack()), 1.001), 0.502)
+    np.testing.assert_allclose(ramp_velocity(ramp, 1.01), 0.504)  # past its end: held
+    np.testing.assert_allclose(ramp_velocity(ramp, 1.002 + HOLD), 0.504)
+    later = 1.002 + HOLD + DECAY
+    np.testing.assert_allclose(ramp_velocity(ramp, later), 0.504 / np.e)  # then decays

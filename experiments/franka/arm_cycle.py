@@ -5,8 +5,11 @@ Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
 
 1. follow the setter's ramps :data:`LEAD` behind: at the arm's time ``t`` the reference is the
    ramp of the ring's setpoint (:class:`~.shared.Setpoint`, stamped in this arm's clock) that
-   ``t - LEAD`` falls in; past the newest ramp it goes on at constant acceleration for
-   :data:`HORIZON`, then at constant velocity, as the robot itself extrapolates a lost command.
+   ``t - LEAD`` falls in (:func:`ramp_velocity`); a ramp ends after its duration (the setter's
+   period), and past the newest one's end the reference holds that ramp's end velocity for
+   :data:`HOLD`, then decays (:data:`DECAY`): a late setter's arms move at the velocity it
+   asked. (Going on at the ramp's acceleration instead, for 20 ms, made each tick of a setter
+   running at 3 ms instead of 2 ms play 1.5 times its acceleration.)
    The arm's velocity follows the reference through :class:`Tracker`, whose acceleration and
    jerk never pass :data:`TRACK_SHARE` and :data:`TRACK_JERK_SHARE` of the arm's limits: on time (a setter late by less than
    the lead) it plays the setter's ramps within a few cycles' lag; late (a stall, a long replan)
@@ -58,6 +61,8 @@ from .cycle_kernels import (
     WATCHDOG_FIRED,
     brake_step,
     cycle_command,
+    ramp_travel,
+    reference_into,
     tracker_step,
 )
 from .panda import CUTOFF, CYCLE, lowpass_gain
@@ -76,10 +81,13 @@ from .shared import (
 #: stalled setter's ramp has decayed to 1% (:data:`DECAY`), so the brake ends what the decay
 #: began; far longer than a setter period, a 5 ms stall or a replan on a loaded machine.
 WATCHDOG = 0.5
-#: A ramp goes on at constant acceleration for this long (s) past its stamp, as the robot
-#: extrapolates a lost command: a late setter moves the arm at most ``a * HORIZON`` rad/s away.
+#: A ramp accelerates at most this long (s) past its stamp (its own duration, the setter's
+#: period, is shorter; a ramp without one ends here).
 HORIZON = 0.02
-#: Then it decays to rest with this time constant (s): 1 rad/s asks 10 rad/s^2 at first.
+#: Past its end a ramp holds its end velocity this long (s): a setter late by less moves the
+#: arms at the velocity it asked ...
+HOLD = 0.02
+#: ... then decays to rest with this time constant (s): 1 rad/s asks 10 rad/s^2 at first.
 DECAY = 0.1
 #: How far behind the setter's clock the arm follows its ramps (s): 5 cycles, longer than a
 #: setter period (2 ms) plus a typical tick's compute, so that an on-time setter is never
@@ -110,6 +118,24 @@ REST = 1e-4
 GAIN = lowpass_gain(CYCLE, CUTOFF)
 #: The log's columns: the published state, the velocity before the low-pass (7,), the motion.
 LOG_WIDTH = STATE_SIZE + JOINTS + 1
+
+
+def ramp_velocity(setpoint: Setpoint, t: float) -> NDArray[np.float64]:
+    """The velocity (7,) rad/s the arm's reference asks at its time ``t`` (s) from
+    ``setpoint`` (:func:`~.cycle_kernels.reference_into`: the ramp, its hold, its decay)."""
+    v_r, a_r = np.zeros(JOINTS), np.zeros(JOINTS)
+    reference_into(setpoint.pack(), float(t), HORIZON, HOLD, DECAY, v_r, a_r)
+    return v_r
+
+
+def ramp_displacement(setpoint: Setpoint, start: float, stop: float) -> NDArray[np.float64]:
+    """How far (7,) rad :func:`ramp_velocity` moves the arm from its time ``start`` to ``stop``
+    (s, both at or after the stamp): :func:`~.cycle_kernels.ramp_travel`."""
+    moved = np.zeros(JOINTS)
+    ramp_travel(
+        setpoint.pack(), start - setpoint.t0, stop - setpoint.t0, HORIZON, HOLD, DECAY, moved
+    )
+    return moved
 
 
 class Brake:
@@ -218,7 +244,7 @@ class ArmCycle:
             tracker.velocity,
         ])  # fmt: skip
         self.constants = np.array(
-            [LEAD, WATCHDOG, HORIZON, DECAY, TRACK_GAIN, GAIN, REST, CYCLE, LOOKAHEAD]
+            [LEAD, WATCHDOG, HORIZON, DECAY, TRACK_GAIN, GAIN, REST, CYCLE, LOOKAHEAD, HOLD]
         )
         self._scratch = np.zeros(5 * JOINTS)
         #: The command (7,) rad/s, rewritten every cycle (the backend sends it at once).

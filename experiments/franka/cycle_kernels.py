@@ -26,9 +26,11 @@ from wbc.limits.motion_kernels import settle_velocity
 
 Vector = NDArray[np.float64]
 
-#: Joints per arm, values per setpoint ramp (``t0``, ``v`` (7,), ``a`` (7,)).
+#: Joints per arm, values per setpoint ramp (``t0``, ``v`` (7,), ``a`` (7,), its duration).
 JOINTS = 7
-RAMP = 1 + 2 * JOINTS
+RAMP = 2 + 2 * JOINTS
+#: The ramp's duration's place in its values.
+RAMP_DURATION = 1 + 2 * JOINTS
 
 #: The memory's offsets: tracked velocity, tracked acceleration, last command (7 each), then
 #: one value each: a last command exists (1.0), the braking code, the watchdog's age (s).
@@ -77,21 +79,41 @@ def newest_stamp(slots: Vector) -> float:
 
 @njit(cache=True)
 def reference_into(
-    ramp: Vector, t: float, horizon: float, decay: float, v_r: Vector, a_r: Vector
+    ramp: Vector, t: float, horizon: float, hold: float, decay: float, v_r: Vector, a_r: Vector
 ) -> None:
     """The velocity ``v_r`` and acceleration ``a_r`` (7,) the ramp ``ramp`` (RAMP,) asks at
-    ``t``: its own up to ``horizon`` s past its stamp, then a decay to rest with the time
-    constant ``decay`` s, the same for every joint (arm_cycle's ``reference``)."""
+    ``t``: its own until its end (its duration, at most ``horizon`` s past its stamp), then its
+    end velocity for ``hold`` s (a late setter's velocity is the one it asked), then a decay to
+    rest with the time constant ``decay`` s, the same for every joint."""
     age = t - ramp[0]
-    if age <= horizon:
+    end = min(ramp[RAMP_DURATION], horizon)
+    if age <= end:
         for k in range(JOINTS):
             a_r[k] = ramp[1 + JOINTS + k]
             v_r[k] = ramp[1 + k] + a_r[k] * age
         return
-    scale = math.exp(-(age - horizon) / decay)
+    scale = 1.0 if age <= end + hold else math.exp(-(age - end - hold) / decay)
     for k in range(JOINTS):
-        v_r[k] = (ramp[1 + k] + ramp[1 + JOINTS + k] * horizon) * scale
-        a_r[k] = -v_r[k] / decay
+        v_r[k] = (ramp[1 + k] + ramp[1 + JOINTS + k] * end) * scale
+        a_r[k] = 0.0 if scale == 1.0 else -v_r[k] / decay
+
+
+@njit(cache=True)
+def ramp_travel(ramp: Vector, start: float, stop: float, horizon: float, hold: float,
+                decay: float, moved: Vector) -> None:  # fmt: skip
+    """Add to ``moved`` (7,) rad the integral of :func:`reference_into`'s velocity over the
+    ramp's ages ``[start, stop]`` (s, ``0 <= start <= stop``)."""
+    end = min(ramp[RAMP_DURATION], horizon)
+    for k in range(JOINTS):
+        v, a = ramp[1 + k], ramp[1 + JOINTS + k]
+        v_end = v + a * end
+        a1, b1 = min(start, end), min(stop, end)  # the ramp itself
+        total = v * (b1 - a1) + 0.5 * a * (b1 * b1 - a1 * a1)
+        a2, b2 = min(max(start, end), end + hold), min(max(stop, end), end + hold)  # the hold
+        total += v_end * (b2 - a2)
+        a3, b3 = max(start, end + hold) - end - hold, max(stop, end + hold) - end - hold
+        total += v_end * decay * (math.exp(-a3 / decay) - math.exp(-b3 / decay))  # the decay
+        moved[k] += total
 
 
 #: Bisection steps of the tracker's guard (the acceleration interval shrinks 2^-30 times).
@@ -240,12 +262,12 @@ def cycle_command(
     ``lookahead`` s ahead at the tracked velocity; the tighter of the two bounds: a robot may
     judge its envelope at either, franka-sim at ``q``);
     ``memory``, ``limits``: the module docstring's vectors; ``constants``: (lead, watchdog,
-    horizon, decay, tracker gain, low-pass gain, rest, cycle, lookahead); ``scratch``: (35,)
+    horizon, decay, tracker gain, low-pass gain, rest, cycle, lookahead, hold); ``scratch``: (35,)
     working space (the reference, the envelope's positions, the velocity band).
     """
     lead, watchdog, horizon, decay = constants[0], constants[1], constants[2], constants[3]
     gain, lowpass, rest, cycle = constants[4], constants[5], constants[6], constants[7]
-    lookahead = constants[8]
+    lookahead, hold = constants[8], constants[9]
     v = memory[VELOCITY : VELOCITY + JOINTS]
     a = memory[ACCELERATION : ACCELERATION + JOINTS]
     last = memory[LAST : LAST + JOINTS]
@@ -265,7 +287,7 @@ def cycle_command(
         a_r[:] = 0.0
         slot = ramp_at(slots, played)
         if slot >= 0:
-            reference_into(slots[slot], played, horizon, decay, v_r, a_r)
+            reference_into(slots[slot], played, horizon, hold, decay, v_r, a_r)
         ahead = scratch[2 * JOINTS : 3 * JOINTS]
         lower, upper = scratch[3 * JOINTS : 4 * JOINTS], scratch[4 * JOINTS : 5 * JOINTS]
         lower[:] = -math.inf

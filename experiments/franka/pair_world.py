@@ -46,7 +46,7 @@ from experiments.setter.sense.sensing import CameraSettings
 from robots import DualPanda
 from wbc import Configuration, NormalTask, PositionTask
 
-from .arm_cycle import LEAD
+from .arm_cycle import LEAD, ramp_displacement
 from .pair import ArmPair, Published
 from .shared import JOINTS, RING, Setpoint
 
@@ -70,8 +70,8 @@ def ramp_setpoint(
 ) -> Setpoint:
     """A setter tick's setpoint for one arm: from the arm's clock ``stamp`` (s, the state the
     tick read) the ramp from the tick's previous command ``previous`` to its new one ``q_dot``
-    (7,) rad/s over the setter's period ``dt`` (s)."""
-    return Setpoint(stamp, np.array(previous, dtype=float), (q_dot - previous) / dt)
+    (7,) rad/s over the setter's period ``dt`` (s), its duration."""
+    return Setpoint(stamp, np.array(previous, dtype=float), (q_dot - previous) / dt, dt)
 
 
 class InFlight:
@@ -92,8 +92,9 @@ class InFlight:
 
     def displacement(self, t: float) -> NDArray[np.float64]:
         """How far (7,) rad the ramps move the arm between the state of time ``t`` (s, the arm's
-        clock) and the play of a ramp stamped ``t``: their integral over ``[t - lead, t]``, each
-        ramp until the next one's stamp (newest first: the few within the lead)."""
+        clock) and the play of a ramp stamped ``t``: their reference's integral over
+        ``[t - lead, t]`` (:func:`~.arm_cycle.ramp_displacement`), each ramp until the next
+        one's stamp (newest first: the few within the lead)."""
         moved = np.zeros(JOINTS)
         since, until = t - self.lead, t
         for ramp in reversed(self.ramps):
@@ -101,8 +102,7 @@ class InFlight:
                 break
             start, end = max(ramp.t0, since), min(t, until)
             if end > start:
-                a, b = start - ramp.t0, end - ramp.t0
-                moved += ramp.v * (b - a) + 0.5 * ramp.a * (b * b - a * a)
+                moved += ramp_displacement(ramp, start, end)
             until = ramp.t0
         return moved
 

@@ -17,6 +17,7 @@ a lost command (docs/real-robot.md, "The setpoint").
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -89,28 +90,26 @@ class SeqBlock:
 
 @dataclass(frozen=True)
 class Setpoint:
-    """The velocity ramp ``v + a (t - t0)``: ``t0`` (s, the arm's clock), ``v`` (7,) rad/s,
-    ``a`` (7,) rad/s^2."""
+    """The velocity ramp ``v + a (t - t0)`` for ``duration`` s: ``t0`` (s, the arm's clock),
+    ``v`` (7,) rad/s, ``a`` (7,) rad/s^2; ``duration`` (s): the setter's period (the next
+    ramp's stamp, on time; inf: until the arm's horizon). What the arm asks past its end:
+    :func:`~experiments.franka.arm_cycle.ramp_velocity`."""
 
     t0: float
     v: NDArray[np.float64]
     a: NDArray[np.float64]
+    duration: float = math.inf
 
-    SIZE = 1 + 2 * JOINTS
-
-    def at(self, t: float, horizon: float = np.inf) -> NDArray[np.float64]:
-        """The velocity asked at time ``t`` (7,) rad/s; past ``t0 + horizon`` (s) the ramp holds
-        its velocity."""
-        return self.v + self.a * min(t - self.t0, horizon)
+    SIZE = 2 + 2 * JOINTS
 
     def pack(self) -> NDArray[np.float64]:
         """The block's values."""
-        return np.concatenate([[self.t0], self.v, self.a])
+        return np.concatenate([[self.t0], self.v, self.a, [self.duration]])
 
     @classmethod
     def unpack(cls, values: NDArray[np.float64]) -> Setpoint:
         """From a block's values."""
-        return cls(float(values[0]), values[1:8], values[8:15])
+        return cls(float(values[0]), values[1:8], values[8:15], float(values[15]))
 
 
 #: Setpoints kept in the ring: 16 setter ticks (32 ms at the setter's 2 ms).
