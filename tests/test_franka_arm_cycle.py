@@ -76,7 +76,9 @@ class Run:
         self.t, self.commands, self.finished = 0.0, [np.zeros(7)], False
 
     def tick(self):
-        command, self.finished = self.cycle(state(self.t, self.commands[-1]), CYCLE)
+        robot = state(self.t, self.commands[-1])
+        command, self.finished = self.cycle(robot, CYCLE)
+        self.cycle.record(robot, CYCLE)
         self.commands.append(command.copy())
         self.t = round(self.t + CYCLE, 9)
 
@@ -171,7 +173,7 @@ def test_the_command_is_libfrankas_low_pass_against_the_last_command():
     # a robot that applied something else (a late command: dq_d extrapolated) changes nothing
     last = run.commands[-1]
     command, _ = run.cycle(state(run.t, last + 0.01), CYCLE)
-    velocity = run.log[run.cycle.row - 1, -8:-1]
+    velocity = run.cycle.velocity
     assert np.allclose(command, last + GAIN * (velocity - last))
 
 
@@ -305,7 +307,8 @@ def test_the_published_state_and_log_row_hold_libfrankas_fields():
         **fields, dq_d=[0.0] * 7, O_F_ext_hat_K=rng.normal(size=6).tolist(), time=0.25,
         control_command_success_rate=0.97,
     )  # fmt: skip
-    run.cycle(robot, CYCLE)
+    command, _ = run.cycle(robot, CYCLE)
+    run.cycle.record(robot, CYCLE)
     published = run.channels.state_block().read_waiting()[1]
     published_names = {"tau_ext": "tau_ext_hat_filtered", "wrench_ext": "O_F_ext_hat_K"}
     for name in ("q", "dq", "q_d", "dq_d", "tau_J", "tau_ext", "wrench_ext"):
@@ -314,6 +317,8 @@ def test_the_published_state_and_log_row_hold_libfrankas_fields():
         assert np.array_equal(state_field(run.log[0], name), expected), name
     assert state_field(published, "time")[0] == 0.25
     assert state_field(published, "success_rate")[0] == pytest.approx(0.97)
+    assert np.array_equal(state_field(published, "command"), command)
+    assert state_field(published, "compute")[0] > 0.0
 
 
 @pytest.mark.parametrize("seed", range(4))

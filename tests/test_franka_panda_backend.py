@@ -119,18 +119,26 @@ CONFIGURATION = ArmConfiguration(
 )  # fmt: skip
 
 
-def ramp_cycle(ticks: int):
+class RampCycle:
     """A cycle function: 0.01 rad/s on joint 1 for ``ticks`` cycles, then an exact zero that
-    finishes the motion; it remembers the durations it was given."""
-    seen: list[float] = []
+    finishes the motion; it remembers the durations it was given and the cycles recorded."""
 
-    def cycle(state, period):
-        seen.append(period)
+    def __init__(self, ticks: int) -> None:
+        self.ticks, self.seen, self.recorded = ticks, [], 0
+
+    def __call__(self, state, period):
+        self.seen.append(period)
         assert len(state.q) == 7 and len(state.O_F_ext_hat_K) == 6
-        finished = len(seen) > ticks
+        finished = len(self.seen) > self.ticks
         return (np.zeros(7) if finished else np.eye(7)[0] * 0.01), finished
 
-    return cycle, seen
+    def record(self, state, period):
+        self.recorded += 1
+
+
+def ramp_cycle(ticks: int):
+    cycle = RampCycle(ticks)
+    return cycle, cycle.seen
 
 
 @pytest.fixture
@@ -170,6 +178,7 @@ def test_every_call_exists_with_that_signature_on_the_installed_robot(backend):
 def test_the_motion_runs_without_libfrankas_rate_limiter_and_low_pass(backend):
     cycle, seen = ramp_cycle(3)
     backend.run_velocity_motion(cycle)
+    assert cycle.recorded == len(seen)  # every cycle recorded
     (name, args, kwargs) = backend._robot.calls[-1]
     assert name == "control_joint_velocity"
     assert args[1] == franka.ControllerMode.kJointImpedance
@@ -209,8 +218,11 @@ def test_libfranka_failures_leave_as_robot_stopped_with_their_message(backend):
 
 
 def test_an_exception_of_the_cycle_function_leaves_unchanged(backend):
-    def cycle(state, period):
-        raise KeyboardInterrupt
+    class Raising(RampCycle):
+        def __call__(self, state, period):
+            raise KeyboardInterrupt
+
+    cycle = Raising(3)
 
     with pytest.raises(KeyboardInterrupt):
         backend.run_velocity_motion(cycle)

@@ -26,8 +26,10 @@ Each cycle (:meth:`ArmCycle.__call__`), and nothing else:
    from the late command the robot then receives (franka-sim puts late commands back into its
    history and reported 6000-12000 rad/s^3 jerks of exactly that kind here); filtered against
    the arm's own stream, the commands keep the tracker's limits whichever the robot applied;
-4. log the cycle into the preallocated buffer and publish the state; once braked to rest the
-   command is an exact zero with ``motion_finished``.
+4. once braked to rest the command is an exact zero with ``motion_finished``; after the
+   command is written (:meth:`ArmCycle.record`), the rest of the state is copied, the cycle
+   logged into the preallocated buffer and the state published: the time from the read to the
+   write (the log's ``compute``) holds steps 1-3 only.
 
 The tracker's reference also stays inside the arm's position-based velocity envelope at the
 robot's ``q_d`` and at its measured ``q``, each :data:`LOOKAHEAD` ahead (the FR3's; none for a
@@ -206,17 +208,15 @@ class Tracker:
 
 #: Why an arm brakes, by :mod:`~.cycle_kernels` code (the watchdog's adds the age).
 BRAKING_REASONS = {STOP_REQUESTED: "stop requested", OTHER_STOPPED: "the other arm stopped"}
-#: The published fields a cycle copies from libfranka's ``RobotState``, side by side in the
-#: state vector (q, dq, q_d, dq_d, tau_J, then tau_ext_hat_filtered and O_F_ext_hat_K).
-COPIED = ("q", "dq", "q_d", "dq_d", "tau_J", "tau_ext", "wrench_ext")
 
 
 class ArmCycle:
     """The cycle of one arm (module docstring). ``index``: 0 left, 1 right; ``setpoints`` and
     ``states``: its shared blocks; ``flags``: the pair's (view); ``brake``, ``tracker``: its
     limits; ``log``: the preallocated buffer (rows, :data:`LOG_WIDTH`), filled from row ``row``.
-    Everything a cycle touches is allocated here: a cycle copies libfranka's fields into its
-    state vector, runs :func:`~.cycle_kernels.cycle_command`, publishes and logs."""
+    Everything a cycle touches is allocated here: a cycle (:meth:`__call__`) copies the fields
+    its command needs into its state vector and runs :func:`~.cycle_kernels.cycle_command`;
+    once the command is sent, :meth:`record` copies the rest, publishes and logs."""
 
     def __init__(
         self,
@@ -250,10 +250,12 @@ class ArmCycle:
         #: The command (7,) rad/s, rewritten every cycle (the backend sends it at once).
         self.command = np.zeros(JOINTS)
         self._values = np.zeros(STATE_SIZE)
-        first, _ = STATE_FIELDS[COPIED[0]]
-        last, length = STATE_FIELDS[COPIED[-1]]
-        #: The state vector's span the libfranka fields are copied into, in COPIED's order.
-        self._copied = self._values[first : last + length]
+        first, _ = STATE_FIELDS["tau_J"]
+        last, length = STATE_FIELDS["wrench_ext"]
+        #: The state vector's span tau_J, tau_ext and wrench_ext are copied into, in that order.
+        self._rest = self._values[first : last + length]
+        self._dq = state_field(self._values, "dq")
+        self._t, self._compute, self._finished = 0.0, 0.0, False
         self._dq_d = state_field(self._values, "dq_d")
         self._q_d = state_field(self._values, "q_d")
         self._q = state_field(self._values, "q")
@@ -287,27 +289,38 @@ class ArmCycle:
 
     def __call__(self, state: RobotStateLike, duration: float) -> tuple[NDArray[np.float64], bool]:
         """One cycle on libfranka's ``state``: the command (7,) rad/s (:attr:`command`, valid
-        until the next cycle) and whether it is the motion's last."""
+        until the next cycle) and whether it is the motion's last. Only what the command needs
+        is read here (``q``, ``q_d``, ``dq_d``, the time); :meth:`record` does the rest once the
+        command is sent."""
         start = time.perf_counter()
-        self._copied[:] = [  # one conversion: the fields lie side by side (shared.STATE_FIELDS)
-            *state.q, *state.dq, *state.q_d, *state.dq_d, *state.tau_J,
-            *state.tau_ext_hat_filtered, *state.O_F_ext_hat_K,
-        ]  # fmt: skip
-        t = seconds(state.time)
+        self._q[:] = state.q
+        self._q_d[:] = state.q_d
+        self._dq_d[:] = state.dq_d
+        self._t = t = seconds(state.time)
         got = self.setpoints.read_into(self._incoming, self.sequence)
         if got is not None:
             self.sequence = got
             self.slots.reshape(-1)[:] = self._incoming
-        finished = cycle_command(
+        self._finished = bool(cycle_command(
             t, self.slots, self.flags, self.index, self._dq_d, self._q_d, self._q, self.memory,
-            self.limits,
-            self.constants, self._scratch, self.command,
-        )  # fmt: skip
+            self.limits, self.constants, self._scratch, self.command,
+        ))  # fmt: skip
+        self._compute = time.perf_counter() - start
+        return self.command, self._finished
+
+    def record(self, state: RobotStateLike, duration: float) -> None:
+        """After the cycle's command is sent: the rest of ``state`` (``dq``, ``tau_J``, the
+        external torques and wrench, the success rate) and the command into the published
+        state and the log's row; ``compute`` is the time :meth:`__call__` took."""
         values = self._values
+        self._rest[:] = [  # one conversion: these fields lie side by side (shared.STATE_FIELDS)
+            *state.tau_J, *state.tau_ext_hat_filtered, *state.O_F_ext_hat_K,
+        ]  # fmt: skip
+        self._dq[:] = state.dq
         self._command_field[:] = self.command
         phase = Phase.MOVING if self.memory[BRAKING] == FOLLOWING else Phase.BRAKING
         rate = float(state.control_command_success_rate)
-        values[:5] = (t, duration, rate, time.perf_counter() - start, phase)
+        values[:5] = (self._t, duration, rate, self._compute, phase)
         self.states.write(values)
         if self.row < len(self.log):
             row = self.log[self.row]
@@ -315,4 +328,3 @@ class ArmCycle:
             row[STATE_SIZE : STATE_SIZE + JOINTS] = self.memory[VELOCITY : VELOCITY + JOINTS]
             row[-1] = self.motion
             self.row += 1
-        return self.command, bool(finished)

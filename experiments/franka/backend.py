@@ -20,7 +20,6 @@ with libfranka's own message.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import Protocol
@@ -40,12 +39,21 @@ class RobotModel(StrEnum):
     PANDA = "panda"
 
 
-#: One cycle of a motion: given libfranka's ``RobotState`` this cycle, as the backend read it
-#: (nothing converted: the cycle copies what it needs into its own buffers), and libfranka's
-#: ``Duration`` since the previous cycle (s; 0.001 when no cycle was lost), return the joint
-#: velocities to send (7,) rad/s and whether this is the motion's last command
-#: (``motion_finished``).
-CycleFunction = Callable[[RobotStateLike, float], tuple[NDArray[np.float64], bool]]
+class CycleFunction(Protocol):
+    """One cycle of a motion, in two calls around the write of its command."""
+
+    def __call__(self, state: RobotStateLike, duration: float) -> tuple[NDArray[np.float64], bool]:
+        """Given libfranka's ``RobotState`` this cycle, as the backend read it (nothing
+        converted: the cycle copies what it needs into its own buffers), and libfranka's
+        ``Duration`` since the previous cycle (s; 0.001 when no cycle was lost): the joint
+        velocities to send (7,) rad/s and whether this is the motion's last command
+        (``motion_finished``)."""
+        ...
+
+    def record(self, state: RobotStateLike, duration: float) -> None:
+        """The same cycle once its command is written (or, for a callback-driven libfranka,
+        handed back): the rest of the state logged and published."""
+        ...
 
 
 @dataclass(frozen=True)

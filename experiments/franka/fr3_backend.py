@@ -112,10 +112,12 @@ class FR3Backend:
             finished = False
             while not finished:
                 state, duration = control.readOnce()
-                dq, finished = cycle(state, duration.to_sec())
+                period = duration.to_sec()
+                dq, finished = cycle(state, period)
                 command = b.JointVelocities(dq.tolist())
                 command.motion_finished = finished
                 control.writeOnce(command)
+                cycle.record(state, period)  # outside the read-to-write window
         except self.errors as error:
             raise self._stopped(error) from error
         finally:

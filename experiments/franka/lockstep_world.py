@@ -164,6 +164,8 @@ class LockstepWorld:
             velocities = JointVelocities(command.tolist())
             velocities.motion_finished = last
             arm.writeOnce(velocities)
+        for cycle, (read, period) in zip(self._cycles, states, strict=True):
+            cycle.record(read, period)
         return self.arms.last_step
 
     def finish(self) -> None:

@@ -108,7 +108,9 @@ class PandaBackend:
 
         def callback(state: Any, duration: Any) -> Any:
             try:
-                dq, finished = cycle(state, duration.to_sec())
+                period = duration.to_sec()
+                dq, finished = cycle(state, period)
+                cycle.record(state, period)  # libfranka 0.9 writes when the callback returns
             except BaseException as error:  # kept: libfranka rethrows it as it came
                 raised.append(error)
                 raise
