@@ -8,6 +8,8 @@ until the next :meth:`update`, so two tasks that need the same frame share the w
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -50,6 +52,24 @@ class Configuration:
         self._q = np.zeros(model.nq)
         self._revision = 0
         self.update(pin.neutral(model) if q is None else q)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the zero-copy view of the data's placements: a view of Pinocchio's
+        storage would be pickled as a copy that no longer follows it (rebuilt on load)."""
+        state = self.__dict__.copy()
+        state["_frame_rows_are_view"] = self._view is not None and self._frame_rows is self._view
+        state["_view"] = None
+        if state["_frame_rows_are_view"]:
+            state["_frame_rows"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """The pickled state, with the placements' view rebuilt on the loaded data."""
+        rows_are_view = state.pop("_frame_rows_are_view")
+        self.__dict__.update(state)
+        self._view = placement_view(self._data.oMf)
+        if rows_are_view:
+            self._frame_rows = self._view
 
     @property
     def data(self) -> pin.Data:

@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from experiments.setter.stats import TABLE_TOP
 from experiments.setter.studies.sweep import SetterModels
+
+from .options import SimOptions
+
+if TYPE_CHECKING:
+    from experiments.setter.rally_episode import RallyLog, RallyRun
 
 #: The conditions: the world's restitution (None: the model's), camera latency (s), share of
 #: pictures dropped, servo stiffness scale.
@@ -69,29 +74,49 @@ def _quantile(values: list[float], q: float) -> float:
 
 def run_endurance_job(job: EnduranceJob, models: SetterModels) -> dict[str, Any]:
     """Run one job in this process with ``models`` and return its row."""
+    return endurance_row(job, start_endurance_episode(job, models).finish())
+
+
+def start_endurance_episode(job: EnduranceJob, models: SetterModels) -> RallyRun:
+    """The job's rally episode in MuJoCo, set up and not run (:class:`RallyRun`: run it at
+    once with ``finish()``, or in parts)."""
     from experiments.setter.act.setter import SetterSettings
     from experiments.setter.physics.ball import BallWorld
     from experiments.setter.physics.scenarios import make_throw
     from experiments.setter.plan.set_plan import SetGoal
-    from experiments.setter.rally_episode import RallyOptions, run_rally_episode
+    from experiments.setter.rally_episode import RallyOptions, start_rally_episode
     from experiments.setter.sense.sensing import CameraSettings
 
-    from .options import SimOptions
-    from .signals import make_simulator, signal_summary
+    from .signals import make_simulator
 
     world = CONDITIONS[job.condition]
     camera = CameraSettings(job.noise, job.rate, float(world["latency"] or 0.0),
                             float(world["drop"] or 0.0))  # fmt: skip
-    options = SimOptions(world["world_restitution"], float(world["stiffness_scale"] or 1.0))
     settings = SetterSettings()
     ball_world = BallWorld(gravity=job.gravity, restitution=job.restitution)
-    log = run_rally_episode(
+    return start_rally_episode(
         models.robot, make_throw("random", job.gravity, job.seed),
         RallyOptions(SetGoal(height=job.height), camera, job.seed), settings, ball_world,
         job.duration, stop_below=TABLE_TOP, record_conditions=False,
-        simulator=make_simulator("mujoco", models.robot, ball_world, settings.dt, options),
+        simulator=make_simulator("mujoco", models.robot, ball_world, settings.dt,
+                                 sim_options(job)),
         collision_model=models.collision_model,
     )  # fmt: skip
+
+
+def sim_options(job: EnduranceJob) -> SimOptions:
+    """The MuJoCo world's own values in the job's condition (the reflex on)."""
+    world = CONDITIONS[job.condition]
+    return SimOptions(world["world_restitution"], float(world["stiffness_scale"] or 1.0))
+
+
+def endurance_row(job: EnduranceJob, log: RallyLog) -> dict[str, Any]:
+    """The job's row from its finished episode's log."""
+    from .signals import signal_summary
+
+    world = CONDITIONS[job.condition]
+    options = sim_options(job)
+    dt = log.settings.dt
     summary = log.summary()
     physics = signal_summary(log.arrays, log.impacts)
     # the apex against the plan: the logged ball's highest point after each set, minus the
@@ -107,17 +132,17 @@ def run_endurance_job(job: EnduranceJob, models: SetterModels) -> dict[str, Any]
         )
         for name, key in CONTACT_KEYS.items()
     }
-    sim_time = log.ticks * settings.dt
+    sim_time = log.ticks * dt
     return {
         **asdict(job),
         **{name: value for name, value in world.items()},
         "sim_time": sim_time,
         "wall_time": log.wall_time,
-        "full_duration": sim_time >= job.duration - settings.dt / 2,
+        "full_duration": sim_time >= job.duration - dt / 2,
         "impacts": summary["bounces"],
         "consecutive_sets": summary["consecutive_sets"],
         "reflex": bool(summary["reflex"]),
-        "kept": summary["reflex"] is None and sim_time >= job.duration - settings.dt / 2,
+        "kept": summary["reflex"] is None and sim_time >= job.duration - dt / 2,
         "reflex_time": reflex.get("time", math.nan),
         "reflex_arm": reflex.get("arm", ""),
         "reflex_component": reflex.get("component", ""),

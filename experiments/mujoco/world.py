@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -135,19 +136,33 @@ class MujocoWorld:
             raise ScenarioError("the arm joints' coordinates must be contiguous in MuJoCo's qpos")
         self._qpos = slice(int(qpos[0]), int(qpos[0]) + len(qpos))
         self._qvel = slice(int(qvel[0]), int(qvel[0]) + len(qvel))
-        d, ball = self.data, self.index.ball_qvel
-        #: Views on MuJoCo's buffers (fixed for the data's life): q, dq, the actuator and the
-        #: gravity-compensation joint forces of the arms, the ball's linear velocity, the arms'
-        #: motor controls.
-        motors = self.index.motors
-        if not _contiguous(motors):
+        if not _contiguous(self.index.motors):
             raise ScenarioError("the arms' motors must be contiguous in MuJoCo's actuators")
-        self._views = (
+        self._views = self._buffer_views()
+        self.reset(robot.q_home, BallState(np.array([0.0, 0.0, 3.0]), np.zeros(3)))
+
+    def _buffer_views(self) -> tuple[NDArray[np.float64], ...]:
+        """Views on MuJoCo's buffers (fixed for the data's life): q, dq, the actuator and the
+        gravity-compensation joint forces of the arms, the ball's linear velocity, the arms'
+        motor controls."""
+        d, ball, motors = self.data, self.index.ball_qvel, self.index.motors
+        return (
             d.qpos[self._qpos], d.qvel[self._qvel], d.qfrc_actuator[self._qvel],
             d.qfrc_gravcomp[self._qvel], d.qvel[ball : ball + 3],
             d.ctrl[int(motors[0]) : int(motors[0]) + len(motors)],
         )  # fmt: skip
-        self.reset(robot.q_home, BallState(np.array([0.0, 0.0, 3.0]), np.zeros(3)))
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the views on MuJoCo's buffers (a view would be pickled as a copy
+        that no longer follows the data): rebuilt on load."""
+        state = self.__dict__.copy()
+        del state["_views"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """The pickled state (MuJoCo pickles its model and data), with the views rebuilt."""
+        self.__dict__.update(state)
+        self._views = self._buffer_views()
 
     def _inertia(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """The joint-space inertia's diagonal at ``q`` (14,) (kg m^2)."""

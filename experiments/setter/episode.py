@@ -10,6 +10,7 @@ arms to rest, so the last logged command is exactly zero. The ticks are run by
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import pinocchio as pin
 
@@ -24,17 +25,25 @@ from robots import DualPanda
 from .loop import Observer, StopRule, run_loop
 
 
+@dataclass(frozen=True)
+class EarlyStop:
+    """A sweep's early stop (a picklable :data:`~experiments.setter.loop.StopRule`): after the
+    ``after_impacts``-th impact, or once the ball is below ``below`` m (None: not that one)."""
+
+    after_impacts: int | None = None
+    below: float | None = None
+
+    def __call__(self, log: EpisodeLog, ball: BallState) -> bool:
+        if self.after_impacts is not None and len(log.impacts) >= self.after_impacts:
+            return True
+        return self.below is not None and float(ball.position[2]) < self.below
+
+
 def stop_rule(stop_after_impacts: int | None, stop_below: float | None) -> StopRule | None:
     """The early stop of a sweep: after the N-th impact, or once the ball is below ``h`` m."""
     if stop_after_impacts is None and stop_below is None:
         return None
-
-    def stop(log: EpisodeLog, ball: BallState) -> bool:
-        if stop_after_impacts is not None and len(log.impacts) >= stop_after_impacts:
-            return True
-        return stop_below is not None and float(ball.position[2]) < stop_below
-
-    return stop
+    return EarlyStop(stop_after_impacts, stop_below)
 
 
 def run_episode(

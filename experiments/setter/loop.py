@@ -272,38 +272,93 @@ def run_loop(
 
     ``restitution`` is the setter's model of the ball-paddle restitution (its belief reflects
     the estimate at an impact with it); the world's own contact physics makes the impacts.
+    The same as :meth:`EpisodeLoop.finish` at once.
     """
-    limits = PositionLimit(setter.robot.model)
-    ball = world.ball()
-    belief.sense(0.0, ball, (setter.paddle_center(), setter.paddle_normal()), restitution)
-    lead = float(getattr(world, "command_lead", 0.0))  # a pair's arms play commands this late
-    control = Control(setter, belief, log, restitution, lead)
-    tick = Tick(setter, world, observer)
-    start = time.perf_counter()
-    ran = n_ticks
-    for k in range(n_ticks):
-        t = tick_time(world, k)
-        if t >= n_ticks * world.dt - 1e-9:  # the robots' clock ran past the episode (late)
-            ran = k
-            break
-        ball = tick.run(control, log.arrays, k, t, ball)
-        if tick.reflex is not None:  # the robot stopped itself: the episode is over
-            log.reflex, log.ended = tick.reflex.as_dict(), "reflex"
-        elif interrupt is not None and interrupt():
-            log.ended = "interrupted"
-        elif stop is not None and stop(log, ball):
-            log.ended = "stopped"
-        if log.ended != "completed":
-            ran = k + 1
-            break
-    if control.conditions is not None:
-        control.conditions.flush()
-    if ran < n_ticks:
-        log.arrays = {name: array[:ran] for name, array in log.arrays.items()}
-    if setter.settings.published_limits and log.reflex is None:
-        brake(tick, Braking(setter, log, world.dt), log, tick_time(world, ran), ball)
-    log.arrays["joint_limit_violation"] = limits.violations(log.arrays["q"])
-    log.wall_time = time.perf_counter() - start
+    EpisodeLoop(
+        setter, belief, world, log, n_ticks, restitution, observer, stop, interrupt
+    ).finish()
+
+
+class EpisodeLoop:
+    """:func:`run_loop` in steps: its state between two control ticks, so that a long episode
+    can run in parts (:meth:`run` up to a tick, again and again) and be checkpointed between
+    them (every attribute is plain data or a picklable episode object; ``observer``, ``stop``
+    and ``interrupt`` must be picklable too for that). :meth:`finish` brakes and closes the log."""
+
+    def __init__(
+        self,
+        setter: BallSetter,
+        belief: BallBelief,
+        world: World,
+        log: EpisodeLog,
+        n_ticks: int,
+        restitution: float,
+        observer: Observer | None = None,
+        stop: StopRule | None = None,
+        interrupt: Callable[[], bool] | None = None,
+    ) -> None:
+        start = time.perf_counter()
+        self.setter, self.world, self.log, self.n_ticks = setter, world, log, n_ticks
+        self.stop, self.interrupt = stop, interrupt
+        self.ball = world.ball()
+        belief.sense(0.0, self.ball, (setter.paddle_center(), setter.paddle_normal()), restitution)
+        lead = float(getattr(world, "command_lead", 0.0))  # a pair's arms play commands this late
+        self.control = Control(setter, belief, log, restitution, lead)
+        self.tick = Tick(setter, world, observer)
+        #: The next control tick, and the control ticks run once they are over (else None).
+        self.k = 0
+        self.ran: int | None = None
+        #: Seconds spent in :meth:`run` and :meth:`finish` (the log's ``wall_time``).
+        self.wall_time = time.perf_counter() - start
+
+    @property
+    def over(self) -> bool:
+        """Whether the control ticks are over (the duration run, or the episode ended)."""
+        return self.ran is not None
+
+    def run(self, until: int | None = None) -> None:
+        """Run the control ticks up to tick ``until`` (excluded; None: the last), or until the
+        episode ends (a reflex, an interruption, the stop rule, the robots' clock)."""
+        start = time.perf_counter()
+        log, world, tick, control = self.log, self.world, self.tick, self.control
+        end = self.n_ticks if until is None else min(int(until), self.n_ticks)
+        while self.ran is None and self.k < end:
+            k = self.k
+            t = tick_time(world, k)
+            if t >= self.n_ticks * world.dt - 1e-9:  # the robots' clock ran past the episode
+                self.ran = k
+                break
+            self.ball = tick.run(control, log.arrays, k, t, self.ball)
+            self.k = k + 1
+            if tick.reflex is not None:  # the robot stopped itself: the episode is over
+                log.reflex, log.ended = tick.reflex.as_dict(), "reflex"
+            elif self.interrupt is not None and self.interrupt():
+                log.ended = "interrupted"
+            elif self.stop is not None and self.stop(log, self.ball):
+                log.ended = "stopped"
+            if log.ended != "completed":
+                self.ran = k + 1
+        if self.ran is None and self.k >= self.n_ticks:
+            self.ran = self.n_ticks
+        self.wall_time += time.perf_counter() - start
+
+    def finish(self) -> None:
+        """The control ticks left (:meth:`run` to the end), then the log cut to the ticks that
+        ran, the braking ticks (with the Panda's limits, unless a reflex stopped the robot), the
+        joint limit violations and the wall time."""
+        self.run()
+        start = time.perf_counter()
+        setter, log, world = self.setter, self.log, self.world
+        ran = self.n_ticks if self.ran is None else self.ran  # run() to the end sets it
+        if self.control.conditions is not None:
+            self.control.conditions.flush()
+        if ran < self.n_ticks:
+            log.arrays = {name: array[:ran] for name, array in log.arrays.items()}
+        if setter.settings.published_limits and log.reflex is None:
+            brake(self.tick, Braking(setter, log, world.dt), log, tick_time(world, ran), self.ball)
+        limits = PositionLimit(setter.robot.model)
+        log.arrays["joint_limit_violation"] = limits.violations(log.arrays["q"])
+        log.wall_time = self.wall_time + time.perf_counter() - start
 
 
 def brake(tick: Tick, braking: Braking, log: EpisodeLog, t: float, ball: BallState) -> int:

@@ -37,7 +37,7 @@ from experiments.setter.sense.sensing import CameraSettings
 from robots import DualPanda
 
 from .episode import stop_rule
-from .loop import Observer, run_loop
+from .loop import EpisodeLoop, Observer
 from .stats import quantiles
 
 #: The apex band of a good set (MotrixLab's bounce-ball task): +-10 cm in height, 5 cm sideways.
@@ -215,8 +215,59 @@ def run_rally_episode(
     when omitted). ``interrupt``: asked after each control tick; True ends the episode through
     the braking (:class:`~experiments.setter.interruption.Interruption`). ``sensor``: where the
     setter's frames of the ball come from (None: the camera model of ``rally`` looking at the
-    simulator's ball).
+    simulator's ball). The same as :func:`start_rally_episode`, then :meth:`RallyRun.finish`.
     """
+    return start_rally_episode(
+        robot, throw, rally, settings, world, duration, observer, stop_below=stop_below,
+        record_conditions=record_conditions, simulator=simulator,
+        collision_model=collision_model, interrupt=interrupt, sensor=sensor,
+    ).finish()  # fmt: skip
+
+
+@dataclass
+class RallyRun:
+    """A rally episode under way: its loop (:class:`~experiments.setter.loop.EpisodeLoop`: run
+    it in parts with ``loop.run(until)``; picklable between two ticks) and the belief."""
+
+    loop: EpisodeLoop
+    belief: BallBelief
+
+    @property
+    def log(self) -> RallyLog:
+        """The episode's log so far."""
+        log = self.loop.log
+        assert isinstance(log, RallyLog)
+        return log
+
+    def finish(self) -> RallyLog:
+        """The ticks left, the braking (:meth:`EpisodeLoop.finish`) and the rally's records."""
+        self.loop.finish()
+        log, belief = self.log, self.belief
+        if belief.estimator is not None:
+            log.restitution_estimates = list(belief.estimator.history)
+        if belief.camera is not None:
+            log.camera_pictures = {"taken": belief.camera.taken, "dropped": belief.camera.dropped}
+        log.found_impacts = [{"t": impact.t, "late": impact.late} for impact in belief.found]
+        return log
+
+
+def start_rally_episode(
+    robot: DualPanda,
+    throw: Throw,
+    rally: RallyOptions,
+    settings: SetterSettings | None = None,
+    world: BallWorld | None = None,
+    duration: float = 20.0,
+    observer: Observer | None = None,
+    *,
+    stop_below: float | None = None,
+    record_conditions: bool = False,
+    simulator: World | None = None,
+    collision_model: pin.GeometryModel | None = None,
+    interrupt: Callable[[], bool] | None = None,
+    sensor: BallSensor | None = None,
+) -> RallyRun:
+    """The rally episode of :func:`run_rally_episode` (the same arguments), set up and not run."""
     settings = settings or SetterSettings()
     world = world or BallWorld()
     g, e = world.gravity, world.restitution
@@ -234,10 +285,5 @@ def run_rally_episode(
         robot.paddle_radius,
     )  # fmt: skip
     stop = stop_rule(None, stop_below)
-    run_loop(setter, belief, plant, log, n_ticks, e, observer, stop, interrupt)
-    if belief.estimator is not None:
-        log.restitution_estimates = list(belief.estimator.history)
-    if belief.camera is not None:
-        log.camera_pictures = {"taken": belief.camera.taken, "dropped": belief.camera.dropped}
-    log.found_impacts = [{"t": impact.t, "late": impact.late} for impact in belief.found]
-    return log
+    loop = EpisodeLoop(setter, belief, plant, log, n_ticks, e, observer, stop, interrupt)
+    return RallyRun(loop, belief)

@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -222,6 +222,34 @@ class CollisionAvoidance:
         )
         self._last = UpdateReport(0, ())
         self._reports: WeakKeyDictionary[Configuration, UpdateReport] = WeakKeyDictionary()
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without coal's data (its placements and results, rebuilt on load: every
+        update sets them afresh) and its zero-copy view; the reports as a list. The geometry
+        model is pickled as it is: coal's convex shapes have no pickling of their own, so a
+        model that has them needs a pickler that can rebuild it (e.g. by naming the model it
+        copies: :func:`pair_model`)."""
+        state = self.__dict__.copy()
+        requests = self._geometry_data.distanceRequests
+        state["_tolerances"] = [(r.gjk_tolerance, r.epa_tolerance) for r in requests]
+        state["_reports"] = list(self._reports.items())
+        for name in ("_geometry_data", "_placements"):
+            del state[name]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """The pickled state, with coal's data, its tolerances and the view rebuilt."""
+        tolerances = state.pop("_tolerances")
+        reports = state.pop("_reports")
+        self.__dict__.update(state)
+        self._geometry_data = pin.GeometryData(self._geometry_model)
+        for request, (gjk, epa) in zip(
+            self._geometry_data.distanceRequests, tolerances, strict=True
+        ):
+            request.gjk_tolerance = gjk
+            request.epa_tolerance = epa
+        self._placements = placement_view(self._geometry_data.oMg)
+        self._reports = WeakKeyDictionary(reports)
 
     @property
     def safety_distance(self) -> float:
