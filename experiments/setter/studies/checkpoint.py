@@ -31,7 +31,7 @@ CHECKPOINT_PERIOD = 20.0
 
 
 @contextlib.contextmanager
-def _terminate_as_interrupt() -> Iterator[list[int]]:
+def terminate_as_interrupt() -> Iterator[list[int]]:
     """While a study waits for rows, SIGTERM raises ``KeyboardInterrupt`` as SIGINT does; the
     list yielded holds the signal that came (in the main thread only: elsewhere, nothing)."""
     came: list[int] = []
@@ -106,7 +106,7 @@ def run_checkpointed(
             last_write = time.monotonic()
 
     if todo:
-        with _terminate_as_interrupt() as came:
+        with terminate_as_interrupt() as came:
             try:
                 with open_executor(options.workers, options.dask_address) as executor:
                     try:

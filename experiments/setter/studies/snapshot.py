@@ -154,12 +154,14 @@ def shared_objects(models: SetterModels) -> dict[str, Any]:
 
 
 def save_snapshot(
-    folder: Path, run: RallyRun, identity: dict[str, Any], models: SetterModels
-) -> Path:
+    folder: Path, run: RallyRun, identity: dict[str, Any], models: SetterModels,
+    notes: dict[str, Any] | None = None,
+) -> Path:  # fmt: skip
     """Write ``run`` (between two ticks) into ``folder``: the new log rows' chunk, then
     ``state.pkl`` atomically (the previous snapshot stays valid until it is replaced); the
     older chunks are kept, as the log's rows before them. ``identity``: what names the run
-    (plain data), checked by :func:`load_snapshot`. Returns ``state.pkl``'s path."""
+    (plain data), checked by :func:`load_snapshot`; ``notes``: plain data kept in the header
+    (:func:`read_header`), not checked. Returns ``state.pkl``'s path."""
     log, k = run.log, run.loop.k
     if log.record_conditions:
         raise CheckpointError("a snapshot needs record_conditions=False (its rows come late)")
@@ -178,7 +180,7 @@ def save_snapshot(
         for name, array in log.arrays.items()
     }
     header = {"format": FORMAT, "identity": identity, "code": code_hash(), "ticks": k,
-              "chunks": chunks, "columns": columns}  # fmt: skip
+              "chunks": chunks, "columns": columns, "notes": dict(notes or {})}  # fmt: skip
     buffer = io.BytesIO()
     buffer.write(MAGIC)
     pickle.dump(header, buffer, protocol=pickle.HIGHEST_PROTOCOL)
