@@ -73,6 +73,23 @@ def _view_of(
     return view
 
 
+#: The Python buffers an array may be made on (unpickling makes arrays on them, for one).
+PYTHON_BUFFERS = (bytes, bytearray, memoryview)
+
+
+def _owner(array: np.ndarray) -> np.ndarray | None:
+    """The array whose memory ``array`` views: the first one up its bases that owns its memory
+    or lies on a Python buffer (:data:`PYTHON_BUFFERS`); None: memory of a native object's."""
+    while True:
+        base = array.base
+        if base is None or isinstance(base, PYTHON_BUFFERS):
+            return array
+        base = getattr(base, "base", None) if type(base).__name__ == "DummyArray" else base
+        if not isinstance(base, np.ndarray):  # as_strided's DummyArray keeps the array it views
+            return None
+        array = base
+
+
 def _geometry_copy(
     source: pin.GeometryModel, pairs: list[tuple[int, int]], placements: list[pin.SE3]
 ) -> pin.GeometryModel:
@@ -109,14 +126,16 @@ class SnapshotPickler(pickle.Pickler):
     def reducer_override(self, obj: Any) -> Any:
         """Views and geometry copies (module docstring); NotImplemented: the usual pickling."""
         if isinstance(obj, np.ndarray) and obj.base is not None:
-            base = obj.base
-            if not isinstance(base, np.ndarray) or obj.dtype.hasobject:
+            owner = _owner(obj)
+            if owner is None or obj.dtype.hasobject:
                 raise pickle.PicklingError(
                     f"a {obj.shape} array viewing memory NumPy does not own "
-                    f"({type(base).__name__}): its owner must rebuild it on load (__setstate__)"
+                    f"({type(obj.base).__name__}): its owner must rebuild it on load (__setstate__)"
                 )
-            offset = obj.__array_interface__["data"][0] - base.__array_interface__["data"][0]
-            return _view_of, (base, offset, obj.shape, obj.strides, obj.dtype,
+            if owner is obj:
+                return NotImplemented  # an array on a Python buffer: pickled as a copy
+            offset = obj.__array_interface__["data"][0] - owner.__array_interface__["data"][0]
+            return _view_of, (owner, offset, obj.shape, obj.strides, obj.dtype,
                               bool(obj.flags.writeable))  # fmt: skip
         if isinstance(obj, pin.GeometryModel):
             for model in self._models:
@@ -171,7 +190,8 @@ def save_snapshot(
     first = chunks[-1][1] if chunks else 0
     if k > first:
         buffer = io.BytesIO()
-        np.savez(buffer, **{name: array[first:k] for name, array in log.arrays.items()})
+        columns_now = {name: array[first:k] for name, array in log.arrays.items()}
+        np.savez(buffer, **columns_now)  # type: ignore[arg-type]  # numpy's stub: **kwargs
         name = f"rows_{first:09d}_{k:09d}.npz"
         write_bytes_atomically(folder / name, buffer.getvalue())
         chunks.append((first, k, name))
