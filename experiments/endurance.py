@@ -13,7 +13,10 @@ finished rows), ``summary.json`` and ``summary.md`` (per condition: seeds kept, 
 internal force's p50 / p99 / per-minute p95 and its slope, the apex error against the plan,
 the contact's duration and depth when the world reports them, the restitution estimate; the
 issue's bars) and ``internal_force.png`` (each seed's internal force over time against the
-thresholds; :mod:`experiments.mujoco.endurance_results`).
+thresholds; :mod:`experiments.mujoco.endurance_results`). With ``--keep-logs``, each episode's
+log next to its row in ``logs/`` (``<condition>_seed<seed>_<duration>s.npz``, every time series,
+and ``.json``, its summary with the impacts, plans and reflex:
+:func:`~experiments.mujoco.endurance_job.keep_log`), to examine a reflex or a lost rally.
 """
 
 from __future__ import annotations
@@ -49,12 +52,13 @@ def build_jobs(args: argparse.Namespace) -> list[EnduranceJob]:
     """Seed-major, from ``--seed-offset``: each seed's nominal episode, then its mismatch one,
     so that a study cut short (``--time-budget``) still has both conditions."""
     first = args.seed_offset
+    logs = str(args.out / "logs") if args.keep_logs else None
     jobs = []
     for seed in range(first, first + max(args.seeds, args.mismatch_seeds)):
         if seed < first + args.seeds:
-            jobs.append(EnduranceJob("nominal", seed, args.duration))
+            jobs.append(EnduranceJob("nominal", seed, args.duration, log_folder=logs))
         if seed < first + args.mismatch_seeds:
-            jobs.append(EnduranceJob("mismatch", seed, args.mismatch_duration))
+            jobs.append(EnduranceJob("mismatch", seed, args.mismatch_duration, log_folder=logs))
     return jobs
 
 
@@ -78,6 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--time-budget", type=float, help="stop waiting after this many s")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--summary-only", action="store_true", help="summarise rows.csv only")
+    parser.add_argument("--keep-logs", action="store_true",
+                        help="keep each episode's log in --out/logs (npz + json; ~100 MB per "
+                        "300 s episode)")  # fmt: skip
     return parser
 
 
@@ -120,7 +127,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _arguments(args: argparse.Namespace) -> dict[str, Any]:
-    skip = ("out", "workers", "resume", "no_progress", "summary_only", "time_budget")
+    skip = ("out", "workers", "resume", "no_progress", "summary_only", "time_budget", "keep_logs")
     return {k: v for k, v in vars(args).items() if k not in skip}
 
 

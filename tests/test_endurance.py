@@ -36,6 +36,30 @@ def test_a_tiny_study_writes_its_rows_summary_and_figure_and_resumes(tmp_path, c
     assert (tmp_path / "rows.csv").read_text() == before
 
 
+def test_keep_logs_keeps_each_episodes_log_next_to_its_row(tmp_path):
+    import numpy as np
+
+    argv = ["--seeds", "1", "--duration", "0.4", "--mismatch-seeds", "1",
+            "--mismatch-duration", "0.3", "--out", str(tmp_path), "--no-progress"]  # fmt: skip
+    assert main([*argv, "--keep-logs"]) == 0
+    rows = (tmp_path / "rows.csv").read_text().splitlines()
+    assert "log_folder" not in rows[0]  # the rows' columns are the study's with or without it
+    logs = tmp_path / "logs"
+    assert sorted(path.name for path in logs.iterdir()) == [
+        "mismatch_seed0_0.3s.json", "mismatch_seed0_0.3s.npz",
+        "nominal_seed0_0.4s.json", "nominal_seed0_0.4s.npz",
+    ]  # fmt: skip
+    with np.load(logs / "mismatch_seed0_0.3s.npz") as log:
+        assert {"t", "q", "weld_force", "reflex_ratio", "tracking_error"} <= set(log.files)
+        assert len(log["t"]) >= 150  # the 0.3 s of 2 ms ticks, then the braking
+    summary = json.loads((logs / "mismatch_seed0_0.3s.json").read_text())
+    assert summary["reflex"] is None and "impacts" in summary
+    other = tmp_path / "without"
+    assert main([*argv[:-3], "--out", str(other), "--no-progress"]) == 0
+    assert not (other / "logs").exists()  # off by default
+    assert (other / "rows.csv").read_text().splitlines()[0] == rows[0]
+
+
 def _row(seed: int, **values) -> dict:
     row = {"condition": "nominal", "seed": seed, "kept": "True", "reflex": "False",
            "consecutive_sets": 400, "internal_force_p99": 6.0, "internal_force_slope_minute": 0.1,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -48,6 +49,8 @@ class EnduranceJob:
     height: float = 0.6
     noise: float = 0.003
     rate: float = 100.0
+    #: Where the episode's log is kept (:func:`log_paths`; None: not kept), not in the row.
+    log_folder: str | None = None
 
     @property
     def key(self) -> tuple[str, int, float]:
@@ -73,8 +76,32 @@ def _quantile(values: list[float], q: float) -> float:
 
 
 def run_endurance_job(job: EnduranceJob, models: SetterModels) -> dict[str, Any]:
-    """Run one job in this process with ``models`` and return its row."""
-    return endurance_row(job, start_endurance_episode(job, models).finish())
+    """Run one job in this process with ``models`` and return its row; with a
+    ``job.log_folder``, keep the episode's log there (:func:`keep_log`)."""
+    log = start_endurance_episode(job, models).finish()
+    row = endurance_row(job, log)
+    if job.log_folder is not None:
+        keep_log(job, log)
+    return row
+
+
+def log_paths(job: EnduranceJob) -> tuple[Path, Path]:
+    """Where :func:`keep_log` writes the job's log in ``job.log_folder``: its time series
+    (``.npz``) and its summary (``.json``), named by the row's key."""
+    stem = f"{job.condition}_seed{job.seed}_{job.duration:g}s"
+    folder = Path(job.log_folder or ".")
+    return folder / f"{stem}.npz", folder / f"{stem}.json"
+
+
+def keep_log(job: EnduranceJob, log: RallyLog) -> None:
+    """The episode's time series (every column of the log: the weld force, the reflex ratio,
+    the tracking errors...) and its summary (impacts, plans, the reflex) in ``job.log_folder``."""
+    from experiments.setter.record.storage import save_json, save_log_arrays
+
+    arrays, summary = log_paths(job)
+    arrays.parent.mkdir(parents=True, exist_ok=True)
+    save_log_arrays(arrays, log)
+    save_json(summary, log.summary())
 
 
 def start_endurance_episode(job: EnduranceJob, models: SetterModels) -> RallyRun:
@@ -134,7 +161,7 @@ def endurance_row(job: EnduranceJob, log: RallyLog) -> dict[str, Any]:
     }
     sim_time = log.ticks * dt
     return {
-        **asdict(job),
+        **{name: value for name, value in asdict(job).items() if name != "log_folder"},
         **{name: value for name, value in world.items()},
         "sim_time": sim_time,
         "wall_time": log.wall_time,
