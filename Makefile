@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test fci-venv fci-sim wheel-test lint docs bench bench-commit clean experiments experiments-full results results-full soak rally mujoco endurance
+.PHONY: run test fci-venv fci-sim wheel-test lint docs bench bench-commit clean experiments experiments-full results results-full soak rally mujoco endurance long-rally
 
 # pip's and setuptools' output (the editable-install banner) goes to $(INSTALL_LOG), shown only
 # when the install fails: `make run` prints what the project says.
@@ -155,6 +155,15 @@ ENDURANCE_WORKERS ?= 1
 endurance: $(STAMP)
 	$(PY) -m experiments.endurance --seeds $(ENDURANCE_SEEDS) --duration $(ENDURANCE_DURATION) --mismatch-seeds $(ENDURANCE_MISMATCH_SEEDS) --mismatch-duration $(ENDURANCE_MISMATCH_DURATION) --workers $(ENDURANCE_WORKERS) --out $(RESULTS)/endurance --resume --no-progress
 	$(PY) -m experiments.make_report --results $(RESULTS)
+
+# The long rally (issue 38): one MuJoCo rally of LONG_DURATION s (2000 s: the 33 minutes of
+# Ploeger et al.'s real robot record) in the endurance study's mismatch world, with the camera
+# and the reflex; checkpointed every simulated minute, --resume continues it exactly (rerun the
+# target after an interrupt). COST_PLACEHOLDER
+LONG_DURATION ?= 2000
+LONG_SEED ?= 0
+long-rally: $(STAMP)
+	$(PY) -m experiments.long_rally --duration $(LONG_DURATION) --seed $(LONG_SEED) --out $(RESULTS)/endurance/long --resume --no-progress
 
 # Random throws, counting crashes, NaN, joint-limit violations, closed-chain errors, commands
 # that break a Panda limit and collision pairs closer than 5 mm: 1000 at g = 1 and 300 at

@@ -38,6 +38,7 @@ def _commands(target: str) -> str:
         "rally",
         "mujoco",
         "endurance",
+        "long-rally",
     ],
 )
 def test_default_targets_write_only_untracked_files(target):

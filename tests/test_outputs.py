@@ -2,7 +2,8 @@
 
 Fresh summaries from short runs: the episode (``experiments.set_ball --json``, the `make run`
 scenario and a rally episode with a camera, so that ``impacts[]`` carries every key), the rally
-study's ``summary.json`` and the MuJoCo study's ``summary.json`` and ``report_mujoco.json``. The
+study's ``summary.json``, the MuJoCo study's ``summary.json`` and ``report_mujoco.json`` and
+the long rally's ``summary.json``. The
 keys are walked through nested objects and lists of objects (``impacts[].t``); the names of a
 per-level or per-group object are written ``<level>``, ``<group>``, ``<status>`` in the document.
 Each summary has one table in docs/outputs.md (after a ``<!-- summary: NAME -->`` line), one row
@@ -111,6 +112,7 @@ KINDS = {
     "kinematic report": {"all"},
     "rally": {"all"},
     "MuJoCo study": {"all"},
+    "long rally": {"all"},
 }
 
 
@@ -148,6 +150,9 @@ def summaries(tmp_path_factory) -> dict[str, list[tuple[str, Any]]]:
             ("franka rally episode", out / "franka.json"),
         ]
         found["mujoco_study"] = [("MuJoCo study", out / "mujoco" / "summary.json")]
+        run("experiments.long_rally", "--duration", "1.5", "--checkpoint-every", "0.5",
+            "--out", str(out / "long"), "--no-progress")  # fmt: skip
+        found["long_rally"] = [("long rally", out / "long" / "summary.json")]
     return {name: [(what, json.loads(path.read_text())) for what, path in runs]
             for name, runs in found.items()}  # fmt: skip
 
