@@ -159,7 +159,9 @@ endurance: $(STAMP)
 # The long rally (issue 38): one MuJoCo rally of LONG_DURATION s (2000 s: the 33 minutes of
 # Ploeger et al.'s real robot record) in the endurance study's mismatch world, with the camera
 # and the reflex; checkpointed every simulated minute, --resume continues it exactly (rerun the
-# target after an interrupt). COST_PLACEHOLDER
+# target after an interrupt). Measured on 2 shared cores (30 s rallies under nice -n 10, other
+# helpers' tests running): 0.27-0.38 s of wall time per simulated second, a checkpoint ~0.1 s,
+# 3 s to start: the 2000 s rally about 10-13 min, its log ~1 GB of memory.
 LONG_DURATION ?= 2000
 LONG_SEED ?= 0
 long-rally: $(STAMP)

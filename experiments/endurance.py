@@ -83,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--summary-only", action="store_true", help="summarise rows.csv only")
     parser.add_argument("--keep-logs", action="store_true",
-                        help="keep each episode's log in --out/logs (npz + json; ~100 MB per "
+                        help="keep each episode's log in --out/logs (npz + json; ~130 MB per "
                         "300 s episode)")  # fmt: skip
     return parser
 

@@ -238,7 +238,7 @@ STUDY_NUMBERS = [
     ("mujoco_study", "--seed-offset", "-1"), ("endurance", "--workers", "0"),
     ("endurance", "--seeds", "-1"), ("endurance", "--seed-offset", "-1"),
     ("task_ordering", "--workers", "0"), ("posture", "--workers", "0"),
-    ("set_ball", "--seed", "-1"), ("rally", "--workers", "two"),
+    ("set_ball", "--seed", "-1"), ("rally", "--workers", "two"), ("long_rally", "--seed", "-1"),
 ]  # fmt: skip
 
 

@@ -157,3 +157,18 @@ def test_a_view_of_an_array_stays_a_view():
     loaded, view = snapshot.SnapshotUnpickler(buffer, {}, {}).load()
     loaded[4] = -1.0
     assert view[0, 2] == -1.0 and view.shape == (2, 3)
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--checkpoint-every", "0"], "--checkpoint-every must be > 0 s, got 0.0"),
+        (["--duration", "-1"], "--duration must be > 0, got -1.0"),
+        (["--condition", "windy"], "argument --condition: invalid choice: 'windy'"),
+    ],
+)
+def test_bad_values_exit_2_with_one_line(argv, needle, tmp_path, capsys):
+    with pytest.raises(SystemExit) as ended:
+        long_rally.main([*argv, "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip()
+    assert ended.value.code == 2 and len(err.splitlines()) == 1 and needle in err, err
