@@ -322,3 +322,25 @@ def test_a_shared_constraint_reports_each_configuration_s_own_update(slider):
     assert constraint.last_update(far).pairs_examined == 0 == constraint.pairs_examined
     assert constraint.last_update(near).pairs_examined == 1  # not overwritten by far's
     assert constraint.last_update(near).unresolved_pairs == ()
+
+
+def test_a_pickled_constraint_goes_on_as_the_original(slider):
+    """Pickled mid-motion (with its configuration, as a checkpoint does), the copy rebuilds
+    coal's data and its view of the placements, keeps the tolerance, the coherence slack and
+    the reports, and gives the original's rows at every later step."""
+    import pickle
+
+    model, _ = slider
+    constraint = _ball_and_wall(slider, tolerance=1e-7)
+    config = Configuration(model, np.array([0.05]))
+    constraint.compute_inequalities(config, 0.01)
+    copy, copy_config = pickle.loads(pickle.dumps((constraint, config)))
+    assert copy.geometry_data.distanceRequests[0].gjk_tolerance == 1e-7
+    assert copy.last_update(copy_config).pairs_examined == 1
+    for q in (0.06, 0.08, -0.4, -0.4 + 1e-4, 0.09):  # near, in contact, far, still far, near
+        config.update(np.array([q]))
+        copy_config.update(np.array([q]))
+        rows, bounds = constraint.compute_inequalities(config, 0.01)
+        copy_rows, copy_bounds = copy.compute_inequalities(copy_config, 0.01)
+        assert np.array_equal(rows, copy_rows) and np.array_equal(bounds, copy_bounds), q
+        assert copy.pairs_examined == constraint.pairs_examined, q

@@ -96,3 +96,18 @@ def test_data_cannot_be_replaced(dual_panda):
     config = Configuration(dual_panda.model)
     with pytest.raises(AttributeError):
         config.data = dual_panda.model.createData()  # type: ignore[misc]
+
+
+def test_a_pickled_configuration_follows_its_own_updates(dual_panda, rng):
+    """The frame placements are a view of Pinocchio's data: pickled as a copy they would stop
+    following :meth:`update`; the loaded configuration views its own data again."""
+    import pickle
+
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    copy = pickle.loads(pickle.dumps(config))
+    assert np.array_equal(copy.frame_placements, config.frame_placements)
+    q = random_configuration(dual_panda, rng)
+    config.update(q)
+    copy.update(q)
+    assert np.array_equal(copy.frame_placements, config.frame_placements)
+    assert copy.revision == config.revision

@@ -99,3 +99,34 @@ def test_a_contact_the_look_ahead_misses_is_counted(world, dual_panda):
     coarse = sum(float(world.step(k * DT, np.zeros(14)).signals["coarse_contact"][0])
                  for k in range(3))  # fmt: skip
     assert coarse > 0
+
+
+def test_a_pickled_world_goes_on_as_the_original(dual_panda):
+    """MuJoCo pickles its model and data; the world rebuilds its views on their buffers, so the
+    copy's servo reads and writes its own data: the same commands give the same steps."""
+    import io
+    import pickle
+
+    world = MujocoWorld(dual_panda, BallWorld(gravity=9.81, restitution=0.8), DT)
+    world.reset(dual_panda.q_home, BallState(np.array([0.45, 0.0, 1.2]), np.zeros(3)))
+    command = np.tile([0.2, -0.1, 0.1, 0.1, -0.2, 0.1, 0.3], 2)
+    for k in range(50):
+        world.step(k * DT, command)
+
+    class SharedRobot(pickle.Pickler):  # the robot is shared, as a checkpoint names it
+        def persistent_id(self, obj):
+            return "robot" if obj is dual_panda else None
+
+    class Loader(pickle.Unpickler):
+        def persistent_load(self, pid):
+            return dual_panda
+
+    buffer = io.BytesIO()
+    SharedRobot(buffer).dump(world)
+    copy = Loader(io.BytesIO(buffer.getvalue())).load()
+    assert copy.robot is dual_panda
+    for k in range(50, 120):
+        step, copy_step = world.step(k * DT, -command), copy.step(k * DT, -command)
+        assert np.array_equal(world.joint_positions(), copy.joint_positions()), k
+        assert np.array_equal(step.signals["weld_force"], copy_step.signals["weld_force"]), k
+    assert np.array_equal(world.ball().position, copy.ball().position)

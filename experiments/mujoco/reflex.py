@@ -29,6 +29,8 @@ Cartesian {20, 20, 20, 25, 25, 25} N, N.m.
 
 from __future__ import annotations
 
+from typing import Any
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -70,6 +72,18 @@ class ReflexMonitor:
         self._ratios = np.zeros((2, 13))
         #: The filtered external joint torques (14,) N.m.
         self.filtered = np.zeros(len(self._dofs))
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the views on the Jacobian's rows (a view is pickled as a copy that
+        ``mj_jacSite`` would then fill in vain): rebuilt on load."""
+        state = self.__dict__.copy()
+        del state["_jacobian_rows"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """The pickled state, with the views on the Jacobian's rows rebuilt."""
+        self.__dict__.update(state)
+        self._jacobian_rows = (self._jacobian[:3], self._jacobian[3:])
 
     def reset(self) -> None:
         """At rest, no external force: the filter restarts from zero."""

@@ -17,7 +17,8 @@ exceptions:
   would no longer share memory); a view on memory NumPy does not own (Pinocchio's, MuJoCo's)
   is refused: its owner rebuilds it on load instead (``__getstate__`` / ``__setstate__`` of
   :class:`wbc.Configuration`, :class:`wbc.CollisionAvoidance`,
-  :class:`~experiments.mujoco.world.MujocoWorld`);
+  :class:`~experiments.mujoco.world.MujocoWorld`; the reflex monitor rebuilds its views of its
+  own arrays too, so that the world pickles with any pickler);
 - a Pinocchio geometry model that copies a shared one with other collision pairs (a
   :class:`wbc.CollisionAvoidance`'s own copy: coal's convex shapes do not pickle) is pickled as
   the shared model's name, its pairs and its placements.
