@@ -44,7 +44,7 @@ from experiments.setter.act.setter import SetterSettings
 from experiments.setter.errors import CheckpointError
 from experiments.setter.rally_episode import RallyRun
 from experiments.setter.studies.checkpoint import terminate_as_interrupt
-from experiments.setter.studies.snapshot import load_snapshot, read_header, save_snapshot
+from experiments.setter.studies.snapshot import Checkpoints
 from experiments.setter.studies.sweep import SetterModels, setter_models
 
 #: The progress bar advances every this many simulated seconds.
@@ -91,20 +91,21 @@ def command(argv: Sequence[str]) -> str:
     return shlex.join(["python", "-m", "experiments.long_rally", *kept])
 
 
-def start(args: argparse.Namespace, models: SetterModels, folder: Path) -> tuple[RallyRun, int]:
-    """The run from its checkpoint (``--resume`` and one there) or from the start, and how
-    many times it was started before."""
+def start(args: argparse.Namespace, checkpoints: Checkpoints) -> tuple[RallyRun, int]:
+    """The run from its checkpoint (``--resume`` and one there) or from the start (any
+    checkpoint removed), and how many times it was started before."""
+    if args.resume and checkpoints.exists:
+        run, notes = checkpoints.load()
+        return run, int(notes.get("starts", 1))
+    checkpoints.clear()
     job = EnduranceJob(args.condition, args.seed, float(args.duration))
-    if args.resume and (folder / "state.pkl").is_file():
-        run = load_snapshot(folder, identity(args), models)
-        return run, int(read_header(folder / "state.pkl")["notes"].get("starts", 1))
-    return start_endurance_episode(job, models), 0
+    return start_endurance_episode(job, checkpoints.models), 0
 
 
 def run_rally(args: argparse.Namespace, models: SetterModels) -> tuple[RallyRun, int]:
     """Run (or continue) the rally to its end, checkpointing; the run and its starts."""
-    folder = args.out / "checkpoint"
-    run, starts = start(args, models, folder)
+    checkpoints = Checkpoints(args.out / "checkpoint", identity(args), models)
+    run, starts = start(args, checkpoints)
     notes = {"starts": starts + 1}
     loop, dt = run.loop, run.log.settings.dt
     every = max(1, round(args.checkpoint_every / dt))
@@ -118,12 +119,12 @@ def run_rally(args: argparse.Namespace, models: SetterModels) -> tuple[RallyRun,
                 if bar is not None:
                     bar.update(loop.k * dt - bar.n)
                 if loop.k >= saved + every and not loop.over:
-                    save_snapshot(folder, run, identity(args), models, notes)
+                    checkpoints.save(run, notes)
                     saved = loop.k
         except KeyboardInterrupt:
             number = came[0] if came else signal.SIGINT
-            kept = (f"the checkpoint at {saved * dt:g} s is kept in {folder}; --resume "
-                    "continues from it") if saved else "no checkpoint yet"  # fmt: skip
+            kept = (f"the checkpoint at {saved * dt:g} s is kept in {checkpoints.folder}; "
+                    "--resume continues from it") if saved else "no checkpoint yet"  # fmt: skip
             print(f"interrupted by {signal.Signals(number).name} at {loop.k * dt:g} s: {kept}",
                   file=sys.stderr, flush=True)  # fmt: skip
             raise SystemExit(128 + int(number)) from None

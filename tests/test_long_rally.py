@@ -34,18 +34,18 @@ def _interrupt_after_first_checkpoint(monkeypatch: pytest.MonkeyPatch) -> list[i
     """Ctrl-C on the first part of the loop run after the first checkpoint; the ticks each
     checkpoint held."""
     saved: list[int] = []
-    save, run = long_rally.save_snapshot, EpisodeLoop.run
+    save, run = snapshot.Checkpoints.save, EpisodeLoop.run
 
-    def save_and_count(folder, episode, *args, **kwargs):
+    def save_and_count(self, episode, *args, **kwargs):
         saved.append(episode.loop.k)
-        return save(folder, episode, *args, **kwargs)
+        return save(self, episode, *args, **kwargs)
 
     def run_then_interrupt(self, until=None):
         run(self, until)
         if saved:
             raise KeyboardInterrupt
 
-    monkeypatch.setattr(long_rally, "save_snapshot", save_and_count)
+    monkeypatch.setattr(snapshot.Checkpoints, "save", save_and_count)
     monkeypatch.setattr(EpisodeLoop, "run", run_then_interrupt)
     return saved
 
@@ -57,9 +57,16 @@ def uninterrupted(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.parametrize("stale", [False, True], ids=["fresh-folder", "over-another-run"])
 def test_a_resumed_rally_ends_as_the_uninterrupted_one(
-    uninterrupted, tmp_path, monkeypatch, capsys
+    uninterrupted, tmp_path, monkeypatch, capsys, stale
 ):
+    if stale:  # another seed's checkpoint in the folder: a run without --resume starts over
+        with monkeypatch.context() as patch:
+            _interrupt_after_first_checkpoint(patch)
+            with pytest.raises(SystemExit):
+                _run(tmp_path, "--seed", "3")
+        assert (tmp_path / "checkpoint" / "state.pkl").is_file()
     with monkeypatch.context() as patch:
         saved = _interrupt_after_first_checkpoint(patch)
         with pytest.raises(SystemExit) as ended:

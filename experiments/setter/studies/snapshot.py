@@ -1,9 +1,9 @@
 """An episode under way saved between two ticks, and loaded to continue it exactly (issue 38).
 
-:func:`save_snapshot` pickles a running episode (a
+:meth:`Checkpoints.save` pickles a running episode (a
 :class:`~experiments.setter.rally_episode.RallyRun`: the setter with its solvers' warm starts,
 the belief with its random generator, the world with MuJoCo's model and data, the log so far)
-into a folder; :func:`load_snapshot` gives it back, and the episode goes on as if it had never
+into a folder; :meth:`Checkpoints.load` gives it back, and the episode goes on as if it had never
 stopped. The pickle (:class:`SnapshotPickler`) is the episode's own objects, with four
 exceptions:
 
@@ -34,6 +34,7 @@ from __future__ import annotations
 import hashlib
 import io
 import pickle
+import shutil
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -173,53 +174,99 @@ def shared_objects(models: SetterModels) -> dict[str, Any]:
     return {"robot": models.robot, "collision_model": models.collision_model}
 
 
-def save_snapshot(
-    folder: Path, run: RallyRun, identity: dict[str, Any], models: SetterModels,
-    notes: dict[str, Any] | None = None,
-) -> Path:  # fmt: skip
-    """Write ``run`` (between two ticks) into ``folder``: the new log rows' chunk, then
-    ``state.pkl`` atomically (the previous snapshot stays valid until it is replaced); the
-    older chunks are kept, as the log's rows before them. ``identity``: what names the run
-    (plain data), checked by :func:`load_snapshot`; ``notes``: plain data kept in the header
-    (:func:`read_header`), not checked. Returns ``state.pkl``'s path."""
-    log, k = run.log, run.loop.k
-    if log.record_conditions:
-        raise CheckpointError("a snapshot needs record_conditions=False (its rows come late)")
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / ".gitignore").write_text("*\n")  # a snapshot is never committed
-    chunks = _chunks(folder, k)
-    first = chunks[-1][1] if chunks else 0
-    if k > first:
+class Checkpoints:
+    """The checkpoints of one run in ``folder``: ``identity`` (plain data) names the run and
+    is checked on load, ``models`` are the shared objects (:func:`shared_objects`).
+
+    :meth:`save` writes the log rows since the last save as a chunk, then ``state.pkl``
+    atomically (until it is replaced, the previous checkpoint stays valid); :meth:`load` gives
+    the last one back; :meth:`clear` starts over. The chunks a checkpoint reads are the ones its
+    run wrote (known in memory since the start or the load, never guessed from the folder)."""
+
+    def __init__(self, folder: Path, identity: dict[str, Any], models: SetterModels) -> None:
+        self.folder, self.identity, self.models = folder, identity, models
+        self.path = folder / "state.pkl"
+        self._chunks: list[tuple[int, int, str]] = []
+
+    @property
+    def exists(self) -> bool:
+        """Whether a checkpoint is there to load."""
+        return self.path.is_file()
+
+    def clear(self) -> None:
+        """Start over: whatever the folder holds is removed."""
+        shutil.rmtree(self.folder, ignore_errors=True)
+        self._chunks = []
+
+    def save(self, run: RallyRun, notes: dict[str, Any] | None = None) -> Path:
+        """Write ``run`` (between two ticks); ``notes``: plain data kept in the header
+        (:func:`read_header`), not checked. Returns ``state.pkl``'s path."""
+        log, k, folder = run.log, run.loop.k, self.folder
+        if log.record_conditions:
+            raise CheckpointError("a checkpoint needs record_conditions=False (its rows come late)")
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / ".gitignore").write_text("*\n")  # a checkpoint is never committed
+        first = self._chunks[-1][1] if self._chunks else 0
+        if k > first:
+            buffer = io.BytesIO()
+            columns_now = {name: array[first:k] for name, array in log.arrays.items()}
+            np.savez(buffer, **columns_now)  # type: ignore[arg-type]  # numpy's stub: **kwargs
+            name = f"rows_{first:09d}_{k:09d}.npz"
+            write_bytes_atomically(folder / name, buffer.getvalue())
+            self._chunks.append((first, k, name))
+        columns = {
+            name: (array.shape, array.dtype.str, array[k].copy() if k < len(array) else None)
+            for name, array in log.arrays.items()
+        }
+        header = {"format": FORMAT, "identity": self.identity, "code": code_hash(), "ticks": k,
+                  "chunks": list(self._chunks), "columns": columns,
+                  "notes": dict(notes or {})}  # fmt: skip
         buffer = io.BytesIO()
-        columns_now = {name: array[first:k] for name, array in log.arrays.items()}
-        np.savez(buffer, **columns_now)  # type: ignore[arg-type]  # numpy's stub: **kwargs
-        name = f"rows_{first:09d}_{k:09d}.npz"
-        write_bytes_atomically(folder / name, buffer.getvalue())
-        chunks.append((first, k, name))
-    columns = {
-        name: (array.shape, array.dtype.str, array[k].copy() if k < len(array) else None)
-        for name, array in log.arrays.items()
-    }
-    header = {"format": FORMAT, "identity": identity, "code": code_hash(), "ticks": k,
-              "chunks": chunks, "columns": columns, "notes": dict(notes or {})}  # fmt: skip
-    buffer = io.BytesIO()
-    buffer.write(MAGIC)
-    pickle.dump(header, buffer, protocol=pickle.HIGHEST_PROTOCOL)
-    SnapshotPickler(buffer, shared_objects(models), log.arrays).dump(run)
-    return write_bytes_atomically(folder / "state.pkl", buffer.getvalue())
+        buffer.write(MAGIC)
+        pickle.dump(header, buffer, protocol=pickle.HIGHEST_PROTOCOL)
+        SnapshotPickler(buffer, shared_objects(self.models), log.arrays).dump(run)
+        return write_bytes_atomically(self.path, buffer.getvalue())
 
+    def load(self) -> tuple[RallyRun, dict[str, Any]]:
+        """The run saved last, to be continued, and its notes; chunks no checkpoint reads (a
+        save cut short) are removed.
 
-def _chunks(folder: Path, ticks: int) -> list[tuple[int, int, str]]:
-    """The chunks of the snapshot in ``folder`` that tile its rows before tick ``ticks``."""
-    path = folder / "state.pkl"
-    if not path.is_file():
-        return []
-    header = read_header(path)
-    return [chunk for chunk in header["chunks"] if chunk[1] <= ticks]
+        Raises :class:`~experiments.setter.errors.CheckpointError` (one line: the file and the
+        fix) if it is not a checkpoint, is cut short, was written for another ``identity`` or
+        by other code (:func:`code_hash`), or its chunks are missing or damaged."""
+        path = self.path
+        header = read_header(path)
+        if header["identity"] != self.identity:
+            theirs, ours = header["identity"], self.identity
+            differ = sorted(k for k in {*theirs, *ours} if theirs.get(k) != ours.get(k))
+            shown = ", ".join(f"{k} {theirs.get(k)!r} (now {ours.get(k)!r})" for k in differ)
+            raise CheckpointError(f"{path} is another run's ({shown}); delete it or run it again")
+        if header["code"] != code_hash():
+            raise CheckpointError(
+                f"{path} was written by other code (hash {header['code']}, now {code_hash()}): "
+                "it would not continue exactly; delete it and start again"
+            )
+        rows = _rows(self.folder, header)
+        try:
+            with path.open("rb") as stream:
+                stream.read(len(MAGIC))
+                pickle.load(stream)  # the header
+                run = SnapshotUnpickler(stream, shared_objects(self.models), rows).load()
+        except (OSError, EOFError, pickle.UnpicklingError, ValueError, TypeError,
+                AttributeError, ImportError) as error:  # fmt: skip
+            raise CheckpointError(f"{path} cannot be loaded ({error}); delete it") from None
+        if not isinstance(run, RallyRun) or run.loop.k != header["ticks"]:
+            raise CheckpointError(f"{path} does not hold a rally episode; delete it")
+        self._chunks = [tuple(chunk) for chunk in header["chunks"]]
+        kept = {name for _, _, name in self._chunks}
+        for orphan in self.folder.glob("rows_*.npz"):
+            if orphan.name not in kept:
+                orphan.unlink()
+        return run, dict(header.get("notes") or {})
 
 
 def read_header(path: Path) -> dict[str, Any]:
-    """The header of the snapshot ``path`` (CheckpointError: not a snapshot, or cut short)."""
+    """The header of the checkpoint ``path`` (CheckpointError: not one, or cut short)."""
     try:
         with path.open("rb") as stream:
             if stream.read(len(MAGIC)) != MAGIC:
@@ -230,38 +277,6 @@ def read_header(path: Path) -> dict[str, Any]:
     if not isinstance(header, dict) or header.get("format") != FORMAT:
         raise CheckpointError(f"{path} is not an episode snapshot of format {FORMAT}; delete it")
     return header
-
-
-def load_snapshot(folder: Path, identity: dict[str, Any], models: SetterModels) -> RallyRun:
-    """The run saved in ``folder`` by :func:`save_snapshot`, to be continued.
-
-    Raises :class:`~experiments.setter.errors.CheckpointError` (one line: the file and the fix)
-    if it is not a snapshot, is cut short, was written for another ``identity`` or by other
-    code (:func:`code_hash`), or its chunks are missing or damaged."""
-    path = folder / "state.pkl"
-    header = read_header(path)
-    if header["identity"] != identity:
-        theirs, ours = header["identity"], identity
-        differ = sorted(k for k in {*theirs, *ours} if theirs.get(k) != ours.get(k))
-        shown = ", ".join(f"{k} {theirs.get(k)!r} (now {ours.get(k)!r})" for k in differ)
-        raise CheckpointError(f"{path} is another run's ({shown}); delete it or run it again")
-    if header["code"] != code_hash():
-        raise CheckpointError(
-            f"{path} was written by other code (hash {header['code']}, now {code_hash()}): it "
-            "would not continue exactly; delete it and start again"
-        )
-    rows = _rows(folder, header)
-    try:
-        with path.open("rb") as stream:
-            stream.read(len(MAGIC))
-            pickle.load(stream)  # the header
-            run = SnapshotUnpickler(stream, shared_objects(models), rows).load()
-    except (OSError, EOFError, pickle.UnpicklingError, ValueError, TypeError, AttributeError,
-            ImportError) as error:  # fmt: skip
-        raise CheckpointError(f"{path} cannot be loaded ({error}); delete it") from None
-    if not isinstance(run, RallyRun) or run.loop.k != header["ticks"]:
-        raise CheckpointError(f"{path} does not hold a rally episode; delete it")
-    return run
 
 
 def _rows(folder: Path, header: dict[str, Any]) -> dict[str, np.ndarray]:
