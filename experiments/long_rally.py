@@ -122,6 +122,8 @@ def run_rally(args: argparse.Namespace, models: SetterModels) -> tuple[RallyRun,
                     checkpoints.save(run, notes)
                     saved = loop.k
         except KeyboardInterrupt:
+            if bar is not None:
+                bar.close()  # before the line, which stays the last one
             number = came[0] if came else signal.SIGINT
             kept = (f"the checkpoint at {saved * dt:g} s is kept in {checkpoints.folder}; "
                     "--resume continues from it") if saved else "no checkpoint yet"  # fmt: skip
