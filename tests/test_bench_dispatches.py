@@ -59,29 +59,40 @@ def _per_tick(counts: Counter[str]) -> dict[str, float]:
     return {name: count / TICKS for name, count in counts.items()}
 
 
+#: What a tick with collision pairs near asks Pinocchio (coal's distances; stage 4 of
+#: docs' compiled tick): nothing else, and nothing on a quiet tick.
+COLLISION_CALLS = {"updateGeometryPlacements", "computeDistance"}
+
+
 @pytest.mark.parametrize(
-    ("make", "entries", "pinocchio"),
-    [
-        (readme_loop, README, {"difference": 1.0, "getFrameJacobian": 1.0}),
-        (reach_loop, REACH, {"difference": 1.0, "getFrameJacobian": 1.0}),
-    ],
-    ids=["readme", "panda_reach"],
+    ("make", "entries"), [(readme_loop, README), (reach_loop, REACH)], ids=["readme", "panda_reach"]
 )
-def test_a_single_panda_tick_dispatches_each_entry_once(make, entries, pinocchio):
+def test_a_single_panda_tick_dispatches_each_entry_once_and_calls_no_pinocchio(make, entries):
     counts = per_tick(make(), warm=5, ticks=TICKS)
     assert _per_tick(counts.dispatches) == dict.fromkeys(sorted(entries), 1.0)
-    assert _per_tick(counts.pinocchio) == pinocchio
+    assert counts.pinocchio == Counter()  # the kinematics are Configuration.update's
 
 
-def test_a_quiet_setter_tick_dispatches_each_entry_once():
-    counts = per_tick(setter_loop(), warm=5, ticks=TICKS)
-    dispatched = _per_tick(counts.dispatches)
-    live = dispatched.pop("wbc.constraints.kernels.broad_phase", 0.0)
+def test_a_quiet_setter_tick_dispatches_each_entry_once_and_calls_no_pinocchio():
+    loop = setter_loop()
+    for _ in range(5):
+        loop.step()
+    dispatched: Counter[str] = Counter()
+    quiet = 0
+    for _ in range(TICKS):
+        _, counts = count_calls(loop.tick)
+        loop.step()
+        dispatched.update(counts.dispatches)
+        if "wbc.constraints.kernels.broad_phase" in counts.dispatches:
+            assert set(counts.pinocchio) <= COLLISION_CALLS, counts.pinocchio
+        else:
+            quiet += 1
+            assert counts.pinocchio == Counter(), counts.pinocchio
+    assert quiet > 0
+    per = _per_tick(dispatched)
+    live = per.pop("wbc.constraints.kernels.broad_phase", 0.0)
     assert live <= 1.0  # the ticks with pairs that may have come near: one more call
-    assert dispatched == dict.fromkeys(sorted(QUIET_SETTER), 1.0)
-    pinocchio = _per_tick(counts.pinocchio)
-    assert pinocchio.pop("getFrameJacobian") == 2.0 and pinocchio.pop("difference") == 1.0
-    assert set(pinocchio) <= {"updateGeometryPlacements", "computeDistance"}  # live ticks
+    assert per == dict.fromkeys(sorted(QUIET_SETTER), 1.0)
 
 
 #: Run in a fresh process: other tests compile other signatures into the same dispatchers.

@@ -1,5 +1,5 @@
-"""The pieces of CollisionAvoidance's tick: the in-place view of the geometry placements, each
-joint's Jacobian columns, and the compiled broad phase against NumPy."""
+"""The pieces of CollisionAvoidance's tick: the in-place view of the geometry placements and the
+compiled broad phase against NumPy."""
 
 from __future__ import annotations
 
@@ -12,35 +12,14 @@ from robots.collision import setter_collision_model
 from tests.helpers import random_configuration
 from wbc import Configuration
 from wbc.constraints import CollisionAvoidance, bounding_spheres, bounding_volumes
-from wbc.constraints.geometry import joint_supports
 from wbc.constraints.kernels import broad_phase, damper_rows
+from wbc.kinematics import joint_supports
 from wbc.placements import placement_copy
 
 
 @pytest.fixture(scope="module")
 def setter_model(dual_panda):
     return setter_collision_model(dual_panda)
-
-
-def test_joint_supports_are_the_nonzero_columns_of_each_joint_jacobian(dual_panda):
-    humanoid = pin.buildSampleModelHumanoidRandom()  # a free flyer: joints of nv 6 too
-    bounds = -np.ones(humanoid.nq), np.ones(humanoid.nq)
-    cases = [
-        (dual_panda.model, dual_panda.q_home),
-        (humanoid, pin.randomConfiguration(humanoid, *bounds)),
-    ]
-    for robot_model, q in cases:
-        data = robot_model.createData()
-        pin.computeJointJacobians(robot_model, data, q)
-        support = joint_supports(robot_model)
-        assert support.shape == (robot_model.njoints, robot_model.nv) and not support[0].any()
-        for joint in range(1, robot_model.njoints):
-            jacobian = pin.getJointJacobian(robot_model, data, joint, pin.ReferenceFrame.WORLD)
-            nonzero = np.abs(jacobian).max(axis=0) > 0.0
-            assert not (nonzero & ~support[joint]).any()
-            np.testing.assert_array_equal(
-                np.where(support[joint], data.J, 0.0), jacobian, err_msg=str(joint)
-            )
 
 
 def _box_gaps(homogeneous, centres, half_extents, boxes, points):

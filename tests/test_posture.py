@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from tests.helpers import (
@@ -32,6 +33,22 @@ def test_report_form(dual_panda, rng):
     np.testing.assert_allclose(
         task.compute_desired_velocity(config), 10.0 * (target - q), atol=1e-12
     )
+
+
+@pytest.mark.parametrize("name", ["dual_panda (vector joints)", "humanoid (a free flyer)"])
+def test_the_error_is_pinocchios_difference_bit_for_bit(dual_panda, rng, name):
+    """On vector joints the task subtracts (no Pinocchio call), elsewhere it asks Pinocchio:
+    either way the error is ``pinocchio.difference(q, q_d)``."""
+    model = dual_panda.model if name.startswith("dual") else pin.buildSampleModelHumanoidRandom()
+    bounds = -np.ones(model.nq), np.ones(model.nq)
+    config = Configuration(model, pin.randomConfiguration(model, *bounds))
+    task = PostureTask(config)
+    for _ in range(5):
+        config.update(pin.randomConfiguration(model, *bounds))
+        task.set_target(pin.randomConfiguration(model, *bounds))
+        np.testing.assert_array_equal(
+            task.compute_error(config), pin.difference(model, config.q, task.target_q)
+        )
 
 
 def test_rejects_wrong_size(dual_panda):

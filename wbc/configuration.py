@@ -2,8 +2,9 @@
 
 A :class:`Configuration` owns a Pinocchio ``Data``. :meth:`Configuration.update` runs forward
 kinematics, the joint Jacobians and the frame placements once; tasks then only *read* frame
-placements and frame Jacobians from it. Frame Jacobians are computed on first request and cached
-until the next :meth:`update`, so two tasks that need the same frame share the work.
+placements and the joints' world Jacobian from it (no Pinocchio call in a control tick): a frame
+Jacobian is :func:`~wbc.kinematics.frame_jacobian` of the joints' Jacobian, in the tasks'
+compiled rows, or once per update and frame through :meth:`Configuration.get_frame_jacobian`.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .arguments import checked_arguments
 from .exceptions import InvalidArgumentError, UnknownNameError
+from .kinematics import frame_jacobian, joint_supports
 from .placements import placement_copy, placement_view, rotation_of
 from .validation import as_finite_vector, finite_vector
 
@@ -47,6 +49,12 @@ class Configuration:
         self._frame_rows = self._view
         self._frame_ids = {frame.name: index for index, frame in enumerate(model.frames)}
         self._jacobians: dict[int, NDArray[np.float64]] = {}
+        #: (6, nv) view of ``data.J`` (Pinocchio gives (6,) for nv = 1), read-only.
+        self._joint_jacobians = self._data.J.reshape(6, model.nv)
+        self._joint_jacobians.setflags(write=False)
+        self._supports = joint_supports(model)
+        self._supports.setflags(write=False)
+        self._parent_joints = [frame.parentJoint for frame in model.frames]
         self._q = np.zeros(model.nq)
         self._revision = 0
         self.update(pin.neutral(model) if q is None else q)
@@ -66,6 +74,19 @@ class Configuration:
             rows = self._frame_rows = placement_copy(self._data.oMf)
             rows.setflags(write=False)
         return rows
+
+    @property
+    def joint_jacobians(self) -> NDArray[np.float64]:
+        """Every joint's motion axis in the WORLD frame, ``data.J`` (6, nv) with rows
+        ``[v; w]`` (the linear part at the world's origin): a read-only view that follows every
+        :meth:`update` (:mod:`wbc.kinematics`)."""
+        return self._joint_jacobians
+
+    def frame_support(self, frame: str | int) -> NDArray[np.bool_]:
+        """The velocity columns (nv,) bool on which ``frame``'s Jacobian may be nonzero (its
+        parent joint's supporting joints'), read-only."""
+        frame_id = frame if isinstance(frame, int) else self.get_frame_id(frame)
+        return self._supports[self._parent_joints[frame_id]]
 
     def get_frame_position(self, frame: str | int) -> NDArray[np.float64]:
         """Origin of ``frame`` in the world, shape ``(3,)`` (m): a read-only view, valid until
@@ -137,9 +158,10 @@ class Configuration:
         frame_id = frame if isinstance(frame, int) else self.get_frame_id(frame)
         jacobian = self._jacobians.get(frame_id)
         if jacobian is None:
-            jacobian = pin.getFrameJacobian(
-                self.model, self._data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-            )
+            jacobian = frame_jacobian(
+                self._joint_jacobians, self.frame_placements[frame_id],
+                self._supports[self._parent_joints[frame_id]],
+            )  # fmt: skip
             jacobian.setflags(write=False)
             self._jacobians[frame_id] = jacobian
         return jacobian

@@ -38,11 +38,11 @@ from numpy.typing import NDArray
 from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError, ModelMismatchError
+from ..kinematics import joint_supports
 from ..placements import placement_copy, placement_view
 from ..validation import as_positive
 from .geometry import (
     GeometryPair,
-    joint_supports,
     pair_bounds,
     pair_model,
     resolve_margins,

@@ -227,18 +227,6 @@ def pair_bounds(
     return PairBounds(centres, half_extents, first, second, reach)
 
 
-def joint_supports(model: pin.Model) -> NDArray[np.bool_]:
-    """``(njoints, nv)``: the velocity columns of each joint's Jacobian (its supporting joints';
-    none for the universe), i.e. where ``getJointJacobian`` may be nonzero."""
-    support = np.zeros((model.njoints, model.nv), dtype=bool)
-    for joint in range(1, model.njoints):
-        for parent in model.supports[joint]:
-            if parent > 0:
-                first = model.joints[parent].idx_v
-                support[joint, first : first + model.joints[parent].nv] = True
-    return support
-
-
 def convex_geometry_model(geometry_model: pin.GeometryModel) -> pin.GeometryModel:
     """A copy of ``geometry_model`` with every BVH mesh replaced by its convex hull.
 

@@ -77,6 +77,7 @@ class FrameTask(CompiledTask):
     ) -> None:
         super().__init__(gain, name, config.model, weight)
         self.frame_id = config.get_frame_id(frame)
+        self._support = config.frame_support(self.frame_id)
         self.frame = frame
         self.set_target(config.data.oMf[self.frame_id] if target is None else target)
 
@@ -103,6 +104,6 @@ class FrameTask(CompiledTask):
         """:func:`~wbc.tasks.kernels.frame_terms`: the Jacobian (6, nv) and the error,
         feed-forward and desired velocity (3, 6)."""
         return frame_terms(
-            config.frame_placements[self.frame_id], config.get_frame_jacobian(self.frame_id),
+            config.frame_placements[self.frame_id], config.joint_jacobians, self._support,
             self._target_rotation, self._target_translation, self._velocity, self.gain,
         )  # fmt: skip

@@ -4,7 +4,9 @@ Each ``*_terms`` function returns a task's Jacobian and its ``terms`` (3, m): th
 the feed-forward (row 1) and the desired velocity ``gain * error + feedforward`` (row 2). The
 task's ``compute_rows`` (the tick) and its ``compute_error`` / ``compute_jacobian`` /
 ``compute_feedforward`` read the same call. Placements are rows (12,) of :mod:`wbc.placements`
-(``R[i, j]`` at ``3 j + i``, then ``p``); frame Jacobians are world-aligned ``[J_v; J_w]``.
+(``R[i, j]`` at ``3 j + i``, then ``p``); frame Jacobians are world-aligned ``[J_v; J_w]``,
+computed here from the joints' WORLD Jacobian ``data.J`` (6, nv) and the frame's support
+columns (nv,) bool (:func:`~wbc.kinematics.frame_jacobian`): no Pinocchio call.
 """
 
 from __future__ import annotations
@@ -13,10 +15,12 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from ..kinematics import frame_jacobian
 from .rotations import log3, log3_jacobian
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
+Support = NDArray[np.bool_]
 
 
 @njit(cache=True)
@@ -73,13 +77,25 @@ def gained_terms(error: Vector, feedforward: Vector, gain: float) -> Matrix:
 
 
 @njit(cache=True)
-def position_terms(target: Vector, position: Vector, velocity: Vector, gain: float) -> Matrix:
+def point_terms(target: Vector, position: Vector, velocity: Vector, gain: float) -> Matrix:
     """A point's terms (3, 3): error ``p_d - p`` (m), feed-forward ``v_d`` (m/s), desired
     velocity; ``target`` p_d, ``position`` p and ``velocity`` v_d (3,), world axes."""
     error = np.empty(3)
     for i in range(3):
         error[i] = target[i] - position[i]
     return gained_terms(error, velocity, gain)
+
+
+@njit(cache=True)
+def position_terms(
+    placement: Vector, joint_jacobians: Matrix, support: Support, target: Vector,
+    velocity: Vector, gain: float,
+) -> tuple[Matrix, Matrix]:  # fmt: skip
+    """A frame origin's rows: Jacobian ``J_v`` (3, nv) and :func:`point_terms` (3, 3) of the
+    frame at ``placement`` (12,) (``joint_jacobians`` (6, nv) and ``support`` (nv,): the
+    module's), its target ``p_d`` and velocity ``v_d`` (3,)."""
+    jacobian = frame_jacobian(joint_jacobians, placement, support)[:3].copy()
+    return jacobian, point_terms(target, placement[9:], velocity, gain)
 
 
 @njit(cache=True)
@@ -100,32 +116,34 @@ def rotation_terms(
 
 @njit(cache=True)
 def orientation_terms(
-    placement: Vector, angular_jacobian: Matrix, target: Matrix, angular_velocity: Vector,
-    gain: float,
+    placement: Vector, joint_jacobians: Matrix, support: Support, target: Matrix,
+    angular_velocity: Vector, gain: float,
 ) -> tuple[Matrix, Matrix]:  # fmt: skip
-    """:func:`rotation_terms` of the frame at ``placement`` (12,)."""
+    """:func:`rotation_terms` of the frame at ``placement`` (12,) (``joint_jacobians`` (6, nv)
+    and ``support`` (nv,): the module's)."""
     rotation = rotation_of_placement(placement)
-    return rotation_terms(rotation, angular_jacobian, target, angular_velocity, gain)
+    angular = frame_jacobian(joint_jacobians, placement, support)[3:]
+    return rotation_terms(rotation, angular, target, angular_velocity, gain)
 
 
 @njit(cache=True)
 def frame_terms(
-    placement: Vector, frame_jacobian: Matrix, target_rotation: Matrix,
+    placement: Vector, joint_jacobians: Matrix, support: Support, target_rotation: Matrix,
     target_translation: Vector, velocity: Vector, gain: float,
 ) -> tuple[Matrix, Matrix]:  # fmt: skip
     """A frame's pose rows: Jacobian ``[J_v; Jlog3 J_w]`` (6, nv) and terms (3, 6), the
-    :func:`position_terms` then the :func:`rotation_terms`; ``velocity`` ``[v_d; w_d]`` (6,)."""
-    position = position_terms(target_translation, placement[9:], velocity[:3], gain)
+    :func:`point_terms` then the :func:`rotation_terms`; ``velocity`` ``[v_d; w_d]`` (6,)
+    (``joint_jacobians`` (6, nv) and ``support`` (nv,): the module's)."""
+    world = frame_jacobian(joint_jacobians, placement, support)
+    position = point_terms(target_translation, placement[9:], velocity[:3], gain)
     rotation = rotation_of_placement(placement)
-    angular, turn = rotation_terms(
-        rotation, frame_jacobian[3:], target_rotation, velocity[3:], gain
-    )
-    nv = frame_jacobian.shape[1]
+    angular, turn = rotation_terms(rotation, world[3:], target_rotation, velocity[3:], gain)
+    nv = world.shape[1]
     jacobian = np.empty((6, nv))
     terms = np.empty((3, 6))
     for i in range(3):
         for c in range(nv):
-            jacobian[i, c] = frame_jacobian[i, c]
+            jacobian[i, c] = world[i, c]
             jacobian[3 + i, c] = angular[i, c]
         for j in range(3):
             terms[i, j] = position[i, j]
@@ -135,13 +153,16 @@ def frame_terms(
 
 @njit(cache=True)
 def relative_pose_terms(
-    placement_1: Vector, placement_2: Vector, target_rotation: Matrix,
-    target_translation: Vector, jacobian_1: Matrix, jacobian_2: Matrix, gain: float,
+    placement_1: Vector, placement_2: Vector, joint_jacobians: Matrix, support_1: Support,
+    support_2: Support, target_rotation: Matrix, target_translation: Vector, gain: float,
 ) -> tuple[Matrix, Matrix]:  # fmt: skip
     """Frame 1's placement in frame 2 against its target ``(R_d12, p_d12)``: Jacobian (6, nv)
     ``[R_2^T (J_v1 - J_v2 + [o]_x J_w2) ; Jlog3(M) R_2^T (J_w1 - J_w2)]`` and terms (3, 6) with
     error ``[p_d12 - R_2^T o ; log3(M)]``, ``o = p_1 - p_2``, ``M = R_d12 (R_2^T R_1)^T``, and a
-    zero feed-forward (frame 2's axes; the frames' world Jacobians ``jacobian_1/2`` (6, nv))."""
+    zero feed-forward (frame 2's axes; the frames' world Jacobians ``J_1/2`` (6, nv) from
+    ``joint_jacobians`` and their supports, as in the module)."""
+    jacobian_1 = frame_jacobian(joint_jacobians, placement_1, support_1)
+    jacobian_2 = frame_jacobian(joint_jacobians, placement_2, support_2)
     offset = np.empty(3)  # o = p_1 - p_2, world
     for i in range(3):
         offset[i] = placement_1[9 + i] - placement_2[9 + i]
@@ -188,14 +209,16 @@ def relative_pose_terms(
 
 @njit(cache=True)
 def normal_terms(
-    selection: Matrix, error_map: Matrix, placement: Vector, angular_jacobian: Matrix,
-    target_normal: Vector, angular_velocity: Vector, gain: float,
+    selection: Matrix, error_map: Matrix, placement: Vector, joint_jacobians: Matrix,
+    support: Support, target_normal: Vector, angular_velocity: Vector, gain: float,
 ) -> tuple[Matrix, Matrix]:  # fmt: skip
     """An axis' alignment rows: Jacobian ``S R^T J_w`` (k, nv) and terms (3, k) with error
     ``E R^T n_d`` and feed-forward ``S R^T w_d``: ``selection`` S and ``error_map`` E (k, 3), the
-    frame's placement (12,) and world angular Jacobian (3, nv), the target normal ``n_d`` and
-    its angular velocity ``w_d`` (3,), world axes."""
+    frame's placement (12,) (its angular Jacobian from ``joint_jacobians`` and ``support``, as
+    in the module), the target normal ``n_d`` and its angular velocity ``w_d`` (3,), world
+    axes."""
     rotation = rotation_of_placement(placement)
+    angular_jacobian = frame_jacobian(joint_jacobians, placement, support)[3:]
     jacobian = combine_rows(combine_rows(selection, rotation.T), angular_jacobian)
     error = map_rotated(error_map, rotation, target_normal)
     feedforward = map_rotated(selection, rotation, angular_velocity)

@@ -54,6 +54,7 @@ class NormalTask(CompiledTask):
     ) -> None:
         super().__init__(gain, name, config.model, weight)
         self.frame_id = config.get_frame_id(frame)
+        self._support = config.frame_support(self.frame_id)
         self.frame = frame
         self.axis = unit_vector(axis, "axis")
         # (axis, first, second) is right-handed; for the x axis the rows are local y and z.
@@ -96,6 +97,6 @@ class NormalTask(CompiledTask):
         feed-forward and desired velocity (3, 2)."""
         return normal_terms(
             self.selection, self._error_map, config.frame_placements[self.frame_id],
-            config.get_frame_jacobian(self.frame_id)[3:], self._target_normal,
+            config.joint_jacobians, self._support, self._target_normal,
             self._feedforward_angular_velocity, self.gain,
         )  # fmt: skip

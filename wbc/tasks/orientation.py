@@ -71,6 +71,7 @@ class OrientationTask(CompiledTask):
     ) -> None:
         super().__init__(gain, name, config.model, weight)
         self.frame_id = config.get_frame_id(frame)
+        self._support = config.frame_support(self.frame_id)
         self.frame = frame
         rotation = config.data.oMf[self.frame_id].rotation if target is None else target
         self._target = as_rotation(rotation, "target")
@@ -101,6 +102,6 @@ class OrientationTask(CompiledTask):
         """:func:`~wbc.tasks.kernels.orientation_terms`: the Jacobian (3, nv) and the error,
         feed-forward and desired velocity (3, 3)."""
         return orientation_terms(
-            config.frame_placements[self.frame_id], config.get_frame_jacobian(self.frame_id)[3:],
+            config.frame_placements[self.frame_id], config.joint_jacobians, self._support,
             self._target, self._angular_velocity, self.gain,
         )  # fmt: skip

@@ -33,6 +33,7 @@ class PositionTask(CompiledTask):
     ) -> None:
         super().__init__(gain, name, config.model, weight)
         self.frame_id = config.get_frame_id(frame)
+        self._support = config.frame_support(self.frame_id)
         self.frame = frame
         self.target_position = np.array(config.data.oMf[self.frame_id].translation)
         self.feedforward_velocity = np.zeros(3)
@@ -49,9 +50,9 @@ class PositionTask(CompiledTask):
         return config.get_frame_position(self.frame_id).copy()
 
     def terms(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``J_v`` (3, nv) (the configuration's, shared) and
-        :func:`~wbc.tasks.kernels.position_terms` (3, 3): error, feed-forward, desired."""
-        return config.get_frame_jacobian(self.frame_id)[:3], position_terms(
-            self.target_position, config.get_frame_position(self.frame_id),
-            self.feedforward_velocity, self.gain,
+        """:func:`~wbc.tasks.kernels.position_terms`: ``J_v`` (3, nv) and the error,
+        feed-forward and desired velocity (3, 3)."""
+        return position_terms(
+            config.frame_placements[self.frame_id], config.joint_jacobians, self._support,
+            self.target_position, self.feedforward_velocity, self.gain,
         )  # fmt: skip

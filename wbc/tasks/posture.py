@@ -41,6 +41,9 @@ class PostureTask(Task):
         self._identity = np.eye(config.nv)
         self._identity.setflags(write=False)
         self._nq = config.nq
+        #: Every joint a vector space (``nq == nv``: revolute, prismatic, ...): the error is
+        #: ``q_d - q``, as ``pinocchio.difference`` gives it there; else Pinocchio's.
+        self._vector = config.nq == config.nv
         self.target_q = np.array(config.q)
 
     def set_target(self, q: ArrayLike) -> None:
@@ -48,7 +51,10 @@ class PostureTask(Task):
         self.target_q = as_finite_vector(q, self._nq, "target q")
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
-        """``q_d - q`` on the configuration manifold, shape ``(nv,)``."""
+        """``q_d - q`` on the configuration manifold, shape ``(nv,)``: the difference of the
+        vectors when every joint is a vector space, else ``pinocchio.difference``."""
+        if self._vector:
+            return np.subtract(self.target_q, config.q)
         return np.asarray(pin.difference(config.model, config.q, self.target_q))
 
     def compute_desired_velocity(self, config: Configuration) -> NDArray[np.float64]:

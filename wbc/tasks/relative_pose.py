@@ -65,6 +65,10 @@ class RelativePoseTask(CompiledTask):
             raise InvalidArgumentError("frame and reference_frame must differ")
         self.frame = frame
         self.reference_frame = reference_frame
+        self._supports = (
+            config.frame_support(self.frame_id),
+            config.frame_support(self.reference_frame_id),
+        )
         self.set_target(pin.SE3.Identity() if target is None else target)
 
     def set_target(self, target: pin.SE3) -> None:
@@ -90,7 +94,6 @@ class RelativePoseTask(CompiledTask):
         placements = config.frame_placements
         return relative_pose_terms(
             placements[self.frame_id], placements[self.reference_frame_id],
-            self._target_rotation, self._target_translation,
-            config.get_frame_jacobian(self.frame_id),
-            config.get_frame_jacobian(self.reference_frame_id), self.gain,
+            config.joint_jacobians, self._supports[0], self._supports[1],
+            self._target_rotation, self._target_translation, self.gain,
         )  # fmt: skip
