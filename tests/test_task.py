@@ -10,14 +10,17 @@ import pytest
 from examples.user_tasks import UserOrientationTask, UserPositionTask
 from tests.helpers import random_configuration
 from wbc import (
+    ComTask,
     Configuration,
     Controller,
+    DampingTask,
     FrameTask,
     InvalidArgumentError,
     NormalTask,
     OrientationTask,
     PositionTask,
     PostureTask,
+    RelativePoseTask,
     Task,
 )
 
@@ -299,3 +302,38 @@ def test_an_override_the_compiled_rows_would_ignore_is_refused_when_built(dual_p
     task = ElsewhereWithErrorPositionTask(config, dual_panda.paddle_frame, gain=1.0)
     np.testing.assert_allclose(task.compute_rows(config)[1], [-0.1, -0.1, -0.1], atol=1e-12)
     PlainSubclassPositionTask(config, dual_panda.paddle_frame)  # overrides nothing: fine
+
+
+def _built_in_tasks(config):
+    """Every built-in task on the dual Panda, with a call that changes each of its numbers."""
+    left, right = "left_panda_hand_tcp", "right_panda_hand_tcp"
+    turn = pin.SE3(pin.exp3(np.array([0.1, -0.2, 0.3])), np.array([0.01, 0.02, -0.03]))
+    return [
+        (PositionTask(config, left), lambda task: task.set_target([0.3, 0.1, 0.5], [1, 2, 3])),
+        (OrientationTask(config, left), lambda task: task.set_target(turn.rotation, [1, 0, 2])),
+        (FrameTask(config, left), lambda task: task.set_target(turn, np.arange(6.0))),
+        (RelativePoseTask(config, left, right), lambda task: task.set_target(turn)),
+        (NormalTask(config, left), lambda task: task.set_target([0, 0.6, 0.8], [0.1, 0, 0])),
+        (PostureTask(config), lambda task: task.set_target(np.full(config.nq, 0.2))),
+        (DampingTask(config), lambda task: None),
+        (ComTask(config), lambda task: task.set_target([0.1, 0.2, 0.3], [0.0, 0.5, 0.0])),
+    ]
+
+
+def test_each_built_in_task_writes_its_numbers_in_place_in_its_parameter_block(dual_panda):
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    for task, change in _built_in_tasks(config):
+        block = task.parameters
+        before = block.copy()
+        rows_before = task.compute_rows(config)[1].copy()
+        change(task)
+        task.gain = 3.5
+        weights = np.linspace(0.5, 2.0, task.dimension)
+        task.weight = weights
+        assert task.parameters is block, task.name  # the same array, written in place
+        assert block[0] == 3.5 and (block[1 : 1 + task.dimension] == weights).all(), task.name
+        assert task.gain == 3.5
+        changed = not np.array_equal(block[1 + task.dimension :], before[1 + task.dimension :])
+        assert changed or isinstance(task, DampingTask), task.name
+        if not isinstance(task, DampingTask):  # the rows follow the block
+            assert not np.array_equal(task.compute_rows(config)[1], rows_before), task.name

@@ -10,10 +10,10 @@ from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
-from .task import Task
+from .task import BuiltInTask
 
 
-class ComTask(Task):
+class ComTask(BuiltInTask):
     """Move the robot's centre of mass ``c`` to a target point (3 rows, world axes).
 
     ::
@@ -53,6 +53,7 @@ class ComTask(Task):
         name: str = "com",
         weight: ArrayLike = 1.0,
     ) -> None:
+        self.allocate_block(3, target=3, velocity=3)
         super().__init__(gain, name, config.model, weight)
         mass = float(sum(inertia.mass for inertia in config.model.inertias))
         if not mass > 0.0:
@@ -63,18 +64,38 @@ class ComTask(Task):
         self.mass = mass
         self._cache: tuple[Configuration | None, int, NDArray[np.float64], NDArray[np.float64]]
         self._cache = (None, -1, np.zeros(3), np.zeros((3, config.nv)))
-        self.target_position = (
+        self._target = self.field("target")
+        self._velocity = self.field("velocity")
+        self._target[:] = (
             self.compute_com(config) if target is None else as_finite_vector(target, 3, "target")
         )
-        self.feedforward_velocity = np.zeros(3)
 
     def set_target(self, position: ArrayLike, velocity: ArrayLike | None = None) -> None:
         """Target CoM ``c_d`` (3,), m, world, and its velocity ``v_d`` (3,), m/s (zero if
         omitted)."""
-        self.target_position = as_finite_vector(position, 3, "position")
-        self.feedforward_velocity = (
-            np.zeros(3) if velocity is None else as_finite_vector(velocity, 3, "velocity")
-        )
+        self._target[:] = as_finite_vector(position, 3, "position")
+        if velocity is None:
+            self._velocity[:] = 0.0
+        else:
+            self._velocity[:] = as_finite_vector(velocity, 3, "velocity")
+
+    @property
+    def target_position(self) -> NDArray[np.float64]:
+        """Target CoM ``c_d`` (3,), m, world (a copy; set it or use :meth:`set_target`)."""
+        return self._target.copy()
+
+    @target_position.setter
+    def target_position(self, position: ArrayLike) -> None:
+        self._target[:] = as_finite_vector(position, 3, "target_position")
+
+    @property
+    def feedforward_velocity(self) -> NDArray[np.float64]:
+        """The target's velocity ``v_d`` (3,), m/s (a copy)."""
+        return self._velocity.copy()
+
+    @feedforward_velocity.setter
+    def feedforward_velocity(self, velocity: ArrayLike) -> None:
+        self._velocity[:] = as_finite_vector(velocity, 3, "feedforward_velocity")
 
     def compute_com(self, config: Configuration) -> NDArray[np.float64]:
         """The centre of mass in the world, shape ``(3,)`` (m; a copy)."""
@@ -82,15 +103,15 @@ class ComTask(Task):
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``c_d - c``, shape ``(3,)`` (m)."""
-        return self.target_position - self._com(config)[0]
+        return self._target - self._com(config)[0]
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """``J_com``, shape ``(3, nv)`` (shared until the next update: do not modify)."""
         return self._com(config)[1]
 
     def compute_feedforward(self, config: Configuration) -> NDArray[np.float64]:
-        """``v_d``, shape ``(3,)`` (m/s)."""
-        return self.feedforward_velocity
+        """``v_d``, shape ``(3,)`` (m/s; a copy)."""
+        return self._velocity.copy()
 
     def _com(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(c, J_com)`` at ``config``, computed once per configuration update."""

@@ -7,10 +7,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..arguments import checked_arguments
 from ..configuration import Configuration
-from .task import Task
+from .task import BuiltInTask
 
 
-class DampingTask(Task):
+class DampingTask(BuiltInTask):
     """Ask for zero joint velocity: ``J = I`` (nv, nv), error 0, desired velocity 0.
 
     As the last level of a stack it picks, among the velocities that serve every higher level
@@ -40,6 +40,7 @@ class DampingTask(Task):
         self, config: Configuration, name: str = "damping", weight: ArrayLike = 1.0
     ) -> None:
         self.dimension = config.nv
+        self.allocate_block(config.nv)
         super().__init__(0.0, name, None, weight)
         self._identity = np.eye(config.nv)
         self._identity.setflags(write=False)

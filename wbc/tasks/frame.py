@@ -75,7 +75,11 @@ class FrameTask(CompiledTask):
         name: str = "frame",
         weight: ArrayLike = 1.0,
     ) -> None:
+        self.allocate_block(6, rotation=9, translation=3, velocity=6)
         super().__init__(gain, name, config.model, weight)
+        self._target_rotation = self.field("rotation").reshape(3, 3)  # a view: row by row
+        self._target_translation = self.field("translation")
+        self._velocity = self.field("velocity")
         self.frame_id = config.get_frame_id(frame)
         self._support = config.frame_support(self.frame_id)
         self.frame = frame
@@ -85,11 +89,12 @@ class FrameTask(CompiledTask):
         """Desired placement (``pin.SE3``, world) and its velocity ``[v_d; w_d]`` (6,), m/s and
         rad/s in world axes (zero if omitted)."""
         placement = as_se3(target)
-        self._target_rotation = np.array(placement.rotation)
-        self._target_translation = np.array(placement.translation)
-        self._velocity = (
-            np.zeros(6) if velocity is None else as_finite_vector(velocity, 6, "velocity")
-        )
+        self._target_rotation[:] = placement.rotation
+        self._target_translation[:] = placement.translation
+        if velocity is None:
+            self._velocity[:] = 0.0
+        else:
+            self._velocity[:] = as_finite_vector(velocity, 6, "velocity")
 
     @property
     def target(self) -> pin.SE3:
@@ -105,5 +110,6 @@ class FrameTask(CompiledTask):
         feed-forward and desired velocity (3, 6)."""
         return frame_terms(
             config.frame_placements[self.frame_id], config.joint_jacobians, self._support,
-            self._target_rotation, self._target_translation, self._velocity, self.gain,
+            self._target_rotation, self._target_translation, self._velocity,
+            self.parameters[self.GAIN],
         )  # fmt: skip

@@ -52,6 +52,7 @@ class NormalTask(CompiledTask):
         name: str = "normal",
         weight: ArrayLike = 1.0,
     ) -> None:
+        self.allocate_block(2, normal=3, angular_velocity=3, selection=6, error_map=6)
         super().__init__(gain, name, config.model, weight)
         self.frame_id = config.get_frame_id(frame)
         self._support = config.frame_support(self.frame_id)
@@ -61,22 +62,26 @@ class NormalTask(CompiledTask):
         helper = np.eye(3)[int(np.argmin(np.abs(self.axis)))]
         first = helper - np.dot(helper, self.axis) * self.axis
         first /= np.linalg.norm(first)
-        self.selection = np.vstack([first, np.cross(self.axis, first)])
+        self.selection = self.field("selection").reshape(2, 3)  # views of the block
+        self._error_map = self.field("error_map").reshape(2, 3)
+        self._target_normal = self.field("normal")
+        self._feedforward_angular_velocity = self.field("angular_velocity")
+        self.selection[:] = np.vstack([first, np.cross(self.axis, first)])
         # R^T (n x n_d) = axis x (R^T n_d), as n = R axis: the error is a fixed map of R^T n_d.
-        self._error_map = self.selection @ pin.skew(self.axis)
-        self._target_normal = self.compute_normal(config)
-        self._feedforward_angular_velocity = np.zeros(3)
+        self._error_map[:] = self.selection @ pin.skew(self.axis)
+        self._target_normal[:] = self.compute_normal(config)
 
     def set_target(self, normal: ArrayLike, angular_velocity: ArrayLike | None = None) -> None:
         """Desired normal ``n_d`` (world, normalised here) and its angular velocity ``w_d``
         (rad/s, world; zero if omitted)."""
         unit = unit_vector(normal, "normal")
-        self._feedforward_angular_velocity = (
-            np.zeros(3)
-            if angular_velocity is None
-            else as_finite_vector(angular_velocity, 3, "angular_velocity")
-        )
-        self._target_normal = unit
+        if angular_velocity is None:
+            self._feedforward_angular_velocity[:] = 0.0
+        else:
+            self._feedforward_angular_velocity[:] = as_finite_vector(
+                angular_velocity, 3, "angular_velocity"
+            )
+        self._target_normal[:] = unit
 
     @property
     def target_normal(self) -> NDArray[np.float64]:
@@ -98,5 +103,5 @@ class NormalTask(CompiledTask):
         return normal_terms(
             self.selection, self._error_map, config.frame_placements[self.frame_id],
             config.joint_jacobians, self._support, self._target_normal,
-            self._feedforward_angular_velocity, self.gain,
+            self._feedforward_angular_velocity, self.parameters[self.GAIN],
         )  # fmt: skip

@@ -69,25 +69,26 @@ class OrientationTask(CompiledTask):
         name: str = "orientation",
         weight: ArrayLike = 1.0,
     ) -> None:
+        self.allocate_block(3, rotation=9, angular_velocity=3)
         super().__init__(gain, name, config.model, weight)
         self.frame_id = config.get_frame_id(frame)
         self._support = config.frame_support(self.frame_id)
         self.frame = frame
-        rotation = config.data.oMf[self.frame_id].rotation if target is None else target
-        self._target = as_rotation(rotation, "target")
-        self._angular_velocity = np.zeros(3)
+        rotation = config.get_frame_rotation(self.frame_id) if target is None else target
+        self._target = self.field("rotation").reshape(3, 3)  # a view: R_d row by row
+        self._angular_velocity = self.field("angular_velocity")
+        self._target[:] = as_rotation(rotation, "target")
 
     def set_target(self, rotation: ArrayLike, angular_velocity: ArrayLike | None = None) -> None:
         """Desired rotation (3, 3) in the world and its angular velocity ``w_d`` (3,), rad/s in
         world axes (zero if omitted). A ``pin.SE3`` gives its rotation."""
         if isinstance(rotation, pin.SE3):
             rotation = rotation.rotation
-        self._target = as_rotation(rotation, "rotation")
-        self._angular_velocity = (
-            np.zeros(3)
-            if angular_velocity is None
-            else as_finite_vector(angular_velocity, 3, "angular_velocity")
-        )
+        self._target[:] = as_rotation(rotation, "rotation")
+        if angular_velocity is None:
+            self._angular_velocity[:] = 0.0
+        else:
+            self._angular_velocity[:] = as_finite_vector(angular_velocity, 3, "angular_velocity")
 
     @property
     def target(self) -> NDArray[np.float64]:
@@ -103,5 +104,5 @@ class OrientationTask(CompiledTask):
         feed-forward and desired velocity (3, 3)."""
         return orientation_terms(
             config.frame_placements[self.frame_id], config.joint_jacobians, self._support,
-            self._target, self._angular_velocity, self.gain,
+            self._target, self._angular_velocity, self.parameters[self.GAIN],
         )  # fmt: skip

@@ -31,19 +31,40 @@ class PositionTask(CompiledTask):
         name: str = "position",
         weight: ArrayLike = 1.0,
     ) -> None:
+        self.allocate_block(3, target=3, velocity=3)
         super().__init__(gain, name, config.model, weight)
         self.frame_id = config.get_frame_id(frame)
         self._support = config.frame_support(self.frame_id)
         self.frame = frame
-        self.target_position = np.array(config.data.oMf[self.frame_id].translation)
-        self.feedforward_velocity = np.zeros(3)
+        self._target = self.field("target")
+        self._velocity = self.field("velocity")
+        self._target[:] = config.get_frame_position(self.frame_id)
 
     def set_target(self, position: ArrayLike, velocity: ArrayLike | None = None) -> None:
         """Target point ``p_d`` (m, world) and its velocity ``v_d`` (m/s, world; zero if omitted)."""
-        self.target_position = as_finite_vector(position, 3, "position")
-        self.feedforward_velocity = (
-            np.zeros(3) if velocity is None else as_finite_vector(velocity, 3, "velocity")
-        )
+        self._target[:] = as_finite_vector(position, 3, "position")
+        if velocity is None:
+            self._velocity[:] = 0.0
+        else:
+            self._velocity[:] = as_finite_vector(velocity, 3, "velocity")
+
+    @property
+    def target_position(self) -> NDArray[np.float64]:
+        """Target point ``p_d`` (3,), m, world (a copy; set it or use :meth:`set_target`)."""
+        return self._target.copy()
+
+    @target_position.setter
+    def target_position(self, position: ArrayLike) -> None:
+        self._target[:] = as_finite_vector(position, 3, "target_position")
+
+    @property
+    def feedforward_velocity(self) -> NDArray[np.float64]:
+        """The target's velocity ``v_d`` (3,), m/s, world (a copy)."""
+        return self._velocity.copy()
+
+    @feedforward_velocity.setter
+    def feedforward_velocity(self, velocity: ArrayLike) -> None:
+        self._velocity[:] = as_finite_vector(velocity, 3, "feedforward_velocity")
 
     def compute_position(self, config: Configuration) -> NDArray[np.float64]:
         """The frame's origin in the world, shape ``(3,)`` (m)."""
@@ -54,5 +75,5 @@ class PositionTask(CompiledTask):
         feed-forward and desired velocity (3, 3)."""
         return position_terms(
             config.frame_placements[self.frame_id], config.joint_jacobians, self._support,
-            self.target_position, self.feedforward_velocity, self.gain,
+            self._target, self._velocity, self.parameters[self.GAIN],
         )  # fmt: skip

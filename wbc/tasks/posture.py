@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -9,10 +11,10 @@ from numpy.typing import ArrayLike, NDArray
 from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..validation import as_finite_vector, as_positive
-from .task import Task
+from .task import BuiltInTask
 
 
-class PostureTask(Task):
+class PostureTask(BuiltInTask):
     """``q_dot = gain * (q_d - q)``: ``e = difference(q, q_d)`` (nv,), ``J = I`` (nv, nv).
 
     The gradient flow of ``C = 1/2 ||q_d - q||^2``. The target defaults to the configuration at
@@ -36,26 +38,48 @@ class PostureTask(Task):
         max_speed: float | None = None,
     ) -> None:
         self.dimension = config.nv
+        self.allocate_block(config.nv, target=config.nq, max_speed=1)
         super().__init__(gain, name, config.model, weight)
-        self.max_speed = None if max_speed is None else as_positive(max_speed, "max_speed")
+        self.max_speed = max_speed
         self._identity = np.eye(config.nv)
         self._identity.setflags(write=False)
         self._nq = config.nq
         #: Every joint a vector space (``nq == nv``: revolute, prismatic, ...): the error is
         #: ``q_d - q``, as ``pinocchio.difference`` gives it there; else Pinocchio's.
         self._vector = config.nq == config.nv
-        self.target_q = np.array(config.q)
+        self._target = self.field("target")
+        self._target[:] = config.q
 
     def set_target(self, q: ArrayLike) -> None:
         """Reference configuration, shape ``(nq,)``."""
-        self.target_q = as_finite_vector(q, self._nq, "target q")
+        self._target[:] = as_finite_vector(q, self._nq, "target q")
+
+    @property
+    def target_q(self) -> NDArray[np.float64]:
+        """Reference configuration ``q_d`` (nq,) (a copy; set it or use :meth:`set_target`)."""
+        return self._target.copy()
+
+    @target_q.setter
+    def target_q(self, q: ArrayLike) -> None:
+        self.set_target(q)
+
+    @property
+    def max_speed(self) -> float | None:
+        """The correction's bound in its fastest joint (rad/s), None: no bound (the block holds
+        ``inf`` then)."""
+        speed = float(self.field("max_speed")[0])
+        return None if speed == math.inf else speed
+
+    @max_speed.setter
+    def max_speed(self, speed: float | None) -> None:
+        self.field("max_speed")[0] = math.inf if speed is None else as_positive(speed, "max_speed")
 
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``q_d - q`` on the configuration manifold, shape ``(nv,)``: the difference of the
         vectors when every joint is a vector space, else ``pinocchio.difference``."""
         if self._vector:
-            return np.subtract(self.target_q, config.q)
-        return np.asarray(pin.difference(config.model, config.q, self.target_q))
+            return np.subtract(self._target, config.q)
+        return np.asarray(pin.difference(config.model, config.q, self._target))
 
     def compute_desired_velocity(self, config: Configuration) -> NDArray[np.float64]:
         """The correction ``gain * (q_d - q)``, scaled down to ``max_speed`` in its fastest

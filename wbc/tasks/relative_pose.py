@@ -58,7 +58,10 @@ class RelativePoseTask(CompiledTask):
         name: str = "relative_pose",
         weight: ArrayLike = 1.0,
     ) -> None:
+        self.allocate_block(6, rotation=9, translation=3)
         super().__init__(gain, name, config.model, weight)
+        self._target_rotation = self.field("rotation").reshape(3, 3)  # a view: row by row
+        self._target_translation = self.field("translation")
         self.frame_id = config.get_frame_id(frame)
         self.reference_frame_id = config.get_frame_id(reference_frame)
         if self.frame_id == self.reference_frame_id:
@@ -74,8 +77,8 @@ class RelativePoseTask(CompiledTask):
     def set_target(self, target: pin.SE3) -> None:
         """Desired placement of ``frame`` in ``reference_frame``."""
         placement = as_se3(target)
-        self._target_rotation = np.array(placement.rotation)
-        self._target_translation = np.array(placement.translation)
+        self._target_rotation[:] = placement.rotation
+        self._target_translation[:] = placement.translation
 
     @property
     def target(self) -> pin.SE3:
@@ -95,5 +98,5 @@ class RelativePoseTask(CompiledTask):
         return relative_pose_terms(
             placements[self.frame_id], placements[self.reference_frame_id],
             config.joint_jacobians, self._supports[0], self._supports[1],
-            self._target_rotation, self._target_translation, self.gain,
+            self._target_rotation, self._target_translation, self.parameters[self.GAIN],
         )  # fmt: skip

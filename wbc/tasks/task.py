@@ -142,6 +142,47 @@ class Task(ABC):
         return f"{type(self).__name__}(name={self.name!r}, gain={self.gain})"
 
 
+class BuiltInTask(Task):
+    """Base of the library's tasks: their numbers in one parameter block, written in place.
+
+    :attr:`parameters` (float64) holds the gain, one weight per row, then the task's own
+    fields (its target, feed-forward, constants) one after the other; :attr:`gain`,
+    :attr:`~Task.weight` and each task's ``set_target`` and properties write into it, never
+    rebinding a new array, so compiled code reads a task's current numbers from the block. A
+    subclass calls :meth:`allocate_block` before ``super().__init__``.
+    """
+
+    #: Offsets of the block's first fields (the task's own fields follow: :meth:`field`).
+    GAIN, WEIGHTS = 0, 1
+
+    def allocate_block(self, dimension: int, **sizes: int) -> None:
+        """The block: the gain, ``dimension`` weights, then ``sizes`` (field name: length)."""
+        self.parameters: NDArray[np.float64] = np.zeros(1 + dimension + sum(sizes.values()))
+        self._fields: dict[str, NDArray[np.float64]] = {}
+        offset = 1 + dimension
+        for name, size in sizes.items():
+            self._fields[name] = self.parameters[offset : offset + size]
+            offset += size
+
+    def field(self, name: str) -> NDArray[np.float64]:
+        """The block's field ``name``: a writable view of :attr:`parameters`."""
+        return self._fields[name]
+
+    @property
+    def gain(self) -> float:
+        """Error feedback gain (1/s), >= 0 (the block's first entry)."""
+        return float(self.parameters[self.GAIN])
+
+    @gain.setter
+    def gain(self, value: float) -> None:
+        self.parameters[self.GAIN] = as_nonnegative(value, "gain")
+
+    @Task.weight.setter  # type: ignore[attr-defined]
+    def weight(self, value: ArrayLike) -> None:
+        Task.weight.fset(self, value)  # type: ignore[attr-defined]
+        self.parameters[self.WEIGHTS : self.WEIGHTS + self.dimension] = self._weight
+
+
 #: What the rows of a subclass of a built-in task come from (``Task.compute_rows`` and the
 #: methods it calls, or ``terms``): a subclass that overrides one of them is honoured.
 ROW_METHODS = frozenset(
@@ -152,7 +193,7 @@ ROW_METHODS = frozenset(
 )  # fmt: skip
 
 
-class CompiledTask(Task):
+class CompiledTask(BuiltInTask):
     """Base of the built-in tasks whose rows come from one compiled call, :meth:`terms`.
 
     ``terms(config)`` returns the Jacobian ``(dimension, nv)`` and an array ``(3, dimension)``:
