@@ -24,27 +24,16 @@ from wbc.validation import finite_vector
 TICKS = 10
 ROOT = Path(__file__).resolve().parent.parent
 
-#: The limits' table and the solver tail in one compiled call: the box, the start point, the
-#: band gate, every level's descent, the norms and the command's finite check (before it:
-#: motion_box, start_point, gate_step, descend and finite_vector, five dispatches).
+#: The whole tick in one compiled call: the tasks' rows from the slot table, the limits' table,
+#: the start point, the band gate, every level's descent, the norms and the command's finite
+#: check (before it: each task's rows, all_finite, motion_box, start_point, gate_step, descend
+#: and finite_vector, a dispatch each).
 TAIL = {"wbc.solver.tick.solve_tick"}
-#: The compiled entries a quiet tick dispatches, each once.
-QUIET_SETTER = TAIL | {
-    "wbc.constraints.kernels.moved_pairs",
-    "wbc.tasks.kernels.normal_terms",
-    "wbc.tasks.kernels.position_terms",
-    "wbc.tasks.kernels.relative_pose_terms",
-    "wbc.validation.all_finite",
-}
-README = TAIL | {
-    "wbc.tasks.kernels.frame_terms",
-    "wbc.validation.all_finite",
-}
-REACH = TAIL | {
-    "wbc.tasks.kernels.orientation_terms",
-    "wbc.tasks.kernels.position_terms",
-    "wbc.validation.all_finite",
-}
+#: The compiled entries a quiet tick dispatches, each once: the collision rows' moved pairs
+#: (stage 4 of the compiled tick) and the tick.
+QUIET_SETTER = TAIL | {"wbc.constraints.kernels.moved_pairs"}
+README = TAIL
+REACH = TAIL
 
 
 def test_the_counter_sees_every_dispatch_from_python_and_none_from_compiled_code():

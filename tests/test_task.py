@@ -15,6 +15,7 @@ from wbc import (
     Controller,
     DampingTask,
     FrameTask,
+    IgnoredOverrideError,
     InvalidArgumentError,
     NormalTask,
     OrientationTask,
@@ -294,7 +295,7 @@ class ElsewhereWithErrorPositionTask(ElsewherePositionTask):
 def test_an_override_the_compiled_rows_would_ignore_is_refused_when_built(dual_panda):
     config = Configuration(dual_panda.model, dual_panda.q_home)
     with pytest.raises(
-        InvalidArgumentError,
+        IgnoredOverrideError,
         match=r"ElsewherePositionTask overrides compute_position of PositionTask, which its rows "
         r"never call",
     ):

@@ -12,6 +12,7 @@ from .constraints import CollisionAvoidance, InequalityConstraint
 from .controller import SOLVERS, Controller, Fallback, TickResult, TickTimings, VelocityController
 from .exceptions import (
     ArgumentError,
+    IgnoredOverrideError,
     InvalidArgumentError,
     ModelMismatchError,
     NonFiniteTaskError,
@@ -72,6 +73,7 @@ __all__ = [
     "DampingTask",
     "Fallback",
     "FrameTask",
+    "IgnoredOverrideError",
     "InequalityConstraint",
     "InvalidArgumentError",
     "KinematicLimits",

@@ -82,6 +82,12 @@ class Configuration:
         :meth:`update` (:mod:`wbc.kinematics`)."""
         return self._joint_jacobians
 
+    @property
+    def joint_supports(self) -> NDArray[np.bool_]:
+        """Each joint's velocity columns (njoints, nv) bool, read-only
+        (:func:`~wbc.kinematics.joint_supports`)."""
+        return self._supports
+
     def frame_support(self, frame: str | int) -> NDArray[np.bool_]:
         """The velocity columns (nv,) bool on which ``frame``'s Jacobian may be nonzero (its
         parent joint's supporting joints'), read-only."""

@@ -3,11 +3,14 @@
 One tick (:meth:`Controller.compute_velocity`), each step in its own module:
 
 1. the caller has run :meth:`Configuration.update` (the kinematics, once);
-2. the tasks' Jacobians and desired velocities are stacked per level (:mod:`wbc.stack`);
+2. the stack's Python pre-pass (:meth:`~wbc.stack.StackAssembly.prepare`): the rows of the
+   tasks that are Python's (a user's task, a subclass of a built-in one), the tasks' parameter
+   blocks gathered, the constraints' rows;
 3. the limits' Python pre-pass fills the rows of its table that are Python's (a user's limit,
    non-vector joints: :class:`~wbc.limits.LimitTable`);
-4. in one compiled call, the limits' table is evaluated into the box and the levels are solved
-   in priority order (:mod:`wbc.solver`);
+4. in one compiled call, the built-in tasks' rows are assembled into the levels
+   (:mod:`wbc.tasks.slots`), the limits' table is evaluated into the box and the levels are
+   solved in priority order (:mod:`wbc.solver`);
 5. the command is made safe and remembered (:class:`~wbc.limits.CommandHistory`), and
    returned with its diagnostics as a :class:`TickResult`.
 """
@@ -248,7 +251,10 @@ class Controller:
         if config.model is not self.model:
             raise InvalidArgumentError("config is a configuration of another model")
         start = time.perf_counter()
-        problem = self._assembly.assemble(config, dt)
+        if self._qp is None:
+            problem = self._assembly.assemble(config, dt)
+        else:
+            problem = self._assembly.prepare(config, dt)  # the rows: in the compiled call
         assembled = time.perf_counter()
         bounds = None
         if self._qp is not None:
@@ -279,10 +285,17 @@ class Controller:
         if self._qp is None or bounds is None:
             return solve_nullspace_stacked(problem, self.damping)
         limits = self._limit_table.kernel_arguments(config, dt, self.history)
-        if self._gate is None:
-            return self._qp.solve_stacked(problem, bounds, limits=limits)
-        state, bands = self._gate.prepare(len(problem.layout))
-        return self._qp.solve_gated(problem, bounds, state, bands, self._gate.band, dt, limits)
+        assembly = self._assembly.kernel_arguments(config)
+        try:
+            if self._gate is None:
+                return self._qp.solve_stacked(problem, bounds, limits=limits, assembly=assembly)
+            state, bands = self._gate.prepare(len(problem.layout))
+            return self._qp.solve_gated(
+                problem, bounds, state, bands, self._gate.band, dt, limits, assembly
+            )
+        except InvalidArgumentError:  # a non-finite row: say which task or constraint
+            self._assembly.check(problem)
+            raise
 
     def _command(
         self, solution: LexicographicResult, bounds: Box | None

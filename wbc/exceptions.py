@@ -85,6 +85,14 @@ class TaskShapeError(InvalidArgumentError):
     """
 
 
+class IgnoredOverrideError(InvalidArgumentError):
+    """A subclass of a built-in task overrides a helper that its rows never call (they come
+    from one compiled call): the override would be ignored, so the task is refused when built.
+
+    The message names the class, the methods and what to override instead.
+    """
+
+
 class NonFiniteTaskError(InvalidArgumentError):
     """A task's desired velocity or Jacobian turned NaN or infinite during a run.
 

@@ -3,10 +3,9 @@ assembled once per tick."""
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,7 +17,9 @@ from .exceptions import InvalidArgumentError, ModelMismatchError, TaskShapeError
 from .solver import LevelLayout, StackedLevels
 from .stack_checks import check_rows, name_non_finite
 from .tasks.rows import TaskRows
+from .tasks.slots import SlotTable, assemble_rows
 from .tasks.task import Task, as_weight
+from .validation import upper_rows_valid
 
 #: What a level may hold: tasks, some rows of a task, or inequality constraints.
 StackItem = Task | TaskRows | InequalityConstraint
@@ -131,22 +132,14 @@ def check_task(task: Task, config: Configuration) -> None:
             )
 
 
-class _Slot(NamedTuple):
-    """One stack item in the assembly, in the order of the stacked rows: the task evaluated,
-    which of its rows are kept (None: all), whether its outputs are shared with other slots."""
-
-    task: Task
-    rows: NDArray[np.intp] | None
-    shared: bool
-    jacobian_shape: tuple[int, int]
-    target_shape: tuple[int]
-
-
 class StackAssembly:
     """The levels' rows in one stacked array per tick: every task evaluated once.
 
-    A task met more than once (several ``TaskRows`` of one parent, or the same task in two
-    levels) is evaluated once per tick and its rows copied.
+    The tasks are a slot table (:class:`~wbc.tasks.slots.SlotTable`): the built-in tasks'
+    rows come from one compiled kernel (:func:`~wbc.tasks.slots.assemble_rows`, run inside the
+    solver's compiled tick by the controller, or alone by :meth:`assemble`); a prepared task's
+    rows from the pre-pass (:meth:`prepare`). A task met more than once (several ``TaskRows``
+    of one parent, or the same task in two levels) is evaluated once per tick.
     """
 
     def __init__(self, levels: Sequence[Level], config: Configuration) -> None:
@@ -157,16 +150,13 @@ class StackAssembly:
         )
         self.names = tuple(level.name for level in self.levels)
         self.rows = self.layout.rows
-
-        def source(item: Task | TaskRows) -> Task:
-            return item.task if isinstance(item, TaskRows) else item
-
-        task_items = [
-            [item for item in level.tasks if isinstance(item, (Task, TaskRows))]
+        items: list[tuple[Task, NDArray[np.intp] | None]] = [
+            (item.task, item.rows) if isinstance(item, TaskRows) else (item, None)
             for level in self.levels
+            for item in level.tasks
+            if isinstance(item, (Task, TaskRows))
         ]
-        unique = {id(source(item)): source(item) for items in task_items for item in items}
-        for task in unique.values():
+        for task in {id(task): task for task, _ in items}.values():
             check_task(task, config)
         self.constraints = tuple(level.constraints for level in self.levels)
         for constraints in self.constraints:
@@ -174,82 +164,79 @@ class StackAssembly:
                 check_constraint(constraint, config)
         self.has_constraints = any(self.constraints)
         self._layouts: dict[tuple[int, ...], LevelLayout] = {}
-        uses = Counter(id(source(item)) for items in task_items for item in items)
-        self._slots = []
-        for items in task_items:
-            for item in items:
-                task = source(item)
-                rows = item.rows if isinstance(item, TaskRows) else None
-                self._slots.append(
-                    _Slot(
-                        task, rows, uses[id(task)] > 1, (task.dimension, self.nv),
-                        (task.dimension,),
-                    )
-                )  # fmt: skip
+        self.slots = SlotTable(items, config)
+        #: Each stack item's task name and row count, in the order of the rows (for messages).
+        self._row_names = [
+            (task.name, task.dimension if rows is None else rows.shape[0]) for task, rows in items
+        ]
+        self._prepared = [
+            (task, first, first + task.dimension, (task.dimension, self.nv), (task.dimension,))
+            for task, first in self.slots.prepared
+        ]
+
+    def prepare(self, config: Configuration, dt: float) -> StackedLevels:
+        """The pre-pass at ``config`` for a step of ``dt`` s: every prepared task's rows, the
+        parameters gathered and the constraints' rows. The levels returned hold the
+        constraints' rows and arrays for the tasks' rows, which :func:`assemble_rows` fills
+        (with :meth:`kernel_arguments`; then :meth:`check` if it found a non-finite value)."""
+        slots = self.slots
+        for task, first, end, jacobian_shape, target_shape in self._prepared:
+            outputs = task.compute_rows(config)
+            if (
+                type(outputs) is not tuple
+                or len(outputs) != 2
+                or getattr(outputs[0], "shape", None) != jacobian_shape
+                or getattr(outputs[1], "shape", None) != target_shape
+            ):  # the common case checked inline; the error names the method and shapes
+                check_rows(task, outputs, config, jacobian_shape, target_shape)
+            slots.jacobians[first:end] = outputs[0]
+            slots.velocities[first:end] = outputs[1]
+        slots.gather()
+        A = np.empty((self.rows, self.nv))
+        b = np.empty(self.rows)
+        if not self.has_constraints:
+            return StackedLevels.filled(A, b, self.layout)
+        C, d, counts = self._inequalities(config, dt)
+        layout = self._layouts.get(counts)
+        if layout is None:
+            layout = self._layouts[counts] = LevelLayout(
+                self.layout.row_counts, self.layout.names, counts
+            )
+        return StackedLevels.filled(A, b, layout, C, d)
+
+    def kernel_arguments(self, config: Configuration) -> tuple[Any, ...]:
+        """The arguments of :func:`~wbc.tasks.slots.assemble_rows` but ``A`` and ``b``, at
+        ``config`` (after :meth:`prepare`)."""
+        slots = self.slots
+        return (
+            slots.table, slots.row_map, slots.parameters, config.frame_placements,
+            config.joint_jacobians, config.joint_supports, config.q, slots.jacobians,
+            slots.velocities,
+        )  # fmt: skip
 
     def assemble(self, config: Configuration, dt: float) -> StackedLevels:
         """Every task's Jacobian and desired velocity and every constraint's rows at ``config``
-        for a step of ``dt`` seconds, stacked and validated."""
-        jacobians: list[NDArray[np.float64]] = []
-        targets: list[NDArray[np.float64]] = []
-        weights: list[tuple[int, int, float | NDArray[np.float64], NDArray[np.intp] | None]] = []
-        row = 0
-        shared: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-        for task, rows, is_shared, jacobian_shape, target_shape in self._slots:
-            outputs = shared.get(id(task)) if is_shared else None
-            if outputs is None:
-                outputs = task.compute_rows(config)
-                if (
-                    type(outputs) is not tuple
-                    or len(outputs) != 2
-                    or getattr(outputs[0], "shape", None) != jacobian_shape
-                    or getattr(outputs[1], "shape", None) != target_shape
-                ):  # the common case checked inline; the error names the method and shapes
-                    check_rows(task, outputs, config, jacobian_shape, target_shape)
-                if is_shared:
-                    shared[id(task)] = outputs
-            jacobian, target = outputs
-            if rows is None:
-                jacobians.append(jacobian)
-                targets.append(target)
-                end = row + target_shape[0]
-            else:
-                jacobians.append(jacobian[rows])
-                targets.append(target[rows])
-                end = row + rows.shape[0]
-            weight = task.row_weight
-            if weight is not None:
-                weights.append((row, end, weight, rows))
-            row = end
-        # One copy per stack (into C-ordered float64 arrays, whatever the tasks' layouts).
-        jacobian_stack = np.empty((self.rows, self.nv))
-        target_stack = np.empty(self.rows)
-        if jacobians:
-            np.concatenate(jacobians, out=jacobian_stack)
-            np.concatenate(targets, out=target_stack)
-        for start, end, weight, rows in weights:
-            if isinstance(weight, float):
-                target_stack[start:end] *= weight
-                jacobian_stack[start:end] *= weight
-                continue
-            scale = weight if rows is None else weight[rows]
-            target_stack[start:end] *= scale
-            jacobian_stack[start:end] *= scale[:, None]
-        try:
-            if not self.has_constraints:
-                return StackedLevels.assembled(jacobian_stack, target_stack, self.layout)
-            C, d, counts = self._inequalities(config, dt)
-            layout = self._layouts.get(counts)
-            if layout is None:
-                layout = self._layouts[counts] = LevelLayout(
-                    self.layout.row_counts, self.layout.names, counts
-                )
-            return StackedLevels.assembled(jacobian_stack, target_stack, layout, C, d)
-        except InvalidArgumentError:  # a non-finite value: say which task or constraint
-            slots = [(slot.task.name, slot.target_shape[0] if slot.rows is None
-                      else slot.rows.shape[0]) for slot in self._slots]  # fmt: skip
-            name_non_finite(slots, self.layout, jacobian_stack, target_stack)
-            raise
+        for a step of ``dt`` seconds, stacked and validated (the pre-pass and the assembly
+        kernel, outside the solver's tick: the null-space method)."""
+        problem = self.prepare(config, dt)
+        slots = self.slots
+        finite = assemble_rows(
+            slots.table, slots.row_map, slots.parameters, config.frame_placements,
+            config.joint_jacobians, config.joint_supports, config.q, slots.jacobians,
+            slots.velocities, problem.A, problem.b,
+        )  # fmt: skip
+        if not finite or (
+            problem.layout.inequality_rows and not upper_rows_valid(problem.C, problem.d)
+        ):
+            self.check(problem)
+        return problem
+
+    def check(self, problem: StackedLevels) -> None:
+        """Raise for a non-finite value of ``problem``, naming the task (or the level of a
+        constraint's row): :class:`~wbc.exceptions.NonFiniteTaskError` or
+        :class:`~wbc.exceptions.InvalidArgumentError`."""
+        name_non_finite(self._row_names, self.layout, problem.A, problem.b)
+        problem.check_values()
 
     def _inequalities(
         self, config: Configuration, dt: float

@@ -38,6 +38,7 @@ class TickCall(NamedTuple):
     (the tick's record and command first) and the buffers they come from."""
 
     stack: tuple[Any, ...]
+    assembly: tuple[Any, ...]
     box: tuple[NDArray[np.float64], NDArray[np.float64]]
     limits: tuple[Any, ...]
     tolerances: tuple[Any, ...]
@@ -76,7 +77,7 @@ class HandedBack:
         level the descent could not solve by the backend (or by least squares when nothing
         bounds it), the call resumed after it; when a level fails, the later ones are not
         attempted; ``shares``: the compiled calls' ``(first, last, share)`` so far."""
-        stack, kernel_box, limits, tolerances, gate, memory, buffers = call
+        stack, assembly, kernel_box, limits, tolerances, gate, memory, buffers = call
         box = Box(*kernel_box)
         record, command = memory[0], memory[1]
         n = problem.n
@@ -133,7 +134,7 @@ class HandedBack:
             if compiled and slot < levels:
                 start = time.perf_counter()
                 code, reached, held_count, identity, _ = solve_tick(
-                    stack, kernel_box, limits, tolerances, buffers.kernel_held,
+                    stack, assembly, kernel_box, limits, tolerances, buffers.kernel_held,
                     buffers.kernel_outputs, gate, memory, slot, x,
                     buffers.identity if basis is None else basis, basis is None, held_count,
                     True,
@@ -150,7 +151,7 @@ class HandedBack:
                 basis = _basis_before(buffers, record, slot, identity)
         # every level done here (or a level failed): the norms, the record and the finite check
         code, _, _, _, _ = solve_tick(
-            stack, kernel_box, limits, tolerances, buffers.kernel_held, buffers.kernel_outputs,
+            stack, assembly, kernel_box, limits, tolerances, buffers.kernel_held, buffers.kernel_outputs,
             gate, memory, levels, x,
             buffers.identity, True, held_count, True,
         )  # fmt: skip

@@ -62,6 +62,26 @@ def _no_limits() -> tuple[object, ...]:
 _NO_LIMITS = _no_limits()
 
 
+def _no_assembly() -> tuple[object, ...]:
+    """The ``assembly`` argument of :func:`~wbc.solver.tick.solve_tick` when the stack is given
+    (``on`` False), typed as a controller's (the configuration's read-only arrays: one
+    compiled signature)."""
+
+    def read_only(array: NDArray[Any]) -> NDArray[Any]:
+        array.setflags(write=False)
+        return array
+
+    return (
+        False, np.zeros((0, 8), dtype=np.int64), np.zeros((0, 2), dtype=np.int64), np.zeros(0),
+        read_only(np.zeros((1, 12))), read_only(np.zeros((6, 2), order="F")),
+        read_only(np.zeros((1, 0), dtype=np.bool_)), read_only(np.zeros(0)), np.zeros((0, 0)),
+        np.zeros(0),
+    )  # fmt: skip
+
+
+_NO_ASSEMBLY = _no_assembly()
+
+
 class LexicographicSolver:
     """Reusable lexicographic solver: keeps one QP per level and warm-starts it between calls.
 
@@ -123,6 +143,7 @@ class LexicographicSolver:
         box: Box,
         singularity_bands: NDArray[np.float64] | None = None,
         limits: tuple[Any, ...] | None = None,
+        assembly: tuple[Any, ...] | None = None,
     ) -> LexicographicResult:
         """Solve validated levels in ``box`` (:class:`~wbc.solver.kernels.Box`, checked here:
         shape ``(n,)``, no NaN, ``lower <= upper``; else :class:`~wbc.exceptions.InvalidArgumentError`).
@@ -134,13 +155,21 @@ class LexicographicSolver:
         evaluated in the same compiled call into ``box``'s arrays (float64, shape ``(n,)``,
         written), then checked as a given box is.
 
+        ``assembly``: the stack's slot table (:meth:`~wbc.stack.StackAssembly.kernel_arguments`),
+        assembled in the same compiled call into ``problem``'s ``A`` and ``b`` (which
+        :meth:`~StackedLevels.filled` made); a non-finite row raises
+        :class:`~wbc.exceptions.InvalidArgumentError`.
+
         A level whose QP fails stops the descent: ``x`` is then the higher levels' solution and
         the failed level reports :attr:`~LevelStatus.FAILED`, the later ones
         :attr:`~LevelStatus.NOT_ATTEMPTED`.
         """
         bands = self._level_bands(len(problem.layout), singularity_bands)
         gate = (_NO_GATE_STATE, 0.0, 0.0, False)
-        return self._solve(problem, box, bands, gate, _NO_LIMITS if limits is None else limits)
+        return self._solve(
+            problem, box, bands, gate, _NO_LIMITS if limits is None else limits,
+            _NO_ASSEMBLY if assembly is None else (True, *assembly),
+        )  # fmt: skip
 
     def solve_gated(
         self,
@@ -151,14 +180,18 @@ class LexicographicSolver:
         band: float,
         dt: float,
         limits: tuple[Any, ...] | None = None,
+        assembly: tuple[Any, ...] | None = None,
     ) -> LexicographicResult:
         """:meth:`solve_stacked` with every level's band set by a band gate in the same
         compiled call (:func:`wbc.gates.gate_step`): ``state`` (5, p) the gate's state and
         ``bands`` (p,) where its bands go, ``band`` its widest band, ``dt`` (s) the step; the
         state records the residuals when every level is done (:class:`~wbc.gates.BandGate`);
-        ``limits`` as for :meth:`solve_stacked`."""
+        ``limits`` and ``assembly`` as for :meth:`solve_stacked`."""
         gate = (state, band, dt, True)
-        return self._solve(problem, box, bands, gate, _NO_LIMITS if limits is None else limits)
+        return self._solve(
+            problem, box, bands, gate, _NO_LIMITS if limits is None else limits,
+            _NO_ASSEMBLY if assembly is None else (True, *assembly),
+        )  # fmt: skip
 
     def _solve(
         self,
@@ -167,6 +200,7 @@ class LexicographicSolver:
         bands: NDArray[np.float64],
         gate: tuple[NDArray[np.float64], float, float, bool],
         limits: tuple[Any, ...],
+        assembly: tuple[Any, ...],
     ) -> LexicographicResult:
         """The tick in one compiled call (:func:`~wbc.solver.tick.solve_tick`), resumed after
         each level the backend solves (:class:`~wbc.solver.handed_back.HandedBack`)."""
@@ -196,11 +230,13 @@ class LexicographicSolver:
         memory = (record, command, *buffers.memory_tail)
         start = time.perf_counter()
         code, slot, held_count, identity, n_bounded = solve_tick(
-            stack, (low, high), limits, tolerances, buffers.kernel_held, buffers.kernel_outputs, gate,
+            stack, assembly, (low, high), limits, tolerances, buffers.kernel_held, buffers.kernel_outputs, gate,
             memory,
             0, command, buffers.identity, True, 0, self._closed_form,
         )  # fmt: skip
         elapsed = time.perf_counter() - start
+        if code == TickCode.NOT_FINITE_ROWS:
+            problem.check_values()  # raises, naming the level and the array
         if code == TickCode.EMPTY_BOX:
             box_start(Box(low, high), n)  # raises the box's error
         share = elapsed / max(slot, 1)
@@ -208,7 +244,7 @@ class LexicographicSolver:
             return LexicographicResult.recorded(
                 command, record, True, ((0, levels, share),), finite=code == TickCode.FINISHED
             )
-        call = TickCall(stack, (low, high), limits, tolerances, gate, memory, buffers)
+        call = TickCall(stack, assembly, (low, high), limits, tolerances, gate, memory, buffers)
         return self._handed_back.resume(
             problem, call, slot, held_count, identity, n_bounded, [(0, slot, share)]
         )

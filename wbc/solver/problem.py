@@ -162,6 +162,33 @@ class StackedLevels:
         return problem
 
     @classmethod
+    def filled(
+        cls,
+        A: NDArray[np.float64],
+        b: NDArray[np.float64],
+        layout: LevelLayout,
+        C: NDArray[np.float64] | None = None,
+        d: NDArray[np.float64] | None = None,
+    ) -> StackedLevels:
+        """Levels whose ``A`` (m, n) and ``b`` (m,) compiled code fills after this call (the
+        controller's tick, :mod:`wbc.tasks.slots`), with ``C``, ``d`` as for :meth:`assembled`:
+        nothing is checked here; the filler checks the values (see :meth:`check_values`)."""
+        problem = cls.__new__(cls)
+        problem.A = A
+        problem.b = b
+        problem.layout = layout
+        if C is None or d is None:
+            problem.C, problem.d = layout.no_inequalities(A.shape[1])
+        else:
+            problem.C, problem.d = C, d
+        return problem
+
+    def check_values(self) -> None:
+        """Raise :class:`~wbc.exceptions.InvalidArgumentError` naming the level and the array
+        of a non-finite value (``A``, ``b``, ``C``; ``d`` with NaN or ``-inf``), if any."""
+        self._raise_non_finite()
+
+    @classmethod
     def from_pairs(
         cls,
         levels: Sequence[tuple[ArrayLike, ArrayLike]],

@@ -3,6 +3,9 @@
 One call runs, on the buffers the solver allocated for the problem's shape
 (:mod:`wbc.solver._workspace`):
 
+0. the tasks' rows, when the caller gives the stack's slot table (:mod:`wbc.tasks.slots`):
+   written into ``A`` and ``b`` and checked finite with the constraints' rows (else the call
+   returns :attr:`TickCode.NOT_FINITE_ROWS` and Python names the task);
 1. the box, when the caller gives the limits' table (:mod:`wbc.limits.table`): its rows
    evaluated and intersected into the box's arrays (:func:`~wbc.limits.boxes.limit_boxes`);
    then the start point: the box checked (``lower <= upper``, no NaN) and
@@ -30,6 +33,8 @@ from numba import njit
 
 from ..gates import gate_step
 from ..limits.boxes import limit_boxes
+from ..tasks.slots import assemble_rows
+from ..validation import upper_rows_valid
 from .descent import descend_levels
 from .kernels import (
     Box,
@@ -65,11 +70,14 @@ class TickCode(IntEnum):
     NEEDS_LEVEL = 2
     #: The box is empty or holds NaN: nothing else was done (the gate did not step).
     EMPTY_BOX = 3
+    #: A task's or a constraint's row is not finite: nothing else was done.
+    NOT_FINITE_ROWS = 4
 
 
 @njit(cache=True)
 def solve_tick(
     stack: tuple[Any, ...],
+    assembly: tuple[Any, ...],
     box: tuple[Any, ...],
     limits: tuple[Any, ...],
     tolerances: tuple[Any, ...],
@@ -90,6 +98,9 @@ def solve_tick(
     :class:`~wbc.solver.kernels.DescentOutputs` (plain tuples unbox several times faster than
     named ones).
 
+    ``assembly``: ``(on, *arguments)``, the arguments of
+    :func:`~wbc.tasks.slots.assemble_rows` but ``A`` and ``b`` (the stack's), evaluated by the
+    first call when ``on``.
     ``limits``: ``(table (rows, 2), parameters, q (nq,), velocity (n,), acceleration (n,), dt,
     on)`` of :meth:`~wbc.limits.table.LimitTable.kernel_arguments` (``on`` False: the box is
     given; True: the first call writes it into ``box``).
@@ -116,6 +127,13 @@ def solve_tick(
     for i in range(bounded.shape[0]):
         count += bounded[i]
     if level == 0:
+        if assembly[0]:
+            finite = assemble_rows(
+                assembly[1], assembly[2], assembly[3], assembly[4], assembly[5], assembly[6],
+                assembly[7], assembly[8], assembly[9], stack[0], b,
+            )  # fmt: skip
+            if not finite or not upper_rows_valid(stack[3], stack[4]):
+                return TickCode.NOT_FINITE_ROWS, 0, 0, True, 0
         if limits[6]:
             limit_boxes(limits[0], limits[1], limits[2], limits[3], limits[4], limits[5], low, high)
         ordered, first, rows, count = start_point(low, high)

@@ -110,6 +110,5 @@ class FrameTask(CompiledTask):
         feed-forward and desired velocity (3, 6)."""
         return frame_terms(
             config.frame_placements[self.frame_id], config.joint_jacobians, self._support,
-            self._target_rotation, self._target_translation, self._velocity,
-            self.parameters[self.GAIN],
+            self.parameters, 0,
         )  # fmt: skip

@@ -101,7 +101,6 @@ class NormalTask(CompiledTask):
         """:func:`~wbc.tasks.kernels.normal_terms`: the Jacobian (2, nv) and the error,
         feed-forward and desired velocity (3, 2)."""
         return normal_terms(
-            self.selection, self._error_map, config.frame_placements[self.frame_id],
-            config.joint_jacobians, self._support, self._target_normal,
-            self._feedforward_angular_velocity, self.parameters[self.GAIN],
+            config.frame_placements[self.frame_id], config.joint_jacobians, self._support,
+            self.parameters, 0,
         )  # fmt: skip

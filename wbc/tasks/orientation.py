@@ -104,5 +104,5 @@ class OrientationTask(CompiledTask):
         feed-forward and desired velocity (3, 3)."""
         return orientation_terms(
             config.frame_placements[self.frame_id], config.joint_jacobians, self._support,
-            self._target, self._angular_velocity, self.parameters[self.GAIN],
+            self.parameters, 0,
         )  # fmt: skip

@@ -75,5 +75,5 @@ class PositionTask(CompiledTask):
         feed-forward and desired velocity (3, 3)."""
         return position_terms(
             config.frame_placements[self.frame_id], config.joint_jacobians, self._support,
-            self._target, self._velocity, self.parameters[self.GAIN],
+            self.parameters, 0,
         )  # fmt: skip

@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..validation import as_finite_vector, as_positive
+from .kernels import posture_error, posture_velocity
 from .task import BuiltInTask
 
 
@@ -46,7 +47,7 @@ class PostureTask(BuiltInTask):
         self._nq = config.nq
         #: Every joint a vector space (``nq == nv``: revolute, prismatic, ...): the error is
         #: ``q_d - q``, as ``pinocchio.difference`` gives it there; else Pinocchio's.
-        self._vector = config.nq == config.nv
+        self.vector_joints = config.nq == config.nv
         self._target = self.field("target")
         self._target[:] = config.q
 
@@ -77,19 +78,15 @@ class PostureTask(BuiltInTask):
     def compute_error(self, config: Configuration) -> NDArray[np.float64]:
         """``q_d - q`` on the configuration manifold, shape ``(nv,)``: the difference of the
         vectors when every joint is a vector space, else ``pinocchio.difference``."""
-        if self._vector:
-            return np.subtract(self._target, config.q)
+        if self.vector_joints:
+            return posture_error(config.q, self.parameters, 0)
         return np.asarray(pin.difference(config.model, config.q, self._target))
 
     def compute_desired_velocity(self, config: Configuration) -> NDArray[np.float64]:
         """The correction ``gain * (q_d - q)``, scaled down to ``max_speed`` in its fastest
         joint if given, plus the feed-forward; shape ``(nv,)`` (rad/s)."""
-        correction = self.gain * self.compute_error(config)
-        if self.max_speed is not None:
-            fastest = float(np.max(np.abs(correction), initial=0.0))
-            if fastest > self.max_speed:
-                correction *= self.max_speed / fastest
-        return correction + self.compute_feedforward(config)
+        velocity = posture_velocity(self.compute_error(config), self.parameters, 0, self._nq)
+        return velocity + self.compute_feedforward(config)
 
     def compute_jacobian(self, config: Configuration) -> NDArray[np.float64]:
         """The identity, shape ``(nv, nv)`` (shared, read-only)."""

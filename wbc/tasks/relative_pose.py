@@ -97,6 +97,5 @@ class RelativePoseTask(CompiledTask):
         placements = config.frame_placements
         return relative_pose_terms(
             placements[self.frame_id], placements[self.reference_frame_id],
-            config.joint_jacobians, self._supports[0], self._supports[1],
-            self._target_rotation, self._target_translation, self.parameters[self.GAIN],
+            config.joint_jacobians, self._supports[0], self._supports[1], self.parameters, 0,
         )  # fmt: skip

@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..arguments import checked_arguments
 from ..configuration import Configuration
-from ..exceptions import InvalidArgumentError
+from ..exceptions import IgnoredOverrideError, InvalidArgumentError
 from ..validation import as_nonnegative
 
 #: What :attr:`Task.row_weight` holds: None (every weight 1), one weight, or one per row.
@@ -233,7 +233,7 @@ class CompiledTask(BuiltInTask):
         if self._ignored_overrides:
             built_in = next(base for base in type(self).__mro__ if "terms" in base.__dict__)
             methods = ", ".join(self._ignored_overrides)
-            raise InvalidArgumentError(
+            raise IgnoredOverrideError(
                 f"{type(self).__name__} overrides {methods} of {built_in.__name__}, which its "
                 f"rows never call (they come from one compiled call, terms): override "
                 f"compute_error or compute_jacobian too (they are honoured), or subclass Task"
