@@ -63,7 +63,11 @@ class Fallback(StrEnum):
 
 
 class TickTimings(NamedTuple):
-    """Wall time of the phases of one tick (s); ``solve_per_level`` has one entry per level."""
+    """Wall time of the phases of one tick (s); ``solve_per_level`` has one entry per level.
+
+    ``assembly``: the stack's Python pre-pass (prepared tasks, the blocks gathered, the
+    constraints' rows; the ``"qp"`` solver assembles the built-in tasks' rows inside the
+    compiled call, counted in ``solve``)."""
 
     assembly: float
     solve: float

@@ -16,17 +16,20 @@ level minimises ``sum_i (w_i (J_i q_dot - desired_i))^2``.
 
 Which code computes the rows (the rule):
 
-- The controller calls one method per task and tick, :meth:`Task.compute_rows`: the Jacobian and
-  the desired velocity together. ``Task.compute_rows`` calls ``compute_jacobian`` and
-  ``compute_desired_velocity``: a task written in Python needs nothing more.
-- A built-in task with frame geometry (a :class:`CompiledTask`) computes its rows in one compiled
-  call, ``terms``, and its ``compute_*`` methods read that same call. Its ``compute_rows`` uses
-  the compiled call for the class that defines ``terms`` (the built-in class itself); for a
-  subclass (``class MyTask(PositionTask)``) it is ``Task.compute_rows``, so whatever
-  ``compute_*`` method the subclass overrides is honoured (at the Python methods' cost).
+- A task written in Python (a *prepared* task of the controller's slot table,
+  :mod:`wbc.tasks.slots`): the controller calls one method per task and tick,
+  :meth:`Task.compute_rows`, the Jacobian and the desired velocity together; it calls
+  ``compute_jacobian`` and ``compute_desired_velocity``, so such a task needs nothing more.
+- A built-in class (exactly that class) has an op of the slot table: the controller's compiled
+  tick computes its rows from its parameter block (:class:`BuiltInTask`) with the same compiled
+  function its ``compute_*`` methods call (a :class:`CompiledTask`'s ``terms``).
+- A subclass of a built-in task (``class MyTask(PositionTask)``) is prepared: its rows are
+  ``Task.compute_rows``, so whatever ``compute_*`` method it overrides is honoured (at the
+  Python methods' cost).
 - A subclass that overrides only a helper of the built-in class (``compute_position``,
-  ``compute_normal``, ...), which no row method it inherits calls, is refused when built, with
-  the line that says so: its override would be ignored.
+  ``compute_normal``, ...), which no row method it inherits calls, is refused when built with
+  :class:`~wbc.exceptions.IgnoredOverrideError`, in the line that says so: its override would be
+  ignored.
 - A method assigned on an instance is not a subclass: a controller refuses a task whose
   ``compute_rows`` disagrees with its ``compute_jacobian`` and ``compute_desired_velocity`` at
   construction (subclass instead).
