@@ -58,20 +58,27 @@ class RelativePoseTask(CompiledTask):
         name: str = "relative_pose",
         weight: ArrayLike = 1.0,
     ) -> None:
+        self.allocate_block(6, rotation=9, translation=3)
         super().__init__(gain, name, config.model, weight)
+        self._target_rotation = self.field("rotation").reshape(3, 3)  # a view: row by row
+        self._target_translation = self.field("translation")
         self.frame_id = config.get_frame_id(frame)
         self.reference_frame_id = config.get_frame_id(reference_frame)
         if self.frame_id == self.reference_frame_id:
             raise InvalidArgumentError("frame and reference_frame must differ")
         self.frame = frame
         self.reference_frame = reference_frame
+        self._supports = (
+            config.frame_support(self.frame_id),
+            config.frame_support(self.reference_frame_id),
+        )
         self.set_target(pin.SE3.Identity() if target is None else target)
 
     def set_target(self, target: pin.SE3) -> None:
         """Desired placement of ``frame`` in ``reference_frame``."""
         placement = as_se3(target)
-        self._target_rotation = np.array(placement.rotation)
-        self._target_translation = np.array(placement.translation)
+        self._target_rotation[:] = placement.rotation
+        self._target_translation[:] = placement.translation
 
     @property
     def target(self) -> pin.SE3:
@@ -90,7 +97,5 @@ class RelativePoseTask(CompiledTask):
         placements = config.frame_placements
         return relative_pose_terms(
             placements[self.frame_id], placements[self.reference_frame_id],
-            self._target_rotation, self._target_translation,
-            config.get_frame_jacobian(self.frame_id),
-            config.get_frame_jacobian(self.reference_frame_id), self.gain,
+            config.joint_jacobians, self._supports[0], self._supports[1], self.parameters, 0,
         )  # fmt: skip

@@ -16,17 +16,20 @@ level minimises ``sum_i (w_i (J_i q_dot - desired_i))^2``.
 
 Which code computes the rows (the rule):
 
-- The controller calls one method per task and tick, :meth:`Task.compute_rows`: the Jacobian and
-  the desired velocity together. ``Task.compute_rows`` calls ``compute_jacobian`` and
-  ``compute_desired_velocity``: a task written in Python needs nothing more.
-- A built-in task with frame geometry (a :class:`CompiledTask`) computes its rows in one compiled
-  call, ``terms``, and its ``compute_*`` methods read that same call. Its ``compute_rows`` uses
-  the compiled call for the class that defines ``terms`` (the built-in class itself); for a
-  subclass (``class MyTask(PositionTask)``) it is ``Task.compute_rows``, so whatever
-  ``compute_*`` method the subclass overrides is honoured (at the Python methods' cost).
+- A task written in Python (a *prepared* task of the controller's slot table,
+  :mod:`wbc.tasks.slots`): the controller calls one method per task and tick,
+  :meth:`Task.compute_rows`, the Jacobian and the desired velocity together; it calls
+  ``compute_jacobian`` and ``compute_desired_velocity``, so such a task needs nothing more.
+- A built-in class (exactly that class) has an op of the slot table: the controller's compiled
+  tick computes its rows from its parameter block (:class:`BuiltInTask`) with the same compiled
+  function its ``compute_*`` methods call (a :class:`CompiledTask`'s ``terms``).
+- A subclass of a built-in task (``class MyTask(PositionTask)``) is prepared: its rows are
+  ``Task.compute_rows``, so whatever ``compute_*`` method it overrides is honoured (at the
+  Python methods' cost).
 - A subclass that overrides only a helper of the built-in class (``compute_position``,
-  ``compute_normal``, ...), which no row method it inherits calls, is refused when built, with
-  the line that says so: its override would be ignored.
+  ``compute_normal``, ...), which no row method it inherits calls, is refused when built with
+  :class:`~wbc.exceptions.IgnoredOverrideError`, in the line that says so: its override would be
+  ignored.
 - A method assigned on an instance is not a subclass: a controller refuses a task whose
   ``compute_rows`` disagrees with its ``compute_jacobian`` and ``compute_desired_velocity`` at
   construction (subclass instead).
@@ -42,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..arguments import checked_arguments
 from ..configuration import Configuration
-from ..exceptions import InvalidArgumentError
+from ..exceptions import IgnoredOverrideError, InvalidArgumentError
 from ..validation import as_nonnegative
 
 #: What :attr:`Task.row_weight` holds: None (every weight 1), one weight, or one per row.
@@ -142,6 +145,47 @@ class Task(ABC):
         return f"{type(self).__name__}(name={self.name!r}, gain={self.gain})"
 
 
+class BuiltInTask(Task):
+    """Base of the library's tasks: their numbers in one parameter block, written in place.
+
+    :attr:`parameters` (float64) holds the gain, one weight per row, then the task's own
+    fields (its target, feed-forward, constants) one after the other; :attr:`gain`,
+    :attr:`~Task.weight` and each task's ``set_target`` and properties write into it, never
+    rebinding a new array, so compiled code reads a task's current numbers from the block. A
+    subclass calls :meth:`allocate_block` before ``super().__init__``.
+    """
+
+    #: Offsets of the block's first fields (the task's own fields follow: :meth:`field`).
+    GAIN, WEIGHTS = 0, 1
+
+    def allocate_block(self, dimension: int, **sizes: int) -> None:
+        """The block: the gain, ``dimension`` weights, then ``sizes`` (field name: length)."""
+        self.parameters: NDArray[np.float64] = np.zeros(1 + dimension + sum(sizes.values()))
+        self._fields: dict[str, NDArray[np.float64]] = {}
+        offset = 1 + dimension
+        for name, size in sizes.items():
+            self._fields[name] = self.parameters[offset : offset + size]
+            offset += size
+
+    def field(self, name: str) -> NDArray[np.float64]:
+        """The block's field ``name``: a writable view of :attr:`parameters`."""
+        return self._fields[name]
+
+    @property
+    def gain(self) -> float:
+        """Error feedback gain (1/s), >= 0 (the block's first entry)."""
+        return float(self.parameters[self.GAIN])
+
+    @gain.setter
+    def gain(self, value: float) -> None:
+        self.parameters[self.GAIN] = as_nonnegative(value, "gain")
+
+    @Task.weight.setter  # type: ignore[attr-defined]
+    def weight(self, value: ArrayLike) -> None:
+        Task.weight.fset(self, value)  # type: ignore[attr-defined]
+        self.parameters[self.WEIGHTS : self.WEIGHTS + self.dimension] = self._weight
+
+
 #: What the rows of a subclass of a built-in task come from (``Task.compute_rows`` and the
 #: methods it calls, or ``terms``): a subclass that overrides one of them is honoured.
 ROW_METHODS = frozenset(
@@ -152,7 +196,7 @@ ROW_METHODS = frozenset(
 )  # fmt: skip
 
 
-class CompiledTask(Task):
+class CompiledTask(BuiltInTask):
     """Base of the built-in tasks whose rows come from one compiled call, :meth:`terms`.
 
     ``terms(config)`` returns the Jacobian ``(dimension, nv)`` and an array ``(3, dimension)``:
@@ -192,7 +236,7 @@ class CompiledTask(Task):
         if self._ignored_overrides:
             built_in = next(base for base in type(self).__mro__ if "terms" in base.__dict__)
             methods = ", ".join(self._ignored_overrides)
-            raise InvalidArgumentError(
+            raise IgnoredOverrideError(
                 f"{type(self).__name__} overrides {methods} of {built_in.__name__}, which its "
                 f"rows never call (they come from one compiled call, terms): override "
                 f"compute_error or compute_jacobian too (they are honoured), or subclass Task"
