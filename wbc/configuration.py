@@ -62,11 +62,13 @@ class Configuration:
         self.update(pin.neutral(model) if q is None else q)
 
     def __getstate__(self) -> dict[str, Any]:
-        """Pickled without the zero-copy view of the data's placements: a view of Pinocchio's
-        storage would be pickled as a copy that no longer follows it (rebuilt on load)."""
+        """Pickled without the zero-copy views of the data's placements and joint Jacobians: a
+        view of Pinocchio's storage would be pickled as a copy that no longer follows it
+        (rebuilt on load)."""
         state = self.__dict__.copy()
         state["_frame_rows_are_view"] = self._view is not None and self._frame_rows is self._view
         state["_view"] = None
+        state["_joint_jacobians"] = None
         if state["_frame_rows_are_view"]:
             state["_frame_rows"] = None
         return state
@@ -76,6 +78,8 @@ class Configuration:
         rows_are_view = state.pop("_frame_rows_are_view")
         self.__dict__.update(state)
         self._view = placement_view(self._data.oMf)
+        self._joint_jacobians = self._data.J.reshape(6, self.model.nv)
+        self._joint_jacobians.setflags(write=False)
         if rows_are_view:
             self._frame_rows = self._view
 
