@@ -111,7 +111,7 @@ def test_a_pickled_configuration_follows_its_own_updates(dual_panda, rng):
     copy.update(q)
     assert np.array_equal(copy.frame_placements, config.frame_placements)
     assert np.array_equal(copy.joint_jacobians, config.joint_jacobians)  # a view of data.J too
+    assert copy.revision == config.revision
     before = copy.joint_jacobians.copy()
     copy.update(random_configuration(dual_panda, rng))
     assert not np.array_equal(copy.joint_jacobians, before)  # it follows the loaded data
-    assert copy.revision == config.revision
