@@ -154,6 +154,24 @@ def test_a_view_of_native_memory_is_not_pickled_silently():
         snapshot.SnapshotPickler(io.BytesIO(), {}, {}).dump({"q": data.qpos[:3]})
 
 
+def test_an_array_a_compiled_function_returned_is_pickled_as_a_copy(dual_panda):
+    # the frame Jacobians a configuration caches come from numba (memory numba's runtime owns,
+    # viewed by no one else): the snapshot of a 540 s rally stopped on one before this
+    import io
+
+    from wbc import Configuration
+
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    jacobian = config.get_frame_jacobian(dual_panda.paddle_frame)
+    assert type(jacobian.base).__name__ == snapshot.NUMBA_OWNER
+    buffer = io.BytesIO()
+    snapshot.SnapshotPickler(buffer, {}, {}).dump((jacobian, jacobian[:3]))
+    buffer.seek(0)
+    loaded, rows = snapshot.SnapshotUnpickler(buffer, {}, {}).load()
+    assert np.array_equal(loaded, jacobian) and np.array_equal(rows, jacobian[:3])
+    assert np.shares_memory(loaded, rows)  # and a view of it stays its view
+
+
 def test_a_view_of_an_array_stays_a_view():
     import io
 

@@ -79,12 +79,18 @@ def _view_of(
 PYTHON_BUFFERS = (bytes, bytearray, memoryview)
 
 
+#: The owner numba's runtime gives an array a compiled function returned: memory no one else
+#: views, pickled as a copy like an array that owns its memory (a frame Jacobian, for one).
+NUMBA_OWNER = "_MemInfo"
+
+
 def _owner(array: np.ndarray) -> np.ndarray | None:
-    """The array whose memory ``array`` views: the first one up its bases that owns its memory
-    or lies on a Python buffer (:data:`PYTHON_BUFFERS`); None: memory of a native object's."""
+    """The array whose memory ``array`` views: the first one up its bases that owns its memory,
+    lies on a Python buffer (:data:`PYTHON_BUFFERS`) or was allocated by numba
+    (:data:`NUMBA_OWNER`); None: memory of a native object's."""
     while True:
         base = array.base
-        if base is None or isinstance(base, PYTHON_BUFFERS):
+        if base is None or isinstance(base, PYTHON_BUFFERS) or type(base).__name__ == NUMBA_OWNER:
             return array
         base = getattr(base, "base", None) if type(base).__name__ == "DummyArray" else base
         if not isinstance(base, np.ndarray):  # as_strided's DummyArray keeps the array it views
