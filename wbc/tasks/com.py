@@ -10,10 +10,11 @@ from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
+from .point_target import PointTarget
 from .task import BuiltInTask
 
 
-class ComTask(BuiltInTask):
+class ComTask(PointTarget, BuiltInTask):
     """Move the robot's centre of mass ``c`` to a target point (3 rows, world axes).
 
     ::
@@ -69,33 +70,6 @@ class ComTask(BuiltInTask):
         self._target[:] = (
             self.compute_com(config) if target is None else as_finite_vector(target, 3, "target")
         )
-
-    def set_target(self, position: ArrayLike, velocity: ArrayLike | None = None) -> None:
-        """Target CoM ``c_d`` (3,), m, world, and its velocity ``v_d`` (3,), m/s (zero if
-        omitted)."""
-        self._target[:] = as_finite_vector(position, 3, "position")
-        if velocity is None:
-            self._velocity[:] = 0.0
-        else:
-            self._velocity[:] = as_finite_vector(velocity, 3, "velocity")
-
-    @property
-    def target_position(self) -> NDArray[np.float64]:
-        """Target CoM ``c_d`` (3,), m, world (a copy; set it or use :meth:`set_target`)."""
-        return self._target.copy()
-
-    @target_position.setter
-    def target_position(self, position: ArrayLike) -> None:
-        self._target[:] = as_finite_vector(position, 3, "target_position")
-
-    @property
-    def feedforward_velocity(self) -> NDArray[np.float64]:
-        """The target's velocity ``v_d`` (3,), m/s (a copy)."""
-        return self._velocity.copy()
-
-    @feedforward_velocity.setter
-    def feedforward_velocity(self, velocity: ArrayLike) -> None:
-        self._velocity[:] = as_finite_vector(velocity, 3, "feedforward_velocity")
 
     def compute_com(self, config: Configuration) -> NDArray[np.float64]:
         """The centre of mass in the world, shape ``(3,)`` (m; a copy)."""

@@ -7,12 +7,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..arguments import checked_arguments
 from ..configuration import Configuration
-from ..validation import as_finite_vector
 from .kernels import position_terms
+from .point_target import PointTarget
 from .task import CompiledTask
 
 
-class PositionTask(CompiledTask):
+class PositionTask(PointTarget, CompiledTask):
     """Move the origin of ``frame`` to a target point.
 
     ``e = p_d - p`` (m), ``J = J_v`` (3, nv) with world axes, feed-forward ``v_d`` (m/s).
@@ -39,32 +39,6 @@ class PositionTask(CompiledTask):
         self._target = self.field("target")
         self._velocity = self.field("velocity")
         self._target[:] = config.get_frame_position(self.frame_id)
-
-    def set_target(self, position: ArrayLike, velocity: ArrayLike | None = None) -> None:
-        """Target point ``p_d`` (m, world) and its velocity ``v_d`` (m/s, world; zero if omitted)."""
-        self._target[:] = as_finite_vector(position, 3, "position")
-        if velocity is None:
-            self._velocity[:] = 0.0
-        else:
-            self._velocity[:] = as_finite_vector(velocity, 3, "velocity")
-
-    @property
-    def target_position(self) -> NDArray[np.float64]:
-        """Target point ``p_d`` (3,), m, world (a copy; set it or use :meth:`set_target`)."""
-        return self._target.copy()
-
-    @target_position.setter
-    def target_position(self, position: ArrayLike) -> None:
-        self._target[:] = as_finite_vector(position, 3, "target_position")
-
-    @property
-    def feedforward_velocity(self) -> NDArray[np.float64]:
-        """The target's velocity ``v_d`` (3,), m/s, world (a copy)."""
-        return self._velocity.copy()
-
-    @feedforward_velocity.setter
-    def feedforward_velocity(self, velocity: ArrayLike) -> None:
-        self._velocity[:] = as_finite_vector(velocity, 3, "feedforward_velocity")
 
     def compute_position(self, config: Configuration) -> NDArray[np.float64]:
         """The frame's origin in the world, shape ``(3,)`` (m)."""
