@@ -4,7 +4,7 @@ With the Panda's limits (the default) the episode is one motion a real Panda acc
 controller starts at rest (``reset()``), and after the last control tick a braking phase
 (:class:`~experiments.setter.act.braking.ChainAwareBrake`, logged with ``braking`` True) brings the
 arms to rest, so the last logged command is exactly zero. The ticks are run by
-:func:`~experiments.setter.loop.run_loop`.
+:class:`~experiments.setter.loop.EpisodeLoop`.
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ from experiments.setter.record.episode_log import EpisodeLog, allocate_arrays, c
 from experiments.setter.sense.belief import BallBelief
 from robots import DualPanda
 
-from .loop import Observer, StopRule, run_loop
+from .loop import EpisodeLoop, StopRule
+from .tick import Observer
 
 
 @dataclass(frozen=True)
@@ -93,5 +94,7 @@ def run_episode(
     plant = start_world(robot, throw, world, settings.dt, simulator)
     belief = BallBelief(world.gravity)
     stop = stop_rule(stop_after_impacts, stop_below)
-    run_loop(setter, belief, plant, log, n_ticks, world.restitution, observer, stop, interrupt)
+    EpisodeLoop(
+        setter, belief, plant, log, n_ticks, world.restitution, observer, stop, interrupt
+    ).finish()
     return log

@@ -21,6 +21,6 @@ class EpisodeHaltedError(WbcError):
     """A world ended the episode in the middle of a tick: its robots stopped themselves (a real
     arm's abort: ``ending`` ``aborted``) or the run was interrupted (``interrupted``). The loop
     ends the control ticks there without its own braking (the world stops its arms itself) and
-    keeps the log (:func:`~experiments.setter.loop.run_loop`)."""
+    keeps the log (:class:`~experiments.setter.loop.EpisodeLoop`)."""
 
     ending = "aborted"

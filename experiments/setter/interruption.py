@@ -3,7 +3,7 @@
 While an :class:`Interruption` is entered, the first SIGINT or SIGTERM is only noted (Python runs
 the handler between two bytecodes, so never inside a compiled kernel, where an exception would
 surface as ``SystemError``). The episode loop asks it after each control tick
-(:func:`~experiments.setter.loop.run_loop`'s ``interrupt``) and ends the episode through its own
+(:class:`~experiments.setter.loop.EpisodeLoop`'s ``interrupt``) and ends the episode through its own
 braking; the command line then writes the summary and the log, with ``"ended": "interrupted"``,
 and exits with ``128 + the signal's number`` (130 for SIGINT, 143 for SIGTERM, the shell's
 convention). Later signals are noted too: the braking is bounded

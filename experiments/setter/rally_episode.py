@@ -37,8 +37,9 @@ from experiments.setter.sense.sensing import CameraSettings
 from robots import DualPanda
 
 from .episode import stop_rule
-from .loop import EpisodeLoop, Observer
+from .loop import EpisodeLoop
 from .stats import quantiles
+from .tick import Observer
 
 #: The apex band of a good set (MotrixLab's bounce-ball task): +-10 cm in height, 5 cm sideways.
 BAND_HEIGHT = 0.10
