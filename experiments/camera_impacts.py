@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     from experiments.setter.physics.ball import BallWorld
     from experiments.setter.physics.scenarios import make_throw
     from experiments.setter.plan.set_plan import SetGoal
-    from experiments.setter.rally_episode import RallyOptions, run_rally_episode
+    from experiments.setter.rally_episode import RallyOptions, start_rally_episode
     from experiments.setter.sense.sensing import CameraSettings
     from experiments.setter.stats import TABLE_TOP
     from experiments.setter.studies.sweep import setter_models
@@ -44,11 +44,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     options = SimOptions(args.world_restitution)
     simulator = make_simulator(args.sim, models.robot, model, settings.dt, options)
     camera = CameraSettings(0.003, 100.0, args.latency, args.drop)
-    log = run_rally_episode(
+    log = start_rally_episode(
         models.robot, make_throw("random", 9.81, args.seed),
         RallyOptions(SetGoal(height=0.6), camera, args.seed), settings, model, args.duration,
         stop_below=TABLE_TOP, simulator=simulator, collision_model=models.collision_model,
-    )  # fmt: skip
+    ).finish()  # fmt: skip
     control_end = log.ticks * settings.dt  # the belief senses the control ticks, not the braking
     world = [float(impact["t"]) for impact in log.impacts if impact["t"] < control_end]
     found = log.found_impacts

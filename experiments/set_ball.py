@@ -517,7 +517,7 @@ def _run(args: argparse.Namespace, interruption: Interruption | None = None) -> 
     from experiments.setter.act.setter import BallSetter
     from experiments.setter.episode import run_episode
     from experiments.setter.physics.scenarios import pole_collision_model
-    from experiments.setter.rally_episode import RALLY_KEYS, run_rally_episode
+    from experiments.setter.rally_episode import RALLY_KEYS, start_rally_episode
     from experiments.setter.record.collisions import closest_approach
     from experiments.setter.record.plots import write_episode_figures
     from experiments.setter.record.storage import save_json, save_log_arrays
@@ -559,10 +559,10 @@ def _run(args: argparse.Namespace, interruption: Interruption | None = None) -> 
                 interrupt=interruption,
             )  # fmt: skip
         else:
-            log = run_rally_episode(
+            log = start_rally_episode(
                 robot, throw, rally, settings, world, args.duration, scene,
                 record_conditions=True, simulator=simulator, interrupt=interruption,
-            )  # fmt: skip
+            ).finish()  # fmt: skip
         finish = getattr(simulator, "finish", None)
         if finish is not None:  # the driver's last command: motion finished, at rest
             finish()

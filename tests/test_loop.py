@@ -19,7 +19,7 @@ from experiments.setter.physics.ball import BallState, BallWorld
 from experiments.setter.physics.scenarios import make_throw
 from experiments.setter.physics.world import Impact, KinematicWorld, WorldStep
 from experiments.setter.plan.set_plan import SetGoal
-from experiments.setter.rally_episode import RallyOptions, run_rally_episode
+from experiments.setter.rally_episode import RallyOptions, start_rally_episode
 from experiments.setter.sense import belief as belief_module
 from experiments.setter.sense import estimator, impact_finder, restitution
 from experiments.setter.sense.ball_sensor import VirtualBallSensor
@@ -206,11 +206,11 @@ def _rally_in_hiding(robot, monkeypatch, camera: CameraSettings | None, duration
     )
     world = ContactHidingWorld(robot, BallWorld(9.81, 0.8))
     sensor = None if camera is None else VirtualBallSensor(world.inner.ball, camera, seed=2)
-    log = run_rally_episode(
+    log = start_rally_episode(
         robot, make_throw("random", 9.81, 2), RallyOptions(SetGoal(height=0.6), camera, 2),
         SetterSettings(), BallWorld(9.81, 0.8), duration, stop_below=TABLE_TOP, simulator=world,
         sensor=sensor,
-    )  # fmt: skip
+    ).finish()  # fmt: skip
     return world, log, told
 
 

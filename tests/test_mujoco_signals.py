@@ -19,7 +19,7 @@ from experiments.setter.act.setter import SetterSettings
 from experiments.setter.physics.ball import BallWorld
 from experiments.setter.physics.scenarios import make_throw
 from experiments.setter.plan.set_plan import SetGoal
-from experiments.setter.rally_episode import RallyOptions, run_rally_episode
+from experiments.setter.rally_episode import RallyOptions, start_rally_episode
 
 
 @pytest.fixture(scope="module")
@@ -28,10 +28,10 @@ def rally_log(dual_panda):
     ball_world = BallWorld(gravity=9.81, restitution=0.8)
     simulator = make_simulator("mujoco", dual_panda, ball_world, 0.002)
     assert isinstance(simulator, MujocoWorld)
-    return run_rally_episode(
+    return start_rally_episode(
         dual_panda, make_throw("random", 9.81, 0), RallyOptions(SetGoal(height=0.6)),
         SetterSettings(), ball_world, 1.2, record_conditions=False, simulator=simulator,
-    )  # fmt: skip
+    ).finish()  # fmt: skip
 
 
 def test_a_short_mujoco_rally_sets_the_ball_with_a_panda_executable_command(rally_log):

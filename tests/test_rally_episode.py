@@ -17,7 +17,7 @@ from experiments.setter.plan.set_plan import SetGoal
 from experiments.setter.rally_episode import (
     RallyOptions,
     measured_apex_errors,
-    run_rally_episode,
+    start_rally_episode,
 )
 from experiments.setter.sense.sensing import CameraSettings
 from experiments.setter.studies.rally_results import markdown_table, plot_rally, summarise_rally
@@ -123,11 +123,11 @@ def test_the_rally_writes_the_first_episodes_replay(tmp_path, capsys):
 
 
 def _rally(dual_panda, seed, camera):
-    return run_rally_episode(
+    return start_rally_episode(
         dual_panda, make_throw("random", 9.81, seed),
         RallyOptions(SetGoal(height=0.6), camera, seed), world=BallWorld(9.81, 0.8),
         duration=15.0, stop_below=1.0, record_conditions=False,
-    ).summary()  # fmt: skip
+    ).finish().summary()  # fmt: skip
 
 
 def test_the_measured_apex_is_the_flights_against_the_plan():

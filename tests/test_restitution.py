@@ -14,7 +14,7 @@ from experiments.setter.physics.ball import BallWorld
 from experiments.setter.physics.scenarios import make_throw
 from experiments.setter.physics.world import KinematicWorld
 from experiments.setter.plan.set_plan import SetGoal
-from experiments.setter.rally_episode import RallyOptions, run_rally_episode
+from experiments.setter.rally_episode import RallyOptions, start_rally_episode
 from experiments.setter.sense.restitution import RestitutionEstimator
 from experiments.setter.sense.sensing import Camera, CameraSettings
 from experiments.setter.stats import TABLE_TOP
@@ -84,11 +84,11 @@ def test_in_a_rally_from_camera_frames_alone_within_0_02_after_10_bounces(dual_p
     never reads the world's)."""
     settings = SetterSettings()
     world = KinematicWorld(dual_panda, BallWorld(G, 0.75), settings.dt)
-    log = run_rally_episode(
+    log = start_rally_episode(
         dual_panda, make_throw("random", G, seed),
         RallyOptions(SetGoal(height=0.6), CameraSettings(NOISE, RATE, 0.02, 0.05), seed),
         settings, BallWorld(G, 0.8), 9.5, stop_below=TABLE_TOP, simulator=world,
-    )  # fmt: skip
+    ).finish()  # fmt: skip
     estimates = log.restitution_estimates
     assert len(estimates) >= 10 and log.ended == "completed"
     assert estimates[9] == pytest.approx(0.75, abs=0.02)

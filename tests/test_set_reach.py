@@ -97,7 +97,7 @@ def test_set_ball_refuses_the_readme_camera_flags_on_the_report_throw(
     dual_panda, capsys, monkeypatch
 ):
     monkeypatch.setattr("robots.load_dual_panda", lambda **kwargs: dual_panda)
-    monkeypatch.setattr("experiments.setter.rally_episode.run_rally_episode", _never)
+    monkeypatch.setattr("experiments.setter.rally_episode.start_rally_episode", _never)
     argv = ["--gravity", "9.81", "--restitution", "0.8", "--set-height", "0.6",
             "--ball-noise", "0.003", "--camera-rate", "100", "--latency", "0.01", "--seed", "1"]  # fmt: skip
     line = _refused(argv, capsys)

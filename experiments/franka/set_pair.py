@@ -50,7 +50,7 @@ def run_set_pair(run: PairRun) -> tuple[dict[str, Any], int]:
     """Home, set (a virtual ball, or the dry run), stop; write ``run.json``. Returns the summary
     and the exit status (0 completed, 130 after Ctrl-C, 143 after SIGTERM, 1 stopped)."""
     from experiments.setter.episode import run_episode
-    from experiments.setter.rally_episode import run_rally_episode
+    from experiments.setter.rally_episode import start_rally_episode
     from experiments.setter.record.storage import save_json, save_log_arrays
     from experiments.setter.set_reach import set_goal_problem
 
@@ -78,10 +78,10 @@ def run_set_pair(run: PairRun) -> tuple[dict[str, Any], int]:
     def episode(world: PairWorld | None, duration: float = run.duration) -> Any:
         if rally is None:
             return run_episode(robot, run.throw, settings, run.world, duration, simulator=world)
-        return run_rally_episode(
+        return start_rally_episode(
             robot, run.throw, rally, settings, run.world, duration, simulator=world,
             sensor=None if world is None else world.sensor,
-        )  # fmt: skip
+        ).finish()  # fmt: skip
 
     # Warm up first, in the kinematic world, through two impacts: the setter's compiled kernels
     # load (or compile) now, not in the middle of the arms' motion. The set may not bring a

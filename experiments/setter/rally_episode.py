@@ -190,41 +190,6 @@ def set_impact_entry(impact: Impact, plan: PlanRecord | None, gravity: float) ->
     return entry
 
 
-def run_rally_episode(
-    robot: DualPanda,
-    throw: Throw,
-    rally: RallyOptions,
-    settings: SetterSettings | None = None,
-    world: BallWorld | None = None,
-    duration: float = 20.0,
-    observer: Observer | None = None,
-    *,
-    stop_below: float | None = None,
-    record_conditions: bool = False,
-    simulator: World | None = None,
-    collision_model: pin.GeometryModel | None = None,
-    interrupt: Callable[[], bool] | None = None,
-    sensor: BallSensor | None = None,
-) -> RallyLog:
-    """Throw the ball and rally for ``duration`` s, then (Panda limits) brake to rest.
-
-    ``stop_below=h`` ends the episode on the first tick the ball is below ``h`` (m): the rally
-    is over. ``record_conditions=True`` records the condition numbers (else NaN columns).
-    ``simulator``: the world that moves the robot and the ball; a
-    :class:`~experiments.setter.physics.world.KinematicWorld` of ``world`` when omitted.
-    ``collision_model``: the setter's collision geometries (:func:`robots.setter_collision_model`
-    when omitted). ``interrupt``: asked after each control tick; True ends the episode through
-    the braking (:class:`~experiments.setter.interruption.Interruption`). ``sensor``: where the
-    setter's frames of the ball come from (None: the camera model of ``rally`` looking at the
-    simulator's ball). The same as :func:`start_rally_episode`, then :meth:`RallyRun.finish`.
-    """
-    return start_rally_episode(
-        robot, throw, rally, settings, world, duration, observer, stop_below=stop_below,
-        record_conditions=record_conditions, simulator=simulator,
-        collision_model=collision_model, interrupt=interrupt, sensor=sensor,
-    ).finish()  # fmt: skip
-
-
 @dataclass
 class RallyRun:
     """A rally episode under way: its loop (:class:`~experiments.setter.loop.EpisodeLoop`: run
@@ -268,7 +233,19 @@ def start_rally_episode(
     interrupt: Callable[[], bool] | None = None,
     sensor: BallSensor | None = None,
 ) -> RallyRun:
-    """The rally episode of :func:`run_rally_episode` (the same arguments), set up and not run."""
+    """Throw the ball and rally for ``duration`` s, then (Panda limits) brake to rest.
+
+    ``stop_below=h`` ends the episode on the first tick the ball is below ``h`` (m): the rally
+    is over. ``record_conditions=True`` records the condition numbers (else NaN columns).
+    ``simulator``: the world that moves the robot and the ball; a
+    :class:`~experiments.setter.physics.world.KinematicWorld` of ``world`` when omitted.
+    ``collision_model``: the setter's collision geometries (:func:`robots.setter_collision_model`
+    when omitted). ``interrupt``: asked after each control tick; True ends the episode through
+    the braking (:class:`~experiments.setter.interruption.Interruption`). ``sensor``: where the
+    setter's frames of the ball come from (None: the camera model of ``rally`` looking at the
+    simulator's ball). Returns the episode set up, not run: :meth:`RallyRun.finish` runs it
+    (``start_rally_episode(...).finish()``: the whole episode), ``run.loop.run(until)`` in parts.
+    """
     settings = settings or SetterSettings()
     world = world or BallWorld()
     g, e = world.gravity, world.restitution

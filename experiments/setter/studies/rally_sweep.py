@@ -20,7 +20,7 @@ from experiments.setter.act.setter import SetterSettings
 from experiments.setter.physics.ball import BallWorld
 from experiments.setter.physics.scenarios import make_throw
 from experiments.setter.plan.set_plan import SetGoal
-from experiments.setter.rally_episode import RallyOptions, run_rally_episode
+from experiments.setter.rally_episode import RallyOptions, start_rally_episode
 from experiments.setter.sense.sensing import CameraSettings
 from experiments.setter.stats import TABLE_TOP
 
@@ -86,7 +86,7 @@ def run_rally_job(job: RallyJob, models: SetterModels, observer: Any = None) -> 
     settings = SetterSettings(limits=job.limits)
     ball_world = BallWorld(gravity=job.gravity, restitution=job.restitution)
     robot = models.robot
-    log = run_rally_episode(
+    log = start_rally_episode(
         robot,
         make_throw("random", job.gravity, job.seed),
         RallyOptions(SetGoal(height=job.height), camera, job.seed),
@@ -98,7 +98,7 @@ def run_rally_job(job: RallyJob, models: SetterModels, observer: Any = None) -> 
         record_conditions=False,
         simulator=make_simulator(job.sim, robot, ball_world, settings.dt),
         collision_model=models.collision_model,
-    )
+    ).finish()
     summary = log.summary()
     physics = signal_summary(log.arrays, log.impacts)
     sets = [impact for impact in summary["impacts"] if impact.get("apex_target") is not None]
