@@ -140,13 +140,13 @@ mujoco: $(STAMP)
 # (g = 9.81, e = 0.8, apex 0.6 m, 3 mm / 100 Hz / 10 ms camera) and ENDURANCE_MISMATCH_SEEDS x
 # ENDURANCE_MISMATCH_DURATION s in a world the setter does not know exactly (e 0.75 against 0.8,
 # 20 ms latency, 5% of the pictures dropped, stiffness x0.8), the collision reflex on. Resumable;
-# one process by default: 1.0-2.4 s of wall time per simulated second measured on 2 shared
-# cores (the full size is 140 simulated minutes: about 2.5-5.5 h; ENDURANCE_WORKERS=2 on an idle
-# machine about halves it).
+# one process by default. The full size is 200 simulated minutes: at 0.3-0.4 s of wall time per
+# simulated second alone, about 1 h in one process (ENDURANCE_WORKERS=2 on an idle machine about
+# halves it; 2-3x longer on shared cores).
 ENDURANCE_SEEDS ?= 20
 ENDURANCE_DURATION ?= 300
 ENDURANCE_MISMATCH_SEEDS ?= 20
-ENDURANCE_MISMATCH_DURATION ?= 120
+ENDURANCE_MISMATCH_DURATION ?= 300
 ENDURANCE_WORKERS ?= 1
 endurance: $(STAMP)
 	$(PY) -m experiments.endurance --seeds $(ENDURANCE_SEEDS) --duration $(ENDURANCE_DURATION) --mismatch-seeds $(ENDURANCE_MISMATCH_SEEDS) --mismatch-duration $(ENDURANCE_MISMATCH_DURATION) --workers $(ENDURANCE_WORKERS) --out $(RESULTS)/endurance --resume --no-progress

@@ -74,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seeds", type=natural, default=20, help="nominal throws (seeds)")
     parser.add_argument("--duration", type=float, default=300.0, help="nominal episode (s)")
     parser.add_argument("--mismatch-seeds", type=natural, default=20, help="mismatch throws")
-    parser.add_argument("--mismatch-duration", type=float, default=120.0, help="mismatch (s)")
+    parser.add_argument("--mismatch-duration", type=float, default=300.0, help="mismatch (s)")
     parser.add_argument("--seed-offset", type=natural, default=0, help="first seed")
     parser.add_argument("--out", type=Path, default=OUT / "endurance", help="output folder")
     parser.add_argument("--workers", type=count, default=1, help="local processes")
