@@ -49,6 +49,9 @@ class Configuration:
         #: Zero-copy view of ``data.oMf`` (None: copied after each update instead).
         self._view = placement_view(self._data.oMf)
         self._frame_rows = self._view
+        #: Zero-copy view of ``data.oMi`` (None: copied after each update instead).
+        self._joint_view = placement_view(self._data.oMi)
+        self._joint_rows = self._joint_view
         self._frame_ids = {frame.name: index for index, frame in enumerate(model.frames)}
         self._jacobians: dict[int, NDArray[np.float64]] = {}
         #: (6, nv) view of ``data.J`` (Pinocchio gives (6,) for nv = 1), read-only.
@@ -68,6 +71,7 @@ class Configuration:
         state = self.__dict__.copy()
         state["_frame_rows_are_view"] = self._view is not None and self._frame_rows is self._view
         state["_view"] = None
+        state["_joint_view"] = state["_joint_rows"] = None
         state["_joint_jacobians"] = None
         if state["_frame_rows_are_view"]:
             state["_frame_rows"] = None
@@ -78,6 +82,7 @@ class Configuration:
         rows_are_view = state.pop("_frame_rows_are_view")
         self.__dict__.update(state)
         self._view = placement_view(self._data.oMf)
+        self._joint_view = self._joint_rows = placement_view(self._data.oMi)
         self._joint_jacobians = self._data.J.reshape(6, self.model.nv)
         self._joint_jacobians.setflags(write=False)
         if rows_are_view:
@@ -96,6 +101,17 @@ class Configuration:
         rows = self._frame_rows
         if rows is None:  # Pinocchio's storage could not be viewed: copied once per update
             rows = self._frame_rows = placement_copy(self._data.oMf)
+            rows.setflags(write=False)
+        return rows
+
+    @property
+    def joint_placements(self) -> NDArray[np.float64]:
+        """Every joint's placement in the world (``data.oMi``), shape ``(njoints, 12)``,
+        read-only and shared, in the rows of :mod:`wbc.placements`; valid until the next
+        :meth:`update`."""
+        rows = self._joint_rows
+        if rows is None:  # Pinocchio's storage could not be viewed: copied once per update
+            rows = self._joint_rows = placement_copy(self._data.oMi)
             rows.setflags(write=False)
         return rows
 
@@ -162,6 +178,7 @@ class Configuration:
         pin.updateFramePlacements(self.model, self._data)
         self._jacobians.clear()
         self._frame_rows = self._view
+        self._joint_rows = self._joint_view
         self._revision += 1
 
     def get_frame_id(self, frame_name: str) -> int:

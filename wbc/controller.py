@@ -266,6 +266,9 @@ class Controller:
                 self._limit_table.prepare(config, dt, self.history)
             bounds = Box(np.empty(self.nv), np.empty(self.nv))  # the compiled call writes it
         solution = self._solve(problem, bounds, dt, config)
+        rows = self._assembly.collision
+        if rows is not None and rows.last_problem is not None and self._qp is not None:
+            problem = rows.last_problem  # with the tick's collision rows
         solved = time.perf_counter()
         q_dot, fallback = self._command(solution, bounds)
         self.history.record(q_dot, dt)
@@ -290,12 +293,15 @@ class Controller:
             return solve_nullspace_stacked(problem, self.damping)
         limits = self._limit_table.kernel_arguments(config, dt, self.history)
         assembly = self._assembly.kernel_arguments(config)
+        rows = self._assembly.collision  # counted in the compiled call (resumed for coal)
         try:
             if self._gate is None:
-                return self._qp.solve_stacked(problem, bounds, limits=limits, assembly=assembly)
+                return self._qp.solve_stacked(
+                    problem, bounds, limits=limits, assembly=assembly, rows=rows
+                )
             state, bands = self._gate.prepare(len(problem.layout))
             return self._qp.solve_gated(
-                problem, bounds, state, bands, self._gate.band, dt, limits, assembly
+                problem, bounds, state, bands, self._gate.band, dt, limits, assembly, rows
             )
         except InvalidArgumentError:  # a non-finite row: say which task or constraint
             self._assembly.check(problem)

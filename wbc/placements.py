@@ -19,9 +19,10 @@ from numpy.typing import NDArray
 SE3_BYTES = 96
 
 
-def placement_view(placements: Any) -> NDArray[np.float64] | None:
-    """The ``std::vector<SE3>`` ``placements`` (e.g. ``data.oMf``) as a read-only (n, 12) view
-    of its own storage, in the row layout of this module. It follows every update of the
+def placement_view(placements: Any, writeable: bool = False) -> NDArray[np.float64] | None:
+    """The ``std::vector<SE3>`` ``placements`` (e.g. ``data.oMf``) as an (n, 12) view of its
+    own storage, in the row layout of this module, read-only unless ``writeable`` (then
+    compiled code may write the placements in place). It follows every update of the
     vector's elements; keep the object that owns the vector alive as long as the view, and do
     not resize the vector.
 
@@ -41,7 +42,7 @@ def placement_view(placements: Any) -> NDArray[np.float64] | None:
     if not contiguous:
         return None
     view: NDArray[np.float64] = np.lib.stride_tricks.as_strided(
-        rotation, shape=(count, 12), strides=(SE3_BYTES, 8), writeable=False
+        rotation, shape=(count, 12), strides=(SE3_BYTES, 8), writeable=writeable
     )
     return view
 

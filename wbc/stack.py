@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 from .arguments import checked_dataclass
 from .configuration import Configuration
 from .constraints import InequalityConstraint
+from .constraints.tick import CollisionRows, compiled_collision
 from .exceptions import InvalidArgumentError, ModelMismatchError, TaskShapeError
 from .solver import LevelLayout, StackedLevels
 from .stack_checks import check_rows, name_non_finite
@@ -163,6 +164,11 @@ class StackAssembly:
             for constraint in constraints:
                 check_constraint(constraint, config)
         self.has_constraints = any(self.constraints)
+        #: The stack's collision constraint when its rows come from the solver's compiled
+        #: call (:func:`~wbc.constraints.tick.compiled_collision`), else None.
+        self.collision: CollisionRows | None = compiled_collision(
+            self.constraints, self.layout.row_counts, self.names
+        )
         self._layouts: dict[tuple[int, ...], LevelLayout] = {}
         self.slots = SlotTable(items, config)
         #: Each stack item's task name and row count, in the order of the rows (for messages).
@@ -174,9 +180,10 @@ class StackAssembly:
             for task, first in self.slots.prepared
         ]
 
-    def prepare(self, config: Configuration, dt: float) -> StackedLevels:
+    def prepare(self, config: Configuration, dt: float, compiled: bool = True) -> StackedLevels:
         """The pre-pass at ``config`` for a step of ``dt`` s: every prepared task's rows, the
-        parameters gathered and the constraints' rows. The levels returned hold the
+        parameters gathered and the constraints' rows (but :attr:`collision`'s with
+        ``compiled``: the compiled call counts them, the levels returned have none). The levels returned hold the
         constraints' rows and arrays for the tasks' rows, which :func:`assemble_rows` fills
         (with :meth:`kernel_arguments`; then :meth:`check` if it found a non-finite value)."""
         slots = self.slots
@@ -195,6 +202,9 @@ class StackAssembly:
         A = np.empty((self.rows, self.nv))
         b = np.empty(self.rows)
         if not self.has_constraints:
+            return StackedLevels.filled(A, b, self.layout)
+        if self.collision is not None and compiled:
+            self.collision.prepare(config, dt)  # its rows: in the compiled call
             return StackedLevels.filled(A, b, self.layout)
         C, d, counts = self._inequalities(config, dt)
         layout = self._layouts.get(counts)
@@ -218,7 +228,7 @@ class StackAssembly:
         """Every task's Jacobian and desired velocity and every constraint's rows at ``config``
         for a step of ``dt`` seconds, stacked and validated (the pre-pass and the assembly
         kernel, outside the solver's tick: the null-space method)."""
-        problem = self.prepare(config, dt)
+        problem = self.prepare(config, dt, compiled=False)
         slots = self.slots
         finite = assemble_rows(
             slots.table, slots.row_map, slots.parameters, config.frame_placements,

@@ -27,8 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -38,18 +37,15 @@ from numpy.typing import NDArray
 from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError, ModelMismatchError
-from ..kinematics import joint_supports
 from ..placements import placement_copy, placement_view
 from ..validation import as_positive
-from .geometry import (
-    GeometryPair,
-    pair_bounds,
-    pair_model,
-    resolve_margins,
-    resolve_pairs,
-)
-from .kernels import broad_phase, damper_rows, moved_pairs
+from . import front
+from .distances import CoalDistances, PairDistance, UpdateReport
+from .front import collision_front, damper_bounds, keep_pairs
+from .geometry import GeometryPair, pair_bounds, pair_model, resolve_margins, resolve_pairs
 from .levers import has_lever_bounds, pair_levers
+
+__all__ = ["CollisionAvoidance", "PairDistance", "UpdateReport"]
 
 #: Below this |d| (m) the normal comes from coal rather than from the witness points.
 NORMAL_FROM_POINTS = 1e-9
@@ -61,32 +57,6 @@ BOX_MARGIN = 1e-9
 #: Temporal coherence measures a pair again once its bound leaves less than this (m) between
 #: it and the influence distance: more than coal's distance error and the bounds' round-off.
 COHERENCE_MARGIN = 1e-4
-
-
-@dataclass(frozen=True)
-class UpdateReport:
-    """What one update of :class:`CollisionAvoidance` did for a configuration: how many pairs
-    it looked at again (all of them without coherence) and which pairs within the influence
-    distance got no row (see :class:`CollisionAvoidance`'s Notes)."""
-
-    pairs_examined: int
-    unresolved_pairs: tuple[tuple[str, str], ...]
-
-
-@dataclass(frozen=True)
-class PairDistance:
-    """One pair within the influence distance: geometry names, signed distance ``distance``
-    (m), witness points ``point_first``/``point_second`` (3,) in the world (m), and the unit
-    ``normal`` (3,) from the first geometry to the second; ``margin`` (m) is the pair's margin,
-    so its row's bound uses ``distance - margin``."""
-
-    first: str
-    second: str
-    distance: float
-    point_first: NDArray[np.float64]
-    point_second: NDArray[np.float64]
-    normal: NDArray[np.float64]
-    margin: float = 0.0
 
 
 class CollisionAvoidance:
@@ -187,53 +157,95 @@ class CollisionAvoidance:
             request.epa_tolerance = tolerance
         names = [geometry.name for geometry in geometry_model.geometryObjects]
         self.pairs: tuple[tuple[str, str], ...] = tuple((names[a], names[b]) for a, b in indices)
+        self._margins = resolve_margins(geometry_model, indices, margins)
         #: Per pair (P,): its margin (m), subtracted from its distance for its bound.
-        self.margins: NDArray[np.float64] = resolve_margins(geometry_model, indices, margins)
+        self.margins: NDArray[np.float64] = self._margins.view()
         self.margins.setflags(write=False)
         self.max_rows = min(int(max_pairs), len(indices))
+        if not isinstance(coherence, (bool, np.bool_)):
+            raise InvalidArgumentError(f"coherence must be True or False, got {coherence!r}")
+        self._coherence = bool(coherence) and has_lever_bounds(model)
         self._first = np.array([a for a, _ in indices], dtype=np.int64)
         self._second = np.array([b for _, b in indices], dtype=np.int64)
         parents = [geometry.parentJoint for geometry in geometry_model.geometryObjects]
         self._joint_first = np.array([parents[a] for a, _ in indices], dtype=np.int64)
         self._joint_second = np.array([parents[b] for _, b in indices], dtype=np.int64)
-        self._support = joint_supports(model)
-        self._bounds = pair_bounds(
-            geometry_model, self._first, self._second, self._reach_distances(), BOX_MARGIN
-        )
-        if not isinstance(coherence, (bool, np.bool_)):
-            raise InvalidArgumentError(f"coherence must be True or False, got {coherence!r}")
-        self._coherence = bool(coherence) and has_lever_bounds(model)
-        self._levers = (
-            pair_levers(model, geometry_model, self._first, self._second)
-            if self._coherence
-            else np.zeros((len(indices), model.nq))
-        )
-        self._all_pairs = np.arange(len(indices), dtype=np.int64)
+        self._parents = np.array(parents, dtype=np.int64)
+        count, geometries = len(indices), len(parents)
         #: Per pair: a lower bound (m) of its distance less d_i, at the configuration
         #: ``_measured_at`` it was last measured (-inf: never measured).
-        self._slack = np.full(len(indices), -np.inf)
-        self._measured_at = np.zeros((len(indices), model.nq))
-        #: Zero-copy view of ``_geometry_data.oMg`` (None: copied after each update).
-        self._placements = placement_view(self._geometry_data.oMg)
+        self._slack = np.full(count, -np.inf)
+        self._measured_at = np.zeros((count, model.nq))
+        self._levers = np.zeros((count, model.nq))
+        self._local = np.zeros((geometries, 12))
+        self._centres, self._half_extents = np.zeros((geometries, 3)), np.zeros((geometries, 3))
+        self._reach = np.zeros((count, 3))
+        self._candidates = np.zeros(count, dtype=np.int64)
+        self._table = np.zeros((count, front.TABLE_COLUMNS))
+        self._kept_pairs = np.zeros(self.max_rows, dtype=np.int64)
+        self._values = np.zeros((self.max_rows, front.KEPT_COLUMNS))
+        self._rows = np.zeros((self.max_rows, model.nv))
+        self._unresolved = np.zeros(count, dtype=np.int64)
+        self._state = np.zeros(front.STATE_FIELDS, dtype=np.int64)
+        self._state[front.COHERENCE] = self._coherence
+        self._state[front.MAX_ROWS] = self.max_rows
+        self._parameters = np.zeros(front.PARAMETER_FIELDS)
+        self._parameters[front.INFLUENCE] = self._influence_distance
+        self._parameters[front.SAFETY] = self._safety_distance
+        self._parameters[front.XI] = self.xi
+        self._parameters[front.COHERENCE_MARGIN] = COHERENCE_MARGIN
+        self._parameters[front.NORMAL_FROM_POINTS] = NORMAL_FROM_POINTS
+        self._parameters[front.FAILED_DEPTH] = FAILED_DEPTH
         self._cached: tuple[Configuration, int] | None = None
-        empty = np.zeros((0, 3))
-        self._no_rows = self._kept = _Rows(
-            [], np.zeros(0), empty, empty, empty, np.zeros((0, model.nv)), np.zeros(0)
-        )
-        self._last = UpdateReport(0, ())
+        self._last: UpdateReport | None = UpdateReport(0, ())
+        self._reported: Configuration | None = None
         self._reports: WeakKeyDictionary[Configuration, UpdateReport] = WeakKeyDictionary()
+        self._attach_data()
+        self._read_geometry()
+
+    def _attach_data(self) -> None:
+        """Coal's side: the placements the compiled update writes (a writable view of the
+        geometry data's ``oMg`` when it can be viewed, else an array of the constraint's own)
+        and one distance functor per pair (:class:`~wbc.constraints.distances.CoalDistances`)."""
+        view = placement_view(self._geometry_data.oMg, writeable=True)
+        self._placements = (
+            view if view is not None else placement_copy(self._geometry_data.oMg)
+        )
+        self._distances = CoalDistances(self._geometry_model, self._geometry_data)
+
+    def _read_geometry(self) -> None:
+        """The geometry model's placements, the broad phase's bounds and the levers, written
+        into the constraint's arrays, and the compiled update's arguments gathered."""
+        model, geometry_model = self.model, self._geometry_model
+        self._local[:] = placement_copy([g.placement for g in geometry_model.geometryObjects])
+        bounds = pair_bounds(
+            geometry_model, self._first, self._second, self._reach_distances(), BOX_MARGIN
+        )
+        self._centres[:], self._half_extents[:], self._reach[:] = (
+            bounds.centres, bounds.half_extents, bounds.reach
+        )
+        if self._coherence:
+            self._levers[:] = pair_levers(model, geometry_model, self._first, self._second)
+        self._front = (
+            (self._first, self._second), (self._levers, self._measured_at, self._slack),
+            (self._centres, self._half_extents, self._reach),
+            (self._local, self._parents, self._placements), self._candidates, self._state,
+            self._parameters,
+        )  # fmt: skip
+        self._kept = (self._kept_pairs, self._values, self._rows, self._unresolved)
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickled without coal's data (its placements and results, rebuilt on load: every
-        update sets them afresh) and its zero-copy view; the reports as a list. The geometry
-        model is pickled as it is: coal's convex shapes have no pickling of their own, so a
-        model that has them needs a pickler that can rebuild it (e.g. by naming the model it
-        copies: :func:`pair_model`)."""
+        update sets them afresh), its functors and the compiled update's argument tuples;
+        the reports as a list. The geometry model is pickled as it is: coal's convex shapes
+        have no pickling of their own, so a model that has them needs a pickler that can
+        rebuild it (e.g. by naming the model it copies: :func:`pair_model`)."""
+        self._settle_report()
         state = self.__dict__.copy()
         requests = self._geometry_data.distanceRequests
         state["_tolerances"] = [(r.gjk_tolerance, r.epa_tolerance) for r in requests]
         state["_reports"] = list(self._reports.items())
-        for name in ("_geometry_data", "_placements"):
+        for name in ("_geometry_data", "_placements", "_distances", "_front", "_kept", "margins"):
             del state[name]
         return state
 
@@ -248,8 +260,11 @@ class CollisionAvoidance:
         ):
             request.gjk_tolerance = gjk
             request.epa_tolerance = epa
-        self._placements = placement_view(self._geometry_data.oMg)
+        self.margins = self._margins.view()
+        self.margins.setflags(write=False)
         self._reports = WeakKeyDictionary(reports)
+        self._attach_data()
+        self._read_geometry()
 
     @property
     def safety_distance(self) -> float:
@@ -278,17 +293,18 @@ class CollisionAvoidance:
         """Pairs the last update looked at again (all of them without :attr:`coherence`), of
         whichever configuration it was: an instance shared by several configurations reports
         each one's in :meth:`last_update`."""
-        return self._last.pairs_examined
+        return self._settle_report().pairs_examined
 
     @property
     def unresolved_pairs(self) -> tuple[tuple[str, str], ...]:
         """Pairs within ``d_i`` at the last update that got no row (see Notes); per
         configuration in :meth:`last_update`."""
-        return self._last.unresolved_pairs
+        return self._settle_report().unresolved_pairs
 
     def last_update(self, config: Configuration) -> UpdateReport:
         """What the last update at ``config`` did (:class:`UpdateReport`); before the first
         one, nothing examined."""
+        self._settle_report()
         return self._reports.get(config, UpdateReport(0, ()))
 
     def invalidate(self) -> None:
@@ -296,15 +312,11 @@ class CollisionAvoidance:
 
         Coherence follows the motion that ``q`` drives; call this after any other change to
         the geometry: an obstacle moved (a placement in :attr:`geometry_model`), a geometry
-        changed. The broad phase's bounds and the levers are computed afresh from
-        :attr:`geometry_model`.
+        changed. The geometries' placements, the broad phase's bounds, the levers and coal's
+        functors are read afresh from :attr:`geometry_model`.
         """
-        self._bounds = pair_bounds(
-            self._geometry_model, self._first, self._second, self._reach_distances(),
-            BOX_MARGIN,
-        )  # fmt: skip
-        if self._coherence:
-            self._levers = pair_levers(self.model, self._geometry_model, self._first, self._second)
+        self._distances = CoalDistances(self._geometry_model, self._geometry_data)
+        self._read_geometry()
         self._slack[:] = -np.inf
         self._cached = None
 
@@ -326,125 +338,92 @@ class CollisionAvoidance:
         row per kept pair, closest first; ``k <= max_rows``. ``C`` is read-only."""
         step = dt if type(dt) is float and 0.0 < dt < math.inf else as_positive(dt, "dt")
         self._update(config)
-        rate = min(self.xi / (self._influence_distance - self._safety_distance), 1.0 / step)
-        return self._kept.rows, rate * (self._kept.shifted - self._safety_distance)
+        count = int(self._state[front.KEPT_COUNT])
+        rows = self._rows[:count].copy()
+        rows.setflags(write=False)
+        bounds = np.empty(count)
+        damper_bounds(self._values, count, self._parameters, step, bounds)
+        return rows, bounds
 
     def pair_distances(self, config: Configuration) -> list[PairDistance]:
         """The kept pairs at ``config`` (closest first): names, distances, points, normals."""
         self._update(config)
-        kept = self._kept
+        values = self._values
+        D, A, B, N = front.DISTANCE, front.POINT_FIRST, front.POINT_SECOND, front.NORMAL
         return [
             PairDistance(
-                *self.pairs[k], float(kept.distances[r]), kept.points_first[r].copy(),
-                kept.points_second[r].copy(), kept.normals[r].copy(),
+                *self.pairs[k], float(values[r, D]), values[r, A : A + 3].copy(),
+                values[r, B : B + 3].copy(), values[r, N : N + 3].copy(),
                 float(self.margins[k]),
             )
-            for r, k in enumerate(kept.pairs)
+            for r, k in enumerate(self._kept_pairs[: self._state[front.KEPT_COUNT]].tolist())
         ]  # fmt: skip
 
-    def _update(self, config: Configuration) -> None:
+    def is_current(self, config: Configuration) -> bool:
+        """Whether the kept pairs are ``config``'s at its current revision (no update to run);
+        raises :class:`~wbc.exceptions.ModelMismatchError` for another model's configuration."""
         if config.model is not self.model:
             raise ModelMismatchError(
                 f"{self.name} was built for another model than the configuration's"
             )
-        if self._cached is not None and self._cached == (config, config.revision):
-            return
+        return self._cached is not None and self._cached == (config, config.revision)
+
+    def tick_arguments(self, config: Configuration) -> tuple[Any, ...]:
+        """The compiled update's arguments at ``config`` (:func:`~wbc.constraints.tick.
+        collision_tick`'s ``contact``): the configuration's arrays, then the constraint's own,
+        by reference. Sets the update's stage: to run, or current (:meth:`is_current`)."""
+        if self._last is None and self._reported is not config:
+            self._settle_report()  # another configuration's: its state is overwritten now
+        self._state[front.STAGE] = front.KEPT if self.is_current(config) else front.START
+        return (
+            config.q, config.joint_placements, config.joint_jacobians, config.joint_supports,
+            self._front, self._table, self._margins, (self._joint_first, self._joint_second),
+            self._kept,
+        )  # fmt: skip
+
+    def measure(self) -> None:
+        """Coal's distances of the candidates the compiled update listed, into its table."""
+        count = int(self._state[front.CANDIDATES])
+        self._distances.measure(self._placements, self._candidates, count, self._table)
+
+    def updated(self, config: Configuration) -> None:
+        """The compiled update ran at ``config``: its kept pairs are current, its report is
+        read from the state when asked for."""
         self._cached = (config, config.revision)
-        live = self._all_pairs
-        if self._coherence:
-            live = moved_pairs(
-                config.q, self._measured_at, self._levers, self._slack, COHERENCE_MARGIN
+        self._last = None
+        self._reported = config
+
+    def kept_rows(self) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+        """The kept pairs' rows (R, nv) and values (R, 11) (:data:`~wbc.constraints.front.
+        KEPT_COLUMNS`) of the last update, and how many there are."""
+        return self._rows, self._values, int(self._state[front.KEPT_COUNT])
+
+    def _update(self, config: Configuration) -> None:
+        if self.is_current(config):
+            return
+        if self._last is None and self._reported is not config:
+            self._settle_report()  # another configuration's: its state is overwritten now
+        state, q = self._state, config.q
+        if collision_front(q, config.joint_placements, *self._front):
+            self.measure()
+            keep_pairs(
+                self._table, self._candidates, self._margins, self._slack,
+                (config.joint_jacobians, config.joint_supports, self._joint_first,
+                 self._joint_second),
+                self._kept, state, self._parameters,
+            )  # fmt: skip
+        self.updated(config)
+
+    def _settle_report(self) -> UpdateReport:
+        """The last update's report, read from the state once (the compiled tick leaves it
+        there) and remembered for its configuration."""
+        report = self._last
+        if report is None:
+            state = self._state
+            unresolved = self._unresolved[: state[front.UNRESOLVED]].tolist()
+            report = self._last = UpdateReport(
+                int(state[front.EXAMINED]), tuple(self.pairs[k] for k in unresolved)
             )
-            if live.size == 0:  # every pair still beyond the influence distance
-                self._kept = self._no_rows
-                self._report(config, UpdateReport(0, ()))
-                return
-            self._measured_at[live] = config.q
-        model, data = self._geometry_model, self._geometry_data
-        pin.updateGeometryPlacements(self.model, config.data, model, data)
-        placements = self._placements
-        if placements is None:
-            placements = placement_copy(data.oMg)
-        candidates = broad_phase(placements, *self._bounds, live, self._slack)
-        found: list[tuple[float, int, pin.DistanceResult]] = []
-        unresolved: list[tuple[str, str]] = []
-        for k in candidates.tolist():
-            result = pin.computeDistance(model, data, k)
-            gap = result.min_distance
-            if not gap > -FAILED_DEPTH:  # also NaN
-                unresolved.append(self.pairs[k])
-                self._slack[k] = -np.inf
-                continue
-            shifted = gap - self.margins[k]  # the distance the bound sees
-            self._slack[k] = shifted - self._influence_distance
-            if shifted < self._influence_distance:
-                found.append((shifted, k, result))
-        # by shifted distance, then pair order (k is unique: results are never compared)
-        found.sort()
-        # (6, nv): the joints' WORLD Jacobian, config.update's (Pinocchio gives (6,) for nv = 1)
-        jacobian = config.data.J.reshape(6, -1)
-        parts: list[_Rows] = []
-        kept = start = 0
-        while kept < self.max_rows and start < len(found):  # one pass unless a pair fails
-            batch = found[start : start + self.max_rows - kept]
-            start += len(batch)
-            part = self._rows_of(jacobian, batch)
-            if len(part.pairs) < len(batch):  # no witness points or no normal
-                unresolved += [self.pairs[k] for _, k, _ in batch if k not in part.pairs]
-            parts.append(part)
-            kept += len(part.pairs)
-        if len(parts) == 1:
-            self._kept = parts[0]
-        elif parts:
-            self._kept = _Rows(
-                [k for part in parts for k in part.pairs],
-                *(np.concatenate([part[i] for part in parts]) for i in range(1, 7)),
-            )
-        else:
-            self._kept = self._no_rows
-        self._kept.rows.setflags(write=False)
-        self._report(config, UpdateReport(int(live.size), tuple(unresolved)))
-
-    def _report(self, config: Configuration, report: UpdateReport) -> None:
-        self._last = report
-        self._reports[config] = report
-
-    def _rows_of(
-        self, jacobian: NDArray[np.float64], batch: list[tuple[float, int, pin.DistanceResult]]
-    ) -> _Rows:
-        """The rows of the pairs of ``batch`` (shifted distance, pair, coal result) that have
-        witness points and a normal, in ``batch``'s order; ``jacobian`` (6, nv): the joints'
-        ``WORLD`` Jacobian."""
-        results = np.empty((len(batch), 10))
-        for r, (_, _, result) in enumerate(batch):
-            gap = result.min_distance  # physical: it decides the normal
-            results[r, 0] = gap
-            results[r, 1:4] = result.getNearestPoint1()
-            results[r, 4:7] = result.getNearestPoint2()
-            if not abs(gap) > NORMAL_FROM_POINTS:  # a contact: the normal is coal's
-                results[r, 7:] = result.normal
-        pairs = np.array([k for _, k, _ in batch], dtype=np.int64)
-        rows, normals, valid = damper_rows(
-            results, jacobian, self._support, self._joint_first, self._joint_second, pairs,
-            NORMAL_FROM_POINTS,
-        )  # fmt: skip
-        if not valid.all():  # no witness points, or no normal
-            results, pairs = results[valid], pairs[valid]
-            rows, normals = rows[valid], normals[valid]
-        return _Rows(
-            pairs.tolist(), results[:, 0], results[:, 1:4], results[:, 4:7], normals, rows,
-            results[:, 0] - self.margins[pairs],
-        )  # fmt: skip
-
-
-class _Rows(NamedTuple):
-    """The kept pairs (indices, closest first) with their distances (k,) m, witness points
-    (k, 3) m, unit normals (k, 3), rows (k, nv) and distances less their margins (k,) m."""
-
-    pairs: list[int]
-    distances: NDArray[np.float64]
-    points_first: NDArray[np.float64]
-    points_second: NDArray[np.float64]
-    normals: NDArray[np.float64]
-    rows: NDArray[np.float64]
-    shifted: NDArray[np.float64]
+            if self._reported is not None:
+                self._reports[self._reported] = report
+        return report

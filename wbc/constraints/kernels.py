@@ -128,61 +128,79 @@ def damper_rows(
     normal_from_points: float,
 ) -> tuple[Matrix, Matrix, NDArray[np.bool_]]:
     """The damper rows ``-n^T (J_b(p_b) - J_a(p_a))`` (k, nv) of the pairs ``pairs`` (k,),
-    their unit normals ``n`` (k, 3) from a to b, and which pairs have both (k,).
-
-    ``results`` (k, 10), one row per pair from coal: the signed distance ``d`` (m), the witness
-    points ``p_a`` and ``p_b`` (world, m), coal's normal. The normal is ``(p_b - p_a) / d``, or
-    coal's when ``|d| <= normal_from_points`` (m); a pair is valid when its points are finite
-    and its normal's norm is within 1e-3 of 1 (else, e.g. a BVH mesh in contact, its row is
-    zero). ``jacobian`` (6, nv): the joints' ``WORLD`` Jacobian (linear rows, then angular), in
-    which the velocity of a point ``p`` of a joint is ``J_lin q_dot + (J_ang q_dot) x p``, so
-    ``n^T J(p) = n^T J_lin + (p x n)^T J_ang`` on the joint's ``support`` (njoints, nv) columns.
-    ``joint_first``/``joint_second``: every pair's parent joints.
-    """
+    their unit normals ``n`` (k, 3) from a to b, and which pairs have both (k,): one
+    :func:`damper_row` per pair (``results`` (k, 10) its rows; invalid pairs' rows are zero).
+    ``joint_first``/``joint_second``: every pair's parent joints."""
     count = pairs.shape[0]
     nv = jacobian.shape[1]
     rows = np.zeros((count, nv))
     normals = np.zeros((count, 3))
     valid = np.zeros(count, np.bool_)
-    normal = np.empty(3)
-    moments = np.empty((2, 3))
     for r in range(count):
-        distance = results[r, 0]
-        finite = True
-        for i in range(1, 7):
-            finite = finite and math.isfinite(results[r, i])
-        if not finite:
-            continue
-        square = 0.0
-        for i in range(3):
-            if abs(distance) > normal_from_points:
-                normal[i] = (results[r, 4 + i] - results[r, 1 + i]) / distance
-            else:
-                normal[i] = results[r, 7 + i]
-            square += normal[i] * normal[i]
-        norm = math.sqrt(square)
-        if not (math.isfinite(norm) and abs(norm - 1.0) <= 1e-3):
-            continue
-        valid[r] = True
-        for i in range(3):
-            normal[i] /= norm
-            normals[r, i] = normal[i]
-        for side in range(2):
-            p = results[r, 1 + 3 * side : 4 + 3 * side]
-            moments[side, 0] = p[1] * normal[2] - p[2] * normal[1]
-            moments[side, 1] = p[2] * normal[0] - p[0] * normal[2]
-            moments[side, 2] = p[0] * normal[1] - p[1] * normal[0]
-        a = joint_first[pairs[r]]
-        b = joint_second[pairs[r]]
-        for c in range(nv):
-            linear = 0.0
-            angular_a = 0.0
-            angular_b = 0.0
-            for i in range(3):
-                linear += normal[i] * jacobian[i, c]
-                angular_a += moments[0, i] * jacobian[3 + i, c]
-                angular_b += moments[1, i] * jacobian[3 + i, c]
-            rate_a = linear + angular_a if support[a, c] else 0.0
-            rate_b = linear + angular_b if support[b, c] else 0.0
-            rows[r, c] = rate_a - rate_b
+        valid[r] = damper_row(
+            results[r], jacobian, support, joint_first[pairs[r]], joint_second[pairs[r]],
+            normal_from_points, rows[r], normals[r],
+        )  # fmt: skip
+        if not valid[r]:
+            rows[r] = 0.0
+            normals[r] = 0.0
     return rows, normals, valid
+
+
+@njit(cache=True)
+def damper_row(
+    result: Vector,
+    jacobian: Matrix,
+    support: NDArray[np.bool_],
+    a: int,
+    b: int,
+    normal_from_points: float,
+    row: Vector,
+    normal: Vector,
+) -> bool:
+    """Write one pair's damper row ``-n^T (J_b(p_b) - J_a(p_a))`` (nv,) into ``row`` and its
+    unit normal ``n`` (3,) from a to b into ``normal``; whether the pair has both.
+
+    ``result`` (10,) from coal: the signed distance ``d`` (m), the witness points ``p_a`` and
+    ``p_b`` (world, m), coal's normal. The normal is ``(p_b - p_a) / d``, or coal's when
+    ``|d| <= normal_from_points`` (m); a pair is valid when its points are finite and its
+    normal's norm is within 1e-3 of 1 (else, e.g. a BVH mesh in contact, ``row`` is not
+    written). ``jacobian`` (6, nv): the joints' ``WORLD`` Jacobian (linear rows, then angular),
+    in which the velocity of a point ``p`` of a joint is ``J_lin q_dot + (J_ang q_dot) x p``,
+    so ``n^T J(p) = n^T J_lin + (p x n)^T J_ang`` on the joint's ``support`` (njoints, nv)
+    columns; ``a``, ``b``: the pair's parent joints.
+    """
+    distance = result[0]
+    for i in range(1, 7):
+        if not math.isfinite(result[i]):
+            return False
+    square = 0.0
+    for i in range(3):
+        if abs(distance) > normal_from_points:
+            normal[i] = (result[4 + i] - result[1 + i]) / distance
+        else:
+            normal[i] = result[7 + i]
+        square += normal[i] * normal[i]
+    norm = math.sqrt(square)
+    if not (math.isfinite(norm) and abs(norm - 1.0) <= 1e-3):
+        return False
+    moments = np.empty((2, 3))
+    for i in range(3):
+        normal[i] /= norm
+    for side in range(2):
+        p = result[1 + 3 * side : 4 + 3 * side]
+        moments[side, 0] = p[1] * normal[2] - p[2] * normal[1]
+        moments[side, 1] = p[2] * normal[0] - p[0] * normal[2]
+        moments[side, 2] = p[0] * normal[1] - p[1] * normal[0]
+    for c in range(jacobian.shape[1]):
+        linear = 0.0
+        angular_a = 0.0
+        angular_b = 0.0
+        for i in range(3):
+            linear += normal[i] * jacobian[i, c]
+            angular_a += moments[0, i] * jacobian[3 + i, c]
+            angular_b += moments[1, i] * jacobian[3 + i, c]
+        rate_a = linear + angular_a if support[a, c] else 0.0
+        rate_b = linear + angular_b if support[b, c] else 0.0
+        row[c] = rate_a - rate_b
+    return True

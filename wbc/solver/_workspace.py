@@ -37,6 +37,18 @@ class TickBuffers(NamedTuple):
     memory_tail: tuple[Any, ...]
 
 
+class TickBanks(NamedTuple):
+    """The buffers of a tick whose inequality rows compiled code counts (at most ``R``): the
+    ``kernel`` tuple ``(states (R + 1, p (n + R)) int8, rotations (R + 1, p, K, K),
+    rotation_sizes (R + 1, p), held C (R, n), held d (R,), identity (n, n))``, from which the
+    compiled call takes the views of its row count ``k`` (the states of width ``n + k``: rows
+    ``[k, :p (n + k)]`` reshaped), and the descent's outputs (``kernel_outputs``) shared by
+    every ``k`` (the :class:`TickBuffers` of each ``k`` are the same arrays)."""
+
+    kernel: tuple[Any, ...]
+    kernel_outputs: tuple[Any, ...]
+
+
 class Workspace:
     """The solver's buffers by problem shape: ``(levels, n, inequality rows)``.
 
@@ -59,6 +71,43 @@ class Workspace:
         if buffers is None:
             buffers = self._buffers[key] = self._allocate(levels, n, inequalities)
         return buffers
+
+    def banks(self, levels: int, n: int, most: int) -> TickBanks:
+        """The buffers of every problem of ``levels`` levels, ``n`` variables and 0 to
+        ``most`` inequality rows at once (:class:`TickBanks`), allocated on the first call;
+        :meth:`buffers` of each of those shapes returns views of them. The memory of a shape
+        used before is copied in."""
+        key = (levels, n, -most)
+        banks = self._buffers.get(key)
+        if banks is not None:
+            return banks  # type: ignore[return-value]
+        width = n + most
+        states = np.zeros((most + 1, levels * width), dtype=np.int8)
+        rotations = np.zeros((most + 1, levels, SMALL_SVD_MAX, SMALL_SVD_MAX))
+        sizes = np.zeros((most + 1, levels), dtype=np.int64)
+        held = Held(np.zeros((most, n)), np.zeros(most))
+        shared = self._allocate(levels, n, 0)
+        for k in range(most + 1):
+            memory = (
+                states[k, : levels * (n + k)].reshape(levels, n + k), rotations[k], sizes[k]
+            )
+            for mine, old in zip(memory, self._memory.get((levels, n + k), ()), strict=False):
+                mine[...] = old
+            self._memory[levels, n + k] = memory
+            outputs = shared.outputs._replace(
+                states=memory[0], rotations=memory[1], rotation_sizes=memory[2]
+            )
+            held_k = Held(held.C[:k], held.d[:k])
+            self._buffers[levels, n, k] = shared._replace(
+                outputs=outputs, kernel_outputs=tuple(outputs), held=held_k,
+                kernel_held=tuple(held_k),
+            )  # fmt: skip
+        banks = TickBanks(
+            (states, rotations, sizes, held.C, held.d, shared.identity),
+            self._buffers[levels, n, 0].kernel_outputs,
+        )
+        self._buffers[key] = banks  # type: ignore[assignment]
+        return banks
 
     def _allocate(self, levels: int, n: int, inequalities: int) -> TickBuffers:
         width = n + inequalities

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -80,6 +80,29 @@ def _no_assembly() -> tuple[object, ...]:
 
 
 _NO_ASSEMBLY = _no_assembly()
+
+
+class CompiledRows(Protocol):
+    """Inequality rows that a compiled entry counts and writes before it runs the solver's
+    tail (:func:`wbc.constraints.tick.collision_tick`): at most :attr:`max_rows`. ``solve``
+    takes :func:`~wbc.solver.tick.solve_tick`'s first-call arguments (``C`` (R, n), ``d``
+    (R,) and the inequality starts to write; the banks and shared outputs of
+    :meth:`~wbc.solver._workspace.Workspace.banks` for the held rows and the descent's
+    memory) and returns its five values and the row count; ``problem`` gives the tick's
+    levels with those rows."""
+
+    max_rows: int
+
+    def solve(self, *arguments: Any) -> tuple[int, int, int, bool, int, int]: ...
+
+    def problem(
+        self,
+        A: NDArray[np.float64],
+        b: NDArray[np.float64],
+        C: NDArray[np.float64],
+        d: NDArray[np.float64],
+        count: int,
+    ) -> StackedLevels: ...
 
 
 class LexicographicSolver:
@@ -144,6 +167,7 @@ class LexicographicSolver:
         singularity_bands: NDArray[np.float64] | None = None,
         limits: tuple[Any, ...] | None = None,
         assembly: tuple[Any, ...] | None = None,
+        rows: CompiledRows | None = None,
     ) -> LexicographicResult:
         """Solve validated levels in ``box`` (:class:`~wbc.solver.kernels.Box`, checked here:
         shape ``(n,)``, no NaN, ``lower <= upper``; else :class:`~wbc.exceptions.InvalidArgumentError`).
@@ -160,6 +184,9 @@ class LexicographicSolver:
         :meth:`~StackedLevels.filled` made); a non-finite row raises
         :class:`~wbc.exceptions.InvalidArgumentError`.
 
+        ``rows``: inequality rows counted in the compiled call (:class:`CompiledRows`);
+        ``problem`` then has none of its own: ``rows.problem`` makes the tick's.
+
         A level whose QP fails stops the descent: ``x`` is then the higher levels' solution and
         the failed level reports :attr:`~LevelStatus.FAILED`, the later ones
         :attr:`~LevelStatus.NOT_ATTEMPTED`.
@@ -168,7 +195,7 @@ class LexicographicSolver:
         gate = (_NO_GATE_STATE, 0.0, 0.0, False)
         return self._solve(
             problem, box, bands, gate, _NO_LIMITS if limits is None else limits,
-            _NO_ASSEMBLY if assembly is None else (True, *assembly),
+            _NO_ASSEMBLY if assembly is None else (True, *assembly), rows,
         )  # fmt: skip
 
     def solve_gated(
@@ -181,16 +208,17 @@ class LexicographicSolver:
         dt: float,
         limits: tuple[Any, ...] | None = None,
         assembly: tuple[Any, ...] | None = None,
+        rows: CompiledRows | None = None,
     ) -> LexicographicResult:
         """:meth:`solve_stacked` with every level's band set by a band gate in the same
         compiled call (:func:`wbc.gates.gate_step`): ``state`` (5, p) the gate's state and
         ``bands`` (p,) where its bands go, ``band`` its widest band, ``dt`` (s) the step; the
         state records the residuals when every level is done (:class:`~wbc.gates.BandGate`);
-        ``limits`` and ``assembly`` as for :meth:`solve_stacked`."""
+        ``limits``, ``assembly`` and ``rows`` as for :meth:`solve_stacked`."""
         gate = (state, band, dt, True)
         return self._solve(
             problem, box, bands, gate, _NO_LIMITS if limits is None else limits,
-            _NO_ASSEMBLY if assembly is None else (True, *assembly),
+            _NO_ASSEMBLY if assembly is None else (True, *assembly), rows,
         )  # fmt: skip
 
     def _solve(
@@ -201,9 +229,11 @@ class LexicographicSolver:
         gate: tuple[NDArray[np.float64], float, float, bool],
         limits: tuple[Any, ...],
         assembly: tuple[Any, ...],
+        rows: CompiledRows | None = None,
     ) -> LexicographicResult:
-        """The tick in one compiled call (:func:`~wbc.solver.tick.solve_tick`), resumed after
-        each level the backend solves (:class:`~wbc.solver.handed_back.HandedBack`)."""
+        """The tick in one compiled call (:func:`~wbc.solver.tick.solve_tick`, or ``rows``'
+        entry that counts the inequality rows first), resumed after each level the backend
+        solves (:class:`~wbc.solver.handed_back.HandedBack`)."""
         n = problem.n
         low, high = box
         if not (
@@ -217,23 +247,42 @@ class LexicographicSolver:
             low, high = box_start(box, n)[0]  # raises for a shape other than (n,)
         layout = problem.layout
         levels = len(layout.row_counts)
-        buffers = self._workspace.buffers(levels, n, layout.inequality_rows)
-        # The compiled call's arguments as plain tuples of the fields of kernels.Stack, Box,
-        # Tolerances (see solve_tick).
-        stack = (
-            problem.A, problem.b, layout.row_starts, problem.C, problem.d,
-            layout.inequality_starts,
-        )  # fmt: skip
         tolerances = (*self._tolerances[:-1], bands)
         record = np.empty((levels, RECORD_COLUMNS))
         command = np.empty(n)
-        memory = (record, command, *buffers.memory_tail)
-        start = time.perf_counter()
-        code, slot, held_count, identity, n_bounded = solve_tick(
-            stack, assembly, (low, high), limits, tolerances, buffers.kernel_held, buffers.kernel_outputs, gate,
-            memory,
-            0, command, buffers.identity, True, 0, self._closed_form,
-        )  # fmt: skip
+        if rows is None:
+            buffers = self._workspace.buffers(levels, n, layout.inequality_rows)
+            # The compiled call's arguments as plain tuples of the fields of kernels.Stack,
+            # Box, Tolerances (see solve_tick).
+            stack = (
+                problem.A, problem.b, layout.row_starts, problem.C, problem.d,
+                layout.inequality_starts,
+            )  # fmt: skip
+            memory = (record, command, *buffers.memory_tail)
+            start = time.perf_counter()
+            code, slot, held_count, identity, n_bounded = solve_tick(
+                stack, assembly, (low, high), limits, tolerances, buffers.kernel_held,
+                buffers.kernel_outputs, gate, memory, 0, command, buffers.identity, True, 0,
+                self._closed_form,
+            )  # fmt: skip
+        else:  # the rows are counted in the compiled call, its memory per count in banks
+            banks = self._workspace.banks(levels, n, rows.max_rows)
+            C, d = np.empty((rows.max_rows, n)), np.empty(rows.max_rows)
+            starts = np.empty(levels + 1, dtype=np.int64)
+            memory = (record, command, *self._workspace.buffers(levels, n, 0).memory_tail)
+            start = time.perf_counter()
+            code, slot, held_count, identity, n_bounded, count = rows.solve(
+                (problem.A, problem.b, layout.row_starts, C, d, starts), assembly, (low, high),
+                limits, tolerances, banks.kernel, banks.kernel_outputs, gate, memory,
+                self._closed_form,
+            )  # fmt: skip
+            problem = rows.problem(problem.A, problem.b, C, d, count)
+            layout = problem.layout
+            buffers = self._workspace.buffers(levels, n, count)
+            stack = (
+                problem.A, problem.b, layout.row_starts, problem.C, problem.d,
+                layout.inequality_starts,
+            )  # fmt: skip
         elapsed = time.perf_counter() - start
         if code == TickCode.NOT_FINITE_ROWS:
             problem.check_values()  # raises, naming the level and the array

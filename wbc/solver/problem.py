@@ -59,8 +59,8 @@ class LevelLayout:
         self.inequality_rows = sum(self.inequality_counts)
         self.row_starts = np.cumsum([0, *self.row_counts], dtype=np.int64)
         self.row_starts.setflags(write=False)
+        #: Writable like the inequality starts compiled code writes (one compiled signature).
         self.inequality_starts = np.cumsum([0, *self.inequality_counts], dtype=np.int64)
-        self.inequality_starts.setflags(write=False)
         self._empty: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
 
     def __len__(self) -> int:

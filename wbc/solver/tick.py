@@ -72,6 +72,10 @@ class TickCode(IntEnum):
     EMPTY_BOX = 3
     #: A task's or a constraint's row is not finite: nothing else was done.
     NOT_FINITE_ROWS = 4
+    #: The collision constraint's candidates need coal's distances first: nothing else was
+    #: done (:func:`wbc.constraints.tick.collision_tick`, which Python calls again once they
+    #: are in its table).
+    NEEDS_DISTANCES = 5
 
 
 @njit(cache=True)
