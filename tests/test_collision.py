@@ -14,6 +14,7 @@ from robots.collision import setter_collision_model
 from tests.helpers import random_configuration
 from wbc import Configuration, InvalidArgumentError, ModelMismatchError, UnknownNameError
 from wbc.constraints import CollisionAvoidance, InequalityConstraint, min_pair_distances
+from wbc.constraints.distances import CoalDistances
 
 RADIUS = 0.1
 WALL = 0.3  # the fixed sphere's centre on x (m)
@@ -245,13 +246,13 @@ def test_coherence_gives_the_same_rows_along_a_motion(
     every = CollisionAvoidance(dual_panda.model, setter_model, coherence=False, **options)
     assert coherent.coherence and not every.coherence
     measured = {"count": 0}
-    distance = pin.computeDistance
+    measure = CoalDistances.measure
 
-    def counted(*args):
-        measured["count"] += 1
-        return distance(*args)
+    def counted(self, placements, candidates, count, table):
+        measured["count"] += count  # coal's distances, one per candidate
+        return measure(self, placements, candidates, count, table)
 
-    monkeypatch.setattr(pin, "computeDistance", counted)
+    monkeypatch.setattr(CoalDistances, "measure", counted)
     config = Configuration(dual_panda.model)
     waypoints = [random_configuration(dual_panda, rng) for _ in range(4)]
     rows_seen = 0

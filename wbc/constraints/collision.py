@@ -197,6 +197,8 @@ class CollisionAvoidance:
         self._parameters[front.NORMAL_FROM_POINTS] = NORMAL_FROM_POINTS
         self._parameters[front.FAILED_DEPTH] = FAILED_DEPTH
         self._cached: tuple[Configuration, int] | None = None
+        #: The rows compute_inequalities gave for the update ``_cached`` names (read-only).
+        self._given: tuple[object, NDArray[np.float64]] | None = None
         self._last: UpdateReport | None = UpdateReport(0, ())
         self._reported: Configuration | None = None
         self._reports: WeakKeyDictionary[Configuration, UpdateReport] = WeakKeyDictionary()
@@ -339,8 +341,13 @@ class CollisionAvoidance:
         step = dt if type(dt) is float and 0.0 < dt < math.inf else as_positive(dt, "dt")
         self._update(config)
         count = int(self._state[front.KEPT_COUNT])
-        rows = self._rows[:count].copy()
-        rows.setflags(write=False)
+        given = self._given
+        if given is not None and given[0] is self._cached:
+            rows = given[1]  # the same array for the same update
+        else:
+            rows = self._rows[:count].copy()
+            rows.setflags(write=False)
+            self._given = (self._cached, rows)
         bounds = np.empty(count)
         damper_bounds(self._values, count, self._parameters, step, bounds)
         return rows, bounds
