@@ -29,9 +29,9 @@ ROOT = Path(__file__).resolve().parent.parent
 #: check (before it: each task's rows, all_finite, motion_box, start_point, gate_step, descend
 #: and finite_vector, a dispatch each).
 TAIL = {"wbc.solver.tick.solve_tick"}
-#: The compiled entries a quiet tick dispatches, each once: the collision rows' moved pairs
-#: (stage 4 of the compiled tick) and the tick.
-QUIET_SETTER = TAIL | {"wbc.constraints.kernels.moved_pairs"}
+#: The setter's stack has a collision constraint: its entry runs the moved-pairs test, the
+#: broad phase and the rows, then the tail (stage 4 of the compiled tick).
+SETTER = "wbc.constraints.tick.collision_tick"
 README = TAIL
 REACH = TAIL
 
@@ -48,11 +48,6 @@ def _per_tick(counts: Counter[str]) -> dict[str, float]:
     return {name: count / TICKS for name, count in counts.items()}
 
 
-#: What a tick with collision pairs near asks Pinocchio (coal's distances; stage 4 of
-#: docs' compiled tick): nothing else, and nothing on a quiet tick.
-COLLISION_CALLS = {"updateGeometryPlacements", "computeDistance"}
-
-
 @pytest.mark.parametrize(
     ("make", "entries"), [(readme_loop, README), (reach_loop, REACH)], ids=["readme", "panda_reach"]
 )
@@ -62,26 +57,18 @@ def test_a_single_panda_tick_dispatches_each_entry_once_and_calls_no_pinocchio(m
     assert counts.pinocchio == Counter()  # the kinematics are Configuration.update's
 
 
-def test_a_quiet_setter_tick_dispatches_each_entry_once_and_calls_no_pinocchio():
+def test_a_setter_tick_is_one_call_when_quiet_two_with_pairs_near_and_no_pinocchio():
     loop = setter_loop()
     for _ in range(5):
         loop.step()
-    dispatched: Counter[str] = Counter()
-    quiet = 0
-    for _ in range(TICKS):
+    calls: list[float] = []
+    for _ in range(3 * TICKS):
         _, counts = count_calls(loop.tick)
         loop.step()
-        dispatched.update(counts.dispatches)
-        if "wbc.constraints.kernels.broad_phase" in counts.dispatches:
-            assert set(counts.pinocchio) <= COLLISION_CALLS, counts.pinocchio
-        else:
-            quiet += 1
-            assert counts.pinocchio == Counter(), counts.pinocchio
-    assert quiet > 0
-    per = _per_tick(dispatched)
-    live = per.pop("wbc.constraints.kernels.broad_phase", 0.0)
-    assert live <= 1.0  # the ticks with pairs that may have come near: one more call
-    assert per == dict.fromkeys(sorted(QUIET_SETTER), 1.0)
+        assert set(counts.dispatches) == {SETTER}, counts.dispatches
+        assert counts.pinocchio == Counter(), counts.pinocchio  # coal is called directly
+        calls.append(counts.dispatches[SETTER])
+    assert set(calls) == {1, 2}  # quiet ticks, and ticks whose candidates coal measured
 
 
 #: Run in a fresh process: other tests compile other signatures into the same dispatchers.

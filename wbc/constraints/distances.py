@@ -67,12 +67,12 @@ class CoalDistances:
         """Row ``r`` of ``table`` (>= count, 10) for pair ``candidates[r]``, ``r < count``:
         its distance (m), witness points on the first and second geometry (m, world) and
         coal's normal, with the geometries placed by ``placements`` (n, 12)."""
-        pairs, functors, requests, results = self._pairs, self._functors, self._requests, self._results
         for r, k in enumerate(candidates[:count].tolist()):
-            a, b = pairs[k]
-            result = results[k]
+            a, b = self._pairs[k]
+            result = self._results[k]
             result.clear()
-            functors[k](_transform(placements[a]), _transform(placements[b]), requests[k], result)
+            first, second = _transform(placements[a]), _transform(placements[b])
+            self._functors[k](first, second, self._requests[k], result)
             table[r, 0] = result.min_distance
             table[r, 1:4] = result.getNearestPoint1()
             table[r, 4:7] = result.getNearestPoint2()

@@ -72,7 +72,9 @@ def place_geometries(
                 b = joint_placements[j, 3 + i] * local[g, first + 1]
                 c = joint_placements[j, 6 + i] * local[g, first + 2]
                 value = (a + b) + c if i < 2 else a + (b + c)
-                placements[g, first + i] = value if column < 3 else value + joint_placements[j, 9 + i]
+                placements[g, first + i] = (
+                    value if column < 3 else value + joint_placements[j, 9 + i]
+                )
 
 
 @njit(cache=True)
@@ -189,7 +191,7 @@ def keep_pairs(
             parameters[NORMAL_FROM_POINTS], rows[kept_count], row[NORMAL : NORMAL + 3],
         ):  # fmt: skip
             kept_pairs[kept_count] = k
-            row[: NORMAL] = table[r, : NORMAL]
+            row[:NORMAL] = table[r, :NORMAL]
             row[SHIFTED] = table[r, 0] - margins[k]
             kept_count += 1
         else:  # no witness points, or no normal

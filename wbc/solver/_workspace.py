@@ -58,6 +58,7 @@ class Workspace:
 
     def __init__(self) -> None:
         self._buffers: dict[tuple[int, int, int], TickBuffers] = {}
+        self._banks: dict[tuple[int, int, int], TickBanks] = {}
         self._memory: dict[tuple[int, int], tuple[NDArray[Any], ...]] = {}
         self._warm: dict[tuple[int, int], tuple[NDArray[Any], ...]] = {}
         self._identities: dict[int, NDArray[np.float64]] = {}
@@ -77,10 +78,10 @@ class Workspace:
         ``most`` inequality rows at once (:class:`TickBanks`), allocated on the first call;
         :meth:`buffers` of each of those shapes returns views of them. The memory of a shape
         used before is copied in."""
-        key = (levels, n, -most)
-        banks = self._buffers.get(key)
+        key = (levels, n, most)
+        banks = self._banks.get(key)
         if banks is not None:
-            return banks  # type: ignore[return-value]
+            return banks
         width = n + most
         states = np.zeros((most + 1, levels * width), dtype=np.int8)
         rotations = np.zeros((most + 1, levels, SMALL_SVD_MAX, SMALL_SVD_MAX))
@@ -88,9 +89,7 @@ class Workspace:
         held = Held(np.zeros((most, n)), np.zeros(most))
         shared = self._allocate(levels, n, 0)
         for k in range(most + 1):
-            memory = (
-                states[k, : levels * (n + k)].reshape(levels, n + k), rotations[k], sizes[k]
-            )
+            memory = (states[k, : levels * (n + k)].reshape(levels, n + k), rotations[k], sizes[k])
             for mine, old in zip(memory, self._memory.get((levels, n + k), ()), strict=False):
                 mine[...] = old
             self._memory[levels, n + k] = memory
@@ -106,7 +105,7 @@ class Workspace:
             (states, rotations, sizes, held.C, held.d, shared.identity),
             self._buffers[levels, n, 0].kernel_outputs,
         )
-        self._buffers[key] = banks  # type: ignore[assignment]
+        self._banks[key] = banks
         return banks
 
     def _allocate(self, levels: int, n: int, inequalities: int) -> TickBuffers:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -45,64 +45,7 @@ from .tick import (
     TickCode,
     solve_tick,
 )
-
-#: The gate argument of :func:`~wbc.solver.tick.solve_tick` when no gate steps: its state is
-#: never read (``on`` is False).
-_NO_GATE_STATE = np.zeros((5, 0))
-
-
-def _no_limits() -> tuple[object, ...]:
-    """The ``limits`` argument of :func:`~wbc.solver.tick.solve_tick` when the box is given
-    (``on`` False), typed as a controller's (a read-only ``q``: one compiled signature)."""
-    q = np.zeros(0)
-    q.setflags(write=False)
-    return (np.zeros((0, 2), dtype=np.int64), np.zeros(0), q, np.zeros(0), np.zeros(0), 0.0, False)
-
-
-_NO_LIMITS = _no_limits()
-
-
-def _no_assembly() -> tuple[object, ...]:
-    """The ``assembly`` argument of :func:`~wbc.solver.tick.solve_tick` when the stack is given
-    (``on`` False), typed as a controller's (the configuration's read-only arrays: one
-    compiled signature)."""
-
-    def read_only(array: NDArray[Any]) -> NDArray[Any]:
-        array.setflags(write=False)
-        return array
-
-    return (
-        False, np.zeros((0, 8), dtype=np.int64), np.zeros((0, 2), dtype=np.int64), np.zeros(0),
-        read_only(np.zeros((1, 12))), read_only(np.zeros((6, 2), order="F")),
-        read_only(np.zeros((1, 0), dtype=np.bool_)), read_only(np.zeros(0)), np.zeros((0, 0)),
-        np.zeros(0),
-    )  # fmt: skip
-
-
-_NO_ASSEMBLY = _no_assembly()
-
-
-class CompiledRows(Protocol):
-    """Inequality rows that a compiled entry counts and writes before it runs the solver's
-    tail (:func:`wbc.constraints.tick.collision_tick`): at most :attr:`max_rows`. ``solve``
-    takes :func:`~wbc.solver.tick.solve_tick`'s first-call arguments (``C`` (R, n), ``d``
-    (R,) and the inequality starts to write; the banks and shared outputs of
-    :meth:`~wbc.solver._workspace.Workspace.banks` for the held rows and the descent's
-    memory) and returns its five values and the row count; ``problem`` gives the tick's
-    levels with those rows."""
-
-    max_rows: int
-
-    def solve(self, *arguments: Any) -> tuple[int, int, int, bool, int, int]: ...
-
-    def problem(
-        self,
-        A: NDArray[np.float64],
-        b: NDArray[np.float64],
-        C: NDArray[np.float64],
-        d: NDArray[np.float64],
-        count: int,
-    ) -> StackedLevels: ...
+from .tick_arguments import NO_ASSEMBLY, NO_GATE_STATE, NO_LIMITS, CompiledRows
 
 
 class LexicographicSolver:
@@ -192,10 +135,10 @@ class LexicographicSolver:
         :attr:`~LevelStatus.NOT_ATTEMPTED`.
         """
         bands = self._level_bands(len(problem.layout), singularity_bands)
-        gate = (_NO_GATE_STATE, 0.0, 0.0, False)
+        gate = (NO_GATE_STATE, 0.0, 0.0, False)
         return self._solve(
-            problem, box, bands, gate, _NO_LIMITS if limits is None else limits,
-            _NO_ASSEMBLY if assembly is None else (True, *assembly), rows,
+            problem, box, bands, gate, NO_LIMITS if limits is None else limits,
+            NO_ASSEMBLY if assembly is None else (True, *assembly), rows,
         )  # fmt: skip
 
     def solve_gated(
@@ -217,8 +160,8 @@ class LexicographicSolver:
         ``limits``, ``assembly`` and ``rows`` as for :meth:`solve_stacked`."""
         gate = (state, band, dt, True)
         return self._solve(
-            problem, box, bands, gate, _NO_LIMITS if limits is None else limits,
-            _NO_ASSEMBLY if assembly is None else (True, *assembly), rows,
+            problem, box, bands, gate, NO_LIMITS if limits is None else limits,
+            NO_ASSEMBLY if assembly is None else (True, *assembly), rows,
         )  # fmt: skip
 
     def _solve(
