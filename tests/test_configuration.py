@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from tests.helpers import random_configuration
 from wbc import Configuration, InvalidArgumentError, UnknownNameError, WbcError
+from wbc.placements import placement_copy
 
 
 def test_q_is_read_only_and_copied(dual_panda):
@@ -89,6 +92,23 @@ def test_frame_placements_follow_every_update(dual_panda, rng, monkeypatch, view
         )
         with pytest.raises(ValueError):
             config.get_frame_position(frame)[0] = 0.0
+
+
+@pytest.mark.parametrize("viewed", [True, False], ids=["view", "copy"])
+def test_joint_placements_follow_every_update_and_pickling(dual_panda, rng, monkeypatch, viewed):
+    """The joint rows equal Pinocchio's oMi after each update (and after a pickle round trip),
+    viewed or copied; read-only."""
+    if not viewed:
+        monkeypatch.setattr("wbc.configuration.placement_view", lambda placements: None)
+    config = Configuration(dual_panda.model)
+    for _ in range(3):
+        config.update(random_configuration(dual_panda, rng))
+        rows = config.joint_placements
+        assert rows.shape == (dual_panda.model.njoints, 12) and not rows.flags.writeable
+        np.testing.assert_array_equal(rows, placement_copy(config.data.oMi))
+    copy = pickle.loads(pickle.dumps(config))
+    copy.update(random_configuration(dual_panda, rng))
+    np.testing.assert_array_equal(copy.joint_placements, placement_copy(copy.data.oMi))
 
 
 def test_data_cannot_be_replaced(dual_panda):

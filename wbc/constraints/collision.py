@@ -96,13 +96,15 @@ class CollisionAvoidance(CompiledUpdate):
     listed in :attr:`unresolved_pairs` until the next update. The rows of the penetrating
     pairs may conflict with other rows: how a level resolves that is the solver's business.
 
-    Cost per call (once per ``config.revision``): with :attr:`coherence`, one compiled call
-    that finds the pairs that may have come near since they were last measured (none: no
-    rows, nothing else to do); then the geometry placements (read in place,
-    no copy) and a broad phase over those pairs in one compiled call (bounding spheres, and each
-    sphere centre against the other geometry's placed bounding box); coal only for the pairs
-    both bounds leave within ``d_i``; the rows of the kept pairs from the joint
-    Jacobians :meth:`~wbc.Configuration.update` computed, in one compiled call for all of them.
+    Cost per call (once per ``config.revision``), in two compiled calls around coal
+    (:mod:`wbc.constraints.front`): the first finds, with :attr:`coherence`, the pairs that may
+    have come near since they were last measured (none: no rows, nothing else to do), writes
+    the geometry placements from the joints' (``data.oMi``) and runs a broad phase over those
+    pairs (bounding spheres, and each sphere centre against the other geometry's placed
+    bounding box); coal measures only the pairs both bounds leave within ``d_i``; the second
+    keeps the closest and writes their rows from the joint Jacobians
+    :meth:`~wbc.Configuration.update` computed. No Pinocchio call. In a controller's tick both
+    run inside the solver's compiled call (:mod:`wbc.constraints.tick`).
     """
 
     @checked_arguments

@@ -1,5 +1,5 @@
 """One update of :class:`~wbc.constraints.CollisionAvoidance` in compiled code (numba), in the
-two halves that coal's distances separate (docs/collisions.md, "The resume protocol"):
+two halves that coal's distances separate (docs/extending.md, "Collision in the compiled call"):
 
 * :func:`collision_front`: the pairs that may have come near (temporal coherence), the
   geometry placements (:func:`place_geometries`) and the broad phase over those pairs: the

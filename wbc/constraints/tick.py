@@ -1,7 +1,8 @@
 """A stack's collision constraint inside the controller's one compiled call, with a resume.
 
 :func:`collision_tick` is the compiled entry of a stack whose inequality rows are one
-:class:`~wbc.constraints.CollisionAvoidance`'s (docs/collisions.md, "The resume protocol"):
+:class:`~wbc.constraints.CollisionAvoidance`'s (docs/extending.md, "Collision in the
+compiled call"):
 
 1. the first call runs the constraint's moved-pairs test (:func:`~wbc.constraints.front.
    collision_front`). Nothing moved, or the broad phase leaves no candidate: the rows are
