@@ -3,6 +3,8 @@ where a level's memory must outlive a change of shape."""
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -41,3 +43,26 @@ def test_warm_starts_outlive_a_change_in_inequality_rows_but_active_sets_do_not(
     assert live.warm_x is quiet.warm_x and live.warm is quiet.warm
     assert live.outputs.states is not quiet.outputs.states  # the rows' places differ
     assert workspace.buffers(3, 5, 0).outputs.states is quiet.outputs.states
+
+
+def test_banked_buffers_are_views_of_the_banks_and_stay_so_after_a_pickle():
+    """Each row count's buffers of a bank (Workspace.banks) are views of its arrays, so what
+    the compiled call writes in the banks is what Python's resume reads, after a pickle too."""
+    workspace = Workspace()
+    before = workspace.buffers(3, 4, 2)  # a shape used before the banks: its memory kept
+    before.outputs.states[1, 5] = 1
+    workspace.banks(3, 4, 2)
+    for space in (workspace, pickle.loads(pickle.dumps(workspace))):
+        banks = space.banks(3, 4, 2)
+        states, rotations, sizes, held_C, _, _ = banks.kernel
+        for k in range(3):
+            buffers = space.buffers(3, 4, k)
+            assert np.shares_memory(buffers.outputs.states, states[k])
+            assert np.shares_memory(buffers.outputs.rotations, rotations[k])
+            assert np.shares_memory(buffers.outputs.rotation_sizes, sizes[k])
+            assert buffers.held.C.shape == (k, 4) and (
+                k == 0 or np.shares_memory(buffers.held.C, held_C)
+            )
+            assert buffers.outputs.xs is space.buffers(3, 4, 0).outputs.xs
+        assert states[2].reshape(3, 6)[1, 5] == 1
+        assert space.banks(3, 4, 2) is banks

@@ -83,30 +83,56 @@ class Workspace:
         if banks is not None:
             return banks
         width = n + most
-        states = np.zeros((most + 1, levels * width), dtype=np.int8)
-        rotations = np.zeros((most + 1, levels, SMALL_SVD_MAX, SMALL_SVD_MAX))
-        sizes = np.zeros((most + 1, levels), dtype=np.int64)
-        held = Held(np.zeros((most, n)), np.zeros(most))
         shared = self._allocate(levels, n, 0)
+        banks = TickBanks(
+            (
+                np.zeros((most + 1, levels * width), dtype=np.int8),  # states
+                np.zeros((most + 1, levels, SMALL_SVD_MAX, SMALL_SVD_MAX)),  # rotations
+                np.zeros((most + 1, levels), dtype=np.int64),  # rotation sizes
+                np.zeros((most, n)), np.zeros(most), shared.identity,  # held C, d; I
+            ),
+            shared.kernel_outputs,
+        )  # fmt: skip
+        self._banks[key] = banks
+        self._register(key, banks, shared)
+        return banks
+
+    def _register(self, key: tuple[int, int, int], banks: TickBanks, shared: TickBuffers) -> None:
+        """Each row count's memory and buffers as views of ``banks`` (``shared``: the arrays
+        every count shares), the memory a count had before copied in."""
+        levels, n, most = key
+        states, rotations, sizes, held_C, held_d, _ = banks.kernel
         for k in range(most + 1):
             memory = (states[k, : levels * (n + k)].reshape(levels, n + k), rotations[k], sizes[k])
             for mine, old in zip(memory, self._memory.get((levels, n + k), ()), strict=False):
-                mine[...] = old
+                if mine is not old:
+                    mine[...] = old
             self._memory[levels, n + k] = memory
             outputs = shared.outputs._replace(
                 states=memory[0], rotations=memory[1], rotation_sizes=memory[2]
             )
-            held_k = Held(held.C[:k], held.d[:k])
+            held = Held(held_C[:k], held_d[:k])
             self._buffers[levels, n, k] = shared._replace(
-                outputs=outputs, kernel_outputs=tuple(outputs), held=held_k,
-                kernel_held=tuple(held_k),
-            )  # fmt: skip
-        banks = TickBanks(
-            (states, rotations, sizes, held.C, held.d, shared.identity),
-            self._buffers[levels, n, 0].kernel_outputs,
-        )
-        self._banks[key] = banks
-        return banks
+                outputs=outputs, kernel_outputs=tuple(outputs), held=held, kernel_held=tuple(held)
+            )
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the banked shapes' buffers and memory: views of the banks, which a
+        pickle would copy apart from them (rebuilt on load)."""
+        state = self.__dict__.copy()
+        counts = {(levels, n, k) for levels, n, most in self._banks for k in range(most + 1)}
+        widths = {(levels, n + k) for levels, n, k in counts}
+        state["_memory"] = {key: m for key, m in self._memory.items() if key not in widths}
+        state["_buffers"] = {key: b for key, b in self._buffers.items() if key not in counts}
+        state["_shared"] = {key: self._buffers[key[0], key[1], 0] for key in self._banks}
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """The pickled state, each bank's views rebuilt."""
+        shared = state.pop("_shared")
+        self.__dict__.update(state)
+        for key, banks in self._banks.items():
+            self._register(key, banks, shared[key])
 
     def _allocate(self, levels: int, n: int, inequalities: int) -> TickBuffers:
         width = n + inequalities
