@@ -248,9 +248,9 @@ def test_coherence_gives_the_same_rows_along_a_motion(
     measured = {"count": 0}
     measure = CoalDistances.measure
 
-    def counted(self, placements, candidates, count, table):
+    def counted(self, candidates, count, table):
         measured["count"] += count  # coal's distances, one per candidate
-        return measure(self, placements, candidates, count, table)
+        return measure(self, candidates, count, table)
 
     monkeypatch.setattr(CoalDistances, "measure", counted)
     config = Configuration(dual_panda.model)

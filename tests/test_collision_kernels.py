@@ -120,9 +120,10 @@ def test_the_viewed_geometry_data_cannot_be_replaced(dual_panda, setter_model):
 
 
 def test_copied_placements_give_the_same_rows(dual_panda, setter_model, monkeypatch):
-    """Another Pinocchio layout (no view): the placements are copied after each update."""
+    """Another Pinocchio layout (no view): the placements go into an array of the constraint's
+    own."""
     viewed = CollisionAvoidance(dual_panda.model, setter_model, influence_distance=0.3)
-    monkeypatch.setattr("wbc.constraints.collision.placement_view", lambda data, **_: None)
+    monkeypatch.setattr("wbc.constraints.update.placement_view", lambda data, **_: None)
     copied = CollisionAvoidance(dual_panda.model, setter_model, influence_distance=0.3)
     config = Configuration(dual_panda.model)
     rng = np.random.default_rng(2)

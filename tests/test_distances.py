@@ -19,7 +19,8 @@ def test_the_table_equals_pinocchios_distances(dual_panda):
     full = setter_collision_model(dual_panda)
     geometry_model = pair_model(full, resolve_pairs(model, full, setter_pairs(full)))
     theirs, ours = pin.GeometryData(geometry_model), pin.GeometryData(geometry_model)
-    distances = CoalDistances(geometry_model, ours)
+    placements = np.zeros((len(geometry_model.geometryObjects), 12))
+    distances = CoalDistances(geometry_model, ours, placements)
     data = model.createData()
     rng = np.random.default_rng(5)
     pairs = len(geometry_model.collisionPairs)
@@ -28,7 +29,8 @@ def test_the_table_equals_pinocchios_distances(dual_panda):
         q = random_configuration(dual_panda, rng)
         pin.updateGeometryPlacements(model, data, geometry_model, theirs, q)
         candidates = np.flatnonzero(rng.random(pairs) < 0.5).astype(np.int64)
-        distances.measure(placement_copy(theirs.oMg), candidates, len(candidates), table)
+        placements[:] = placement_copy(theirs.oMg)
+        distances.measure(candidates, len(candidates), table)
         for r, k in enumerate(candidates.tolist()):
             result = pin.computeDistance(geometry_model, theirs, k)
             expected = [result.min_distance, *result.getNearestPoint1(),

@@ -235,7 +235,7 @@ class CollisionAvoidance(CompiledUpdate):
         changed. The geometries' placements, the broad phase's bounds, the levers and coal's
         functors are read afresh from :attr:`geometry_model`.
         """
-        self._distances = CoalDistances(self._geometry_model, self._geometry_data)
+        self._distances = CoalDistances(self._geometry_model, self._geometry_data, self._placements)
         self._read_geometry()
         self._slack[:] = -np.inf
         self._cached = None

@@ -46,9 +46,16 @@ class PairDistance:
 
 class CoalDistances:
     """Coal's signed distance, witness points and normal of each pair of ``geometry_model``
-    (its collision pairs, in order), with ``geometry_data``'s requests and results."""
+    (its collision pairs, in order), with ``geometry_data``'s requests and results, for the
+    geometries placed by ``placements`` (n, 12), an array compiled code writes in place: one
+    ``coal.Transform3s`` per geometry, set from its row when a pair of it is measured."""
 
-    def __init__(self, geometry_model: pin.GeometryModel, geometry_data: pin.GeometryData) -> None:
+    def __init__(
+        self,
+        geometry_model: pin.GeometryModel,
+        geometry_data: pin.GeometryData,
+        placements: NDArray[np.float64],
+    ) -> None:
         objects = geometry_model.geometryObjects
         self._pairs = [(pair.first, pair.second) for pair in geometry_model.collisionPairs]
         self._functors = [
@@ -56,29 +63,26 @@ class CoalDistances:
         ]
         self._requests = list(geometry_data.distanceRequests)
         self._results = list(geometry_data.distanceResults)
+        #: Per geometry: its rotation (3, 3) and translation (3,) as views of its row.
+        self._rows = [(row[:9].reshape(3, 3).T, row[9:]) for row in placements]
+        self._transforms = [coal.Transform3s() for _ in self._rows]
 
     def measure(
-        self,
-        placements: NDArray[np.float64],
-        candidates: NDArray[np.int64],
-        count: int,
-        table: NDArray[np.float64],
+        self, candidates: NDArray[np.int64], count: int, table: NDArray[np.float64]
     ) -> None:
         """Row ``r`` of ``table`` (>= count, 10) for pair ``candidates[r]``, ``r < count``:
         its distance (m), witness points on the first and second geometry (m, world) and
-        coal's normal, with the geometries placed by ``placements`` (n, 12)."""
+        coal's normal, at the placements' current values."""
+        rows, transforms = self._rows, self._transforms
         for r, k in enumerate(candidates[:count].tolist()):
             a, b = self._pairs[k]
+            first, second = transforms[a], transforms[b]
+            first.setTransform(*rows[a])
+            second.setTransform(*rows[b])
             result = self._results[k]
             result.clear()
-            first, second = _transform(placements[a]), _transform(placements[b])
             self._functors[k](first, second, self._requests[k], result)
             table[r, 0] = result.min_distance
             table[r, 1:4] = result.getNearestPoint1()
             table[r, 4:7] = result.getNearestPoint2()
             table[r, 7:10] = result.normal
-
-
-def _transform(row: NDArray[np.float64]) -> coal.Transform3s:
-    """Coal's transform of a placement row (12,) (:mod:`wbc.placements`)."""
-    return coal.Transform3s(row[:9].reshape(3, 3).T, row[9:])

@@ -109,7 +109,7 @@ class CompiledUpdate:
         and one distance functor per pair (:class:`~wbc.constraints.distances.CoalDistances`)."""
         view = placement_view(self._geometry_data.oMg, writeable=True)
         self._placements = view if view is not None else placement_copy(self._geometry_data.oMg)
-        self._distances = CoalDistances(self._geometry_model, self._geometry_data)
+        self._distances = CoalDistances(self._geometry_model, self._geometry_data, self._placements)
 
     def _read_geometry(self) -> None:
         """The geometry model's placements, the broad phase's bounds and the levers, written
@@ -178,7 +178,7 @@ class CompiledUpdate:
     def measure(self) -> None:
         """Coal's distances of the candidates the compiled update listed, into its table."""
         count = int(self._state[front.CANDIDATES])
-        self._distances.measure(self._placements, self._candidates, count, self._table)
+        self._distances.measure(self._candidates, count, self._table)
 
     def updated(self, config: Configuration) -> None:
         """The compiled update ran at ``config``: its kept pairs are current, its report is
