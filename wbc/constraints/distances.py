@@ -82,7 +82,8 @@ class CoalDistances:
             result = self._results[k]
             result.clear()
             self._functors[k](first, second, self._requests[k], result)
-            table[r, 0] = result.min_distance
-            table[r, 1:4] = result.getNearestPoint1()
-            table[r, 4:7] = result.getNearestPoint2()
-            table[r, 7:10] = result.normal
+            row = table[r]
+            row[0] = result.min_distance
+            row[1:4] = result.getNearestPoint1()
+            row[4:7] = result.getNearestPoint2()
+            row[7:10] = result.normal
