@@ -183,9 +183,10 @@ class StackAssembly:
     def prepare(self, config: Configuration, dt: float, compiled: bool = True) -> StackedLevels:
         """The pre-pass at ``config`` for a step of ``dt`` s: every prepared task's rows, the
         parameters gathered and the constraints' rows (but :attr:`collision`'s with
-        ``compiled``: the compiled call counts them, the levels returned have none). The levels returned hold the
-        constraints' rows and arrays for the tasks' rows, which :func:`assemble_rows` fills
-        (with :meth:`kernel_arguments`; then :meth:`check` if it found a non-finite value)."""
+        ``compiled``: the solver's compiled call counts them, the levels returned have none).
+        The levels returned hold the constraints' rows and arrays for the tasks' rows, which
+        :func:`assemble_rows` fills (with :meth:`kernel_arguments`; then :meth:`check` if it
+        found a non-finite value)."""
         slots = self.slots
         for task, first, end, jacobian_shape, target_shape in self._prepared:
             outputs = task.compute_rows(config)
