@@ -37,6 +37,18 @@ class TickBuffers(NamedTuple):
     memory_tail: tuple[Any, ...]
 
 
+class TickBanks(NamedTuple):
+    """The buffers of a tick whose inequality rows compiled code counts (at most ``R``): the
+    ``kernel`` tuple ``(states (R + 1, p (n + R)) int8, rotations (R + 1, p, K, K),
+    rotation_sizes (R + 1, p), held C (R, n), held d (R,), identity (n, n))``, from which the
+    compiled call takes the views of its row count ``k`` (the states of width ``n + k``: rows
+    ``[k, :p (n + k)]`` reshaped), and the descent's outputs (``kernel_outputs``) shared by
+    every ``k`` (the :class:`TickBuffers` of each ``k`` are the same arrays)."""
+
+    kernel: tuple[Any, ...]
+    kernel_outputs: tuple[Any, ...]
+
+
 class Workspace:
     """The solver's buffers by problem shape: ``(levels, n, inequality rows)``.
 
@@ -46,6 +58,7 @@ class Workspace:
 
     def __init__(self) -> None:
         self._buffers: dict[tuple[int, int, int], TickBuffers] = {}
+        self._banks: dict[tuple[int, int, int], TickBanks] = {}
         self._memory: dict[tuple[int, int], tuple[NDArray[Any], ...]] = {}
         self._warm: dict[tuple[int, int], tuple[NDArray[Any], ...]] = {}
         self._identities: dict[int, NDArray[np.float64]] = {}
@@ -59,6 +72,67 @@ class Workspace:
         if buffers is None:
             buffers = self._buffers[key] = self._allocate(levels, n, inequalities)
         return buffers
+
+    def banks(self, levels: int, n: int, most: int) -> TickBanks:
+        """The buffers of every problem of ``levels`` levels, ``n`` variables and 0 to
+        ``most`` inequality rows at once (:class:`TickBanks`), allocated on the first call;
+        :meth:`buffers` of each of those shapes returns views of them. The memory of a shape
+        used before is copied in."""
+        key = (levels, n, most)
+        banks = self._banks.get(key)
+        if banks is not None:
+            return banks
+        width = n + most
+        shared = self._allocate(levels, n, 0)
+        banks = TickBanks(
+            (
+                np.zeros((most + 1, levels * width), dtype=np.int8),  # states
+                np.zeros((most + 1, levels, SMALL_SVD_MAX, SMALL_SVD_MAX)),  # rotations
+                np.zeros((most + 1, levels), dtype=np.int64),  # rotation sizes
+                np.zeros((most, n)), np.zeros(most), shared.identity,  # held C, d; I
+            ),
+            shared.kernel_outputs,
+        )  # fmt: skip
+        self._banks[key] = banks
+        self._register(key, banks, shared)
+        return banks
+
+    def _register(self, key: tuple[int, int, int], banks: TickBanks, shared: TickBuffers) -> None:
+        """Each row count's memory and buffers as views of ``banks`` (``shared``: the arrays
+        every count shares), the memory a count had before copied in."""
+        levels, n, most = key
+        states, rotations, sizes, held_C, held_d, _ = banks.kernel
+        for k in range(most + 1):
+            memory = (states[k, : levels * (n + k)].reshape(levels, n + k), rotations[k], sizes[k])
+            for mine, old in zip(memory, self._memory.get((levels, n + k), ()), strict=False):
+                if mine is not old:
+                    mine[...] = old
+            self._memory[levels, n + k] = memory
+            outputs = shared.outputs._replace(
+                states=memory[0], rotations=memory[1], rotation_sizes=memory[2]
+            )
+            held = Held(held_C[:k], held_d[:k])
+            self._buffers[levels, n, k] = shared._replace(
+                outputs=outputs, kernel_outputs=tuple(outputs), held=held, kernel_held=tuple(held)
+            )
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the banked shapes' buffers and memory: views of the banks, which a
+        pickle would copy apart from them (rebuilt on load)."""
+        state = self.__dict__.copy()
+        counts = {(levels, n, k) for levels, n, most in self._banks for k in range(most + 1)}
+        widths = {(levels, n + k) for levels, n, k in counts}
+        state["_memory"] = {key: m for key, m in self._memory.items() if key not in widths}
+        state["_buffers"] = {key: b for key, b in self._buffers.items() if key not in counts}
+        state["_shared"] = {key: self._buffers[key[0], key[1], 0] for key in self._banks}
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """The pickled state, each bank's views rebuilt."""
+        shared = state.pop("_shared")
+        self.__dict__.update(state)
+        for key, banks in self._banks.items():
+            self._register(key, banks, shared[key])
 
     def _allocate(self, levels: int, n: int, inequalities: int) -> TickBuffers:
         width = n + inequalities

@@ -45,41 +45,7 @@ from .tick import (
     TickCode,
     solve_tick,
 )
-
-#: The gate argument of :func:`~wbc.solver.tick.solve_tick` when no gate steps: its state is
-#: never read (``on`` is False).
-_NO_GATE_STATE = np.zeros((5, 0))
-
-
-def _no_limits() -> tuple[object, ...]:
-    """The ``limits`` argument of :func:`~wbc.solver.tick.solve_tick` when the box is given
-    (``on`` False), typed as a controller's (a read-only ``q``: one compiled signature)."""
-    q = np.zeros(0)
-    q.setflags(write=False)
-    return (np.zeros((0, 2), dtype=np.int64), np.zeros(0), q, np.zeros(0), np.zeros(0), 0.0, False)
-
-
-_NO_LIMITS = _no_limits()
-
-
-def _no_assembly() -> tuple[object, ...]:
-    """The ``assembly`` argument of :func:`~wbc.solver.tick.solve_tick` when the stack is given
-    (``on`` False), typed as a controller's (the configuration's read-only arrays: one
-    compiled signature)."""
-
-    def read_only(array: NDArray[Any]) -> NDArray[Any]:
-        array.setflags(write=False)
-        return array
-
-    return (
-        False, np.zeros((0, 8), dtype=np.int64), np.zeros((0, 2), dtype=np.int64), np.zeros(0),
-        read_only(np.zeros((1, 12))), read_only(np.zeros((6, 2), order="F")),
-        read_only(np.zeros((1, 0), dtype=np.bool_)), read_only(np.zeros(0)), np.zeros((0, 0)),
-        np.zeros(0),
-    )  # fmt: skip
-
-
-_NO_ASSEMBLY = _no_assembly()
+from .tick_arguments import NO_ASSEMBLY, NO_GATE_STATE, NO_LIMITS, CompiledRows
 
 
 class LexicographicSolver:
@@ -144,6 +110,7 @@ class LexicographicSolver:
         singularity_bands: NDArray[np.float64] | None = None,
         limits: tuple[Any, ...] | None = None,
         assembly: tuple[Any, ...] | None = None,
+        rows: CompiledRows | None = None,
     ) -> LexicographicResult:
         """Solve validated levels in ``box`` (:class:`~wbc.solver.kernels.Box`, checked here:
         shape ``(n,)``, no NaN, ``lower <= upper``; else :class:`~wbc.exceptions.InvalidArgumentError`).
@@ -160,15 +127,18 @@ class LexicographicSolver:
         :meth:`~StackedLevels.filled` made); a non-finite row raises
         :class:`~wbc.exceptions.InvalidArgumentError`.
 
+        ``rows``: inequality rows counted in the compiled call (:class:`CompiledRows`);
+        ``problem`` then has none of its own: ``rows.problem`` makes the tick's.
+
         A level whose QP fails stops the descent: ``x`` is then the higher levels' solution and
         the failed level reports :attr:`~LevelStatus.FAILED`, the later ones
         :attr:`~LevelStatus.NOT_ATTEMPTED`.
         """
         bands = self._level_bands(len(problem.layout), singularity_bands)
-        gate = (_NO_GATE_STATE, 0.0, 0.0, False)
+        gate = (NO_GATE_STATE, 0.0, 0.0, False)
         return self._solve(
-            problem, box, bands, gate, _NO_LIMITS if limits is None else limits,
-            _NO_ASSEMBLY if assembly is None else (True, *assembly),
+            problem, box, bands, gate, NO_LIMITS if limits is None else limits,
+            NO_ASSEMBLY if assembly is None else (True, *assembly), rows,
         )  # fmt: skip
 
     def solve_gated(
@@ -181,16 +151,17 @@ class LexicographicSolver:
         dt: float,
         limits: tuple[Any, ...] | None = None,
         assembly: tuple[Any, ...] | None = None,
+        rows: CompiledRows | None = None,
     ) -> LexicographicResult:
         """:meth:`solve_stacked` with every level's band set by a band gate in the same
         compiled call (:func:`wbc.gates.gate_step`): ``state`` (5, p) the gate's state and
         ``bands`` (p,) where its bands go, ``band`` its widest band, ``dt`` (s) the step; the
         state records the residuals when every level is done (:class:`~wbc.gates.BandGate`);
-        ``limits`` and ``assembly`` as for :meth:`solve_stacked`."""
+        ``limits``, ``assembly`` and ``rows`` as for :meth:`solve_stacked`."""
         gate = (state, band, dt, True)
         return self._solve(
-            problem, box, bands, gate, _NO_LIMITS if limits is None else limits,
-            _NO_ASSEMBLY if assembly is None else (True, *assembly),
+            problem, box, bands, gate, NO_LIMITS if limits is None else limits,
+            NO_ASSEMBLY if assembly is None else (True, *assembly), rows,
         )  # fmt: skip
 
     def _solve(
@@ -201,9 +172,11 @@ class LexicographicSolver:
         gate: tuple[NDArray[np.float64], float, float, bool],
         limits: tuple[Any, ...],
         assembly: tuple[Any, ...],
+        rows: CompiledRows | None = None,
     ) -> LexicographicResult:
-        """The tick in one compiled call (:func:`~wbc.solver.tick.solve_tick`), resumed after
-        each level the backend solves (:class:`~wbc.solver.handed_back.HandedBack`)."""
+        """The tick in one compiled call (:func:`~wbc.solver.tick.solve_tick`, or ``rows``'
+        entry that counts the inequality rows first), resumed after each level the backend
+        solves (:class:`~wbc.solver.handed_back.HandedBack`)."""
         n = problem.n
         low, high = box
         if not (
@@ -217,23 +190,42 @@ class LexicographicSolver:
             low, high = box_start(box, n)[0]  # raises for a shape other than (n,)
         layout = problem.layout
         levels = len(layout.row_counts)
-        buffers = self._workspace.buffers(levels, n, layout.inequality_rows)
-        # The compiled call's arguments as plain tuples of the fields of kernels.Stack, Box,
-        # Tolerances (see solve_tick).
-        stack = (
-            problem.A, problem.b, layout.row_starts, problem.C, problem.d,
-            layout.inequality_starts,
-        )  # fmt: skip
         tolerances = (*self._tolerances[:-1], bands)
         record = np.empty((levels, RECORD_COLUMNS))
         command = np.empty(n)
-        memory = (record, command, *buffers.memory_tail)
-        start = time.perf_counter()
-        code, slot, held_count, identity, n_bounded = solve_tick(
-            stack, assembly, (low, high), limits, tolerances, buffers.kernel_held, buffers.kernel_outputs, gate,
-            memory,
-            0, command, buffers.identity, True, 0, self._closed_form,
-        )  # fmt: skip
+        if rows is None:
+            buffers = self._workspace.buffers(levels, n, layout.inequality_rows)
+            # The compiled call's arguments as plain tuples of the fields of kernels.Stack,
+            # Box, Tolerances (see solve_tick).
+            stack = (
+                problem.A, problem.b, layout.row_starts, problem.C, problem.d,
+                layout.inequality_starts,
+            )  # fmt: skip
+            memory = (record, command, *buffers.memory_tail)
+            start = time.perf_counter()
+            code, slot, held_count, identity, n_bounded = solve_tick(
+                stack, assembly, (low, high), limits, tolerances, buffers.kernel_held,
+                buffers.kernel_outputs, gate, memory, 0, command, buffers.identity, True, 0,
+                self._closed_form,
+            )  # fmt: skip
+        else:  # the rows are counted in the compiled call, its memory per count in banks
+            banks = self._workspace.banks(levels, n, rows.max_rows)
+            C, d = np.empty((rows.max_rows, n)), np.empty(rows.max_rows)
+            starts = np.empty(levels + 1, dtype=np.int64)
+            memory = (record, command, *self._workspace.buffers(levels, n, 0).memory_tail)
+            start = time.perf_counter()
+            code, slot, held_count, identity, n_bounded, count = rows.solve(
+                (problem.A, problem.b, layout.row_starts, C, d, starts), assembly, (low, high),
+                limits, tolerances, banks.kernel, banks.kernel_outputs, gate, memory,
+                self._closed_form,
+            )  # fmt: skip
+            problem = rows.problem(problem.A, problem.b, C, d, count)
+            layout = problem.layout
+            buffers = self._workspace.buffers(levels, n, count)
+            stack = (
+                problem.A, problem.b, layout.row_starts, problem.C, problem.d,
+                layout.inequality_starts,
+            )  # fmt: skip
         elapsed = time.perf_counter() - start
         if code == TickCode.NOT_FINITE_ROWS:
             problem.check_values()  # raises, naming the level and the array
