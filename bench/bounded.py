@@ -1,20 +1,23 @@
-"""Bench of the bounded scenarios (``python bench/bounded.py [--quick]``): ticks where the box
-binds. Every figure is measured side by side in one process, the methods alternating in blocks;
+"""Bench of the bounded scenarios (``python bench/bounded.py [--quick] [--scenario N ...]
+[--episode-dt S] [--episode-duration S]``): ticks where the box binds. Every figure is measured side by side in one process, the methods alternating in blocks;
 medians, p95 and p99 in microseconds, ratios of medians from the same run.
 
 1. single Panda, target out of reach (velocity limits saturate): wbc vs embodik vs pink;
 2. random bounded 4-level problems (14 variables, rows 6/2/3/14) with a reused solver vs DAQP's
    prioritized mode (a speed anchor: not exactly lexicographic);
 3. the dual Panda's moving targets under the Panda's MotionLimit at 1 kHz;
-4. the g = 9.81 ball episode vs pink's tick on the dual Panda's moving targets (in blocks of
-   50 ticks between the episode's, through its observer): the control tick (targets,
-   ``compute_velocity``, configuration update: what pink's tick does) and the whole episode
-   step (also the ball, contacts and replanning);
+4. the g = 9.81 ball episode (the report throw, the setter's defaults but ``dt``: 2 ms and 10 s
+   by default; issue 37's figure is ``--episode-dt 0.001 --episode-duration 30``) vs pink's
+   tick on the dual Panda's moving targets (in blocks of 50 ticks between the episode's,
+   through its observer): the control tick (targets, ``compute_velocity``, configuration
+   update: what pink's tick does) and the whole episode step (also the ball, contacts and
+   replanning), with the share of control ticks over 1 ms;
 5. one bounded level vs one warm ProxQP of the same size (the single Panda's levels).
 """
 
 from __future__ import annotations
 
+import argparse
 import ctypes
 import sys
 import time
@@ -206,7 +209,7 @@ def motion_limits(ticks: int, warmup: int) -> tuple[dict[str, Stats], str]:
     return alternate({"wbc_motion_1khz": step}, ticks, warmup, ticks), count.line()
 
 
-def episode(duration: float) -> dict[str, Stats]:
+def episode(duration: float, dt: float = 0.002) -> tuple[dict[str, Stats], str]:
     from bench.scenario import dual_panda_case, make_pink, timed_pink_tick
     from experiments.setter.act.setter import SetterSettings
     from experiments.setter.episode import run_episode
@@ -233,16 +236,35 @@ def episode(duration: float) -> dict[str, Stats]:
             pink_ticks(BLOCK)
 
     pink_ticks(200, record=False)  # warm-up
-    log = run_episode(load_dual_panda(), make_throw("report", 9.81), SetterSettings(),
+    log = run_episode(load_dual_panda(), make_throw("report", 9.81), SetterSettings(dt=dt),
                       BallWorld(gravity=9.81), duration=duration,
                       observer=alternate_with_pink)  # fmt: skip
-    return {"episode_control_tick_g9.81": stats(list(log.arrays["control_time"])),
-            "episode_step_g9.81": stats(list(log.arrays["tick_time"])),
-            "pink_dual_panda_tick": stats(pink_times)}  # fmt: skip
+    control = log.arrays["control_time"]
+    figures = {"episode_control_tick_g9.81": stats(list(control)),
+               "episode_step_g9.81": stats(list(log.arrays["tick_time"])),
+               "pink_dual_panda_tick": stats(pink_times)}  # fmt: skip
+    pink = figures["pink_dual_panda_tick"]["median"]
+    control_figures = figures["episode_control_tick_g9.81"]
+    note = (
+        f"dt {dt * 1e3:g} ms, {duration:g} s, {control.shape[0]} ticks; control tick median / "
+        f"pink median {control_figures['median'] / pink:.3f}, p99 / pink median "
+        f"{control_figures['p99'] / pink:.3f}; control ticks over 1 ms: "
+        f"{np.mean(control > 1e-3):.2%} ({int(np.sum(control > 1e-3))})"
+    )
+    return figures, note
 
 
-def report(quick: bool) -> str:
-    """The bounded scenarios' markdown section."""
+SCENARIOS = (1, 2, 3, 4)
+
+
+def report(
+    quick: bool,
+    scenarios: tuple[int, ...] = SCENARIOS,
+    episode_dt: float = 0.002,
+    episode_duration: float | None = None,
+) -> str:
+    """The bounded scenarios' markdown section (``scenarios``: which of them; scenario 4's
+    episode at ``episode_dt`` s for ``episode_duration`` s, 3 or 10 s by ``quick`` when None)."""
     ticks, warmup = (600, 100) if quick else (4000, 300)
     lines = [
         "## Bounded scenarios (`python bench/bounded.py" + (" --quick" if quick else "") + "`)",
@@ -259,26 +281,54 @@ def report(quick: bool) -> str:
             )
         lines.append("")
 
-    figures, note = single_panda(ticks, warmup, BLOCK)
-    table("1. single Panda, target out of reach (dt 2 ms)", figures, note, "embodik")
-    figures, note = random_problems(100 if quick else 300, 3 if quick else 10)
-    table("2. random bounded 4-level problems, reused solver", figures, note, "daqp_prioritized")
-    figures, note = motion_limits(ticks, warmup)
-    table(
-        "3. dual Panda moving targets, Panda MotionLimit, 1 kHz", figures, note, "wbc_motion_1khz"
-    )
-    figures = episode(3.0 if quick else 10.0)
-    table(
-        "4. g = 9.81 episode (control tick and whole step) vs pink's dual Panda tick",
-        figures,
-        "",
-        "pink_dual_panda_tick",
-    )
+    if 1 in scenarios:
+        figures, note = single_panda(ticks, warmup, BLOCK)
+        table("1. single Panda, target out of reach (dt 2 ms)", figures, note, "embodik")
+    if 2 in scenarios:
+        figures, note = random_problems(100 if quick else 300, 3 if quick else 10)
+        table(
+            "2. random bounded 4-level problems, reused solver", figures, note, "daqp_prioritized"
+        )
+    if 3 in scenarios:
+        figures, note = motion_limits(ticks, warmup)
+        table(
+            "3. dual Panda moving targets, Panda MotionLimit, 1 kHz", figures, note,
+            "wbc_motion_1khz",
+        )  # fmt: skip
+    if 4 in scenarios:
+        duration = episode_duration if episode_duration is not None else (3.0 if quick else 10.0)
+        figures, note = episode(duration, episode_dt)
+        table(
+            "4. g = 9.81 episode (control tick and whole step) vs pink's dual Panda tick",
+            figures,
+            note,
+            "pink_dual_panda_tick",
+        )
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
-    print(report("--quick" in (argv if argv is not None else sys.argv[1:])))
+    parser = argparse.ArgumentParser(
+        prog="python bench/bounded.py", description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )  # fmt: skip
+    parser.add_argument("--quick", action="store_true", help="fewer ticks and problems")
+    parser.add_argument(
+        "--scenario", type=int, action="append", choices=SCENARIOS,
+        help="run only this scenario (repeatable; all when omitted)",
+    )  # fmt: skip
+    parser.add_argument("--episode-dt", type=float, default=0.002, help="scenario 4's dt (s)")
+    parser.add_argument(
+        "--episode-duration", type=float, default=None,
+        help="scenario 4's simulated seconds (default: 10, 3 with --quick)",
+    )  # fmt: skip
+    args = parser.parse_args(argv)
+    if not 0.0 < args.episode_dt <= 0.002:
+        parser.error(f"--episode-dt must be in (0, 0.002] s, got {args.episode_dt:g}")
+    if args.episode_duration is not None and not args.episode_duration > 0.0:
+        parser.error(f"--episode-duration must be > 0 s, got {args.episode_duration:g}")
+    scenarios = tuple(sorted(set(args.scenario))) if args.scenario else SCENARIOS
+    print(report(args.quick, scenarios, args.episode_dt, args.episode_duration))
     return 0
 
 

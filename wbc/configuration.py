@@ -58,6 +58,7 @@ class Configuration:
         self._supports.setflags(write=False)
         self._parent_joints = [frame.parentJoint for frame in model.frames]
         self._q = np.zeros(model.nq)
+        self._q_shape = (int(model.nq),)  # checked each update: read once here
         self._revision = 0
         self.update(pin.neutral(model) if q is None else q)
 
@@ -77,6 +78,7 @@ class Configuration:
         """The pickled state, with the placements' view rebuilt on the loaded data."""
         rows_are_view = state.pop("_frame_rows_are_view")
         self.__dict__.update(state)
+        self._q_shape = (int(self.model.nq),)  # absent from a configuration pickled before it
         self._view = placement_view(self._data.oMf)
         self._joint_jacobians = self._data.J.reshape(6, self.model.nv)
         self._joint_jacobians.setflags(write=False)
@@ -154,7 +156,7 @@ class Configuration:
     def update(self, q: ArrayLike) -> None:
         """Move to configuration ``q`` (shape ``(nq,)``) and run the kinematics once."""
         q_checked = np.array(q, dtype=np.float64)  # a copy, made read-only below
-        if q_checked.shape != (self.nq,) or not finite_vector(q_checked):
+        if q_checked.shape != self._q_shape or not finite_vector(q_checked):
             as_finite_vector(q_checked, self.nq, "q")  # raises, naming the problem
         q_checked.setflags(write=False)
         self._q = q_checked

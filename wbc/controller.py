@@ -62,16 +62,70 @@ class Fallback(StrEnum):
         return self is not Fallback.NONE
 
 
-class TickTimings(NamedTuple):
+class TickTimings:
     """Wall time of the phases of one tick (s); ``solve_per_level`` has one entry per level.
 
     ``assembly``: the stack's Python pre-pass (prepared tasks, the blocks gathered, the
     constraints' rows; the ``"qp"`` solver assembles the built-in tasks' rows inside the
-    compiled call, counted in ``solve``)."""
+    compiled call, counted in ``solve``). ``solve_per_level`` is given, or read from the
+    ``solution`` (:attr:`~wbc.solver.LexicographicResult.solve_times`) when first asked for: a
+    control loop that never reads it does not pay for it. Read-only; equal when the three
+    values are."""
 
-    assembly: float
-    solve: float
-    solve_per_level: tuple[float, ...]
+    __slots__ = ("_assembly", "_per_level", "_solution", "_solve")
+
+    def __init__(
+        self,
+        assembly: float,
+        solve: float,
+        solve_per_level: tuple[float, ...] | None = None,
+        solution: LexicographicResult | None = None,
+    ) -> None:
+        if solve_per_level is None and solution is None:
+            raise InvalidArgumentError("TickTimings needs solve_per_level or the solution")
+        self._assembly = assembly
+        self._solve = solve
+        self._per_level = solve_per_level
+        self._solution = solution
+
+    @property
+    def assembly(self) -> float:
+        """The stack's Python pre-pass (s)."""
+        return self._assembly
+
+    @property
+    def solve(self) -> float:
+        """The solve, the limits' box and the built-in tasks' rows (s)."""
+        return self._solve
+
+    @property
+    def solve_per_level(self) -> tuple[float, ...]:
+        """Every level's solve time (s), in priority order."""
+        if self._per_level is None:
+            assert self._solution is not None
+            self._per_level = self._solution.solve_times
+            self._solution = None
+        return self._per_level
+
+    def __reduce__(self) -> tuple[type[TickTimings], tuple[float, float, tuple[float, ...]]]:
+        """Pickled (and copied) with its per-level times read."""
+        return TickTimings, (self._assembly, self._solve, self.solve_per_level)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, TickTimings):
+            return NotImplemented
+        return (self._assembly, self._solve, self.solve_per_level) == (
+            other.assembly, other.solve, other.solve_per_level,
+        )  # fmt: skip
+
+    def __hash__(self) -> int:
+        return hash((self._assembly, self._solve, self.solve_per_level))
+
+    def __repr__(self) -> str:
+        return (
+            f"TickTimings(assembly={self._assembly!r}, solve={self._solve!r}, "
+            f"solve_per_level={self.solve_per_level!r})"
+        )
 
 
 class TickResult(NamedTuple):
@@ -269,11 +323,7 @@ class Controller:
         solved = time.perf_counter()
         q_dot, fallback = self._command(solution, bounds)
         self.history.record(q_dot, dt)
-        timings = TickTimings(
-            assembled - start,
-            solved - assembled,
-            solution.solve_times,
-        )  # positional: cheaper than keywords, in the order of the fields
+        timings = TickTimings(assembled - start, solved - assembled, None, solution)  # lazy
         return TickResult(q_dot, solution, self._assembly.names, problem, bounds, fallback, timings)
 
     def bounds(self, config: Configuration, dt: float) -> Box:
@@ -293,7 +343,7 @@ class Controller:
         try:
             if self._gate is None:
                 return self._qp.solve_stacked(problem, bounds, limits=limits, assembly=assembly)
-            state, bands = self._gate.prepare(len(problem.layout))
+            state, bands = self._gate.prepare(len(self.levels))
             return self._qp.solve_gated(
                 problem, bounds, state, bands, self._gate.band, dt, limits, assembly
             )

@@ -49,6 +49,8 @@ from .tick import (
 #: The gate argument of :func:`~wbc.solver.tick.solve_tick` when no gate steps: its state is
 #: never read (``on`` is False).
 _NO_GATE_STATE = np.zeros((5, 0))
+_FLOAT64 = np.dtype(np.float64)
+_FINISHED = TickCode.FINISHED
 
 
 def _no_limits() -> tuple[object, ...]:
@@ -206,9 +208,12 @@ class LexicographicSolver:
         each level the backend solves (:class:`~wbc.solver.handed_back.HandedBack`)."""
         n = problem.n
         low, high = box
+        # The dtype's identity first: a float64 array's is the one instance (no comparison).
         if not (
-            type(low) is np.ndarray and low.dtype == np.float64 and low.shape == (n,)
-            and type(high) is np.ndarray and high.dtype == np.float64 and high.shape == (n,)
+            type(low) is np.ndarray and type(high) is np.ndarray
+            and low.shape == high.shape == (n,)
+            and (low.dtype is _FLOAT64 or low.dtype == _FLOAT64)
+            and (high.dtype is _FLOAT64 or high.dtype == _FLOAT64)
         ):  # fmt: skip
             if limits[6]:
                 raise InvalidArgumentError(
@@ -235,11 +240,15 @@ class LexicographicSolver:
             0, command, buffers.identity, True, 0, self._closed_form,
         )  # fmt: skip
         elapsed = time.perf_counter() - start
+        share = elapsed / max(slot, 1)
+        if code is _FINISHED:  # the common case, one test (the call returns the enum's member)
+            return LexicographicResult.recorded(
+                command, record, True, ((0, levels, share),), finite=True
+            )
         if code == TickCode.NOT_FINITE_ROWS:
             problem.check_values()  # raises, naming the level and the array
         if code == TickCode.EMPTY_BOX:
             box_start(Box(low, high), n)  # raises the box's error
-        share = elapsed / max(slot, 1)
         if code != TickCode.NEEDS_LEVEL:
             return LexicographicResult.recorded(
                 command, record, True, ((0, levels, share),), finite=code == TickCode.FINISHED

@@ -8,8 +8,8 @@
 * the **row map** (m, 2) int64, one row per stacked row (the *rows-of* op: a
   :class:`~wbc.tasks.rows.TaskRows` keeps some rows of its parent, a task in two levels gives
   its rows twice): the scratch row it copies and the index of its weight in the parameters;
-* the **parameters**: every task's block (:class:`~wbc.tasks.task.BuiltInTask`), gathered
-  each tick by one ``concatenate(out=)`` (:meth:`SlotTable.gather`), so a task shared by two
+* the **parameters**: every task's block (:class:`~wbc.tasks.task.BuiltInTask`), copied
+  into it each tick (:meth:`SlotTable.gather`), so a task shared by two
   controllers keeps one block; a user's task has a block of its gain and weights here.
 
 :func:`assemble_rows` evaluates every built-in task's rows from its block (the formulas of
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from enum import IntEnum
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -128,17 +129,39 @@ class SlotTable:
             for i in range(task.dimension) if kept is None else kept.tolist():
                 mapped.append((row + i, weight + i))
         self.row_map = np.array(mapped, dtype=np.int64).reshape(len(mapped), 2)
-        self._blocks = blocks
         self.parameters = np.zeros(offset)
+        #: Each block and where it goes in :attr:`parameters` (first, end).
+        self._spans: list[tuple[int, int, NDArray[np.float64]]] = []
+        start = 0
+        for block in blocks:
+            self._spans.append((start, start + block.shape[0], block))
+            start += block.shape[0]
+        self._places = self._views()
         self.jacobians = np.zeros((scratch, config.nv))
         self.velocities = np.zeros(scratch)
+
+    def _views(self) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+        """Each block with its place in :attr:`parameters` (a view): what :meth:`gather`
+        copies."""
+        return [(self.parameters[first:end], block) for first, end, block in self._spans]
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the views of :attr:`parameters` (a view would load as a copy that
+        no longer writes into it; rebuilt on load)."""
+        state = self.__dict__.copy()
+        del state["_places"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._places = self._views()
 
     def gather(self) -> None:
         """Every block into :attr:`parameters` (a user's task's weights written first)."""
         for task, block in self._user_blocks:
             block[BuiltInTask.WEIGHTS :] = task.weight
-        if self._blocks:
-            np.concatenate(self._blocks, out=self.parameters)
+        for place, block in self._places:  # slice copies: half np.concatenate(out=)'s cost
+            place[...] = block
 
 
 @njit(cache=True)
