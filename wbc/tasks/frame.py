@@ -9,20 +9,24 @@ from numpy.typing import ArrayLike, NDArray
 from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
-from ..validation import as_finite_vector
+from ..validation import as_finite_vector, finite_vector
 from .kernels import frame_terms
 from .task import CompiledTask
 
 
-def as_se3(target: object, name: str = "target") -> pin.SE3:
-    """``target`` as a finite ``pinocchio.SE3`` (a copy); a clear error otherwise."""
+def se3_parts(
+    target: object, name: str = "target"
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The rotation (3, 3) and translation (3,) of ``target``, a finite ``pinocchio.SE3``
+    (fresh arrays); a clear error otherwise."""
     if not isinstance(target, pin.SE3):
         raise InvalidArgumentError(
             f"{name} must be a pinocchio.SE3, got {type(target).__name__} {target!r}"
         )
-    if not np.all(np.isfinite(target.homogeneous)):
+    rotation, translation = target.rotation, target.translation
+    if not (finite_vector(translation) and finite_vector(rotation.ravel(order="K"))):
         raise InvalidArgumentError(f"{name} must be finite, got\n{target}")
-    return pin.SE3(target)
+    return rotation, translation
 
 
 class FrameTask(CompiledTask):
@@ -88,9 +92,9 @@ class FrameTask(CompiledTask):
     def set_target(self, target: pin.SE3, velocity: ArrayLike | None = None) -> None:
         """Desired placement (``pin.SE3``, world) and its velocity ``[v_d; w_d]`` (6,), m/s and
         rad/s in world axes (zero if omitted)."""
-        placement = as_se3(target)
-        self._target_rotation[:] = placement.rotation
-        self._target_translation[:] = placement.translation
+        rotation, translation = se3_parts(target)
+        self._target_rotation[:] = rotation
+        self._target_translation[:] = translation
         if velocity is None:
             self._velocity[:] = 0.0
         else:

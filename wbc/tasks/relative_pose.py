@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
-from .frame import as_se3
+from .frame import se3_parts
 from .kernels import relative_pose_terms
 from .task import CompiledTask
 
@@ -76,9 +76,9 @@ class RelativePoseTask(CompiledTask):
 
     def set_target(self, target: pin.SE3) -> None:
         """Desired placement of ``frame`` in ``reference_frame``."""
-        placement = as_se3(target)
-        self._target_rotation[:] = placement.rotation
-        self._target_translation[:] = placement.translation
+        rotation, translation = se3_parts(target)
+        self._target_rotation[:] = rotation
+        self._target_translation[:] = translation
 
     @property
     def target(self) -> pin.SE3:
