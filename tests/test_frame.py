@@ -130,3 +130,18 @@ def test_an_unknown_frame_gives_the_close_matches_not_every_frame(dual_panda):
 def test_a_short_list_of_names_is_given_in_full():
     with pytest.raises(UnknownNameError, match=r"valid solvers are: a, b, c$"):
         raise UnknownNameError("solver", "d", ["c", "b", "a"])
+
+
+def test_a_non_finite_target_is_refused_and_the_old_one_kept(dual_panda):
+    config = Configuration(dual_panda.model)
+    task = FrameTask(config, dual_panda.paddle_frame)
+    kept = pin.SE3(pin.utils.rpyToMatrix(0.1, 0.2, 0.3), np.array([0.1, 0.2, 0.3]))
+    task.set_target(kept)
+    for bad in (np.array([np.nan, 0.0, 0.0]), np.array([0.0, -np.inf, 0.0])):
+        with pytest.raises(InvalidArgumentError, match="target must be finite"):
+            task.set_target(pin.SE3(np.eye(3), bad))
+        rotation = np.eye(3)
+        rotation[1, 2] = bad.sum()
+        with pytest.raises(InvalidArgumentError, match="target must be finite"):
+            task.set_target(pin.SE3(rotation, np.zeros(3)))
+    assert task.target.isApprox(kept, 0.0)

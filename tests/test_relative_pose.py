@@ -64,3 +64,22 @@ def test_desired_velocity_is_feedforward_plus_gain_error_and_never_stale(dual_pa
         config.update(random_configuration(dual_panda, rng))
         task.set_target(pin.SE3.Random())
         assert_desired_velocity_consistent(task, config)
+
+
+@pytest.mark.parametrize(
+    "target",
+    [
+        pin.SE3(np.eye(3), np.array([0.1, np.nan, 0.0])),
+        pin.SE3(np.diag([1.0, 1.0, np.inf]), np.zeros(3)),
+        np.eye(4),
+    ],
+    ids=["nan-translation", "infinite-rotation", "not-se3"],
+)
+def test_a_bad_target_is_refused_and_the_old_one_kept(dual_panda, target):
+    config = Configuration(dual_panda.model)
+    task = RelativePoseTask(config, dual_panda.left_hand_frame, dual_panda.paddle_frame)
+    kept = pin.SE3(pin.utils.rpyToMatrix(0.1, 0.2, 0.3), np.array([0.1, 0.2, 0.3]))
+    task.set_target(kept)
+    with pytest.raises(InvalidArgumentError, match=r"must be (finite|a pinocchio\.SE3)"):
+        task.set_target(target)
+    assert task.target.isApprox(kept, 0.0)

@@ -113,3 +113,28 @@ def test_the_compiled_assembly_is_the_tasks_rows_stacked_and_weighted(dual_panda
                         controller.compute_velocity(config, 0.002).problem):  # fmt: skip
             np.testing.assert_array_equal(problem.A, A)
             np.testing.assert_array_equal(problem.b, b)
+
+
+def test_a_loaded_controller_reads_the_blocks_written_after_the_load(dual_panda, rng):
+    """The slot table copies each task's block into its parameters every tick, also once
+    loaded from a pickle (its views of the parameters rebuilt, not loaded as copies): a gain
+    set on the loaded tasks moves the loaded controller's command as on the original's."""
+    import pickle
+
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    position = PositionTask(config, LEFT, gain=5.0)
+    position.set_target(config.get_frame_position(LEFT) + np.array([0.05, -0.02, 0.03]))
+    normal = NormalTask(config, RIGHT)
+    normal.set_target(np.array([0.3, -0.2, 1.0]))
+    controller = Controller(config, [[position, normal], PostureTask(config)])
+    loaded = pickle.loads(pickle.dumps((config, position, normal, controller)))
+    for _ in range(3):
+        gains = rng.uniform(1.0, 20.0, size=2)
+        commands = []
+        for tick_config, tick_position, tick_normal, tick_controller in (
+            (config, position, normal, controller), loaded,
+        ):  # fmt: skip
+            tick_position.gain, tick_normal.gain = gains
+            commands.append(tick_controller.compute_velocity(tick_config, 0.002).q_dot)
+        np.testing.assert_array_equal(commands[1], commands[0])
+        assert np.abs(commands[0]).max() > 1e-3
