@@ -119,6 +119,7 @@ class LexicographicSolver:
             raise InvalidArgumentError(f"singularity_band must be in [0, 1), got {band}")
         self.singularity_band = band
         self._tolerances = make_tolerances(self.damping, active_set)  # bands: per call
+        self._tick_tolerances: tuple[Any, ...] = (None, None, ())
         self._bands: dict[int, NDArray[np.float64]] = {}
         self._closed_form = bool(getattr(self.backend, "accepts_closed_form", False))
         self._workspace = Workspace()
@@ -229,7 +230,12 @@ class LexicographicSolver:
             problem.A, problem.b, layout.row_starts, problem.C, problem.d,
             layout.inequality_starts,
         )  # fmt: skip
-        tolerances = (*self._tolerances[:-1], bands)
+        # The call's tolerances, kept while the tolerances and the bands are the same objects
+        # (a controller's bands are one array from tick to tick, written in place).
+        source, given, tolerances = self._tick_tolerances
+        if source is not self._tolerances or given is not bands:
+            tolerances = (*self._tolerances[:-1], bands)
+            self._tick_tolerances = (self._tolerances, bands, tolerances)
         record = np.empty((levels, RECORD_COLUMNS))
         command = np.empty(n)
         memory = (record, command, *buffers.memory_tail)
