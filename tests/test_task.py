@@ -338,3 +338,39 @@ def test_each_built_in_task_writes_its_numbers_in_place_in_its_parameter_block(d
         assert changed or isinstance(task, DampingTask), task.name
         if not isinstance(task, DampingTask):  # the rows follow the block
             assert not np.array_equal(task.compute_rows(config)[1], rows_before), task.name
+
+
+def _new_target(kind, task, rng):
+    """Set a new seeded target (and feed-forward) on ``task`` through its public setters."""
+    if kind in ("relative_pose", "frame"):
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        task.set_target(placement) if kind == "relative_pose" else task.set_target(
+            placement, rng.normal(size=6)
+        )
+    elif kind == "orientation":
+        task.set_target(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+    else:  # normal, position
+        task.set_target(rng.normal(size=3), rng.normal(size=3))
+    task.gain = rng.uniform(1.0, 10.0)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_copied_or_pickled_task_writes_its_targets_into_its_own_block(dual_panda, rng, kind):
+    """A built-in task loaded from a plain pickle, or deep-copied, keeps its fields as views of
+    its parameter block (they were loaded as copies: ``set_target`` then wrote numbers the
+    compiled rows never read): the copy's rows follow its new target as the original's do."""
+    import copy
+    import pickle
+
+    config = Configuration(dual_panda.model, dual_panda.q_home)
+    task = _built_in_task(kind, dual_panda, config, rng)
+    for clone in (pickle.loads(pickle.dumps(task)), copy.deepcopy(task)):
+        before = clone.parameters.copy()
+        seed = int(rng.integers(1 << 30))
+        _new_target(kind, task, np.random.default_rng(seed))
+        _new_target(kind, clone, np.random.default_rng(seed))
+        assert not np.array_equal(clone.parameters, before)
+        np.testing.assert_array_equal(clone.parameters, task.parameters)
+        config.update(random_configuration(dual_panda, rng))
+        for mine, theirs in zip(clone.compute_rows(config), task.compute_rows(config), strict=True):
+            np.testing.assert_array_equal(mine, theirs)

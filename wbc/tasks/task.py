@@ -37,7 +37,9 @@ Which code computes the rows (the rule):
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -171,6 +173,33 @@ class BuiltInTask(Task):
         """The block's field ``name``: a writable view of :attr:`parameters`."""
         return self._fields[name]
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled with every view of :attr:`parameters` (the fields, the task's reshaped
+        views of them) as its place in the block: plain pickling (and ``copy.deepcopy``) would
+        load a view as a copy, which ``set_target`` would then write while the compiled tick
+        reads the block (rebuilt on load)."""
+        block = self.parameters
+        state = self.__dict__.copy()
+        places = {}
+        for name, value in self.__dict__.items():
+            if isinstance(value, np.ndarray) and value.base is block and value.flags.c_contiguous:
+                places[name] = _place(value, block)
+                del state[name]
+        state["_fields"] = {name: _place(view, block) for name, view in self._fields.items()}
+        state["_block_views"] = places
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        places = state.pop("_block_views", {})
+        self.__dict__.update(state)
+        block = self.parameters
+        for name, (first, shape) in places.items():
+            self.__dict__[name] = block[first : first + math.prod(shape)].reshape(shape)
+        self._fields = {
+            name: block[first : first + math.prod(shape)].reshape(shape)
+            for name, (first, shape) in self._fields.items()
+        }
+
     @property
     def gain(self) -> float:
         """Error feedback gain (1/s), >= 0 (the block's first entry)."""
@@ -184,6 +213,11 @@ class BuiltInTask(Task):
     def weight(self, value: ArrayLike) -> None:
         Task.weight.fset(self, value)  # type: ignore[attr-defined]
         self.parameters[self.WEIGHTS : self.WEIGHTS + self.dimension] = self._weight
+
+
+def _place(view: NDArray[np.float64], block: NDArray[np.float64]) -> tuple[int, tuple[int, ...]]:
+    """Where the C-contiguous ``view`` of ``block`` starts (an index) and its shape."""
+    return (view.ctypes.data - block.ctypes.data) // block.itemsize, view.shape
 
 
 #: What the rows of a subclass of a built-in task come from (``Task.compute_rows`` and the
