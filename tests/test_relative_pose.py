@@ -83,3 +83,20 @@ def test_a_bad_target_is_refused_and_the_old_one_kept(dual_panda, target):
     with pytest.raises(InvalidArgumentError, match=r"must be (finite|a pinocchio\.SE3)"):
         task.set_target(target)
     assert task.target.isApprox(kept, 0.0)
+
+
+def test_the_relative_transform_is_the_placements_composed_exactly(dual_panda, rng):
+    """``compute_relative_transform`` (read in place from the data) is ``T_ref^-1 T_frame`` of
+    the configuration's placement copies, bit for bit, and a new SE3 each call."""
+    config = Configuration(dual_panda.model)
+    task = RelativePoseTask(config, dual_panda.left_hand_frame, dual_panda.paddle_frame)
+    for _ in range(5):
+        config.update(random_configuration(dual_panda, rng))
+        expected = config.get_transform_frame_to_world(dual_panda.paddle_frame).actInv(
+            config.get_transform_frame_to_world(dual_panda.left_hand_frame)
+        )
+        measured = task.compute_relative_transform(config)
+        np.testing.assert_array_equal(measured.homogeneous, expected.homogeneous)
+        measured.translation = np.zeros(3)  # a copy: the data's placements are untouched
+        again = task.compute_relative_transform(config)
+        np.testing.assert_array_equal(again.homogeneous, expected.homogeneous)

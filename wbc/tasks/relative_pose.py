@@ -86,10 +86,9 @@ class RelativePoseTask(CompiledTask):
         return pin.SE3(self._target_rotation, self._target_translation)
 
     def compute_relative_transform(self, config: Configuration) -> pin.SE3:
-        """Measured placement of ``frame`` in ``reference_frame``."""
-        transform_frame_to_world = config.get_transform_frame_to_world(self.frame_id)
-        transform_reference_to_world = config.get_transform_frame_to_world(self.reference_frame_id)
-        return transform_reference_to_world.actInv(transform_frame_to_world)
+        """Measured placement of ``frame`` in ``reference_frame`` (a new SE3)."""
+        placements = config.data.oMf  # read in place: actInv makes the one new SE3
+        return placements[self.reference_frame_id].actInv(placements[self.frame_id])
 
     def terms(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """:func:`~wbc.tasks.kernels.relative_pose_terms`: the Jacobian (6, nv) and the error,
