@@ -47,6 +47,9 @@ from .tick import (
 )
 from .tick_arguments import NO_ASSEMBLY, NO_GATE_STATE, NO_LIMITS, CompiledRows
 
+_FLOAT64 = np.dtype(np.float64)
+_FINISHED = TickCode.FINISHED
+
 
 class LexicographicSolver:
     """Reusable lexicographic solver: keeps one QP per level and warm-starts it between calls.
@@ -83,6 +86,7 @@ class LexicographicSolver:
             raise InvalidArgumentError(f"singularity_band must be in [0, 1), got {band}")
         self.singularity_band = band
         self._tolerances = make_tolerances(self.damping, active_set)  # bands: per call
+        self._tick_tolerances: tuple[Any, ...] = (None, None, ())
         self._bands: dict[int, NDArray[np.float64]] = {}
         self._closed_form = bool(getattr(self.backend, "accepts_closed_form", False))
         self._workspace = Workspace()
@@ -179,9 +183,12 @@ class LexicographicSolver:
         solves (:class:`~wbc.solver.handed_back.HandedBack`)."""
         n = problem.n
         low, high = box
+        # The dtype's identity first: a float64 array's is the one instance (no comparison).
         if not (
-            type(low) is np.ndarray and low.dtype == np.float64 and low.shape == (n,)
-            and type(high) is np.ndarray and high.dtype == np.float64 and high.shape == (n,)
+            type(low) is np.ndarray and type(high) is np.ndarray
+            and low.shape == high.shape == (n,)
+            and (low.dtype is _FLOAT64 or low.dtype == _FLOAT64)
+            and (high.dtype is _FLOAT64 or high.dtype == _FLOAT64)
         ):  # fmt: skip
             if limits[6]:
                 raise InvalidArgumentError(
@@ -190,7 +197,12 @@ class LexicographicSolver:
             low, high = box_start(box, n)[0]  # raises for a shape other than (n,)
         layout = problem.layout
         levels = len(layout.row_counts)
-        tolerances = (*self._tolerances[:-1], bands)
+        # The call's tolerances, kept while the tolerances and the bands are the same objects
+        # (a controller's bands are one array from tick to tick, written in place).
+        source, given, tolerances = self._tick_tolerances
+        if source is not self._tolerances or given is not bands:
+            tolerances = (*self._tolerances[:-1], bands)
+            self._tick_tolerances = (self._tolerances, bands, tolerances)
         record = np.empty((levels, RECORD_COLUMNS))
         command = np.empty(n)
         if rows is None:
@@ -227,11 +239,15 @@ class LexicographicSolver:
                 layout.inequality_starts,
             )  # fmt: skip
         elapsed = time.perf_counter() - start
+        share = elapsed / max(slot, 1)
+        if code is _FINISHED:  # the common case, one test (the call returns the enum's member)
+            return LexicographicResult.recorded(
+                command, record, True, ((0, levels, share),), finite=True
+            )
         if code == TickCode.NOT_FINITE_ROWS:
             problem.check_values()  # raises, naming the level and the array
         if code == TickCode.EMPTY_BOX:
             box_start(Box(low, high), n)  # raises the box's error
-        share = elapsed / max(slot, 1)
         if code != TickCode.NEEDS_LEVEL:
             return LexicographicResult.recorded(
                 command, record, True, ((0, levels, share),), finite=code == TickCode.FINISHED

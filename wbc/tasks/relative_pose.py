@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
-from .frame import as_se3
+from .frame import se3_parts
 from .kernels import relative_pose_terms
 from .task import CompiledTask
 
@@ -76,9 +76,9 @@ class RelativePoseTask(CompiledTask):
 
     def set_target(self, target: pin.SE3) -> None:
         """Desired placement of ``frame`` in ``reference_frame``."""
-        placement = as_se3(target)
-        self._target_rotation[:] = placement.rotation
-        self._target_translation[:] = placement.translation
+        rotation, translation = se3_parts(target)
+        self._target_rotation[:] = rotation
+        self._target_translation[:] = translation
 
     @property
     def target(self) -> pin.SE3:
@@ -86,10 +86,9 @@ class RelativePoseTask(CompiledTask):
         return pin.SE3(self._target_rotation, self._target_translation)
 
     def compute_relative_transform(self, config: Configuration) -> pin.SE3:
-        """Measured placement of ``frame`` in ``reference_frame``."""
-        transform_frame_to_world = config.get_transform_frame_to_world(self.frame_id)
-        transform_reference_to_world = config.get_transform_frame_to_world(self.reference_frame_id)
-        return transform_reference_to_world.actInv(transform_frame_to_world)
+        """Measured placement of ``frame`` in ``reference_frame`` (a new SE3)."""
+        placements = config.data.oMf  # read in place: actInv makes the one new SE3
+        return placements[self.reference_frame_id].actInv(placements[self.frame_id])
 
     def terms(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """:func:`~wbc.tasks.kernels.relative_pose_terms`: the Jacobian (6, nv) and the error,
