@@ -15,8 +15,8 @@ def test_the_jobs_are_seed_major_both_conditions_per_seed():
     args = build_parser().parse_args(["--seeds", "2", "--mismatch-seeds", "3"])
     jobs = build_jobs(args)
     assert [(j.condition, j.seed, j.duration) for j in jobs] == [
-        ("nominal", 0, 300.0), ("mismatch", 0, 120.0), ("nominal", 1, 300.0),
-        ("mismatch", 1, 120.0), ("mismatch", 2, 120.0),
+        ("nominal", 0, 300.0), ("mismatch", 0, 300.0), ("nominal", 1, 300.0),
+        ("mismatch", 1, 300.0), ("mismatch", 2, 300.0),
     ]  # fmt: skip
 
 
