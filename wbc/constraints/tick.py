@@ -69,7 +69,7 @@ def collision_tick(
             q, joints, pairs, coherence, bounds, geometries, candidates, state, parameters
         ):  # fmt: skip
             state[front.STAGE] = front.MEASURING
-            return TickCode.NEEDS_DISTANCES, 0, 0, True, 0, 0
+            return TickCode.NEEDS_DISTANCES.value, 0, 0, True, 0, 0
     elif state[front.STAGE] == front.MEASURING:
         keep_pairs(
             table, candidates, margins, coherence[2], (jacobian, support, parents[0], parents[1]),

@@ -48,7 +48,7 @@ from .tick import (
 from .tick_arguments import NO_ASSEMBLY, NO_GATE_STATE, NO_LIMITS, CompiledRows
 
 _FLOAT64 = np.dtype(np.float64)
-_FINISHED = TickCode.FINISHED
+_FINISHED = TickCode.FINISHED.value
 
 
 class LexicographicSolver:
@@ -240,7 +240,7 @@ class LexicographicSolver:
             )  # fmt: skip
         elapsed = time.perf_counter() - start
         share = elapsed / max(slot, 1)
-        if code is _FINISHED:  # the common case, one test (the call returns the enum's member)
+        if code == _FINISHED:  # the common case, one test (the call returns the code's int)
             return LexicographicResult.recorded(
                 command, record, True, ((0, levels, share),), finite=True
             )

@@ -119,7 +119,8 @@ def solve_tick(
     closed forms); so does every level of a problem with no bound and no inequality row.
 
     Returns ``(code, level, held_count, basis_is_identity, bounded_count)``: a
-    :class:`TickCode`, the level handed back (``p`` when finished) and the state before it
+    :class:`TickCode`'s value (an int: numba would rebuild an enum member through Python on
+    every return, ~1 us), the level handed back (``p`` when finished) and the state before it
     (``x`` in ``command``, the basis in ``basis_out``).
     """
     b, row_starts = stack[1], stack[2]
@@ -137,12 +138,12 @@ def solve_tick(
                 assembly[7], assembly[8], assembly[9], stack[0], b,
             )  # fmt: skip
             if not finite or not upper_rows_valid(stack[3], stack[4]):
-                return TickCode.NOT_FINITE_ROWS, 0, 0, True, 0
+                return TickCode.NOT_FINITE_ROWS.value, 0, 0, True, 0
         if limits[6]:
             limit_boxes(limits[0], limits[1], limits[2], limits[3], limits[4], limits[5], low, high)
         ordered, first, rows, count = start_point(low, high)
         if not ordered:
-            return TickCode.EMPTY_BOX, 0, 0, True, 0
+            return TickCode.EMPTY_BOX.value, 0, 0, True, 0
         start[:] = first
         bounded[:] = rows
         x = first
@@ -153,7 +154,7 @@ def solve_tick(
             gate_step(b, row_starts, gate[2], gate[0], gate[1], tolerances[11])
         if not (descent and (count > 0 or stack[3].shape[0] > 0)):
             command[:] = x
-            return TickCode.NEEDS_LEVEL, 0, 0, True, count
+            return TickCode.NEEDS_LEVEL.value, 0, 0, True, count
     reached, x, basis, basis_is_identity, held_count = descend_levels(
         Stack(*stack), level, x, basis, basis_is_identity, Box(low, high), Held(*held),
         held_count, Tolerances(*tolerances), outputs,
@@ -165,7 +166,7 @@ def solve_tick(
         free = basis.shape[1]
         record[reached, FREE] = free
         basis_out[:, :free] = basis
-        return TickCode.NEEDS_LEVEL, reached, held_count, basis_is_identity, count
+        return TickCode.NEEDS_LEVEL.value, reached, held_count, basis_is_identity, count
     for k in range(levels):
         record[k, RESIDUAL] = outputs.norms[k]
         record[k, VIOLATION] = outputs.violations[k]
@@ -173,8 +174,8 @@ def solve_tick(
         gate[0][3, :] = outputs.norms
     for value in x:
         if not np.isfinite(value):
-            return TickCode.NOT_FINITE, levels, held_count, basis_is_identity, count
-    return TickCode.FINISHED, levels, held_count, basis_is_identity, count
+            return TickCode.NOT_FINITE.value, levels, held_count, basis_is_identity, count
+    return TickCode.FINISHED.value, levels, held_count, basis_is_identity, count
 
 
 @njit(cache=True)
