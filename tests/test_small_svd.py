@@ -119,3 +119,24 @@ def test_level_svd_starts_from_its_memory_and_keeps_the_rotations() -> None:
     large = rng.normal(size=(9, 14))
     _check(large, *level_svd(large, memory, sizes))
     assert sizes[0] == 0  # LAPACK: nothing kept
+
+
+def test_level_svd_with_too_small_a_memory_is_small_svd_and_keeps_nothing() -> None:
+    rng = np.random.default_rng(11)
+    M = rng.normal(size=(5, 7))
+    memory, sizes = np.full((3, 3), 7.0), np.array([3])
+    for got, expected in zip(level_svd(M, memory, sizes), small_svd(M), strict=True):
+        np.testing.assert_array_equal(got, expected)
+    np.testing.assert_array_equal(memory, np.full((3, 3), 7.0))
+    assert sizes[0] == 3
+
+
+def test_equal_and_zero_singular_values_in_decreasing_order() -> None:
+    """Equal singular values side by side and a zero one last (the sweeps' columns sorted by
+    their norms)."""
+    M = np.array([[0.0, 3.0, 0.0, 0.0], [2.0, 0.0, 0.0, 0.0], [0.0, 0.0, 3.0, 0.0]])
+    for rows in (M, M[:2], np.vstack([M, np.zeros(4)]), M.T):
+        U, s, Vt = small_svd(rows)
+        assert np.all(np.diff(s) <= 0.0), s
+        np.testing.assert_allclose(s, np.linalg.svd(rows, compute_uv=False), atol=1e-14)
+        _check(rows, U, s, Vt)

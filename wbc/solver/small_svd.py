@@ -31,7 +31,7 @@ JACOBI_TOL = 1e-15
 JACOBI_MAX_SWEEPS = 60
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _householder_qr(X: Matrix) -> tuple[Matrix, Matrix]:
     """``X = Q [T; 0]`` for ``X`` (p, k), ``p >= k``: returns ``Q`` (p, p) orthogonal and
     ``T`` (k, k) upper triangular. ``X`` is overwritten."""
@@ -77,7 +77,7 @@ def _householder_qr(X: Matrix) -> tuple[Matrix, Matrix]:
     return Q, T
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _jacobi(B: Matrix, J: Matrix) -> tuple[Matrix, Vector, Matrix]:
     """``B = U diag(s) J^T`` for ``B`` (k, k) by one-sided Jacobi rotations of its columns:
     returns ``U`` (k, k) (the normalised rotated columns; a zero column stays zero), ``s`` (k,)
@@ -127,7 +127,20 @@ def _jacobi(B: Matrix, J: Matrix) -> tuple[Matrix, Vector, Matrix]:
         for i in range(k):
             total += B[i, j] * B[i, j]
         norms[j] = np.sqrt(total)
-    order = np.argsort(-norms)
+    # Decreasing norms, ties in column order (NaN last): the order np.argsort(-norms) gives for
+    # k <= 15 (numba's argsort sorts so few by insertion), without compiling numba's quicksort.
+    order = np.arange(k)
+    for i in range(1, k):
+        moved = order[i]
+        key = -norms[moved]
+        j = i
+        while j > 0:
+            other = -norms[order[j - 1]]
+            if not (key < other or (np.isnan(other) and not np.isnan(key))):
+                break
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = moved
     U = np.zeros((k, k))
     s_sorted = np.empty(k)
     J_sorted = np.empty((k, k))
@@ -141,7 +154,7 @@ def _jacobi(B: Matrix, J: Matrix) -> tuple[Matrix, Vector, Matrix]:
     return U, s_sorted, J_sorted
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _started(B: Matrix, start: Matrix) -> tuple[Matrix, Matrix]:
     """``(B J0, J0)`` as :func:`_jacobi`'s arguments (fresh arrays), ``J0`` the columns of
     ``start`` (k, k) orthonormalised (modified Gram-Schmidt: round-off does not build up when
@@ -169,7 +182,7 @@ def _started(B: Matrix, start: Matrix) -> tuple[Matrix, Matrix]:
     return times(B, J), J
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def small_svd(M: Matrix) -> tuple[Matrix, Vector, Matrix]:
     """``M = U diag(s) V_k^T`` for ``M`` (m, n), ``k = min(m, n)``: returns ``U`` (m, k) (a
     column whose singular value is exactly zero is zero), ``s`` (k,) decreasing and ``Vt`` (n, n)
@@ -178,7 +191,7 @@ def small_svd(M: Matrix) -> tuple[Matrix, Vector, Matrix]:
     return small_svd_started(M, np.zeros((0, 0)))[:3]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def small_svd_started(M: Matrix, start: Matrix) -> tuple[Matrix, Vector, Matrix, Matrix]:
     """:func:`small_svd` from the start ``start`` (k, k) of the triangle's rotations (another
     shape: the identity), also returning the rotations reached (k, k): the next start."""
@@ -188,10 +201,10 @@ def small_svd_started(M: Matrix, start: Matrix) -> tuple[Matrix, Vector, Matrix,
     if m <= n:
         # M^T = Q [T; 0]  =>  M = T^T Q_1^T;  T^T = U s J^T  =>  V = [Q_1 J, Q_2]
         Q, T = _householder_qr(np.ascontiguousarray(M.T))
-        B, J = _started(T.T, start)
+        B, J = _started(np.ascontiguousarray(T.T), start)  # one layout for both branches
         U, s, J = _jacobi(B, J)
         Vt = np.empty((n, n))
-        Vt[:m] = times_transposed(J.T, Q[:, :m])
+        Vt[:m] = times_transposed(np.ascontiguousarray(J.T), Q[:, :m])
         for row in range(m, n):
             for col in range(n):
                 Vt[row, col] = Q[col, row]
@@ -208,7 +221,7 @@ def small_svd_started(M: Matrix, start: Matrix) -> tuple[Matrix, Vector, Matrix,
 SMALL_SVD_MAX = 8
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def level_svd(M: Matrix, memory: Matrix, sizes: NDArray[np.int64]) -> tuple[Matrix, Vector, Matrix]:
     """``(U (m, k), s (k,), Vt (n, n))`` of ``M`` (m, n) as :func:`small_svd` returns them, by
     :func:`small_svd` for small ``k = min(m, n)`` and by LAPACK otherwise.
@@ -219,12 +232,15 @@ def level_svd(M: Matrix, memory: Matrix, sizes: NDArray[np.int64]) -> tuple[Matr
     ``(0, 0)``): a cold start, nothing kept."""
     k = min(M.shape[0], M.shape[1])
     if k <= SMALL_SVD_MAX:
-        if memory.shape[0] < k:
-            return small_svd(M)
-        start = memory[:k, :k] if sizes[0] == k else memory[:0, :0]
+        # One call of small_svd_started for both cases, with a start of one array type (a view
+        # of memory): a cold start is the empty view (a second call or type would compile the
+        # SVD twice).
+        kept = memory.shape[0] >= k
+        start = memory[:k, :k] if kept and sizes[0] == k else memory[:0, :0]
         U, s, Vt, J = small_svd_started(M, start)
-        memory[:k, :k] = J
-        sizes[0] = k
+        if kept:
+            memory[:k, :k] = J
+            sizes[0] = k
         return U, s, Vt
     sizes[0] = 0
     u, s, vt = np.linalg.svd(M, full_matrices=True)
