@@ -73,7 +73,7 @@ def _is_identity(A: Matrix) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def bounded_step(
     rotated: Matrix,
     curvature: Vector,
@@ -130,7 +130,7 @@ def bounded_step(
     return apply(rotated, y[:free] / root), iterations, status
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def descend_levels(
     stack: Stack,
     level: int,
