@@ -60,6 +60,8 @@ class FunctionCompile:
     #: Compiled for a call from Python (no compile open around it): an entry of the stack.
     entry: bool = False
     seconds: dict[str, float] = field(default_factory=lambda: dict.fromkeys(COLUMNS, 0.0))
+    #: The own CPU seconds of each of numba's passes (by pass name; ``llvm`` apart).
+    passes: dict[str, float] = field(default_factory=dict)
 
     @property
     def total(self) -> float:
@@ -72,7 +74,7 @@ class CompileRecorder(event.Listener):
 
     def __init__(self) -> None:
         self.functions: dict[str, FunctionCompile] = {}
-        # The open events: [function, column, start CPU, CPU of nested events].
+        # The open events: [function, column, start CPU, CPU of nested events, pass name].
         self._stack: list[list[Any]] = []
 
     def _function(self) -> str:
@@ -85,6 +87,7 @@ class CompileRecorder(event.Listener):
         data = event.data or {}
         name: str | None = None
         column = "other"
+        title = ""
         if event.kind == "numba:compile":
             function = data["dispatcher"].py_func
             name = f"{function.__module__}.{function.__qualname__}"
@@ -96,10 +99,10 @@ class CompileRecorder(event.Listener):
             column = PHASES.get(title, "other")
         elif event.kind == "numba:llvm_lock":
             column = "llvm"
-        self._stack.append([name, column, time.process_time(), 0.0])
+        self._stack.append([name, column, time.process_time(), 0.0, title])
 
     def on_end(self, event: Any) -> None:
-        name, column, start, nested = self._stack.pop()
+        name, column, start, nested, title = self._stack.pop()
         elapsed = time.process_time() - start
         own = elapsed - nested
         if self._stack:
@@ -107,6 +110,8 @@ class CompileRecorder(event.Listener):
         charged = name if name is not None else self._function()
         entry = self.functions.setdefault(charged, FunctionCompile(charged))
         entry.seconds[column if name is None else "other"] += own
+        if title:
+            entry.passes[title] = entry.passes.get(title, 0.0) + own
 
 
 def _reach_first_tick(phases: dict[str, float]) -> None:
@@ -183,7 +188,13 @@ def child(stack: str, json_path: str) -> None:
     report = {
         "phases": phases,
         "functions": [
-            {"name": f.name, "entry": f.entry, "signatures": f.signatures, "seconds": f.seconds}
+            {
+                "name": f.name,
+                "entry": f.entry,
+                "signatures": f.signatures,
+                "seconds": f.seconds,
+                "passes": dict(sorted(f.passes.items(), key=lambda item: -item[1])[:5]),
+            }
             for f in sorted(recorder.functions.values(), key=lambda f: -f.total)
         ],
     }

@@ -31,7 +31,7 @@ JACOBI_TOL = 1e-15
 JACOBI_MAX_SWEEPS = 60
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _householder_qr(X: Matrix) -> tuple[Matrix, Matrix]:
     """``X = Q [T; 0]`` for ``X`` (p, k), ``p >= k``: returns ``Q`` (p, p) orthogonal and
     ``T`` (k, k) upper triangular. ``X`` is overwritten."""
@@ -77,7 +77,7 @@ def _householder_qr(X: Matrix) -> tuple[Matrix, Matrix]:
     return Q, T
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _jacobi(B: Matrix, J: Matrix) -> tuple[Matrix, Vector, Matrix]:
     """``B = U diag(s) J^T`` for ``B`` (k, k) by one-sided Jacobi rotations of its columns:
     returns ``U`` (k, k) (the normalised rotated columns; a zero column stays zero), ``s`` (k,)
@@ -154,7 +154,7 @@ def _jacobi(B: Matrix, J: Matrix) -> tuple[Matrix, Vector, Matrix]:
     return U, s_sorted, J_sorted
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _started(B: Matrix, start: Matrix) -> tuple[Matrix, Matrix]:
     """``(B J0, J0)`` as :func:`_jacobi`'s arguments (fresh arrays), ``J0`` the columns of
     ``start`` (k, k) orthonormalised (modified Gram-Schmidt: round-off does not build up when
@@ -182,7 +182,7 @@ def _started(B: Matrix, start: Matrix) -> tuple[Matrix, Matrix]:
     return times(B, J), J
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def small_svd(M: Matrix) -> tuple[Matrix, Vector, Matrix]:
     """``M = U diag(s) V_k^T`` for ``M`` (m, n), ``k = min(m, n)``: returns ``U`` (m, k) (a
     column whose singular value is exactly zero is zero), ``s`` (k,) decreasing and ``Vt`` (n, n)
@@ -191,7 +191,7 @@ def small_svd(M: Matrix) -> tuple[Matrix, Vector, Matrix]:
     return small_svd_started(M, np.zeros((0, 0)))[:3]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def small_svd_started(M: Matrix, start: Matrix) -> tuple[Matrix, Vector, Matrix, Matrix]:
     """:func:`small_svd` from the start ``start`` (k, k) of the triangle's rotations (another
     shape: the identity), also returning the rotations reached (k, k): the next start."""
