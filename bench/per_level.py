@@ -22,7 +22,7 @@ if str(HERE.parent) not in sys.path:  # ``python bench/per_level.py`` from the p
 
 from bench.scenario import DT, dual_panda_case, make_wbc  # noqa: E402
 from wbc.solver.descent import descend_levels  # noqa: E402
-from wbc.solver.kernels import (  # noqa: E402
+from wbc.solver.level_rules import (  # noqa: E402
     Box,
     DescentOutputs,
     Held,

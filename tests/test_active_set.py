@@ -12,7 +12,7 @@ from tests.test_lexicographic import random_problem
 from wbc import LevelStatus, LexicographicSolver, solve_lexicographic
 from wbc.solver.active_set import kkt_holds, project
 from wbc.solver.backends import ProxQPBackend
-from wbc.solver.kernels import Outcome, make_tolerances
+from wbc.solver.level_rules import Outcome, make_tolerances
 from wbc.solver.tolerances import (
     ACTIVE_SET_CONDITIONING_FACTOR,
     ACTIVE_SET_DUAL_RTOL,

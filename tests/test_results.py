@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wbc.solver import LevelStatus, LexicographicSolver
-from wbc.solver.kernels import Outcome
+from wbc.solver.level_rules import Outcome
 from wbc.solver.results import STATUS_CODES, STATUS_OF_CODE, LevelReport, LexicographicResult
 
 

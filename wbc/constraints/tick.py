@@ -16,7 +16,7 @@ compiled call"):
 
 The rows go into the tick's ``C``, ``d`` and the level's inequality starts; the solver's
 memory of each row count (its working sets and rotations, kept per count as for rows
-Python counts) is a view of the banks (:meth:`~wbc.solver._workspace.Workspace.banks`).
+Python counts) is a view of the banks (:meth:`~wbc.solver.buffers.Workspace.banks`).
 Compiled code only returns codes; Python raises from them (:mod:`wbc.solver.lexicographic`).
 """
 
@@ -57,7 +57,7 @@ def collision_tick(
 
     ``stack``: ``(A, b, row_starts, C (R, n), d (R,), inequality_starts (p + 1,))``, the last
     three written here (``R`` the constraint's ``max_rows``); ``banks``: the solver's banks
-    (:class:`~wbc.solver._workspace.TickBanks`), ``outputs`` the descent's shared outputs;
+    (:class:`~wbc.solver.buffers.TickBanks`), ``outputs`` the descent's shared outputs;
     the other arguments are :func:`~wbc.solver.tick.solve_tick`'s for the tick's first call.
     Returns ``solve_tick``'s five values and the number of rows ``k``, or
     ``(NEEDS_DISTANCES, 0, 0, True, 0, 0)`` when coal must measure the candidates first.

@@ -2,7 +2,7 @@
 
 A control tick asks every limit of the controller for a box ``lower <= q_dot <= upper`` on the
 joint velocity it is about to command (shape ``(nv,)``, rad/s or m/s) and intersects them (see
-:func:`~wbc.limits.table.intersect`, the limits' table), a :class:`~wbc.solver.kernels.Box` (``wbc.Box``), the one box type the
+:func:`~wbc.limits.table.intersect`, the limits' table), a :class:`~wbc.solver.level_rules.Box` (``wbc.Box``), the one box type the
 solver reads too. A limit sees the configuration, the step ``dt`` and the
 :class:`CommandHistory`: what the controller commanded before (so acceleration and jerk limits
 can bound the change of the command).
@@ -17,9 +17,9 @@ from numpy.typing import NDArray
 
 from ..arguments import checked_arguments
 from ..configuration import Configuration
-from ..solver.kernels import Box
+from ..solver.level_rules import Box
 
-#: The former name of :class:`~wbc.solver.kernels.Box` (the same class).
+#: The former name of :class:`~wbc.solver.level_rules.Box` (the same class).
 VelocityBounds = Box
 
 

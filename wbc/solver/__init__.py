@@ -6,7 +6,7 @@ comparison. Both return a :class:`LexicographicResult` with one :class:`LevelRep
 """
 
 from .backends import ProxQPBackend, QPBackend, QPOutcome, QpsolversBackend, make_backend
-from .kernels import Box
+from .level_rules import Box
 from .lexicographic import LexicographicSolver, solve_lexicographic
 from .linalg import condition_number, condition_numbers, full_svd, singular_values
 from .nullspace import (

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from .kernels import Outcome
+from .level_rules import Outcome
 from .working_set import add_row, equality_optimum, remove_row, reset
 
 Vector = NDArray[np.float64]

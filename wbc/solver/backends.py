@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from proxsuite import proxqp
 
 from ..exceptions import UnknownNameError
-from .polish import interior_minimiser, polish_solution
+from .qp_refinement import interior_minimiser, polish_solution
 from .tolerances import DEFAULT_EPS_ABS, DEFAULT_MAX_ITER, INFEASIBILITY_EPS, MAX_INNER_ITER
 
 

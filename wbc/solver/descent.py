@@ -4,7 +4,7 @@ until a level needs the QP backend; run inside the tick's one compiled call
 (:func:`wbc.solver.tick.solve_tick`).
 
 The arithmetic it shares with the Python path (the rank rule, the snapped box, the residuals)
-and its argument types live in :mod:`wbc.solver.kernels`.
+and its argument types live in :mod:`wbc.solver.level_rules`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ from numba import njit
 from numpy.typing import NDArray
 
 from .active_set import kkt_holds, project
-from .kernels import (
+from .level_rows import level_rows
+from .level_rules import (
     Box,
     DescentOutputs,
     Held,
@@ -35,7 +36,6 @@ from .kernels import (
     snapped_slack,
     violation_norms,
 )
-from .level_rows import level_rows
 from .products import apply, apply_transposed, times, times_transposed
 from .small_svd import level_svd
 

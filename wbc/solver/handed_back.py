@@ -11,14 +11,14 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from ._steps import guarded_solve, level_qp, solve_unbounded
-from ._workspace import TickBuffers, Workspace
+from .backend_level import guarded_solve, level_qp, solve_unbounded
 from .backends import QPBackend, QPOutcome
-from .kernels import Box, DescentOutputs, Held, band_rank, hand_down, hold_rows, rank_of
+from .buffers import TickBuffers, Workspace
+from .level_rules import Box, DescentOutputs, Held, band_rank, hand_down, hold_rows, rank_of
 from .linalg import full_svd
 from .linalg import singular_values as singular_values_of
+from .pending_reports import Pending, backend_report, handed_on
 from .problem import StackedLevels
-from .reports import Pending, backend_report, handed_on
 from .results import STATUS_CODES, LevelStatus, LexicographicResult
 from .tick import (
     NO_WARM_START,

@@ -5,7 +5,7 @@ one slack per own inequality row. :func:`level_rows` writes its constraints ``lo
 <= high`` in that order: the box's bounded rows (snapped), the higher levels' held rows that the
 level can move, then its own rows. The compiled active-set method (:mod:`wbc.solver.descent`,
 ``D`` the rotated directions ``Z V``, columns then scaled to its least-distance coordinates) and
-the QP backend (:func:`wbc.solver._steps.level_qp`, ``D = Z``) read the same rows.
+the QP backend (:func:`wbc.solver.backend_level.level_qp`, ``D = Z``) read the same rows.
 
 Each own row's slack is *shifted*: ``s = w - s0`` with ``s0 = max(C x - d, 0)`` the row's excess
 at ``x``, so ``(u, s) = 0`` is feasible and the level's ``||w||^2`` is ``||s + s0||^2``.
@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from .kernels import held_slack, snapped_slack
+from .level_rules import held_slack, snapped_slack
 from .tolerances import MOVABLE_ROW_TOL
 
 Vector = NDArray[np.float64]

@@ -31,10 +31,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import InvalidArgumentError
 from ..validation import as_nonnegative
-from ._workspace import Workspace
 from .backends import QPBackend, make_backend
+from .buffers import Workspace
 from .handed_back import HandedBack, TickCall
-from .kernels import (
+from .level_rules import (
     Box,
     make_tolerances,
 )
@@ -116,7 +116,7 @@ class LexicographicSolver:
         assembly: tuple[Any, ...] | None = None,
         rows: CompiledRows | None = None,
     ) -> LexicographicResult:
-        """Solve validated levels in ``box`` (:class:`~wbc.solver.kernels.Box`, checked here:
+        """Solve validated levels in ``box`` (:class:`~wbc.solver.level_rules.Box`, checked here:
         shape ``(n,)``, no NaN, ``lower <= upper``; else :class:`~wbc.exceptions.InvalidArgumentError`).
 
         ``singularity_bands`` (p,), each in ``[0, 1)``: this call's band of every level in

@@ -19,7 +19,7 @@ from ..validation import (
     as_vector,
     upper_rows_valid,
 )
-from .kernels import Box, start_point
+from .level_rules import Box, start_point
 
 
 class LevelLayout:

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..validation import finite_vector
-from .kernels import Outcome
+from .level_rules import Outcome
 
 
 class LevelStatus(StrEnum):
@@ -90,7 +90,7 @@ class LevelReport(NamedTuple):
 
 
 #: Every level status by its code in a tick's record (:mod:`wbc.solver.tick`): the compiled
-#: descent's solved outcomes first, under the codes of :class:`~wbc.solver.kernels.Outcome`
+#: descent's solved outcomes first, under the codes of :class:`~wbc.solver.level_rules.Outcome`
 #: (the descent hands its other outcomes back, so they never stay in a record), then the
 #: statuses only Python gives, after the last ``Outcome``.
 STATUS_OF_CODE: tuple[LevelStatus | None, ...] = tuple(

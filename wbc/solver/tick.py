@@ -1,7 +1,7 @@
 """The solver's tail of one control tick in one compiled call (:func:`solve_tick`).
 
 One call runs, on the buffers the solver allocated for the problem's shape
-(:mod:`wbc.solver._workspace`):
+(:mod:`wbc.solver.buffers`):
 
 0. the tasks' rows, when the caller gives the stack's slot table (:mod:`wbc.tasks.slots`):
    written into ``A`` and ``b`` and checked finite with the constraints' rows (else the call
@@ -36,7 +36,7 @@ from ..limits.boxes import limit_boxes
 from ..tasks.slots import assemble_rows
 from ..validation import upper_rows_valid
 from .descent import descend_levels
-from .kernels import (
+from .level_rules import (
     Box,
     DescentOutputs,
     Held,
@@ -49,8 +49,8 @@ from .kernels import (
 )
 
 #: Columns of the tick's per-level record (p, 6): the level's status code (an
-#: :class:`~wbc.solver.kernels.Outcome` of the compiled code, or a code of
-#: :data:`~wbc.solver.reports.STATUS_CODES` for a level Python solved), its iterations, free
+#: :class:`~wbc.solver.level_rules.Outcome` of the compiled code, or a code of
+#: :data:`~wbc.solver.pending_reports.STATUS_CODES` for a level Python solved), its iterations, free
 #: dimension, rank, and at the final solution its residual and its violation.
 STATUS, ITERATIONS, FREE, RANK, RESIDUAL, VIOLATION = range(6)
 RECORD_COLUMNS = 6
@@ -97,9 +97,9 @@ def solve_tick(
     descent: bool,
 ) -> tuple[int, int, int, bool, int]:
     """The solver's tail from ``level`` on (module docstring); the tuples are the fields of
-    :class:`~wbc.solver.kernels.Stack`, :class:`~wbc.solver.kernels.Box`,
-    :class:`~wbc.solver.kernels.Tolerances`, :class:`~wbc.solver.kernels.Held` and
-    :class:`~wbc.solver.kernels.DescentOutputs` (plain tuples unbox several times faster than
+    :class:`~wbc.solver.level_rules.Stack`, :class:`~wbc.solver.level_rules.Box`,
+    :class:`~wbc.solver.level_rules.Tolerances`, :class:`~wbc.solver.level_rules.Held` and
+    :class:`~wbc.solver.level_rules.DescentOutputs` (plain tuples unbox several times faster than
     named ones).
 
     ``assembly``: ``(on, *arguments)``, the arguments of

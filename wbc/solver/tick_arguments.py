@@ -53,7 +53,7 @@ class CompiledRows(Protocol):
     tail (:func:`wbc.constraints.tick.collision_tick`): at most :attr:`max_rows`. ``solve``
     takes :func:`~wbc.solver.tick.solve_tick`'s first-call arguments (``C`` (R, n), ``d``
     (R,) and the inequality starts to write; the banks and shared outputs of
-    :meth:`~wbc.solver._workspace.Workspace.banks` for the held rows and the descent's
+    :meth:`~wbc.solver.buffers.Workspace.banks` for the held rows and the descent's
     memory) and returns its five values and the row count; ``problem`` gives the tick's
     levels with those rows."""
 

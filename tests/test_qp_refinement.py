@@ -1,4 +1,4 @@
-"""Tests of the exact refinements of a QP answer (wbc/solver/polish.py)."""
+"""Tests of the exact refinements of a QP answer (wbc/solver/qp_refinement.py)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 
 from tests.helpers import exact_qp_solution as _exact
 from tests.helpers import random_qp as _random_qp
-from wbc.solver.polish import interior_minimiser, polish_solution
+from wbc.solver.qp_refinement import interior_minimiser, polish_solution
 
 
 def test_polish_recovers_the_exact_optimum_from_a_rough_answer(rng):

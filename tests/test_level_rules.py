@@ -1,4 +1,4 @@
-"""Tests of the solver's compiled kernels (wbc/solver/kernels.py): the closed-form descent, the
+"""Tests of the solver's level rules (wbc/solver/level_rules.py) and the closed-form descent: the
 rank rule, the snapped box and the residuals."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from wbc.solver.descent import descend_levels
-from wbc.solver.kernels import (
+from wbc.solver.level_rules import (
     Box,
     DescentOutputs,
     Held,

@@ -8,7 +8,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .kernels import DescentOutputs, Held
+from .level_rules import DescentOutputs, Held
 from .small_svd import SMALL_SVD_MAX
 
 
@@ -16,7 +16,7 @@ class TickBuffers(NamedTuple):
     """Everything :func:`~wbc.solver.tick.solve_tick` writes but a tick's record and command.
 
     ``outputs`` (and the same arrays as the plain tuple ``kernel_outputs``): the descent's
-    per-level scratch and memory (:class:`~wbc.solver.kernels.DescentOutputs`); ``held`` (and
+    per-level scratch and memory (:class:`~wbc.solver.level_rules.DescentOutputs`); ``held`` (and
     ``kernel_held``, a plain tuple): room for every inequality row; ``start`` (n,) and ``bounded`` (n,) bool: the tick's start point
     and bounded rows; ``warm_x`` (p, n) and ``warm`` (p,) int8: each level's last solution and
     what its multipliers were (the backend's warm start, :mod:`wbc.solver.tick`);

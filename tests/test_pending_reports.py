@@ -1,11 +1,11 @@
-"""The solver's reports of the compiled descent's outcomes (wbc.solver.reports)."""
+"""The solver's reports of the compiled descent's outcomes (wbc.solver.pending_reports)."""
 
 from __future__ import annotations
 
 import pytest
 
-from wbc.solver.kernels import Outcome
-from wbc.solver.reports import KIND_STATUS, SOLVED_OUTCOMES, handed_on
+from wbc.solver.level_rules import Outcome
+from wbc.solver.pending_reports import KIND_STATUS, SOLVED_OUTCOMES, handed_on
 from wbc.solver.results import LevelStatus
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from .backends import QPOutcome
-from .kernels import Outcome
+from .level_rules import Outcome
 from .results import LevelStatus
 
 
@@ -29,7 +29,7 @@ GAVE_UP_REASONS = {
     Outcome.KKT_FAILED: "KKT check failed",
 }
 
-#: The report of each :class:`~wbc.solver.kernels.Outcome` of a level the descent passed.
+#: The report of each :class:`~wbc.solver.level_rules.Outcome` of a level the descent passed.
 KIND_STATUS = {
     outcome: LevelStatus[outcome.name]
     for outcome in (
@@ -44,7 +44,7 @@ SOLVED_OUTCOMES = (Outcome.SOLVED_INTERIOR, Outcome.SOLVED_ACTIVE_SET)
 
 def handed_on(kind: int, iterations: int) -> str:
     """The detail of a level the compiled active-set method handed to the backend (``kind``:
-    its :class:`~wbc.solver.kernels.Outcome`), or ""."""
+    its :class:`~wbc.solver.level_rules.Outcome`), or ""."""
     reason = GAVE_UP_REASONS.get(Outcome(kind))
     return "" if reason is None else f"active set: {reason} after {iterations} iterations"
 

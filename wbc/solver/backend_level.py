@@ -10,8 +10,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .backends import QPBackend, QPOutcome
-from .kernels import Held, level_regularisation
 from .level_rows import level_rows
+from .level_rules import Held, level_regularisation
 from .tolerances import BOUND_SNAP, REGULARISATION
 
 

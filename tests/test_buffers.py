@@ -1,4 +1,4 @@
-"""Tests of the solver's buffers (wbc/solver/_workspace.py): allocated once per shape, shared
+"""Tests of the solver's buffers (wbc/solver/buffers.py): allocated once per shape, shared
 where a level's memory must outlive a change of shape."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pickle
 import numpy as np
 import pytest
 
-from wbc.solver._workspace import Workspace
+from wbc.solver.buffers import Workspace
 
 
 def test_identities_and_zeros_are_cached_and_read_only():
