@@ -16,7 +16,7 @@ construction and its first ``compute_velocity``, and prints:
 
 Stacks: ``reach``, ``examples/panda_reach.py``'s single Panda (position > orientation > posture
 under the Panda's ``MotionLimit``: the stack issue 37's bar is measured on); ``collision``, the
-collision kernels compiled on their own (:func:`wbc.constraints.kernels.moved_pairs`,
+collision kernels compiled on their own (:func:`wbc.constraints.proximity.moved_pairs`,
 ``broad_phase`` and ``damper_rows`` called once on a small table of the setter's shapes), so
 their cost can be judged before they join the compiled tick; ``tiny``, one small kernel (a
 check of this report's format).
@@ -136,7 +136,7 @@ def _collision_kernels(phases: dict[str, float]) -> None:
     start = time.process_time()
     import numpy as np
 
-    from wbc.constraints.kernels import broad_phase, damper_rows, moved_pairs
+    from wbc.constraints.proximity import broad_phase, damper_rows, moved_pairs
 
     phases["import"] = time.process_time() - start
     start = time.process_time()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from wbc.limits.boxes import BLOCK_WIDTHS, LimitKind, limit_boxes
-from wbc.limits.motion_kernels import state_excess
+from wbc.limits.viability import state_excess
 
 N = 9
 DT = 0.01

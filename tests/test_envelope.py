@@ -173,7 +173,7 @@ def brute_force_excess(p, v, a, dt, a_max, c, q_ref, offset, deceleration):
 def test_the_braking_excess_has_the_sign_of_a_tick_by_tick_walk(joint, rng):
     # the closed form over the constant deceleration (a quadratic in the tick) against walking
     # every tick, for the FR3's joints (decelerations below and above the 10 rad/s^2 braking)
-    from wbc.limits.envelope_kernels import envelope_excess_up
+    from wbc.limits.envelope_bounds import envelope_excess_up
 
     row = FR3.envelope[joint]
     a_max, dt = 10.0, 0.001

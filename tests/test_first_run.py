@@ -43,7 +43,7 @@ def _listening(notice: first_run.CompileNotice, *modules: str) -> list[str]:
 
 def test_a_compile_in_the_package_logs_the_notice_once():
     notice = first_run.CompileNotice(package="wbc_probe")
-    lines = _listening(notice, "wbc_probe.solver", "wbc_probe", "wbc_probe.tasks.kernels")
+    lines = _listening(notice, "wbc_probe.solver", "wbc_probe", "wbc_probe.tasks.formulas")
     assert lines == [first_run.MESSAGE]
     assert notice.announced
 

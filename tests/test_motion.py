@@ -8,7 +8,7 @@ import pytest
 
 from robots import PANDA_RATE_MARGIN, panda_motion_limit
 from wbc import CommandHistory, InvalidArgumentError, MotionLimit, check_commands
-from wbc.limits.motion_kernels import excursion_up, ramp_sum
+from wbc.limits.viability import excursion_up, ramp_sum
 
 DTS = (0.001, 0.002, 0.01)
 DT_IDS = [f"dt={dt}" for dt in DTS]

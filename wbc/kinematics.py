@@ -9,7 +9,7 @@ Jacobian with world-aligned axes at the frame's origin ``p`` follows without a P
 
 and zero on every other column: what ``pinocchio.getFrameJacobian(..., LOCAL_WORLD_ALIGNED)``
 computes, with the same operations (equal to it bit for bit). The tasks' compiled rows
-(:mod:`wbc.tasks.kernels`) and :meth:`~wbc.configuration.Configuration.get_frame_jacobian` call
+(:mod:`wbc.tasks.formulas`) and :meth:`~wbc.configuration.Configuration.get_frame_jacobian` call
 :func:`frame_jacobian`.
 """
 

@@ -21,8 +21,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from wbc.limits.envelope_kernels import envelope_upper
-from wbc.limits.motion_kernels import settle_velocity
+from wbc.limits.envelope_bounds import envelope_upper
+from wbc.limits.viability import settle_velocity
 
 Vector = NDArray[np.float64]
 

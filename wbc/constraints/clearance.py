@@ -2,7 +2,7 @@
 
 :func:`closest_pair` answers what :func:`~wbc.constraints.min_pair_distances` answers when only
 the overall minimum is wanted, without coal's distance for every pair at every sample: a broad
-phase (:func:`~wbc.constraints.kernels.broad_phase`: bounding spheres and boxes, the collision
+phase (:func:`~wbc.constraints.proximity.broad_phase`: bounding spheres and boxes, the collision
 constraint's) drops each pair whose lower bound is no closer than the smallest distance found
 so far, so only the pairs that could still beat it are measured. The answer is exact: a dropped
 pair's distance is at least its bound.
@@ -20,7 +20,7 @@ from ..exceptions import InvalidArgumentError
 from ..placements import placement_copy, placement_view
 from .collision import BOX_MARGIN
 from .geometry import GeometryPair, PairMinimum, log_check, pair_bounds
-from .kernels import broad_phase
+from .proximity import broad_phase
 
 #: Reach (m) of the broad phase before any distance is known: every pair is measured.
 _UNBOUNDED = 1e9

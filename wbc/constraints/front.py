@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from .kernels import broad_phase, damper_row, moved_pairs
+from .proximity import broad_phase, damper_row, moved_pairs
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

@@ -192,7 +192,7 @@ def bounding_spheres(
 
 class PairBounds(NamedTuple):
     """The broad phase's arguments after the placements (see
-    :func:`~wbc.constraints.kernels.broad_phase`): the geometries' bounding-volume centres
+    :func:`~wbc.constraints.proximity.broad_phase`): the geometries' bounding-volume centres
     (n, 3) and box half extents (n, 3), the pairs' geometries (P,) twice, their reaches (P, 3)
     (m)."""
 

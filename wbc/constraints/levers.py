@@ -7,7 +7,7 @@ translations of the joint placements from ``j`` down to ``i``, each prismatic jo
 travel, and the point's offset in its joint's frame, whatever the configuration. So along the
 straight line between two configurations ``q0`` and ``q1`` every point of a geometry moves by at
 most ``sum_j lever_j |q1_j - q0_j|`` (m), and a pair's distance changes by at most the sum of its
-two geometries' movements: :func:`~wbc.constraints.kernels.moved_pairs` reads these bounds.
+two geometries' movements: :func:`~wbc.constraints.proximity.moved_pairs` reads these bounds.
 """
 
 from __future__ import annotations

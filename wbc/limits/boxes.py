@@ -14,7 +14,7 @@ in one float64 parameter array. Per velocity coordinate ``i`` of ``n``, a row's 
   float: exact below 2^53), rad or m;
 * :attr:`LimitKind.MOTION` ``[index, q_min, q_max, v_max, a_max, j_max, envelope q_lower,
   envelope q_upper, envelope offset, envelope deceleration]``: the viable box of
-  :func:`~wbc.limits.motion_kernels.motion_interval` from the joint's position, the last command
+  :func:`~wbc.limits.viability.motion_interval` from the joint's position, the last command
   and its rate.
 
 Each row's box is projected into the intersection of the rows before it: where two disagree,
@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from .motion_kernels import motion_interval
+from .viability import motion_interval
 
 Vector = NDArray[np.float64]
 

@@ -9,7 +9,7 @@ Per joint, towards the upper end (the lower one mirrored):
 with ``q_upper`` the envelope's reference position (rad), ``velocity_offset`` (rad/s) and
 ``deceleration`` (rad/s^2); the flat velocity limit caps it. :class:`~wbc.MotionLimit` honours it
 over a whole future (its ``envelope`` argument); :meth:`VelocityEnvelope.bounds` gives the bounds
-at given positions. The curve is computed once, in :mod:`~wbc.limits.envelope_kernels`.
+at given positions. The curve is computed once, in :mod:`~wbc.limits.envelope_bounds`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..arguments import checked_dataclass
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
-from .envelope_kernels import envelope_bounds
+from .envelope_bounds import envelope_bounds
 from .joint_names import table_rows
 
 

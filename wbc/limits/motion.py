@@ -31,9 +31,9 @@ from .boxes import LimitKind
 from .check import CommandCheck, KinematicLimits, check_commands
 from .envelope import VelocityEnvelope
 from .limit import CommandHistory
-from .motion_kernels import braking_commands, state_excess
 from .position import scalar_joint_indices
 from .table import TableRow, TabulatedLimit
+from .viability import braking_commands, state_excess
 
 
 def _per_coordinate(value: ArrayLike, nv: int, name: str, allow_inf: bool) -> NDArray[np.float64]:

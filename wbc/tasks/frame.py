@@ -10,7 +10,7 @@ from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector, finite_vector
-from .kernels import frame_terms
+from .formulas import frame_terms
 from .task import CompiledTask
 
 
@@ -110,7 +110,7 @@ class FrameTask(CompiledTask):
         return pin.SE3(config.data.oMf[self.frame_id])
 
     def terms(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """:func:`~wbc.tasks.kernels.frame_terms`: the Jacobian (6, nv) and the error,
+        """:func:`~wbc.tasks.formulas.frame_terms`: the Jacobian (6, nv) and the error,
         feed-forward and desired velocity (3, 6)."""
         return frame_terms(
             config.frame_placements[self.frame_id], config.joint_jacobians, self._support,

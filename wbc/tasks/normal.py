@@ -12,7 +12,7 @@ from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
-from .kernels import normal_terms
+from .formulas import normal_terms
 from .task import CompiledTask
 
 
@@ -98,7 +98,7 @@ class NormalTask(CompiledTask):
         return np.asarray(config.get_frame_rotation(self.frame_id) @ self.axis)
 
     def terms(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """:func:`~wbc.tasks.kernels.normal_terms`: the Jacobian (2, nv) and the error,
+        """:func:`~wbc.tasks.formulas.normal_terms`: the Jacobian (2, nv) and the error,
         feed-forward and desired velocity (3, 2)."""
         return normal_terms(
             config.frame_placements[self.frame_id], config.joint_jacobians, self._support,

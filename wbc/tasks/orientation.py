@@ -10,7 +10,7 @@ from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector
-from .kernels import orientation_terms
+from .formulas import orientation_terms
 from .task import CompiledTask
 
 
@@ -100,7 +100,7 @@ class OrientationTask(CompiledTask):
         return config.get_frame_rotation(self.frame_id).copy()
 
     def terms(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """:func:`~wbc.tasks.kernels.orientation_terms`: the Jacobian (3, nv) and the error,
+        """:func:`~wbc.tasks.formulas.orientation_terms`: the Jacobian (3, nv) and the error,
         feed-forward and desired velocity (3, 3)."""
         return orientation_terms(
             config.frame_placements[self.frame_id], config.joint_jacobians, self._support,

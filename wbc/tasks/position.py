@@ -7,7 +7,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..arguments import checked_arguments
 from ..configuration import Configuration
-from .kernels import position_terms
+from .formulas import position_terms
 from .point_target import PointTarget
 from .task import CompiledTask
 
@@ -45,7 +45,7 @@ class PositionTask(PointTarget, CompiledTask):
         return config.get_frame_position(self.frame_id).copy()
 
     def terms(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """:func:`~wbc.tasks.kernels.position_terms`: ``J_v`` (3, nv) and the error,
+        """:func:`~wbc.tasks.formulas.position_terms`: ``J_v`` (3, nv) and the error,
         feed-forward and desired velocity (3, 3)."""
         return position_terms(
             config.frame_placements[self.frame_id], config.joint_jacobians, self._support,

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..validation import as_finite_vector, as_positive
-from .kernels import posture_error, posture_velocity
+from .formulas import posture_error, posture_velocity
 from .task import BuiltInTask
 
 

@@ -9,8 +9,8 @@ from numpy.typing import ArrayLike, NDArray
 from ..arguments import checked_arguments
 from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
+from .formulas import relative_pose_terms
 from .frame import se3_parts
-from .kernels import relative_pose_terms
 from .task import CompiledTask
 
 
@@ -91,7 +91,7 @@ class RelativePoseTask(CompiledTask):
         return placements[self.reference_frame_id].actInv(placements[self.frame_id])
 
     def terms(self, config: Configuration) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """:func:`~wbc.tasks.kernels.relative_pose_terms`: the Jacobian (6, nv) and the error,
+        """:func:`~wbc.tasks.formulas.relative_pose_terms`: the Jacobian (6, nv) and the error,
         (zero) feed-forward and desired velocity (3, 6)."""
         placements = config.frame_placements
         return relative_pose_terms(

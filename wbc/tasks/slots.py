@@ -13,7 +13,7 @@
   controllers keeps one block; a user's task has a block of its gain and weights here.
 
 :func:`assemble_rows` evaluates every built-in task's rows from its block (the formulas of
-:mod:`wbc.tasks.kernels`, the very functions the tasks' own methods call) into the scratch
+:mod:`wbc.tasks.formulas`, the very functions the tasks' own methods call) into the scratch
 rows, then writes each stacked row, weighted. A *prepared* task (a user's task, a subclass of a
 built-in one, the centre of mass, a posture on a model with non-vector joints) is Python's: the
 stack's pre-pass writes its rows into the scratch rows before the kernel runs.
@@ -31,8 +31,7 @@ from numpy.typing import NDArray
 
 from ..configuration import Configuration
 from .damping import DampingTask
-from .frame import FrameTask
-from .kernels import (
+from .formulas import (
     frame_terms,
     normal_terms,
     orientation_terms,
@@ -41,6 +40,7 @@ from .kernels import (
     posture_velocity,
     relative_pose_terms,
 )
+from .frame import FrameTask
 from .normal import NormalTask
 from .orientation import OrientationTask
 from .position import PositionTask

@@ -10,7 +10,7 @@ rad/s^2), and mirrored towards the lower end; the flat velocity limit caps both.
 position-dependent part is computed: :class:`~wbc.MotionLimit` caps the velocity itself.
 
 The motion limit keeps a whole future inside the envelope: the hardest braking (see
-:mod:`~wbc.limits.motion_kernels`) from the state a command leads to must stay under the curve
+:mod:`~wbc.limits.viability`) from the state a command leads to must stay under the curve
 at every tick (``docs/panda-limits.md``, "The FR3's position-based velocity envelope").
 """
 

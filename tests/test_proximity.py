@@ -12,7 +12,7 @@ from robots.collision import setter_collision_model
 from tests.helpers import random_configuration
 from wbc import Configuration
 from wbc.constraints import CollisionAvoidance, bounding_spheres, bounding_volumes
-from wbc.constraints.kernels import broad_phase, damper_rows
+from wbc.constraints.proximity import broad_phase, damper_rows
 from wbc.kinematics import joint_supports
 from wbc.placements import placement_copy
 

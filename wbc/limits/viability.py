@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from .envelope_kernels import envelope_excess_up
+from .envelope_bounds import envelope_excess_up
 
 Vector = NDArray[np.float64]
 
