@@ -30,6 +30,7 @@ nav:
       - wbc.tasks: api/tasks.md
       - wbc.limits: api/limits.md
       - wbc.constraints: api/constraints.md
+      - wbc.checks: api/checks.md
       - wbc.models: api/models.md
       - wbc.solver: api/solver.md
       - wbc.viz: api/viz.md

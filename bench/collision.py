@@ -9,7 +9,7 @@ The hand's target runs a horizontal circle (radius 10 cm, 4 s a turn), either fa
 sphere (a: pairs never binding) or right over it (b: the hand presses on the sphere most of the
 turn). The three methods take turns in blocks of ticks in one process, each closed loop on its
 own configuration; medians, p95, p99 in microseconds; the closest distance of each method's run
-recomputed with :func:`~wbc.constraints.min_pair_distances` on wbc's convex geometry.
+recomputed with :func:`~wbc.checks.min_pair_distances` on wbc's convex geometry.
 
 What differs between the methods (the same robot, pairs, gains, limits and targets otherwise):
 
@@ -271,7 +271,7 @@ def tracking_error(model: pin.Model, scenario: str, log: list[np.ndarray], warmu
 
 def measure(ticks: int, warmup: int, block: int = 50) -> list[dict[str, Any]]:
     """Per scenario and method: tick stats, wbc's active rows, the closest distance."""
-    from wbc.constraints import min_pair_distances
+    from wbc.checks import min_pair_distances
 
     model, geometry, _ = build()
     rows: list[dict[str, Any]] = []

@@ -18,7 +18,8 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
-from wbc.constraints import CollisionAvoidance, convex_geometry_model, min_pair_distances
+from wbc.checks import min_pair_distances
+from wbc.constraints import CollisionAvoidance, convex_geometry_model
 from wbc.limits import PANDA
 
 DT = 0.002  # s, 500 Hz

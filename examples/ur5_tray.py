@@ -16,7 +16,8 @@ import numpy as np
 import pinocchio as pin
 
 import wbc
-from wbc.constraints import CollisionAvoidance, convex_geometry_model, min_pair_distances
+from wbc.checks import min_pair_distances
+from wbc.constraints import CollisionAvoidance, convex_geometry_model
 from wbc.models import Arm, DualArm, HeldObject, ObjectShape, compose_dual_arm
 
 DT, HALF_GAP = 0.004, 0.15  # s; m from each flange to the tray's centre

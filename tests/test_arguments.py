@@ -35,7 +35,7 @@ EXEMPT = {
     "CommandCheck": "a result wbc.check_commands builds",
     "Violation": "a result wbc.check_commands builds",
     "PairDistance": "a result CollisionAvoidance builds",
-    "PairMinimum": "a result CollisionAvoidance builds",
+    "PairMinimum": "a result wbc.checks.min_pair_distances builds",
     "LevelLayout": "wbc/solver, rewritten under issue 37: to decorate there",
     "ProxQPBackend": "wbc/solver, rewritten under issue 37: every argument has a default",
     "QpsolversBackend": "wbc/solver, rewritten under issue 37: to decorate there",
@@ -46,7 +46,7 @@ EXEMPT = {
 
 
 #: The packages whose public classes (their ``__all__``) are listed here, by their names.
-PACKAGES = [wbc, wbc.constraints, wbc.limits, wbc.models, wbc.solver, wbc.tasks]
+PACKAGES = [wbc, wbc.checks, wbc.constraints, wbc.limits, wbc.models, wbc.solver, wbc.tasks]
 
 
 def _class(name: str) -> type:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bench.collision import LINKS, PAIRS, Q0, build, embodik_urdf
-from wbc.constraints import min_pair_distances
+from wbc.checks import min_pair_distances
 
 
 def test_embodik_sees_wbc_distances(tmp_path):

@@ -7,7 +7,7 @@ import pytest
 
 from robots import setter_collision_model
 from wbc import InvalidArgumentError
-from wbc.constraints import closest_pair, min_pair_distances
+from wbc.checks import closest_pair, min_pair_distances
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,8 @@ import pytest
 from robots.collision import setter_collision_model
 from tests.helpers import random_configuration
 from wbc import Configuration, InvalidArgumentError, ModelMismatchError, UnknownNameError
-from wbc.constraints import CollisionAvoidance, InequalityConstraint, min_pair_distances
+from wbc.checks import min_pair_distances
+from wbc.constraints import CollisionAvoidance, InequalityConstraint
 from wbc.constraints.distances import CoalDistances
 
 RADIUS = 0.1
@@ -186,16 +187,6 @@ def test_other_model_is_refused(slider, dual_panda):
         constraint.compute_inequalities(Configuration(dual_panda.model), 0.01)
     with pytest.raises(InvalidArgumentError, match="dt must be"):
         constraint.compute_inequalities(Configuration(slider[0]), 0.0)
-
-
-def test_min_pair_distances_gives_the_minimum_and_when(slider):
-    model, geometry_model = slider
-    q_log = np.linspace(-0.1, 0.1, 21)[:, None]  # d from 0.2 down to 0.0
-    (minimum,) = min_pair_distances(model, geometry_model, [("wall", "ball")], q_log)
-    assert (minimum.first, minimum.second) == ("ball", "wall")
-    assert minimum.distance == pytest.approx(0.0, abs=1e-9) and minimum.sample == 20
-    with pytest.raises(InvalidArgumentError, match=r"shape \(T, 1\)"):
-        min_pair_distances(model, geometry_model, [("wall", "ball")], np.zeros((3, 2)))
 
 
 def box_mesh(half: float) -> coal.BVHModelOBBRSS:

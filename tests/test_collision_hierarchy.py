@@ -9,7 +9,7 @@ import pytest
 from robots import setter_collision_avoidance, setter_collision_model
 from robots.collision import setter_pairs
 from wbc import Configuration, Controller, PositionTask, PostureTask
-from wbc.constraints import min_pair_distances
+from wbc.checks import min_pair_distances
 
 DT = 0.002
 TICKS = 500

@@ -14,7 +14,8 @@ import pytest
 from robots.collision import setter_collision_model
 from tests.helpers import random_configuration
 from wbc import Configuration, InvalidArgumentError, UnknownNameError, WbcError
-from wbc.constraints import CollisionAvoidance, min_pair_distances
+from wbc.checks import min_pair_distances
+from wbc.constraints import CollisionAvoidance
 
 RADIUS = 0.1
 WALL = 0.3  # the fixed sphere's centre on x (m)

@@ -16,8 +16,8 @@ import pytest
 from tests.browser import find_chromium, load_rgb, screenshot
 
 ROOT = Path(__file__).resolve().parents[1]
-PUBLIC = ("wbc", "wbc.tasks", "wbc.limits", "wbc.constraints", "wbc.models", "wbc.solver",
-          "wbc.viz", "robots")  # fmt: skip
+PUBLIC = ("wbc", "wbc.tasks", "wbc.limits", "wbc.constraints", "wbc.checks", "wbc.models",
+          "wbc.solver", "wbc.viz", "robots")  # fmt: skip
 
 pytest.importorskip("mkdocs")
 pytest.importorskip("mkdocstrings")

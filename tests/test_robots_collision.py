@@ -20,7 +20,7 @@ from robots.collision import (
 )
 from tests.helpers import random_configuration
 from wbc import Configuration, InvalidArgumentError
-from wbc.constraints import min_pair_distances
+from wbc.checks import min_pair_distances
 
 
 @pytest.fixture(scope="module")

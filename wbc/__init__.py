@@ -7,6 +7,7 @@ ordered list of :class:`Level` objects either as a lexicographic sequence of Pro
 """
 
 from . import first_run
+from .checks import check_commands
 from .configuration import Configuration
 from .constraints import CollisionAvoidance, InequalityConstraint
 from .controller import SOLVERS, Controller, Fallback, TickResult, TickTimings, VelocityController
@@ -32,7 +33,6 @@ from .limits import (
     PositionLimit,
     VelocityBounds,
     VelocityLimit,
-    check_commands,
     default_limits,
 )
 from .solver import (

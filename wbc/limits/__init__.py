@@ -6,16 +6,17 @@ The controller intersects the boxes (:class:`Box`) of its limits in priority ord
 default: a joint outside its position range comes back at most at its velocity limit), and
 :class:`MotionLimit` (position, velocity, acceleration and jerk with braking: replaces both for
 a robot with acceleration and jerk limits, such as a Panda; optionally under a position-based
-:class:`VelocityEnvelope`, an FR3's). :func:`check_commands` says whether
-a command stream respects given :class:`KinematicLimits`; :func:`published_limits` builds them
+:class:`VelocityEnvelope`, an FR3's). :class:`KinematicLimits` are a robot's per-coordinate
+limits (:func:`wbc.checks.check_commands` checks a logged command stream against them offline);
+:func:`published_limits` builds them
 from a table of a robot's published :class:`JointLimit` by joint name; :data:`PANDA`,
 :data:`FR3` and :data:`UR5E` are the makers' tables (:class:`PublishedTable`, with their source).
 """
 
 import pinocchio as pin
 
-from .check import CommandCheck, KinematicLimits, Violation, check_commands
 from .envelope import EnvelopeJoint, VelocityEnvelope, published_envelope
+from .kinematic import KinematicLimits
 from .limit import Box, CommandHistory, Limit, VelocityBounds
 from .makers import FR3, PANDA, UR5E, PublishedTable
 from .motion import MotionLimit
@@ -35,7 +36,6 @@ __all__ = [
     "PANDA",
     "UR5E",
     "Box",
-    "CommandCheck",
     "CommandHistory",
     "EnvelopeJoint",
     "JointLimit",
@@ -50,8 +50,6 @@ __all__ = [
     "VelocityBounds",
     "VelocityEnvelope",
     "VelocityLimit",
-    "Violation",
-    "check_commands",
     "default_limits",
     "intersect",
     "published_envelope",

@@ -17,8 +17,8 @@ import pinocchio as pin
 
 from ..arguments import checked_dataclass
 from ..exceptions import InvalidArgumentError
-from .check import KinematicLimits
 from .envelope import EnvelopeJoint, VelocityEnvelope, published_envelope
+from .kinematic import KinematicLimits
 from .motion import MotionLimit
 from .published import JointLimit, published_limits
 

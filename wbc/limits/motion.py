@@ -19,6 +19,8 @@ has the proof and the conditions on the limits it needs (checked here at constru
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -28,12 +30,15 @@ from ..configuration import Configuration
 from ..exceptions import InvalidArgumentError
 from ..validation import as_finite_vector, as_nonnegative, as_positive
 from .boxes import LimitKind
-from .check import CommandCheck, KinematicLimits, check_commands
 from .envelope import VelocityEnvelope
+from .kinematic import KinematicLimits
 from .limit import CommandHistory
 from .position import scalar_joint_indices
 from .table import TableRow, TabulatedLimit
 from .viability import braking_commands, state_excess
+
+if TYPE_CHECKING:  # wbc.checks imports the limits package: imported where it is called
+    from ..checks.commands import CommandCheck
 
 
 def _per_coordinate(value: ArrayLike, nv: int, name: str, allow_inf: bool) -> NDArray[np.float64]:
@@ -249,6 +254,8 @@ class MotionLimit(TabulatedLimit):
     def check(
         self, q_dot: ArrayLike, dt: float, positions: ArrayLike | None = None
     ) -> CommandCheck:
-        """:func:`~wbc.limits.check.check_commands` against the nominal limits (no margins),
+        """:func:`~wbc.checks.check_commands` against the nominal limits (no margins),
         and the nominal envelope when there is one (with ``positions``)."""
+        from ..checks.commands import check_commands  # the offline checker, on the limits
+
         return check_commands(q_dot, dt, self.limits, positions, envelope=self.envelope)

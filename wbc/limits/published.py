@@ -13,8 +13,8 @@ import pinocchio as pin
 
 from ..arguments import checked_dataclass
 from ..exceptions import InvalidArgumentError
-from .check import KinematicLimits
 from .joint_names import table_rows
+from .kinematic import KinematicLimits
 from .motion import MotionLimit
 
 

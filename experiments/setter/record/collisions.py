@@ -8,7 +8,7 @@ import pinocchio as pin
 
 from robots import DualPanda, setter_collision_model
 from robots.collision import setter_pairs
-from wbc.constraints import PairMinimum, closest_pair
+from wbc.checks import PairMinimum, closest_pair
 
 
 def closest_approach(

@@ -20,7 +20,8 @@ from experiments.setter.physics.scenarios import Throw
 from experiments.setter.physics.world import Impact
 from experiments.setter.stats import run_length
 from wbc import KinematicLimits, TickResult, check_commands
-from wbc.limits import CommandCheck, VelocityEnvelope
+from wbc.checks import CommandCheck
+from wbc.limits import VelocityEnvelope
 from wbc.solver import condition_numbers
 
 #: Task names in the order of the condition-number columns of the log.

@@ -1,6 +1,6 @@
 """The closest approach of a logged motion: the pair and sample of the smallest distance.
 
-:func:`closest_pair` answers what :func:`~wbc.constraints.min_pair_distances` answers when only
+:func:`closest_pair` answers what :func:`~wbc.checks.min_pair_distances` answers when only
 the overall minimum is wanted, without coal's distance for every pair at every sample: a broad
 phase (:func:`~wbc.constraints.proximity.broad_phase`: bounding spheres and boxes, the collision
 constraint's) drops each pair whose lower bound is no closer than the smallest distance found
@@ -16,11 +16,12 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from ..constraints.collision import BOX_MARGIN
+from ..constraints.geometry import GeometryPair, pair_bounds
+from ..constraints.proximity import broad_phase
 from ..exceptions import InvalidArgumentError
 from ..placements import placement_copy, placement_view
-from .collision import BOX_MARGIN
-from .geometry import GeometryPair, PairMinimum, log_check, pair_bounds
-from .proximity import broad_phase
+from .pair_distances import PairMinimum, log_check
 
 #: Reach (m) of the broad phase before any distance is known: every pair is measured.
 _UNBOUNDED = 1e9

@@ -106,11 +106,8 @@ def test_a_window_can_start_in_motion():
         (lambda: check_commands(np.zeros((3, 2)), 0.0, LIMITS), "dt"),
         (lambda: check_commands(np.full((3, 2), np.nan), DT, LIMITS), "finite"),
         (lambda: check_commands(np.zeros((3, 2)), DT, LIMITS, np.zeros((2, 2))), "one row"),
-        (lambda: KinematicLimits.of([0.0], [1.0], [1.0], [0.0], [1.0]), "acceleration"),
-        (lambda: KinematicLimits.of([2.0], [1.0], [1.0], [1.0], [1.0]), "q_min must be"),
-        (lambda: KinematicLimits.of([0.0, 0.0], [1.0], [1.0], [1.0], [1.0]), "one shape"),
     ],
-    ids=["shape", "dt", "nan", "positions-rows", "zero-limit", "q-order", "shapes"],
+    ids=["shape", "dt", "nan", "positions-rows"],
 )
 def test_invalid_input_is_rejected(call, message):
     with pytest.raises(InvalidArgumentError, match=message):
