@@ -1,4 +1,4 @@
-"""The singularity band (``LexicographicSolver(singularity_band=...)``, kernels.hand_down):
+"""The singularity band (``LexicographicSolver(singularity_band=...)``, level_rules.hand_down):
 well-conditioned levels stay exact, the compiled and the Python paths hand down the same rows,
 and the solution stays bounded and continuous where a level's singular value goes to zero."""
 

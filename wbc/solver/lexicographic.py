@@ -207,7 +207,7 @@ class LexicographicSolver:
         command = np.empty(n)
         if rows is None:
             buffers = self._workspace.buffers(levels, n, layout.inequality_rows)
-            # The compiled call's arguments as plain tuples of the fields of kernels.Stack,
+            # The compiled call's arguments as plain tuples of the fields of level_rules.Stack,
             # Box, Tolerances (see solve_tick).
             stack = (
                 problem.A, problem.b, layout.row_starts, problem.C, problem.d,
