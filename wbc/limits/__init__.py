@@ -8,9 +8,9 @@ default: a joint outside its position range comes back at most at its velocity l
 a robot with acceleration and jerk limits, such as a Panda; optionally under a position-based
 :class:`VelocityEnvelope`, an FR3's). :class:`KinematicLimits` are a robot's per-coordinate
 limits (:func:`wbc.checks.check_commands` checks a logged command stream against them offline);
-:func:`published_limits` builds them
-from a table of a robot's published :class:`JointLimit` by joint name; :data:`PANDA`,
-:data:`FR3` and :data:`UR5E` are the makers' tables (:class:`PublishedTable`, with their source).
+:func:`published_limits` builds them from a table of a robot's published :class:`JointLimit` by
+joint name; :data:`PANDA`, :data:`FR3` and :data:`UR5E` are the makers' tables
+(:class:`PublishedTable`, with their source).
 """
 
 import pinocchio as pin
