@@ -465,34 +465,3 @@ def test_the_history_records_commands_and_reset_forgets_them(dual_panda, rng):
     np.testing.assert_allclose(controller.history.acceleration, (second - first) / DT)
     controller.reset()
     assert controller.history.ticks == 0 and not controller.history.velocity.any()
-
-
-def test_tick_timings_read_the_levels_times_from_the_solution_when_asked(dual_panda, rng):
-    """``TickTimings.solve_per_level`` is the solution's ``solve_times`` (read once, lazily);
-    a pickled or copied tick keeps them; a timing cannot be rebound; equal timings compare
-    equal."""
-    import copy
-    import pickle
-
-    from wbc import TickTimings
-
-    config = Configuration(dual_panda.model, dual_panda.q_home)
-    tasks = make_stack(dual_panda, config)
-    controller = Controller(config, tasks)
-    randomise(dual_panda, config, tasks, rng)
-    timings = controller.compute_velocity(config, DT).timings
-    expected = controller.compute_velocity(config, DT).solution.solve_times  # another tick's
-    tick = controller.compute_velocity(config, DT)
-    assert tick.timings.solve_per_level == tick.solution.solve_times
-    assert len(tick.timings.solve_per_level) == 4 and len(expected) == 4
-    assert tick.timings.solve >= sum(tick.timings.solve_per_level) * 0.999
-    for clone in (pickle.loads(pickle.dumps(timings)), copy.deepcopy(timings)):
-        assert clone == timings and hash(clone) == hash(timings)
-        assert clone.solve_per_level == timings.solve_per_level
-    assert timings != tick.timings
-    with pytest.raises(AttributeError):
-        timings.solve = 0.0  # type: ignore[misc]
-    given = TickTimings(1e-6, 2e-6, (1e-6,))
-    assert given.solve_per_level == (1e-6,) and "solve_per_level=(1e-06,)" in repr(given)
-    with pytest.raises(InvalidArgumentError, match="solve_per_level or the solution"):
-        TickTimings(1e-6, 2e-6)

@@ -10,7 +10,7 @@ from . import first_run
 from .checks import check_commands
 from .configuration import Configuration
 from .constraints import CollisionAvoidance, InequalityConstraint
-from .controller import SOLVERS, Controller, Fallback, TickResult, TickTimings, VelocityController
+from .controller import SOLVERS, Controller
 from .exceptions import (
     ArgumentError,
     IgnoredOverrideError,
@@ -58,6 +58,7 @@ from .tasks import (
     Task,
     TaskRows,
 )
+from .tick_results import Fallback, TickResult, TickTimings, VelocityController
 
 first_run.install()  # one line on stderr while numba compiles the kernels (a cold cache)
 
