@@ -7,7 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from experiments.setter.stats import groups, quantiles, rate, run_length, table, wilson_interval
+from experiments.setter.stats import (
+    bar,
+    bar_line,
+    groups,
+    quantiles,
+    rate,
+    run_length,
+    table,
+    wilson_interval,
+)
 
 
 def test_quantiles_name_their_statistics_and_the_empty_value():
@@ -51,3 +60,20 @@ def test_groups_keep_the_first_seen_order_and_table_aligns_columns():
     assert list(grouped) == ["3mm", "exact"] and [r["n"] for r in grouped["3mm"]] == [1, 3]
     text = table("Caption.", [("a", "---"), ("b", "---:")], [["x", "1"], ["y", "2"]])
     assert text == "Caption.\n\n| a | b |\n| --- | ---: |\n| x | 1 |\n| y | 2 |\n"
+
+
+@pytest.mark.parametrize(
+    ("value", "bound", "at_most", "met"),
+    [(5.0, 10.0, True, True), (10.0, 10.0, True, True), (10.5, 10.0, True, False),
+     (19.0, 18.0, False, True), (17.0, 18.0, False, False), (None, 10.0, True, False)],
+    ids=["below-upper", "at-upper", "over-upper", "over-lower", "below-lower", "unmeasured"],
+)  # fmt: skip
+def test_a_bar_is_met_on_its_side_of_the_bound_and_never_unmeasured(value, bound, at_most, met):
+    entry = bar("the bar", value, bound, at_most)
+    assert entry == {"what": "the bar", "value": value, "bound": bound, "at_most": at_most,
+                     "met": met}  # fmt: skip
+    line = bar_line(entry, "nominal: ")
+    if value is None:
+        assert line == "- nominal: the bar: n/a (not measured)"
+    else:
+        assert line == f"- nominal: the bar: {value:.4g} ({'met' if met else 'NOT met'})"

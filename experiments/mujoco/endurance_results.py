@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments.setter.stats import bar, bar_line
 from experiments.setter.studies.rally_sweep import errors_of
 
 from .options import CARTESIAN_THRESHOLDS
@@ -83,11 +84,7 @@ def summarise_condition(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     if condition == "mismatch":
         bars.append(("restitution estimate within 0.02 after 10 bounces (every seed)",
                      stats["restitution_error_after_10_max"], ESTIMATE_ERROR, True))  # fmt: skip
-    stats["bars"] = [
-        {"what": what, "value": value, "bound": bound, "at_most": at_most,
-         "met": value is not None and (value <= bound if at_most else value >= bound)}
-        for what, value, bound, at_most in bars
-    ]  # fmt: skip
+    stats["bars"] = [bar(*entry) for entry in bars]
     return stats
 
 
@@ -144,10 +141,7 @@ def markdown_report(summary: dict[str, Any], rows: Sequence[dict[str, Any]]) -> 
         )
     lines += ["", "Bars of the issue:", ""]
     for name, s in summary.items():
-        for bar in s["bars"]:
-            verdict = "not measured" if bar["value"] is None else (
-                "met" if bar["met"] else "NOT met")  # fmt: skip
-            lines.append(f"- {name}: {bar['what']}: {_n(bar['value'], digits='.4g')} ({verdict})")
+        lines.extend(bar_line(entry, f"{name}: ") for entry in s["bars"])
     return "\n".join(lines) + "\n"
 
 

@@ -16,6 +16,7 @@ from typing import Any
 
 from experiments.setter.rally_episode import RallyLog
 from experiments.setter.record.storage import save_json, save_log_arrays, write_bytes_atomically
+from experiments.setter.stats import bar, bar_line
 from experiments.setter.studies.checkpoint import rows_to_csv
 
 from .endurance_job import EnduranceJob
@@ -85,11 +86,7 @@ def long_rally_summary(
         ("per-minute p95 slope <= 0.5 N/min", slope, FORCE_SLOPE, True),
         ("restitution estimate within 0.02 after 10 bounces", error, ESTIMATE_ERROR, True),
     ]
-    summary["bars"] = [
-        {"what": what, "value": value, "bound": bound, "at_most": at_most,
-         "met": value is not None and (value <= bound if at_most else value >= bound)}
-        for what, value, bound, at_most in bars
-    ]  # fmt: skip
+    summary["bars"] = [bar(*entry) for entry in bars]
     return summary
 
 
@@ -101,10 +98,7 @@ def write_long_rally(
     save_json(out / "summary.json", summary)
     write_bytes_atomically(out / "row.csv", rows_to_csv([row]))
     lines = [f"# The long rally\n\n`{summary['command']}`\n", "Bars of the issue:\n"]
-    for bar in summary["bars"]:
-        verdict = "not measured" if bar["value"] is None else "met" if bar["met"] else "NOT met"
-        value = "n/a" if bar["value"] is None else f"{bar['value']:.4g}"
-        lines.append(f"- {bar['what']}: {value} ({verdict})")
+    lines.extend(bar_line(entry) for entry in summary["bars"])
     lines += ["", "The endurance study's tables of the episode:", ""]
     text = "\n".join(lines) + "\n" + markdown_report(summarise_endurance([row]), [row])
     write_bytes_atomically(out / "summary.md", text.encode())

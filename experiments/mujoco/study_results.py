@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.setter.stats import wilson_interval
+from experiments.setter.stats import bar, bar_line, wilson_interval
 from experiments.setter.studies.rally_sweep import errors_of, finite_column, physics_statistics
 
 
@@ -82,11 +82,6 @@ def _report_entry(summary: dict[str, Any]) -> dict[str, Any]:
     return entry
 
 
-def _bar(what: str, value: float | None, bound: float, at_most: bool) -> dict[str, Any]:
-    met = value is not None and (value <= bound if at_most else value >= bound)
-    return {"what": what, "value": value, "bound": bound, "at_most": at_most, "met": met}
-
-
 def summarise_study(
     rows: Sequence[dict[str, Any]], reports: dict[str, dict[str, Any]], min_sets: int
 ) -> dict[str, Any]:
@@ -115,33 +110,33 @@ def summarise_study(
     demand = [g["torque_demand_ratio_max"] for g in mujoco if g["torque_demand_ratio_max"]]
     height = exact.get("apex_height_error", {})
     bars = [
-        _bar(
+        bar(
             f"exact: >= 90% keep >= {min_sets} sets", exact.get("kept", {}).get("rate"), 0.9, False
         ),
-        _bar("exact: apex height error median <= 2 cm", height.get("median"), 0.02, True),
-        _bar("exact: apex height error p95 <= 5 cm", height.get("p95"), 0.05, True),
-        _bar(
+        bar("exact: apex height error median <= 2 cm", height.get("median"), 0.02, True),
+        bar("exact: apex height error p95 <= 5 cm", height.get("p95"), 0.05, True),
+        bar(
             "every joint torque within tau_max on every physics step (max demand / tau_max)",
             max(demand) if demand else None,
             1.0,
             True,
         ),
-        _bar(
+        bar(
             "commands Panda-executable (fraction of MuJoCo episodes)",
             sum(g["executable"] for g in mujoco) / max(sum(g["throws"] for g in mujoco), 1),
             1.0,
             False,
         ),
-        _bar(
+        bar(
             f"3 mm camera: >= 80% keep >= {min_sets} sets",
             camera.get("kept", {}).get("rate"),
             0.8,
             False,
         ),
-        _bar(
+        bar(
             "report throw at g = 1: >= 3 impacts", report.get("mujoco", {}).get("bounces"), 3, False
         ),
-        _bar("MuJoCo real-time factor >= 0.8x the kinematic one", ratio, 0.8, False),
+        bar("MuJoCo real-time factor >= 0.8x the kinematic one", ratio, 0.8, False),
     ]
     return {
         "seeds": sorted(seeds),
@@ -222,9 +217,5 @@ def markdown_report(summary: dict[str, Any], args: argparse.Namespace) -> str:
         "Bars of the issue (MuJoCo):",
         "",
     ]
-    for bar in summary["bars"]:
-        lines.append(
-            f"- {bar['what']}: {_n(bar['value'], digits='.4g')} "
-            f"({'met' if bar['met'] else 'NOT met'})"
-        )
+    lines.extend(bar_line(entry) for entry in summary["bars"])
     return "\n".join(lines) + "\n"

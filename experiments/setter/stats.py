@@ -1,6 +1,7 @@
 """The statistics every study shares: :func:`wilson_interval` / :func:`rate` (a proportion and
 its 95% interval), :func:`quantiles`, :func:`run_length` (consecutive impacts before the ball
-falls), :func:`groups` (rows by a column) and :func:`table` (a markdown table)."""
+falls), :func:`groups` (rows by a column), :func:`table` (a markdown table) and :func:`bar` (an
+issue's bar with its value and whether it is met; :func:`bar_line` its line in a report)."""
 
 from __future__ import annotations
 
@@ -92,3 +93,21 @@ def table(caption: str, header: Sequence[tuple[str, str]], lines: Sequence[Seque
     out.append("| " + " | ".join(align for _, align in header) + " |")
     out.extend("| " + " | ".join(cells) + " |" for cells in lines)
     return "\n".join(out) + "\n"
+
+
+def bar(what: str, value: float | None, bound: float, at_most: bool) -> dict[str, Any]:
+    """A study's bar as its summary keeps it: ``what`` it says, the measured ``value`` (None:
+    not measured, so not met) against ``bound``, an upper bound if ``at_most`` (else a lower
+    one), and whether it is ``met``."""
+    met = value is not None and (value <= bound if at_most else value >= bound)
+    return {"what": what, "value": value, "bound": bound, "at_most": at_most, "met": met}
+
+
+def bar_line(entry: dict[str, Any], prefix: str = "") -> str:
+    """A :func:`bar` as a markdown list item: ``- PREFIXwhat: value (met | NOT met | not
+    measured)``, the value to 4 significant digits."""
+    value = entry["value"]
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return f"- {prefix}{entry['what']}: n/a (not measured)"
+    verdict = "met" if entry["met"] else "NOT met"
+    return f"- {prefix}{entry['what']}: {format(value, '.4g')} ({verdict})"
